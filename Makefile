@@ -1,0 +1,41 @@
+# pointmaml: `make demo` (the main job) and `make test` set everything up themselves.
+BUILD ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+STAMP := $(BUILD)/.configured
+
+.PHONY: all deps build test test-asan demo bench fuzz clean
+
+all: build
+
+deps:
+	bash scripts/install-deps.sh --test
+
+$(STAMP): CMakeLists.txt
+	bash scripts/install-deps.sh --test
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+	touch $(STAMP)
+
+build: $(STAMP)
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+
+# The test suite under AddressSanitizer and UndefinedBehaviorSanitizer (torch-free parts:
+# Debian's LibTorch is not built with ASan, so its tests run in the normal build).
+test-asan:
+	bash scripts/install-deps.sh --test
+	cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPOINTMAML_SANITIZE=ON -DPOINTMAML_TORCH=OFF
+	cmake --build build-asan -j $(JOBS)
+	cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j $(JOBS)
+
+demo: build
+	$(BUILD)/pointmaml demo --out demo
+
+bench: build
+	bash scripts/install-deps.sh --bench
+	bash bench/run.sh $(BUILD)
+
+clean:
+	rm -rf $(BUILD) build-asan

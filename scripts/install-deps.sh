@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs every Debian package pointmaml needs to build, test, benchmark and render.
+# Idempotent and non-interactive: packages already present are not fetched again.
+set -euo pipefail
+
+build_pkgs=(
+  build-essential cmake ninja-build pkg-config
+  libtorch-dev libopenblas0-openmp
+  libhdf5-dev libcli11-dev nlohmann-json3-dev libfmt-dev
+  libpng-dev liblzf-dev libnanoflann-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libgoogle-perftools-dev libgloo-dev
+)
+# Reference scripts in ../shared/bench run with Debian's interpreter.
+bench_pkgs=(python3-torch python3-numpy python3-pandas)
+# The HTML report is checked in a real headless browser.
+browser_pkgs=(chromium)
+
+want=("${build_pkgs[@]}")
+case "${1:-}" in
+  --all) want+=("${bench_pkgs[@]}" "${browser_pkgs[@]}") ;;
+  --bench) want+=("${bench_pkgs[@]}") ;;
+  --test) want+=("${browser_pkgs[@]}") ;;
+  "") ;;
+  *) echo "install-deps.sh: expected no argument, --test, --bench or --all, got '$1'" >&2; exit 2 ;;
+esac
+
+missing=()
+for p in "${want[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,55 @@
+// pointmaml: few-shot semantic segmentation of 3D point clouds (PointNet + MAML).
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+
+#include "pointmaml/cli/command.h"
+#include "pointmaml/cli/version.h"
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/core/progress.h"
+
+int main(int argc, char** argv) {
+  using namespace pointmaml;
+  CLI::App app{"pointmaml: few-shot semantic segmentation of 3D point clouds (PointNet + MAML)"};
+  app.require_subcommand(0, 1);
+  auto& g = cli::global();
+  app.add_option("--threads", g.threads, "worker threads (0: all cores)")->capture_default_str();
+  app.add_flag("--quiet,-q", g.quiet, "no progress bars; warnings and errors only");
+  app.add_flag_callback(
+      "--version", [] {
+        std::printf("%s\n", cli::version_string().c_str());
+        throw CLI::Success();
+      },
+      "print the version and the build's features");
+
+  auto commands = cli::registry();
+  std::sort(commands.begin(), commands.end(),
+            [](const cli::CommandInfo& a, const cli::CommandInfo& b) { return a.name < b.name; });
+  for (const auto& c : commands) {
+    CLI::App* sub = app.add_subcommand(c.name, c.help);
+    c.setup(*sub);
+  }
+  app.parse_complete_callback([&] {
+    if (g.quiet) {
+      ProgressBar::set_enabled(false);
+      log::set_level(log::Level::kWarn);
+    }
+  });
+  try {
+    app.parse(argc, argv);
+    if (app.get_subcommands().empty()) {
+      std::printf("%s", app.help().c_str());
+      return 0;
+    }
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,20 @@
+#pragma once
+// A point cloud as every reader returns it: one room of S3DIS, or one scan of a user's site.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pointmaml {
+
+struct Room {
+  std::string name;             // e.g. "Area_1_office_1", or the scan's file stem
+  std::vector<float> xyz;       // [P, 3] metres
+  std::vector<uint8_t> rgb;     // [P, 3] 0..255, or empty when the source has no colour
+  std::vector<int32_t> label;   // [P] class index, or empty when the source has no labels
+
+  int64_t size() const { return static_cast<int64_t>(xyz.size() / 3); }
+  bool has_rgb() const { return !rgb.empty(); }
+  bool has_label() const { return !label.empty(); }
+};
+
+}  // namespace pointmaml

@@ -1,0 +1,92 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include <filesystem>
+#include <fstream>
+
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/config.h"
+#include "pointmaml/core/rng.h"
+#include "pointmaml/core/thread_pool.h"
+
+namespace fs = std::filesystem;
+using namespace pointmaml;
+
+TEST(Check, MessageConcatenatesArguments) {
+  try {
+    PM_CHECK(1 == 2, "f: expected ", 1, ", got ", 2.5);
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "f: expected 1, got 2.5");
+  }
+}
+
+TEST(Rng, SameSeedSameStreamAndStateRoundTrips) {
+  Rng a(7), b(7), c(8);
+  std::vector<int64_t> va, vb, vc;
+  for (int i = 0; i < 50; ++i) {
+    va.push_back(a.uniform_int(1000));
+    vb.push_back(b.uniform_int(1000));
+    vc.push_back(c.uniform_int(1000));
+  }
+  EXPECT_EQ(va, vb);
+  EXPECT_NE(va, vc);
+  const std::string s = a.state();
+  const int64_t next = a.uniform_int(1 << 30);
+  Rng d(0);
+  d.set_state(s);
+  EXPECT_EQ(d.uniform_int(1 << 30), next);
+  EXPECT_THROW(d.set_state("garbage"), Error);
+}
+
+TEST(Rng, ChooseGivesDistinctIndicesInRange) {
+  Rng r(3);
+  for (int64_t k : {0, 1, 3, 7, 10}) {
+    auto v = r.choose(10, k);
+    ASSERT_EQ(static_cast<int64_t>(v.size()), k);
+    std::sort(v.begin(), v.end());
+    EXPECT_EQ(std::unique(v.begin(), v.end()), v.end());
+    for (auto x : v) EXPECT_TRUE(x >= 0 && x < 10);
+  }
+  EXPECT_THROW(r.choose(3, 4), Error);
+}
+
+TEST(ThreadPool, VisitsEveryItemOnceAndRethrows) {
+  std::vector<int> hits(101, 0);
+  parallel_for(101, 4, [&](int64_t i) { hits[static_cast<size_t>(i)]++; });
+  for (int h : hits) EXPECT_EQ(h, 1);
+  EXPECT_THROW(parallel_for(10, 2, [](int64_t i) { PM_CHECK(i != 5, "boom"); }), Error);
+}
+
+TEST(AtomicFile, FailedWriteKeepsPreviousContent) {
+  const fs::path dir = fs::temp_directory_path() / "pm_atomic_test";
+  fs::remove_all(dir);
+  const std::string path = (dir / "a.txt").string();
+  write_file_atomic(path, "first");
+  EXPECT_EQ(read_file(path), "first");
+  EXPECT_THROW(write_file_atomic(path, [](std::ostream& o) { o << "half"; fail("interrupted"); }), Error);
+  EXPECT_EQ(read_file(path), "first");
+  for (auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename(), "a.txt");
+  // A folder that is a file.
+  EXPECT_THROW(write_file_atomic((dir / "a.txt" / "b").string(), "x"), Error);
+  EXPECT_THROW(ensure_directory(path), Error);
+  fs::remove_all(dir);
+}
+
+TEST(Config, ParseErrorNamesTheLine) {
+  const fs::path p = fs::temp_directory_path() / "pm_bad.json";
+  { std::ofstream(p) << "{\n  \"a\": 1,\n  \"b\": ]\n}"; }
+  try {
+    load_json(p.string());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("pm_bad.json:3"), std::string::npos) << e.what();
+  }
+  Json base = {{"a", 1}, {"n", {{"x", 1}, {"y", 2}}}};
+  merge_json(base, Json{{"n", {{"y", 3}}}});
+  EXPECT_EQ(base["n"]["x"], 1);
+  EXPECT_EQ(base["n"]["y"], 3);
+  fs::remove(p);
+}
