@@ -1,0 +1,35 @@
+#pragma once
+// adapt(θ, support) → φ': the one adaptation routine that evaluation, the baselines and
+// whole-scan segmentation all call.
+#include <string>
+
+#include "pointmaml/model/params.h"
+#include "pointmaml/model/pointnet.h"
+#include "pointmaml/meta/task_tensors.h"
+
+namespace pointmaml {
+
+enum class AdaptOptimizer { kSgd, kAdam };
+AdaptOptimizer parse_adapt_optimizer(const std::string& name);  // "sgd" | "adam"
+
+struct AdaptOptions {
+  int steps = 10;           // inner steps at test time
+  double lr = 0.01;         // β for SGD; Adam's α for kAdam
+  AdaptOptimizer optimizer = AdaptOptimizer::kSgd;
+  bool head_only = false;   // ANIL / fine-tune-head: only the classifier moves
+  bool dropout = true;      // dropout during the adaptation steps (as in meta-training)
+  const Params* rates = nullptr;  // learned per-layer rates (MAML++ LSLR), used with kSgd
+};
+
+/// φ' after opts.steps steps on the support blocks; detached (no graph kept).
+Params adapt(const Params& theta, const PointNetOptions& arch, const Batch& support, const AdaptOptions& opts);
+
+/// Logits [B, P, C] without dropout, `batch` blocks at a time (0: all), normalised with the
+/// statistics of each forward batch, or with `running` when given.
+at::Tensor predict_logits(const Params& params, const PointNetOptions& arch, const at::Tensor& x,
+                          const Params* running = nullptr, int64_t batch = 0);
+
+/// A copy of params with a freshly initialised head for `classes` outputs (fine-tuning).
+Params replace_head(const Params& params, PointNetOptions& arch, int classes, uint64_t seed);
+
+}  // namespace pointmaml

@@ -1,0 +1,154 @@
+#include "pointmaml/meta/maml.h"
+
+#include <torch/csrc/autograd/autograd.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "pointmaml/core/check.h"
+
+namespace pointmaml {
+namespace {
+
+double accuracy(const at::Tensor& logits, const at::Tensor& y) {
+  return logits.detach().argmax(-1).eq(y).to(at::kFloat).mean().item<double>();
+}
+
+// MAML++'s per-step loss weights: uniform at first, annealed towards the last step.
+std::vector<double> step_weights(int steps, int epoch, int anneal_epochs) {
+  std::vector<double> w(static_cast<size_t>(steps), 0.0);
+  if (steps == 1 || epoch >= anneal_epochs) {
+    w.back() = 1.0;
+    return w;
+  }
+  const double base = 1.0 / steps, decay = base / anneal_epochs, floor = 0.03 / steps;
+  for (int i = 0; i + 1 < steps; ++i) w[static_cast<size_t>(i)] = std::max(base - epoch * decay, floor);
+  w.back() = std::min(base + epoch * (steps - 1) * decay, 1.0 - (steps - 1) * floor);
+  return w;
+}
+
+}  // namespace
+
+void MamlOptions::validate() const {
+  PM_CHECK(inner_steps >= 1, "MamlOptions: expected inner_steps >= 1, got ", inner_steps);
+  PM_CHECK(inner_lr >= 0, "MamlOptions: expected inner_lr >= 0, got ", inner_lr);
+  PM_CHECK(second_order_steps >= 0, "MamlOptions: expected second_order_steps >= 0, got ", second_order_steps);
+  PM_CHECK(clip_grad >= 0, "MamlOptions: expected clip_grad >= 0 (0: off), got ", clip_grad);
+  PM_CHECK(multi_step_epochs >= 1, "MamlOptions: expected multi_step_epochs >= 1, got ", multi_step_epochs);
+}
+
+std::vector<int64_t> adapted_indices(const Params& theta, const MamlOptions& opts) {
+  std::vector<int64_t> idx;
+  const auto head = head_param_names();
+  for (int64_t i = 0; i < theta.size(); ++i) {
+    const auto& name = theta.names()[static_cast<size_t>(i)];
+    if (!opts.anil || std::find(head.begin(), head.end(), name) != head.end()) idx.push_back(i);
+  }
+  return idx;
+}
+
+Params init_inner_rates(const Params& theta, const MamlOptions& opts) {
+  Params rates;
+  if (!opts.learn_inner_lr) return rates;
+  for (int64_t i : adapted_indices(theta, opts)) {
+    rates.add(theta.names()[static_cast<size_t>(i)],
+              at::full({opts.inner_steps}, opts.inner_lr, theta.tensors()[static_cast<size_t>(i)].options())
+                  .detach()
+                  .set_requires_grad(true));
+  }
+  return rates;
+}
+
+Params inner_loop(const Params& theta, const Params& rates, const PointNetOptions& arch,
+                  const MamlOptions& opts, const Batch& support, int steps, bool create_graph,
+                  bool train_mode, std::vector<Params>* per_step, double* first_loss) {
+  const std::vector<int64_t> idx = adapted_indices(theta, opts);
+  std::vector<at::Tensor> fast = theta.tensors();
+  for (int s = 0; s < steps; ++s) {
+    const Params phi = theta.with_tensors(fast);
+    ForwardOptions f;
+    f.train = train_mode;
+    const at::Tensor loss = segmentation_loss(forward(phi, arch, support.x, f), support.y);
+    if (s == 0 && first_loss != nullptr) *first_loss = loss.item<double>();
+    PM_CHECK(std::isfinite(loss.item<double>()), "inner loop: the support loss is not finite at step ", s,
+             "; lower the inner learning rate (--inner-lr)");
+    const bool second = create_graph && (opts.second_order_steps == 0 || s >= steps - opts.second_order_steps);
+    std::vector<at::Tensor> inputs;
+    inputs.reserve(idx.size());
+    for (int64_t i : idx) inputs.push_back(fast[static_cast<size_t>(i)]);
+    const auto grads = torch::autograd::grad({loss}, inputs, {}, second, second, /*allow_unused=*/true);
+    for (size_t k = 0; k < idx.size(); ++k) {
+      if (!grads[k].defined()) continue;
+      const at::Tensor g = second ? grads[k] : grads[k].detach();
+      at::Tensor& w = fast[static_cast<size_t>(idx[k])];
+      if (rates.size() > 0) {
+        const at::Tensor& r = rates.tensors()[k];
+        w = w - r.select(0, std::min<int64_t>(s, r.size(0) - 1)) * g;
+      } else {
+        w = w - opts.inner_lr * g;
+      }
+    }
+    if (per_step != nullptr) per_step->push_back(theta.with_tensors(fast));
+  }
+  return theta.with_tensors(std::move(fast));
+}
+
+MetaGradient meta_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
+                           const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch) {
+  opts.validate();
+  PM_CHECK(!tasks.empty(), "meta_gradient: expected at least one task, got none");
+  const bool first_order = opts.first_order || epoch < opts.first_order_epochs;
+  std::vector<at::Tensor> wrt = theta.tensors();
+  for (const auto& r : rates.tensors()) wrt.push_back(r);
+  std::vector<at::Tensor> sum(wrt.size());
+  MetaGradient out;
+  const double n = static_cast<double>(tasks.size());
+  const std::vector<double> weights =
+      opts.multi_step_loss ? step_weights(opts.inner_steps, epoch, opts.multi_step_epochs)
+                           : std::vector<double>{1.0};
+  for (const auto& task : tasks) {
+    std::vector<Params> steps;
+    double support_loss = 0;
+    const Params phi = inner_loop(theta, rates, arch, opts, task.support, opts.inner_steps, !first_order,
+                                  /*train_mode=*/true, opts.multi_step_loss ? &steps : nullptr, &support_loss);
+    ForwardOptions f;
+    f.train = true;
+    at::Tensor qloss;
+    at::Tensor final_logits;
+    if (opts.multi_step_loss) {
+      for (size_t j = 0; j < steps.size(); ++j) {
+        if (weights[j] == 0) continue;
+        const ForwardResult r = forward(steps[j], arch, task.query.x, f);
+        const at::Tensor l = segmentation_loss(r, task.query.y) * weights[j];
+        qloss = qloss.defined() ? qloss + l : l;
+        if (j + 1 == steps.size()) final_logits = r.logits;
+      }
+    } else {
+      const ForwardResult r = forward(phi, arch, task.query.x, f);
+      qloss = segmentation_loss(r, task.query.y);
+      final_logits = r.logits;
+    }
+    const double ql = qloss.item<double>();
+    PM_CHECK(std::isfinite(ql), "meta-step: the query loss is not finite (", ql,
+             "); lower --meta-lr or --inner-lr, or enable --clip-grad");
+    const auto grads = torch::autograd::grad({qloss / n}, wrt, {}, false, false, /*allow_unused=*/true);
+    for (size_t k = 0; k < wrt.size(); ++k) {
+      if (!grads[k].defined()) continue;
+      sum[k] = sum[k].defined() ? sum[k] + grads[k] : grads[k];
+    }
+    out.query_loss += ql / n;
+    out.support_loss += support_loss / n;
+    out.query_acc += accuracy(final_logits, task.query.y) / n;
+  }
+  for (size_t k = 0; k < wrt.size(); ++k) {
+    at::Tensor g = sum[k].defined() ? sum[k] : at::zeros_like(wrt[k]);
+    if (k < theta.tensors().size()) {
+      out.theta.push_back(g);
+    } else {
+      out.lslr.push_back(g);
+    }
+  }
+  return out;
+}
+
+}  // namespace pointmaml

@@ -1,0 +1,56 @@
+#pragma once
+// MAML on the functional PointNet: the paper's Algorithm 2 and equations 1–7.
+// A meta-batch of tasks (the paper's "collaborative network"): for each task φ = θ, s inner SGD
+// steps φ ← φ − β∇L_S(φ), the query loss L_Q(φ'); θ ← Adam(θ, ∇θ (1/n) Σ L_Qᵢ(φ'ᵢ)).
+#include <string>
+#include <vector>
+
+#include "pointmaml/model/params.h"
+#include "pointmaml/model/pointnet.h"
+#include "pointmaml/meta/task_tensors.h"
+
+namespace pointmaml {
+
+struct MamlOptions {
+  int inner_steps = 1;         // s: inner SGD steps per task in meta-training
+  double inner_lr = 0.01;      // β
+  bool first_order = false;    // FOMAML: no gradient through the inner gradients
+  /// Memory budget for many inner steps: only the last k steps are differentiated to second
+  /// order (the earlier ones first order), so memory grows with k, not with inner_steps. 0: all.
+  int second_order_steps = 0;
+  int first_order_epochs = 0;  // MAML++: first order for the first epochs, then second order
+  bool multi_step_loss = false;  // MAML++: query loss after every inner step, annealed to the last
+  int multi_step_epochs = 10;    // epochs over which the multi-step weights anneal to the last step
+  bool learn_inner_lr = false;   // Meta-SGD / MAML++ LSLR: a learned β per layer and inner step
+  bool anil = false;             // ANIL: adapt only the head in the inner loop
+  double clip_grad = 0.0;        // max global norm of the meta-gradient (0: off)
+
+  void validate() const;
+};
+
+struct MetaGradient {
+  std::vector<at::Tensor> theta;  // ∂/∂θ of the mean query loss, one per Params tensor
+  std::vector<at::Tensor> lslr;   // ∂/∂β per layer and step (learn_inner_lr), else empty
+  double query_loss = 0;          // mean over tasks (of the final step)
+  double support_loss = 0;        // mean over tasks, before adaptation
+  double query_acc = 0;           // point accuracy of φ' on the query blocks
+  double pre_query_acc = 0;       // accuracy of θ (unadapted) on the query blocks
+};
+
+/// Names of the tensors the inner loop adapts (all, or the head for ANIL).
+std::vector<int64_t> adapted_indices(const Params& theta, const MamlOptions& opts);
+
+/// Learned inner rates: one tensor [inner_steps] per adapted tensor, initialised to β.
+Params init_inner_rates(const Params& theta, const MamlOptions& opts);
+
+/// The meta-gradient of one meta-batch. theta must require grad; `rates` may be empty.
+/// epoch selects the MAML++ schedules (first-order epochs, multi-step weights).
+MetaGradient meta_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
+                           const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch = 0);
+
+/// φ' after s inner steps on one support set, as in meta-training (graph kept when create_graph).
+Params inner_loop(const Params& theta, const Params& rates, const PointNetOptions& arch,
+                  const MamlOptions& opts, const Batch& support, int steps, bool create_graph,
+                  bool train_mode, std::vector<Params>* per_step = nullptr, double* first_loss = nullptr);
+
+}  // namespace pointmaml

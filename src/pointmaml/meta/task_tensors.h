@@ -1,0 +1,23 @@
+#pragma once
+// A task's blocks as tensors on the compute device.
+#include <ATen/ATen.h>
+
+#include "pointmaml/data/task.h"
+
+namespace pointmaml {
+
+struct Batch {
+  at::Tensor x;  // [B, P, 9] float32
+  at::Tensor y;  // [B, P] int64
+  int64_t blocks() const { return x.defined() ? x.size(0) : 0; }
+};
+
+struct TaskTensors {
+  Batch support, query;
+  int num_labels = 0;
+};
+
+Batch to_batch(const BlockBatch& b, const at::Device& device);
+TaskTensors to_tensors(const Task& task, const at::Device& device);
+
+}  // namespace pointmaml

@@ -1,0 +1,233 @@
+#include "pointmaml/model/pointnet.h"
+
+#include <cmath>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/rng.h"
+
+namespace pointmaml {
+namespace {
+
+const char* kPoint[] = {"point.0", "point.1", "point.2", "point.3", "point.4"};
+const char* kPointBn[] = {"point_bn.0", "point_bn.1", "point_bn.2", "point_bn.3", "point_bn.4"};
+
+at::Tensor uniform_tensor(Rng& rng, std::vector<int64_t> shape, double bound) {
+  int64_t n = 1;
+  for (auto s : shape) n *= s;
+  std::vector<float> v(static_cast<size_t>(n));
+  for (auto& x : v) x = static_cast<float>(rng.uniform(-bound, bound));
+  return at::from_blob(v.data(), shape, at::kFloat).clone();
+}
+
+void add_linear(Params& p, Rng& rng, const std::string& name, int in, int out) {
+  const double bound = 1.0 / std::sqrt(static_cast<double>(in));
+  p.add(name + ".weight", uniform_tensor(rng, {out, in}, bound));
+  p.add(name + ".bias", uniform_tensor(rng, {out}, bound));
+}
+
+void add_norm(Params& p, const PointNetOptions& o, const std::string& name, int c) {
+  if (o.norm == Norm::kNone) return;
+  p.add(name + ".weight", at::ones({c}));
+  p.add(name + ".bias", at::zeros({c}));
+}
+
+// Shared MLP layer on [B, C, P]: a 1x1 convolution (oneDNN), or a linear layer on [B, C].
+at::Tensor linear(const at::Tensor& h, const Params& p, const std::string& name) {
+  const at::Tensor& w = p[name + ".weight"];
+  const at::Tensor& b = p[name + ".bias"];
+  if (h.dim() == 2) return at::addmm(b, h, w.t());
+  return at::conv1d(h, w.unsqueeze(-1), b);
+}
+
+at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions& o,
+                     const std::string& name, const ForwardOptions& f) {
+  switch (o.norm) {
+    case Norm::kNone:
+      return h;
+    case Norm::kBatch: {
+      at::Tensor rm, rv;
+      if (f.running != nullptr && (f.use_running_stats || f.update_running)) {
+        rm = f.running->at(name + ".running_mean");
+        rv = f.running->at(name + ".running_var");
+      }
+      const bool training = !f.use_running_stats;
+      return at::batch_norm(h, p[name + ".weight"], p[name + ".bias"], rm, rv, training,
+                            f.momentum, 1e-5, /*cudnn_enabled=*/true);
+    }
+    case Norm::kGroup:
+    case Norm::kLayer: {
+      const int64_t c = h.size(1);
+      int64_t g = o.norm == Norm::kLayer ? 1 : std::min<int64_t>(o.groups, c);
+      while (c % g != 0) --g;
+      return at::group_norm(h, g, p[name + ".weight"], p[name + ".bias"], 1e-5, true);
+    }
+  }
+  return h;
+}
+
+at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o,
+                 const std::string& lin, const std::string& norm, const ForwardOptions& f) {
+  return at::relu(normalize(linear(h, p, lin), p, o, norm, f));
+}
+
+// T-Net: [B, k, P] → transform [B, k, k] (identity at initialisation).
+at::Tensor tnet(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& pre,
+                int k, const ForwardOptions& f) {
+  at::Tensor t = layer(h, p, o, pre + ".conv.0", pre + ".bn.0", f);
+  t = layer(t, p, o, pre + ".conv.1", pre + ".bn.1", f);
+  t = layer(t, p, o, pre + ".conv.2", pre + ".bn.2", f);
+  t = std::get<0>(t.max(2));
+  t = layer(t, p, o, pre + ".fc.0", pre + ".fcbn.0", f);
+  t = layer(t, p, o, pre + ".fc.1", pre + ".fcbn.1", f);
+  t = linear(t, p, pre + ".out");
+  return t.view({-1, k, k}) + at::eye(k, h.options());
+}
+
+at::Tensor orthogonality(const at::Tensor& a) {
+  const int64_t k = a.size(1);
+  const at::Tensor d = at::bmm(a, a.transpose(1, 2)) - at::eye(k, a.options());
+  return d.pow(2).sum({1, 2}).mean() * 0.5;
+}
+
+void add_tnet(Params& p, Rng& rng, const PointNetOptions& o, const std::string& pre, int k) {
+  const int c0 = o.dim(64), c1 = o.dim(128), c2 = o.dim(1024), f0 = o.dim(512), f1 = o.dim(256);
+  add_linear(p, rng, pre + ".conv.0", k, c0);
+  add_norm(p, o, pre + ".bn.0", c0);
+  add_linear(p, rng, pre + ".conv.1", c0, c1);
+  add_norm(p, o, pre + ".bn.1", c1);
+  add_linear(p, rng, pre + ".conv.2", c1, c2);
+  add_norm(p, o, pre + ".bn.2", c2);
+  add_linear(p, rng, pre + ".fc.0", c2, f0);
+  add_norm(p, o, pre + ".fcbn.0", f0);
+  add_linear(p, rng, pre + ".fc.1", f0, f1);
+  add_norm(p, o, pre + ".fcbn.1", f1);
+  // Zero output layer: the transform starts as the identity (PointNet's initialisation).
+  p.add(pre + ".out.weight", at::zeros({k * k, f1}));
+  p.add(pre + ".out.bias", at::zeros({k * k}));
+}
+
+}  // namespace
+
+Norm parse_norm(const std::string& name) {
+  if (name == "batch") return Norm::kBatch;
+  if (name == "group") return Norm::kGroup;
+  if (name == "layer") return Norm::kLayer;
+  if (name == "none") return Norm::kNone;
+  fail(cat("norm: expected one of batch, group, layer, none; got '", name, "'"));
+}
+
+std::string norm_name(Norm norm) {
+  switch (norm) {
+    case Norm::kBatch: return "batch";
+    case Norm::kGroup: return "group";
+    case Norm::kLayer: return "layer";
+    case Norm::kNone: return "none";
+  }
+  return "?";
+}
+
+int PointNetOptions::dim(int c) const {
+  return std::max(1, static_cast<int>(std::lround(c * width)));
+}
+
+void PointNetOptions::validate() const {
+  PM_CHECK(in_dim >= 3, "PointNetOptions: expected in_dim >= 3, got ", in_dim);
+  PM_CHECK(classes >= 2, "PointNetOptions: expected at least 2 classes, got ", classes);
+  PM_CHECK(width > 0 && width <= 8, "PointNetOptions: expected 0 < width <= 8, got ", width);
+  PM_CHECK(dropout >= 0 && dropout < 1, "PointNetOptions: expected 0 <= dropout < 1, got ", dropout);
+  PM_CHECK(groups >= 1, "PointNetOptions: expected groups >= 1, got ", groups);
+}
+
+Params init_pointnet(const PointNetOptions& o, uint64_t seed) {
+  o.validate();
+  Rng rng = Rng::derive(seed, 0x504e);
+  Params p;
+  if (o.tnet) add_tnet(p, rng, o, "tnet_in", 3);
+  const int dims[] = {o.in_dim, o.dim(64), o.dim(64), o.dim(64), o.dim(128), o.dim(1024)};
+  for (int i = 0; i < 5; ++i) {
+    add_linear(p, rng, kPoint[i], dims[i], dims[i + 1]);
+    add_norm(p, o, kPointBn[i], dims[i + 1]);
+    if (o.tnet && i == 1) add_tnet(p, rng, o, "tnet_feat", dims[2]);
+  }
+  add_linear(p, rng, "fc1", o.dim(1024), o.dim(256));
+  add_norm(p, o, "fc1_bn", o.dim(256));
+  add_linear(p, rng, "fc2", o.dim(256), o.dim(128));
+  add_norm(p, o, "fc2_bn", o.dim(128));
+  add_linear(p, rng, "seg1", o.dim(1024) + o.dim(128), o.dim(512));
+  add_norm(p, o, "seg1_bn", o.dim(512));
+  add_linear(p, rng, "seg2", o.dim(512), o.dim(256));
+  add_norm(p, o, "seg2_bn", o.dim(256));
+  add_linear(p, rng, "head", o.dim(256), o.classes);
+  return p;
+}
+
+Params init_running_stats(const Params& params, const PointNetOptions& o) {
+  Params r;
+  if (o.norm != Norm::kBatch) return r;
+  for (const auto& name : params.names()) {
+    const auto pos = name.rfind(".weight");
+    if (pos == std::string::npos || pos + 7 != name.size()) continue;
+    const std::string layer = name.substr(0, pos);
+    if (layer.find("bn") == std::string::npos) continue;
+    const int64_t c = params[name].size(0);
+    r.add(layer + ".running_mean", at::zeros({c}));
+    r.add(layer + ".running_var", at::ones({c}));
+  }
+  return r;
+}
+
+std::vector<std::string> head_param_names() { return {"head.weight", "head.bias"}; }
+
+ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tensor& x,
+                      const ForwardOptions& f) {
+  PM_CHECK(x.dim() == 3 && x.size(2) == o.in_dim, "pointnet::forward: expected x [B, P, ", o.in_dim,
+           "], got ", x.sizes());
+  ForwardResult out;
+  at::Tensor h = x.transpose(1, 2).contiguous();  // [B, C, P]
+  if (o.tnet) {
+    const at::Tensor xyz = h.narrow(1, 0, 3);
+    const at::Tensor a = tnet(xyz, p, o, "tnet_in", 3, f);
+    h = at::cat({at::bmm(a.transpose(1, 2), xyz), h.narrow(1, 3, o.in_dim - 3)}, 1);
+  }
+  for (int i = 0; i < 5; ++i) {
+    h = layer(h, p, o, kPoint[i], kPointBn[i], f);
+    if (o.tnet && i == 1) {
+      const at::Tensor a = tnet(h, p, o, "tnet_feat", static_cast<int>(h.size(1)), f);
+      h = at::bmm(a.transpose(1, 2), h);
+      out.transform_loss = orthogonality(a) * o.tnet_reg;
+    }
+  }
+  at::Tensor g = std::get<0>(h.max(2));  // [B, 1024]
+  g = layer(g, p, o, "fc1", "fc1_bn", f);
+  g = layer(g, p, o, "fc2", "fc2_bn", f);
+  const at::Tensor& w1 = p["seg1.weight"];
+  const int64_t ch = h.size(1);
+  const at::Tensor wg = w1.narrow(1, ch, w1.size(1) - ch);
+  // W·[h; g] + b = W_h·h + (W_g·g + b): the global part once per block, broadcast over points.
+  const at::Tensor gpart = at::addmm(p["seg1.bias"], g, wg.t()).unsqueeze(2);  // [B, 512, 1]
+  at::Tensor s = at::conv1d(h, w1.narrow(1, 0, ch).unsqueeze(-1)) + gpart;
+  s = at::relu(normalize(s, p, o, "seg1_bn", f));
+  s = layer(s, p, o, "seg2", "seg2_bn", f);
+  out.features = s.transpose(1, 2);
+  if (f.train && o.dropout > 0) s = at::dropout(s, o.dropout, true);
+  out.logits = linear(s, p, "head").transpose(1, 2);  // [B, P, C]
+  return out;
+}
+
+at::Tensor segmentation_loss(const ForwardResult& out, const at::Tensor& labels) {
+  const int64_t c = out.logits.size(2);
+  at::Tensor loss = at::cross_entropy_loss(out.logits.reshape({-1, c}), labels.reshape({-1}));
+  if (out.transform_loss.defined()) loss = loss + out.transform_loss;
+  return loss;
+}
+
+double forward_macs_per_point(const PointNetOptions& o) {
+  const double dims[] = {static_cast<double>(o.in_dim), static_cast<double>(o.dim(64)), static_cast<double>(o.dim(64)),
+                         static_cast<double>(o.dim(64)), static_cast<double>(o.dim(128)), static_cast<double>(o.dim(1024))};
+  double macs = 0;
+  for (int i = 0; i < 5; ++i) macs += dims[i] * dims[i + 1];
+  return macs + (o.dim(1024) + o.dim(128)) * static_cast<double>(o.dim(512)) +
+         o.dim(512) * static_cast<double>(o.dim(256)) + o.dim(256) * static_cast<double>(o.classes);
+}
+
+}  // namespace pointmaml

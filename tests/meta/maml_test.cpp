@@ -1,0 +1,165 @@
+#include <gtest/gtest.h>
+
+#include <torch/csrc/autograd/autograd.h>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/meta/adapt.h"
+#include "pointmaml/meta/maml.h"
+
+using namespace pointmaml;
+
+namespace {
+
+PointNetOptions tiny() {
+  PointNetOptions o;
+  o.width = 0.0625;
+  o.classes = 3;
+  o.dropout = 0.0;
+  return o;
+}
+
+Params leaves_double(const Params& p) {
+  std::vector<at::Tensor> t;
+  for (const auto& x : p.tensors()) t.push_back(x.to(at::kDouble).detach().set_requires_grad(true));
+  return p.with_tensors(t);
+}
+
+std::vector<TaskTensors> tasks(int n, at::ScalarType type) {
+  std::vector<TaskTensors> out;
+  for (int i = 0; i < n; ++i) {
+    TaskTensors t;
+    t.support = {at::rand({2, 6, 9}, type), at::randint(0, 3, {2, 6}, at::kLong)};
+    t.query = {at::rand({2, 6, 9}, type), at::randint(0, 3, {2, 6}, at::kLong)};
+    t.num_labels = 3;
+    out.push_back(t);
+  }
+  return out;
+}
+
+// The meta-objective (1/n) Σ L_Q(φ'ᵢ) evaluated without autograd tricks: for finite differences.
+double meta_objective(const Params& theta, const PointNetOptions& o, const MamlOptions& m,
+                      const std::vector<TaskTensors>& ts) {
+  double sum = 0;
+  for (const auto& t : ts) {
+    const Params leaves = theta.clone_leaves(true);
+    const Params phi = inner_loop(leaves, Params(), o, m, t.support, m.inner_steps, false, false);
+    sum += segmentation_loss(forward(phi, o, t.query.x), t.query.y).item<double>();
+  }
+  return sum / static_cast<double>(ts.size());
+}
+
+}  // namespace
+
+TEST(Maml, SecondOrderMetaGradientMatchesFiniteDifferences) {
+  at::manual_seed(0);
+  const auto o = tiny();
+  MamlOptions m;
+  m.inner_steps = 2;
+  m.inner_lr = 0.5;  // large enough that the second-order term matters
+  const Params theta = leaves_double(init_pointnet(o, 3));
+  const auto ts = tasks(2, at::kDouble);
+  const MetaGradient g = meta_gradient(theta, Params(), o, m, ts);
+  MamlOptions fo = m;
+  fo.first_order = true;
+  const MetaGradient g1 = meta_gradient(theta, Params(), o, fo, ts);
+  const double eps = 1e-6;
+  double max_diff_first_second = 0;
+  for (const std::string name : {"point.1.weight", "fc2.weight", "seg2.bias", "head.weight"}) {
+    const size_t k = static_cast<size_t>(std::find(theta.names().begin(), theta.names().end(), name) - theta.names().begin());
+    for (int64_t j : {int64_t{1}, theta[name].numel() - 2}) {
+      auto shifted = [&](double d) {
+        std::vector<at::Tensor> t;
+        for (const auto& v : theta.tensors()) t.push_back(v.detach().clone());
+        t[k].view({-1})[j] += d;
+        return meta_objective(theta.with_tensors(t), o, m, ts);
+      };
+      const double fd = (shifted(eps) - shifted(-eps)) / (2 * eps);
+      const double ad = g.theta[k].view({-1})[j].item<double>();
+      EXPECT_NEAR(ad, fd, 1e-6 + 1e-4 * std::abs(fd)) << name << "[" << j << "]";
+      max_diff_first_second = std::max(max_diff_first_second, std::abs(g1.theta[k].view({-1})[j].item<double>() - ad));
+    }
+  }
+  EXPECT_GT(max_diff_first_second, 1e-6) << "first and second order should differ at beta=0.5";
+}
+
+TEST(Maml, FirstOrderEqualsTheQueryGradientAtTheAdaptedWeights) {
+  at::manual_seed(1);
+  const auto o = tiny();
+  MamlOptions m;
+  m.first_order = true;
+  m.inner_steps = 2;
+  m.inner_lr = 0.3;
+  const Params theta = leaves_double(init_pointnet(o, 4));
+  const auto ts = tasks(1, at::kDouble);
+  const MetaGradient g = meta_gradient(theta, Params(), o, m, ts);
+  const Params phi = inner_loop(theta.clone_leaves(true), Params(), o, m, ts[0].support, 2, false, false).clone_leaves(true);
+  const auto direct = torch::autograd::grad({segmentation_loss(forward(phi, o, ts[0].query.x), ts[0].query.y)}, phi.tensors());
+  for (size_t k = 0; k < direct.size(); ++k) EXPECT_LT((direct[k] - g.theta[k]).abs().max().item<double>(), 1e-10);
+}
+
+TEST(Maml, ZeroInnerRateGivesThePlainQueryGradient) {
+  at::manual_seed(2);
+  const auto o = tiny();
+  MamlOptions m;
+  m.inner_lr = 0.0;
+  const Params theta = leaves_double(init_pointnet(o, 5));
+  const auto ts = tasks(1, at::kDouble);
+  const MetaGradient g = meta_gradient(theta, Params(), o, m, ts);
+  const auto plain = torch::autograd::grad({segmentation_loss(forward(theta, o, ts[0].query.x), ts[0].query.y)}, theta.tensors());
+  for (size_t k = 0; k < plain.size(); ++k) EXPECT_LT((plain[k] - g.theta[k]).abs().max().item<double>(), 1e-10);
+}
+
+TEST(Maml, AnilAdaptsOnlyTheHeadAndLearnedRatesGetGradients) {
+  at::manual_seed(3);
+  const auto o = tiny();
+  MamlOptions m;
+  m.anil = true;
+  m.learn_inner_lr = true;
+  m.inner_steps = 2;
+  const Params theta = init_pointnet(o, 6).clone_leaves(true);
+  const Params rates = init_inner_rates(theta, m);
+  EXPECT_EQ(rates.size(), 2);
+  const auto ts = tasks(2, at::kFloat);
+  const Params phi = inner_loop(theta, rates, o, m, ts[0].support, 2, false, false);
+  EXPECT_TRUE(at::equal(phi["point.0.weight"], theta["point.0.weight"]));
+  EXPECT_FALSE(at::equal(phi["head.weight"], theta["head.weight"]));
+  const MetaGradient g = meta_gradient(theta, rates, o, m, ts);
+  ASSERT_EQ(g.lslr.size(), 2u);
+  EXPECT_GT(g.lslr[0].abs().sum().item<double>(), 0.0);
+}
+
+TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
+  at::manual_seed(4);
+  const auto o = tiny();
+  MamlOptions full;
+  full.inner_steps = 3;
+  full.inner_lr = 0.4;
+  MamlOptions last = full;
+  last.second_order_steps = 3;  // == all steps: identical to full second order
+  const Params theta = leaves_double(init_pointnet(o, 7));
+  const auto ts = tasks(1, at::kDouble);
+  const auto a = meta_gradient(theta, Params(), o, full, ts);
+  const auto b = meta_gradient(theta, Params(), o, last, ts);
+  for (size_t k = 0; k < a.theta.size(); ++k) EXPECT_LT((a.theta[k] - b.theta[k]).abs().max().item<double>(), 1e-12);
+}
+
+TEST(Adapt, StepsLowerTheSupportLoss) {
+  at::manual_seed(5);
+  auto o = tiny();
+  const Params theta = init_pointnet(o, 8);
+  const auto ts = tasks(1, at::kFloat);
+  auto loss = [&](const Params& p) {
+    return segmentation_loss(forward(p, o, ts[0].support.x), ts[0].support.y).item<double>();
+  };
+  for (auto opt : {AdaptOptimizer::kSgd, AdaptOptimizer::kAdam}) {
+    AdaptOptions a;
+    a.steps = 30;
+    a.optimizer = opt;
+    a.lr = opt == AdaptOptimizer::kSgd ? 0.1 : 0.01;
+    a.dropout = false;
+    EXPECT_LT(loss(adapt(theta, o, ts[0].support, a)), loss(theta) * 0.8);
+  }
+  // The support must fit the head.
+  Batch bad{ts[0].support.x, ts[0].support.y + 5};
+  EXPECT_THROW(adapt(theta, o, bad, AdaptOptions{}), Error);
+}
