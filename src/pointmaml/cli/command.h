@@ -26,6 +26,7 @@ struct CommandInfo {
 
 std::vector<CommandInfo>& registry();
 
+/// name: "prepare", or "group sub" (e.g. "bench parse") for a nested subcommand.
 struct Registrar {
   Registrar(std::string name, std::string help, Setup setup);
 };

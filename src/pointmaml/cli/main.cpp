@@ -27,7 +27,21 @@ int main(int argc, char** argv) {
   std::sort(commands.begin(), commands.end(),
             [](const cli::CommandInfo& a, const cli::CommandInfo& b) { return a.name < b.name; });
   for (const auto& c : commands) {
-    CLI::App* sub = app.add_subcommand(c.name, c.help);
+    // "bench parse" nests under "bench": groups of related commands share a parent.
+    const auto space = c.name.find(' ');
+    CLI::App* parent = &app;
+    std::string name = c.name;
+    if (space != std::string::npos) {
+      const std::string group = c.name.substr(0, space);
+      name = c.name.substr(space + 1);
+      try {
+        parent = app.get_subcommand(group);
+      } catch (const CLI::OptionNotFound&) {
+        parent = app.add_subcommand(group, group + " commands (see --help)");
+        parent->require_subcommand(1);
+      }
+    }
+    CLI::App* sub = parent->add_subcommand(name, c.help);
     c.setup(*sub);
   }
   app.parse_complete_callback([&] {

@@ -1,18 +1,40 @@
 #include "pointmaml/data/block_set.h"
 
+#include <cstddef>
 #include <unordered_map>
 
 #include "pointmaml/core/check.h"
 
 namespace pointmaml {
 
+const char* feature_mode_name(FeatureMode mode) {
+  return mode == FeatureMode::kPointNet ? "pointnet" : "normalized";
+}
+
+FeatureMode parse_feature_mode(const std::string& name) {
+  if (name == "pointnet") return FeatureMode::kPointNet;
+  if (name == "normalized") return FeatureMode::kBlockNormalized;
+  fail(cat("features: expected one of pointnet, normalized; got '", name, "'"));
+}
+
 void append_blocks(BlockSet& all, const BlockSet& more) {
   if (more.size() == 0) return;
-  if (all.size() == 0 && all.room_names.empty()) all.points = more.points;
+  if (all.size() == 0 && all.room_names.empty()) {
+    all.points = more.points;
+    all.features = more.features;
+    all.block_size = more.block_size;
+    all.stride = more.stride;
+  }
   PM_CHECK(all.points == more.points, "append_blocks: expected blocks of ", all.points,
            " points, got ", more.points);
+  PM_CHECK(all.features == more.features, "append_blocks: expected blocks with ",
+           feature_mode_name(all.features), " features, got ", feature_mode_name(more.features),
+           "; make all block files with the same --features");
+  if (all.block_size != more.block_size) all.block_size = 0.0;
+  if (all.stride != more.stride) all.stride = 0.0;
   std::unordered_map<std::string, int32_t> index;
-  for (size_t i = 0; i < all.room_names.size(); ++i) index[all.room_names[i]] = static_cast<int32_t>(i);
+  for (size_t i = 0; i < all.room_names.size(); ++i)
+    index[all.room_names[i]] = static_cast<int32_t>(i);
   std::vector<int32_t> remap(more.room_names.size());
   for (size_t i = 0; i < more.room_names.size(); ++i) {
     auto it = index.find(more.room_names[i]);
@@ -37,6 +59,39 @@ void append_blocks(BlockSet& all, const BlockSet& more) {
   } else {
     all.with_replacement.resize(static_cast<size_t>(all.size()), 0);
   }
+}
+
+BlockSet subset_blocks(const BlockSet& blocks, const std::vector<int64_t>& ids) {
+  BlockSet out;
+  out.points = blocks.points;
+  out.features = blocks.features;
+  out.block_size = blocks.block_size;
+  out.stride = blocks.stride;
+  out.room_names = blocks.room_names;
+  const int64_t n = blocks.size();
+  const size_t p = static_cast<size_t>(blocks.points);
+  const bool has_room = blocks.room.size() == static_cast<size_t>(n);
+  const bool has_index = blocks.point_index.size() == blocks.label.size();
+  const bool has_repl = blocks.with_replacement.size() == static_cast<size_t>(n);
+  out.data.reserve(ids.size() * p * kFeatureDim);
+  out.label.reserve(ids.size() * p);
+  for (int64_t b : ids) {
+    PM_CHECK(b >= 0 && b < n, "subset_blocks: expected block ids in [0, ", n, "), got ", b);
+    const size_t ub = static_cast<size_t>(b);
+    out.data.insert(out.data.end(),
+                    blocks.data.begin() + static_cast<std::ptrdiff_t>(ub * p * kFeatureDim),
+                    blocks.data.begin() + static_cast<std::ptrdiff_t>((ub + 1) * p * kFeatureDim));
+    out.label.insert(out.label.end(), blocks.label.begin() + static_cast<std::ptrdiff_t>(ub * p),
+                     blocks.label.begin() + static_cast<std::ptrdiff_t>((ub + 1) * p));
+    out.room.push_back(has_room ? blocks.room[ub] : -1);
+    if (has_index) {
+      out.point_index.insert(
+          out.point_index.end(), blocks.point_index.begin() + static_cast<std::ptrdiff_t>(ub * p),
+          blocks.point_index.begin() + static_cast<std::ptrdiff_t>((ub + 1) * p));
+    }
+    out.with_replacement.push_back(has_repl ? blocks.with_replacement[ub] : 0);
+  }
+  return out;
 }
 
 }  // namespace pointmaml

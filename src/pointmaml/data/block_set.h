@@ -8,21 +8,36 @@ namespace pointmaml {
 
 constexpr int kFeatureDim = 9;
 
+/// How the 9 per-point features of a block are computed (see data/blocks.h for the formulas).
+enum class FeatureMode { kPointNet, kBlockNormalized };
+/// "pointnet" / "normalized" (the CLI's and the h5 attribute's spelling).
+const char* feature_mode_name(FeatureMode mode);
+/// Parses "pointnet" or "normalized"; Error listing the choices otherwise.
+FeatureMode parse_feature_mode(const std::string& name);
+
 struct BlockSet {
-  int points = 0;                      // P, points per block
-  std::vector<float> data;             // [B, P, 9] PointNet features
-  std::vector<uint8_t> label;          // [B, P] class index
-  std::vector<int32_t> room;           // [B] index into room_names; -1 when unknown (PointNet h5)
+  int points = 0;              // P, points per block
+  std::vector<float> data;     // [B, P, 9] PointNet features
+  std::vector<uint8_t> label;  // [B, P] class index
+  std::vector<int32_t> room;   // [B] index into room_names; -1 when unknown (PointNet h5)
   std::vector<std::string> room_names;
-  std::vector<int64_t> point_index;    // [B, P] row of the point in its room file; empty if unknown
+  std::vector<int64_t> point_index;  // [B, P] row of the point in its room file; empty if unknown
   std::vector<uint8_t> with_replacement;  // [B] 1 when the block had fewer than P points
+  // How the blocks were made; block_size/stride 0 when unknown (PointNet's own h5 files).
+  FeatureMode features = FeatureMode::kPointNet;
+  double block_size = 0.0;
+  double stride = 0.0;
 
   int64_t size() const { return points == 0 ? 0 : static_cast<int64_t>(label.size()) / points; }
   const float* block_data(int64_t b) const { return data.data() + b * points * kFeatureDim; }
   const uint8_t* block_label(int64_t b) const { return label.data() + b * points; }
 };
 
-/// Appends `more` to `all` (same P), remapping room indices.
+/// Appends `more` to `all` (same P, same feature mode), remapping room indices. Block geometry
+/// that differs between the two becomes unknown (0).
 void append_blocks(BlockSet& all, const BlockSet& more);
+
+/// The blocks `ids` of `blocks`, in that order (room names kept whole so room indices stay valid).
+BlockSet subset_blocks(const BlockSet& blocks, const std::vector<int64_t>& ids);
 
 }  // namespace pointmaml

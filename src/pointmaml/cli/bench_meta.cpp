@@ -1,0 +1,149 @@
+// pointmaml bench meta-step / bench infer: the same shapes and flags as ../shared/bench's
+// maml_reference.py and inference_reference.py, one key=value line each.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+#include <ATen/Parallel.h>
+
+#include "pointmaml/cli/command.h"
+#include "pointmaml/core/rng.h"
+#include "pointmaml/infer/segmenter.h"
+#include "pointmaml/meta/maml.h"
+#include "pointmaml/model/device.h"
+#include "pointmaml/model/optimizer.h"
+
+namespace {
+
+using namespace pointmaml;
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+struct MetaOpts {
+  int points = 4096, tasks = 2, blocks = 2, classes = 3, order = 2, inner_steps = 1, steps = 5, second_order_steps = 0;
+  double width = 1.0;
+  std::string device = "cpu";
+};
+
+void run_meta(const MetaOpts& o) {
+  set_torch_threads(cli::global().threads);
+  const at::Device dev = parse_device(o.device);
+  PointNetOptions arch;
+  arch.classes = o.classes;
+  arch.width = o.width;
+  MamlOptions m;
+  m.inner_steps = o.inner_steps;
+  m.first_order = o.order == 1;
+  m.second_order_steps = o.second_order_steps;
+  Params theta = init_pointnet(arch, 0).to(dev).clone_leaves(true);
+  Adam adam(theta, AdamOptions{1e-3});
+  at::manual_seed(0);
+  std::vector<TaskTensors> tasks;
+  for (int t = 0; t < o.tasks; ++t) {
+    TaskTensors tt;
+    tt.support = {at::rand({o.blocks, o.points, 9}).to(dev), at::randint(0, o.classes, {o.blocks, o.points}, at::kLong).to(dev)};
+    tt.query = {at::rand({o.blocks, o.points, 9}).to(dev), at::randint(0, o.classes, {o.blocks, o.points}, at::kLong).to(dev)};
+    tt.num_labels = o.classes;
+    tasks.push_back(tt);
+  }
+  auto step = [&] {
+    MetaGradient g = meta_gradient(theta, Params(), arch, m, tasks);
+    adam.step(theta, g.theta);
+    if (dev.is_cuda()) theta.tensors()[0].cpu();  // synchronise
+    return g.query_loss;
+  };
+  for (int i = 0; i < 2; ++i) step();
+  std::vector<double> ms;
+  double loss = 0;
+  for (int i = 0; i < o.steps; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    loss = step();
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  const double med = ms[ms.size() / 2];
+  // FLOPs counted as maml_reference.py counts them.
+  const double fwd = 2 * forward_macs_per_point(arch) * o.points * o.blocks * o.tasks;
+  const double flops = (3 * fwd * o.inner_steps + 3 * fwd) * (o.order == 2 ? 2 : 1);
+  std::printf("pointmaml ms_per_step=%.1f min=%.1f max=%.1f gflop_per_step=%.1f gflops=%.1f peak_rss_mb=%.0f threads=%d "
+              "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g loss=%.4f\n",
+              med, ms.front(), ms.back(), flops / 1e9, flops / 1e6 / med, peak_rss_mb(), at::get_num_threads(), o.device.c_str(),
+              o.points, o.tasks, o.blocks, o.order, o.inner_steps, o.width, loss);
+}
+
+struct InferOpts {
+  int64_t points_total = 1000000;
+  int points = 4096, batch = 8, classes = 13;
+  double width = 1.0;
+  std::string device = "cpu";
+};
+
+void run_infer(const InferOpts& o) {
+  set_torch_threads(cli::global().threads);
+  const at::Device dev = parse_device(o.device);
+  PointNetOptions arch;
+  arch.classes = o.classes;
+  arch.width = o.width;
+  const Params p = init_pointnet(arch, 0).to(dev);
+  // A room-sized cloud: 10 m × 10 m × 3 m, uniformly filled.
+  Room room;
+  room.name = "bench";
+  Rng rng(1);
+  room.xyz.resize(static_cast<size_t>(o.points_total) * 3);
+  room.rgb.resize(static_cast<size_t>(o.points_total) * 3);
+  for (int64_t i = 0; i < o.points_total; ++i) {
+    room.xyz[static_cast<size_t>(i * 3)] = static_cast<float>(rng.uniform(0, 10));
+    room.xyz[static_cast<size_t>(i * 3 + 1)] = static_cast<float>(rng.uniform(0, 10));
+    room.xyz[static_cast<size_t>(i * 3 + 2)] = static_cast<float>(rng.uniform(0, 3));
+    for (int d = 0; d < 3; ++d) room.rgb[static_cast<size_t>(i * 3 + d)] = static_cast<uint8_t>(rng.uniform_int(256));
+  }
+  SegmentOptions s;
+  s.points = o.points;
+  s.batch = o.batch;
+  s.progress = false;
+  segment_room(room, p, arch, nullptr, s, dev);  // warm-up
+  const Segmentation seg = segment_room(room, p, arch, nullptr, s, dev);
+  const double gflop = 2 * forward_macs_per_point(arch) * static_cast<double>(seg.chunks) * o.points / 1e9;
+  std::printf("pointmaml points_per_s=%.0f seconds=%.2f gflop=%.0f gflops=%.1f points_total=%lld labelled=%lld chunks=%lld points=%d "
+              "batch=%d width=%g threads=%d device=%s peak_rss_mb=%.0f\n",
+              static_cast<double>(o.points_total) / seg.seconds, seg.seconds, gflop, gflop / seg.seconds,
+              static_cast<long long>(o.points_total), static_cast<long long>(seg.predicted + seg.filled),
+              static_cast<long long>(seg.chunks), o.points, o.batch, o.width, at::get_num_threads(), o.device.c_str(), peak_rss_mb());
+}
+
+void setup_meta(CLI::App& app) {
+  auto o = std::make_shared<MetaOpts>();
+  app.add_option("--points", o->points, "points per block")->capture_default_str();
+  app.add_option("--tasks", o->tasks, "tasks per meta-batch")->capture_default_str();
+  app.add_option("--blocks", o->blocks, "blocks in the support and in the query set")->capture_default_str();
+  app.add_option("--classes", o->classes, "n-way + background")->capture_default_str();
+  app.add_option("--width", o->width, "channel width multiplier")->capture_default_str();
+  app.add_option("--order", o->order, "1 or 2")->capture_default_str()->check(CLI::IsMember({1, 2}));
+  app.add_option("--inner-steps", o->inner_steps, "inner steps")->capture_default_str();
+  app.add_option("--second-order-steps", o->second_order_steps, "differentiate only the last k inner steps (0: all)")->capture_default_str();
+  app.add_option("--steps", o->steps, "timed meta-steps after 2 warm-up steps")->capture_default_str();
+  app.add_option("--device", o->device, "cpu or cuda")->capture_default_str();
+  app.callback([o] { run_meta(*o); });
+}
+
+void setup_infer(CLI::App& app) {
+  auto o = std::make_shared<InferOpts>();
+  app.add_option("--points-total", o->points_total, "points in the scan")->capture_default_str();
+  app.add_option("--points", o->points, "points per block chunk")->capture_default_str();
+  app.add_option("--batch", o->batch, "chunks per forward")->capture_default_str();
+  app.add_option("--classes", o->classes, "classes")->capture_default_str();
+  app.add_option("--width", o->width, "channel width multiplier")->capture_default_str();
+  app.add_option("--device", o->device, "cpu or cuda")->capture_default_str();
+  app.callback([o] { run_infer(*o); });
+}
+
+const pointmaml::cli::Registrar reg_meta("bench meta-step", "time one MAML meta-step (maml_reference.py's flags)", setup_meta);
+const pointmaml::cli::Registrar reg_infer("bench infer", "whole-scan inference throughput (inference_reference.py's flags)", setup_infer);
+
+}  // namespace

@@ -1,0 +1,174 @@
+// pointmaml demo: the whole mission on a laptop — synthetic S3DIS, blocks, MAML meta-training,
+// few-shot adaptation against the baselines, whole-room segmentation, pictures and a report.
+// Each stage is the same command a user runs (this binary, as a child process); finished
+// stages are reused, so an interrupted demo continues where it stopped.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "pointmaml/cli/command.h"
+#include "pointmaml/cli/label_file.h"
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/config.h"
+#include "pointmaml/io/class_map.h"
+#include "pointmaml/io/cloud_io.h"
+#include "pointmaml/viz/figure.h"
+#include "pointmaml/viz/legend.h"
+#include "pointmaml/viz/palette.h"
+#include "pointmaml/viz/render.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using namespace pointmaml;
+
+struct Opts {
+  std::string out = "demo", s3dis, device = "auto", config;
+  std::string room;  // Area 6 room to segment (default: the first office)
+};
+
+std::string self_exe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("pointmaml") : p.string();
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+void stage(int n, const std::string& what) { std::fprintf(stderr, "\n== demo %d/7: %s\n", n, what.c_str()); }
+
+void sh(const std::vector<std::string>& args) {
+  std::string cmd = quote(self_exe());
+  if (cli::global().threads > 0) cmd += " --threads " + std::to_string(cli::global().threads);
+  for (const auto& a : args) cmd += " " + quote(a);
+  std::fprintf(stderr, "$ pointmaml");
+  for (const auto& a : args) std::fprintf(stderr, " %s", a.c_str());
+  std::fprintf(stderr, "\n");
+  const int rc = std::system(cmd.c_str());
+  PM_CHECK(rc == 0, "demo: the stage `pointmaml ", args.empty() ? "" : args[0], "` failed (exit ", rc,
+           "); fix the error above and run `make demo` again: finished stages are reused");
+}
+
+std::string default_config() {
+  for (const std::string& c : {std::string("configs/demo-cpu.json"), std::string(PM_SOURCE_CONFIGS) + "/demo-cpu.json"}) {
+    if (fs::exists(c)) return c;
+  }
+  fail("demo: expected configs/demo-cpu.json (run from the repository root or pass --config)");
+}
+
+void run(const Opts& o) {
+  const std::string config = o.config.empty() ? default_config() : o.config;
+  const Json preset = load_json(config);
+  const int points = preset.value("blocks", Json::object()).value("points", 1024);
+  const int n_way = preset.at("meta_train").value("n_way", 2), k_shot = preset.at("meta_train").value("k_shot", 5);
+  ensure_directory(o.out);
+  const std::string raw = o.s3dis.empty() ? o.out + "/data/raw" : o.s3dis;
+  const std::string prepared = o.out + "/data/prepared", blocks = o.out + "/data/blocks";
+  const std::string results = o.out + "/results", runs = o.out + "/runs", seg = o.out + "/segment";
+
+  stage(1, o.s3dis.empty() ? "generate the synthetic S3DIS-format dataset (6 areas)" : "use the S3DIS tree " + o.s3dis);
+  if (o.s3dis.empty()) {
+    if (!fs::exists(raw + "/.complete")) {
+      sh({"synth", "--out", raw});
+      write_file_atomic(raw + "/.complete", "synth\n");
+    } else {
+      std::fprintf(stderr, "reusing %s\n", raw.c_str());
+    }
+  }
+
+  stage(2, "prepare the rooms and cut them into 1 m blocks");
+  sh({"prepare", "--s3dis", raw, "--out", prepared});
+  bool have_blocks = true;
+  for (int a = 1; a <= 6; ++a) have_blocks = have_blocks && fs::exists(blocks + "/Area_" + std::to_string(a) + ".h5");
+  if (!have_blocks) {
+    sh({"blocks", "--prepared", prepared, "--out-dir", blocks, "--points", std::to_string(points)});
+  } else {
+    std::fprintf(stderr, "reusing %s\n", blocks.c_str());
+  }
+
+  stage(3, "meta-train PointNet with MAML on Areas 1-5, and the baselines' pre-training");
+  stage(4, fmt::format("adapt to Area 6: {}-way {}-shot tasks, every method on the same episodes", n_way, k_shot));
+  stage(5, "evaluate against the baselines (scratch, fine-tune, ProtoNet)");
+  sh({"experiment", "methods", "--data", blocks, "--out", results, "--runs", runs, "--config", config, "--device", o.device});
+
+  stage(6, "site adaptation: meta-train in the full label space, adapt on k labelled blocks, segment a whole Area 6 room");
+  std::vector<std::string> blocks_1_5;
+  for (int a = 1; a <= 5; ++a) blocks_1_5.push_back(blocks + "/Area_" + std::to_string(a) + ".h5");
+  std::vector<std::string> mt = {"meta-train", "--protocol", "site", "--out", runs + "/site_A12345", "--config", config,
+                                 "--device", o.device, "--val-blocks", blocks + "/Area_6.h5", "--blocks"};
+  mt.insert(mt.end(), blocks_1_5.begin(), blocks_1_5.end());
+  sh(mt);
+  std::string room = o.room;
+  if (room.empty()) {
+    for (const auto& e : fs::directory_iterator(prepared)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("Area_6_office", 0) == 0 && e.path().extension() == ".npy" && (room.empty() || name < fs::path(room).filename().string())) {
+        room = e.path().string();
+      }
+    }
+    PM_CHECK(!room.empty(), prepared, ": expected an Area_6 office to segment, found none; pass --room FILE");
+  }
+  sh({"segment", "--model", runs + "/site_A12345/best.ckpt", "--input", room, "--support", room, "--shots", std::to_string(k_shot),
+      "--out", seg, "--points", std::to_string(points), "--device", o.device});
+  // Original / ground truth / prediction, side by side.
+  const Room r = read_cloud(room);
+  const std::string stem = seg + "/" + fs::path(room).stem().string();
+  std::vector<int32_t> pred;
+  for (int64_t v : cli::read_labels(stem + ".labels.npy")) pred.push_back(static_cast<int32_t>(v));
+  RenderOptions ro;
+  ro.width = 640;
+  ro.height = 480;
+  ro.legend = false;
+  std::vector<Image> row;
+  for (ColorMode m : {ColorMode::kRgb, ColorMode::kLabel, ColorMode::kPred, ColorMode::kError}) {
+    ro.color = m;
+    row.push_back(render_cloud(r, &pred, s3dis_class_names(), ro));
+  }
+  GridOptions go;
+  std::vector<int32_t> present = r.label;
+  present.insert(present.end(), pred.begin(), pred.end());
+  go.legend = legend_for_labels(present, s3dis_class_names(), palette_for(s3dis_class_names()));
+  save_png(seg + "/figure.png", make_grid({row}, {fs::path(room).stem().string()}, {"original", "ground truth", "prediction", "errors (red)"},
+                                          "Whole-room segmentation after adapting on " + std::to_string(k_shot) + " labelled blocks", go));
+
+  stage(7, "write the report and the summary");
+  sh({"report", results, seg, runs + "/site_A12345", "--out", o.out + "/report.html", "--title", "pointmaml demo"});
+  const Json m = load_json(results + "/methods.json")["results"];
+  std::printf("\npointmaml demo — Areas 1-5 -> Area 6, %d-way %d-shot (synthetic S3DIS%s)\n", n_way, k_shot,
+              o.s3dis.empty() ? "" : ": real S3DIS");
+  std::printf("%-14s %16s %16s\n", "method", "mIoU %", "oAcc %");
+  for (auto it = m.begin(); it != m.end(); ++it) {
+    const Json& mi = it.value()["miou_episode"];
+    const Json& oa = it.value()["oacc_episode"];
+    std::printf("%-14s %9.1f ± %4.1f %9.1f ± %4.1f\n", it.key().c_str(), 100 * mi.value("mean", 0.0), 100 * mi.value("ci95", 0.0),
+                100 * oa.value("mean", 0.0), 100 * oa.value("ci95", 0.0));
+  }
+  const Json s = load_json(stem + ".summary.json");
+  if (s.contains("metrics")) {
+    std::printf("\nwhole room %s: oAcc %.1f%%, mIoU %.1f%% (%lld points, %.0f points/s)\n", fs::path(room).stem().c_str(),
+                100 * s["metrics"].value("oacc", 0.0), 100 * s["metrics"].value("miou", 0.0), s.value("points", 0LL),
+                s.value("points_per_s", 0.0));
+  }
+  std::printf("\nreport: %s/report.html   tables: %s/methods.md   figure: %s/figure.png\n", o.out.c_str(), results.c_str(), seg.c_str());
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<Opts>();
+  app.add_option("--out", o->out, "demo folder")->capture_default_str();
+  app.add_option("--s3dis", o->s3dis, "a real Stanford3dDataset_v1.2_Aligned_Version tree instead of the synthetic data");
+  app.add_option("--config", o->config, "preset (default: configs/demo-cpu.json)");
+  app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();
+  app.add_option("--room", o->room, "prepared room (.npy) to segment (default: the first Area_6 office)");
+  app.callback([o] { run(*o); });
+}
+
+const pointmaml::cli::Registrar reg("demo", "the whole pipeline on synthetic data: meta-train, adapt, compare, segment, report", setup);
+
+}  // namespace

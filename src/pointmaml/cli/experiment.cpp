@@ -1,0 +1,74 @@
+// pointmaml experiment NAME: the paper's tables and the field's benchmark, one command each.
+#include <sstream>
+
+#include "pointmaml/cli/command.h"
+#include "pointmaml/cli/model_flags.h"
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/eval/experiments.h"
+
+namespace {
+
+using namespace pointmaml;
+
+struct Opts {
+  std::string name, data, out, runs, methods;
+  bool s3dis = false;
+  cli::PresetFlags preset;
+};
+
+void run(const Opts& o) {
+  const Preset p = o.preset.resolve();
+  ExperimentOptions e;
+  e.data_dir = o.data;
+  e.out_dir = o.out;
+  e.runs_dir = o.runs;
+  e.s3dis = o.s3dis;
+  std::stringstream ss(o.methods);
+  std::string m;
+  while (std::getline(ss, m, ',')) {
+    if (!m.empty()) e.methods.push_back(m);
+  }
+  run_experiment(o.name, p, e);
+  std::printf("%s", read_file(o.out + "/" + o.name + ".md").c_str());
+  std::printf("\nwritten: %s/%s.{md,csv,json}\n", o.out.c_str(), o.name.c_str());
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<Opts>();
+  std::string names;
+  for (const auto& n : experiment_names()) names += (names.empty() ? "" : ", ") + n;
+  app.add_option("name", o->name, "experiment: " + names)->required();
+  app.add_option("--data", o->data, "folder of Area_N.h5 block files (`pointmaml blocks --prepared ... --out-dir`)")->required();
+  app.add_option("--out", o->out, "results folder (tables .md/.csv/.json, figures .png)")->required();
+  app.add_option("--runs", o->runs, "folder of cached training runs (default: OUT/runs)");
+  app.add_option("--methods", o->methods, "methods experiment: comma-separated subset of maml,fomaml,anil,unadapted,scratch,finetune,finetune-head,protonet");
+  app.add_flag("--s3dis", o->s3dis, "the data is real S3DIS: the paper's numbers are comparable anchors");
+  o->preset.add(app);
+  app.callback([o] { run(*o); });
+}
+
+const pointmaml::cli::Registrar reg("experiment", "run one of the paper's experiments or the cross-class benchmark", setup);
+
+struct SweepOpts {
+  std::string data, out;
+  cli::PresetFlags preset;
+};
+
+void setup_sweep(CLI::App& app) {
+  auto o = std::make_shared<SweepOpts>();
+  app.add_option("--data", o->data, "folder of Area_N.h5 block files")->required();
+  app.add_option("--out", o->out, "results folder")->required();
+  o->preset.add(app);
+  app.callback([o] {
+    ExperimentOptions e;
+    e.data_dir = o->data;
+    e.out_dir = o->out;
+    run_experiment("lr-sweep", o->preset.resolve(), e);
+    std::printf("%s\nwritten: %s/lr-sweep.{md,csv,json,png,svg}, lr-sweep-curves.csv\n", read_file(o->out + "/lr-sweep.md").c_str(),
+                o->out.c_str());
+  });
+}
+
+const pointmaml::cli::Registrar reg_sweep("lr-sweep", "the paper's Fig. 2: meta-train with alpha in {1e-2, 1e-3, 1e-4}, loss curves", setup_sweep);
+
+}  // namespace

@@ -1,0 +1,55 @@
+#pragma once
+// Flags that override a JSON config: each flag is declared once with its JSON path, its help and
+// the default taken from the options struct; only flags given on the command line override.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pointmaml/core/config.h"
+
+namespace pointmaml::cli {
+
+class JsonFlags {
+ public:
+  explicit JsonFlags(CLI::App& app) : app_(app) {}
+
+  /// path: dot-separated, e.g. "meta_train.maml.inner_lr".
+  template <typename T>
+  void add(const std::string& flag, const std::string& path, T def, const std::string& help) {
+    auto value = std::make_shared<T>(def);
+    CLI::Option* opt = app_.add_option(flag, *value, help)->capture_default_str();
+    setters_.push_back([opt, value, path](Json& j) {
+      if (opt->count() > 0) at_path(j, path) = *value;
+    });
+  }
+  /// A boolean switch: present → true.
+  void add_switch(const std::string& flag, const std::string& path, const std::string& help) {
+    CLI::Option* opt = app_.add_flag(flag, help);
+    setters_.push_back([opt, path](Json& j) {
+      if (opt->count() > 0) at_path(j, path) = true;
+    });
+  }
+  void apply(Json& j) const {
+    for (const auto& s : setters_) s(j);
+  }
+
+  static Json& at_path(Json& j, const std::string& path) {
+    Json* cur = &j;
+    size_t start = 0;
+    while (true) {
+      const size_t dot = path.find('.', start);
+      cur = &(*cur)[path.substr(start, dot == std::string::npos ? std::string::npos : dot - start)];
+      if (dot == std::string::npos) return *cur;
+      start = dot + 1;
+    }
+  }
+
+ private:
+  CLI::App& app_;
+  std::vector<std::function<void(Json&)>> setters_;
+};
+
+}  // namespace pointmaml::cli

@@ -1,0 +1,72 @@
+// pointmaml meta-train: MAML meta-training of PointNet on block files (the paper's Algorithm 2).
+#include <fmt/format.h>
+
+#include "pointmaml/cli/command.h"
+#include "pointmaml/cli/model_flags.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/data/block_store.h"
+#include "pointmaml/data/class_index.h"
+#include "pointmaml/eval/study.h"
+
+namespace {
+
+using namespace pointmaml;
+
+struct Opts {
+  std::vector<std::string> blocks, val_blocks;
+  std::string out, protocol = "cross-area";
+  int fold = 0;
+  bool no_resume = false;
+  cli::PresetFlags preset;
+};
+
+void run(const Opts& o) {
+  Preset p = o.preset.resolve();
+  const BlockSet train = load_blocks_many(o.blocks);
+  Protocol proto = make_protocol(o.protocol, o.fold);
+  MetaTrainInput in;
+  in.class_names = s3dis_class_names();
+  in.features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
+  in.protocol = {{"name", proto.name()}, {"fold", proto.fold}};
+  const ClassIndex index = build_class_index(train, kS3disNumClasses);
+  BlockSet val;
+  if (!o.val_blocks.empty()) val = load_blocks_many(o.val_blocks);
+  const BlockSet& vb = o.val_blocks.empty() ? train : val;
+  const ClassIndex vindex = o.val_blocks.empty() ? index : build_class_index(val, kS3disNumClasses);
+  Rng vr = Rng::derive(p.seed, 0x7661);
+  if (proto.kind == ProtocolKind::kSiteAdaptation) {
+    in.sample_train = site_sampler(train, p.meta.k_shot, p.meta.t_query * p.meta.k_shot, kS3disNumClasses);
+    in.num_labels = kS3disNumClasses;
+    in.label_names = s3dis_class_names();
+    const TaskSampler vs = site_sampler(vb, p.meta.k_shot, p.meta.t_query * p.meta.k_shot, kS3disNumClasses);
+    for (int i = 0; i < p.meta.val_episodes; ++i) in.val_tasks.push_back(vs(vr));
+  } else {
+    in.sample_train = episodic_sampler(train, index, proto.episode_options(Split::kTrain, p.meta.n_way, p.meta.k_shot, p.meta.t_query));
+    in.num_labels = p.meta.n_way + 1;
+    in.label_names = {"background"};
+    for (int i = 1; i <= p.meta.n_way; ++i) in.label_names.push_back(fmt::format("way{}", i));
+    // Validation: the test split's classes of the validation blocks (or of the training blocks).
+    const Split split = proto.kind == ProtocolKind::kCrossClass ? Split::kTest : Split::kTrain;
+    const EpisodeSampler vs(vb, vindex, proto.episode_options(split, p.meta.n_way, p.meta.k_shot, p.meta.t_query));
+    if (p.meta.val_episodes > 0) in.val_tasks = vs.sample_batch(p.meta.val_episodes, vr);
+  }
+  const MetaTrainResult r = meta_train(in, p.arch, p.meta, o.out, !o.no_resume);
+  std::printf("meta-train: %lld meta-steps in %.1f s; best validation mIoU %.1f%%\n  best: %s\n  last: %s\n",
+              static_cast<long long>(r.steps), r.seconds, 100 * r.best_val_miou, r.best_path.c_str(), r.last_path.c_str());
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<Opts>();
+  app.add_option("--blocks", o->blocks, "training block files (.h5 from `pointmaml blocks`)")->required();
+  app.add_option("--val-blocks", o->val_blocks, "validation block files (default: tasks of the training blocks)");
+  app.add_option("--out", o->out, "run folder: config.json, log.jsonl, last.ckpt, best.ckpt")->required();
+  app.add_option("--protocol", o->protocol, "cross-area (the paper), cross-class (attMPTI/COSeg) or site")->capture_default_str();
+  app.add_option("--fold", o->fold, "cross-class: the held-out test fold (0 = S0, 1 = S1)")->capture_default_str();
+  app.add_flag("--no-resume", o->no_resume, "start afresh even if the run folder has a checkpoint");
+  o->preset.add(app);
+  app.callback([o] { run(*o); });
+}
+
+const pointmaml::cli::Registrar reg("meta-train", "meta-train PointNet with MAML on N-way K-shot tasks", setup);
+
+}  // namespace

@@ -1,0 +1,460 @@
+#include "pointmaml/data/block_store.h"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <new>
+
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
+
+namespace pointmaml {
+namespace {
+
+// Beyond this a header is corrupt rather than a real block file (64 GiB of features).
+constexpr uint64_t kMaxElements = uint64_t{1} << 34;
+
+// HDF5 prints its error stack to stderr by default; we turn failures into Errors instead.
+void silence_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+// The innermost HDF5 error description ("truncated file", "can't open object"), for messages.
+std::string hdf5_reason() {
+  std::string reason;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_UPWARD,
+      [](unsigned n, const H5E_error2_t* e, void* data) -> herr_t {
+        auto* s = static_cast<std::string*>(data);
+        if (n == 0 && e->desc != nullptr) *s = e->desc;
+        return 0;
+      },
+      &reason);
+  H5Eclear2(H5E_DEFAULT);
+  return reason.empty() ? "unknown HDF5 error" : reason;
+}
+
+// Closes an HDF5 handle when it goes out of scope.
+class Handle {
+ public:
+  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  ~Handle() {
+    if (id_ >= 0) close_(id_);
+  }
+  Handle(Handle&& other) noexcept : id_(other.id_), close_(other.close_) { other.id_ = -1; }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  Handle& operator=(Handle&&) = delete;
+  hid_t get() const { return id_; }
+  bool ok() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+void check_h5(herr_t status, const std::string& path, const std::string& what) {
+  if (status < 0) fail(cat(path, ": ", what, " failed (", hdf5_reason(), ")"));
+}
+
+// ---- writing ---------------------------------------------------------------------------------
+
+void write_dataset(hid_t file, const std::string& path, const char* name, hid_t type,
+                   const std::vector<hsize_t>& dims, const void* buf, int gzip_level) {
+  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+  check_h5(space.ok() ? 0 : -1, path, cat("creating the dataspace of ", name));
+  Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  hsize_t total = 1;
+  for (hsize_t d : dims) total *= d;
+  if (total > 0) {
+    // Chunks of whole blocks, about 1 MiB each, each with a Fletcher-32 checksum so that a
+    // corrupted file fails to read instead of giving wrong numbers.
+    std::vector<hsize_t> chunk = dims;
+    hsize_t per_block = 1;
+    for (size_t i = 1; i < dims.size(); ++i) per_block *= dims[i];
+    const hsize_t bytes = per_block * H5Tget_size(type);
+    chunk[0] = std::clamp<hsize_t>((hsize_t{1} << 20) / std::max<hsize_t>(bytes, 1), 1, dims[0]);
+    check_h5(H5Pset_chunk(plist.get(), static_cast<int>(chunk.size()), chunk.data()), path,
+             "setting chunks");
+    if (gzip_level > 0) {
+      check_h5(H5Pset_shuffle(plist.get()), path, "setting the shuffle filter");
+      check_h5(H5Pset_deflate(plist.get(), static_cast<unsigned>(gzip_level)), path,
+               "setting gzip");
+    }
+    check_h5(H5Pset_fletcher32(plist.get()), path, "setting the checksum filter");
+  }
+  Handle ds(H5Dcreate2(file, name, type, space.get(), H5P_DEFAULT, plist.get(), H5P_DEFAULT),
+            H5Dclose);
+  check_h5(ds.ok() ? 0 : -1, path, cat("creating dataset ", name));
+  if (total > 0)
+    check_h5(H5Dwrite(ds.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf), path,
+             cat("writing ", name));
+}
+
+void write_string_attribute(hid_t file, const std::string& path, const char* name,
+                            const std::string& value) {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  check_h5(H5Tset_size(type.get(), std::max<size_t>(value.size(), 1)), path,
+           "sizing a string type");
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle attr(H5Acreate2(file, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  check_h5(attr.ok() ? 0 : -1, path, cat("creating attribute ", name));
+  std::string padded = value;
+  padded.resize(std::max<size_t>(value.size(), 1), '\0');
+  check_h5(H5Awrite(attr.get(), type.get(), padded.data()), path, cat("writing attribute ", name));
+}
+
+template <typename T>
+void write_scalar_attribute(hid_t file, const std::string& path, const char* name, hid_t type,
+                            T value) {
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle attr(H5Acreate2(file, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  check_h5(attr.ok() ? 0 : -1, path, cat("creating attribute ", name));
+  check_h5(H5Awrite(attr.get(), type, &value), path, cat("writing attribute ", name));
+}
+
+void write_strings(hid_t file, const std::string& path, const char* name,
+                   const std::vector<std::string>& values) {
+  size_t width = 1;
+  for (const auto& v : values) width = std::max(width, v.size());
+  std::vector<char> buf(values.size() * width, '\0');
+  for (size_t i = 0; i < values.size(); ++i)
+    std::copy(values[i].begin(), values[i].end(),
+              buf.begin() + static_cast<std::ptrdiff_t>(i * width));
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  check_h5(H5Tset_size(type.get(), width), path, "sizing a string type");
+  write_dataset(file, path, name, type.get(), {values.size()}, buf.data(), 0);
+}
+
+// ---- reading ---------------------------------------------------------------------------------
+
+struct DatasetInfo {
+  std::vector<hsize_t> dims;
+  H5T_class_t type_class = H5T_NO_CLASS;
+  size_t type_size = 0;
+  H5T_sign_t sign = H5T_SGN_NONE;
+};
+
+bool has_dataset(hid_t file, const char* name) { return H5Lexists(file, name, H5P_DEFAULT) > 0; }
+
+DatasetInfo dataset_info(hid_t ds, const std::string& path, const char* name) {
+  DatasetInfo info;
+  Handle space(H5Dget_space(ds), H5Sclose);
+  check_h5(space.ok() ? 0 : -1, path, cat("reading the shape of ", name));
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  check_h5(rank, path, cat("reading the rank of ", name));
+  info.dims.resize(static_cast<size_t>(rank));
+  if (rank > 0) H5Sget_simple_extent_dims(space.get(), info.dims.data(), nullptr);
+  Handle type(H5Dget_type(ds), H5Tclose);
+  check_h5(type.ok() ? 0 : -1, path, cat("reading the type of ", name));
+  info.type_class = H5Tget_class(type.get());
+  info.type_size = H5Tget_size(type.get());
+  if (info.type_class == H5T_INTEGER) info.sign = H5Tget_sign(type.get());
+  return info;
+}
+
+std::string shape_string(const std::vector<hsize_t>& dims) {
+  std::string s = "[";
+  for (size_t i = 0; i < dims.size(); ++i) s += (i ? "," : "") + std::to_string(dims[i]);
+  return s + "]";
+}
+
+std::string class_name(const DatasetInfo& info) {
+  switch (info.type_class) {
+    case H5T_INTEGER:
+      return cat(info.sign == H5T_SGN_NONE ? "uint" : "int", 8 * info.type_size);
+    case H5T_FLOAT:
+      return cat("float", 8 * info.type_size);
+    case H5T_STRING:
+      return "string";
+    default:
+      return "a compound or other non-numeric type";
+  }
+}
+
+// Reads a whole dataset converted to `mem_type` into `out` (resized to `count` elements).
+template <typename T>
+void read_all(hid_t ds, hid_t mem_type, uint64_t count, std::vector<T>& out,
+              const std::string& path, const char* name) {
+  PM_CHECK(count <= kMaxElements, path, ": dataset ", name, " claims ", count,
+           " elements; expected a block file");
+  try {
+    out.resize(static_cast<size_t>(count));
+  } catch (const std::bad_alloc&) {
+    fail(cat(path, ": not enough memory for dataset ", name, " (", count, " elements)"));
+  }
+  if (count > 0)
+    check_h5(H5Dread(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), path,
+             cat("reading ", name));
+}
+
+std::vector<std::string> read_strings(hid_t ds, const std::string& path, const char* name,
+                                      hsize_t count) {
+  Handle type(H5Dget_type(ds), H5Tclose);
+  PM_CHECK(H5Tget_class(type.get()) == H5T_STRING, path, ": expected ", name, " to hold strings");
+  std::vector<std::string> out(static_cast<size_t>(count));
+  if (count == 0) return out;
+  if (H5Tis_variable_str(type.get()) > 0) {
+    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.get(), H5T_VARIABLE);
+    std::vector<char*> ptrs(static_cast<size_t>(count), nullptr);
+    check_h5(H5Dread(ds, mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), path,
+             cat("reading ", name));
+    for (size_t i = 0; i < ptrs.size(); ++i) out[i] = ptrs[i] ? ptrs[i] : "";
+    Handle space(H5Dget_space(ds), H5Sclose);
+#if H5_VERSION_GE(1, 12, 0)
+    H5Treclaim(mem.get(), space.get(), H5P_DEFAULT, ptrs.data());
+#else
+    H5Dvlen_reclaim(mem.get(), space.get(), H5P_DEFAULT, ptrs.data());
+#endif
+  } else {
+    const size_t width = H5Tget_size(type.get());
+    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.get(), width);
+    std::vector<char> buf(static_cast<size_t>(count) * width);
+    check_h5(H5Dread(ds, mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), path,
+             cat("reading ", name));
+    for (size_t i = 0; i < out.size(); ++i) {
+      const char* s = buf.data() + i * width;
+      out[i].assign(s, std::find(s, s + width, '\0'));
+    }
+  }
+  return out;
+}
+
+bool has_attribute(hid_t file, const char* name) { return H5Aexists(file, name) > 0; }
+
+std::string read_string_attribute(hid_t file, const std::string& path, const char* name) {
+  Handle attr(H5Aopen(file, name, H5P_DEFAULT), H5Aclose);
+  check_h5(attr.ok() ? 0 : -1, path, cat("opening attribute ", name));
+  Handle type(H5Aget_type(attr.get()), H5Tclose);
+  PM_CHECK(H5Tget_class(type.get()) == H5T_STRING, path, ": expected attribute ", name,
+           " to be a string");
+  Handle space(H5Aget_space(attr.get()), H5Sclose);
+  PM_CHECK(H5Sget_simple_extent_npoints(space.get()) == 1, path, ": expected attribute ", name,
+           " to be one string");
+  if (H5Tis_variable_str(type.get()) > 0) {
+    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.get(), H5T_VARIABLE);
+    char* p = nullptr;
+    check_h5(H5Aread(attr.get(), mem.get(), &p), path, cat("reading attribute ", name));
+    std::string s = p ? p : "";
+    H5free_memory(p);
+    return s;
+  }
+  const size_t width = H5Tget_size(type.get());
+  std::vector<char> buf(width + 1, '\0');
+  check_h5(H5Aread(attr.get(), type.get(), buf.data()), path, cat("reading attribute ", name));
+  return std::string(buf.data());
+}
+
+template <typename T>
+T read_scalar_attribute(hid_t file, const std::string& path, const char* name, hid_t mem_type) {
+  Handle attr(H5Aopen(file, name, H5P_DEFAULT), H5Aclose);
+  check_h5(attr.ok() ? 0 : -1, path, cat("opening attribute ", name));
+  Handle space(H5Aget_space(attr.get()), H5Sclose);
+  PM_CHECK(H5Sget_simple_extent_npoints(space.get()) == 1, path, ": expected attribute ", name,
+           " to be one number");
+  Handle type(H5Aget_type(attr.get()), H5Tclose);
+  const H5T_class_t c = H5Tget_class(type.get());
+  PM_CHECK(c == H5T_INTEGER || c == H5T_FLOAT, path, ": expected attribute ", name,
+           " to be a number");
+  T value{};
+  check_h5(H5Aread(attr.get(), mem_type, &value), path, cat("reading attribute ", name));
+  return value;
+}
+
+Handle open_dataset(hid_t file, const std::string& path, const char* name,
+                    const std::string& expected) {
+  PM_CHECK(has_dataset(file, name), path, ": expected a dataset '", name, "' (", expected,
+           "), found none",
+           "; is this a block file (pointmaml blocks or PointNet's ply_data_all_*.h5)?");
+  Handle ds(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
+  check_h5(ds.ok() ? 0 : -1, path, cat("opening dataset ", name));
+  return ds;
+}
+
+}  // namespace
+
+void check_block_set(const BlockSet& b, const std::string& where) {
+  PM_CHECK(b.points >= 1 || b.label.empty(), where, ": expected points per block >= 1, got ",
+           b.points);
+  const size_t n = static_cast<size_t>(b.size());
+  const size_t p = static_cast<size_t>(b.points);
+  PM_CHECK(b.points == 0 || b.label.size() % p == 0, where, ": expected label of size B·", p,
+           ", got ", b.label.size());
+  PM_CHECK(b.data.size() == n * p * kFeatureDim, where, ": expected data of ", n * p * kFeatureDim,
+           " values ([", n, ",", p, ",9]), got ", b.data.size());
+  PM_CHECK(b.room.empty() || b.room.size() == n, where, ": expected room of ", n, " values, got ",
+           b.room.size());
+  PM_CHECK(b.point_index.empty() || b.point_index.size() == n * p, where,
+           ": expected point_index of ", n * p, " values, got ", b.point_index.size());
+  PM_CHECK(b.with_replacement.empty() || b.with_replacement.size() == n, where,
+           ": expected with_replacement of ", n, " values, got ", b.with_replacement.size());
+  for (size_t i = 0; i < b.room.size(); ++i) {
+    PM_CHECK(b.room[i] >= -1 && b.room[i] < static_cast<int32_t>(b.room_names.size()), where,
+             ": block ", i, ": expected a room index in [-1, ", b.room_names.size(), "), got ",
+             b.room[i]);
+  }
+}
+
+void save_blocks(const std::string& path, const BlockSet& blocks,
+                 const BlockStoreOptions& options) {
+  check_block_set(blocks, path);
+  PM_CHECK(options.gzip_level >= 0 && options.gzip_level <= 9, path,
+           ": expected gzip level 0..9, got ", options.gzip_level);
+  silence_hdf5();
+  const hsize_t n = static_cast<hsize_t>(blocks.size());
+  const hsize_t p = static_cast<hsize_t>(blocks.points);
+  write_path_atomic(path, [&](const std::string& tmp) {
+    Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    check_h5(file.ok() ? 0 : -1, path, "creating the file (is the folder writable?)");
+    const hid_t f = file.get();
+    const int level = options.gzip_level;
+    // Float features barely shrink under gzip (~25%) but would take 5× the write time.
+    write_dataset(f, path, "data", H5T_NATIVE_FLOAT, {n, p, kFeatureDim}, blocks.data.data(), 0);
+    write_dataset(f, path, "label", H5T_NATIVE_UINT8, {n, p}, blocks.label.data(), level);
+    std::vector<int32_t> room = blocks.room;
+    if (room.empty()) room.assign(static_cast<size_t>(n), -1);
+    write_dataset(f, path, "room", H5T_NATIVE_INT32, {n}, room.data(), level);
+    write_strings(f, path, "room_names", blocks.room_names);
+    if (!blocks.point_index.empty()) {
+      write_dataset(f, path, "point_index", H5T_NATIVE_INT64, {n, p}, blocks.point_index.data(),
+                    level);
+    }
+    std::vector<uint8_t> repl = blocks.with_replacement;
+    if (repl.empty()) repl.assign(static_cast<size_t>(n), 0);
+    write_dataset(f, path, "with_replacement", H5T_NATIVE_UINT8, {n}, repl.data(), level);
+    write_string_attribute(f, path, "format", "pointmaml-blocks");
+    write_scalar_attribute<int32_t>(f, path, "version", H5T_NATIVE_INT32, kBlockStoreVersion);
+    write_string_attribute(f, path, "features", feature_mode_name(blocks.features));
+    write_scalar_attribute<double>(f, path, "block_size", H5T_NATIVE_DOUBLE, blocks.block_size);
+    write_scalar_attribute<double>(f, path, "stride", H5T_NATIVE_DOUBLE, blocks.stride);
+    check_h5(H5Fflush(f, H5F_SCOPE_LOCAL), path, "flushing");
+  });
+}
+
+BlockSet load_blocks(const std::string& path) {
+  silence_hdf5();
+  std::error_code ec;
+  PM_CHECK(
+      std::filesystem::is_regular_file(path, ec), path, ": expected a block file (.h5), got ",
+      std::filesystem::exists(path, ec) ? "something that is not a regular file" : "no such file");
+  PM_CHECK(H5Fis_hdf5(path.c_str()) > 0, path, ": expected an HDF5 file, got something else (",
+           std::filesystem::file_size(path, ec), " bytes without an HDF5 signature)");
+  H5Eclear2(H5E_DEFAULT);
+  Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.ok())
+    fail(cat(path, ": could not open as HDF5 (", hdf5_reason(), "); truncated or corrupt?"));
+  const hid_t f = file.get();
+  BlockSet out;
+
+  if (has_attribute(f, "version")) {
+    const int version = read_scalar_attribute<int32_t>(f, path, "version", H5T_NATIVE_INT32);
+    PM_CHECK(version >= 1 && version <= kBlockStoreVersion, path,
+             ": expected block file version 1..", kBlockStoreVersion, ", got ", version,
+             "; written by a newer pointmaml?");
+  }
+  if (has_attribute(f, "features"))
+    out.features = parse_feature_mode(read_string_attribute(f, path, "features"));
+  if (has_attribute(f, "block_size"))
+    out.block_size = read_scalar_attribute<double>(f, path, "block_size", H5T_NATIVE_DOUBLE);
+  if (has_attribute(f, "stride"))
+    out.stride = read_scalar_attribute<double>(f, path, "stride", H5T_NATIVE_DOUBLE);
+
+  Handle data = open_dataset(f, path, "data", "float32 [B,P,9]");
+  const DatasetInfo di = dataset_info(data.get(), path, "data");
+  PM_CHECK(di.dims.size() == 3 && di.dims[2] == kFeatureDim, path,
+           ": expected dataset 'data' of shape [B,P,9], got ", shape_string(di.dims));
+  PM_CHECK(di.type_class == H5T_FLOAT, path, ": expected dataset 'data' of floats, got ",
+           class_name(di));
+  const hsize_t n = di.dims[0], p = di.dims[1];
+  PM_CHECK(p >= 1 || n == 0, path, ": expected at least one point per block, got shape ",
+           shape_string(di.dims));
+  PM_CHECK(p <= static_cast<hsize_t>(INT32_MAX), path, ": expected fewer points per block, got ",
+           p);
+  out.points = static_cast<int>(p);
+  read_all(data.get(), H5T_NATIVE_FLOAT, n * p * kFeatureDim, out.data, path, "data");
+
+  Handle label = open_dataset(f, path, "label", "uint8 [B,P]");
+  const DatasetInfo li = dataset_info(label.get(), path, "label");
+  PM_CHECK(li.dims.size() == 2 && li.dims[0] == n && li.dims[1] == p, path,
+           ": expected dataset 'label' of shape [", n, ",", p, "] to match 'data' ",
+           shape_string(di.dims), ", got ", shape_string(li.dims));
+  PM_CHECK(li.type_class == H5T_INTEGER, path, ": expected dataset 'label' of integers, got ",
+           class_name(li));
+  if (li.type_size == 1 && li.sign == H5T_SGN_NONE) {
+    read_all(label.get(), H5T_NATIVE_UINT8, n * p, out.label, path, "label");
+  } else {
+    std::vector<int64_t> wide;
+    read_all(label.get(), H5T_NATIVE_INT64, n * p, wide, path, "label");
+    out.label.resize(wide.size());
+    for (size_t i = 0; i < wide.size(); ++i) {
+      PM_CHECK(wide[i] >= 0 && wide[i] <= 255, path, ": label of block ", i / p, " point ", i % p,
+               ": expected a class index 0..255, got ", wide[i]);
+      out.label[i] = static_cast<uint8_t>(wide[i]);
+    }
+  }
+
+  if (has_dataset(f, "room_names")) {
+    Handle ds(H5Dopen2(f, "room_names", H5P_DEFAULT), H5Dclose);
+    check_h5(ds.ok() ? 0 : -1, path, "opening dataset room_names");
+    const DatasetInfo ri = dataset_info(ds.get(), path, "room_names");
+    PM_CHECK(ri.dims.size() == 1, path, ": expected dataset 'room_names' of shape [R], got ",
+             shape_string(ri.dims));
+    out.room_names = read_strings(ds.get(), path, "room_names", ri.dims[0]);
+  }
+  if (has_dataset(f, "room")) {
+    Handle ds(H5Dopen2(f, "room", H5P_DEFAULT), H5Dclose);
+    check_h5(ds.ok() ? 0 : -1, path, "opening dataset room");
+    const DatasetInfo ri = dataset_info(ds.get(), path, "room");
+    PM_CHECK(ri.dims.size() == 1 && ri.dims[0] == n && ri.type_class == H5T_INTEGER, path,
+             ": expected dataset 'room' of integers of shape [", n, "], got ", class_name(ri), " ",
+             shape_string(ri.dims));
+    read_all(ds.get(), H5T_NATIVE_INT32, n, out.room, path, "room");
+    for (size_t i = 0; i < out.room.size(); ++i) {
+      PM_CHECK(out.room[i] >= -1 && out.room[i] < static_cast<int32_t>(out.room_names.size()), path,
+               ": room of block ", i, ": expected -1 or an index into the ", out.room_names.size(),
+               " room_names, got ", out.room[i]);
+    }
+  } else {
+    out.room.assign(static_cast<size_t>(n), -1);
+  }
+  if (has_dataset(f, "point_index")) {
+    Handle ds(H5Dopen2(f, "point_index", H5P_DEFAULT), H5Dclose);
+    check_h5(ds.ok() ? 0 : -1, path, "opening dataset point_index");
+    const DatasetInfo pi = dataset_info(ds.get(), path, "point_index");
+    PM_CHECK(
+        pi.dims.size() == 2 && pi.dims[0] == n && pi.dims[1] == p && pi.type_class == H5T_INTEGER,
+        path, ": expected dataset 'point_index' of integers of shape [", n, ",", p, "], got ",
+        class_name(pi), " ", shape_string(pi.dims));
+    read_all(ds.get(), H5T_NATIVE_INT64, n * p, out.point_index, path, "point_index");
+  }
+  if (has_dataset(f, "with_replacement")) {
+    Handle ds(H5Dopen2(f, "with_replacement", H5P_DEFAULT), H5Dclose);
+    check_h5(ds.ok() ? 0 : -1, path, "opening dataset with_replacement");
+    const DatasetInfo wi = dataset_info(ds.get(), path, "with_replacement");
+    PM_CHECK(wi.dims.size() == 1 && wi.dims[0] == n && wi.type_class == H5T_INTEGER, path,
+             ": expected dataset 'with_replacement' of integers of shape [", n, "], got ",
+             class_name(wi), " ", shape_string(wi.dims));
+    read_all(ds.get(), H5T_NATIVE_UINT8, n, out.with_replacement, path, "with_replacement");
+  } else {
+    out.with_replacement.assign(static_cast<size_t>(n), 0);
+  }
+  return out;
+}
+
+BlockSet load_blocks_many(const std::vector<std::string>& paths) {
+  PM_CHECK(!paths.empty(), "load_blocks_many: expected at least one block file");
+  BlockSet all;
+  for (const auto& path : paths) {
+    BlockSet one = load_blocks(path);
+    try {
+      append_blocks(all, one);
+    } catch (const Error& e) {
+      fail(cat(path, ": ", e.what()));
+    }
+  }
+  return all;
+}
+
+}  // namespace pointmaml

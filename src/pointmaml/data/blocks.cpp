@@ -1,0 +1,244 @@
+#include "pointmaml/data/blocks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/rng.h"
+
+namespace pointmaml {
+namespace {
+
+// More grid cells than this means the coordinates are not in metres (or a stray point is far off).
+constexpr int64_t kMaxGridCells = 4'000'000;
+// Point-in-block memberships (N · overlap): beyond this the stride is far too small for the room.
+constexpr int64_t kMaxMemberships = int64_t{1} << 30;
+
+// The block indices i (< n) with i·stride ≤ s ≤ i·stride + size: an interval, since both bounds
+// grow with i. Bracketed from the division, then trimmed with the exact test so that rounding
+// can never disagree with the membership rule written in the header.
+void member_range(double s, double size, double stride, int64_t n, int64_t& lo, int64_t& hi) {
+  lo = std::max<int64_t>(0, static_cast<int64_t>(std::ceil((s - size) / stride)) - 1);
+  hi = std::min<int64_t>(n - 1, static_cast<int64_t>(std::floor(s / stride)) + 1);
+  auto inside = [&](int64_t i) {
+    const double x0 = static_cast<double>(i) * stride;
+    return s >= x0 && s <= x0 + size;
+  };
+  while (lo <= hi && !inside(lo)) ++lo;
+  while (hi >= lo && !inside(hi)) --hi;
+}
+
+void check_room(const Room& room) {
+  PM_CHECK(room.xyz.size() % 3 == 0, "make_blocks: room ", room.name,
+           ": expected xyz of size 3·P, got ", room.xyz.size(), " values");
+  const int64_t n = room.size();
+  PM_CHECK(room.rgb.empty() || static_cast<int64_t>(room.rgb.size()) == 3 * n, "make_blocks: room ",
+           room.name, ": expected rgb of ", 3 * n, " values (or none), got ", room.rgb.size());
+  PM_CHECK(room.label.empty() || static_cast<int64_t>(room.label.size()) == n, "make_blocks: room ",
+           room.name, ": expected ", n, " labels (or none), got ", room.label.size());
+  for (size_t i = 0; i < room.label.size(); ++i) {
+    PM_CHECK(room.label[i] >= 0 && room.label[i] < kUnlabeled, "make_blocks: room ", room.name,
+             " point ", i, ": expected a class index in [0, ", int(kUnlabeled), "), got ",
+             room.label[i]);
+  }
+  PM_CHECK(n < static_cast<int64_t>(std::numeric_limits<uint32_t>::max()), "make_blocks: room ",
+           room.name, ": expected fewer than 2^32 points, got ", n);
+}
+
+}  // namespace
+
+void validate(const BlockOptions& o) {
+  PM_CHECK(std::isfinite(o.block_size) && o.block_size > 0,
+           "blocks: expected block_size > 0 metres, got ", o.block_size);
+  PM_CHECK(std::isfinite(o.stride) && o.stride > 0 && o.stride <= o.block_size,
+           "blocks: expected 0 < stride <= block_size (", o.block_size, "), got ", o.stride,
+           "; a larger stride would leave gaps between blocks");
+  PM_CHECK(o.block_size / o.stride <= 200, "blocks: expected stride >= block_size / 200 (",
+           o.block_size / 200, "), got ", o.stride,
+           "; every point would be copied into tens of thousands of blocks");
+  PM_CHECK(o.points >= 1, "blocks: expected points per block >= 1, got ", o.points);
+  PM_CHECK(o.min_points >= 0, "blocks: expected min_points >= 0, got ", o.min_points);
+}
+
+int64_t block_count(double extent, double block_size, double stride) {
+  PM_CHECK(std::isfinite(extent) && extent >= 0 && extent / stride < 1e15,
+           "blocks: expected a finite extent, got ", extent, " m for stride ", stride);
+  int64_t n = 1;
+  if (extent > block_size) n = static_cast<int64_t>(std::ceil((extent - block_size) / stride)) + 1;
+  // The smallest count whose last block reaches the maximum, whatever the rounding above.
+  auto reaches = [&](int64_t k) {
+    return static_cast<double>(k - 1) * stride + block_size >= extent;
+  };
+  while (n > 1 && reaches(n - 1)) --n;
+  while (!reaches(n)) ++n;
+  return n;
+}
+
+uint64_t room_stream(const std::string& room_name) {
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : room_name) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+BlockSet make_blocks(const Room& room, const BlockOptions& options) {
+  validate(options);
+  check_room(room);
+  BlockSet out;
+  out.points = options.points;
+  out.features = options.features;
+  out.block_size = options.block_size;
+  out.stride = options.stride;
+  out.room_names = {room.name};
+  const int64_t n = room.size();
+  if (n == 0) return out;
+
+  const float* xyz = room.xyz.data();
+  double lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::numeric_limits<double>::infinity();
+    hi[a] = -lo[a];
+  }
+  for (int64_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const double v = xyz[3 * i + a];
+      PM_CHECK(std::isfinite(v), "make_blocks: room ", room.name, " point ", i,
+               ": expected finite coordinates, got ", v);
+      lo[a] = std::min(lo[a], v);
+      hi[a] = std::max(hi[a], v);
+    }
+  }
+  const double ext[3] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
+  const double size = options.block_size, stride = options.stride;
+  const int64_t nx = block_count(ext[0], size, stride);
+  const int64_t ny = block_count(ext[1], size, stride);
+  PM_CHECK(nx <= kMaxGridCells && ny <= kMaxGridCells && nx * ny <= kMaxGridCells,
+           "make_blocks: room ", room.name, " spans ", ext[0], " × ", ext[1], " (", nx, " × ", ny,
+           " blocks); expected coordinates in metres and at most ", kMaxGridCells,
+           " blocks; check the units or remove far-off points");
+
+  // Bin every point into the blocks containing it once (counting sort): members of block b are
+  // members[offset[b] .. offset[b+1]), in ascending row order. A point's blocks form a rectangle
+  // of block indices, kept from the counting pass for the filling pass.
+  // Scratch buffers are written before being read: left uninitialised (zeroing them costs more
+  // than the binning itself).
+  std::unique_ptr<int32_t[]> first_i(new int32_t[static_cast<size_t>(n)]),
+      first_j(new int32_t[static_cast<size_t>(n)]);
+  std::unique_ptr<uint8_t[]> count_i(new uint8_t[static_cast<size_t>(n)]),
+      count_j(new uint8_t[static_cast<size_t>(n)]);
+  std::vector<int64_t> offset(static_cast<size_t>(nx * ny + 1), 0);
+  for (int64_t p = 0; p < n; ++p) {
+    int64_t ilo, ihi, jlo, jhi;
+    member_range(static_cast<double>(xyz[3 * p]) - lo[0], size, stride, nx, ilo, ihi);
+    member_range(static_cast<double>(xyz[3 * p + 1]) - lo[1], size, stride, ny, jlo, jhi);
+    const size_t up = static_cast<size_t>(p);
+    first_i[up] = static_cast<int32_t>(ilo);
+    first_j[up] = static_cast<int32_t>(jlo);
+    count_i[up] = static_cast<uint8_t>(ihi - ilo + 1);
+    count_j[up] = static_cast<uint8_t>(jhi - jlo + 1);
+    for (int64_t i = ilo; i <= ihi; ++i)
+      for (int64_t j = jlo; j <= jhi; ++j) ++offset[static_cast<size_t>(i * ny + j) + 1];
+  }
+  for (size_t b = 1; b < offset.size(); ++b) offset[b] += offset[b - 1];
+  PM_CHECK(offset.back() <= kMaxMemberships, "make_blocks: room ", room.name, ": ", n,
+           " points fall in ", offset.back(), " block slots with block_size ", size, " and stride ",
+           stride, "; expected at most ", kMaxMemberships, "; use a larger stride");
+  std::unique_ptr<uint32_t[]> members(new uint32_t[static_cast<size_t>(offset.back())]);
+  {
+    std::vector<int64_t> cursor(offset.begin(), offset.end() - 1);
+    for (int64_t p = 0; p < n; ++p) {
+      const size_t up = static_cast<size_t>(p);
+      for (int64_t i = first_i[up], ie = i + count_i[up]; i < ie; ++i) {
+        for (int64_t j = first_j[up], je = j + count_j[up]; j < je; ++j) {
+          members[static_cast<size_t>(cursor[static_cast<size_t>(i * ny + j)]++)] =
+              static_cast<uint32_t>(p);
+        }
+      }
+    }
+  }
+
+  std::vector<int64_t> kept;
+  const int64_t min_points = std::max(options.min_points, 1);
+  for (int64_t b = 0; b < nx * ny; ++b) {
+    if (offset[static_cast<size_t>(b) + 1] - offset[static_cast<size_t>(b)] >= min_points)
+      kept.push_back(b);
+  }
+  const int64_t num_blocks = static_cast<int64_t>(kept.size());
+  const int64_t P = options.points;
+  out.data.assign(static_cast<size_t>(num_blocks * P * kFeatureDim), 0.0f);
+  out.label.assign(static_cast<size_t>(num_blocks * P), kUnlabeled);
+  out.point_index.resize(static_cast<size_t>(num_blocks * P));
+  out.room.assign(static_cast<size_t>(num_blocks), 0);
+  out.with_replacement.assign(static_cast<size_t>(num_blocks), 0);
+
+  Rng rng = Rng::derive(options.seed, room_stream(room.name));
+  const bool has_rgb = room.has_rgb(), has_label = room.has_label();
+  for (int64_t k = 0; k < num_blocks; ++k) {
+    const int64_t b = kept[static_cast<size_t>(k)];
+    const uint32_t* m = members.get() + offset[static_cast<size_t>(b)];
+    const int64_t count = offset[static_cast<size_t>(b) + 1] - offset[static_cast<size_t>(b)];
+    int64_t* rows = out.point_index.data() + k * P;
+    if (count >= P) {
+      const std::vector<int64_t> pick = rng.choose(count, P);
+      for (int64_t q = 0; q < P; ++q) rows[q] = m[pick[static_cast<size_t>(q)]];
+    } else {
+      // As PointNet: every point once, then random repeats to fill the block.
+      for (int64_t q = 0; q < count; ++q) rows[q] = m[q];
+      for (int64_t q = count; q < P; ++q) rows[q] = m[rng.uniform_int(count)];
+      out.with_replacement[static_cast<size_t>(k)] = 1;
+    }
+
+    const double x0 = static_cast<double>(b / ny) * stride,
+                 y0 = static_cast<double>(b % ny) * stride;
+    double bmin[3] = {0, 0, 0}, bext[3] = {0, 0, 0};
+    if (options.features == FeatureMode::kBlockNormalized) {
+      double bmax[3];
+      for (int a = 0; a < 3; ++a) {
+        bmin[a] = std::numeric_limits<double>::infinity();
+        bmax[a] = -bmin[a];
+      }
+      for (int64_t q = 0; q < P; ++q) {
+        for (int a = 0; a < 3; ++a) {
+          const double s = static_cast<double>(xyz[3 * rows[q] + a]) - lo[a];
+          bmin[a] = std::min(bmin[a], s);
+          bmax[a] = std::max(bmax[a], s);
+        }
+      }
+      for (int a = 0; a < 3; ++a) bext[a] = bmax[a] - bmin[a];
+    }
+    float* f = out.data.data() + k * P * kFeatureDim;
+    uint8_t* l = out.label.data() + k * P;
+    for (int64_t q = 0; q < P; ++q, f += kFeatureDim) {
+      const int64_t r = rows[q];
+      const double s[3] = {static_cast<double>(xyz[3 * r]) - lo[0],
+                           static_cast<double>(xyz[3 * r + 1]) - lo[1],
+                           static_cast<double>(xyz[3 * r + 2]) - lo[2]};
+      if (options.features == FeatureMode::kPointNet) {
+        f[0] = static_cast<float>(s[0] - (x0 + size / 2));
+        f[1] = static_cast<float>(s[1] - (y0 + size / 2));
+        f[2] = static_cast<float>(s[2]);
+        for (int a = 0; a < 3; ++a)
+          f[6 + a] = ext[a] > 0 ? static_cast<float>(s[a] / ext[a]) : 0.0f;
+      } else {
+        for (int a = 0; a < 3; ++a) {
+          const double d = s[a] - bmin[a];
+          f[a] = static_cast<float>(d);
+          f[6 + a] = bext[a] > 0 ? static_cast<float>(d / bext[a]) : 0.0f;
+        }
+      }
+      if (has_rgb) {
+        for (int a = 0; a < 3; ++a)
+          f[3 + a] = static_cast<float>(room.rgb[static_cast<size_t>(3 * r + a)] / 255.0);
+      }
+      if (has_label) l[q] = static_cast<uint8_t>(room.label[static_cast<size_t>(r)]);
+    }
+  }
+  return out;
+}
+
+}  // namespace pointmaml

@@ -1,0 +1,78 @@
+#include "pointmaml/eval/evaluate.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/progress.h"
+
+namespace pointmaml {
+
+ConfusionMatrix task_confusion(const at::Tensor& pred, const at::Tensor& gt, int labels) {
+  const at::Tensor p = pred.reshape({-1}).to(at::kCPU, at::kLong).contiguous();
+  const at::Tensor g = gt.reshape({-1}).to(at::kCPU, at::kLong).contiguous();
+  PM_CHECK(p.numel() == g.numel(), "task_confusion: expected as many predictions as labels, got ", p.numel(), " and ", g.numel());
+  ConfusionMatrix cm(labels);
+  cm.add(p.data_ptr<int64_t>(), g.data_ptr<int64_t>(), p.numel());
+  return cm;
+}
+
+EpisodeScores evaluate_episodes(const std::string& method, const Predictor& predictor, const std::vector<Task>& tasks,
+                                int num_classes, const at::Device& device, const EvaluateOptions& opts) {
+  EpisodeScores s;
+  s.method = method;
+  s.by_class = ConfusionMatrix(num_classes + 1);
+  std::unique_ptr<ProgressBar> bar;
+  if (opts.progress) bar = std::make_unique<ProgressBar>(static_cast<int64_t>(tasks.size()), opts.label.empty() ? method : opts.label, "task");
+  for (const Task& task : tasks) {
+    const TaskTensors t = to_tensors(task, device);
+    const auto start = std::chrono::steady_clock::now();
+    const at::Tensor pred = predictor(t).to(at::kCPU);
+    s.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const ConfusionMatrix cm = task_confusion(pred, t.query.y, task.num_labels());
+    // Map task labels back to original classes (background → index num_classes).
+    const int offset = task.background ? 1 : 0;
+    auto original = [&](int l) { return l < offset ? num_classes : task.classes[static_cast<size_t>(l - offset)]; };
+    for (int g = 0; g < cm.classes(); ++g) {
+      for (int p = 0; p < cm.classes(); ++p) {
+        if (cm.at(g, p) > 0) s.by_class.add(original(p), original(g), cm.at(g, p));
+      }
+    }
+    std::vector<int> fg;
+    for (int l = offset; l < task.num_labels(); ++l) fg.push_back(l);
+    s.miou_fg.push_back(cm.miou(fg));
+    s.miou_all.push_back(cm.miou());
+    s.oacc.push_back(cm.oacc());
+    ++s.episodes;
+    if (bar) bar->advance(1, fmt::format("mIoU {:.1f}", 100 * mean_interval(s.miou_fg).mean));
+  }
+  return s;
+}
+
+Json EpisodeScores::to_json(const std::vector<std::string>& class_names) const {
+  auto iv = [](const std::vector<double>& v) {
+    const Interval i = mean_interval(v);
+    return Json{{"mean", std::isnan(i.mean) ? Json(nullptr) : Json(i.mean)}, {"ci95", i.half_width}, {"episodes", i.count}};
+  };
+  std::vector<std::string> names = class_names;
+  names.resize(static_cast<size_t>(by_class.classes() - 1));
+  names.push_back("background");
+  // Accumulated mIoU over the classes that were ways in some episode (attMPTI's figure).
+  std::vector<int> seen;
+  for (int c = 0; c + 1 < by_class.classes(); ++c) {
+    if (by_class.gt_count(c) > 0) seen.push_back(c);
+  }
+  Json j = metrics_json(by_class, names, seen);
+  j["method"] = method;
+  j["miou_episode"] = iv(miou_fg);
+  j["miou_with_background"] = iv(miou_all);
+  j["oacc_episode"] = iv(oacc);
+  j["seconds_per_task"] = episodes > 0 ? seconds / static_cast<double>(episodes) : 0.0;
+  j["episodes"] = episodes;
+  return j;
+}
+
+}  // namespace pointmaml

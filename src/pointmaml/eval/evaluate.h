@@ -1,0 +1,39 @@
+#pragma once
+// Scoring a few-shot method on a fixed list of test episodes.
+#include <string>
+#include <vector>
+
+#include "pointmaml/data/task.h"
+#include "pointmaml/eval/metrics.h"
+#include "pointmaml/meta/baselines.h"
+
+namespace pointmaml {
+
+struct EpisodeScores {
+  std::string method;
+  /// Accumulated over all episodes in the original label space: classes 0..C-1 and, last,
+  /// "background" (the points of no chosen class).
+  ConfusionMatrix by_class;
+  std::vector<double> miou_fg;   // per episode: mIoU over the task's foreground labels 1..n
+  std::vector<double> miou_all;  // per episode: mIoU including background
+  std::vector<double> oacc;      // per episode
+  double seconds = 0;            // adaptation + prediction, all episodes
+  int64_t episodes = 0;
+
+  /// miou, miou_bg, oacc as mean ± 95% CI over episodes; class IoU from the accumulated matrix.
+  Json to_json(const std::vector<std::string>& class_names) const;
+};
+
+struct EvaluateOptions {
+  std::string label;    // progress bar label
+  bool progress = true;
+};
+
+/// tasks: fixed episodes; num_classes: size of the original label space (e.g. 13).
+EpisodeScores evaluate_episodes(const std::string& method, const Predictor& predictor, const std::vector<Task>& tasks,
+                                int num_classes, const at::Device& device, const EvaluateOptions& opts = {});
+
+/// The task-label confusion matrix of one episode's query predictions.
+ConfusionMatrix task_confusion(const at::Tensor& pred, const at::Tensor& gt, int labels);
+
+}  // namespace pointmaml

@@ -1,0 +1,411 @@
+#include "pointmaml/eval/experiments.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/data/class_index.h"
+#include "pointmaml/data/episode_file.h"
+#include "pointmaml/meta/run_log.h"
+#include "pointmaml/model/device.h"
+#include "pointmaml/viz/image.h"
+#include "pointmaml/viz/plot.h"
+
+namespace fs = std::filesystem;
+
+namespace pointmaml {
+namespace {
+
+// The paper's published oAcc (%) — anchors when the data is real S3DIS.
+// Table 2: pre-training on Area 1; rows Area 2..6; columns 2w2s, 2w6s, 6w2s, 6w6s.
+const double kPaperTable2[5][4] = {{79.7, 81.4, 77.5, 80.5}, {71.2, 75.8, 69.8, 73.6}, {73.5, 77.4, 70.6, 75.0},
+                                   {83.7, 86.2, 80.8, 85.5}, {79.9, 81.2, 76.7, 80.9}};
+// Table 3: rows = pre-training area 1..6, columns = test area 1..6 (2-way 6-shot); NaN on the diagonal.
+const double kNa = std::nan("");
+const double kPaperTable3[6][6] = {{kNa, 81.4, 75.8, 77.4, 86.2, 81.2}, {71.1, kNa, 81.2, 76.4, 86.0, 82.0},
+                                   {69.0, 75.3, kNa, 70.8, 79.7, 74.5}, {75.4, 78.5, 74.7, kNa, 80.5, 76.7},
+                                   {79.2, 82.2, 88.0, 77.8, kNa, 84.7}, {77.0, 80.3, 85.8, 78.6, 83.1, kNa}};
+const double kPaperLeaveOneArea = 87.8;
+
+std::string pct(double v) { return std::isnan(v) ? "-" : fmt::format("{:.1f}", 100 * v); }
+std::string pct_ci(const Json& iv) {
+  if (iv["mean"].is_null()) return "-";
+  return fmt::format("{:.1f} ± {:.1f}", 100 * iv["mean"].get<double>(), 100 * iv["ci95"].get<double>());
+}
+std::string paper(double v) { return std::isnan(v) ? "-" : fmt::format("{:.1f}", v); }
+double mean_of(const Json& iv) { return iv["mean"].is_null() ? kNa : iv["mean"].get<double>(); }
+
+std::string runs(const ExperimentOptions& o) { return o.runs_dir.empty() ? o.out_dir + "/runs" : o.runs_dir; }
+
+std::string anchor_note(const ExperimentOptions& o) {
+  return o.s3dis ? "Paper: the published oAcc on S3DIS (TensorFlow, GTX 1080 Ti), the anchors for this table."
+                 : "Paper: the published oAcc on real S3DIS. This run used the synthetic dataset, so the paper's "
+                   "numbers are NOT comparable; they are shown only as the shape to expect.";
+}
+
+Preset with_shape(Preset p, int n_way, int k_shot) {
+  p.meta.n_way = n_way;
+  p.meta.k_shot = k_shot;
+  return p;
+}
+
+// MAML scores of a checkpoint on fixed tasks of one area.
+Json score_maml(const Checkpoint& ck, const Preset& preset, const std::vector<Task>& tasks, const std::string& label) {
+  const EpisodeScores s = evaluate_episodes("maml", method_predictor("maml", preset, &ck, nullptr), tasks, kS3disNumClasses,
+                                            parse_device(preset.device), {label, true});
+  return s.to_json(s3dis_class_names());
+}
+
+Json nway_kshot(const Preset& preset, const ExperimentOptions& o) {
+  const std::vector<std::pair<int, int>> shapes = {{2, 2}, {2, 6}, {6, 2}, {6, 6}};
+  const BlockSet train = load_area_blocks(o.data_dir, {1});
+  Table t;
+  t.title = "n-way × k-shot after meta-training on Area 1 (the paper's Table 2): oAcc and mIoU (%)";
+  t.header = {"test area"};
+  for (auto [n, k] : shapes) {
+    t.header.push_back(fmt::format("{}w{}s oAcc", n, k));
+    t.header.push_back(fmt::format("{}w{}s mIoU", n, k));
+    t.header.push_back(fmt::format("{}w{}s paper", n, k));
+  }
+  Json out = Json::object();
+  std::vector<std::vector<std::string>> rows(5);
+  BarChart chart;
+  for (int a = 2; a <= 6; ++a) chart.groups.push_back("Area " + std::to_string(a));
+  for (size_t s = 0; s < shapes.size(); ++s) {
+    const auto [n, k] = shapes[s];
+    const Preset p = with_shape(preset, n, k);
+    const Protocol proto = cross_area_protocol({1}, {2, 3, 4, 5, 6});
+    const TrainedModel m = meta_train_cached(train, proto, p, fmt::format("{}/maml_A1_{}w{}s", runs(o), n, k));
+    BarSeries bars{fmt::format("{}-way {}-shot", n, k), {}, {}};
+    for (int a = 2; a <= 6; ++a) {
+      const BlockSet test = load_area_blocks(o.data_dir, {a});
+      const auto tasks = cross_area_test_tasks(test, cross_area_protocol({1}, {a}), n, k, p.eval.test_episodes, p.seed + a);
+      const Json j = score_maml(m.ckpt, p, tasks, fmt::format("Area {} {}w{}s", a, n, k));
+      out[fmt::format("{}w{}s", n, k)][fmt::format("Area_{}", a)] = j;
+      auto& row = rows[static_cast<size_t>(a - 2)];
+      if (row.empty()) row.push_back("Area " + std::to_string(a));
+      row.push_back(pct_ci(j["oacc_episode"]));
+      row.push_back(pct_ci(j["miou_episode"]));
+      row.push_back(paper(kPaperTable2[a - 2][s]));
+      bars.value.push_back(100 * mean_of(j["miou_episode"]));
+      bars.error.push_back(100 * j["miou_episode"]["ci95"].get<double>());
+    }
+    chart.series.push_back(bars);
+  }
+  t.rows = rows;
+  t.notes = {"oAcc and mIoU: mean ± 95% CI over the fixed test episodes; mIoU over the task's n foreground classes.",
+             anchor_note(o)};
+  PlotOptions po;
+  po.title = "mIoU after meta-training on Area 1";
+  po.y_label = "mIoU (%)";
+  save_png(o.out_dir + "/nway-kshot.png", plot_bars(chart, po));
+  write_table(o.out_dir, "nway-kshot", t, out);
+  return out;
+}
+
+Json cross_area(const Preset& preset, const ExperimentOptions& o) {
+  const Preset p = with_shape(preset, 2, 6);
+  Table t;
+  t.title = "Cross-area validation, 2-way 6-shot (the paper's Table 3): rows = pre-training area, columns = test area; oAcc % (paper)";
+  t.header = {"pre-training"};
+  for (int b = 1; b <= 6; ++b) t.header.push_back("Area " + std::to_string(b));
+  Json out = Json::object();
+  std::vector<BlockSet> areas;
+  for (int a = 1; a <= 6; ++a) areas.push_back(load_area_blocks(o.data_dir, {a}));
+  for (int a = 1; a <= 6; ++a) {
+    const TrainedModel m = meta_train_cached(areas[static_cast<size_t>(a - 1)], cross_area_protocol({a}, {a % 6 + 1}), p,
+                                             fmt::format("{}/maml_A{}_2w6s", runs(o), a));
+    std::vector<std::string> row = {"Area " + std::to_string(a)};
+    for (int b = 1; b <= 6; ++b) {
+      if (a == b) {
+        row.push_back("—");
+        continue;
+      }
+      const auto tasks = cross_area_test_tasks(areas[static_cast<size_t>(b - 1)], cross_area_protocol({a}, {b}), 2, 6,
+                                               p.eval.test_episodes, p.seed + b);
+      const Json j = score_maml(m.ckpt, p, tasks, fmt::format("A{} → A{}", a, b));
+      out[fmt::format("Area_{}", a)][fmt::format("Area_{}", b)] = j;
+      row.push_back(fmt::format("{} ({}) mIoU {}", pct(mean_of(j["oacc_episode"])), paper(kPaperTable3[a - 1][b - 1]),
+                                pct(mean_of(j["miou_episode"]))));
+    }
+    t.rows.push_back(row);
+  }
+  t.notes = {"Cells: our oAcc (paper's oAcc) and our mIoU, means over the fixed test episodes.", anchor_note(o)};
+  write_table(o.out_dir, "cross-area", t, out);
+  return out;
+}
+
+Json leave_one_area(const Preset& preset, const ExperimentOptions& o) {
+  const Protocol proto = cross_area_protocol({1, 2, 3, 4, 5}, {6});
+  const BlockSet train = load_area_blocks(o.data_dir, {1, 2, 3, 4, 5});
+  const BlockSet test = load_area_blocks(o.data_dir, {6});
+  const TrainedModel m = meta_train_cached(train, proto, preset,
+                                           fmt::format("{}/maml_A12345_{}w{}s", runs(o), preset.meta.n_way, preset.meta.k_shot));
+  const auto tasks = cross_area_test_tasks(test, proto, preset.meta.n_way, preset.meta.k_shot, preset.eval.test_episodes, preset.seed + 6);
+  const Json j = score_maml(m.ckpt, preset, tasks, "Areas 1-5 → 6");
+  Table t;
+  t.title = fmt::format("Areas 1–5 → Area 6, {}-way {}-shot", preset.meta.n_way, preset.meta.k_shot);
+  t.header = {"", "oAcc %", "mIoU %", "mIoU with background %", "paper oAcc %"};
+  t.rows = {{"MAML (ours)", pct_ci(j["oacc_episode"]), pct_ci(j["miou_episode"]), pct_ci(j["miou_with_background"]),
+             paper(kPaperLeaveOneArea)}};
+  t.notes = {anchor_note(o)};
+  Json out = {{"maml", j}};
+  write_table(o.out_dir, "leave-one-area", t, out);
+  return out;
+}
+
+Json methods(const Preset& preset, const ExperimentOptions& o) {
+  const Protocol proto = cross_area_protocol({1, 2, 3, 4, 5}, {6});
+  const BlockSet train = load_area_blocks(o.data_dir, {1, 2, 3, 4, 5});
+  const BlockSet test = load_area_blocks(o.data_dir, {6});
+  const int n = preset.meta.n_way, k = preset.meta.k_shot;
+  const std::string tag = fmt::format("A12345_{}w{}s", n, k);
+  std::vector<std::string> names = o.methods;
+  if (names.empty()) names = {"maml", "fomaml", "anil", "unadapted", "scratch", "finetune", "finetune-head", "protonet"};
+  std::map<std::string, TrainedModel> models;
+  auto meta_model = [&](const std::string& variant) -> TrainedModel& {
+    if (models.count(variant) == 0) {
+      Preset p = preset;
+      if (variant == "fomaml") p.meta.maml.first_order = true;
+      if (variant == "anil") p.meta.maml.anil = true;
+      models[variant] = meta_train_cached(train, proto, p, fmt::format("{}/{}_{}", runs(o), variant, tag));
+    }
+    return models[variant];
+  };
+  auto pretrained = [&]() -> TrainedModel& {
+    if (models.count("pretrain") == 0) models["pretrain"] = pretrain_cached(train, nullptr, proto, preset, runs(o) + "/pretrain_A12345");
+    return models["pretrain"];
+  };
+  const auto tasks = cross_area_test_tasks(test, proto, n, k, preset.eval.test_episodes, preset.seed + 6);
+  Table t;
+  t.title = fmt::format("Methods on the same {} test episodes: Areas 1–5 → Area 6, {}-way {}-shot", tasks.size(), n, k);
+  t.header = {"method", "mIoU %", "mIoU with bg %", "oAcc %", "adapt s/task", "training s"};
+  Json out = Json::object();
+  BarChart chart;
+  chart.groups = {"mIoU", "oAcc"};
+  for (const std::string& name : names) {
+    const Checkpoint* meta = nullptr;
+    const Checkpoint* pre = nullptr;
+    double train_s = 0;
+    if (name == "maml" || name == "unadapted" || name == "fomaml" || name == "anil") {
+      TrainedModel& m = meta_model(name == "unadapted" ? "maml" : name);
+      meta = &m.ckpt;
+      train_s = m.seconds;
+    } else if (name != "scratch") {
+      pre = &pretrained().ckpt;
+      train_s = pretrained().seconds;
+    }
+    const std::string method = name == "fomaml" ? "maml" : name;
+    Preset p = preset;
+    const EpisodeScores s = evaluate_episodes(name, method_predictor(method, p, meta, pre), tasks, kS3disNumClasses,
+                                              parse_device(preset.device), {name, true});
+    Json j = s.to_json(s3dis_class_names());
+    j["training_seconds"] = train_s;
+    out[name] = j;
+    t.rows.push_back({name, pct_ci(j["miou_episode"]), pct_ci(j["miou_with_background"]), pct_ci(j["oacc_episode"]),
+                      fmt::format("{:.2f}", j["seconds_per_task"].get<double>()), fmt::format("{:.0f}", train_s)});
+    chart.series.push_back({name,
+                            {100 * mean_of(j["miou_episode"]), 100 * mean_of(j["oacc_episode"])},
+                            {100 * j["miou_episode"]["ci95"].get<double>(), 100 * j["oacc_episode"]["ci95"].get<double>()}});
+  }
+  t.notes = {"maml: second-order MAML adapted with SGD; fomaml: first-order meta-training; anil: inner loop on the head only; "
+             "unadapted: the meta-trained weights with no adaptation step; scratch: PointNet from random weights trained on "
+             "the support only; finetune / finetune-head: supervised pre-training on Areas 1–5 (13 classes), a new head, "
+             "then the support (whole network / head only); protonet: cosine nearest prototype of pre-trained features.",
+             "mIoU over the n foreground classes per episode, mean ± 95% CI over episodes; training s: meta-training or "
+             "pre-training time (0 when a cached run was reused)."};
+  PlotOptions po;
+  po.title = t.title;
+  po.y_label = "%";
+  po.width = 1000;
+  save_png(o.out_dir + "/methods.png", plot_bars(chart, po));
+  write_table(o.out_dir, "methods", t, out);
+  return out;
+}
+
+Json cross_class(const Preset& preset, const ExperimentOptions& o) {
+  const BlockSet blocks = load_area_blocks(o.data_dir, {1, 2, 3, 4, 5, 6});
+  const ClassIndex index = build_class_index(blocks, kS3disNumClasses);
+  Table t;
+  t.title = "Cross-class benchmark (attMPTI / COSeg protocol): mIoU % over the test fold's classes";
+  t.header = {"method"};
+  std::vector<std::vector<std::string>> rows = {{"maml"}, {"protonet"}};
+  Json out = Json::object();
+  for (int fold = 0; fold < 2; ++fold) {
+    const Protocol proto = cross_class_protocol(fold);
+    const TrainedModel pre = pretrain_cached(blocks, nullptr, proto, preset, fmt::format("{}/pretrain_fold{}", runs(o), fold));
+    for (int n : {2, 3}) {
+      for (int k : {1, 5}) {
+        const std::string col = fmt::format("S{} {}w{}s", fold, n, k);
+        t.header.push_back(col);
+        const Preset p = with_shape(preset, n, k);
+        const TrainedModel m = meta_train_cached(blocks, proto, p, fmt::format("{}/maml_fold{}_{}w{}s", runs(o), fold, n, k));
+        // The fixed test episodes, written once and reused so that every method sees the same tasks.
+        const std::string ep_path = fmt::format("{}/episodes_fold{}_{}w{}s.json", runs(o), fold, n, k);
+        std::vector<Task> tasks;
+        if (fs::exists(ep_path)) {
+          const EpisodeSet set = load_episodes(ep_path, blocks);
+          for (const auto& spec : set.episodes) tasks.push_back(make_task(blocks, spec));
+        } else {
+          TestEpisodeOptions te;
+          te.n_way = n;
+          te.k_shot = k;
+          te.episodes_per_combination = p.eval.episodes_per_combination;
+          te.seed = p.seed;
+          tasks = make_test_episodes(blocks, index, proto, te);
+          EpisodeSet set;
+          set.episodes = specs_of(tasks);
+          set.blocks = blocks_identity(blocks, o.data_dir);
+          set.meta = {{"protocol", "cross-class"}, {"fold", fold}, {"n_way", n}, {"k_shot", k}};
+          save_episodes(ep_path, set);
+        }
+        const auto dev = parse_device(p.device);
+        const Json jm = evaluate_episodes("maml", method_predictor("maml", p, &m.ckpt, nullptr), tasks, kS3disNumClasses, dev,
+                                          {col + " maml", true}).to_json(s3dis_class_names());
+        const Json jp = evaluate_episodes("protonet", method_predictor("protonet", p, nullptr, &pre.ckpt), tasks,
+                                          kS3disNumClasses, dev, {col + " protonet", true}).to_json(s3dis_class_names());
+        out[col] = {{"maml", jm}, {"protonet", jp}, {"episodes", tasks.size()}};
+        rows[0].push_back(pct_ci(jm["miou_episode"]));
+        rows[1].push_back(pct_ci(jp["miou_episode"]));
+      }
+    }
+  }
+  t.rows = rows;
+  t.notes = {"S0 = {beam, board, bookcase, ceiling, chair, column}, S1 = {door, floor, sofa, table, wall, window}; "
+             "clutter is always background. Column S<i>: test on fold i, train on the other fold.",
+             "Fixed test episodes (one query block per way), written to runs/episodes_*.json and reused by every method.",
+             "Published reference on real S3DIS (attMPTI, CVPR 2021, 2-way 1-shot, S0/S1): ProtoNet 48.4/50.0, attMPTI "
+             "53.8/55.9; COSeg (CVPR 2024) re-evaluates with corrected, lower figures. Synthetic-data numbers are not comparable."};
+  write_table(o.out_dir, "cross-class", t, out);
+  return out;
+}
+
+Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
+  const BlockSet train = load_area_blocks(o.data_dir, {1});
+  const Protocol proto = cross_area_protocol({1}, {2});
+  std::vector<Series> series;
+  Table t;
+  t.title = "Meta learning rate α (the paper's Fig. 2): query loss during meta-training on Area 1";
+  t.header = {"alpha", "first loss", "last loss (mean of last 10%)", "min loss"};
+  Json out = Json::object();
+  std::string csv = "step";
+  std::vector<std::vector<double>> curves;
+  for (double lr : {1e-2, 1e-3, 1e-4}) {
+    Preset p = preset;
+    p.meta.meta_lr = lr;
+    const std::string dir = fmt::format("{}/lr_{:g}", runs(o), lr);
+    meta_train_cached(train, proto, p, dir);
+    Series s{fmt::format("alpha = {:g}", lr), {}, {}};
+    std::vector<double> raw;
+    for (const Json& e : RunLog::read(dir + "/log.jsonl")) {
+      if (e.contains("query_loss")) raw.push_back(e["query_loss"].get<double>());
+    }
+    // A trailing mean over ~2% of the run, as loss curves are usually drawn.
+    const size_t w = std::max<size_t>(1, raw.size() / 50);
+    double acc = 0;
+    for (size_t i = 0; i < raw.size(); ++i) {
+      acc += raw[i];
+      if (i >= w) acc -= raw[i - w];
+      s.x.push_back(static_cast<double>(i + 1));
+      s.y.push_back(acc / static_cast<double>(std::min(i + 1, w)));
+    }
+    curves.push_back(s.y);
+    csv += fmt::format(",alpha_{:g}", lr);
+    double tail = 0, mn = 1e30;
+    const size_t from = raw.size() - std::max<size_t>(1, raw.size() / 10);
+    for (size_t i = from; i < raw.size(); ++i) tail += raw[i];
+    for (double v : raw) mn = std::min(mn, v);
+    tail /= static_cast<double>(raw.size() - from);
+    t.rows.push_back({fmt::format("{:g}", lr), fmt::format("{:.3f}", raw.empty() ? kNa : raw.front()), fmt::format("{:.3f}", tail),
+                      fmt::format("{:.3f}", mn)});
+    out[fmt::format("{:g}", lr)] = {{"loss", raw}, {"last", tail}};
+    series.push_back(s);
+  }
+  csv += "\n";
+  size_t len = 0;
+  for (const auto& c : curves) len = std::max(len, c.size());
+  for (size_t i = 0; i < len; ++i) {
+    csv += std::to_string(i + 1);
+    for (const auto& c : curves) csv += i < c.size() ? fmt::format(",{:.5f}", c[i]) : ",";
+    csv += "\n";
+  }
+  write_file_atomic(o.out_dir + "/lr-sweep-curves.csv", csv);
+  PlotOptions po;
+  po.title = "Query loss during meta-training (smoothed)";
+  po.x_label = "meta-step";
+  po.y_label = "query loss";
+  save_png(o.out_dir + "/lr-sweep.png", plot_lines(series, po));
+  write_file_atomic(o.out_dir + "/lr-sweep.svg", plot_lines_svg(series, po));
+  t.notes = {"The paper chose α = 1e-3: too large or too small slows convergence."};
+  write_table(o.out_dir, "lr-sweep", t, out);
+  return out;
+}
+
+std::string csv_cell(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+}  // namespace
+
+std::string Table::markdown() const {
+  std::string s = "### " + title + "\n\n|";
+  for (const auto& h : header) s += " " + h + " |";
+  s += "\n|";
+  for (size_t i = 0; i < header.size(); ++i) s += "---|";
+  s += "\n";
+  for (const auto& r : rows) {
+    s += "|";
+    for (const auto& c : r) s += " " + c + " |";
+    s += "\n";
+  }
+  for (const auto& n : notes) s += "\n" + n + "\n";
+  return s;
+}
+
+std::string Table::csv() const {
+  std::string s;
+  for (size_t i = 0; i < header.size(); ++i) s += (i ? "," : "") + csv_cell(header[i]);
+  s += "\n";
+  for (const auto& r : rows) {
+    for (size_t i = 0; i < r.size(); ++i) s += (i ? "," : "") + csv_cell(r[i]);
+    s += "\n";
+  }
+  return s;
+}
+
+void write_table(const std::string& out_dir, const std::string& name, const Table& table, const Json& json) {
+  ensure_directory(out_dir);
+  write_file_atomic(out_dir + "/" + name + ".md", table.markdown());
+  write_file_atomic(out_dir + "/" + name + ".csv", table.csv());
+  save_json(out_dir + "/" + name + ".json", Json{{"title", table.title}, {"results", json}});
+}
+
+const std::vector<std::string>& experiment_names() {
+  static const std::vector<std::string> names = {"nway-kshot", "cross-area", "leave-one-area", "methods", "cross-class", "lr-sweep"};
+  return names;
+}
+
+Json run_experiment(const std::string& name, const Preset& preset, const ExperimentOptions& o) {
+  ensure_directory(o.out_dir);
+  ensure_directory(runs(o));
+  save_json(o.out_dir + "/" + name + ".preset.json", preset.to_json());
+  if (name == "nway-kshot") return nway_kshot(preset, o);
+  if (name == "cross-area") return cross_area(preset, o);
+  if (name == "leave-one-area") return leave_one_area(preset, o);
+  if (name == "methods") return methods(preset, o);
+  if (name == "cross-class") return cross_class(preset, o);
+  if (name == "lr-sweep") return lr_sweep(preset, o);
+  std::string valid;
+  for (const auto& n : experiment_names()) valid += (valid.empty() ? "" : ", ") + n;
+  fail(cat("experiment: expected one of ", valid, "; got '", name, "'"));
+}
+
+}  // namespace pointmaml

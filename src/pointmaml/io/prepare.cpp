@@ -1,0 +1,210 @@
+#include "pointmaml/io/prepare.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <limits>
+
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/core/progress.h"
+#include "pointmaml/core/thread_pool.h"
+#include "pointmaml/io/class_map.h"
+#include "pointmaml/io/npy.h"
+#include "pointmaml/io/s3dis_reader.h"
+
+namespace fs = std::filesystem;
+
+namespace pointmaml {
+namespace {
+
+const char* const kFormat = "pointmaml-prepared-s3dis";
+const char* const kManifest = "manifest.json";
+
+std::string join_words(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : " ") + s;
+  return out;
+}
+
+struct RoomResult {
+  Json entry;         // the manifest entry, when the room is prepared
+  std::string error;  // why it failed, otherwise
+  bool kept = false;  // prepared by an earlier run
+  std::map<std::string, int64_t> counts;
+};
+
+std::vector<int64_t> histogram(const std::vector<int32_t>& label, int classes, const std::string& where) {
+  std::vector<int64_t> h(static_cast<size_t>(classes), 0);
+  for (int32_t l : label) {
+    PM_CHECK(l >= 0 && l < classes, where, ": expected labels 0..", classes - 1, ", got ", l,
+             "; prepared with another class map? use --overwrite");
+    ++h[static_cast<size_t>(l)];
+  }
+  return h;
+}
+
+Json entry_for(const S3disRoomEntry& e, int64_t points, const std::vector<int64_t>& hist) {
+  Json j;
+  j["name"] = e.name();
+  j["area"] = e.area;
+  j["room"] = e.room;
+  j["file"] = e.name() + ".npy";
+  j["points"] = points;
+  j["class_points"] = hist;
+  return j;
+}
+
+// An existing room file, described again: the old manifest's entry when it still matches.
+Json kept_entry(const S3disRoomEntry& e, const std::string& file, const Json* old, int classes) {
+  const NpyArray header = read_npy_header(file);
+  PM_CHECK(header.shape.size() == 2 && header.shape[1] == 7, file, ": expected a prepared room [P,7], got another shape");
+  if (old && old->value("points", int64_t{-1}) == header.shape[0] && old->contains("class_points") &&
+      (*old)["class_points"].size() == static_cast<size_t>(classes))
+    return *old;
+  const Room room = read_npy_cloud(file);
+  Json j = entry_for(e, room.size(), histogram(room.label, classes, file));
+  j["offset"] = nullptr;  // the shift is not recorded in the file itself
+  j["warnings"] = Json::array();
+  j["warning_counts"] = Json::object();
+  return j;
+}
+
+RoomResult prepare_room(const S3disRoomEntry& e, const std::string& out_dir, const ClassMap& classes,
+                        const PrepareOptions& o, const Json* old) {
+  RoomResult res;
+  const std::string file = (fs::path(out_dir) / (e.name() + ".npy")).string();
+  std::error_code ec;
+  if (!o.overwrite && fs::exists(file, ec)) {
+    try {
+      res.entry = kept_entry(e, file, old, classes.num_classes());
+      res.kept = true;
+      return res;
+    } catch (const Error& err) {
+      log::warn("{}: the existing file cannot be used ({}); preparing the room again", file, err.what());
+    }
+  }
+  S3disReadReport report;
+  Room room = read_s3dis_room(e, classes, &report);
+  // PointNet's collect_indoor3d_data: the room's minimum corner becomes the origin.
+  float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+                 std::numeric_limits<float>::max()};
+  const int64_t n = room.size();
+  for (int64_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], room.xyz[static_cast<size_t>(3 * i + c)]);
+  for (int64_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) room.xyz[static_cast<size_t>(3 * i + c)] -= lo[c];
+  write_npy_cloud(file, room);
+  res.entry = entry_for(e, n, histogram(room.label, classes.num_classes(), file));
+  res.entry["offset"] = {lo[0], lo[1], lo[2]};
+  res.entry["warnings"] = report.warnings;
+  res.entry["warning_counts"] = report.counts;
+  res.counts = report.counts;
+  return res;
+}
+
+}  // namespace
+
+PrepareReport prepare_s3dis(const std::string& s3dis_root, const std::string& out_dir, const PrepareOptions& o) {
+  const ClassMap classes = ClassMap::load_or_default(o.class_map);
+  const std::vector<S3disRoomEntry> rooms = list_s3dis_rooms(s3dis_root);
+  ensure_directory(out_dir);
+  const std::string manifest_path = (fs::path(out_dir) / kManifest).string();
+
+  // Entries of an earlier run, to keep for rooms that are already written.
+  std::map<std::string, Json> old_entries;
+  std::vector<std::string> old_classes;
+  std::error_code ec;
+  if (fs::exists(manifest_path, ec)) {
+    try {
+      const Json old = load_json(manifest_path);
+      if (old.value("format", "") == kFormat) {
+        old_classes = old.at("classes").get<std::vector<std::string>>();
+        for (const auto& r : old.value("rooms", Json::array())) old_entries[r.at("name").get<std::string>()] = r;
+      }
+    } catch (const std::exception& e) {
+      log::warn("{}: ignoring the old manifest ({})", manifest_path, e.what());
+      old_entries.clear();
+      old_classes.clear();
+    }
+  }
+  PM_CHECK(o.overwrite || old_classes.empty() || old_classes == classes.names(), out_dir,
+           ": expected a folder prepared with the classes [", join_words(classes.names()),
+           "], got one prepared with [", join_words(old_classes), "]; use --overwrite or another --out folder");
+
+  std::vector<RoomResult> results(rooms.size());
+  {
+    ProgressBar bar(static_cast<int64_t>(rooms.size()), "prepare", "rooms");
+    parallel_for(static_cast<int64_t>(rooms.size()), o.threads, [&](int64_t i) {
+      const auto& e = rooms[static_cast<size_t>(i)];
+      auto& res = results[static_cast<size_t>(i)];
+      const auto it = old_entries.find(e.name());
+      try {
+        res = prepare_room(e, out_dir, classes, o, it == old_entries.end() ? nullptr : &it->second);
+      } catch (const std::exception& err) {
+        res.error = err.what();
+        log::warn("{}: failed: {}", e.name(), err.what());
+      }
+      bar.advance(1, e.name());
+    });
+  }
+
+  PrepareReport report;
+  report.rooms = static_cast<int64_t>(rooms.size());
+  report.manifest_path = manifest_path;
+  Json m;
+  m["format"] = kFormat;
+  m["version"] = 1;
+  m["source"] = fs::absolute(s3dis_root).lexically_normal().string();
+  m["layout"] = "float32 [P,7]: x y z r g b label; xyz shifted so that the room's minimum corner is 0";
+  m["classes"] = classes.names();
+  Json room_list = Json::array(), failed = Json::array();
+  std::map<int, std::pair<int64_t, int64_t>> areas;  // area → rooms, points
+  std::vector<int64_t> class_points(static_cast<size_t>(classes.num_classes()), 0);
+  std::map<std::string, int64_t> all_counts;
+  for (size_t i = 0; i < rooms.size(); ++i) {
+    auto& r = results[i];
+    if (!r.error.empty()) {
+      report.failed.push_back(rooms[i].name() + ": " + r.error);
+      failed.push_back({{"name", rooms[i].name()}, {"error", r.error}});
+      continue;
+    }
+    const int64_t pts = r.entry["points"].get<int64_t>();
+    report.points += pts;
+    (r.kept ? report.kept : report.written) += 1;
+    auto& a = areas[rooms[i].area];
+    a.first += 1;
+    a.second += pts;
+    const auto hist = r.entry["class_points"].get<std::vector<int64_t>>();
+    for (size_t c = 0; c < class_points.size() && c < hist.size(); ++c) class_points[c] += hist[c];
+    for (const auto& [k, v] : r.counts) report.warning_counts[k] += v;
+    if (r.entry.contains("warning_counts"))
+      for (const auto& [k, v] : r.entry["warning_counts"].items()) all_counts[k] += v.get<int64_t>();
+    room_list.push_back(std::move(r.entry));
+  }
+  Json area_list = Json::array();
+  for (const auto& [area, rp] : areas) area_list.push_back({{"area", area}, {"rooms", rp.first}, {"points", rp.second}});
+  m["areas"] = area_list;
+  m["rooms"] = room_list;
+  m["failed"] = failed;
+  m["totals"] = {{"rooms", room_list.size()},
+                 {"points", report.points},
+                 {"class_points", class_points},
+                 {"warnings", all_counts},
+                 {"failed", failed.size()}};
+  save_json(manifest_path, m);
+  return report;
+}
+
+Json load_manifest(const std::string& out_dir) {
+  const std::string path = (fs::path(out_dir) / kManifest).string();
+  std::error_code ec;
+  PM_CHECK(fs::exists(path, ec), out_dir, ": expected a prepared folder with ", kManifest,
+           ", got none; run `pointmaml prepare --s3dis DIR --out ", out_dir, "`");
+  Json m = load_json(path);
+  PM_CHECK(m.is_object() && m.value("format", "") == kFormat && m.contains("rooms") && m.contains("classes"), path,
+           ": expected a manifest written by `pointmaml prepare` (format ", kFormat, "), got another JSON file");
+  return m;
+}
+
+}  // namespace pointmaml

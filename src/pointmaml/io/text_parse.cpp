@@ -1,0 +1,735 @@
+#include "pointmaml/io/text_parse.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/core/thread_pool.h"
+
+namespace pointmaml {
+
+namespace detail {
+
+void* allocate_large(size_t bytes) {
+  void* p = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) throw std::bad_alloc();
+  ::madvise(p, bytes, MADV_HUGEPAGE);  // best effort: fails harmlessly where THP is off
+  return p;
+}
+
+void free_large(void* p, size_t bytes) { ::munmap(p, bytes); }
+
+}  // namespace detail
+
+void TextParseReport::add(const TextParseReport& other) {
+  lines += other.lines;
+  points += other.points;
+  repaired += other.repaired;
+  skipped += other.skipped;
+  warnings.insert(warnings.end(), other.warnings.begin(), other.warnings.end());
+}
+
+namespace {
+
+// m · 10^-k in double (m < 2^53 exact, one rounding each) then rounded to float: a multiply, not a
+// divide (4x the latency); for the short decimals of point clouds the double error is far below
+// the distance to a float rounding boundary, so the float equals the correctly rounded one.
+constexpr double kNegPow10[] = {1e0,   1e-1,  1e-2,  1e-3,  1e-4,  1e-5,  1e-6,  1e-7,
+                                1e-8,  1e-9,  1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15};
+constexpr int kFastDigits = 15;
+
+inline bool is_digit(char c) { return static_cast<unsigned>(c - '0') < 10u; }
+inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
+inline bool is_control(char c) {
+  const auto u = static_cast<unsigned char>(c);
+  return (u < 0x20 && c != '\t' && c != '\r' && c != '\n') || u == 0x7f;
+}
+
+// A short printable excerpt of a line for messages: control and non-ASCII bytes as \xNN.
+std::string excerpt(const char* b, const char* e) {
+  std::string out;
+  const size_t kMax = 60;
+  for (const char* p = b; p < e && out.size() < kMax; ++p) {
+    const auto u = static_cast<unsigned char>(*p);
+    if (u >= 0x20 && u < 0x7f) {
+      out += *p;
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", u);
+      out += buf;
+    }
+  }
+  if (e - b > static_cast<std::ptrdiff_t>(kMax)) out += cat("... (", e - b, " bytes)");
+  return out;
+}
+
+struct Problem {
+  int64_t line = 0;  // chunk-local until merged
+  std::string message;
+};
+
+struct Chunk {
+  const char* begin = nullptr;  // [begin, end), end[-1] == '\n' when non-empty
+  const char* end = nullptr;
+  const char* hard_end = nullptr;  // end of the readable memory (>= end)
+  FloatBuffer values;
+  int64_t rows = 0, lines = 0, newlines = 0, repaired = 0, skipped = 0;
+  std::vector<Problem> problems;  // the first max_warnings of this chunk
+};
+
+class LineParser {
+ public:
+  LineParser(const TextParseOptions& o, int columns) : o_(o), columns_(columns) {
+    // Float bounds equivalent to the double ones for float values: the smallest float >= lo
+    // and the largest <= hi, so that the hot loops compare in registers.
+    lo_.assign(static_cast<size_t>(std::max(columns, 0)), -std::numeric_limits<float>::infinity());
+    hi_.assign(lo_.size(), std::numeric_limits<float>::infinity());
+    for (const auto& r : o.ranges) {
+      if (r.column < 0 || r.column >= columns) continue;
+      float lo = static_cast<float>(r.lo), hi = static_cast<float>(r.hi);
+      if (static_cast<double>(lo) < r.lo) lo = std::nextafter(lo, std::numeric_limits<float>::infinity());
+      if (static_cast<double>(hi) > r.hi) hi = std::nextafter(hi, -std::numeric_limits<float>::infinity());
+      auto& l = lo_[static_cast<size_t>(r.column)];
+      auto& h = hi_[static_cast<size_t>(r.column)];
+      l = std::max(l, lo);
+      h = std::min(h, hi);
+    }
+  }
+  const float* lo() const { return lo_.data(); }
+  const float* hi() const { return hi_.data(); }
+
+  // Result of one tokenisation of a line into numbers.
+  struct Eval {
+    bool ok = true;      // every token a finite number
+    int64_t count = 0;   // tokens seen
+    std::string reason;  // first problem when !ok
+  };
+
+  enum class Mode { kPlain, kDropControl, kSplitControl };
+
+  // Tokenises [b, e) and parses up to `columns_` numbers into out (columns_ == 0: up to out_cap).
+  Eval evaluate(const char* b, const char* e, Mode mode, float* out, int64_t out_cap) const {
+    Eval r;
+    std::string tok;
+    const char* p = b;
+    for (;;) {
+      tok.clear();
+      while (p < e && (is_blank(*p) || (mode == Mode::kSplitControl && is_control(*p)))) ++p;
+      if (p >= e) break;
+      while (p < e && !is_blank(*p) && !(mode == Mode::kSplitControl && is_control(*p))) {
+        if (!(mode == Mode::kDropControl && is_control(*p))) tok += *p;
+        ++p;
+      }
+      if (tok.empty()) continue;  // only control characters, dropped
+      float v = 0;
+      if (r.ok) {
+        std::string why;
+        if (!parse_token(tok, &v, &why)) {
+          r.ok = false;
+          r.reason = cat("field ", r.count + 1, ": ", why);
+        }
+      }
+      if (r.ok && r.count < out_cap) out[r.count] = v;
+      ++r.count;
+    }
+    return r;
+  }
+
+  bool count_ok(int64_t count) const {
+    if (columns_ == 0) return count >= 1;
+    return count == columns_ || (o_.allow_extra_columns && count > columns_);
+  }
+
+  std::string count_problem(int64_t count) const {
+    return cat("expected ", columns_, o_.allow_extra_columns ? " or more" : "", " numbers, got ", count);
+  }
+
+  bool in_ranges(const float* row) const {
+    bool ok = true;
+    for (int c = 0; c < columns_; ++c) ok &= (row[c] >= lo_[static_cast<size_t>(c)]) & (row[c] <= hi_[static_cast<size_t>(c)]);
+    return ok;
+  }
+
+  // Empty string when the row respects the column ranges.
+  std::string range_problem(const float* row) const {
+    for (const auto& r : o_.ranges) {
+      if (r.column >= columns_) continue;
+      const float v = row[r.column];
+      if (!(v >= r.lo && v <= r.hi))
+        return cat("field ", r.column + 1, ": expected a value in ", r.lo, "..", r.hi, ", got ", v);
+    }
+    return {};
+  }
+
+  enum class Status { kBlank, kOk, kRepaired, kBad };
+
+  // The careful path for a line the fast path did not accept: [b, e) excludes the '\n'.
+  Status parse_line(const char* b, const char* e, float* out, std::string* message, int64_t* count = nullptr) const {
+    const char* ctl = std::find_if(b, e, is_control);
+    const int64_t cap = columns_ > 0 ? columns_ : kMaxInfer;
+    if (ctl == e) {
+      const Eval r = evaluate(b, e, Mode::kPlain, out, cap);
+      if (count) *count = r.count;
+      if (r.count == 0) return Status::kBlank;
+      if (!r.ok) {
+        *message = cat("skipped: ", r.reason);
+      } else if (!count_ok(r.count)) {
+        *message = cat("skipped: ", count_problem(r.count));
+      } else if (const std::string rp = range_problem(out); !rp.empty()) {
+        *message = cat("skipped: ", rp);
+      } else {
+        return Status::kOk;
+      }
+      *message += cat(" ('", excerpt(b, e), "')");
+      return Status::kBad;
+    }
+    // A control character: try it as noise inside a number, then as a lost separator.
+    const int64_t n = columns_ > 0 ? columns_ : kMaxInfer;
+    std::vector<float> drop(static_cast<size_t>(n)), split(static_cast<size_t>(n));
+    const Eval a = evaluate(b, e, Mode::kDropControl, drop.data(), n);
+    const Eval s = evaluate(b, e, Mode::kSplitControl, split.data(), n);
+    auto accept = [&](const Eval& r, const std::vector<float>& v) {
+      return r.ok && count_ok(r.count) && range_problem(v.data()).empty();
+    };
+    const bool ok_a = accept(a, drop), ok_s = accept(s, split);
+    const int64_t kept = std::min<int64_t>(n, std::max(a.count, s.count));
+    const bool same = ok_a && ok_s && a.count == s.count &&
+                      std::equal(drop.begin(), drop.begin() + kept, split.begin());
+    const std::string code = excerpt(ctl, ctl + 1);
+    if ((ok_a && !ok_s) || same) {
+      std::copy(drop.begin(), drop.begin() + std::min<int64_t>(n, a.count), out);
+      if (count) *count = a.count;
+      *message = cat("repaired: removed the control character ", code, " ('", excerpt(b, e), "')");
+      return Status::kRepaired;
+    }
+    if (ok_s && !ok_a) {
+      std::copy(split.begin(), split.begin() + std::min<int64_t>(n, s.count), out);
+      if (count) *count = s.count;
+      *message = cat("repaired: read the control character ", code, " as a separator ('", excerpt(b, e), "')");
+      return Status::kRepaired;
+    }
+    if (count) *count = 0;
+    auto why = [&](const Eval& r, const std::vector<float>& v) {
+      if (!r.ok) return r.reason;
+      if (!count_ok(r.count)) return count_problem(r.count);
+      return range_problem(v.data());
+    };
+    if (a.count == 0 && s.count == 0) {
+      *message = cat("skipped: a line of control characters only ('", excerpt(b, e), "')");
+    } else if (ok_a && ok_s) {
+      *message = cat("skipped: the control character ", code, " makes the line ambiguous ('", excerpt(b, e), "')");
+    } else {
+      *message = cat("skipped: the control character ", code, " cannot be repaired (removed: ", why(a, drop),
+                     "; as a separator: ", why(s, split), ") ('", excerpt(b, e), "')");
+    }
+    return Status::kBad;
+  }
+
+  static constexpr int64_t kMaxInfer = 4096;
+
+ private:
+  // Strict number syntax: [+-] digits [. digits] [e [+-] digits]; no hex, no nan/inf.
+  static bool parse_token(const std::string& t, float* v, std::string* why) {
+    const char* p = t.data();
+    const char* e = p + t.size();
+    const char* s = p;
+    if (p < e && (*p == '+' || *p == '-')) ++p;
+    const char* num = p;
+    int digits = 0;
+    while (p < e && is_digit(*p)) ++p, ++digits;
+    if (p < e && *p == '.') {
+      ++p;
+      while (p < e && is_digit(*p)) ++p, ++digits;
+    }
+    bool valid = digits > 0;
+    if (valid && p < e && (*p == 'e' || *p == 'E')) {
+      ++p;
+      if (p < e && (*p == '+' || *p == '-')) ++p;
+      int exp_digits = 0;
+      while (p < e && is_digit(*p)) ++p, ++exp_digits;
+      valid = exp_digits > 0;
+    }
+    if (!valid || p != e) {
+      std::string low;
+      for (const char* q = num; q < e; ++q) low += static_cast<char>(std::tolower(static_cast<unsigned char>(*q)));
+      if (low == "nan" || low == "inf" || low == "infinity")
+        *why = cat("expected a finite number, got '", excerpt(s, e), "'");
+      else
+        *why = cat("expected a number, got '", excerpt(s, e), "'");
+      return false;
+    }
+    double d = 0;
+    const char* from = *s == '+' ? s + 1 : s;
+    const auto r = std::from_chars(from, e, d);
+    const float f = static_cast<float>(d);
+    if (r.ec != std::errc() || !std::isfinite(f)) {
+      *why = cat("expected a number within float range, got '", excerpt(s, e), "'");
+      return false;
+    }
+    *v = f;
+    return true;
+  }
+
+  const TextParseOptions& o_;
+  int columns_;
+  std::vector<float> lo_, hi_;  // per column; infinite where unconstrained
+};
+
+constexpr uint64_t kPow10Int[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000};
+
+inline uint64_t load_u64(const char* p) {
+  uint64_t x;
+  std::memcpy(&x, p, sizeof x);
+  return x;
+}
+
+// SWAR digit handling (little-endian: the first character is the lowest byte). Number of leading
+// digit bytes among the 8 at p (8: all digits); t gets each byte minus '0'. A byte below '0'
+// borrows from the bytes after it, never from those before, so the count stays exact.
+inline int leading_digits(const char* p, uint64_t* t) {
+  *t = load_u64(p) - 0x3030303030303030ULL;
+  const uint64_t non_digit = (*t | (*t + 0x7676767676767676ULL)) & 0x8080808080808080ULL;
+  return non_digit ? __builtin_ctzll(non_digit) >> 3 : 8;
+}
+
+// Value of the first n (1..7) digits in t: shifted so that the dropped bytes become leading
+// zeros, then combined pairwise (fast_float's eight-digit reduction).
+inline uint64_t swar_value(uint64_t t, int n) {
+  uint64_t v = t << (64 - 8 * n);
+  v = v * 10 + (v >> 8);
+  return (((v & 0x000000FF000000FFULL) * 0x000F424000000064ULL) +
+          (((v >> 16) & 0x000000FF000000FFULL) * 0x0000271000000001ULL)) >> 32;
+}
+
+// Signs are random in point clouds: a branch on them mispredicts half the time.
+inline float with_sign(float v, bool neg) {
+  uint32_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  bits |= static_cast<uint32_t>(neg) << 31;
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
+inline bool is_end_of_number(char c) { return c == ' ' || c == '\n' || c == '\t' || c == '\r'; }
+
+// One number at p, one byte at a time; stops at the line's '\n' at the latest.
+inline bool scalar_number(const char*& p, float* out) {
+  const char* q = p;
+  const bool neg = *q == '-';
+  q += (*q == '-') | (*q == '+');
+  const char* const s = q;
+  uint64_t m = 0;
+  while (is_digit(*q)) m = m * 10 + static_cast<uint64_t>(*q++ - '0');
+  int digits = static_cast<int>(q - s);
+  int frac = 0;
+  if (*q == '.') {
+    const char* const f = ++q;
+    while (is_digit(*q)) m = m * 10 + static_cast<uint64_t>(*q++ - '0');
+    frac = static_cast<int>(q - f);
+    digits += frac;
+  }
+  if (digits == 0 || digits > kFastDigits || !is_end_of_number(*q)) return false;
+  const double v = static_cast<double>(static_cast<int64_t>(m)) * kNegPow10[frac];
+  *out = static_cast<float>(neg ? -v : v);
+  p = q;
+  return true;
+}
+
+// One number at p, 8 bytes at a time; false when the careful parser must look at the line
+// (exponent, control character, garbage). hard_end: the last byte that may be loaded, plus one.
+inline bool fast_number(const char*& p, const char* hard_end, float* out) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  const char* q = p;
+  const bool neg = *q == '-';
+  q += (*q == '-') | (*q == '+');
+  if (hard_end - q < 16) return scalar_number(p, out);
+  uint64_t t;
+  const int int_len = leading_digits(q, &t);
+  if (int_len == 8) return scalar_number(p, out);
+  uint64_t m = int_len ? swar_value(t, int_len) : 0;
+  q += int_len;
+  int frac = 0;
+  if (*q == '.') {
+    ++q;
+    frac = leading_digits(q, &t);
+    if (frac == 8) return scalar_number(p, out);
+    if (frac) m = m * kPow10Int[frac] + swar_value(t, frac);
+    q += frac;
+  }
+  if (int_len + frac == 0 || !is_end_of_number(*q)) return false;
+  *out = with_sign(static_cast<float>(static_cast<double>(static_cast<int64_t>(m)) * kNegPow10[frac]), neg);
+  p = q;
+  return true;
+#else
+  (void)hard_end;
+  return scalar_number(p, out);
+#endif
+}
+
+#if defined(__SSE2__) && defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#define PM_TEXT_PARSE_SIMD 1
+
+inline uint64_t movemask64(const __m128i (&m)[4]) {
+  uint64_t bits = 0;
+  for (int k = 0; k < 4; ++k) bits |= static_cast<uint64_t>(static_cast<uint32_t>(_mm_movemask_epi8(m[k]))) << (16 * k);
+  return bits;
+}
+
+// Byte classes of 64 bytes as bit masks (bit i: byte i). The lines inside are parsed from the
+// masks: every field's start, end and dot come from bit operations, not from parsing the field
+// before it (that chain of dependent loads, not arithmetic, limits a field-by-field parser),
+// and one set of masks serves the two or so lines a window holds.
+struct Window {
+  const char* at;
+  uint64_t nl, space, number, dot, minus;  // number: digit, '.' or '-'
+
+  explicit Window(const char* p) : at(p) {
+    __m128i nl_v[4], space_v[4], number_v[4], dot_v[4], minus_v[4];
+    for (int k = 0; k < 4; ++k) {
+      const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * k));
+      const __m128i d = _mm_sub_epi8(v, _mm_set1_epi8('0'));
+      nl_v[k] = _mm_cmpeq_epi8(v, _mm_set1_epi8('\n'));
+      space_v[k] = _mm_cmpeq_epi8(v, _mm_set1_epi8(' '));
+      dot_v[k] = _mm_cmpeq_epi8(v, _mm_set1_epi8('.'));
+      minus_v[k] = _mm_cmpeq_epi8(v, _mm_set1_epi8('-'));
+      number_v[k] = _mm_or_si128(_mm_cmpeq_epi8(_mm_min_epu8(d, _mm_set1_epi8(9)), d), _mm_or_si128(dot_v[k], minus_v[k]));
+    }
+    nl = movemask64(nl_v);
+    space = movemask64(space_v);
+    number = movemask64(number_v);
+    dot = movemask64(dot_v);
+    minus = movemask64(minus_v);
+  }
+
+  // The line of bytes [a, b) (b: its '\n'). 1: `columns` numbers in out; 0: blank; -1: anything
+  // else (tabs, '+', exponents, defects, another count: the field path decides).
+  int line(int a, int b, float* out, int columns, const float* lo, const float* hi) const {
+    if (b > a && at[b - 1] == '\r') --b;  // CRLF
+    const uint64_t span_bits = ((uint64_t{1} << b) - 1) & ~((uint64_t{1} << a) - 1);
+    if (span_bits & ~(space | number)) return -1;
+    const uint64_t tok = number & span_bits;
+    if (tok == 0) return 0;
+    uint64_t starts = tok & ~(tok << 1), ends = tok & ~(tok >> 1);
+    if ((minus & tok & ~starts) || __builtin_popcountll(starts) != columns) return -1;
+    bool in_range = true;
+    for (int i = 0; i < columns; ++i) {
+      const int s = __builtin_ctzll(starts);
+      const int e = __builtin_ctzll(ends);  // the field's last byte
+      starts &= starts - 1;
+      ends &= ends - 1;
+      const bool neg = (minus >> s) & 1;
+      const int ds = s + static_cast<int>(neg);
+      const uint64_t field = ((uint64_t{2} << e) - 1) & ~((uint64_t{1} << ds) - 1);
+      const uint64_t dm = dot & field;
+      if (dm & (dm - 1)) return -1;
+      const int int_end = dm ? __builtin_ctzll(dm) : e + 1;
+      const int int_len = int_end - ds;
+      const int frac = dm ? e - int_end : 0;
+      if (int_len + frac == 0 || int_len > 7 || frac > 7) return -1;
+      uint64_t m;
+      if (e - ds < 8) {
+        // The whole field in one load: the digits after the dot move down one byte over it
+        // (before subtracting '0', so that the dot cannot borrow from them).
+        const uint64_t x = load_u64(at + ds);
+        const uint64_t low = (uint64_t{1} << (8 * int_len)) - 1;
+        m = swar_value((frac ? (x & low) | ((x >> 8) & ~low) : x) - 0x3030303030303030ULL, int_len + frac);
+      } else {
+        m = int_len ? swar_value(load_u64(at + ds) - 0x3030303030303030ULL, int_len) : 0;
+        if (frac) m = m * kPow10Int[frac] + swar_value(load_u64(at + int_end + 1) - 0x3030303030303030ULL, frac);
+      }
+      // Integers (rgb) convert exactly without the double detour.
+      const auto im = static_cast<int64_t>(m);
+      const float v = with_sign(frac ? static_cast<float>(static_cast<double>(im) * kNegPow10[frac]) : static_cast<float>(im), neg);
+      in_range &= (v >= lo[i]) & (v <= hi[i]);
+      out[i] = v;
+    }
+    return in_range ? 1 : -1;
+  }
+};
+#endif
+
+// The hot loop: every state stops at '\n', so the chunk's final '\n' bounds byte reads, and
+// hard_end bounds the 8-byte loads.
+void parse_chunk(Chunk& c, int columns, const TextParseOptions& o, const LineParser& slow) {
+  const size_t bytes = static_cast<size_t>(c.end - c.begin);
+  // Each valid row takes at least 2 bytes per number (digit and separator or '\n').
+  const size_t cap_rows = bytes / (2 * static_cast<size_t>(columns)) + 2;
+  c.values.resize(cap_rows * static_cast<size_t>(columns));
+  float* base = c.values.data();
+  const bool extra = o.allow_extra_columns;
+  const bool ranges = !o.ranges.empty();
+  const size_t max_problems = static_cast<size_t>(std::max(0, o.max_warnings));
+  const char* p = c.begin;
+  const char* const end = c.end;
+  const char* const hard_end = c.hard_end;
+  int64_t rows = 0, lines = 0, line_no = 0;
+  std::string message;
+  while (p < end) {
+#ifdef PM_TEXT_PARSE_SIMD
+    // Windows of 64 bytes (80 readable: field loads may pass the window by 8 bytes); a line the
+    // window cannot take goes to the field path below.
+    if (hard_end - p >= 80) {
+      const Window w(p);
+      uint64_t nls = w.nl;
+      if (end - p < 64) nls &= (uint64_t{1} << (end - p)) - 1;  // the next chunk's lines are not ours
+      int a = 0;
+      bool handled = true;
+      while (nls) {
+        const int b = __builtin_ctzll(nls);
+        nls &= nls - 1;
+        float* const out = base + rows * columns;
+        const int r = w.line(a, b, out, columns, slow.lo(), slow.hi());
+        if (r < 0) {
+          handled = false;
+          break;
+        }
+        ++line_no;
+        rows += r;
+        lines += r;
+        a = b + 1;
+      }
+      p += a;
+      if (handled && a > 0) continue;
+      if (p >= end) break;
+    }
+#endif
+    const char* const ls = p;
+    ++line_no;
+    float* const out = base + rows * columns;
+    int col = 0;
+    bool fast = true;
+    for (;;) {
+      while (*p == ' ' || *p == '\t' || *p == '\r') ++p;
+      if (*p == '\n') break;
+      float v;
+      if (!fast_number(p, hard_end, &v)) {
+        fast = false;
+        break;
+      }
+      if (col < columns) out[col] = v;
+      ++col;
+    }
+    if (fast) {
+      if (col == columns || (extra && col > columns)) {
+        if (!ranges || slow.in_ranges(out)) {
+          ++rows;
+          ++lines;
+          ++p;
+          continue;
+        }
+      } else if (col == 0) {
+        ++p;  // blank line
+        continue;
+      }
+    }
+    const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(end - p)));
+    const auto status = slow.parse_line(ls, nl, out, &message);
+    p = nl + 1;
+    if (status == LineParser::Status::kBlank) continue;
+    ++lines;
+    if (status == LineParser::Status::kOk) {
+      ++rows;
+      continue;
+    }
+    if (status == LineParser::Status::kRepaired) {
+      ++rows;
+      ++c.repaired;
+    } else {
+      ++c.skipped;
+    }
+    if (c.problems.size() < max_problems) c.problems.push_back({line_no, message});
+  }
+  c.rows = rows;
+  c.lines = lines;
+  c.newlines = line_no;
+}
+
+// The number of columns: that of the first line the careful parser accepts.
+int infer_columns(const char* b, const char* e, const TextParseOptions& o) {
+  const LineParser probe(o, 0);
+  std::vector<float> row(static_cast<size_t>(LineParser::kMaxInfer));
+  std::string message;
+  for (const char* p = b; p < e;) {
+    const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(e - p)));
+    const char* le = nl ? nl : e;
+    int64_t count = 0;
+    const auto st = probe.parse_line(p, le, row.data(), &message, &count);
+    if ((st == LineParser::Status::kOk || st == LineParser::Status::kRepaired) && count <= LineParser::kMaxInfer)
+      return static_cast<int>(count);
+    p = nl ? nl + 1 : e;
+  }
+  return 0;
+}
+
+}  // namespace
+
+namespace {
+
+constexpr size_t kPadding = 128;  // readable bytes after the data for whole-line loads
+
+// readable_end: where the memory after data + size ends (>= data + size).
+NumericTable parse_impl(const char* data, size_t size, const char* readable_end, const std::string& path,
+                        const TextParseOptions& o, TextParseReport* report) {
+  PM_CHECK(o.columns >= 0, path, ": expected a column count >= 0, got ", o.columns);
+  PM_CHECK(o.max_bad_fraction >= 0 && o.max_bad_fraction <= 1, path,
+           ": expected max_bad_fraction in 0..1, got ", o.max_bad_fraction);
+  PM_CHECK(data != nullptr || size == 0, path, ": no data");
+  const char* const end = data + size;
+  int columns = o.columns;
+  if (columns == 0) columns = infer_columns(data, end, o);
+
+  // Cut at line ends; the last line without a final '\n' is copied with one appended.
+  const char* body_end = data;
+  if (size > 0) {
+    const void* last = ::memrchr(data, '\n', size);
+    body_end = last ? static_cast<const char*>(last) + 1 : data;
+  }
+  std::string tail;  // the last line, '\n', then padding for whole-line loads
+  if (body_end < end) tail.assign(body_end, end).append(1, '\n').append(kPadding, '\0');
+
+  std::vector<Chunk> chunks;
+  if (columns > 0) {
+    const size_t body = static_cast<size_t>(body_end - data);
+    // Chunks of at least 1 MB: smaller ones cost more in threads than they save.
+    const int workers = resolve_threads(o.threads);
+    const int threads = std::max(1, std::min<int>(workers, static_cast<int>(body / (1 << 20)) + 1));
+    const char* cut = data;
+    for (int k = 0; k < threads; ++k) {
+      const char* next = k + 1 == threads ? body_end : data + body / static_cast<size_t>(threads) * static_cast<size_t>(k + 1);
+      if (next < cut) next = cut;
+      if (next < body_end && next > data && next[-1] != '\n') {
+        const void* nl = std::memchr(next, '\n', static_cast<size_t>(body_end - next));
+        next = nl ? static_cast<const char*>(nl) + 1 : body_end;
+      }
+      if (next > cut) chunks.push_back({cut, next, readable_end, {}, 0, 0, 0, 0, 0, {}});
+      cut = next;
+    }
+    if (!tail.empty())
+      chunks.push_back({tail.data(), tail.data() + tail.size() - kPadding, tail.data() + tail.size(), {}, 0, 0, 0,
+                        0, 0, {}});
+    const LineParser slow(o, columns);
+    parallel_for(static_cast<int64_t>(chunks.size()), workers,
+                 [&](int64_t i) { parse_chunk(chunks[static_cast<size_t>(i)], columns, o, slow); });
+  }
+
+  TextParseReport r;
+  std::vector<Problem> problems;
+  int64_t line_base = 0;
+  for (auto& c : chunks) {
+    r.lines += c.lines;
+    r.points += c.rows;
+    r.repaired += c.repaired;
+    r.skipped += c.skipped;
+    for (auto& pr : c.problems) {
+      if (problems.size() >= static_cast<size_t>(std::max(0, o.max_warnings))) break;
+      problems.push_back({pr.line + line_base, std::move(pr.message)});
+    }
+    line_base += c.newlines;
+  }
+  const int shown_columns = columns > 0 ? columns : o.columns;
+  const std::string expected = cat("lines of ", shown_columns > 0 ? cat(shown_columns) : std::string("numbers"),
+                                   shown_columns > 0 ? " numbers" : "");
+  const std::string first = problems.empty() ? std::string()
+                                             : cat(" (line ", problems[0].line, ": ", problems[0].message, ")");
+  if (columns == 0) {
+    // No line of numbers to take the column count from: show the first line that has content.
+    const char* p = std::find_if(data, end, [](char ch) { return !is_blank(ch) && ch != '\n'; });
+    if (p != end) {
+      const int64_t line = 1 + std::count(data, p, '\n');
+      const char* ls = p;
+      while (ls > data && ls[-1] != '\n') --ls;
+      const char* le = std::find(p, end, '\n');
+      fail(cat(path, ": expected lines of numbers, got none (line ", line, ": '", excerpt(ls, le), "')"));
+    }
+  }
+  if (r.lines == 0) fail(cat(path, ": expected ", expected, ", got ", size == 0 ? "an empty file" : "no non-blank line"));
+  if (columns == 0 || r.points == 0)
+    fail(cat(path, ": expected ", expected, ", got no valid line among ", r.lines, first));
+  if (static_cast<double>(r.skipped) > o.max_bad_fraction * static_cast<double>(r.lines))
+    fail(cat(path, ": expected mostly valid ", expected, ", got ", r.skipped, " bad of ", r.lines, " lines", first,
+             "; is this the right format?"));
+
+  for (const auto& pr : problems) r.warnings.push_back(cat(path, ":", pr.line, ": ", pr.message));
+  const int64_t defects = r.repaired + r.skipped;
+  if (defects > 0) {
+    if (defects > static_cast<int64_t>(problems.size()))
+      r.warnings.push_back(cat(path, ": ", defects - static_cast<int64_t>(problems.size()),
+                               " more defective lines not shown"));
+    r.warnings.push_back(cat(path, ": ", r.repaired, " repaired, ", r.skipped, " skipped of ", r.lines, " lines"));
+  }
+  if (o.log_warnings)
+    for (const auto& w : r.warnings) log::warn("{}", w);
+
+  NumericTable t;
+  t.columns = columns;
+  t.rows = r.points;
+  if (chunks.size() == 1) {
+    t.values = std::move(chunks[0].values);
+    t.values.resize(static_cast<size_t>(t.rows * columns));
+  } else {
+    t.values.resize(static_cast<size_t>(t.rows * columns));
+    std::vector<size_t> offset(chunks.size() + 1, 0);
+    for (size_t i = 0; i < chunks.size(); ++i) offset[i + 1] = offset[i] + static_cast<size_t>(chunks[i].rows * columns);
+    parallel_for(static_cast<int64_t>(chunks.size()), resolve_threads(o.threads), [&](int64_t i) {
+      const auto& c = chunks[static_cast<size_t>(i)];
+      std::copy(c.values.begin(), c.values.begin() + static_cast<std::ptrdiff_t>(c.rows * columns),
+                t.values.begin() + static_cast<std::ptrdiff_t>(offset[static_cast<size_t>(i)]));
+    });
+  }
+  if (report) report->add(r);
+  return t;
+}
+
+}  // namespace
+
+NumericTable parse_numeric_text(const char* data, size_t size, const std::string& path, const TextParseOptions& o,
+                                TextParseReport* report) {
+  return parse_impl(data, size, data + size, path, o, report);
+}
+
+NumericTable parse_numeric_file(const std::string& path, const TextParseOptions& options, TextParseReport* report) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  PM_CHECK(fd >= 0, path, ": could not open (", std::strerror(errno), ")");
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  PM_CHECK(::fstat(fd, &st) == 0, path, ": could not stat (", std::strerror(errno), ")");
+  PM_CHECK(!S_ISDIR(st.st_mode), path, ": expected a text file, got a directory");
+  PM_CHECK(S_ISREG(st.st_mode), path, ": expected a regular text file");
+  const size_t size = static_cast<size_t>(st.st_size);
+  // One read into a padded buffer (faster than mapping the pages on virtual machines), so that
+  // whole-line loads can run to the last line; a missing final '\n' is supplied.
+  std::vector<char, UninitializedAllocator<char>> buf(size + kPadding + 1);
+  size_t got = 0;
+  while (got < size) {
+    const ssize_t r = ::read(fd, buf.data() + got, size - got);
+    if (r < 0 && errno == EINTR) continue;
+    PM_CHECK(r >= 0, path, ": read failed after ", got, " bytes (", std::strerror(errno), ")");
+    if (r == 0) break;  // the file shrank while being read
+    got += static_cast<size_t>(r);
+  }
+  size_t n = got;
+  if (n > 0 && buf[n - 1] != '\n') buf[n++] = '\n';
+  std::memset(buf.data() + n, 0, buf.size() - n);
+  return parse_impl(buf.data(), n, buf.data() + buf.size(), path, options, report);
+}
+
+}  // namespace pointmaml

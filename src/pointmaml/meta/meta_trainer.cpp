@@ -1,0 +1,246 @@
+#include "pointmaml/meta/meta_trainer.h"
+
+#include <ATen/core/grad_mode.h>
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/core/progress.h"
+#include "pointmaml/core/rng.h"
+#include "pointmaml/eval/evaluate.h"
+#include "pointmaml/meta/run_log.h"
+#include "pointmaml/model/device.h"
+#include "pointmaml/model/optimizer.h"
+
+namespace fs = std::filesystem;
+
+namespace pointmaml {
+namespace {
+
+Json maml_to_json(const MamlOptions& m) {
+  return Json{{"inner_steps", m.inner_steps}, {"inner_lr", m.inner_lr}, {"first_order", m.first_order},
+              {"second_order_steps", m.second_order_steps}, {"first_order_epochs", m.first_order_epochs},
+              {"multi_step_loss", m.multi_step_loss}, {"multi_step_epochs", m.multi_step_epochs},
+              {"learn_inner_lr", m.learn_inner_lr}, {"anil", m.anil}, {"clip_grad", m.clip_grad}};
+}
+
+MamlOptions maml_from_json(const Json& j) {
+  MamlOptions m;
+  m.inner_steps = j.value("inner_steps", m.inner_steps);
+  m.inner_lr = j.value("inner_lr", m.inner_lr);
+  m.first_order = j.value("first_order", m.first_order);
+  m.second_order_steps = j.value("second_order_steps", m.second_order_steps);
+  m.first_order_epochs = j.value("first_order_epochs", m.first_order_epochs);
+  m.multi_step_loss = j.value("multi_step_loss", m.multi_step_loss);
+  m.multi_step_epochs = j.value("multi_step_epochs", m.multi_step_epochs);
+  m.learn_inner_lr = j.value("learn_inner_lr", m.learn_inner_lr);
+  m.anil = j.value("anil", m.anil);
+  m.clip_grad = j.value("clip_grad", m.clip_grad);
+  return m;
+}
+
+double lr_at(const MetaTrainOptions& o, int64_t step) {
+  if (!o.cosine) return o.meta_lr;
+  const double total = static_cast<double>(o.epochs) * o.steps_per_epoch;
+  const double t = std::min(1.0, static_cast<double>(step) / std::max(1.0, total));
+  return o.min_lr + 0.5 * (o.meta_lr - o.min_lr) * (1 + std::cos(3.141592653589793 * t));
+}
+
+}  // namespace
+
+TaskSampler episodic_sampler(const BlockSet& blocks, const ClassIndex& index, EpisodeOptions options) {
+  auto sampler = std::make_shared<EpisodeSampler>(blocks, index, std::move(options));
+  return [sampler](Rng& rng) { return sampler->sample(rng); };
+}
+
+TaskSampler site_sampler(const BlockSet& blocks, int k_shot, int t_query, int num_classes) {
+  // Rooms with enough blocks for k support + t query blocks.
+  std::map<int32_t, std::vector<int64_t>> by_room;
+  for (int64_t b = 0; b < blocks.size(); ++b) by_room[blocks.room.empty() ? 0 : blocks.room[static_cast<size_t>(b)]].push_back(b);
+  auto rooms = std::make_shared<std::vector<std::vector<int64_t>>>();
+  for (auto& [r, ids] : by_room) {
+    if (static_cast<int>(ids.size()) >= k_shot + t_query) rooms->push_back(std::move(ids));
+  }
+  PM_CHECK(!rooms->empty(), "site tasks: expected a room with at least ", k_shot + t_query, " blocks (k-shot ", k_shot,
+           " + t ", t_query, "), got none among ", by_room.size(), " rooms");
+  std::vector<int> classes(static_cast<size_t>(num_classes));
+  for (int c = 0; c < num_classes; ++c) classes[static_cast<size_t>(c)] = c;
+  return [&blocks, rooms, k_shot, t_query, classes](Rng& rng) {
+    const auto& ids = (*rooms)[static_cast<size_t>(rng.uniform_int(static_cast<int64_t>(rooms->size())))];
+    const auto pick = rng.choose(static_cast<int64_t>(ids.size()), k_shot + t_query);
+    std::vector<int64_t> s, q;
+    for (size_t i = 0; i < pick.size(); ++i) (i < static_cast<size_t>(k_shot) ? s : q).push_back(ids[static_cast<size_t>(pick[i])]);
+    return make_site_task(blocks, s, q, classes);
+  };
+}
+
+void MetaTrainOptions::validate() const {
+  PM_CHECK(epochs >= 1 && steps_per_epoch >= 1, "meta-train: expected epochs and steps per epoch >= 1, got ", epochs, " and ", steps_per_epoch);
+  PM_CHECK(meta_batch >= 1, "meta-train: expected a meta-batch of at least 1 task, got ", meta_batch);
+  PM_CHECK(meta_lr > 0, "meta-train: expected a positive meta learning rate, got ", meta_lr);
+  PM_CHECK(n_way >= 1 && k_shot >= 1 && t_query >= 1, "meta-train: expected n-way, k-shot, t >= 1, got ", n_way, ", ", k_shot, ", ", t_query);
+  PM_CHECK(checkpoint_every >= 1, "meta-train: expected checkpoint_every >= 1, got ", checkpoint_every);
+  maml.validate();
+}
+
+Json MetaTrainOptions::to_json() const {
+  return Json{{"epochs", epochs}, {"steps_per_epoch", steps_per_epoch}, {"meta_batch", meta_batch},
+              {"meta_lr", meta_lr}, {"cosine", cosine}, {"min_lr", min_lr}, {"maml", maml_to_json(maml)},
+              {"n_way", n_way}, {"k_shot", k_shot}, {"t_query", t_query}, {"val_episodes", val_episodes},
+              {"eval_steps", eval.steps}, {"eval_lr", eval.lr}, {"checkpoint_every", checkpoint_every},
+              {"explode_ratio", explode_ratio}, {"seed", seed}, {"device", device}};
+}
+
+MetaTrainOptions MetaTrainOptions::from_json(const Json& j) {
+  MetaTrainOptions o;
+  o.epochs = j.value("epochs", o.epochs);
+  o.steps_per_epoch = j.value("steps_per_epoch", o.steps_per_epoch);
+  o.meta_batch = j.value("meta_batch", o.meta_batch);
+  o.meta_lr = j.value("meta_lr", o.meta_lr);
+  o.cosine = j.value("cosine", o.cosine);
+  o.min_lr = j.value("min_lr", o.min_lr);
+  if (j.contains("maml")) o.maml = maml_from_json(j["maml"]);
+  o.n_way = j.value("n_way", o.n_way);
+  o.k_shot = j.value("k_shot", o.k_shot);
+  o.t_query = j.value("t_query", o.t_query);
+  o.val_episodes = j.value("val_episodes", o.val_episodes);
+  o.eval.steps = j.value("eval_steps", o.eval.steps);
+  o.eval.lr = j.value("eval_lr", o.eval.lr);
+  o.checkpoint_every = j.value("checkpoint_every", o.checkpoint_every);
+  o.explode_ratio = j.value("explode_ratio", o.explode_ratio);
+  o.seed = j.value("seed", o.seed);
+  o.device = j.value("device", o.device);
+  return o;
+}
+
+MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const MetaTrainOptions& opts,
+                           const std::string& out_dir, bool resume) {
+  opts.validate();
+  PM_CHECK(static_cast<bool>(in.sample_train), "meta_train: expected a task sampler");
+  ensure_directory(out_dir);
+  const at::Device device = parse_device(opts.device);
+  arch.classes = in.num_labels;
+  const std::vector<Task>& val_tasks = in.val_tasks;
+
+  Params theta = init_pointnet(arch, opts.seed).to(device).clone_leaves(true);
+  Params rates = init_inner_rates(theta, opts.maml);
+  Adam adam(theta, AdamOptions{opts.meta_lr});
+  Adam rate_adam(rates, AdamOptions{opts.meta_lr});
+  Rng rng = Rng::derive(opts.seed, 0x7472);
+  int64_t step = 0;
+  double best = -1, first_loss = -1;
+
+  const std::string last_path = out_dir + "/last.ckpt", best_path = out_dir + "/best.ckpt";
+  Json config = {{"meta_train", opts.to_json()}, {"arch", arch_to_json(arch)}, {"features", in.features},
+                 {"protocol", in.protocol}, {"class_names", in.class_names}};
+  if (resume && fs::exists(last_path)) {
+    const Checkpoint ck = load_checkpoint(last_path);
+    PM_CHECK(ck.config.value("meta_train", Json::object()).value("seed", opts.seed) == opts.seed &&
+                 arch_to_json(ck.arch) == arch_to_json(arch),
+             last_path, ": expected a checkpoint of the same run (seed and architecture), got another; use a new --out or --no-resume");
+    theta = ck.params().to(device).clone_leaves(true);
+    adam = Adam(theta, AdamOptions{opts.meta_lr});
+    adam.load_state(ck.groups.at("adam.m").to(device), ck.groups.at("adam.v").to(device), ck.state.at("adam_steps"));
+    if (rates.size() > 0) {
+      rates = ck.groups.at("lslr").to(device).clone_leaves(true);
+      rate_adam = Adam(rates, AdamOptions{opts.meta_lr});
+      rate_adam.load_state(ck.groups.at("lslr.m").to(device), ck.groups.at("lslr.v").to(device), ck.state.at("adam_steps"));
+    }
+    rng.set_state(ck.state.at("rng").get<std::string>());
+    step = ck.state.at("step").get<int64_t>();
+    best = ck.state.value("best_val_miou", -1.0);
+    first_loss = ck.state.value("first_loss", -1.0);
+    log::info("meta-train: resuming {} at meta-step {}", last_path, step);
+  }
+  save_json(out_dir + "/config.json", config);
+  RunLog runlog(out_dir, resume ? step : -1);
+
+  auto make_ckpt = [&](int64_t at_step) {
+    Checkpoint ck;
+    ck.arch = arch;
+    ck.class_names = in.label_names;
+    ck.features = in.features;
+    ck.config = config;
+    ck.state = {{"kind", "maml"}, {"step", at_step}, {"rng", rng.state()}, {"best_val_miou", best},
+                {"adam_steps", adam.steps()}, {"first_loss", first_loss}};
+    ck.groups["params"] = theta.detached();
+    ck.groups["adam.m"] = adam.m();
+    ck.groups["adam.v"] = adam.v();
+    if (rates.size() > 0) {
+      ck.groups["lslr"] = rates.detached();
+      ck.groups["lslr.m"] = rate_adam.m();
+      ck.groups["lslr.v"] = rate_adam.v();
+    }
+    return ck;
+  };
+
+  const int64_t total = static_cast<int64_t>(opts.epochs) * opts.steps_per_epoch;
+  MetaTrainResult result;
+  result.last_path = last_path;
+  result.best_path = best_path;
+  const auto start = std::chrono::steady_clock::now();
+  ProgressBar bar(total, "meta-train", "step");
+  bar.advance(step);
+  double ema = -1;
+  while (step < total) {
+    const int epoch = static_cast<int>(step / opts.steps_per_epoch);
+    // Dropout draws from LibTorch's generator: reseeded per step, so a resumed run is exact.
+    at::manual_seed(opts.seed * 1000003ULL + static_cast<uint64_t>(step));
+    std::vector<TaskTensors> batch;
+    for (int i = 0; i < opts.meta_batch; ++i) batch.push_back(to_tensors(in.sample_train(rng), device));
+    const auto t0 = std::chrono::steady_clock::now();
+    MetaGradient g = meta_gradient(theta, rates, arch, opts.maml, batch, epoch);
+    if (first_loss < 0) first_loss = g.query_loss;
+    PM_CHECK(g.query_loss < opts.explode_ratio * std::max(first_loss, 1e-3), "meta-train: the query loss exploded to ",
+             g.query_loss, " at meta-step ", step, " (first: ", first_loss, "); kept ", last_path,
+             " from before; lower --meta-lr or set --clip-grad");
+    const double gnorm = clip_grad_norm(g.theta, opts.maml.clip_grad);
+    PM_CHECK(std::isfinite(gnorm), "meta-train: the meta-gradient is not finite at meta-step ", step, "; kept ", last_path);
+    adam.set_lr(lr_at(opts, step));
+    adam.step(theta, g.theta);
+    if (rates.size() > 0) {
+      rate_adam.set_lr(lr_at(opts, step));
+      rate_adam.step(rates, g.lslr);
+    }
+    ++step;
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ema = ema < 0 ? g.query_loss : 0.95 * ema + 0.05 * g.query_loss;
+    runlog.write({{"step", step}, {"epoch", epoch}, {"query_loss", g.query_loss}, {"support_loss", g.support_loss},
+                  {"query_acc", g.query_acc}, {"grad_norm", gnorm}, {"lr", adam.lr()}, {"seconds", secs}});
+    bar.advance(1, fmt::format("loss {:.3f} acc {:.1f}%", ema, 100 * g.query_acc));
+    const bool epoch_end = step % opts.steps_per_epoch == 0;
+    if (epoch_end && !val_tasks.empty()) {
+      const EpisodeScores s = evaluate_episodes("maml", maml_predictor(theta.detached(), arch, opts.eval), val_tasks,
+                                                static_cast<int>(in.class_names.size()), device, {"", false});
+      const double miou = mean_interval(s.miou_fg).mean;
+      const double unadapted = [&] {
+        AdaptOptions none = opts.eval;
+        none.steps = 0;
+        return mean_interval(evaluate_episodes("unadapted", maml_predictor(theta.detached(), arch, none), val_tasks,
+                                               static_cast<int>(in.class_names.size()), device, {"", false}).miou_fg).mean;
+      }();
+      runlog.write({{"step", step}, {"epoch", epoch + 1}, {"val_miou", miou}, {"val_miou_unadapted", unadapted},
+                    {"val_oacc", mean_interval(s.oacc).mean}});
+      log::debug("epoch {}: val mIoU {:.3f} (unadapted {:.3f})", epoch + 1, miou, unadapted);
+      if (miou > best) {
+        best = miou;
+        save_checkpoint(best_path, make_ckpt(step));
+      }
+    }
+    if (step % opts.checkpoint_every == 0 || epoch_end || step == total) save_checkpoint(last_path, make_ckpt(step));
+  }
+  bar.finish();
+  if (!fs::exists(best_path)) save_checkpoint(best_path, make_ckpt(step));
+  result.steps = step;
+  result.best_val_miou = best;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace pointmaml

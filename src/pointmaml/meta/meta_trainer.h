@@ -1,0 +1,69 @@
+#pragma once
+// `pointmaml meta-train`: the paper's schedule (50 epochs × 500 meta-steps, α = 1e-3) by default.
+// Validation episodes each epoch, best and last checkpoints, exact resume after a kill.
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "pointmaml/data/block_set.h"
+#include "pointmaml/data/class_index.h"
+#include "pointmaml/data/episodes.h"
+#include "pointmaml/meta/adapt.h"
+#include "pointmaml/meta/maml.h"
+#include "pointmaml/model/checkpoint.h"
+
+namespace pointmaml {
+
+struct MetaTrainOptions {
+  int epochs = 50;             // the paper: 50 × 500 meta-steps
+  int steps_per_epoch = 500;
+  int meta_batch = 2;          // tasks per meta-step (the collaborative network's n)
+  double meta_lr = 1e-3;       // α (Adam)
+  bool cosine = false;         // cosine annealing of α to min_lr over the run
+  double min_lr = 1e-5;
+  MamlOptions maml;
+  int n_way = 2, k_shot = 2, t_query = 1;  // tasks: n-way k-shot, t·k query blocks per class
+  int val_episodes = 20;       // fixed validation tasks per epoch (0: none)
+  AdaptOptions eval;           // adaptation at validation/test time (steps, β)
+  int checkpoint_every = 25;   // meta-steps between last.ckpt writes
+  double explode_ratio = 50;   // stop when the loss exceeds this × its first value
+  uint64_t seed = 0;
+  std::string device = "auto";
+
+  void validate() const;
+  Json to_json() const;
+  static MetaTrainOptions from_json(const Json& j);  // missing fields keep their defaults
+};
+
+/// Where tasks come from: the protocol decides (episodic n-way tasks with background, or site
+/// tasks in the full label space); the trainer only samples and learns.
+using TaskSampler = std::function<Task(Rng& rng)>;
+
+struct MetaTrainInput {
+  TaskSampler sample_train;
+  std::vector<Task> val_tasks;           // fixed validation tasks (may be empty)
+  int num_labels = 3;                    // head size: n-way + background, or the class count
+  std::vector<std::string> label_names;  // names of the head's outputs ("background", "way1", ... or classes)
+  std::vector<std::string> class_names;  // the original label space (for scoring)
+  Json features = Json::object();
+  Json protocol = Json::object();        // saved in the checkpoint's config
+};
+
+/// An n-way k-shot sampler over a BlockSet (the paper's Algorithm 1).
+TaskSampler episodic_sampler(const BlockSet& blocks, const ClassIndex& index, EpisodeOptions options);
+/// Site tasks: a random room, k support and t query blocks of it, labels = the class index.
+TaskSampler site_sampler(const BlockSet& blocks, int k_shot, int t_query, int num_classes);
+
+struct MetaTrainResult {
+  std::string best_path, last_path;
+  int64_t steps = 0;
+  double best_val_miou = 0;
+  double seconds = 0;
+};
+
+/// Meta-trains into out_dir (config.json, log.jsonl, last.ckpt, best.ckpt). With resume and an
+/// existing last.ckpt, continues exactly where it stopped (θ, Adam, RNG, step).
+MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const MetaTrainOptions& opts,
+                           const std::string& out_dir, bool resume);
+
+}  // namespace pointmaml

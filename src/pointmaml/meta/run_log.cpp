@@ -1,0 +1,45 @@
+#include "pointmaml/meta/run_log.h"
+
+#include <filesystem>
+#include <sstream>
+
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
+
+namespace pointmaml {
+
+std::vector<Json> RunLog::read(const std::string& path) {
+  std::vector<Json> out;
+  if (!std::filesystem::exists(path)) return out;
+  std::istringstream in(read_file(path));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    try {
+      out.push_back(Json::parse(line));
+    } catch (const Json::exception&) {
+      // A line torn by a kill mid-write: everything before it is intact.
+    }
+  }
+  return out;
+}
+
+RunLog::RunLog(const std::string& dir, int64_t keep_until_step) : path_(dir + "/log.jsonl") {
+  ensure_directory(dir);
+  std::string kept;
+  if (keep_until_step >= 0) {
+    for (const Json& e : read(path_)) {
+      if (e.value("step", int64_t{0}) <= keep_until_step) kept += e.dump() + "\n";
+    }
+  }
+  write_file_atomic(path_, kept);
+  out_.open(path_, std::ios::app);
+  PM_CHECK(out_.good(), path_, ": could not open the run log for appending");
+}
+
+void RunLog::write(const Json& entry) {
+  out_ << entry.dump() << '\n';
+  out_.flush();
+}
+
+}  // namespace pointmaml

@@ -1,0 +1,26 @@
+#pragma once
+// A run folder's log: one JSON object per line (log.jsonl). On resume, lines written after the
+// checkpoint being resumed are dropped, so the log always matches the weights on disk.
+#include <fstream>
+#include <string>
+
+#include "pointmaml/core/config.h"
+
+namespace pointmaml {
+
+class RunLog {
+ public:
+  /// Opens <dir>/log.jsonl; keeps only entries with "step" <= keep_until_step (-1: start afresh).
+  RunLog(const std::string& dir, int64_t keep_until_step);
+  void write(const Json& entry);
+  const std::string& path() const { return path_; }
+
+  /// All entries of a log file (for plots and reports); torn last lines are skipped.
+  static std::vector<Json> read(const std::string& path);
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+};
+
+}  // namespace pointmaml

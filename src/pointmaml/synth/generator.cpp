@@ -1,0 +1,367 @@
+#include "pointmaml/synth/generator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <numeric>
+#include <set>
+#include <cstring>
+
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/config.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/core/progress.h"
+#include "pointmaml/core/rng.h"
+#include "pointmaml/core/thread_pool.h"
+#include "pointmaml/synth/furnish.h"
+#include "pointmaml/synth/styles.h"
+#include "pointmaml/synth/writer.h"
+
+namespace fs = std::filesystem;
+
+namespace pointmaml {
+namespace {
+
+using synth::AreaStyle;
+using synth::RoomBuilder;
+using synth::RoomType;
+using synth::Vec3;
+
+// Streams apart from the per-room ones (which use the plain seed).
+constexpr uint64_t kAreaSalt = 0xA4EA5A17ULL;
+constexpr uint64_t kLayoutSalt = 0x1A7017ULL;
+constexpr const char* kManifest = "synth_manifest.json";
+constexpr const char* kFormat = "pointmaml-synth/1";
+
+uint64_t room_seed(uint64_t seed, int64_t global_index) {
+  return Rng::derive(seed, static_cast<uint64_t>(global_index)).next_u64();
+}
+
+double mm(double v) { return std::round(v * 1000.0) / 1000.0; }
+
+// The area's room types: an office, a hallway and the area's signature room first, the rest
+// drawn from the style's mix; then shuffled so that room order says nothing about type.
+std::vector<RoomType> room_types(const AreaStyle& style, int n, Rng& rng) {
+  std::vector<RoomType> types;
+  const RoomType first[] = {RoomType::kOffice, RoomType::kHallway, style.signature_room};
+  for (RoomType t : first)
+    if (static_cast<int>(types.size()) < n) types.push_back(t);
+  const double total = std::accumulate(style.room_mix.begin(), style.room_mix.end(), 0.0);
+  while (static_cast<int>(types.size()) < n) {
+    double pick = rng.uniform(0, total);
+    int k = 0;
+    while (k + 1 < synth::kRoomTypes && pick >= style.room_mix[static_cast<size_t>(k)]) pick -= style.room_mix[static_cast<size_t>(k++)];
+    types.push_back(static_cast<RoomType>(k));
+  }
+  rng.shuffle(types);
+  return types;
+}
+
+// Rooms best suited to receive an object of a missing class come first.
+std::vector<int> fix_order(const std::vector<SynthRoomSpec>& specs, int label) {
+  std::vector<int> order(specs.size());
+  std::iota(order.begin(), order.end(), 0);
+  auto score = [&](int i) {
+    const SynthRoomSpec& s = specs[static_cast<size_t>(i)];
+    double a = s.size.x * s.size.y;
+    const bool furniture = label == kTable || label == kChair || label == kSofa || label == kBookcase;
+    if (furniture && (s.type == RoomType::kHallway || s.type == RoomType::kWC)) a *= 0.1;
+    return a;
+  };
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return score(a) > score(b); });
+  return order;
+}
+
+// Files under root/Area_*/ that this run did not write (an earlier run's rooms, instances or
+// interrupted temp files) would corrupt the dataset: remove them and the folders left empty.
+void remove_stale_files(const fs::path& root, const std::set<std::string>& keep) {
+  std::error_code ec;
+  std::vector<fs::path> dirs;
+  for (const auto& top : fs::directory_iterator(root, ec)) {
+    const std::string name = top.path().filename().string();
+    if (!top.is_directory(ec) || name.rfind("Area_", 0) != 0) continue;
+    dirs.push_back(top.path());
+    for (auto it = fs::recursive_directory_iterator(top.path(), ec); it != fs::recursive_directory_iterator(); it.increment(ec)) {
+      if (ec) break;
+      if (it->is_directory(ec)) {
+        dirs.push_back(it->path());
+        continue;
+      }
+      const std::string rel = fs::relative(it->path(), root, ec).generic_string();
+      const std::string file = it->path().filename().string();
+      const bool ours = file.size() > 4 && (file.compare(file.size() - 4, 4, ".txt") == 0 || file.find(".tmp.") != std::string::npos);
+      if (ours && !keep.count(rel)) fs::remove(it->path(), ec);
+    }
+  }
+  // Deepest first; removing a folder that is not empty fails harmlessly.
+  std::sort(dirs.begin(), dirs.end(), [](const fs::path& a, const fs::path& b) { return a.string().size() > b.string().size(); });
+  for (const fs::path& d : dirs) fs::remove(d, ec);
+}
+
+}  // namespace
+
+void check_synth_options(const SynthOptions& o) {
+  PM_CHECK(o.areas >= 1 && o.areas <= 99, "synth: expected --areas in 1..99, got ", o.areas);
+  PM_CHECK(o.rooms_per_area >= 1 && o.rooms_per_area <= 999, "synth: expected --rooms-per-area in 1..999, got ",
+           o.rooms_per_area);
+  PM_CHECK(std::isfinite(o.density) && o.density > 0 && o.density <= 100000,
+           "synth: expected --density in (0, 100000] points per m², got ", o.density, " (S3DIS is about 8000)");
+  PM_CHECK(o.threads >= 0, "synth: expected threads >= 0 (0: all cores), got ", o.threads);
+}
+
+std::vector<SynthRoomSpec> plan_area(int area, const SynthOptions& options) {
+  check_synth_options(options);
+  PM_CHECK(area >= 1 && area <= 99, "plan_area: expected an area number in 1..99, got ", area);
+  const AreaStyle style = synth::area_style(area);
+  Rng area_rng = Rng::derive(options.seed ^ kAreaSalt, static_cast<uint64_t>(area));
+  const int n = options.rooms_per_area;
+  const std::vector<RoomType> types = room_types(style, n, area_rng);
+
+  std::vector<SynthRoomSpec> specs(static_cast<size_t>(n));
+  std::vector<Rng> rngs(static_cast<size_t>(n));  // fixed addresses: the builders keep references
+  std::vector<std::unique_ptr<RoomBuilder>> builders(static_cast<size_t>(n));
+  // Lays out room i from its own stream (0 first; a re-plan with required classes uses 1).
+  auto plan_room = [&](size_t i, const std::vector<int>& required, uint64_t stream) {
+    SynthRoomSpec& s = specs[i];
+    s.objects.clear();
+    s.solids.clear();
+    s.surfaces.clear();
+    s.openings.clear();
+    rngs[i] = Rng::derive(room_seed(options.seed, s.global_index), 2 + stream);
+    builders[i] = std::make_unique<RoomBuilder>(s, style, rngs[i]);
+    synth::furnish_room(*builders[i], s.type, required);
+  };
+  for (int i = 0; i < n; ++i) {
+    SynthRoomSpec& s = specs[static_cast<size_t>(i)];
+    s.area = area;
+    s.index = i;
+    s.global_index = static_cast<int64_t>(area - 1) * n + i;
+    s.type = types[static_cast<size_t>(i)];
+    Rng size_rng = Rng::derive(room_seed(options.seed, s.global_index), 0);
+    s.size = synth::room_size(s.type, style, size_rng);
+    plan_room(static_cast<size_t>(i), {}, 0);
+  }
+
+  // Every class somewhere in the area, as in each S3DIS area: a class no room got is required
+  // in the room best suited to it, which is laid out again with it placed first (keeping the
+  // classes only that room had).
+  auto rooms_with = [&](int label) {
+    std::vector<int> out;
+    for (int i = 0; i < n; ++i)
+      for (const SynthObject& o : specs[static_cast<size_t>(i)].objects)
+        if (o.label == label) {
+          out.push_back(i);
+          break;
+        }
+    return out;
+  };
+  std::vector<std::vector<int>> required(static_cast<size_t>(n));
+  for (int label = 0; label < kSynthClasses; ++label)
+    if (rooms_with(label).empty()) required[static_cast<size_t>(fix_order(specs, label).front())].push_back(label);
+  for (int i = 0; i < n; ++i) {
+    auto& req = required[static_cast<size_t>(i)];
+    if (req.empty()) continue;
+    for (int label = 0; label < kSynthClasses; ++label) {
+      const auto w = rooms_with(label);
+      if (w.size() == 1 && w[0] == i && std::find(req.begin(), req.end(), label) == req.end()) req.push_back(label);
+    }
+    plan_room(static_cast<size_t>(i), req, 1);
+  }
+  for (int label = 0; label < kSynthClasses; ++label) {
+    if (!rooms_with(label).empty()) continue;
+    for (int i : fix_order(specs, label))
+      if (synth::add_class_instance(*builders[static_cast<size_t>(i)], label)) break;
+  }
+
+  // Names as in S3DIS: type_k, numbered per type in room order.
+  std::array<int, synth::kRoomTypes> counts{};
+  for (SynthRoomSpec& s : specs)
+    s.name = std::string(synth::room_type_name(s.type)) + "_" + std::to_string(++counts[static_cast<size_t>(s.type)]);
+
+  // Floor plan: rooms side by side in rows with walls between, at an area-specific offset.
+  Rng layout = Rng::derive(options.seed ^ kLayoutSalt, static_cast<uint64_t>(area));
+  const double ox = mm(layout.uniform(-25, 15)), oy = mm(layout.uniform(-15, 25));
+  double total = 0;
+  for (const SynthRoomSpec& s : specs) total += s.size.x * s.size.y;
+  const double row_limit = std::max(20.0, 1.6 * std::sqrt(total));
+  double x = 0, y = 0, row_depth = 0;
+  for (size_t i = 0; i < specs.size(); ++i) {
+    const Vec3 size = specs[i].size;
+    if (x > 0 && x + size.x > row_limit) {
+      x = 0;
+      y += row_depth + mm(layout.uniform(0.2, 0.35));
+      row_depth = 0;
+    }
+    builders[i]->finish({mm(ox + x), mm(oy + y), 0});
+    x += size.x + mm(layout.uniform(0.2, 0.35));
+    row_depth = std::max(row_depth, size.y);
+  }
+  return specs;
+}
+
+SynthRoom sample_room(const SynthRoomSpec& spec, const SynthOptions& options) {
+  check_synth_options(options);
+  synth::ScanSetup setup = spec.scan;
+  setup.density = options.density;
+  Rng rng = Rng::derive(room_seed(options.seed, spec.global_index), 1);
+  const std::vector<synth::SampledPoint> points = synth::sample_surfaces(spec.surfaces, spec.solids, setup, rng);
+
+  // Group points by object (stable) in the order of the annotation files' names (class name,
+  // then instance), so that the room file, the annotation files read in natural order and the
+  // in-memory room all list the points alike.
+  const size_t n_obj = spec.objects.size();
+  std::vector<size_t> order(n_obj);
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return std::strcmp(synth_class_names()[static_cast<size_t>(spec.objects[a].label)],
+                       synth_class_names()[static_cast<size_t>(spec.objects[b].label)]) < 0;
+  });
+  std::vector<size_t> rank(n_obj);
+  for (size_t k = 0; k < n_obj; ++k) rank[order[k]] = k;
+  std::vector<size_t> start(n_obj + 1, 0);
+  for (const auto& p : points) ++start[rank[static_cast<size_t>(p.object)] + 1];
+  for (size_t k = 0; k < n_obj; ++k) start[k + 1] += start[k];
+  SynthRoom out;
+  out.room.name = "Area_" + std::to_string(spec.area) + "_" + spec.name;
+  out.room.xyz.resize(points.size() * 3);
+  out.room.rgb.resize(points.size() * 3);
+  out.room.label.resize(points.size());
+  out.object.resize(points.size());
+  for (const auto& p : points) {
+    const size_t k = start[rank[static_cast<size_t>(p.object)]]++;
+    // Millimetre-rounded so that the in-memory room equals the parsed text file.
+    out.room.xyz[3 * k] = static_cast<float>(mm(p.p.x));
+    out.room.xyz[3 * k + 1] = static_cast<float>(mm(p.p.y));
+    out.room.xyz[3 * k + 2] = static_cast<float>(mm(p.p.z));
+    out.room.rgb[3 * k] = p.r;
+    out.room.rgb[3 * k + 1] = p.g;
+    out.room.rgb[3 * k + 2] = p.b;
+    out.room.label[k] = spec.objects[static_cast<size_t>(p.object)].label;
+    out.object[k] = p.object;
+  }
+  return out;
+}
+
+Room generate_room(const SynthRoomSpec& spec, const SynthOptions& options) { return sample_room(spec, options).room; }
+
+Room generate_room(int area, int room_index, const SynthOptions& options) {
+  PM_CHECK(room_index >= 0 && room_index < options.rooms_per_area, "generate_room: expected a room index in 0..",
+           options.rooms_per_area - 1, ", got ", room_index);
+  const std::vector<SynthRoomSpec> specs = plan_area(area, options);
+  return generate_room(specs[static_cast<size_t>(room_index)], options);
+}
+
+std::vector<Room> generate_area(int area, const SynthOptions& options) {
+  const std::vector<SynthRoomSpec> specs = plan_area(area, options);
+  std::vector<Room> rooms(specs.size());
+  parallel_for(static_cast<int64_t>(specs.size()), options.threads,
+               [&](int64_t i) { rooms[static_cast<size_t>(i)] = generate_room(specs[static_cast<size_t>(i)], options); });
+  return rooms;
+}
+
+SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& options) {
+  check_synth_options(options);
+  PM_CHECK(!out_dir.empty(), "synth: expected an output folder (--out), got an empty path");
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path root(out_dir);
+  const std::string manifest_path = (root / kManifest).string();
+
+  // Refuse to mix our files into someone else's folder.
+  std::error_code ec;
+  if (fs::exists(root, ec)) {
+    PM_CHECK(fs::is_directory(root, ec), out_dir, ": expected a folder for the dataset, got a file; choose another --out");
+    if (fs::directory_iterator(root, ec) != fs::directory_iterator())
+      PM_CHECK(fs::exists(manifest_path, ec), out_dir, ": expected an empty folder or an earlier `pointmaml synth` output (with ",
+               kManifest, "), got a folder with other files; choose another --out or empty it");
+  }
+  ensure_directory(out_dir);
+  const Json options_json = {{"areas", options.areas}, {"rooms_per_area", options.rooms_per_area},
+                             {"density", options.density}, {"seed", options.seed}};
+  // The folder is ours from now on, and incomplete until the final manifest replaces this one.
+  save_json(manifest_path, Json{{"format", kFormat}, {"complete", false}, {"options", options_json}});
+
+  std::vector<SynthRoomSpec> specs;
+  for (int a = 1; a <= options.areas; ++a) {
+    std::vector<SynthRoomSpec> area = plan_area(a, options);
+    for (auto& s : area) specs.push_back(std::move(s));
+  }
+  const int64_t n = static_cast<int64_t>(specs.size());
+  std::vector<WrittenRoom> written(specs.size());
+  std::vector<std::array<int64_t, kSynthClasses>> class_points(specs.size());
+  std::vector<int64_t> room_points(specs.size(), 0);
+  {
+    ProgressBar bar(n, "synth", "rooms");
+    parallel_for(n, options.threads, [&](int64_t i) {
+      const size_t k = static_cast<size_t>(i);
+      const SynthRoomSpec& spec = specs[k];
+      const SynthRoom r = sample_room(spec, options);
+      written[k] = write_s3dis_room(out_dir + "/Area_" + std::to_string(spec.area), spec.name, r.room, r.object, spec.objects);
+      class_points[k].fill(0);
+      for (int32_t l : r.room.label) ++class_points[k][static_cast<size_t>(l)];
+      room_points[k] = r.room.size();
+      bar.advance(1, spec.name);
+    });
+    bar.finish();
+  }
+
+  SynthReport report;
+  report.areas = options.areas;
+  report.rooms = static_cast<int>(n);
+  report.area_points.assign(static_cast<size_t>(options.areas), 0);
+  Json manifest;
+  manifest["format"] = kFormat;
+  manifest["complete"] = true;
+  manifest["layout"] = "Stanford3dDataset_v1.2_Aligned_Version (Area_k/<room>/Annotations/<class>_<i>.txt)";
+  manifest["options"] = options_json;
+  manifest["classes"] = Json::array();
+  for (const char* c : synth_class_names()) manifest["classes"].push_back(c);
+  Json areas = Json::array();
+  std::set<std::string> new_files;
+  Json files = Json::array();
+  for (int a = 1; a <= options.areas; ++a) {
+    const AreaStyle style = synth::area_style(a);
+    Json area = {{"area", a}, {"name", "Area_" + std::to_string(a)}, {"building", style.building}, {"style", style.summary}};
+    Json rooms = Json::array();
+    for (size_t k = 0; k < specs.size(); ++k) {
+      const SynthRoomSpec& s = specs[k];
+      if (s.area != a) continue;
+      rooms.push_back({{"name", s.name},
+                       {"type", synth::room_type_name(s.type)},
+                       {"points", room_points[k]},
+                       {"objects", written[k].files.size() - 1},
+                       {"origin", {s.origin.x, s.origin.y, s.origin.z}},
+                       {"size", {s.size.x, s.size.y, s.size.z}}});
+      report.area_points[static_cast<size_t>(a - 1)] += room_points[k];
+      for (const std::string& f : written[k].files) {
+        const std::string rel = "Area_" + std::to_string(a) + "/" + f;
+        files.push_back(rel);
+        new_files.insert(rel);
+      }
+    }
+    area["rooms"] = rooms;
+    areas.push_back(area);
+  }
+  for (size_t k = 0; k < specs.size(); ++k) {
+    report.points += room_points[k];
+    report.files += static_cast<int64_t>(written[k].files.size());
+    report.bytes += written[k].bytes;
+    for (int c = 0; c < kSynthClasses; ++c) report.class_points[static_cast<size_t>(c)] += class_points[k][static_cast<size_t>(c)];
+  }
+  Json per_class = Json::object();
+  for (int c = 0; c < kSynthClasses; ++c) per_class[synth_class_names()[static_cast<size_t>(c)]] = report.class_points[static_cast<size_t>(c)];
+  manifest["points"] = report.points;
+  manifest["class_points"] = per_class;
+  manifest["areas"] = areas;
+  manifest["files"] = files;
+  remove_stale_files(root, new_files);
+  // One flush for thousands of files; the manifest, written last, marks the dataset complete.
+  sync_filesystem(out_dir);
+  save_json(manifest_path, manifest);
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+}  // namespace pointmaml

@@ -1,0 +1,298 @@
+#include "pointmaml/io/cloud_io.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/core/rng.h"
+
+namespace fs = std::filesystem;
+using namespace pointmaml;
+using ::testing::HasSubstr;
+
+namespace {
+
+fs::path make_temp_dir(const std::string& tag) {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name =
+      std::string("pm_cloud_") + std::to_string(::getpid()) + "_" + tag + "_" + info->name();
+  for (char& c : name)
+    if (c == '/') c = '_';
+  const fs::path dir = fs::temp_directory_path() / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+template <typename F>
+std::string error_of(F f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected an Error";
+  return "";
+}
+
+std::string data_dir() { return std::string(PM_SHARED_DIR) + "/data/"; }
+
+Room random_room(int64_t n, bool rgb, bool label, uint64_t seed) {
+  Rng rng(seed);
+  Room r;
+  for (int64_t i = 0; i < 3 * n; ++i) r.xyz.push_back(static_cast<float>(rng.uniform(-50.0, 50.0)));
+  if (rgb)
+    for (int64_t i = 0; i < 3 * n; ++i) r.rgb.push_back(static_cast<uint8_t>(rng.uniform_int(256)));
+  if (label)
+    for (int64_t i = 0; i < n; ++i) r.label.push_back(static_cast<int32_t>(rng.uniform_int(13)));
+  return r;
+}
+
+struct Format {
+  std::string name, ext;
+  bool ascii;
+  double tolerance;   // 0: bit-exact xyz
+  bool keeps_absent;  // a room without colour/labels reads back without them
+  bool reads_empty;   // a zero-point file reads back as zero points (npy refuses it instead)
+};
+
+const Format kFormats[] = {
+    {"npy", ".npy", false, 0.0, false, false},
+    {"ply_binary", ".ply", false, 0.0, true, true},
+    {"ply_ascii", ".ply", true, 0.0, true, true},
+    {"pcd_binary", ".pcd", false, 0.0, true, true},
+    {"pcd_ascii", ".pcd", true, 0.0, true, true},
+    {"text", ".txt", false, 6e-4, true, true},  // 3 decimals
+    {"csv", ".csv", false, 6e-4, true, true},
+};
+
+void PrintTo(const Format& f, std::ostream* os) { *os << f.name; }
+
+using RoundTripParam = std::tuple<Format, bool, bool, int>;  // format, rgb, label, points
+
+class CloudRoundTrip : public ::testing::TestWithParam<RoundTripParam> {};
+
+TEST_P(CloudRoundTrip, WriteThenReadGivesTheSameRoom) {
+  const auto& [format, rgb, label, n] = GetParam();
+  const fs::path dir = make_temp_dir(format.name);
+  struct Cleanup {
+    fs::path p;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(p, ec);
+    }
+  } cleanup{dir};
+  const Room room = random_room(n, rgb, label, static_cast<uint64_t>(n * 4 + rgb * 2 + label));
+  const std::string path = (dir / ("cloud_7" + format.ext)).string();
+  CloudWriteOptions wo;
+  wo.ascii = format.ascii;
+  write_cloud(path, room, wo);
+  if (n == 0 && !format.reads_empty) {
+    EXPECT_THAT(error_of([&] { read_cloud(path); }), HasSubstr("empty"));
+    return;
+  }
+  const Room back = read_cloud(path);
+  EXPECT_EQ(back.name, "cloud_7");
+  ASSERT_EQ(back.size(), n);
+  if (format.tolerance == 0.0) {
+    EXPECT_EQ(back.xyz, room.xyz);
+  } else {
+    for (size_t k = 0; k < room.xyz.size(); ++k)
+      ASSERT_NEAR(back.xyz[k], room.xyz[k], format.tolerance) << k;
+  }
+  if (rgb || format.keeps_absent) {
+    EXPECT_EQ(back.rgb, room.rgb);
+  }
+  if (label || format.keeps_absent) {
+    EXPECT_EQ(back.label, room.label);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(FormatsTimesOptions, CloudRoundTrip,
+                         ::testing::Combine(::testing::ValuesIn(kFormats), ::testing::Bool(),
+                                            ::testing::Bool(), ::testing::Values(0, 1, 3, 7)),
+                         [](const ::testing::TestParamInfo<RoundTripParam>& info) {
+                           return std::get<0>(info.param).name +
+                                  (std::get<1>(info.param) ? "_rgb" : "_norgb") +
+                                  (std::get<2>(info.param) ? "_label" : "_nolabel") + "_" +
+                                  std::to_string(std::get<3>(info.param));
+                         });
+
+class CloudIoTest : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = make_temp_dir("io"); }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string put(const std::string& name, const std::string& bytes) {
+    const std::string p = (dir_ / name).string();
+    std::ofstream(p, std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    return p;
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+TEST_F(CloudIoTest, FormatByExtension) {
+  EXPECT_EQ(cloud_format_of("a/b.PLY"), CloudFormat::kPly);
+  EXPECT_EQ(cloud_format_of("x.pts"), CloudFormat::kText);
+  EXPECT_EQ(cloud_format_of("x.xyz"), CloudFormat::kText);
+  EXPECT_EQ(cloud_format_of("x.bin"), CloudFormat::kBin);
+  EXPECT_EQ(cloud_format_of("x.npy"), CloudFormat::kNpy);
+  const std::string msg = error_of([] { read_cloud("scan.las"); });
+  EXPECT_THAT(
+      msg, HasSubstr("scan.las: expected a point-cloud file ending in one of .npy .ply .pcd .txt"));
+  EXPECT_THAT(msg, HasSubstr("got \".las\""));
+  EXPECT_THAT(error_of([] { parse_cloud_format("las"); }),
+              HasSubstr("expected one of auto npy ply pcd text bin"));
+  EXPECT_EQ(parse_cloud_format("pcd"), CloudFormat::kPcd);
+  // An explicit format overrides the extension.
+  CloudReadOptions o;
+  o.format = CloudFormat::kText;
+  EXPECT_EQ(read_cloud(put("pts.dat", "1 2 3\n"), o).size(), 1);
+}
+
+TEST_F(CloudIoTest, NonFiniteDroppedWithCountAndHugeKept) {
+  const std::string p = put("n.txt", "1 2 3 5\nnan 0 0 6\n0 inf 0 7\n1e30 0 0 8\n4 5 6 9\n");
+  const long before = log::warning_count();
+  const Room r = read_cloud(p);
+  EXPECT_EQ(log::warning_count(), before + 2);  // the dropped count, and the 1e30 coordinate
+  EXPECT_EQ(r.label, (std::vector<int32_t>{5, 8, 9}));
+  EXPECT_EQ(r.xyz[3], 1e30f);
+  CloudReadOptions keep;
+  keep.drop_non_finite = false;
+  EXPECT_EQ(read_cloud(p, keep).size(), 5);
+  EXPECT_EQ(read_cloud(data_dir() + "mosd_tabletop/test45.pcd", keep).size(), 640 * 480);
+  Room room = r;
+  room.xyz[1] = NAN;
+  room.rgb = {1, 1, 1, 2, 2, 2, 3, 3, 3};
+  EXPECT_EQ(drop_non_finite_points(room), 1);
+  EXPECT_EQ(room.rgb, (std::vector<uint8_t>{2, 2, 2, 3, 3, 3}));
+  EXPECT_EQ(room.label, (std::vector<int32_t>{8, 9}));
+}
+
+TEST_F(CloudIoTest, BinWithLabelsFromASeparateFile) {
+  const Room s = read_cloud(data_dir() + "unlabeled_real/scannet_scene0000_00.bin");
+  EXPECT_EQ(s.size(), 40684);
+  EXPECT_EQ(s.name, "scannet_scene0000_00");
+  CloudReadOptions o;
+  o.labels_path = data_dir() + "mmdet3d_fixtures/s3dis/semantic_mask/Area_1_office_2.bin";
+  const Room a = read_cloud(data_dir() + "mmdet3d_fixtures/s3dis/points/Area_1_office_2.bin", o);
+  ASSERT_EQ(a.size(), 100);
+  // Class histogram of the mask (numpy.bincount): 19 14 39 2 2 2 6 4 2 2 3 0 5.
+  std::vector<int> hist(13, 0);
+  for (int32_t l : a.label) ++hist[static_cast<size_t>(l)];
+  EXPECT_EQ(hist, (std::vector<int>{19, 14, 39, 2, 2, 2, 6, 4, 2, 2, 3, 0, 5}));
+  o.labels_path = data_dir() + "mmdet3d_fixtures/s3dis/semantic_mask/Area_1_office_2.bin";
+  EXPECT_THAT(
+      error_of([&] { read_cloud(data_dir() + "unlabeled_real/scannet_scene0000_00.bin", o); }),
+      HasSubstr("expected 40684 labels (one per point of the cloud), got 100"));
+  // Written back as .bin and read again; .bin cannot hold a cloud without colour.
+  write_cloud(path("a.bin"), a);
+  const Room b = read_cloud(path("a.bin"));
+  EXPECT_EQ(b.xyz, a.xyz);
+  EXPECT_EQ(b.rgb, a.rgb);
+  Room plain;
+  plain.xyz = {1, 2, 3};
+  EXPECT_THAT(error_of([&] { write_cloud(path("p.bin"), plain); }),
+              HasSubstr("stores x y z r g b"));
+}
+
+TEST_F(CloudIoTest, DescribeSaysFormatHeaderCountBoundsAndLabels) {
+  const std::string d = describe_cloud(data_dir() + "mosd_tabletop/test44.pcd");
+  EXPECT_THAT(d, HasSubstr("format:  pcd"));
+  EXPECT_THAT(d, HasSubstr("FIELDS label x y z rgba"));
+  EXPECT_THAT(d, HasSubstr("WIDTH 640 HEIGHT 480 (organised) POINTS 307200"));
+  EXPECT_THAT(d, HasSubstr("134926 points with NaN/Inf coordinates dropped"));
+  EXPECT_THAT(d, HasSubstr("points:  172274\n"));
+  EXPECT_THAT(d, HasSubstr("bounds:  x [-0.567, 0.386]"));
+  EXPECT_THAT(d, HasSubstr("colour:  yes"));
+  EXPECT_THAT(d, HasSubstr("labels:  yes"));
+  Room room;
+  room.xyz = {0, 0, 0, 1, 2, 3, 4, 4, 4};
+  room.label = {5, 5, 2};
+  write_cloud(path("r.ply"), room);
+  const std::string p = describe_cloud(path("r.ply"));
+  EXPECT_THAT(p, HasSubstr("ply binary_little_endian"));
+  EXPECT_THAT(p, HasSubstr("element vertex 3: float x float y float z int label"));
+  EXPECT_THAT(p, HasSubstr("size 4.000 x 4.000 x 4.000"));
+  EXPECT_THAT(p, HasSubstr("colour:  no"));
+  EXPECT_THAT(p, HasSubstr("labels:  yes, 2 distinct"));
+  EXPECT_THAT(p, HasSubstr("     5:          2 (66.7%)"));
+}
+
+TEST_F(CloudIoTest, WriteErrors) {
+  Room room;
+  room.xyz = {1, 2, 3};
+  room.rgb = {1, 2, 3};
+  put("file", "x");
+  for (const char* ext : {".ply", ".pcd", ".txt", ".csv", ".npy", ".bin"})
+    EXPECT_THAT(error_of([&] { write_cloud(path("file") + "/out" + ext, room); }),
+                HasSubstr("to be a directory"))
+        << ext;
+  const std::vector<float> conf = {1.f};
+  CloudWriteOptions o;
+  o.confidence = &conf;
+  EXPECT_THAT(error_of([&] { write_cloud(path("c.pcd"), room, o); }),
+              HasSubstr("confidence is written to .ply only"));
+  EXPECT_THAT(error_of([&] { write_cloud(path("c.las"), room); }),
+              HasSubstr("expected a point-cloud file ending in"));
+  fs::create_directories(path("dir.ply"));
+  EXPECT_THAT(error_of([&] { read_cloud(path("dir.ply")); }),
+              HasSubstr("expected a file, got a directory"));
+}
+
+std::string run(const std::string& cmd, int* rc) {
+  std::string out;
+  FILE* f = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (f == nullptr) return out;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof(buf), f)) > 0) out.append(buf, n);
+  const int status = ::pclose(f);
+  *rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+
+TEST_F(CloudIoTest, CliConvertsPcdToPlyAndDescribesIt) {
+  const std::string in = data_dir() + "mosd_tabletop/test43.pcd";
+  const std::string out = path("test43.ply");
+  int rc = -1;
+  const std::string log = run(std::string(PM_CLI) + " convert " + in + " " + out, &rc);
+  ASSERT_EQ(rc, 0) << log;
+  const Room ply = read_cloud(out);
+  const Room pcd = read_cloud(in);
+  EXPECT_EQ(ply.size(), 170986);
+  EXPECT_EQ(ply.xyz, pcd.xyz);
+  EXPECT_EQ(ply.rgb, pcd.rgb);
+  EXPECT_EQ(ply.label, pcd.label);
+  const std::string info = run(std::string(PM_CLI) + " info " + out, &rc);
+  EXPECT_EQ(rc, 0) << info;
+  EXPECT_THAT(info, HasSubstr("points:  170986"));
+  EXPECT_THAT(info, HasSubstr("element vertex 170986"));
+  // Text with an extra column, through --label-column, and the ascii PLY option.
+  const std::string txt = data_dir() + "mmdet3d_fixtures/scannet_scene0000_00_xyzrgb_sem_ins.txt";
+  run(std::string(PM_CLI) + " convert " + txt + " " + path("s.ply") + " --label-column 6 --ascii",
+      &rc);
+  EXPECT_EQ(rc, 0);
+  EXPECT_EQ(read_cloud(path("s.ply")).label.size(), 100u);
+  // Failures exit non-zero with the reason.
+  const std::string bad =
+      run(std::string(PM_CLI) + " convert " + path("none.pcd") + " " + path("x.ply"), &rc);
+  EXPECT_EQ(rc, 1);
+  EXPECT_THAT(bad, HasSubstr("error: "));
+  EXPECT_THAT(bad, HasSubstr("none.pcd: no such file"));
+  EXPECT_FALSE(fs::exists(path("x.ply")));
+  const std::string h5 = run(std::string(PM_CLI) + " info " + put("blocks.h5", "x"), &rc);
+  EXPECT_EQ(rc, 0);
+  EXPECT_THAT(h5, HasSubstr("not a point cloud"));
+}
+
+}  // namespace

@@ -1,0 +1,125 @@
+// Learning tests: small synthetic areas, tiny models, a real effect asserted.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/data/blocks.h"
+#include "pointmaml/data/class_index.h"
+#include "pointmaml/data/protocols.h"
+#include "pointmaml/eval/evaluate.h"
+#include "pointmaml/eval/study.h"
+#include "pointmaml/meta/baselines.h"
+#include "pointmaml/meta/meta_trainer.h"
+#include "pointmaml/meta/supervised.h"
+#include "pointmaml/model/device.h"
+#include "pointmaml/synth/generator.h"
+
+namespace fs = std::filesystem;
+using namespace pointmaml;
+
+namespace {
+
+BlockSet area_blocks(int area) {
+  SynthOptions so;
+  so.rooms_per_area = 4;
+  so.density = 120;
+  BlockOptions bo;
+  bo.points = 256;
+  bo.stride = 1.0;
+  bo.min_points = 50;
+  BlockSet all;
+  for (const Room& r : generate_area(area, so)) append_blocks(all, make_blocks(r, bo));
+  return all;
+}
+
+struct Data {
+  BlockSet train, test;
+};
+
+const Data& data() {
+  static const Data d = [] {
+    set_torch_threads(0);
+    Data x;
+    append_blocks(x.train, area_blocks(1));
+    append_blocks(x.train, area_blocks(2));
+    x.test = area_blocks(3);
+    return x;
+  }();
+  return d;
+}
+
+std::string temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("pm_learn_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d.string();
+}
+
+}  // namespace
+
+TEST(Learning, SupervisedPointNetBeatsChanceOnAnUnseenArea) {
+  const Data& d = data();
+  PointNetOptions arch;
+  arch.width = 0.125;
+  TrainOptions t;
+  t.epochs = 3;
+  t.steps_per_epoch = 60;
+  t.batch = 8;
+  t.lr = 3e-3;
+  t.device = "cpu";
+  TrainInput in;
+  in.train = &d.train;
+  in.class_names = s3dis_class_names();
+  const std::string dir = temp_dir("sup");
+  const TrainResult r = train_supervised(in, arch, t, dir, false);
+  const Checkpoint ck = load_checkpoint(r.last_path);
+  const ConfusionMatrix cm = score_blocks(predict_blocks(ck, d.test, at::kCPU), d.test, {}, 13);
+  // Chance: oAcc of the majority class (wall) ~0.3-0.4; mIoU ~0.03.
+  int64_t most = 0;
+  for (int c = 0; c < 13; ++c) most = std::max(most, cm.gt_count(c));
+  const double majority = static_cast<double>(most) / static_cast<double>(cm.total());
+  EXPECT_GT(cm.oacc(), majority + 0.15) << metrics_table(cm, s3dis_class_names());
+  EXPECT_GT(cm.miou(), 0.2) << metrics_table(cm, s3dis_class_names());
+  fs::remove_all(dir);
+}
+
+TEST(Learning, MamlAdaptationBeatsTheUnadaptedModelAndScratch) {
+  const Data& d = data();
+  PointNetOptions arch;
+  arch.width = 0.125;
+  arch.dropout = 0.0;
+  MetaTrainOptions m;
+  m.epochs = 1;
+  m.steps_per_epoch = 80;
+  m.meta_batch = 2;
+  m.n_way = 2;
+  m.k_shot = 2;
+  m.meta_lr = 3e-3;
+  m.maml.inner_lr = 0.05;
+  m.val_episodes = 0;
+  m.device = "cpu";
+  m.checkpoint_every = 1000;
+  const Protocol proto = cross_area_protocol({1, 2}, {3});
+  const ClassIndex index = build_class_index(d.train, 13);
+  MetaTrainInput in;
+  in.sample_train = episodic_sampler(d.train, index, proto.episode_options(Split::kTrain, 2, 2, 1));
+  in.num_labels = 3;
+  in.label_names = {"background", "way1", "way2"};
+  in.class_names = s3dis_class_names();
+  const std::string dir = temp_dir("maml");
+  const MetaTrainResult r = meta_train(in, arch, m, dir, false);
+  const Checkpoint ck = load_checkpoint(r.last_path);
+  const auto tasks = cross_area_test_tasks(d.test, proto, 2, 2, 24, 7);
+  auto score = [&](const Predictor& p) {
+    return mean_interval(evaluate_episodes("m", p, tasks, 13, at::kCPU, {"", false}).miou_fg).mean;
+  };
+  AdaptOptions a{15, 0.05};
+  AdaptOptions none = a;
+  none.steps = 0;
+  const double adapted = score(maml_predictor(ck.params(), ck.arch, a));
+  const double unadapted = score(maml_predictor(ck.params(), ck.arch, none));
+  const double scratch = score(scratch_predictor(ck.arch, AdaptOptions{15, 0.05}, 3));
+  EXPECT_GT(adapted, unadapted + 0.05) << "adapted " << adapted << " unadapted " << unadapted;
+  EXPECT_GT(adapted, scratch + 0.05) << "adapted " << adapted << " scratch " << scratch;
+  fs::remove_all(dir);
+}
