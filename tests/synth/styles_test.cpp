@@ -1,4 +1,7 @@
-// The default dataset as a whole: class coverage and frequencies, and the domain shift between areas.
+// The default dataset as a whole: class coverage and frequencies, and the domain shift between
+// areas.
+#include "pointmaml/synth/styles.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -6,7 +9,6 @@
 #include <numeric>
 
 #include "pointmaml/synth/generator.h"
-#include "pointmaml/synth/styles.h"
 
 using namespace pointmaml;
 
@@ -41,7 +43,8 @@ const std::vector<AreaStats>& default_dataset() {
           if (l == kCeiling) ceil_z += r.xyz[3 * i + 2], ++nc;
           if (l == kFloor) floor_z += r.xyz[3 * i + 2], ++nf;
           if (l == kWall) {
-            for (int c = 0; c < 3; ++c) s.wall_rgb[static_cast<size_t>(c)] += r.rgb[3 * i + static_cast<size_t>(c)];
+            for (int c = 0; c < 3; ++c)
+              s.wall_rgb[static_cast<size_t>(c)] += r.rgb[3 * i + static_cast<size_t>(c)];
             ++walls;
           }
         }
@@ -66,7 +69,8 @@ TEST(SynthStyles, EveryClassAppearsInEveryAreaAtTheDefaultSize) {
   for (int a = 1; a <= 6; ++a) {
     const AreaStats& s = default_dataset()[static_cast<size_t>(a - 1)];
     for (int c = 0; c < kSynthClasses; ++c)
-      EXPECT_GT(s.counts[static_cast<size_t>(c)], 200) << "Area_" << a << " has almost no " << synth_class_names()[static_cast<size_t>(c)];
+      EXPECT_GT(s.counts[static_cast<size_t>(c)], 200)
+          << "Area_" << a << " has almost no " << synth_class_names()[static_cast<size_t>(c)];
     // A few hundred thousand points per area: fast enough for demos and tests.
     EXPECT_GT(s.points, 150000) << "Area_" << a;
     EXPECT_LT(s.points, 900000) << "Area_" << a;
@@ -84,8 +88,9 @@ TEST(SynthStyles, EveryClassAppearsEvenWithOneRoomPerArea) {
     std::array<int64_t, kSynthClasses> counts{};
     for (int32_t l : r.label) ++counts[static_cast<size_t>(l)];
     for (int c = 0; c < kSynthClasses; ++c)
-      EXPECT_GT(counts[static_cast<size_t>(c)], 0) << "Area_" << a << " " << specs[0].name << " has no "
-                                                   << synth_class_names()[static_cast<size_t>(c)];
+      EXPECT_GT(counts[static_cast<size_t>(c)], 0)
+          << "Area_" << a << " " << specs[0].name << " has no "
+          << synth_class_names()[static_cast<size_t>(c)];
   }
 }
 
@@ -100,7 +105,8 @@ TEST(SynthStyles, ClassFrequenciesResembleS3dis) {
   for (double& x : f) x /= total;
   // S3DIS: wall 26%, ceiling 18%, floor 15% dominate; beam, sofa, board 0.5-2% each.
   EXPECT_EQ(std::max_element(f.begin(), f.end()) - f.begin(), kWall);
-  for (int c : {kCeiling, kFloor, kWall}) EXPECT_GT(f[static_cast<size_t>(c)], 0.10) << synth_class_names()[static_cast<size_t>(c)];
+  for (int c : {kCeiling, kFloor, kWall})
+    EXPECT_GT(f[static_cast<size_t>(c)], 0.10) << synth_class_names()[static_cast<size_t>(c)];
   EXPECT_GT(f[kCeiling] + f[kFloor] + f[kWall], 0.45);
   EXPECT_LT(f[kCeiling] + f[kFloor] + f[kWall], 0.75);
   for (int c : {kBeam, kSofa, kBoard}) {
@@ -116,9 +122,12 @@ TEST(SynthStyles, AreasDifferInTheirDocumentedStyle) {
   for (int a = 1; a <= 6; ++a) {
     const synth::AreaStyle style = synth::area_style(a);
     // Offices' ceilings follow the area's height (± the per-room jitter).
-    EXPECT_NEAR(st[static_cast<size_t>(a - 1)].office_height, style.ceiling_height, 0.17) << "Area_" << a;
+    EXPECT_NEAR(st[static_cast<size_t>(a - 1)].office_height, style.ceiling_height, 0.17)
+        << "Area_" << a;
   }
-  auto luma = [](const AreaStats& s) { return 0.3 * s.wall_rgb[0] + 0.59 * s.wall_rgb[1] + 0.11 * s.wall_rgb[2]; };
+  auto luma = [](const AreaStats& s) {
+    return 0.3 * s.wall_rgb[0] + 0.59 * s.wall_rgb[1] + 0.11 * s.wall_rgb[2];
+  };
   // Area 2 (high ceilings) vs Area 4 (low); Area 5's white walls are the brightest; Area 4's
   // walls are greenish; storage-heavy Area 2 has more clutter than tidy Area 5.
   EXPECT_GT(st[1].office_height, st[3].office_height + 0.4);

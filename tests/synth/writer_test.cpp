@@ -1,12 +1,13 @@
+#include "pointmaml/synth/writer.h"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
-#include "pointmaml/synth/writer.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -19,7 +20,9 @@ TEST(SynthWriter, FormatsMillimetresAndIntegerColours) {
   r.label = {0, 1, 2};
   std::string s;
   append_s3dis_lines(s, r, 0, 3);
-  EXPECT_EQ(s, "0.000 1.500 -1.500 0 128 255\n12.346 -0.001 0.000 7 8 9\n-123.456 0.100 7.000 10 100 200\n");
+  EXPECT_EQ(
+      s,
+      "0.000 1.500 -1.500 0 128 255\n12.346 -0.001 0.000 7 8 9\n-123.456 0.100 7.000 10 100 200\n");
   std::string part;
   append_s3dis_lines(part, r, 1, 2);
   EXPECT_EQ(part, "12.346 -0.001 0.000 7 8 9\n");
@@ -30,7 +33,8 @@ TEST(SynthWriter, FormatsMillimetresAndIntegerColours) {
 }
 
 TEST(SynthWriter, WritesOneFilePerObjectNumberedPerClass) {
-  const fs::path dir = fs::temp_directory_path() / ("pm_synth_writer_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("pm_synth_writer_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   Room r;
   r.name = "Area_1_office_1";
@@ -39,7 +43,8 @@ TEST(SynthWriter, WritesOneFilePerObjectNumberedPerClass) {
     r.rgb.insert(r.rgb.end(), {static_cast<uint8_t>(i), 0, 0});
   }
   // Objects: 0 wall, 1 chair, 2 wall, 3 chair (no points).
-  const std::vector<SynthObject> objects = {{kWall, "wall"}, {kChair, "chair"}, {kWall, "wall"}, {kChair, "chair"}};
+  const std::vector<SynthObject> objects = {
+      {kWall, "wall"}, {kChair, "chair"}, {kWall, "wall"}, {kChair, "chair"}};
   const std::vector<int32_t> object = {1, 1, 0, 0, 0, 2, 2};
   r.label = {kChair, kChair, kWall, kWall, kWall, kWall, kWall};
   const WrittenRoom w = write_s3dis_room(dir.string(), "office_1", r, object, objects);
@@ -48,8 +53,10 @@ TEST(SynthWriter, WritesOneFilePerObjectNumberedPerClass) {
   EXPECT_EQ(w.files[1], "office_1/Annotations/wall_1.txt");
   EXPECT_EQ(w.files[2], "office_1/Annotations/wall_2.txt");
   EXPECT_EQ(w.files[3], "office_1/office_1.txt");
-  EXPECT_EQ(read_file((dir / "office_1/Annotations/chair_1.txt").string()), "0.000 0.500 1.000 0 0 0\n1.000 0.500 1.000 1 0 0\n");
-  EXPECT_EQ(read_file((dir / "office_1/Annotations/wall_2.txt").string()), "5.000 0.500 1.000 5 0 0\n6.000 0.500 1.000 6 0 0\n");
+  EXPECT_EQ(read_file((dir / "office_1/Annotations/chair_1.txt").string()),
+            "0.000 0.500 1.000 0 0 0\n1.000 0.500 1.000 1 0 0\n");
+  EXPECT_EQ(read_file((dir / "office_1/Annotations/wall_2.txt").string()),
+            "5.000 0.500 1.000 5 0 0\n6.000 0.500 1.000 6 0 0\n");
   std::string all;
   append_s3dis_lines(all, r, 0, r.size());
   EXPECT_EQ(read_file((dir / "office_1/office_1.txt").string()), all);

@@ -16,6 +16,12 @@ bool ends_with(const std::string& s, const std::string& e) { return s.size() >= 
 
 std::vector<int64_t> read_labels(const std::string& path) {
   std::vector<int64_t> out;
+  if (ends_with(path, ".npy") && read_npy_header(path).shape.size() == 2 && read_npy_header(path).shape[1] != 1) {
+    // [N, 7] room (x y z r g b label): its labels.
+    const Room r = read_cloud(path);
+    PM_CHECK(r.has_label(), path, ": expected per-point labels, got a cloud without labels");
+    return std::vector<int64_t>(r.label.begin(), r.label.end());
+  }
   if (ends_with(path, ".npy")) {
     const NpyArray a = read_npy(path);
     int64_t n = 1;

@@ -28,11 +28,11 @@ void run(const Opts& o) {
   in.class_names = s3dis_class_names();
   in.features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
   in.protocol = {{"name", proto.name()}, {"fold", proto.fold}};
-  const ClassIndex index = build_class_index(train, kS3disNumClasses);
+  const ClassIndex index = class_index_for(train);
   BlockSet val;
   if (!o.val_blocks.empty()) val = load_blocks_many(o.val_blocks);
   const BlockSet& vb = o.val_blocks.empty() ? train : val;
-  const ClassIndex vindex = o.val_blocks.empty() ? index : build_class_index(val, kS3disNumClasses);
+  const ClassIndex vindex = o.val_blocks.empty() ? index : class_index_for(val);
   Rng vr = Rng::derive(p.seed, 0x7661);
   if (proto.kind == ProtocolKind::kSiteAdaptation) {
     in.sample_train = site_sampler(train, p.meta.k_shot, p.meta.t_query * p.meta.k_shot, kS3disNumClasses);

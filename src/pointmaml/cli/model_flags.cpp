@@ -44,6 +44,8 @@ void PresetFlags::add(CLI::App& app) {
   f.add("--lr", "train.lr", t.lr, "supervised learning rate");
   f.add("--train-steps-per-epoch", "train.steps_per_epoch", t.steps_per_epoch, "supervised steps per epoch (0: one pass)");
   f.add("--test-episodes", "eval.test_episodes", e.test_episodes, "fixed test tasks per table cell");
+  f.add("--episodes-per-combination", "eval.episodes_per_combination", e.episodes_per_combination,
+        "cross-class: fixed test tasks per combination of test classes");
   f.add("--eval-steps", "eval.maml.steps", e.maml.steps, "adaptation steps at test time");
   f.add("--eval-lr", "eval.maml.lr", e.maml.lr, "adaptation learning rate at test time");
   f.add("--seed", "seed", uint64_t{0}, "seed of every random choice");

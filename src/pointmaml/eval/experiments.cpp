@@ -230,7 +230,7 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
 
 Json cross_class(const Preset& preset, const ExperimentOptions& o) {
   const BlockSet blocks = load_area_blocks(o.data_dir, {1, 2, 3, 4, 5, 6});
-  const ClassIndex index = build_class_index(blocks, kS3disNumClasses);
+  const ClassIndex index = class_index_for(blocks);
   Table t;
   t.title = "Cross-class benchmark (attMPTI / COSeg protocol): mIoU % over the test fold's classes";
   t.header = {"method"};

@@ -1,5 +1,6 @@
 #include "pointmaml/eval/study.h"
 
+#include <cmath>
 #include <filesystem>
 
 #include "pointmaml/core/check.h"
@@ -89,6 +90,16 @@ Preset load_preset(const std::string& path) {
   }
 }
 
+ClassIndexOptions class_index_options(int points) {
+  ClassIndexOptions o;
+  o.min_points = std::max(1, std::min(o.min_points, static_cast<int>(std::lround(points * 100.0 / 2048.0))));
+  return o;
+}
+
+ClassIndex class_index_for(const BlockSet& blocks) {
+  return build_class_index(blocks, kS3disNumClasses, class_index_options(blocks.points));
+}
+
 BlockSet load_area_blocks(const std::string& dir, const std::vector<int>& areas) {
   std::vector<std::string> paths;
   for (int a : areas) {
@@ -105,7 +116,7 @@ TrainedModel meta_train_cached(const BlockSet& train, const Protocol& protocol, 
   const int64_t total = static_cast<int64_t>(preset.meta.epochs) * preset.meta.steps_per_epoch;
   if (!finished(run_dir, total)) {
     MetaTrainInput in;
-    const ClassIndex index = build_class_index(train, kS3disNumClasses);
+    const ClassIndex index = class_index_for(train);
     const bool site = protocol.kind == ProtocolKind::kSiteAdaptation;
     if (site) {
       in.sample_train = site_sampler(train, preset.meta.k_shot, preset.meta.t_query * preset.meta.k_shot, kS3disNumClasses);
@@ -160,7 +171,7 @@ TrainedModel pretrain_cached(const BlockSet& train, const BlockSet* val, const P
 
 std::vector<Task> cross_area_test_tasks(const BlockSet& blocks, const Protocol& protocol, int n_way, int k_shot,
                                         int count, uint64_t seed) {
-  const ClassIndex index = build_class_index(blocks, kS3disNumClasses);
+  const ClassIndex index = class_index_for(blocks);
   EpisodeOptions o = protocol.episode_options(Split::kTest, n_way, k_shot, 1);
   const EpisodeSampler sampler(blocks, index, o);
   Rng rng = Rng::derive(seed, 0x7465);

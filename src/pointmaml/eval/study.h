@@ -6,6 +6,7 @@
 
 #include "pointmaml/core/config.h"
 #include "pointmaml/data/block_set.h"
+#include "pointmaml/data/class_index.h"
 #include "pointmaml/data/protocols.h"
 #include "pointmaml/eval/evaluate.h"
 #include "pointmaml/meta/meta_trainer.h"
@@ -34,6 +35,11 @@ struct Preset {
   Json to_json() const;
 };
 Preset load_preset(const std::string& path);
+
+/// attMPTI's class-index rule, max(5% of the block, 100 points), is made for 2048-point blocks;
+/// the 100-point floor scales with the block size (P/20.48, at most 100) for the smaller CPU presets.
+ClassIndexOptions class_index_options(int points);
+ClassIndex class_index_for(const BlockSet& blocks);
 
 /// The prepared block files of a dataset folder: <dir>/Area_N.h5 for N in areas.
 BlockSet load_area_blocks(const std::string& dir, const std::vector<int>& areas);

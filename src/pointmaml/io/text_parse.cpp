@@ -7,6 +7,7 @@
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#include <xmmintrin.h>
 #endif
 
 #include <algorithm>
@@ -98,7 +99,8 @@ class LineParser {
   LineParser(const TextParseOptions& o, int columns) : o_(o), columns_(columns) {
     // Float bounds equivalent to the double ones for float values: the smallest float >= lo
     // and the largest <= hi, so that the hot loops compare in registers.
-    lo_.assign(static_cast<size_t>(std::max(columns, 0)), -std::numeric_limits<float>::infinity());
+    // Padded by 4 for the vector comparisons.
+    lo_.assign(static_cast<size_t>(std::max(columns, 0)) + 4, -std::numeric_limits<float>::infinity());
     hi_.assign(lo_.size(), std::numeric_limits<float>::infinity());
     for (const auto& r : o.ranges) {
       if (r.column < 0 || r.column >= columns) continue;
@@ -292,6 +294,7 @@ class LineParser {
 };
 
 constexpr uint64_t kPow10Int[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000};
+constexpr float kPow10Float[] = {1e0f, 1e1f, 1e2f, 1e3f, 1e4f, 1e5f, 1e6f, 1e7f};
 
 inline uint64_t load_u64(const char* p) {
   uint64_t x;
@@ -427,7 +430,6 @@ struct Window {
     if (tok == 0) return 0;
     uint64_t starts = tok & ~(tok << 1), ends = tok & ~(tok >> 1);
     if ((minus & tok & ~starts) || __builtin_popcountll(starts) != columns) return -1;
-    bool in_range = true;
     for (int i = 0; i < columns; ++i) {
       const int s = __builtin_ctzll(starts);
       const int e = __builtin_ctzll(ends);  // the field's last byte
@@ -442,24 +444,30 @@ struct Window {
       const int int_len = int_end - ds;
       const int frac = dm ? e - int_end : 0;
       if (int_len + frac == 0 || int_len > 7 || frac > 7) return -1;
-      uint64_t m;
       if (e - ds < 8) {
         // The whole field in one load: the digits after the dot move down one byte over it
-        // (before subtracting '0', so that the dot cannot borrow from them).
+        // (before subtracting '0', so that the dot cannot borrow from them). At most 7 digits:
+        // m and 10^frac are exact floats, so one IEEE division gives the correctly rounded value.
         const uint64_t x = load_u64(at + ds);
         const uint64_t low = (uint64_t{1} << (8 * int_len)) - 1;
-        m = swar_value((frac ? (x & low) | ((x >> 8) & ~low) : x) - 0x3030303030303030ULL, int_len + frac);
+        const auto m = static_cast<int32_t>(
+            swar_value((frac ? (x & low) | ((x >> 8) & ~low) : x) - 0x3030303030303030ULL, int_len + frac));
+        const int32_t sm = (m ^ -static_cast<int32_t>(neg)) + static_cast<int32_t>(neg);
+        out[i] = static_cast<float>(sm) / kPow10Float[frac];
       } else {
-        m = int_len ? swar_value(load_u64(at + ds) - 0x3030303030303030ULL, int_len) : 0;
+        uint64_t m = int_len ? swar_value(load_u64(at + ds) - 0x3030303030303030ULL, int_len) : 0;
         if (frac) m = m * kPow10Int[frac] + swar_value(load_u64(at + int_end + 1) - 0x3030303030303030ULL, frac);
+        out[i] = with_sign(static_cast<float>(static_cast<double>(static_cast<int64_t>(m)) * kNegPow10[frac]), neg);
       }
-      // Integers (rgb) convert exactly without the double detour.
-      const auto im = static_cast<int64_t>(m);
-      const float v = with_sign(frac ? static_cast<float>(static_cast<double>(im) * kNegPow10[frac]) : static_cast<float>(im), neg);
-      in_range &= (v >= lo[i]) & (v <= hi[i]);
-      out[i] = v;
     }
-    return in_range ? 1 : -1;
+    // Ranges, four columns at a time (lo/hi are padded; lanes past the row are not looked at).
+    for (int c = 0; c < columns; c += 4) {
+      const __m128 v = _mm_loadu_ps(out + c);
+      const __m128 good = _mm_and_ps(_mm_cmpge_ps(v, _mm_loadu_ps(lo + c)), _mm_cmple_ps(v, _mm_loadu_ps(hi + c)));
+      const int lanes = columns - c >= 4 ? 0xF : (1 << (columns - c)) - 1;
+      if ((_mm_movemask_ps(good) & lanes) != lanes) return -1;
+    }
+    return 1;
   }
 };
 #endif
@@ -470,7 +478,7 @@ void parse_chunk(Chunk& c, int columns, const TextParseOptions& o, const LinePar
   const size_t bytes = static_cast<size_t>(c.end - c.begin);
   // Each valid row takes at least 2 bytes per number (digit and separator or '\n').
   const size_t cap_rows = bytes / (2 * static_cast<size_t>(columns)) + 2;
-  c.values.resize(cap_rows * static_cast<size_t>(columns));
+  c.values.resize(cap_rows * static_cast<size_t>(columns) + 4);  // + 4: vector loads of the last row
   float* base = c.values.data();
   const bool extra = o.allow_extra_columns;
   const bool ranges = !o.ranges.empty();

@@ -95,7 +95,8 @@ struct NumericTable {
 NumericTable parse_numeric_text(const char* data, size_t size, const std::string& path,
                                 const TextParseOptions& options = {}, TextParseReport* report = nullptr);
 
-/// Maps the file and parses it; Error when it cannot be read.
+/// Reads the whole file in one go (into a padded buffer, so whole-line loads reach the last line)
+/// and parses it; Error naming the path when it cannot be read.
 NumericTable parse_numeric_file(const std::string& path, const TextParseOptions& options = {},
                                 TextParseReport* report = nullptr);
 

@@ -3,54 +3,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pointmaml/synth/materials.h"
+
 namespace pointmaml::synth {
 namespace {
 
 const Pose kIdentity{{0, 0, 0}, 0};
 
-bool woody(Rgb c) { return c.r > c.b + 25; }
-
-// Wood grain for brownish colours, a faint speckle otherwise (laminate, metal, paint).
-Material surface_of(Rgb c, Rgb alt, Rng& rng) {
-  if (woody(c)) {
-    Material m = material(c, Texture::kGrain, alt, 5.0);
-    m.period = rng.uniform(0.06, 0.2);
-    return m;
-  }
-  return material(c, Texture::kSpeckle, c * 0.93, 4.0);
-}
-
-Rgb pick(Rng& rng, const std::vector<Rgb>& colours) {
-  return colours[static_cast<size_t>(rng.uniform_int(static_cast<int64_t>(colours.size())))];
-}
-
-const std::vector<Rgb>& book_colours() {
-  static const std::vector<Rgb> c = {{150, 32, 34},  {34, 62, 128},  {40, 108, 60},  {200, 176, 64},
-                                     {224, 222, 210}, {40, 40, 42},   {160, 92, 42},  {116, 42, 108},
-                                     {228, 120, 44},  {90, 150, 180}, {190, 60, 60},  {60, 60, 130},
-                                     {230, 210, 160}, {120, 130, 60}};
-  return c;
-}
-
-const std::vector<Rgb>& object_colours() {
-  static const std::vector<Rgb> c = {{36, 36, 40},    {200, 200, 196}, {120, 122, 126}, {160, 40, 40},
-                                     {40, 70, 140},   {220, 220, 214}, {70, 120, 70},   {200, 150, 60},
-                                     {90, 60, 40},    {150, 150, 160}, {230, 200, 60},  {60, 150, 160}};
-  return c;
-}
-
-Material plain(Rgb c, double noise = 5.0) { return material(c, Texture::kPlain, {}, noise); }
-Material speckled(Rgb c, double dark = 0.85, double noise = 6.0) {
-  return material(c, Texture::kSpeckle, c * dark, noise);
-}
-
 }  // namespace
-
-Rgb vary(Rgb c, Rng& rng, double amount) {
-  const double k = rng.uniform(1 - amount, 1 + amount);
-  const double h = amount / 3;
-  return {c.r * k * rng.uniform(1 - h, 1 + h), c.g * k * rng.uniform(1 - h, 1 + h), c.b * k * rng.uniform(1 - h, 1 + h)};
-}
 
 // ---------------------------------------------------------------------------------------------
 int add_door(RoomBuilder& b, int wall, double uc, double width, double height) {
@@ -68,14 +28,19 @@ int add_door(RoomBuilder& b, int wall, double uc, double width, double height) {
   const double lw = width / leaves;
   for (int k = 0; k < leaves; ++k) {
     const double x = -width / 2 + (k + 0.5) * lw;
-    b.add_box(obj, wp, {x, proud / 2, height / 2}, {lw / 2 - 0.002, proud / 2, height / 2}, 0, leaf);
+    b.add_box(obj, wp, {x, proud / 2, height / 2}, {lw / 2 - 0.002, proud / 2, height / 2}, 0,
+              leaf);
     // Lever handle on the side away from the hinge (the middle for double doors).
-    const double hx = leaves == 2 ? (k == 0 ? x + lw / 2 - 0.09 : x - lw / 2 + 0.09) : x + lw / 2 - 0.09;
+    const double hx =
+        leaves == 2 ? (k == 0 ? x + lw / 2 - 0.09 : x - lw / 2 + 0.09) : x + lw / 2 - 0.09;
     b.add_box(obj, wp, {hx, proud + 0.006, 1.0}, {0.025, 0.006, 0.035}, 0, metal);
-    b.add_box(obj, wp, {hx + (k == 0 ? -0.04 : 0.04), proud + 0.03, 1.0}, {0.06, 0.008, 0.01}, 0, metal);
+    b.add_box(obj, wp, {hx + (k == 0 ? -0.04 : 0.04), proud + 0.03, 1.0}, {0.06, 0.008, 0.01}, 0,
+              metal);
   }
-  b.add_box(obj, wp, {-width / 2 - cw / 2, cp / 2, (height + cw) / 2}, {cw / 2, cp / 2, (height + cw) / 2}, 0, casing);
-  b.add_box(obj, wp, {width / 2 + cw / 2, cp / 2, (height + cw) / 2}, {cw / 2, cp / 2, (height + cw) / 2}, 0, casing);
+  b.add_box(obj, wp, {-width / 2 - cw / 2, cp / 2, (height + cw) / 2},
+            {cw / 2, cp / 2, (height + cw) / 2}, 0, casing);
+  b.add_box(obj, wp, {width / 2 + cw / 2, cp / 2, (height + cw) / 2},
+            {cw / 2, cp / 2, (height + cw) / 2}, 0, casing);
   b.add_box(obj, wp, {0, cp / 2, height + cw / 2}, {width / 2, cp / 2, cw / 2}, 0, casing);
   b.add_opening(wall, true, uc - width / 2, uc + width / 2, 0, height, proud, obj);
   Pose front = wp;
@@ -116,7 +81,8 @@ int add_window(RoomBuilder& b, int wall, double uc, double width, double z0, dou
   return obj;
 }
 
-int add_board(RoomBuilder& b, int wall, double uc, double width, double z0, double height, BoardKind kind) {
+int add_board(RoomBuilder& b, int wall, double uc, double width, double z0, double height,
+              BoardKind kind) {
   Rng& rng = b.rng;
   const Palette& p = b.style.palette;
   const char* names[] = {"whiteboard", "corkboard", "blackboard"};
@@ -126,13 +92,20 @@ int add_board(RoomBuilder& b, int wall, double uc, double width, double z0, doub
   const Rgb frame_c = vary(p.board_frame, rng, 0.04);
   Material face;
   switch (kind) {
-    case BoardKind::kWhiteboard: face = material(vary(p.board, rng, 0.03), Texture::kFrame, frame_c, 5.0); break;
-    case BoardKind::kCorkboard: face = material(vary({160, 118, 76}, rng), Texture::kFrame, {118, 88, 58}, 11.0); break;
-    case BoardKind::kBlackboard: face = material(vary({46, 58, 52}, rng), Texture::kFrame, frame_c, 6.0); break;
+    case BoardKind::kWhiteboard:
+      face = material(vary(p.board, rng, 0.03), Texture::kFrame, frame_c, 5.0);
+      break;
+    case BoardKind::kCorkboard:
+      face = material(vary({160, 118, 76}, rng), Texture::kFrame, {118, 88, 58}, 11.0);
+      break;
+    case BoardKind::kBlackboard:
+      face = material(vary({46, 58, 52}, rng), Texture::kFrame, frame_c, 6.0);
+      break;
   }
   face.width = rng.uniform(0.02, 0.04);
   const Material edge = plain(frame_c);
-  b.add_box(obj, wp, {0, thick / 2, z0 + height / 2}, {width / 2, thick / 2, height / 2}, 0, edge, &face);
+  b.add_box(obj, wp, {0, thick / 2, z0 + height / 2}, {width / 2, thick / 2, height / 2}, 0, edge,
+            &face);
   if (kind != BoardKind::kCorkboard)
     b.add_box(obj, wp, {0, 0.03, z0 - 0.02}, {width * 0.35, 0.03, 0.012}, 0, edge);
   b.occupy_wall(wall, uc - width / 2 - 0.05, uc + width / 2 + 0.05, z0 - 0.1, z0 + height + 0.05);
@@ -145,11 +118,13 @@ int add_beam(RoomBuilder& b, int axis, double pos, double width, double depth) {
   const Rgb c = vary(b.style.palette.beam, b.rng, 0.04);
   const Material m = speckled(c, 0.9, 5.0);
   if (axis == 0) {
-    b.add_box(obj, kIdentity, {b.W / 2, pos, b.H - depth / 2}, {b.W / 2, width / 2, depth / 2}, 0, m);
+    b.add_box(obj, kIdentity, {b.W / 2, pos, b.H - depth / 2}, {b.W / 2, width / 2, depth / 2}, 0,
+              m);
     b.occupy_wall(1, pos - width / 2, pos + width / 2, b.H - depth, b.H);
     b.occupy_wall(3, pos - width / 2, pos + width / 2, b.H - depth, b.H);
   } else {
-    b.add_box(obj, kIdentity, {pos, b.D / 2, b.H - depth / 2}, {width / 2, b.D / 2, depth / 2}, 0, m);
+    b.add_box(obj, kIdentity, {pos, b.D / 2, b.H - depth / 2}, {width / 2, b.D / 2, depth / 2}, 0,
+              m);
     b.occupy_wall(0, pos - width / 2, pos + width / 2, b.H - depth, b.H);
     b.occupy_wall(2, pos - width / 2, pos + width / 2, b.H - depth, b.H);
   }
@@ -176,7 +151,8 @@ int add_table(RoomBuilder& b, const Pose& pose, double w, double d, double h, Ta
   const int obj = b.add_object(kTable, names[static_cast<int>(kind)]);
   const Rgb tc = vary(p.table, rng);
   const Material top = surface_of(tc, vary(p.table_alt, rng), rng);
-  const Material metal = plain(vary(rng.bernoulli(0.5) ? Rgb{96, 96, 100} : Rgb{170, 170, 172}, rng), 5.0);
+  const Material metal =
+      plain(vary(rng.bernoulli(0.5) ? Rgb{96, 96, 100} : Rgb{170, 170, 172}, rng), 5.0);
   const double t = rng.uniform(0.025, 0.045);
   double pedestal = 0;
   switch (kind) {
@@ -189,7 +165,8 @@ int add_table(RoomBuilder& b, const Pose& pose, double w, double d, double h, Ta
           if (round_legs) {
             b.add_cylinder(obj, pose, at, 0.022, h - t, metal, false);
           } else {
-            b.add_box(obj, pose, at + Vec3{0, 0, (h - t) / 2}, {0.022, 0.022, (h - t) / 2}, 0, metal);
+            b.add_box(obj, pose, at + Vec3{0, 0, (h - t) / 2}, {0.022, 0.022, (h - t) / 2}, 0,
+                      metal);
           }
         }
       break;
@@ -207,7 +184,8 @@ int add_table(RoomBuilder& b, const Pose& pose, double w, double d, double h, Ta
         const Rgb pc = tc * 0.95;
         Material front = material(pc, Texture::kFrame, pc * 0.75, 4.0);
         front.width = 0.015;
-        b.add_box(obj, pose, {side * (w / 2 - 0.25), 0.0, 0.3}, {0.2, d / 2 - 0.06, 0.3}, 0, top, &front);
+        b.add_box(obj, pose, {side * (w / 2 - 0.25), 0.0, 0.3}, {0.2, d / 2 - 0.06, 0.3}, 0, top,
+                  &front);
       }
       break;
     }
@@ -222,11 +200,13 @@ int add_table(RoomBuilder& b, const Pose& pose, double w, double d, double h, Ta
       const Rgb cc = vary(p.bookcase, rng);
       Material front = material(cc, Texture::kFrame, cc * 0.7, 4.0);
       front.width = 0.012;
-      b.add_box(obj, pose, {0, -0.03, (h - t) / 2}, {w / 2 - 0.02, d / 2 - 0.03, (h - t) / 2}, 0, plain(cc), &front);
+      b.add_box(obj, pose, {0, -0.03, (h - t) / 2}, {w / 2 - 0.02, d / 2 - 0.03, (h - t) / 2}, 0,
+                plain(cc), &front);
       break;
     }
   }
-  const double sw = kind == TableKind::kRound ? w * 0.7 : w, sd = kind == TableKind::kRound ? w * 0.7 : d;
+  const double sw = kind == TableKind::kRound ? w * 0.7 : w,
+               sd = kind == TableKind::kRound ? w * 0.7 : d;
   b.supports.push_back({pose.compose({{0, 0, h}, 0}), sw, sd, {}, pedestal});
   return obj;
 }
@@ -253,8 +233,10 @@ int add_chair(RoomBuilder& b, const Pose& pose, ChairKind kind) {
       const double th0 = rng.uniform(0, 2 * kPi / 5);
       for (int k = 0; k < 5; ++k) {
         const double th = th0 + 2 * kPi * k / 5;
-        b.add_box(obj, pose, {0.15 * std::cos(th), 0.15 * std::sin(th), 0.075}, {0.14, 0.018, 0.018}, th, frame);
-        b.add_cylinder(obj, pose, {0.28 * std::cos(th), 0.28 * std::sin(th), 0}, 0.022, 0.055, frame);
+        b.add_box(obj, pose, {0.15 * std::cos(th), 0.15 * std::sin(th), 0.075},
+                  {0.14, 0.018, 0.018}, th, frame);
+        b.add_cylinder(obj, pose, {0.28 * std::cos(th), 0.28 * std::sin(th), 0}, 0.022, 0.055,
+                       frame);
       }
       if (rng.bernoulli(0.6))
         for (int sx = -1; sx <= 1; sx += 2) {
@@ -267,9 +249,11 @@ int add_chair(RoomBuilder& b, const Pose& pose, ChairKind kind) {
       b.add_box(obj, pose, {0, 0, sh - 0.025}, {hw, hd, 0.025}, 0, fabric);
       for (int sx = -1; sx <= 1; sx += 2)
         for (int sy = -1; sy <= 1; sy += 2)
-          b.add_box(obj, pose, {sx * (hw - 0.025), sy * (hd - 0.025), (sh - 0.05) / 2}, {0.015, 0.015, (sh - 0.05) / 2}, 0, frame);
+          b.add_box(obj, pose, {sx * (hw - 0.025), sy * (hd - 0.025), (sh - 0.05) / 2},
+                    {0.015, 0.015, (sh - 0.05) / 2}, 0, frame);
       for (int sx = -1; sx <= 1; sx += 2)
-        b.add_box(obj, pose, {sx * (hw - 0.025), -(hd - 0.025), sh + 0.225}, {0.015, 0.015, 0.225}, 0, frame);
+        b.add_box(obj, pose, {sx * (hw - 0.025), -(hd - 0.025), sh + 0.225}, {0.015, 0.015, 0.225},
+                  0, frame);
       b.add_box(obj, pose, {0, -(hd - 0.025), sh + 0.3}, {hw - 0.04, 0.012, 0.13}, 0, fabric);
       break;
     }
@@ -290,14 +274,17 @@ int add_sofa(RoomBuilder& b, const Pose& pose, double width) {
   const Rgb c = vary(b.style.palette.sofa, rng);
   const Material fab = speckled(c, 0.78, 7.0);
   const double s = b.style.furniture_scale;
-  const double dd = 0.85 * s, a = 0.17 * s, bh = rng.uniform(0.78, 0.9), ah = rng.uniform(0.55, 0.65);
+  const double dd = 0.85 * s, a = 0.17 * s, bh = rng.uniform(0.78, 0.9),
+               ah = rng.uniform(0.55, 0.65);
   const double inner = width / 2 - a;
   b.add_box(obj, pose, {0, 0.1, 0.19}, {inner, dd / 2 - 0.1, 0.19}, 0, fab);
   const int n = width > 1.6 ? 3 : width > 1.1 ? 2 : 1;
   for (int i = 0; i < n; ++i)
-    b.add_box(obj, pose, {-inner + (i + 0.5) * 2 * inner / n, 0.11, 0.43}, {inner / n - 0.012, dd / 2 - 0.12, 0.05}, 0, fab);
+    b.add_box(obj, pose, {-inner + (i + 0.5) * 2 * inner / n, 0.11, 0.43},
+              {inner / n - 0.012, dd / 2 - 0.12, 0.05}, 0, fab);
   b.add_box(obj, pose, {0, -dd / 2 + 0.1, bh / 2}, {inner, 0.1, bh / 2}, 0, fab);
-  for (int sx = -1; sx <= 1; sx += 2) b.add_box(obj, pose, {sx * (width / 2 - a / 2), 0, ah / 2}, {a / 2, dd / 2, ah / 2}, 0, fab);
+  for (int sx = -1; sx <= 1; sx += 2)
+    b.add_box(obj, pose, {sx * (width / 2 - a / 2), 0, ah / 2}, {a / 2, dd / 2, ah / 2}, 0, fab);
   return obj;
 }
 
@@ -314,25 +301,31 @@ int add_bookcase(RoomBuilder& b, const Pose& pose, double w, double d, double h,
     const int doors = w > 0.7 ? 2 : 1;
     for (int k = 0; k < doors; ++k) {
       const double x = -w / 2 + (k + 0.5) * w / doors;
-      b.add_box(obj, pose, {x, d / 2 - 0.01, h / 2 + 0.02}, {w / (2 * doors) - 0.004, 0.01, h / 2 - 0.03}, 0, panel, &front);
-      const double hx = doors == 2 ? (k == 0 ? x + w / 4 - 0.05 : x - w / 4 + 0.05) : x + w / 2 - 0.06;
+      b.add_box(obj, pose, {x, d / 2 - 0.01, h / 2 + 0.02},
+                {w / (2 * doors) - 0.004, 0.01, h / 2 - 0.03}, 0, panel, &front);
+      const double hx =
+          doors == 2 ? (k == 0 ? x + w / 4 - 0.05 : x - w / 4 + 0.05) : x + w / 2 - 0.06;
       b.add_box(obj, pose, {hx, d / 2 + 0.012, h * 0.55}, {0.008, 0.012, 0.06}, 0, metal);
     }
     if (h < 1.5) b.supports.push_back({pose.compose({{0, 0, h}, 0}), w - 0.04, d - 0.04, {}, 0});
     return obj;
   }
   const double p = 0.018, plinth = 0.07;
-  for (int sx = -1; sx <= 1; sx += 2) b.add_box(obj, pose, {sx * (w / 2 - p / 2), 0, h / 2}, {p / 2, d / 2, h / 2}, 0, panel);
+  for (int sx = -1; sx <= 1; sx += 2)
+    b.add_box(obj, pose, {sx * (w / 2 - p / 2), 0, h / 2}, {p / 2, d / 2, h / 2}, 0, panel);
   b.add_box(obj, pose, {0, 0, h - p / 2}, {w / 2 - p, d / 2, p / 2}, 0, panel);
   b.add_box(obj, pose, {0, -0.01, plinth / 2}, {w / 2 - p, d / 2 - 0.01, plinth / 2}, 0, panel);
-  b.add_box(obj, pose, {0, -d / 2 + 0.005, (plinth + h - p) / 2}, {w / 2 - p, 0.005, (h - p - plinth) / 2}, 0, panel);
+  b.add_box(obj, pose, {0, -d / 2 + 0.005, (plinth + h - p) / 2},
+            {w / 2 - p, 0.005, (h - p - plinth) / 2}, 0, panel);
   const int rows = std::max(2, static_cast<int>(std::lround((h - plinth - p) / 0.36)));
   const double pitch = (h - plinth - p) / rows;
   const double back = -d / 2 + 0.01, x_lo = -w / 2 + p + 0.004, x_hi = w / 2 - p - 0.004;
   for (int r = 0; r < rows; ++r) {
     const double z_floor = plinth + r * pitch + (r > 0 ? p / 2 : 0);
     const double z_top = plinth + (r + 1) * pitch - (r + 1 < rows ? p / 2 : 0);
-    if (r > 0) b.add_box(obj, pose, {0, 0.0025, plinth + r * pitch}, {w / 2 - p, (d - 0.015) / 2, p / 2}, 0, panel);
+    if (r > 0)
+      b.add_box(obj, pose, {0, 0.0025, plinth + r * pitch}, {w / 2 - p, (d - 0.015) / 2, p / 2}, 0,
+                panel);
     const double gap = z_top - z_floor;
     if (rng.bernoulli(0.08)) continue;  // an empty shelf
     double x = x_lo + rng.uniform(0, 0.1);
@@ -351,7 +344,8 @@ int add_bookcase(RoomBuilder& b, const Pose& pose, double w, double d, double h,
         for (int k = 0; k < n && z + 0.05 < z_top; ++k) {
           const double th = rng.uniform(0.02, 0.045);
           const Rgb bc = vary(pick(rng, book_colours()), rng, 0.1);
-          b.add_box(obj, pose, {x + sw / 2, back + sd / 2, z + th / 2}, {sw / 2, sd / 2, th / 2}, 0, plain(bc, 7.0));
+          b.add_box(obj, pose, {x + sw / 2, back + sd / 2, z + th / 2}, {sw / 2, sd / 2, th / 2}, 0,
+                    plain(bc, 7.0));
           z += th;
         }
         x += sw + 0.01;
@@ -363,14 +357,16 @@ int add_bookcase(RoomBuilder& b, const Pose& pose, double w, double d, double h,
       const double bh = std::min(gap - 0.01, gap * rng.uniform(0.6, 0.92));
       const double bd = std::min(d - 0.03, binder ? 0.28 : rng.uniform(0.15, 0.24));
       const Rgb bc = vary(pick(rng, book_colours()), rng, 0.1);
-      b.add_box(obj, pose, {x + bw / 2, back + bd / 2, z_floor + bh / 2}, {bw / 2, bd / 2, bh / 2}, 0, plain(bc, 7.0));
+      b.add_box(obj, pose, {x + bw / 2, back + bd / 2, z_floor + bh / 2}, {bw / 2, bd / 2, bh / 2},
+                0, plain(bc, 7.0));
       x += bw;
     }
   }
   return obj;
 }
 
-void add_chairs_around(RoomBuilder& b, const Pose& table, double w, double d, ChairKind kind, bool ends, double fill) {
+void add_chairs_around(RoomBuilder& b, const Pose& table, double w, double d, ChairKind kind,
+                       bool ends, double fill) {
   Rng& rng = b.rng;
   const Rect2 table_fp = footprint(table, w, d);
   auto place = [&](double x, double y, double yaw) {
@@ -381,9 +377,15 @@ void add_chairs_around(RoomBuilder& b, const Pose& table, double w, double d, Ch
     Rect2 probe = fp;
     if (probe.overlaps(table_fp)) {
       if (std::abs(std::sin(table.yaw + yaw)) < 0.5) {
-        if (cp.origin.y > table.origin.y) probe.y0 = std::max(probe.y0, table_fp.y1); else probe.y1 = std::min(probe.y1, table_fp.y0);
+        if (cp.origin.y > table.origin.y)
+          probe.y0 = std::max(probe.y0, table_fp.y1);
+        else
+          probe.y1 = std::min(probe.y1, table_fp.y0);
       } else {
-        if (cp.origin.x > table.origin.x) probe.x0 = std::max(probe.x0, table_fp.x1); else probe.x1 = std::min(probe.x1, table_fp.x0);
+        if (cp.origin.x > table.origin.x)
+          probe.x0 = std::max(probe.x0, table_fp.x1);
+        else
+          probe.x1 = std::min(probe.x1, table_fp.x0);
       }
       // Rotated tables: fall back to checking the full footprint minus the table itself.
     }
@@ -405,346 +407,6 @@ void add_chairs_around(RoomBuilder& b, const Pose& table, double w, double d, Ch
       const double x = side * (w / 2 + rng.uniform(-0.05, 0.25) + 0.23);
       place(x, rng.uniform(-0.05, 0.05), side > 0 ? kPi / 2 : -kPi / 2);
     }
-}
-
-// ---------------------------------------------------------------------------------------------
-int add_clutter(RoomBuilder& b, const Pose& pose, ClutterKind kind) {
-  Rng& rng = b.rng;
-  const int obj = b.add_object(kClutter, "clutter");
-  const Rgb any = vary(pick(rng, object_colours()), rng, 0.1);
-  const Material any_m = plain(any, 6.0);
-  const Material dark = plain(vary({34, 34, 38}, rng), 5.0);
-  const Material light = plain(vary({206, 206, 200}, rng), 5.0);
-  const Material cardboard = speckled(vary({162, 126, 86}, rng), 0.85, 7.0);
-  switch (kind) {
-    case ClutterKind::kMonitor: {
-      const double sw = rng.uniform(0.45, 0.62), sh = rng.uniform(0.28, 0.36);
-      b.add_box(obj, pose, {0, 0, 0.008}, {0.1, 0.09, 0.008}, 0, dark);
-      b.add_box(obj, pose, {0, -0.04, 0.14}, {0.025, 0.015, 0.125}, 0, dark);
-      Material screen = plain(vary({24, 26, 30}, rng), 4.0);
-      b.add_box(obj, pose, {0, -0.005, 0.1 + sh / 2}, {sw / 2, 0.02, sh / 2}, 0, dark, &screen);
-      break;
-    }
-    case ClutterKind::kKeyboard:
-      b.add_box(obj, pose, {0, 0, 0.0125}, {0.22, 0.07, 0.0125}, 0, rng.bernoulli(0.7) ? dark : light);
-      break;
-    case ClutterKind::kLaptop:
-      b.add_box(obj, pose, {0, 0, 0.01}, {0.165, 0.115, 0.01}, 0, any_m);
-      b.add_box(obj, pose, {0, -0.11, 0.13}, {0.165, 0.006, 0.11}, -0.0, any_m, &dark);
-      break;
-    case ClutterKind::kCup:
-      b.add_cylinder(obj, pose, {0, 0, 0}, rng.uniform(0.035, 0.045), rng.uniform(0.08, 0.12), any_m);
-      break;
-    case ClutterKind::kPapers:
-      b.add_box(obj, pose, {0, 0, 0.01}, {0.11, 0.15, 0.01}, rng.uniform(-0.5, 0.5), plain(vary({230, 228, 220}, rng), 8.0));
-      break;
-    case ClutterKind::kBooks: {
-      double z = 0;
-      const int n = static_cast<int>(rng.uniform_int(2, 4));
-      for (int k = 0; k < n; ++k) {
-        const double th = rng.uniform(0.02, 0.05);
-        b.add_box(obj, pose, {0, 0, z + th / 2}, {0.1, 0.14, th / 2}, rng.uniform(-0.2, 0.2),
-                  plain(vary(pick(rng, book_colours()), rng, 0.1), 7.0));
-        z += th;
-      }
-      break;
-    }
-    case ClutterKind::kLamp:
-      b.add_cylinder(obj, pose, {0, 0, 0}, 0.08, 0.02, any_m);
-      b.add_cylinder(obj, pose, {0, 0, 0.02}, 0.01, 0.38, any_m, false);
-      b.add_box(obj, pose, {0, 0.04, 0.43}, {0.08, 0.07, 0.035}, 0, any_m);
-      break;
-    case ClutterKind::kPhone:
-      b.add_box(obj, pose, {0, 0, 0.035}, {0.1, 0.09, 0.035}, 0, rng.bernoulli(0.6) ? dark : light);
-      break;
-    case ClutterKind::kMicrowave: {
-      Material front = material(vary({60, 60, 62}, rng), Texture::kFrame, {180, 180, 178}, 5.0);
-      front.width = 0.04;
-      b.add_box(obj, pose, {0, 0, 0.15}, {0.25, 0.18, 0.15}, 0, light, &front);
-      break;
-    }
-    case ClutterKind::kBin:
-      b.add_cylinder(obj, pose, {0, 0, 0}, rng.uniform(0.13, 0.18), rng.uniform(0.3, 0.45), any_m);
-      break;
-    case ClutterKind::kBox: {
-      const double w = rng.uniform(0.35, 0.7), d = rng.uniform(0.3, 0.55), h = rng.uniform(0.25, 0.6);
-      b.add_box(obj, pose, {0, 0, h / 2}, {w / 2, d / 2, h / 2}, 0, cardboard);
-      break;
-    }
-    case ClutterKind::kBoxStack: {
-      double z = 0, w = rng.uniform(0.5, 0.7), d = rng.uniform(0.4, 0.55);
-      const int n = static_cast<int>(rng.uniform_int(2, 5));
-      for (int k = 0; k < n; ++k) {
-        const double h = rng.uniform(0.2, 0.4);
-        b.add_box(obj, pose, {rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), z + h / 2}, {w / 2, d / 2, h / 2},
-                  rng.uniform(-0.15, 0.15), speckled(vary({162, 126, 86}, rng), 0.85, 7.0));
-        z += h;
-        w *= rng.uniform(0.8, 1.0);
-        d *= rng.uniform(0.8, 1.0);
-      }
-      break;
-    }
-    case ClutterKind::kPrinter:
-      b.add_box(obj, pose, {0, 0, 0.15}, {0.23, 0.2, 0.15}, 0, light);
-      b.add_box(obj, pose, {0, 0.23, 0.08}, {0.14, 0.03, 0.01}, 0, light);
-      break;
-    case ClutterKind::kPlant: {
-      const double pr = rng.uniform(0.12, 0.18), ph = rng.uniform(0.25, 0.35);
-      b.add_cylinder(obj, pose, {0, 0, 0}, pr, ph, plain(vary(rng.bernoulli(0.5) ? Rgb{170, 90, 60} : Rgb{210, 210, 204}, rng)));
-      const Material leaves = speckled(vary({64, 104, 52}, rng, 0.12), 0.6, 12.0);
-      double z = ph;
-      for (int k = 0; k < 3; ++k) {
-        const double r = pr * rng.uniform(1.2, 2.0) * (k == 1 ? 1.2 : 0.9), h = rng.uniform(0.15, 0.3);
-        b.add_cylinder(obj, pose, {rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), z}, r, h, leaves);
-        z += h;
-      }
-      break;
-    }
-    case ClutterKind::kExtinguisher:
-      b.add_cylinder(obj, pose, {0, 0, 0}, 0.08, 0.5, plain(vary({176, 30, 28}, rng)));
-      b.add_cylinder(obj, pose, {0, 0, 0.5}, 0.03, 0.1, dark);
-      break;
-    case ClutterKind::kCopier: {
-      b.add_box(obj, pose, {0, 0, 0.47}, {0.33, 0.3, 0.47}, 0, light);
-      b.add_box(obj, pose, {0, -0.03, 1.0}, {0.3, 0.24, 0.06}, 0, light);
-      b.add_box(obj, pose, {0.4, 0, 0.75}, {0.07, 0.15, 0.01}, 0, light);
-      break;
-    }
-    case ClutterKind::kFridge: {
-      const Rgb fc = vary(rng.bernoulli(0.5) ? Rgb{214, 214, 210} : Rgb{150, 152, 156}, rng, 0.04);
-      Material front = material(fc, Texture::kFrame, fc * 0.7, 5.0);
-      front.width = 0.02;
-      b.add_box(obj, pose, {0, 0, 0.88}, {0.34, 0.34, 0.88}, 0, plain(fc), &front);
-      break;
-    }
-    case ClutterKind::kToilet: {
-      const Material porcelain = plain(vary({226, 226, 222}, rng, 0.03), 5.0);
-      b.add_box(obj, pose, {0, 0.05, 0.2}, {0.19, 0.25, 0.2}, 0, porcelain);
-      b.add_box(obj, pose, {0, -0.26, 0.4}, {0.2, 0.09, 0.4}, 0, porcelain);
-      break;
-    }
-    case ClutterKind::kCoatRack:
-      b.add_cylinder(obj, pose, {0, 0, 0}, 0.22, 0.03, dark);
-      b.add_cylinder(obj, pose, {0, 0, 0.03}, 0.02, 1.7, dark, false);
-      b.add_cylinder(obj, pose, {0, 0, 1.73}, 0.12, 0.05, dark);
-      break;
-    case ClutterKind::kWaterCooler:
-      b.add_box(obj, pose, {0, 0, 0.5}, {0.16, 0.16, 0.5}, 0, light);
-      b.add_cylinder(obj, pose, {0, 0, 1.0}, 0.13, 0.42, plain(vary({120, 160, 200}, rng), 12.0));
-      break;
-    case ClutterKind::kPcTower: {
-      const double h = rng.uniform(0.36, 0.46);
-      b.add_box(obj, pose, {0, 0, h / 2}, {0.095, 0.22, h / 2}, 0, rng.bernoulli(0.7) ? dark : light);
-      break;
-    }
-    case ClutterKind::kBag: {
-      const double h = rng.uniform(0.25, 0.4);
-      b.add_box(obj, pose, {0, 0, h / 2}, {0.18, 0.1, h / 2}, 0, speckled(vary(pick(rng, object_colours()), rng), 0.8, 8.0));
-      break;
-    }
-    case ClutterKind::kPipe:
-      b.add_cylinder(obj, pose, {0, 0, 0}, rng.uniform(0.03, 0.07), b.H, plain(vary({190, 188, 182}, rng)), false);
-      break;
-    case ClutterKind::kEquipment: {
-      // A machine or a rack: a big box with a vented front.
-      const double w = rng.uniform(0.5, 0.9), d = rng.uniform(0.45, 0.7), h = rng.uniform(0.8, 1.5);
-      const Rgb c = vary(pick(rng, {{60, 62, 66}, {190, 190, 186}, {120, 124, 130}, {200, 196, 180}}), rng);
-      Material front = material(c, Texture::kBlinds, c * 0.7, 5.0);
-      front.period = rng.uniform(0.04, 0.12);
-      front.width = 0.03;
-      b.add_box(obj, pose, {0, 0, h / 2}, {w / 2, d / 2, h / 2}, 0, plain(c), &front);
-      break;
-    }
-    case ClutterKind::kCart: {
-      const Material metal = plain(vary({150, 150, 154}, rng));
-      const double h = rng.uniform(0.8, 1.0);
-      for (int k = 0; k < 3; ++k)
-        b.add_box(obj, pose, {0, 0, 0.15 + k * (h - 0.15) / 2}, {0.38, 0.24, 0.012}, 0, metal);
-      for (int sx = -1; sx <= 1; sx += 2)
-        for (int sy = -1; sy <= 1; sy += 2) b.add_box(obj, pose, {sx * 0.37, sy * 0.23, (h + 0.02) / 2}, {0.012, 0.012, (h - 0.02) / 2}, 0, metal);
-      for (int k = 0; k < 2; ++k)
-        if (rng.bernoulli(0.7)) {
-          const double bh = rng.uniform(0.1, 0.3);
-          b.add_box(obj, pose, {rng.uniform(-0.1, 0.1), 0, 0.162 + k * (h - 0.15) / 2 + bh / 2}, {rng.uniform(0.1, 0.25), 0.18, bh / 2}, 0,
-                    speckled(vary({162, 126, 86}, rng), 0.85, 7.0));
-        }
-      break;
-    }
-    case ClutterKind::kFan: {
-      const Material m = any_m;
-      b.add_cylinder(obj, pose, {0, 0, 0}, 0.2, 0.03, m);
-      b.add_cylinder(obj, pose, {0, 0, 0.03}, 0.02, 0.9, m, false);
-      b.add_box(obj, pose, {0, 0, 1.05}, {0.22, 0.08, 0.22}, 0, m);
-      break;
-    }
-  }
-  return obj;
-}
-
-namespace {
-// Approximate footprint (width, depth) of a clutter kind, for placement.
-void clutter_footprint(ClutterKind k, double& w, double& d) {
-  switch (k) {
-    case ClutterKind::kMonitor: w = 0.64; d = 0.2; return;
-    case ClutterKind::kKeyboard: w = 0.46; d = 0.16; return;
-    case ClutterKind::kLaptop: w = 0.35; d = 0.26; return;
-    case ClutterKind::kCup: w = 0.1; d = 0.1; return;
-    case ClutterKind::kPapers: w = 0.3; d = 0.34; return;
-    case ClutterKind::kBooks: w = 0.28; d = 0.32; return;
-    case ClutterKind::kLamp: w = 0.2; d = 0.24; return;
-    case ClutterKind::kPhone: w = 0.2; d = 0.18; return;
-    case ClutterKind::kMicrowave: w = 0.5; d = 0.36; return;
-    case ClutterKind::kBin: w = 0.36; d = 0.36; return;
-    case ClutterKind::kBox: w = 0.72; d = 0.58; return;
-    case ClutterKind::kBoxStack: w = 0.8; d = 0.65; return;
-    case ClutterKind::kPrinter: w = 0.46; d = 0.5; return;
-    case ClutterKind::kPlant: w = 0.8; d = 0.8; return;
-    case ClutterKind::kExtinguisher: w = 0.2; d = 0.2; return;
-    case ClutterKind::kCopier: w = 0.95; d = 0.62; return;
-    case ClutterKind::kFridge: w = 0.7; d = 0.7; return;
-    case ClutterKind::kToilet: w = 0.42; d = 0.72; return;
-    case ClutterKind::kCoatRack: w = 0.46; d = 0.46; return;
-    case ClutterKind::kWaterCooler: w = 0.34; d = 0.34; return;
-    case ClutterKind::kPcTower: w = 0.2; d = 0.46; return;
-    case ClutterKind::kBag: w = 0.4; d = 0.4; return;
-    case ClutterKind::kPipe: w = 0.15; d = 0.15; return;
-    case ClutterKind::kEquipment: w = 0.9; d = 0.7; return;
-    case ClutterKind::kCart: w = 0.8; d = 0.5; return;
-    case ClutterKind::kFan: w = 0.44; d = 0.44; return;
-  }
-  w = d = 0.5;
-}
-}  // namespace
-
-void clutter_on_support(RoomBuilder& b, int support, int count, bool desk) {
-  Rng& rng = b.rng;
-  static const ClutterKind desk_kinds[] = {ClutterKind::kKeyboard, ClutterKind::kLaptop, ClutterKind::kCup,
-                                           ClutterKind::kPapers, ClutterKind::kBooks, ClutterKind::kLamp,
-                                           ClutterKind::kPhone, ClutterKind::kCup, ClutterKind::kPapers};
-  static const ClutterKind table_kinds[] = {ClutterKind::kCup, ClutterKind::kPapers, ClutterKind::kBooks,
-                                            ClutterKind::kLaptop, ClutterKind::kCup, ClutterKind::kPhone};
-  for (int k = 0; k < count; ++k) {
-    ClutterKind kind;
-    if (desk && k == 0) {
-      kind = ClutterKind::kMonitor;
-    } else if (desk) {
-      kind = desk_kinds[rng.uniform_int(9)];
-    } else {
-      kind = table_kinds[rng.uniform_int(6)];
-    }
-    double w, d;
-    clutter_footprint(kind, w, d);
-    const auto spot = b.support_spot(support, w, d);
-    if (!spot) continue;
-    Pose pose = *spot;
-    if (kind != ClutterKind::kMonitor && kind != ClutterKind::kKeyboard) pose.yaw += rng.uniform(-0.4, 0.4);
-    add_clutter(b, pose, kind);
-  }
-}
-
-void wall_clutter_size(WallClutter kind, Rng& rng, double& width, double& height, double& z0) {
-  switch (kind) {
-    case WallClutter::kPicture: width = rng.uniform(0.3, 0.9); height = rng.uniform(0.3, 0.8); z0 = rng.uniform(1.2, 1.6); return;
-    case WallClutter::kPoster: width = rng.uniform(0.21, 0.6); height = rng.uniform(0.3, 0.85); z0 = rng.uniform(1.1, 1.5); return;
-    case WallClutter::kClock: width = height = rng.uniform(0.25, 0.35); z0 = rng.uniform(1.9, 2.2); return;
-    case WallClutter::kAirConditioner: width = rng.uniform(0.8, 1.0); height = rng.uniform(0.25, 0.32); z0 = rng.uniform(2.2, 2.4); return;
-    case WallClutter::kShelf: width = rng.uniform(0.6, 1.2); height = rng.uniform(0.2, 0.3); z0 = rng.uniform(1.4, 1.8); return;
-    case WallClutter::kCupboard: width = rng.uniform(0.6, 1.2); height = rng.uniform(0.5, 0.7); z0 = rng.uniform(1.5, 1.7); return;
-  }
-  width = height = 0.5;
-  z0 = 1.5;
-}
-
-int add_wall_clutter(RoomBuilder& b, int wall, double uc, double z0, double width, double height, WallClutter kind) {
-  Rng& rng = b.rng;
-  const char* names[] = {"picture", "poster", "clock", "air conditioner", "wall shelf", "wall cupboard"};
-  const int obj = b.add_object(kClutter, names[static_cast<int>(kind)]);
-  const Pose wp = b.wall_pose(wall, uc);
-  const Material edge = plain(vary({60, 50, 40}, rng));
-  switch (kind) {
-    case WallClutter::kPicture: {
-      const Rgb a = vary(pick(rng, object_colours()), rng, 0.15), c = vary(pick(rng, book_colours()), rng, 0.15);
-      const Material face = material(a, Texture::kSpeckle, c, 14.0);
-      const double th = rng.uniform(0.01, 0.03);
-      b.add_box(obj, wp, {0, th / 2, z0 + height / 2}, {width / 2, th / 2, height / 2}, 0, edge, &face);
-      break;
-    }
-    case WallClutter::kPoster: {
-      const Rgb a = vary(pick(rng, book_colours()), rng, 0.15);
-      const Material face = material({226, 224, 216}, Texture::kSpeckle, a, 12.0);
-      b.add_box(obj, wp, {0, 0.002, z0 + height / 2}, {width / 2, 0.002, height / 2}, 0, face, &face);
-      break;
-    }
-    case WallClutter::kClock: {
-      Material face = material(vary({228, 228, 222}, rng), Texture::kFrame, {40, 40, 44}, 6.0);
-      face.width = 0.02;
-      b.add_box(obj, wp, {0, 0.025, z0 + height / 2}, {width / 2, 0.025, height / 2}, 0, plain({40, 40, 44}), &face);
-      break;
-    }
-    case WallClutter::kAirConditioner: {
-      const Rgb c = vary({222, 222, 216}, rng, 0.03);
-      Material grille = material(c, Texture::kBlinds, c * 0.75, 5.0);
-      grille.period = 0.05;
-      grille.width = 0.02;
-      b.add_box(obj, wp, {0, 0.11, z0 + height / 2}, {width / 2, 0.11, height / 2}, 0, plain(c), &grille);
-      break;
-    }
-    case WallClutter::kShelf: {
-      const Material wood = surface_of(vary({150, 112, 72}, rng), {120, 86, 52}, rng);
-      const double depth = rng.uniform(0.2, 0.3);
-      b.add_box(obj, wp, {0, depth / 2, z0 + 0.01}, {width / 2, depth / 2, 0.01}, 0, wood);
-      // A few things on it.
-      for (double x = -width / 2 + 0.05; x < width / 2 - 0.15; x += rng.uniform(0.12, 0.3)) {
-        const double w = rng.uniform(0.06, 0.14), h = std::min(height - 0.03, rng.uniform(0.08, 0.25));
-        b.add_box(obj, wp, {x + w / 2, depth / 2, z0 + 0.02 + h / 2}, {w / 2, std::min(0.09, depth / 2 - 0.01), h / 2}, 0,
-                  plain(vary(pick(rng, book_colours()), rng, 0.1)));
-      }
-      break;
-    }
-    case WallClutter::kCupboard: {
-      const Rgb c = vary(b.style.palette.bookcase, rng);
-      Material front = material(c, Texture::kFrame, c * 0.7, 4.0);
-      front.width = 0.015;
-      b.add_box(obj, wp, {0, 0.17, z0 + height / 2}, {width / 2, 0.17, height / 2}, 0, plain(c), &front);
-      break;
-    }
-  }
-  b.occupy_wall(wall, uc - width / 2 - 0.05, uc + width / 2 + 0.05, z0 - 0.05, z0 + height + 0.05);
-  return obj;
-}
-
-int add_radiator(RoomBuilder& b, int wall, double uc, double width) {
-  Rng& rng = b.rng;
-  const int obj = b.add_object(kClutter, "radiator");
-  const Pose wp = b.wall_pose(wall, uc);
-  const Rgb c = vary({214, 212, 204}, rng, 0.04);
-  Material fins = material(c, Texture::kGrain, c * 0.7, 5.0);
-  fins.period = 0.05;
-  const double z0 = rng.uniform(0.1, 0.16), h = rng.uniform(0.4, 0.55), d = rng.uniform(0.06, 0.1);
-  b.add_box(obj, wp, {0, d / 2, z0 + h / 2}, {width / 2, d / 2, h / 2}, 0, plain(c), &fins);
-  b.occupy_wall(wall, uc - width / 2, uc + width / 2, 0, z0 + h + 0.05);
-  return obj;
-}
-
-int scatter_floor_clutter(RoomBuilder& b, int count, const std::vector<ClutterKind>& kinds, double by_wall) {
-  Rng& rng = b.rng;
-  int placed = 0;
-  for (int k = 0; k < count && !kinds.empty(); ++k) {
-    const ClutterKind kind = kinds[static_cast<size_t>(rng.uniform_int(static_cast<int64_t>(kinds.size())))];
-    double w, d;
-    clutter_footprint(kind, w, d);
-    std::optional<Pose> pose;
-    const bool wall = rng.bernoulli(by_wall);
-    if (wall) {
-      pose = b.wall_spot(w, d, 0, 0.6, 0.0);
-      if (pose) pose->origin = pose->origin + pose->axis_y() * rng.uniform(0.0, 0.05);
-    }
-    if (!pose && by_wall < 1.0) pose = b.floor_spot(w, d, 0.1, true, 20);
-    if (!pose) continue;
-    add_clutter(b, *pose, kind);
-    ++placed;
-  }
-  return placed;
 }
 
 }  // namespace pointmaml::synth

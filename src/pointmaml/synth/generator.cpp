@@ -3,16 +3,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <numeric>
 #include <set>
-#include <cstring>
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/config.h"
-#include "pointmaml/core/log.h"
 #include "pointmaml/core/progress.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/core/thread_pool.h"
@@ -53,7 +52,8 @@ std::vector<RoomType> room_types(const AreaStyle& style, int n, Rng& rng) {
   while (static_cast<int>(types.size()) < n) {
     double pick = rng.uniform(0, total);
     int k = 0;
-    while (k + 1 < synth::kRoomTypes && pick >= style.room_mix[static_cast<size_t>(k)]) pick -= style.room_mix[static_cast<size_t>(k++)];
+    while (k + 1 < synth::kRoomTypes && pick >= style.room_mix[static_cast<size_t>(k)])
+      pick -= style.room_mix[static_cast<size_t>(k++)];
     types.push_back(static_cast<RoomType>(k));
   }
   rng.shuffle(types);
@@ -67,7 +67,8 @@ std::vector<int> fix_order(const std::vector<SynthRoomSpec>& specs, int label) {
   auto score = [&](int i) {
     const SynthRoomSpec& s = specs[static_cast<size_t>(i)];
     double a = s.size.x * s.size.y;
-    const bool furniture = label == kTable || label == kChair || label == kSofa || label == kBookcase;
+    const bool furniture =
+        label == kTable || label == kChair || label == kSofa || label == kBookcase;
     if (furniture && (s.type == RoomType::kHallway || s.type == RoomType::kWC)) a *= 0.1;
     return a;
   };
@@ -84,7 +85,8 @@ void remove_stale_files(const fs::path& root, const std::set<std::string>& keep)
     const std::string name = top.path().filename().string();
     if (!top.is_directory(ec) || name.rfind("Area_", 0) != 0) continue;
     dirs.push_back(top.path());
-    for (auto it = fs::recursive_directory_iterator(top.path(), ec); it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    for (auto it = fs::recursive_directory_iterator(top.path(), ec);
+         it != fs::recursive_directory_iterator(); it.increment(ec)) {
       if (ec) break;
       if (it->is_directory(ec)) {
         dirs.push_back(it->path());
@@ -92,12 +94,15 @@ void remove_stale_files(const fs::path& root, const std::set<std::string>& keep)
       }
       const std::string rel = fs::relative(it->path(), root, ec).generic_string();
       const std::string file = it->path().filename().string();
-      const bool ours = file.size() > 4 && (file.compare(file.size() - 4, 4, ".txt") == 0 || file.find(".tmp.") != std::string::npos);
+      const bool ours = file.size() > 4 && (file.compare(file.size() - 4, 4, ".txt") == 0 ||
+                                            file.find(".tmp.") != std::string::npos);
       if (ours && !keep.count(rel)) fs::remove(it->path(), ec);
     }
   }
   // Deepest first; removing a folder that is not empty fails harmlessly.
-  std::sort(dirs.begin(), dirs.end(), [](const fs::path& a, const fs::path& b) { return a.string().size() > b.string().size(); });
+  std::sort(dirs.begin(), dirs.end(), [](const fs::path& a, const fs::path& b) {
+    return a.string().size() > b.string().size();
+  });
   for (const fs::path& d : dirs) fs::remove(d, ec);
 }
 
@@ -105,10 +110,11 @@ void remove_stale_files(const fs::path& root, const std::set<std::string>& keep)
 
 void check_synth_options(const SynthOptions& o) {
   PM_CHECK(o.areas >= 1 && o.areas <= 99, "synth: expected --areas in 1..99, got ", o.areas);
-  PM_CHECK(o.rooms_per_area >= 1 && o.rooms_per_area <= 999, "synth: expected --rooms-per-area in 1..999, got ",
-           o.rooms_per_area);
+  PM_CHECK(o.rooms_per_area >= 1 && o.rooms_per_area <= 999,
+           "synth: expected --rooms-per-area in 1..999, got ", o.rooms_per_area);
   PM_CHECK(std::isfinite(o.density) && o.density > 0 && o.density <= 100000,
-           "synth: expected --density in (0, 100000] points per m², got ", o.density, " (S3DIS is about 8000)");
+           "synth: expected --density in (0, 100000] points per m², got ", o.density,
+           " (S3DIS is about 8000)");
   PM_CHECK(o.threads >= 0, "synth: expected threads >= 0 (0: all cores), got ", o.threads);
 }
 
@@ -160,13 +166,15 @@ std::vector<SynthRoomSpec> plan_area(int area, const SynthOptions& options) {
   };
   std::vector<std::vector<int>> required(static_cast<size_t>(n));
   for (int label = 0; label < kSynthClasses; ++label)
-    if (rooms_with(label).empty()) required[static_cast<size_t>(fix_order(specs, label).front())].push_back(label);
+    if (rooms_with(label).empty())
+      required[static_cast<size_t>(fix_order(specs, label).front())].push_back(label);
   for (int i = 0; i < n; ++i) {
     auto& req = required[static_cast<size_t>(i)];
     if (req.empty()) continue;
     for (int label = 0; label < kSynthClasses; ++label) {
       const auto w = rooms_with(label);
-      if (w.size() == 1 && w[0] == i && std::find(req.begin(), req.end(), label) == req.end()) req.push_back(label);
+      if (w.size() == 1 && w[0] == i && std::find(req.begin(), req.end(), label) == req.end())
+        req.push_back(label);
     }
     plan_room(static_cast<size_t>(i), req, 1);
   }
@@ -179,7 +187,8 @@ std::vector<SynthRoomSpec> plan_area(int area, const SynthOptions& options) {
   // Names as in S3DIS: type_k, numbered per type in room order.
   std::array<int, synth::kRoomTypes> counts{};
   for (SynthRoomSpec& s : specs)
-    s.name = std::string(synth::room_type_name(s.type)) + "_" + std::to_string(++counts[static_cast<size_t>(s.type)]);
+    s.name = std::string(synth::room_type_name(s.type)) + "_" +
+             std::to_string(++counts[static_cast<size_t>(s.type)]);
 
   // Floor plan: rooms side by side in rows with walls between, at an area-specific offset.
   Rng layout = Rng::derive(options.seed ^ kLayoutSalt, static_cast<uint64_t>(area));
@@ -207,7 +216,8 @@ SynthRoom sample_room(const SynthRoomSpec& spec, const SynthOptions& options) {
   synth::ScanSetup setup = spec.scan;
   setup.density = options.density;
   Rng rng = Rng::derive(room_seed(options.seed, spec.global_index), 1);
-  const std::vector<synth::SampledPoint> points = synth::sample_surfaces(spec.surfaces, spec.solids, setup, rng);
+  const std::vector<synth::SampledPoint> points =
+      synth::sample_surfaces(spec.surfaces, spec.solids, setup, rng);
 
   // Group points by object (stable) in the order of the annotation files' names (class name,
   // then instance), so that the room file, the annotation files read in natural order and the
@@ -245,11 +255,14 @@ SynthRoom sample_room(const SynthRoomSpec& spec, const SynthOptions& options) {
   return out;
 }
 
-Room generate_room(const SynthRoomSpec& spec, const SynthOptions& options) { return sample_room(spec, options).room; }
+Room generate_room(const SynthRoomSpec& spec, const SynthOptions& options) {
+  return sample_room(spec, options).room;
+}
 
 Room generate_room(int area, int room_index, const SynthOptions& options) {
-  PM_CHECK(room_index >= 0 && room_index < options.rooms_per_area, "generate_room: expected a room index in 0..",
-           options.rooms_per_area - 1, ", got ", room_index);
+  PM_CHECK(room_index >= 0 && room_index < options.rooms_per_area,
+           "generate_room: expected a room index in 0..", options.rooms_per_area - 1, ", got ",
+           room_index);
   const std::vector<SynthRoomSpec> specs = plan_area(area, options);
   return generate_room(specs[static_cast<size_t>(room_index)], options);
 }
@@ -257,8 +270,9 @@ Room generate_room(int area, int room_index, const SynthOptions& options) {
 std::vector<Room> generate_area(int area, const SynthOptions& options) {
   const std::vector<SynthRoomSpec> specs = plan_area(area, options);
   std::vector<Room> rooms(specs.size());
-  parallel_for(static_cast<int64_t>(specs.size()), options.threads,
-               [&](int64_t i) { rooms[static_cast<size_t>(i)] = generate_room(specs[static_cast<size_t>(i)], options); });
+  parallel_for(static_cast<int64_t>(specs.size()), options.threads, [&](int64_t i) {
+    rooms[static_cast<size_t>(i)] = generate_room(specs[static_cast<size_t>(i)], options);
+  });
   return rooms;
 }
 
@@ -272,49 +286,72 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
   // Refuse to mix our files into someone else's folder.
   std::error_code ec;
   if (fs::exists(root, ec)) {
-    PM_CHECK(fs::is_directory(root, ec), out_dir, ": expected a folder for the dataset, got a file; choose another --out");
+    PM_CHECK(fs::is_directory(root, ec), out_dir,
+             ": expected a folder for the dataset, got a file; choose another --out");
     if (fs::directory_iterator(root, ec) != fs::directory_iterator())
-      PM_CHECK(fs::exists(manifest_path, ec), out_dir, ": expected an empty folder or an earlier `pointmaml synth` output (with ",
+      PM_CHECK(fs::exists(manifest_path, ec), out_dir,
+               ": expected an empty folder or an earlier `pointmaml synth` output (with ",
                kManifest, "), got a folder with other files; choose another --out or empty it");
   }
   ensure_directory(out_dir);
-  const Json options_json = {{"areas", options.areas}, {"rooms_per_area", options.rooms_per_area},
-                             {"density", options.density}, {"seed", options.seed}};
+  const Json options_json = {{"areas", options.areas},
+                             {"rooms_per_area", options.rooms_per_area},
+                             {"density", options.density},
+                             {"seed", options.seed}};
   // The folder is ours from now on, and incomplete until the final manifest replaces this one.
-  save_json(manifest_path, Json{{"format", kFormat}, {"complete", false}, {"options", options_json}});
+  save_json(manifest_path,
+            Json{{"format", kFormat}, {"complete", false}, {"options", options_json}});
 
-  std::vector<SynthRoomSpec> specs;
-  for (int a = 1; a <= options.areas; ++a) {
-    std::vector<SynthRoomSpec> area = plan_area(a, options);
-    for (auto& s : area) specs.push_back(std::move(s));
-  }
-  const int64_t n = static_cast<int64_t>(specs.size());
-  std::vector<WrittenRoom> written(specs.size());
-  std::vector<std::array<int64_t, kSynthClasses>> class_points(specs.size());
-  std::vector<int64_t> room_points(specs.size(), 0);
+  // Areas are planned in batches of at least a few rooms per thread, so that memory holds
+  // only the layouts in flight however many areas are asked for.
+  struct Done {
+    int area;
+    std::string name;
+    RoomType type;
+    Vec3 origin, size;
+    WrittenRoom written;
+    std::array<int64_t, kSynthClasses> class_points{};
+    int64_t points = 0;
+  };
+  std::vector<Done> done;
+  done.reserve(static_cast<size_t>(options.areas) * static_cast<size_t>(options.rooms_per_area));
+  const size_t batch_rooms = 4 * static_cast<size_t>(resolve_threads(options.threads));
   {
-    ProgressBar bar(n, "synth", "rooms");
-    parallel_for(n, options.threads, [&](int64_t i) {
-      const size_t k = static_cast<size_t>(i);
-      const SynthRoomSpec& spec = specs[k];
-      const SynthRoom r = sample_room(spec, options);
-      written[k] = write_s3dis_room(out_dir + "/Area_" + std::to_string(spec.area), spec.name, r.room, r.object, spec.objects);
-      class_points[k].fill(0);
-      for (int32_t l : r.room.label) ++class_points[k][static_cast<size_t>(l)];
-      room_points[k] = r.room.size();
-      bar.advance(1, spec.name);
-    });
+    ProgressBar bar(static_cast<int64_t>(options.areas) * options.rooms_per_area, "synth", "rooms");
+    for (int next = 1; next <= options.areas;) {
+      std::vector<SynthRoomSpec> batch;
+      while (next <= options.areas && (batch.empty() || batch.size() < batch_rooms))
+        for (SynthRoomSpec& s : plan_area(next++, options)) batch.push_back(std::move(s));
+      const size_t first = done.size();
+      done.resize(first + batch.size());
+      parallel_for(static_cast<int64_t>(batch.size()), options.threads, [&](int64_t i) {
+        const SynthRoomSpec& spec = batch[static_cast<size_t>(i)];
+        Done& d = done[first + static_cast<size_t>(i)];
+        const SynthRoom r = sample_room(spec, options);
+        d.written = write_s3dis_room(out_dir + "/Area_" + std::to_string(spec.area), spec.name,
+                                     r.room, r.object, spec.objects);
+        for (int32_t l : r.room.label) ++d.class_points[static_cast<size_t>(l)];
+        d.points = r.room.size();
+        d.area = spec.area;
+        d.name = spec.name;
+        d.type = spec.type;
+        d.origin = spec.origin;
+        d.size = spec.size;
+        bar.advance(1, spec.name);
+      });
+    }
     bar.finish();
   }
 
   SynthReport report;
   report.areas = options.areas;
-  report.rooms = static_cast<int>(n);
+  report.rooms = static_cast<int>(done.size());
   report.area_points.assign(static_cast<size_t>(options.areas), 0);
   Json manifest;
   manifest["format"] = kFormat;
   manifest["complete"] = true;
-  manifest["layout"] = "Stanford3dDataset_v1.2_Aligned_Version (Area_k/<room>/Annotations/<class>_<i>.txt)";
+  manifest["layout"] =
+      "Stanford3dDataset_v1.2_Aligned_Version (Area_k/<room>/Annotations/<class>_<i>.txt)";
   manifest["options"] = options_json;
   manifest["classes"] = Json::array();
   for (const char* c : synth_class_names()) manifest["classes"].push_back(c);
@@ -323,19 +360,21 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
   Json files = Json::array();
   for (int a = 1; a <= options.areas; ++a) {
     const AreaStyle style = synth::area_style(a);
-    Json area = {{"area", a}, {"name", "Area_" + std::to_string(a)}, {"building", style.building}, {"style", style.summary}};
+    Json area = {{"area", a},
+                 {"name", "Area_" + std::to_string(a)},
+                 {"building", style.building},
+                 {"style", style.summary}};
     Json rooms = Json::array();
-    for (size_t k = 0; k < specs.size(); ++k) {
-      const SynthRoomSpec& s = specs[k];
-      if (s.area != a) continue;
-      rooms.push_back({{"name", s.name},
-                       {"type", synth::room_type_name(s.type)},
-                       {"points", room_points[k]},
-                       {"objects", written[k].files.size() - 1},
-                       {"origin", {s.origin.x, s.origin.y, s.origin.z}},
-                       {"size", {s.size.x, s.size.y, s.size.z}}});
-      report.area_points[static_cast<size_t>(a - 1)] += room_points[k];
-      for (const std::string& f : written[k].files) {
+    for (const Done& d : done) {
+      if (d.area != a) continue;
+      rooms.push_back({{"name", d.name},
+                       {"type", synth::room_type_name(d.type)},
+                       {"points", d.points},
+                       {"objects", d.written.files.size() - 1},
+                       {"origin", {d.origin.x, d.origin.y, d.origin.z}},
+                       {"size", {d.size.x, d.size.y, d.size.z}}});
+      report.area_points[static_cast<size_t>(a - 1)] += d.points;
+      for (const std::string& f : d.written.files) {
         const std::string rel = "Area_" + std::to_string(a) + "/" + f;
         files.push_back(rel);
         new_files.insert(rel);
@@ -344,14 +383,17 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
     area["rooms"] = rooms;
     areas.push_back(area);
   }
-  for (size_t k = 0; k < specs.size(); ++k) {
-    report.points += room_points[k];
-    report.files += static_cast<int64_t>(written[k].files.size());
-    report.bytes += written[k].bytes;
-    for (int c = 0; c < kSynthClasses; ++c) report.class_points[static_cast<size_t>(c)] += class_points[k][static_cast<size_t>(c)];
+  for (const Done& d : done) {
+    report.points += d.points;
+    report.files += static_cast<int64_t>(d.written.files.size());
+    report.bytes += d.written.bytes;
+    for (int c = 0; c < kSynthClasses; ++c)
+      report.class_points[static_cast<size_t>(c)] += d.class_points[static_cast<size_t>(c)];
   }
   Json per_class = Json::object();
-  for (int c = 0; c < kSynthClasses; ++c) per_class[synth_class_names()[static_cast<size_t>(c)]] = report.class_points[static_cast<size_t>(c)];
+  for (int c = 0; c < kSynthClasses; ++c)
+    per_class[synth_class_names()[static_cast<size_t>(c)]] =
+        report.class_points[static_cast<size_t>(c)];
   manifest["points"] = report.points;
   manifest["class_points"] = per_class;
   manifest["areas"] = areas;

@@ -3,8 +3,9 @@
 // with their own building style, scanned into labelled, coloured, noisy points (13 classes).
 // It is the default dataset of `make demo` and of the learning tests.
 //
-// Determinism: room r of area a (global index g = (a-1)·rooms_per_area + r) is laid out and
-// sampled from Rng::derive(seed, g) alone, so the output does not depend on thread count.
+// Determinism: an area's room types and floor plan come from streams derived from (seed, area),
+// room r's layout and points from Rng::derive(seed, g), g = (a-1)·rooms_per_area + r; nothing
+// depends on thread scheduling, so the files are byte-identical for a seed at any thread count.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -20,7 +21,7 @@ struct SynthOptions {
   int rooms_per_area = 8;
   double density = 350.0;  // mean points per m² of visible surface (S3DIS itself: ~8000)
   uint64_t seed = 0;
-  int threads = 0;         // 0: all cores
+  int threads = 0;  // 0: all cores
 };
 
 /// Error naming the option, unless areas in 1..99, rooms_per_area in 1..999, density in
@@ -36,7 +37,9 @@ struct SynthReport {
   double seconds = 0;
   std::array<int64_t, kSynthClasses> class_points{};
   std::vector<int64_t> area_points;  // [areas]
-  double points_per_second() const { return seconds > 0 ? static_cast<double>(points) / seconds : 0.0; }
+  double points_per_second() const {
+    return seconds > 0 ? static_cast<double>(points) / seconds : 0.0;
+  }
 };
 
 /// The layout of every room of `area` (1-based): cheap, no points. Every one of the 13
@@ -46,9 +49,9 @@ std::vector<SynthRoomSpec> plan_area(int area, const SynthOptions& options);
 
 /// A sampled room with, per point, the object it belongs to.
 struct SynthRoom {
-  Room room;                   // name "Area_<a>_<room>", xyz in area coordinates (mm-rounded), rgb, label
-  std::vector<int32_t> object; // [P] index into the spec's objects; each object one run, runs
-                               // ordered by (class name, object index) as the files' names
+  Room room;  // name "Area_<a>_<room>", xyz in area coordinates (mm-rounded), rgb, label
+  std::vector<int32_t> object;  // [P] index into the spec's objects; each object one run, runs
+                                // ordered by (class name, object index) as the files' names
 };
 /// Samples a planned room at options.density (the layout does not depend on the density).
 SynthRoom sample_room(const SynthRoomSpec& spec, const SynthOptions& options);

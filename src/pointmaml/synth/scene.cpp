@@ -9,8 +9,8 @@ namespace pointmaml {
 
 const std::array<const char*, kSynthClasses>& synth_class_names() {
   static const std::array<const char*, kSynthClasses> names = {
-      "ceiling", "floor", "wall", "beam", "column", "window", "door",
-      "table", "chair", "sofa", "bookcase", "board", "clutter"};
+      "ceiling", "floor", "wall", "beam",     "column", "window", "door",
+      "table",   "chair", "sofa", "bookcase", "board",  "clutter"};
   return names;
 }
 
@@ -25,14 +25,16 @@ constexpr double kMaxRecess = 0.12;
 Material floor_material(const AreaStyle& s) {
   const Palette& p = s.palette;
   switch (s.floor) {
-    case FloorKind::kCarpet: return material(p.floor, Texture::kSpeckle, p.floor_alt, 7.0);
+    case FloorKind::kCarpet:
+      return material(p.floor, Texture::kSpeckle, p.floor_alt, 7.0);
     case FloorKind::kTiles: {
       Material m = material(p.floor, Texture::kTiles, p.floor_alt, 5.0);
       m.period = 0.5;
       m.width = 0.012;
       return m;
     }
-    case FloorKind::kConcrete: return material(p.floor, Texture::kSpeckle, p.floor_alt, 5.0);
+    case FloorKind::kConcrete:
+      return material(p.floor, Texture::kSpeckle, p.floor_alt, 5.0);
     case FloorKind::kWood: {
       Material m = material(p.floor, Texture::kGrain, p.floor_alt, 5.0);
       m.period = 0.18;
@@ -57,8 +59,8 @@ Material ceiling_material(const AreaStyle& s) {
 
 RoomBuilder::RoomBuilder(SynthRoomSpec& spec_, const AreaStyle& style_, Rng& rng_)
     : spec(spec_), style(style_), rng(rng_), W(spec_.size.x), D(spec_.size.y), H(spec_.size.z) {
-  PM_CHECK(W > 0.5 && D > 0.5 && H > 1.8, "RoomBuilder: expected a room of at least 0.5×0.5×1.8 m, got ",
-           W, "×", D, "×", H);
+  PM_CHECK(W > 0.5 && D > 0.5 && H > 1.8,
+           "RoomBuilder: expected a room of at least 0.5×0.5×1.8 m, got ", W, "×", D, "×", H);
   // The shell first, so that ceiling, floor and walls are the first annotations as in S3DIS.
   ceiling_object = add_object(kCeiling, "ceiling");
   floor_object = add_object(kFloor, "floor");
@@ -70,8 +72,8 @@ int RoomBuilder::add_object(int label, std::string kind) {
   return static_cast<int>(spec.objects.size()) - 1;
 }
 
-int RoomBuilder::add_box(int object, const Pose& pose, Vec3 c, Vec3 h, double yaw, const Material& m,
-                         const Material* front, unsigned skip) {
+int RoomBuilder::add_box(int object, const Pose& pose, Vec3 c, Vec3 h, double yaw,
+                         const Material& m, const Material* front, unsigned skip) {
   Solid s;
   s.shape = Solid::Shape::kBox;
   s.center = pose.apply(c);
@@ -166,7 +168,8 @@ int RoomBuilder::add_cylinder(int object, const Pose& pose, Vec3 base, double r,
   return sid;
 }
 
-void RoomBuilder::add_rect(int object, Vec3 origin, Vec3 u, Vec3 v, Vec3 normal, const Material& m) {
+void RoomBuilder::add_rect(int object, Vec3 origin, Vec3 u, Vec3 v, Vec3 normal,
+                           const Material& m) {
   Surface sf;
   sf.shape = Surface::Shape::kRect;
   sf.origin = origin;
@@ -180,10 +183,14 @@ void RoomBuilder::add_rect(int object, Vec3 origin, Vec3 u, Vec3 v, Vec3 normal,
 
 RoomBuilder::Wall RoomBuilder::wall(int w) const {
   switch (w) {
-    case 0: return {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, W};
-    case 1: return {{W, 0, 0}, {0, 1, 0}, {-1, 0, 0}, D};
-    case 2: return {{0, D, 0}, {1, 0, 0}, {0, -1, 0}, W};
-    default: return {{0, 0, 0}, {0, 1, 0}, {1, 0, 0}, D};
+    case 0:
+      return {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, W};
+    case 1:
+      return {{W, 0, 0}, {0, 1, 0}, {-1, 0, 0}, D};
+    case 2:
+      return {{0, D, 0}, {1, 0, 0}, {0, -1, 0}, W};
+    default:
+      return {{0, 0, 0}, {0, 1, 0}, {1, 0, 0}, D};
   }
 }
 
@@ -237,8 +244,8 @@ bool RoomBuilder::floor_free(const Rect2& r, bool ignore_clearance) const {
 void RoomBuilder::occupy_floor(const Rect2& r) { floor_used_.push_back(r); }
 void RoomBuilder::keep_clear(const Rect2& r) { floor_clear_.push_back(r); }
 
-std::optional<Pose> RoomBuilder::wall_spot(double width, double depth, double z0, double z1, double clear,
-                                           int only_wall, int tries) {
+std::optional<Pose> RoomBuilder::wall_spot(double width, double depth, double z0, double z1,
+                                           double clear, int only_wall, int tries) {
   for (int k = 0; k < tries; ++k) {
     int w = only_wall;
     if (w < 0) {
@@ -267,14 +274,17 @@ std::optional<Pose> RoomBuilder::wall_spot(double width, double depth, double z0
   return std::nullopt;
 }
 
-std::optional<Pose> RoomBuilder::floor_spot(double width, double depth, double margin, bool any_yaw, int tries) {
+std::optional<Pose> RoomBuilder::floor_spot(double width, double depth, double margin, bool any_yaw,
+                                            int tries) {
   for (int k = 0; k < tries; ++k) {
-    const double yaw = any_yaw ? rng.uniform(-kPi, kPi) : 0.5 * kPi * static_cast<double>(rng.uniform_int(4));
+    const double yaw =
+        any_yaw ? rng.uniform(-kPi, kPi) : 0.5 * kPi * static_cast<double>(rng.uniform_int(4));
     Pose p{{0, 0, 0}, yaw};
     const Rect2 probe = footprint(p, width, depth);
     const double hx = probe.x1, hy = probe.y1;
     if (W - 2 * (hx + margin) <= 0 || D - 2 * (hy + margin) <= 0) continue;
-    p.origin = {rng.uniform(hx + margin, W - hx - margin), rng.uniform(hy + margin, D - hy - margin), 0};
+    p.origin = {rng.uniform(hx + margin, W - hx - margin),
+                rng.uniform(hy + margin, D - hy - margin), 0};
     const Rect2 fp = footprint(p, width, depth);
     if (!floor_free(fp)) continue;
     occupy_floor(fp);
@@ -323,9 +333,11 @@ void RoomBuilder::finish(Vec3 origin) {
     for (int j = 0; j < ny; ++j) {
       const double cx = (i + 0.5) * W / nx, cy = (j + 0.5) * D / ny;
       spec.scan.lights.push_back({cx, cy, H - 0.3});
-      if (cx - lw / 2 < 0.1 || cx + lw / 2 > W - 0.1 || cy - ld / 2 < 0.1 || cy + ld / 2 > D - 0.1) continue;
+      if (cx - lw / 2 < 0.1 || cx + lw / 2 > W - 0.1 || cy - ld / 2 < 0.1 || cy + ld / 2 > D - 0.1)
+        continue;
       ceiling.holes.push_back({cx - lw / 2, cx + lw / 2, cy - ld / 2, cy + ld / 2});
-      add_rect(ceiling_object, {cx - lw / 2, cy - ld / 2, H - 0.008}, {lw, 0, 0}, {0, ld, 0}, {0, 0, -1}, lamp);
+      add_rect(ceiling_object, {cx - lw / 2, cy - ld / 2, H - 0.008}, {lw, 0, 0}, {0, ld, 0},
+               {0, 0, -1}, lamp);
     }
   spec.surfaces.push_back(ceiling);
   // Walls with their openings and a baseboard.
@@ -350,7 +362,8 @@ void RoomBuilder::finish(Vec3 origin) {
   // (hallways: one per ~3 m of length), so that most faces are seen from somewhere.
   const double area = W * D;
   int scanners = std::clamp(static_cast<int>(std::lround(area / 8.0)), 2, 12);
-  if (spec.type == RoomType::kHallway) scanners = std::clamp(static_cast<int>(std::lround(std::max(W, D) / 3.0)), 2, 12);
+  if (spec.type == RoomType::kHallway)
+    scanners = std::clamp(static_cast<int>(std::lround(std::max(W, D) / 3.0)), 2, 12);
   for (int k = 0; k < scanners; ++k) {
     Vec3 pos{W / 2, D / 2, 1.5};
     // Spread along the long axis, then look for free floor near that point.
@@ -368,7 +381,8 @@ void RoomBuilder::finish(Vec3 origin) {
     spec.scan.scanners.push_back(pos);
   }
   spec.scan.exposure = style.brightness * rng.uniform(0.92, 1.08);
-  spec.scan.white_balance = {style.white_balance.r * rng.uniform(0.97, 1.03), style.white_balance.g * rng.uniform(0.97, 1.03),
+  spec.scan.white_balance = {style.white_balance.r * rng.uniform(0.97, 1.03),
+                             style.white_balance.g * rng.uniform(0.97, 1.03),
                              style.white_balance.b * rng.uniform(0.97, 1.03)};
   spec.scan.colour_noise = style.colour_noise;
   spec.scan.sensor_noise = style.sensor_noise;
@@ -393,19 +407,59 @@ void RoomBuilder::finish(Vec3 origin) {
 }
 
 Vec3 room_size(RoomType type, const AreaStyle& style, Rng& rng) {
-  double a = 4, b = 5, h = style.ceiling_height + rng.uniform(-style.ceiling_jitter, style.ceiling_jitter);
+  double a = 4, b = 5,
+         h = style.ceiling_height + rng.uniform(-style.ceiling_jitter, style.ceiling_jitter);
   switch (type) {
-    case RoomType::kOffice: a = rng.uniform(3.0, 4.8); b = rng.uniform(3.6, 6.2); break;
-    case RoomType::kConferenceRoom: a = rng.uniform(4.5, 6.5); b = rng.uniform(5.5, 8.5); break;
-    case RoomType::kHallway: a = rng.uniform(1.5, 2.4); b = rng.uniform(7.0, 16.0); h -= 0.05; break;
-    case RoomType::kLobby: a = rng.uniform(6.0, 8.5); b = rng.uniform(7.0, 10.0); h += 0.4; break;
-    case RoomType::kLounge: a = rng.uniform(4.0, 5.5); b = rng.uniform(5.0, 7.0); break;
-    case RoomType::kStorage: a = rng.uniform(2.0, 3.5); b = rng.uniform(2.5, 4.5); h -= 0.1; break;
-    case RoomType::kWC: a = rng.uniform(2.4, 3.6); b = rng.uniform(3.2, 5.0); h -= 0.1; break;
-    case RoomType::kPantry: a = rng.uniform(2.4, 3.6); b = rng.uniform(3.0, 4.5); break;
-    case RoomType::kCopyRoom: a = rng.uniform(2.8, 4.0); b = rng.uniform(3.2, 5.0); break;
-    case RoomType::kOpenspace: a = rng.uniform(7.0, 9.5); b = rng.uniform(8.0, 11.0); h += 0.1; break;
-    case RoomType::kAuditorium: a = rng.uniform(8.0, 11.0); b = rng.uniform(10.0, 14.0); h += 0.9; break;
+    case RoomType::kOffice:
+      a = rng.uniform(3.0, 4.8);
+      b = rng.uniform(3.6, 6.2);
+      break;
+    case RoomType::kConferenceRoom:
+      a = rng.uniform(4.5, 6.5);
+      b = rng.uniform(5.5, 8.5);
+      break;
+    case RoomType::kHallway:
+      a = rng.uniform(1.5, 2.4);
+      b = rng.uniform(7.0, 16.0);
+      h -= 0.05;
+      break;
+    case RoomType::kLobby:
+      a = rng.uniform(6.0, 8.5);
+      b = rng.uniform(7.0, 10.0);
+      h += 0.4;
+      break;
+    case RoomType::kLounge:
+      a = rng.uniform(4.0, 5.5);
+      b = rng.uniform(5.0, 7.0);
+      break;
+    case RoomType::kStorage:
+      a = rng.uniform(2.0, 3.5);
+      b = rng.uniform(2.5, 4.5);
+      h -= 0.1;
+      break;
+    case RoomType::kWC:
+      a = rng.uniform(2.4, 3.6);
+      b = rng.uniform(3.2, 5.0);
+      h -= 0.1;
+      break;
+    case RoomType::kPantry:
+      a = rng.uniform(2.4, 3.6);
+      b = rng.uniform(3.0, 4.5);
+      break;
+    case RoomType::kCopyRoom:
+      a = rng.uniform(2.8, 4.0);
+      b = rng.uniform(3.2, 5.0);
+      break;
+    case RoomType::kOpenspace:
+      a = rng.uniform(7.0, 9.5);
+      b = rng.uniform(8.0, 11.0);
+      h += 0.1;
+      break;
+    case RoomType::kAuditorium:
+      a = rng.uniform(8.0, 11.0);
+      b = rng.uniform(10.0, 14.0);
+      h += 0.9;
+      break;
   }
   if (type != RoomType::kHallway) {
     a *= style.room_scale;

@@ -18,8 +18,19 @@ namespace pointmaml {
 
 /// S3DIS's 13 classes in canonical order; a synthetic point's label is the index.
 enum SynthClass : int {
-  kCeiling = 0, kFloor, kWall, kBeam, kColumn, kWindow, kDoor,
-  kTable, kChair, kSofa, kBookcase, kBoard, kClutter,
+  kCeiling = 0,
+  kFloor,
+  kWall,
+  kBeam,
+  kColumn,
+  kWindow,
+  kDoor,
+  kTable,
+  kChair,
+  kSofa,
+  kBookcase,
+  kBoard,
+  kClutter,
 };
 constexpr int kSynthClasses = 13;
 const std::array<const char*, kSynthClasses>& synth_class_names();
@@ -33,31 +44,31 @@ struct SynthObject {
 /// A door or window hole in a wall (area coordinates). The wall is the plane
 /// {p : p[axis] == plane} with `inward` pointing into the room; u runs along the wall.
 struct SynthOpening {
-  int wall = 0;          // 0: y = min, 1: x = max, 2: y = max, 3: x = min
+  int wall = 0;  // 0: y = min, 1: x = max, 2: y = max, 3: x = min
   bool door = true;
-  int axis = 1;          // 0: the wall is a plane of constant x; 1: of constant y
-  double plane = 0;      // that coordinate
+  int axis = 1;      // 0: the wall is a plane of constant x; 1: of constant y
+  double plane = 0;  // that coordinate
   synth::Vec3 inward;
-  double u0 = 0, u1 = 0; // extent along the wall (area coordinate along it)
-  double z0 = 0, z1 = 0; // extent in height (area z)
-  double depth = 0;      // door: how far it stands proud into the room; window: recess outwards
+  double u0 = 0, u1 = 0;  // extent along the wall (area coordinate along it)
+  double z0 = 0, z1 = 0;  // extent in height (area z)
+  double depth = 0;       // door: how far it stands proud into the room; window: recess outwards
   int object = -1;
 };
 
 struct SynthRoomSpec {
-  int area = 1;                 // 1-based, as in Area_1
-  int index = 0;                // 0-based position in the area
-  int64_t global_index = 0;     // (area - 1) * rooms_per_area + index
+  int area = 1;              // 1-based, as in Area_1
+  int index = 0;             // 0-based position in the area
+  int64_t global_index = 0;  // (area - 1) * rooms_per_area + index
   synth::RoomType type = synth::RoomType::kOffice;
-  std::string name;             // "office_3"
-  synth::Vec3 origin;           // area coordinates of the inner box's minimum corner
-  synth::Vec3 size;             // inner width (x), depth (y), height (z), metres
+  std::string name;                    // "office_3"
+  synth::Vec3 origin;                  // area coordinates of the inner box's minimum corner
+  synth::Vec3 size;                    // inner width (x), depth (y), height (z), metres
   synth::Vec3 bounds_min, bounds_max;  // every point lies inside (up to sensor noise)
   std::vector<SynthObject> objects;
-  std::vector<synth::Solid> solids;     // no point lies inside one (tests check this)
+  std::vector<synth::Solid> solids;  // no point lies inside one (tests check this)
   std::vector<synth::Surface> surfaces;
   std::vector<SynthOpening> openings;
-  synth::ScanSetup scan;                // scanners, lights, exposure (density set at sampling)
+  synth::ScanSetup scan;  // scanners, lights, exposure (density set at sampling)
 };
 
 namespace synth {
@@ -115,7 +126,8 @@ class RoomBuilder {
   std::optional<Pose> wall_spot(double width, double depth, double z0, double z1, double clear,
                                 int only_wall = -1, int tries = 40);
   /// A free spot anywhere on the floor, margin from walls, yaw a multiple of 90° (or any).
-  std::optional<Pose> floor_spot(double width, double depth, double margin, bool any_yaw, int tries = 40);
+  std::optional<Pose> floor_spot(double width, double depth, double margin, bool any_yaw,
+                                 int tries = 40);
 
   // --- supports for small objects (table tops, shelves, cabinet tops) -------------------
   struct Support {

@@ -50,7 +50,9 @@ AreaStyle area1() {
 AreaStyle area2() {
   AreaStyle s;
   s.building = "building B, auditorium and storage wing";
-  s.summary = "cool grey walls, dark concrete floors, high plain 3.4 m ceilings, metal furniture, much clutter";
+  s.summary =
+      "cool grey walls, dark concrete floors, high plain 3.4 m ceilings, metal furniture, much "
+      "clutter";
   Palette& p = s.palette;
   p.wall = {164, 168, 172};
   p.wall_trim = {70, 72, 76};
@@ -132,7 +134,9 @@ AreaStyle area3() {
 AreaStyle area4() {
   AreaStyle s;
   s.building = "building B, lobby and corridor floor";
-  s.summary = "grey-green walls, light floor tiles, low tiled 2.75 m ceilings, white desks, red chairs, long corridors";
+  s.summary =
+      "grey-green walls, light floor tiles, low tiled 2.75 m ceilings, white desks, red chairs, "
+      "long corridors";
   Palette& p = s.palette;
   p.wall = {150, 160, 150};
   p.wall_trim = {64, 70, 66};
@@ -172,7 +176,9 @@ AreaStyle area4() {
 AreaStyle area5() {
   AreaStyle s;
   s.building = "building C, renovated offices";
-  s.summary = "white walls, light wood floors, plain white 2.85 m ceilings, black desks, large furniture, little clutter";
+  s.summary =
+      "white walls, light wood floors, plain white 2.85 m ceilings, black desks, large furniture, "
+      "little clutter";
   Palette& p = s.palette;
   p.wall = {196, 196, 190};
   p.wall_trim = {180, 178, 170};
@@ -217,7 +223,8 @@ AreaStyle area5() {
 AreaStyle area6() {
   AreaStyle s;
   s.building = "building A, open-plan wing";
-  s.summary = "taupe walls, dark carpet, light wood desks, grey chairs, tiled 3.1 m ceilings, open spaces";
+  s.summary =
+      "taupe walls, dark carpet, light wood desks, grey chairs, tiled 3.1 m ceilings, open spaces";
   Palette& p = s.palette;
   p.wall = {160, 154, 140};
   p.wall_trim = {80, 74, 66};
@@ -260,12 +267,18 @@ Rgb jitter(Rgb c, Rng& rng, double amount) {
 
 AreaStyle preset(int i) {
   switch (i) {
-    case 0: return area1();
-    case 1: return area2();
-    case 2: return area3();
-    case 3: return area4();
-    case 4: return area5();
-    default: return area6();
+    case 0:
+      return area1();
+    case 1:
+      return area2();
+    case 2:
+      return area3();
+    case 3:
+      return area4();
+    case 4:
+      return area5();
+    default:
+      return area6();
   }
 }
 
@@ -273,17 +286,28 @@ AreaStyle preset(int i) {
 
 const char* room_type_name(RoomType type) {
   switch (type) {
-    case RoomType::kOffice: return "office";
-    case RoomType::kConferenceRoom: return "conferenceRoom";
-    case RoomType::kHallway: return "hallway";
-    case RoomType::kLobby: return "lobby";
-    case RoomType::kLounge: return "lounge";
-    case RoomType::kStorage: return "storage";
-    case RoomType::kWC: return "WC";
-    case RoomType::kPantry: return "pantry";
-    case RoomType::kCopyRoom: return "copyRoom";
-    case RoomType::kOpenspace: return "openspace";
-    case RoomType::kAuditorium: return "auditorium";
+    case RoomType::kOffice:
+      return "office";
+    case RoomType::kConferenceRoom:
+      return "conferenceRoom";
+    case RoomType::kHallway:
+      return "hallway";
+    case RoomType::kLobby:
+      return "lobby";
+    case RoomType::kLounge:
+      return "lounge";
+    case RoomType::kStorage:
+      return "storage";
+    case RoomType::kWC:
+      return "WC";
+    case RoomType::kPantry:
+      return "pantry";
+    case RoomType::kCopyRoom:
+      return "copyRoom";
+    case RoomType::kOpenspace:
+      return "openspace";
+    case RoomType::kAuditorium:
+      return "auditorium";
   }
   return "office";
 }
@@ -311,17 +335,20 @@ AreaStyle area_style(int area) {
   s.summary = "procedural blend of two area styles with perturbed colours and sizes";
   Palette& p = s.palette;
   const Palette& q = o.palette;
-  Rgb* mine[] = {&p.wall, &p.wall_trim, &p.floor, &p.floor_alt, &p.ceiling, &p.ceiling_grid,
-                 &p.beam, &p.column, &p.door, &p.door_frame, &p.window_glass, &p.window_frame,
-                 &p.table, &p.table_alt, &p.chair, &p.chair_frame, &p.sofa, &p.bookcase,
-                 &p.board, &p.board_frame};
-  const Rgb* theirs[] = {&q.wall, &q.wall_trim, &q.floor, &q.floor_alt, &q.ceiling, &q.ceiling_grid,
-                         &q.beam, &q.column, &q.door, &q.door_frame, &q.window_glass, &q.window_frame,
-                         &q.table, &q.table_alt, &q.chair, &q.chair_frame, &q.sofa, &q.bookcase,
-                         &q.board, &q.board_frame};
-  for (size_t i = 0; i < sizeof(mine) / sizeof(mine[0]); ++i) *mine[i] = jitter(blend(*mine[i], *theirs[i], t), rng, 0.08);
+  Rgb* mine[] = {&p.wall,         &p.wall_trim,    &p.floor,    &p.floor_alt, &p.ceiling,
+                 &p.ceiling_grid, &p.beam,         &p.column,   &p.door,      &p.door_frame,
+                 &p.window_glass, &p.window_frame, &p.table,    &p.table_alt, &p.chair,
+                 &p.chair_frame,  &p.sofa,         &p.bookcase, &p.board,     &p.board_frame};
+  const Rgb* theirs[] = {&q.wall,    &q.wall_trim,    &q.floor,        &q.floor_alt,
+                         &q.ceiling, &q.ceiling_grid, &q.beam,         &q.column,
+                         &q.door,    &q.door_frame,   &q.window_glass, &q.window_frame,
+                         &q.table,   &q.table_alt,    &q.chair,        &q.chair_frame,
+                         &q.sofa,    &q.bookcase,     &q.board,        &q.board_frame};
+  for (size_t i = 0; i < sizeof(mine) / sizeof(mine[0]); ++i)
+    *mine[i] = jitter(blend(*mine[i], *theirs[i], t), rng, 0.08);
   auto lerp = [t](double x, double y) { return x + (y - x) * t; };
-  s.ceiling_height = std::clamp(lerp(s.ceiling_height, o.ceiling_height) + rng.uniform(-0.1, 0.1), 2.7, 3.5);
+  s.ceiling_height =
+      std::clamp(lerp(s.ceiling_height, o.ceiling_height) + rng.uniform(-0.1, 0.1), 2.7, 3.5);
   s.room_scale = lerp(s.room_scale, o.room_scale) * rng.uniform(0.92, 1.08);
   s.furniture_scale = lerp(s.furniture_scale, o.furniture_scale) * rng.uniform(0.95, 1.05);
   s.table_height = lerp(s.table_height, o.table_height);

@@ -33,13 +33,13 @@ enum class CeilingKind { kTiles, kPlain };
 
 /// Colours of one area (typical observed rgb before lighting, 0..255).
 struct Palette {
-  Rgb wall, wall_trim;            // trim: baseboard
+  Rgb wall, wall_trim;  // trim: baseboard
   Rgb floor, floor_alt;
   Rgb ceiling, ceiling_grid;
   Rgb beam, column;
   Rgb door, door_frame;
   Rgb window_glass, window_frame;
-  Rgb table, table_alt;           // alt: grain / second material
+  Rgb table, table_alt;  // alt: grain / second material
   Rgb chair, chair_frame;
   Rgb sofa;
   Rgb bookcase;
@@ -47,30 +47,30 @@ struct Palette {
 };
 
 struct AreaStyle {
-  std::string building;            // which building the area imitates (docs)
-  std::string summary;             // one line for docs and the manifest
+  std::string building;  // which building the area imitates (docs)
+  std::string summary;   // one line for docs and the manifest
   Palette palette;
   FloorKind floor = FloorKind::kCarpet;
   CeilingKind ceiling = CeilingKind::kTiles;
-  double ceiling_height = 3.0;     // m, mean of ordinary rooms
-  double ceiling_jitter = 0.1;     // m, uniform ± per room
-  double room_scale = 1.0;         // multiplies room widths/depths
-  double furniture_scale = 1.0;    // multiplies furniture widths/depths
-  double table_height = 0.74;      // m
-  double seat_height = 0.45;       // m
-  double clutter = 1.0;            // multiplies clutter object counts
-  double beam_rate = 0.3;          // probability a room has ceiling beams
-  double column_rate = 0.45;       // probability a room has columns
-  double window_rate = 0.8;        // probability a room has an exterior wall with windows
-  double blinds_rate = 0.3;        // probability a window has blinds down
-  double board_rate = 0.65;        // probability an office / conference room has a board
-  double sofa_rate = 0.08;         // probability an office has a sofa
-  double bookcase_rate = 0.85;     // probability an office has bookcases / cabinets
-  double brightness = 1.0;         // exposure of the area's images
+  double ceiling_height = 3.0;   // m, mean of ordinary rooms
+  double ceiling_jitter = 0.1;   // m, uniform ± per room
+  double room_scale = 1.0;       // multiplies room widths/depths
+  double furniture_scale = 1.0;  // multiplies furniture widths/depths
+  double table_height = 0.74;    // m
+  double seat_height = 0.45;     // m
+  double clutter = 1.0;          // multiplies clutter object counts
+  double beam_rate = 0.3;        // probability a room has ceiling beams
+  double column_rate = 0.45;     // probability a room has columns
+  double window_rate = 0.8;      // probability a room has an exterior wall with windows
+  double blinds_rate = 0.3;      // probability a window has blinds down
+  double board_rate = 0.65;      // probability an office / conference room has a board
+  double sofa_rate = 0.08;       // probability an office has a sofa
+  double bookcase_rate = 0.85;   // probability an office has bookcases / cabinets
+  double brightness = 1.0;       // exposure of the area's images
   Rgb white_balance{1, 1, 1};
-  double colour_noise = 1.0;       // multiplies the materials' colour noise
-  double sensor_noise = 0.004;     // m, position noise std
-  std::array<double, kRoomTypes> room_mix{};  // relative frequency of each room type
+  double colour_noise = 1.0;                            // multiplies the materials' colour noise
+  double sensor_noise = 0.004;                          // m, position noise std
+  std::array<double, kRoomTypes> room_mix{};            // relative frequency of each room type
   RoomType signature_room = RoomType::kConferenceRoom;  // always present in the area
 };
 

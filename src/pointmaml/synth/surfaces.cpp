@@ -92,10 +92,12 @@ class SolidGrid {
  private:
   void cell_range(Vec3 p, int out[3]) const {
     const double v[3] = {p.x - lo_.x, p.y - lo_.y, p.z - lo_.z};
-    for (int k = 0; k < 3; ++k) out[k] = std::clamp(static_cast<int>(std::floor(v[k] / kGridCell)), 0, n_[k] - 1);
+    for (int k = 0; k < 3; ++k)
+      out[k] = std::clamp(static_cast<int>(std::floor(v[k] / kGridCell)), 0, n_[k] - 1);
   }
   size_t index(int x, int y, int z) const {
-    return (static_cast<size_t>(z) * n_[1] + static_cast<size_t>(y)) * n_[0] + static_cast<size_t>(x);
+    return (static_cast<size_t>(z) * n_[1] + static_cast<size_t>(y)) * n_[0] +
+           static_cast<size_t>(x);
   }
 
   const std::vector<Solid>& solids_;
@@ -170,11 +172,13 @@ Rgb texture_colour(const Surface& f, const SurfacePoint& q, Rng& rng) {
       return mix(m.base, m.alt, u * u);
     }
     case Texture::kGrain: {
-      const double w = 0.5 + 0.5 * std::sin(2.0 * kPi * q.s / m.period + 2.5 * std::sin(q.t * 4.1 + q.s * 0.7));
+      const double w =
+          0.5 + 0.5 * std::sin(2.0 * kPi * q.s / m.period + 2.5 * std::sin(q.t * 4.1 + q.s * 0.7));
       return mix(m.base, m.alt, w * w);
     }
     case Texture::kTiles: {
-      const bool line = fract(q.p.x / m.period) * m.period < m.width || fract(q.p.y / m.period) * m.period < m.width;
+      const bool line = fract(q.p.x / m.period) * m.period < m.width ||
+                        fract(q.p.y / m.period) * m.period < m.width;
       return line ? m.alt : m.base;
     }
     case Texture::kFrame: {
@@ -265,7 +269,8 @@ std::vector<SampledPoint> sample_surfaces(const std::vector<Surface>& surfaces,
     double sum = 0;
     for (int k = 0; k < kProbes; ++k) {
       const double pick = rng.uniform(0, total_area);
-      const size_t i = static_cast<size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin());
+      const size_t i = static_cast<size_t>(
+          std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin());
       const Surface& f = surfaces[std::min(i, surfaces.size() - 1)];
       const double a = rng.uniform(), b = rng.uniform();
       const SurfacePoint q = point_on(f, a, b);

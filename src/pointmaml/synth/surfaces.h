@@ -27,11 +27,11 @@ struct Material {
   Rgb base;
   Rgb alt;
   Texture texture = Texture::kPlain;
-  double period = 0.6;   // m: tile pitch, mullion spacing, slat pitch, grain wavelength
-  double width = 0.03;   // m: frame band, grid line, baseboard height
-  double noise = 6.0;    // per-point colour noise (0..255 scale)
-  bool emissive = false; // lights and glass: colour is not shaded
-  double returns = 1.0;  // fraction of scanner returns kept (glass returns few points)
+  double period = 0.6;    // m: tile pitch, mullion spacing, slat pitch, grain wavelength
+  double width = 0.03;    // m: frame band, grid line, baseboard height
+  double noise = 6.0;     // per-point colour noise (0..255 scale)
+  bool emissive = false;  // lights and glass: colour is not shaded
+  double returns = 1.0;   // fraction of scanner returns kept (glass returns few points)
 };
 
 /// A volume no point may lie in: an oriented box (yaw about z) or a vertical cylinder.
@@ -39,7 +39,7 @@ struct Solid {
   enum class Shape { kBox, kCylinder };
   Shape shape = Shape::kBox;
   Vec3 center;
-  Vec3 half;        // box: half extents in its own frame; cylinder: (radius, radius, half height)
+  Vec3 half;  // box: half extents in its own frame; cylinder: (radius, radius, half height)
   double yaw = 0;
   int object = -1;  // index into the room's objects
 
@@ -69,8 +69,8 @@ struct Surface {
 struct ScanSetup {
   std::vector<Vec3> scanners;
   std::vector<Vec3> lights;
-  double density = 0;        // mean points per m² of surface
-  double sensor_noise = 0;   // m, std of the gaussian position noise
+  double density = 0;       // mean points per m² of surface
+  double sensor_noise = 0;  // m, std of the gaussian position noise
   double exposure = 1.0;
   Rgb white_balance{1, 1, 1};
   double colour_noise = 1.0;  // multiplies each material's noise

@@ -1,0 +1,145 @@
+// End to end through the CLI on a tiny synthetic dataset: every command of the README runs.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/config.h"
+#include "pointmaml/meta/run_log.h"
+#include "pointmaml/model/checkpoint.h"
+
+namespace fs = std::filesystem;
+using namespace pointmaml;
+
+namespace {
+
+const std::string kCli = PM_CLI;
+const std::string kTiny = std::string(PM_SOURCE_DIR) + "/configs/tiny-test.json";
+
+struct Env {
+  std::string dir;
+  Env() {
+    dir = (fs::temp_directory_path() / ("pm_pipeline_" + std::to_string(::getpid()))).string();
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+};
+
+const Env& env() {
+  static const Env e = [] {
+    Env x;
+    auto run = [&](const std::string& args) {
+      const std::string cmd = "cd " + x.dir + " && " + kCli + " -q " + args + " > /dev/null";
+      if (std::system(cmd.c_str()) != 0) throw std::runtime_error("failed: " + cmd);
+    };
+    run("synth --out raw --rooms-per-area 3 --density 60 --seed 1");
+    run("prepare --s3dis raw --out prepared");
+    run("blocks --prepared prepared --out-dir blocks --points 128");
+    return x;
+  }();
+  return e;
+}
+
+int sh(const std::string& args, std::string* out = nullptr) {
+  const std::string cmd = "cd " + env().dir + " && " + kCli + " -q " + args + " > out.txt 2>&1";
+  const int rc = std::system(cmd.c_str());
+  if (out != nullptr) *out = read_file(env().dir + "/out.txt");
+  return rc;
+}
+
+std::string path(const std::string& p) { return env().dir + "/" + p; }
+
+}  // namespace
+
+TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
+  std::string out;
+  ASSERT_EQ(sh("meta-train --blocks blocks/Area_1.h5 blocks/Area_2.h5 --out run --config " + kTiny, &out), 0) << out;
+  EXPECT_TRUE(fs::exists(path("run/best.ckpt")));
+  EXPECT_TRUE(fs::exists(path("run/config.json")));
+  EXPECT_FALSE(RunLog::read(path("run/log.jsonl")).empty());
+  ASSERT_EQ(sh("meta-train --protocol site --blocks blocks/Area_1.h5 --out site --config " + kTiny, &out), 0) << out;
+  std::string room;
+  for (const auto& e : fs::directory_iterator(path("prepared"))) {
+    if (e.path().filename().string().rfind("Area_6_", 0) == 0) room = e.path().string();
+  }
+  ASSERT_FALSE(room.empty());
+  ASSERT_EQ(sh("adapt --model run/best.ckpt --support " + room + " --shots 2 --steps 2 --out adapted.ckpt", &out), 0) << out;
+  const Checkpoint a = load_checkpoint(path("adapted.ckpt"));
+  EXPECT_EQ(a.state["kind"], "adapted");
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --support " + room + " --shots 2 --steps 2 --points 128 --out seg", &out), 0) << out;
+  const std::string stem = path("seg/" + fs::path(room).stem().string());
+  for (const char* ext : {".labels.ply", ".labels.npy", ".labels.txt", ".labels.png", ".summary.json"}) {
+    EXPECT_TRUE(fs::exists(stem + ext)) << ext;
+  }
+  const Json s = load_json(stem + ".summary.json");
+  EXPECT_EQ(s["points"].get<int64_t>(), s["predicted"].get<int64_t>() + s["filled_from_neighbours"].get<int64_t>());
+  EXPECT_TRUE(s.contains("metrics"));
+  ASSERT_EQ(sh("score --pred " + stem + ".labels.npy --gt " + room + " --json score.json", &out), 0) << out;
+  EXPECT_NE(out.find("mIoU"), std::string::npos);
+  EXPECT_NEAR(load_json(path("score.json"))["oacc"].get<double>(), s["metrics"]["oacc"].get<double>(), 1e-9);
+  ASSERT_EQ(sh("export --model run/best.ckpt --npz w.npz", &out), 0) << out;
+  EXPECT_EQ(read_file(path("w.npz")).substr(0, 2), "PK");
+  ASSERT_EQ(sh("report run seg --out report.html", &out), 0) << out;
+  EXPECT_NE(read_file(path("report.html")).find("data:image/png;base64"), std::string::npos);
+  // Wrong invocations fail with a message, not a crash.
+  EXPECT_NE(sh("segment --model nothing.ckpt --input " + room + " --out seg2", &out), 0);
+  EXPECT_NE(out.find("nothing.ckpt"), std::string::npos) << out;
+  EXPECT_NE(sh("meta-train --blocks blocks/Area_1.h5 --out run3 --norm fancy --config " + kTiny, &out), 0);
+  EXPECT_NE(out.find("batch, group, layer, none"), std::string::npos) << out;
+}
+
+TEST(Pipeline, EveryExperimentRunsEndToEnd) {
+  for (const std::string name : {"methods", "leave-one-area", "nway-kshot", "cross-area", "cross-class", "lr-sweep"}) {
+    std::string out;
+    ASSERT_EQ(sh("experiment " + name + " --data blocks --out exp --runs exp_runs --config " + kTiny +
+                     " --test-episodes 1 --episodes-per-combination 1",
+                 &out),
+              0)
+        << name << ": " << out;
+    EXPECT_TRUE(fs::exists(path("exp/" + name + ".md"))) << name;
+    EXPECT_TRUE(fs::exists(path("exp/" + name + ".csv"))) << name;
+    EXPECT_TRUE(fs::exists(path("exp/" + name + ".json"))) << name;
+  }
+  EXPECT_TRUE(fs::exists(path("exp/methods.png")));
+  EXPECT_TRUE(fs::exists(path("exp/lr-sweep.png")));
+  EXPECT_NE(read_file(path("exp/cross-area.md")).find("NOT comparable"), std::string::npos);
+}
+
+TEST(Pipeline, KilledMetaTrainingResumesWithTheSameEpisodeStream) {
+  const std::string common = "meta-train --blocks blocks/Area_1.h5 --config " + kTiny +
+                             " --epochs 1 --steps-per-epoch 40 --checkpoint-every 5 --val-episodes 0";
+  const std::string args = common + " --out kill";
+  // Uninterrupted reference run.
+  std::string out;
+  ASSERT_EQ(sh(common + " --out ref", &out), 0) << out;
+  // Kill a second run mid-way (SIGKILL as soon as a checkpoint exists), then resume it.
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string cmd = "cd " + env().dir + " && exec " + kCli + " -q " + args + " > /dev/null 2>&1";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait (bounded) until the first checkpoint lands, then kill.
+  for (int i = 0; i < 3000 && !fs::exists(path("kill/last.ckpt")); ++i) usleep(10000);
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(fs::exists(path("kill/last.ckpt")));
+  const Checkpoint mid = load_checkpoint(path("kill/last.ckpt"));  // never corrupt
+  EXPECT_GE(mid.state["step"].get<int64_t>(), 5);
+  ASSERT_EQ(sh(args, &out), 0) << out;
+  const Checkpoint resumed = load_checkpoint(path("kill/last.ckpt"));
+  const Checkpoint ref = load_checkpoint(path("ref/last.ckpt"));
+  EXPECT_EQ(resumed.state["step"], 40);
+  EXPECT_EQ(resumed.state["rng"], ref.state["rng"]);  // the same episode stream
+  EXPECT_LT(max_abs_diff(resumed.params(), ref.params()), 1e-5);
+  // The log has exactly one entry per step.
+  int64_t steps = 0;
+  for (const Json& e : RunLog::read(path("kill/log.jsonl"))) steps += e.contains("query_loss");
+  EXPECT_EQ(steps, 40);
+}
