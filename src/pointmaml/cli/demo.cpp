@@ -42,7 +42,7 @@ std::string quote(const std::string& s) {
   return q + "'";
 }
 
-void stage(int n, const std::string& what) { std::fprintf(stderr, "\n== demo %d/7: %s\n", n, what.c_str()); }
+void stage(int n, const std::string& what) { std::fprintf(stderr, "\n== demo %d/5: %s\n", n, what.c_str()); }
 
 void sh(const std::vector<std::string>& args) {
   std::string cmd = quote(self_exe());
@@ -93,12 +93,15 @@ void run(const Opts& o) {
     std::fprintf(stderr, "reusing %s\n", blocks.c_str());
   }
 
-  stage(3, "meta-train PointNet with MAML on Areas 1-5, and the baselines' pre-training");
-  stage(4, fmt::format("adapt to Area 6: {}-way {}-shot tasks, every method on the same episodes", n_way, k_shot));
-  stage(5, "evaluate against the baselines (scratch, fine-tune, ProtoNet)");
-  sh({"experiment", "methods", "--data", blocks, "--out", results, "--runs", runs, "--config", config, "--device", o.device});
+  stage(3, fmt::format("meta-train PointNet with MAML on Areas 1-5, pre-train the baselines; then (4) adapt to Area 6 "
+                       "with {}-way {}-shot tasks and (5) score every method on the same episodes",
+                       n_way, k_shot));
+  // The MAML variants (first order, ANIL) are in `pointmaml experiment methods`; the demo keeps
+  // to MAML against the baselines so that it fits in minutes.
+  sh({"experiment", "methods", "--data", blocks, "--out", results, "--runs", runs, "--config", config, "--device", o.device,
+      "--methods", "maml,unadapted,scratch,finetune,finetune-head,protonet"});
 
-  stage(6, "site adaptation: meta-train in the full label space, adapt on k labelled blocks, segment a whole Area 6 room");
+  stage(4, "site adaptation: meta-train in the full label space, adapt on k labelled blocks, segment a whole Area 6 room");
   std::vector<std::string> blocks_1_5;
   for (int a = 1; a <= 5; ++a) blocks_1_5.push_back(blocks + "/Area_" + std::to_string(a) + ".h5");
   std::vector<std::string> mt = {"meta-train", "--protocol", "site", "--out", runs + "/site_A12345", "--config", config,
@@ -138,7 +141,7 @@ void run(const Opts& o) {
   save_png(seg + "/figure.png", make_grid({row}, {fs::path(room).stem().string()}, {"original", "ground truth", "prediction", "errors (red)"},
                                           "Whole-room segmentation after adapting on " + std::to_string(k_shot) + " labelled blocks", go));
 
-  stage(7, "write the report and the summary");
+  stage(5, "write the report and the summary");
   sh({"report", results, seg, runs + "/site_A12345", "--out", o.out + "/report.html", "--title", "pointmaml demo"});
   const Json m = load_json(results + "/methods.json")["results"];
   std::printf("\npointmaml demo — Areas 1-5 -> Area 6, %d-way %d-shot (synthetic S3DIS%s)\n", n_way, k_shot,

@@ -31,16 +31,15 @@ void add_norm(Params& p, const PointNetOptions& o, const std::string& name, int 
   p.add(name + ".bias", at::zeros({c}));
 }
 
-// Shared MLP layer on [B, C, P]: a 1x1 convolution (oneDNN), or a linear layer on [B, C].
+// Shared MLP and FC layers on rows [N, C] (points of all blocks, or blocks): one GEMM each.
+// Rows beat a 1x1 convolution here: its double backward (second-order MAML) takes slow paths.
 at::Tensor linear(const at::Tensor& h, const Params& p, const std::string& name) {
-  const at::Tensor& w = p[name + ".weight"];
-  const at::Tensor& b = p[name + ".bias"];
-  if (h.dim() == 2) return at::addmm(b, h, w.t());
-  return at::conv1d(h, w.unsqueeze(-1), b);
+  return at::addmm(p[name + ".bias"], h, p[name + ".weight"].t());
 }
 
+// h: [N, C] rows; `blocks` = B when the rows are B blocks of N/B points (per-block norms).
 at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions& o,
-                     const std::string& name, const ForwardOptions& f) {
+                     const std::string& name, const ForwardOptions& f, int64_t blocks) {
   switch (o.norm) {
     case Norm::kNone:
       return h;
@@ -59,26 +58,35 @@ at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions
       const int64_t c = h.size(1);
       int64_t g = o.norm == Norm::kLayer ? 1 : std::min<int64_t>(o.groups, c);
       while (c % g != 0) --g;
-      return at::group_norm(h, g, p[name + ".weight"], p[name + ".bias"], 1e-5, true);
+      // Per-block statistics: [B, C, P] for group_norm, rows again after.
+      const int64_t b = h.size(0) == blocks ? h.size(0) : blocks;
+      const at::Tensor t = h.size(0) == blocks ? h : h.view({b, -1, c}).transpose(1, 2);
+      const at::Tensor n = at::group_norm(t, g, p[name + ".weight"], p[name + ".bias"], 1e-5, true);
+      return h.size(0) == blocks ? n : n.transpose(1, 2).reshape({-1, c});
     }
   }
   return h;
 }
 
 at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o,
-                 const std::string& lin, const std::string& norm, const ForwardOptions& f) {
-  return at::relu(normalize(linear(h, p, lin), p, o, norm, f));
+                 const std::string& lin, const std::string& norm, const ForwardOptions& f, int64_t blocks) {
+  return at::relu(normalize(linear(h, p, lin), p, o, norm, f, blocks));
 }
 
-// T-Net: [B, k, P] → transform [B, k, k] (identity at initialisation).
+// Max over the points of each block: rows [B·P, C] → [B, C].
+at::Tensor block_max(const at::Tensor& h, int64_t blocks) {
+  return std::get<0>(h.view({blocks, -1, h.size(1)}).max(1));
+}
+
+// T-Net: rows [B·P, k] → transform [B, k, k] (identity at initialisation).
 at::Tensor tnet(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& pre,
-                int k, const ForwardOptions& f) {
-  at::Tensor t = layer(h, p, o, pre + ".conv.0", pre + ".bn.0", f);
-  t = layer(t, p, o, pre + ".conv.1", pre + ".bn.1", f);
-  t = layer(t, p, o, pre + ".conv.2", pre + ".bn.2", f);
-  t = std::get<0>(t.max(2));
-  t = layer(t, p, o, pre + ".fc.0", pre + ".fcbn.0", f);
-  t = layer(t, p, o, pre + ".fc.1", pre + ".fcbn.1", f);
+                int k, const ForwardOptions& f, int64_t blocks) {
+  at::Tensor t = layer(h, p, o, pre + ".conv.0", pre + ".bn.0", f, blocks);
+  t = layer(t, p, o, pre + ".conv.1", pre + ".bn.1", f, blocks);
+  t = layer(t, p, o, pre + ".conv.2", pre + ".bn.2", f, blocks);
+  t = block_max(t, blocks);
+  t = layer(t, p, o, pre + ".fc.0", pre + ".fcbn.0", f, blocks);
+  t = layer(t, p, o, pre + ".fc.1", pre + ".fcbn.1", f, blocks);
   t = linear(t, p, pre + ".out");
   return t.view({-1, k, k}) + at::eye(k, h.options());
 }
@@ -183,34 +191,36 @@ ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tenso
   PM_CHECK(x.dim() == 3 && x.size(2) == o.in_dim, "pointnet::forward: expected x [B, P, ", o.in_dim,
            "], got ", x.sizes());
   ForwardResult out;
-  at::Tensor h = x.transpose(1, 2).contiguous();  // [B, C, P]
+  const int64_t nb = x.size(0), np = x.size(1);
+  at::Tensor h = x.reshape({nb * np, o.in_dim});  // rows: every point of every block
   if (o.tnet) {
-    const at::Tensor xyz = h.narrow(1, 0, 3);
-    const at::Tensor a = tnet(xyz, p, o, "tnet_in", 3, f);
-    h = at::cat({at::bmm(a.transpose(1, 2), xyz), h.narrow(1, 3, o.in_dim - 3)}, 1);
+    const at::Tensor xyz = x.narrow(2, 0, 3);
+    const at::Tensor a = tnet(xyz.reshape({nb * np, 3}), p, o, "tnet_in", 3, f, nb);
+    h = at::cat({at::bmm(xyz, a), x.narrow(2, 3, o.in_dim - 3)}, 2).reshape({nb * np, o.in_dim});
   }
   for (int i = 0; i < 5; ++i) {
-    h = layer(h, p, o, kPoint[i], kPointBn[i], f);
+    h = layer(h, p, o, kPoint[i], kPointBn[i], f, nb);
     if (o.tnet && i == 1) {
-      const at::Tensor a = tnet(h, p, o, "tnet_feat", static_cast<int>(h.size(1)), f);
-      h = at::bmm(a.transpose(1, 2), h);
+      const int64_t c = h.size(1);
+      const at::Tensor a = tnet(h, p, o, "tnet_feat", static_cast<int>(c), f, nb);
+      h = at::bmm(h.view({nb, np, c}), a).reshape({nb * np, c});
       out.transform_loss = orthogonality(a) * o.tnet_reg;
     }
   }
-  at::Tensor g = std::get<0>(h.max(2));  // [B, 1024]
-  g = layer(g, p, o, "fc1", "fc1_bn", f);
-  g = layer(g, p, o, "fc2", "fc2_bn", f);
+  at::Tensor g = block_max(h, nb);  // [B, 1024]
+  g = layer(g, p, o, "fc1", "fc1_bn", f, nb);
+  g = layer(g, p, o, "fc2", "fc2_bn", f, nb);
   const at::Tensor& w1 = p["seg1.weight"];
   const int64_t ch = h.size(1);
   const at::Tensor wg = w1.narrow(1, ch, w1.size(1) - ch);
   // W·[h; g] + b = W_h·h + (W_g·g + b): the global part once per block, broadcast over points.
-  const at::Tensor gpart = at::addmm(p["seg1.bias"], g, wg.t()).unsqueeze(2);  // [B, 512, 1]
-  at::Tensor s = at::conv1d(h, w1.narrow(1, 0, ch).unsqueeze(-1)) + gpart;
-  s = at::relu(normalize(s, p, o, "seg1_bn", f));
-  s = layer(s, p, o, "seg2", "seg2_bn", f);
-  out.features = s.transpose(1, 2);
+  const at::Tensor gpart = at::addmm(p["seg1.bias"], g, wg.t());  // [B, 512]
+  at::Tensor s = (at::mm(h, w1.narrow(1, 0, ch).t()).view({nb, np, -1}) + gpart.unsqueeze(1)).view({nb * np, -1});
+  s = at::relu(normalize(s, p, o, "seg1_bn", f, nb));
+  s = layer(s, p, o, "seg2", "seg2_bn", f, nb);
+  out.features = s.view({nb, np, -1});
   if (f.train && o.dropout > 0) s = at::dropout(s, o.dropout, true);
-  out.logits = linear(s, p, "head").transpose(1, 2);  // [B, P, C]
+  out.logits = linear(s, p, "head").view({nb, np, -1});  // [B, P, C]
   return out;
 }
 

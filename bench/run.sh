@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# make bench: pointmaml's figures beside the plain-Python references of ../shared/bench, measured
+# in the same run on the same machine, printed as ratios. Usage: bench/run.sh BUILD_DIR
+set -euo pipefail
+build=${1:-build}
+here=$(cd "$(dirname "$0")" && pwd)
+ref=$(cd "$here/../../shared/bench" 2>/dev/null && pwd || true)
+pm="$build/pointmaml"
+py=/usr/bin/python3
+[ -x "$pm" ] || { echo "bench: expected the pointmaml binary at $pm (run make build)" >&2; exit 2; }
+[ -n "$ref" ] || { echo "bench: expected ../shared/bench beside the repository" >&2; exit 2; }
+
+val() { sed -n "s/.*$1=\([0-9.]*\).*/\1/p" | head -1; }
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "?" }'; }
+
+echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(date -u +%Y-%m-%d)"
+limit=$($py "$ref/matmul_limit.py" | tee /dev/stderr | val gflops)
+
+for points in 4096 2048; do
+  for order in 2 1; do
+    args="--points $points --tasks 2 --blocks 2 --classes 3 --width 1.0 --order $order --inner-steps 1 --steps 3"
+    r=$($py "$ref/maml_reference.py" $args | tee /dev/stderr)
+    p=$("$pm" bench meta-step $args | tee /dev/stderr)
+    rms=$(echo "$r" | val ms_per_step); pms=$(echo "$p" | val ms_per_step)
+    pg=$(echo "$p" | val gflops)
+    echo "meta-step points=$points order=$order: pointmaml ${pms} ms vs reference ${rms} ms = $(ratio "$rms" "$pms")x faster;" \
+         "$(awk -v g="$pg" -v l="$limit" 'BEGIN { printf "%.0f%%", 100 * g / l }') of the matmul limit;" \
+         "peak RSS $(echo "$p" | val peak_rss_mb) MB vs $(echo "$r" | val peak_rss_mb) MB"
+  done
+done
+
+r=$($py "$ref/inference_reference.py" --points-total 1000000 | tee /dev/stderr)
+p=$("$pm" bench infer --points-total 1000000 | tee /dev/stderr)
+echo "inference 1M points: pointmaml $(echo "$p" | val points_per_s) points/s vs reference $(echo "$r" | val points_per_s) points/s =" \
+     "$(ratio "$(echo "$p" | val points_per_s)" "$(echo "$r" | val points_per_s)")x (every point labelled: $(echo "$p" | sed -n 's/.*labelled=\([0-9]*\).*/\1/p'))"
+
+"$pm" bench synth | tail -1
+bash "$here/parse.sh" "$build"
