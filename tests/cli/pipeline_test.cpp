@@ -143,3 +143,28 @@ TEST(Pipeline, KilledMetaTrainingResumesWithTheSameEpisodeStream) {
   for (const Json& e : RunLog::read(path("kill/log.jsonl"))) steps += e.contains("query_loss");
   EXPECT_EQ(steps, 40);
 }
+
+TEST(Pipeline, KilledSupervisedTrainingResumesToTheSameWeights) {
+  const std::string common = "train --blocks blocks/Area_1.h5 --config " + kTiny +
+                             " --train-epochs 1 --train-steps-per-epoch 30 --batch 4";
+  std::string out;
+  ASSERT_EQ(sh(common + " --out tref", &out), 0) << out;
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string cmd = "cd " + env().dir + " && exec " + kCli + " -q " + common + " --out tkill > /dev/null 2>&1";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  for (int i = 0; i < 3000 && !fs::exists(path("tkill/last.ckpt")); ++i) usleep(10000);
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(fs::exists(path("tkill/last.ckpt")));
+  EXPECT_NO_THROW(load_checkpoint(path("tkill/last.ckpt")));
+  ASSERT_EQ(sh(common + " --out tkill", &out), 0) << out;
+  const Checkpoint a = load_checkpoint(path("tkill/last.ckpt"));
+  const Checkpoint b = load_checkpoint(path("tref/last.ckpt"));
+  EXPECT_EQ(a.state["step"], 30);
+  EXPECT_LT(max_abs_diff(a.params(), b.params()), 1e-5);
+}
