@@ -220,7 +220,8 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
              "mIoU over the n foreground classes per episode, mean ± 95% CI over episodes; training s: meta-training or "
              "pre-training time (0 when a cached run was reused)."};
   PlotOptions po;
-  po.title = t.title;
+  // The plots' bitmap font is ASCII.
+  po.title = fmt::format("Methods on the same {} test episodes: Areas 1-5 -> Area 6, {}-way {}-shot", tasks.size(), n, k);
   po.y_label = "%";
   po.width = 1000;
   save_png(o.out_dir + "/methods.png", plot_bars(chart, po));
