@@ -53,6 +53,21 @@ int sh(const std::string& args, std::string* out = nullptr) {
 
 std::string path(const std::string& p) { return env().dir + "/" + p; }
 
+// Starts `pointmaml args` and SIGKILLs it as soon as `ckpt` exists (waiting at most 30 s).
+void run_until_checkpoint_then_kill(const std::string& args, const std::string& ckpt) {
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string cmd = "cd " + env().dir + " && exec " + kCli + " -q " + args + " > /dev/null 2>&1";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  for (int i = 0; i < 3000 && !fs::exists(ckpt); ++i) usleep(10000);
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+}
+
 }  // namespace
 
 TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
@@ -117,18 +132,7 @@ TEST(Pipeline, KilledMetaTrainingResumesWithTheSameEpisodeStream) {
   std::string out;
   ASSERT_EQ(sh(common + " --out ref", &out), 0) << out;
   // Kill a second run mid-way (SIGKILL as soon as a checkpoint exists), then resume it.
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const std::string cmd = "cd " + env().dir + " && exec " + kCli + " -q " + args + " > /dev/null 2>&1";
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  // Wait (bounded) until the first checkpoint lands, then kill.
-  for (int i = 0; i < 3000 && !fs::exists(path("kill/last.ckpt")); ++i) usleep(10000);
-  kill(pid, SIGKILL);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  run_until_checkpoint_then_kill(args, path("kill/last.ckpt"));
   ASSERT_TRUE(fs::exists(path("kill/last.ckpt")));
   const Checkpoint mid = load_checkpoint(path("kill/last.ckpt"));  // never corrupt
   EXPECT_GE(mid.state["step"].get<int64_t>(), 5);
@@ -149,17 +153,7 @@ TEST(Pipeline, KilledSupervisedTrainingResumesToTheSameWeights) {
                              " --train-epochs 1 --train-steps-per-epoch 30 --batch 4";
   std::string out;
   ASSERT_EQ(sh(common + " --out tref", &out), 0) << out;
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const std::string cmd = "cd " + env().dir + " && exec " + kCli + " -q " + common + " --out tkill > /dev/null 2>&1";
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  for (int i = 0; i < 3000 && !fs::exists(path("tkill/last.ckpt")); ++i) usleep(10000);
-  kill(pid, SIGKILL);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  run_until_checkpoint_then_kill(common + " --out tkill", path("tkill/last.ckpt"));
   ASSERT_TRUE(fs::exists(path("tkill/last.ckpt")));
   EXPECT_NO_THROW(load_checkpoint(path("tkill/last.ckpt")));
   ASSERT_EQ(sh(common + " --out tkill", &out), 0) << out;

@@ -26,14 +26,10 @@ void run(const Opts& o) {
   if (o.support.size() > 3 && o.support.substr(o.support.size() - 3) == ".h5") {
     support = load_blocks(o.support);
     if (!o.block_ids.empty()) {
-      BlockSet chosen;
-      chosen.points = support.points;
       for (int64_t b : o.block_ids) {
         PM_CHECK(b >= 0 && b < support.size(), o.support, ": expected block ids in 0..", support.size() - 1, ", got ", b);
-        chosen.data.insert(chosen.data.end(), support.block_data(b), support.block_data(b) + support.points * kFeatureDim);
-        chosen.label.insert(chosen.label.end(), support.block_label(b), support.block_label(b) + support.points);
       }
-      support = std::move(chosen);
+      support = subset_blocks(support, o.block_ids);
     }
   } else {
     const Room room = read_cloud(o.support);

@@ -23,24 +23,10 @@ BlockSet select_support_blocks(const Room& room, const BlockOptions& bo, int k_s
     chosen = rng.choose(all.size(), k_shot);
     std::sort(chosen.begin(), chosen.end());
   }
-  BlockSet out;
-  out.points = all.points;
-  out.features = all.features;
-  out.block_size = all.block_size;
-  out.stride = all.stride;
-  out.room_names = all.room_names;
   for (int64_t b : chosen) {
     PM_CHECK(b >= 0 && b < all.size(), room.name, ": expected block ids in 0..", all.size() - 1, ", got ", b);
-    out.data.insert(out.data.end(), all.block_data(b), all.block_data(b) + all.points * kFeatureDim);
-    out.label.insert(out.label.end(), all.block_label(b), all.block_label(b) + all.points);
-    out.room.push_back(all.room.empty() ? 0 : all.room[static_cast<size_t>(b)]);
-    if (!all.point_index.empty()) {
-      out.point_index.insert(out.point_index.end(), all.point_index.begin() + b * all.points,
-                             all.point_index.begin() + (b + 1) * all.points);
-    }
-    out.with_replacement.push_back(all.with_replacement.empty() ? 0 : all.with_replacement[static_cast<size_t>(b)]);
   }
-  return out;
+  return subset_blocks(all, chosen);
 }
 
 std::vector<int32_t> head_to_class_ids(const std::vector<std::string>& names) {
