@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "pointmaml/core/check.h"
+#include "io/io_fixture.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -18,36 +19,7 @@ using ::testing::HasSubstr;
 
 namespace {
 
-class PlyTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ =
-        fs::temp_directory_path() / ("pm_ply_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string put(const std::string& name, const std::string& bytes) {
-    const std::string p = (dir_ / name).string();
-    std::ofstream(p, std::ios::binary)
-        .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    return p;
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  // The message of the Error `f` throws; fails the test when it throws none.
-  template <typename F>
-  std::string error_of(F f) {
-    try {
-      f();
-    } catch (const Error& e) {
-      return e.what();
-    }
-    ADD_FAILURE() << "expected an Error";
-    return "";
-  }
-  fs::path dir_;
-};
+class PlyTest : public pointmaml::testing::TempDirTest {};
 
 template <typename T>
 std::string be(T v) {  // big-endian bytes of v

@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "pointmaml/core/check.h"
+#include "io/io_fixture.h"
 #include "pointmaml/core/log.h"
 
 namespace fs = std::filesystem;
@@ -18,35 +19,7 @@ using ::testing::HasSubstr;
 
 namespace {
 
-class TextPointsTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ =
-        fs::temp_directory_path() / ("pm_text_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string put(const std::string& name, const std::string& bytes) {
-    const std::string p = (dir_ / name).string();
-    std::ofstream(p, std::ios::binary)
-        .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    return p;
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  template <typename F>
-  std::string error_of(F f) {
-    try {
-      f();
-    } catch (const Error& e) {
-      return e.what();
-    }
-    ADD_FAILURE() << "expected an Error";
-    return "";
-  }
-  fs::path dir_;
-};
+class TextPointsTest : public pointmaml::testing::TempDirTest {};
 
 std::string fixtures() { return std::string(PM_SHARED_DIR) + "/data/mmdet3d_fixtures/"; }
 
