@@ -35,4 +35,5 @@ echo "inference 1M points: pointmaml $(echo "$p" | val points_per_s) points/s vs
      "$(ratio "$(echo "$p" | val points_per_s)" "$(echo "$r" | val points_per_s)")x (every point labelled: $(echo "$p" | sed -n 's/.*labelled=\([0-9]*\).*/\1/p'))"
 
 "$pm" bench synth | tail -1
+bash "$here/dist.sh" "$build"
 bash "$here/parse.sh" "$build"

@@ -1,74 +1,20 @@
 // End to end through the CLI on a tiny synthetic dataset: every command of the README runs.
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/config.h"
 #include "pointmaml/meta/run_log.h"
 #include "pointmaml/model/checkpoint.h"
+#include "cli/cli_fixture.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
 
-namespace {
-
-const std::string kCli = PM_CLI;
-const std::string kTiny = std::string(PM_SOURCE_DIR) + "/configs/tiny-test.json";
-
-struct Env {
-  std::string dir;
-  Env() {
-    dir = (fs::temp_directory_path() / ("pm_pipeline_" + std::to_string(::getpid()))).string();
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-};
-
-const Env& env() {
-  static const Env e = [] {
-    Env x;
-    auto run = [&](const std::string& args) {
-      const std::string cmd = "cd " + x.dir + " && " + kCli + " -q " + args + " > /dev/null";
-      if (std::system(cmd.c_str()) != 0) throw std::runtime_error("failed: " + cmd);
-    };
-    run("synth --out raw --rooms-per-area 3 --density 60 --seed 1");
-    run("prepare --s3dis raw --out prepared");
-    run("blocks --prepared prepared --out-dir blocks --points 128");
-    return x;
-  }();
-  return e;
-}
-
-int sh(const std::string& args, std::string* out = nullptr) {
-  const std::string cmd = "cd " + env().dir + " && " + kCli + " -q " + args + " > out.txt 2>&1";
-  const int rc = std::system(cmd.c_str());
-  if (out != nullptr) *out = read_file(env().dir + "/out.txt");
-  return rc;
-}
-
-std::string path(const std::string& p) { return env().dir + "/" + p; }
-
-// Starts `pointmaml args` and SIGKILLs it as soon as `ckpt` exists (waiting at most 30 s).
-void run_until_checkpoint_then_kill(const std::string& args, const std::string& ckpt) {
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const std::string cmd = "cd " + env().dir + " && exec " + kCli + " -q " + args + " > /dev/null 2>&1";
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  for (int i = 0; i < 3000 && !fs::exists(ckpt); ++i) usleep(10000);
-  kill(pid, SIGKILL);
-  int status = 0;
-  waitpid(pid, &status, 0);
-}
-
-}  // namespace
+using namespace pointmaml::testing;
 
 TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   std::string out;
@@ -140,11 +86,19 @@ TEST(Pipeline, KilledMetaTrainingResumesWithTheSameEpisodeStream) {
   const Checkpoint resumed = load_checkpoint(path("kill/last.ckpt"));
   const Checkpoint ref = load_checkpoint(path("ref/last.ckpt"));
   EXPECT_EQ(resumed.state["step"], 40);
-  EXPECT_EQ(resumed.state["rng"], ref.state["rng"]);  // the same episode stream
   EXPECT_LT(max_abs_diff(resumed.params(), ref.params()), 1e-5);
-  // The log has exactly one entry per step.
+  // The log has exactly one entry per step, and the same episode stream: task i of step s comes
+  // from its own seed, so every step's support loss (θ before the step, on that step's tasks) matches.
+  std::map<int64_t, double> ref_loss;
+  for (const Json& e : RunLog::read(path("ref/log.jsonl"))) {
+    if (e.contains("support_loss")) ref_loss[e["step"].get<int64_t>()] = e["support_loss"].get<double>();
+  }
   int64_t steps = 0;
-  for (const Json& e : RunLog::read(path("kill/log.jsonl"))) steps += e.contains("query_loss");
+  for (const Json& e : RunLog::read(path("kill/log.jsonl"))) {
+    if (!e.contains("support_loss")) continue;
+    ++steps;
+    EXPECT_NEAR(e["support_loss"].get<double>(), ref_loss.at(e["step"].get<int64_t>()), 1e-6) << "step " << e["step"];
+  }
   EXPECT_EQ(steps, 40);
 }
 

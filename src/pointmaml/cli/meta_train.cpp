@@ -17,10 +17,12 @@ struct Opts {
   std::string out, protocol = "cross-area";
   int fold = 0;
   bool no_resume = false;
+  GroupOptions group;
   cli::PresetFlags preset;
 };
 
 void run(const Opts& o) {
+  if (o.group.rank > 0) log::set_level(log::Level::kWarn);  // worker 0 speaks for the group
   Preset p = o.preset.resolve();
   const BlockSet train = load_blocks_many(o.blocks);
   Protocol proto = make_protocol(o.protocol, o.fold);
@@ -50,7 +52,8 @@ void run(const Opts& o) {
     const EpisodeSampler vs(vb, vindex, proto.episode_options(split, p.meta.n_way, p.meta.k_shot, p.meta.t_query));
     if (p.meta.val_episodes > 0) in.val_tasks = vs.sample_batch(p.meta.val_episodes, vr);
   }
-  const MetaTrainResult r = meta_train(in, p.arch, p.meta, o.out, !o.no_resume);
+  const MetaTrainResult r = meta_train(in, p.arch, p.meta, o.out, !o.no_resume, o.group);
+  if (o.group.rank != 0) return;  // worker 0 reports for the group
   std::printf("meta-train: %lld meta-steps in %.1f s; best validation mIoU %.1f%%\n  best: %s\n  last: %s\n",
               static_cast<long long>(r.steps), r.seconds, 100 * r.best_val_miou, r.best_path.c_str(), r.last_path.c_str());
 }
@@ -63,6 +66,12 @@ void setup(CLI::App& app) {
   app.add_option("--protocol", o->protocol, "cross-area (the paper), cross-class (attMPTI/COSeg) or site")->capture_default_str();
   app.add_option("--fold", o->fold, "cross-class: the held-out test fold (0 = S0, 1 = S1)")->capture_default_str();
   app.add_flag("--no-resume", o->no_resume, "start afresh even if the run folder has a checkpoint");
+  auto* dist = app.add_option_group("distributed", "several workers share each meta-batch (c10d; see `pointmaml launch`)");
+  dist->add_option("--world-size", o->group.world_size, "number of workers")->capture_default_str();
+  dist->add_option("--rank", o->group.rank, "this worker, 0..world-size-1 (0 writes the run folder)")->capture_default_str();
+  dist->add_option("--rendezvous", o->group.rendezvous, "file:PATH (a fresh file on a shared disk) or tcp://HOST:PORT (rank 0's host)");
+  dist->add_option("--dist-timeout", o->group.timeout_s, "seconds a worker waits for the others before stopping with an error")
+      ->capture_default_str();
   o->preset.add(app);
   app.callback([o] { run(*o); });
 }

@@ -1,12 +1,50 @@
 #include "pointmaml/core/config.h"
 
+#include <algorithm>
+
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 
 namespace pointmaml {
+namespace {
+
+// nlohmann parses any depth, but copying, dumping and merging recurse once per level: a file of
+// 100,000 '[' would overflow the stack there. pointmaml's files nest a few levels deep.
+constexpr int kMaxJsonDepth = 256;
+
+// Byte offset where the nesting first goes deeper than kMaxJsonDepth, or npos.
+size_t too_deep_at(const std::string& text) {
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;  // the escaped character may be a quote
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth) return i;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return std::string::npos;
+}
+
+}  // namespace
 
 Json load_json(const std::string& path) {
   const std::string text = read_file(path);
+  const size_t deep = too_deep_at(text);
+  if (deep != std::string::npos) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(deep), '\n');
+    fail(cat(path, ":", line, ": expected JSON nested at most ", kMaxJsonDepth, " levels deep, got deeper (byte ",
+             deep, ")"));
+  }
   try {
     return Json::parse(text);
   } catch (const Json::parse_error& e) {

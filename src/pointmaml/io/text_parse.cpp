@@ -164,7 +164,7 @@ class LineParser {
 
   bool in_ranges(const float* row) const {
     bool ok = true;
-    for (int c = 0; c < columns_; ++c) ok &= (row[c] >= lo_[static_cast<size_t>(c)]) & (row[c] <= hi_[static_cast<size_t>(c)]);
+    for (int c = 0; c < columns_; ++c) ok &= row[c] >= lo_[static_cast<size_t>(c)] && row[c] <= hi_[static_cast<size_t>(c)];
     return ok;
   }
 

@@ -6,7 +6,9 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <array>
 #include <map>
+#include <optional>
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
@@ -119,10 +121,42 @@ MetaTrainOptions MetaTrainOptions::from_json(const Json& j) {
   return o;
 }
 
+namespace {
+
+// Validation mIoU (adapted and unadapted) and oAcc of the fixed tasks, each worker scoring
+// tasks rank, rank+W, ...; every task's adaptation draws dropout from its own seed.
+std::array<double, 3> validate_split(const Params& theta, const PointNetOptions& arch, const MetaTrainOptions& opts,
+                                     const std::vector<Task>& tasks, int num_classes, const at::Device& device,
+                                     Collective& group) {
+  const int64_t n = static_cast<int64_t>(tasks.size());
+  at::Tensor scores = at::zeros({3, n}, at::kDouble);
+  AdaptOptions none = opts.eval;
+  none.steps = 0;
+  for (int64_t i = group.rank(); i < n; i += group.world_size()) {
+    const std::vector<Task> one{tasks[static_cast<size_t>(i)]};
+    at::manual_seed(Rng::derive(opts.seed ^ 0x76616cULL, static_cast<uint64_t>(i)).next_u64());
+    const EpisodeScores s = evaluate_episodes("maml", maml_predictor(theta, arch, opts.eval), one, num_classes, device, {"", false});
+    const EpisodeScores u = evaluate_episodes("unadapted", maml_predictor(theta, arch, none), one, num_classes, device, {"", false});
+    scores[0][i] = s.miou_fg.at(0);
+    scores[1][i] = u.miou_fg.at(0);
+    scores[2][i] = s.oacc.at(0);
+  }
+  std::vector<at::Tensor> buf{scores};
+  group.all_reduce_sum(buf);
+  const at::Tensor mean = buf[0].mean(1);
+  return {mean[0].item<double>(), mean[1].item<double>(), mean[2].item<double>()};
+}
+
+}  // namespace
+
 MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const MetaTrainOptions& opts,
-                           const std::string& out_dir, bool resume) {
+                           const std::string& out_dir, bool resume, const GroupOptions& group_options) {
   opts.validate();
   PM_CHECK(static_cast<bool>(in.sample_train), "meta_train: expected a task sampler");
+  PM_CHECK(group_options.world_size <= opts.meta_batch, "meta-train: expected at most as many workers (",
+           group_options.world_size, ") as tasks per meta-step (--meta-batch ", opts.meta_batch, ")");
+  Collective group(group_options);
+  const bool root = group.is_root();
   ensure_directory(out_dir);
   const at::Device device = parse_device(opts.device);
   arch.classes = in.num_labels;
@@ -132,7 +166,6 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
   Params rates = init_inner_rates(theta, opts.maml);
   Adam adam(theta, AdamOptions{opts.meta_lr});
   Adam rate_adam(rates, AdamOptions{opts.meta_lr});
-  Rng rng = Rng::derive(opts.seed, 0x7472);
   int64_t step = 0;
   double best = -1, first_loss = -1;
 
@@ -152,14 +185,25 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
       rate_adam = Adam(rates, AdamOptions{opts.meta_lr});
       rate_adam.load_state(ck.groups.at("lslr.m").to(device), ck.groups.at("lslr.v").to(device), ck.state.at("adam_steps"));
     }
-    rng.set_state(ck.state.at("rng").get<std::string>());
     step = ck.state.at("step").get<int64_t>();
     best = ck.state.value("best_val_miou", -1.0);
     first_loss = ck.state.value("first_loss", -1.0);
-    log::info("meta-train: resuming {} at meta-step {}", last_path, step);
+    if (root) log::info("meta-train: resuming {} at meta-step {}", last_path, step);
   }
-  save_json(out_dir + "/config.json", config);
-  RunLog runlog(out_dir, resume ? step : -1);
+  if (group.world_size() > 1) {
+    // Every worker must resume from the same step (the same last.ckpt).
+    std::vector<at::Tensor> s{at::full({2}, static_cast<double>(step), at::kDouble)};
+    s[0][1] = static_cast<double>(step * step);
+    group.all_reduce_sum(s);
+    const double w = group.world_size(), mean = s[0][0].item<double>() / w;
+    PM_CHECK(std::abs(s[0][1].item<double>() / w - mean * mean) < 0.5, "meta-train: the ", group.world_size(),
+             " workers start from different meta-steps (this one: ", step, "); they must share the run folder ", out_dir);
+  }
+  std::optional<RunLog> runlog;
+  if (root) {
+    save_json(out_dir + "/config.json", config);
+    runlog.emplace(out_dir, resume ? step : -1);
+  }
 
   auto make_ckpt = [&](int64_t at_step) {
     Checkpoint ck;
@@ -167,7 +211,7 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
     ck.class_names = in.label_names;
     ck.features = in.features;
     ck.config = config;
-    ck.state = {{"kind", "maml"}, {"step", at_step}, {"rng", rng.state()}, {"best_val_miou", best},
+    ck.state = {{"kind", "maml"}, {"step", at_step}, {"best_val_miou", best},
                 {"adam_steps", adam.steps()}, {"first_loss", first_loss}};
     ck.groups["params"] = theta.detached();
     ck.groups["adam.m"] = adam.m();
@@ -179,64 +223,102 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
     }
     return ck;
   };
+  auto save = [&](const std::string& path, int64_t at_step) {
+    if (root) save_checkpoint(path, make_ckpt(at_step));
+  };
 
   const int64_t total = static_cast<int64_t>(opts.epochs) * opts.steps_per_epoch;
+  const int T = opts.meta_batch;
   MetaTrainResult result;
   result.last_path = last_path;
   result.best_path = best_path;
   const auto start = std::chrono::steady_clock::now();
-  ProgressBar bar(total, "meta-train", "step");
+  if (!root) ProgressBar::set_enabled(false);
+  ProgressBar bar(total, group.world_size() > 1 ? fmt::format("meta-train ×{}", group.world_size()) : "meta-train", "step");
   bar.advance(step);
   double ema = -1;
   while (step < total) {
     const int epoch = static_cast<int>(step / opts.steps_per_epoch);
-    // Dropout draws from LibTorch's generator: reseeded per step, so a resumed run is exact.
-    at::manual_seed(opts.seed * 1000003ULL + static_cast<uint64_t>(step));
-    std::vector<TaskTensors> batch;
-    for (int i = 0; i < opts.meta_batch; ++i) batch.push_back(to_tensors(in.sample_train(rng), device));
     const auto t0 = std::chrono::steady_clock::now();
-    MetaGradient g = meta_gradient(theta, rates, arch, opts.maml, batch, epoch);
-    if (first_loss < 0) first_loss = g.query_loss;
-    PM_CHECK(g.query_loss < opts.explode_ratio * std::max(first_loss, 1e-3), "meta-train: the query loss exploded to ",
-             g.query_loss, " at meta-step ", step, " (first: ", first_loss, "); kept ", last_path,
+    // This worker's share of the meta-batch: tasks rank, rank+W, ... as rows of one flat buffer.
+    // Every worker then sums all T rows in task order, so the sum (and Adam's step, which
+    // amplifies rounding in near-zero components) is bit for bit the one of a single worker.
+    const int W = group.world_size(), share = (T + W - 1) / W;
+    at::Tensor rows, stat_rows = at::zeros({share, 3}, at::kDouble);
+    for (int j = 0, i = group.rank(); i < T; ++j, i += W) {
+      const uint64_t id = static_cast<uint64_t>(step) * static_cast<uint64_t>(T) + static_cast<uint64_t>(i);
+      Rng task_rng = Rng::derive(opts.seed ^ 0x7472ULL, id);
+      const std::vector<TaskTensors> one{to_tensors(in.sample_train(task_rng), device)};
+      // Dropout draws from LibTorch's generator: seeded per task, so resume and any split are exact.
+      at::manual_seed(Rng::derive(opts.seed ^ 0x64726fULL, id).next_u64());
+      const MetaGradient g = meta_gradient(theta, rates, arch, opts.maml, one, epoch);
+      std::vector<at::Tensor> parts;
+      for (const auto& t : g.theta) parts.push_back(t.reshape({-1}));
+      for (const auto& t : g.lslr) parts.push_back(t.reshape({-1}));
+      const at::Tensor flat = at::cat(parts) / static_cast<double>(T);
+      if (!rows.defined()) rows = at::zeros({share, flat.numel()}, flat.options());
+      rows[j].copy_(flat);
+      stat_rows[j][0] = g.query_loss / T;
+      stat_rows[j][1] = g.support_loss / T;
+      stat_rows[j][2] = g.query_acc / T;
+    }
+    const std::vector<at::Tensor> all_rows = group.all_gather(rows), all_stats = group.all_gather(stat_rows);
+    at::Tensor flat_sum, stat_sum;
+    for (int i = 0; i < T; ++i) {
+      const at::Tensor r = all_rows[static_cast<size_t>(i % W)][i / W], st = all_stats[static_cast<size_t>(i % W)][i / W];
+      flat_sum = i == 0 ? r.clone() : flat_sum + r;
+      stat_sum = i == 0 ? st.clone() : stat_sum + st;
+    }
+    const double query_loss = stat_sum[0].item<double>(), support_loss = stat_sum[1].item<double>(),
+                 query_acc = stat_sum[2].item<double>();
+    std::vector<at::Tensor> g_theta, g_rates;
+    int64_t offset = 0;
+    for (const auto& t : theta.tensors()) {
+      g_theta.push_back(flat_sum.narrow(0, offset, t.numel()).view(t.sizes()));
+      offset += t.numel();
+    }
+    for (const auto& t : rates.tensors()) {
+      g_rates.push_back(flat_sum.narrow(0, offset, t.numel()).view(t.sizes()));
+      offset += t.numel();
+    }
+    if (first_loss < 0) first_loss = query_loss;
+    PM_CHECK(query_loss < opts.explode_ratio * std::max(first_loss, 1e-3), "meta-train: the query loss exploded to ",
+             query_loss, " at meta-step ", step, " (first: ", first_loss, "); kept ", last_path,
              " from before; lower --meta-lr or set --clip-grad");
-    const double gnorm = clip_grad_norm(g.theta, opts.maml.clip_grad);
+    const double gnorm = clip_grad_norm(g_theta, opts.maml.clip_grad);
     PM_CHECK(std::isfinite(gnorm), "meta-train: the meta-gradient is not finite at meta-step ", step, "; kept ", last_path);
     adam.set_lr(lr_at(opts, step));
-    adam.step(theta, g.theta);
+    adam.step(theta, g_theta);
     if (rates.size() > 0) {
       rate_adam.set_lr(lr_at(opts, step));
-      rate_adam.step(rates, g.lslr);
+      rate_adam.step(rates, g_rates);
     }
     ++step;
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ema = ema < 0 ? g.query_loss : 0.95 * ema + 0.05 * g.query_loss;
-    runlog.write({{"step", step}, {"epoch", epoch}, {"query_loss", g.query_loss}, {"support_loss", g.support_loss},
-                  {"query_acc", g.query_acc}, {"grad_norm", gnorm}, {"lr", adam.lr()}, {"seconds", secs}});
-    bar.advance(1, fmt::format("loss {:.3f} acc {:.1f}%", ema, 100 * g.query_acc));
+    ema = ema < 0 ? query_loss : 0.95 * ema + 0.05 * query_loss;
+    if (runlog) {
+      runlog->write({{"step", step}, {"epoch", epoch}, {"query_loss", query_loss}, {"support_loss", support_loss},
+                     {"query_acc", query_acc}, {"grad_norm", gnorm}, {"lr", adam.lr()}, {"seconds", secs}});
+    }
+    bar.advance(1, fmt::format("loss {:.3f} acc {:.1f}%", ema, 100 * query_acc));
     const bool epoch_end = step % opts.steps_per_epoch == 0;
     if (epoch_end && !val_tasks.empty()) {
-      const EpisodeScores s = evaluate_episodes("maml", maml_predictor(theta.detached(), arch, opts.eval), val_tasks,
-                                                static_cast<int>(in.class_names.size()), device, {"", false});
-      const double miou = mean_interval(s.miou_fg).mean;
-      const double unadapted = [&] {
-        AdaptOptions none = opts.eval;
-        none.steps = 0;
-        return mean_interval(evaluate_episodes("unadapted", maml_predictor(theta.detached(), arch, none), val_tasks,
-                                               static_cast<int>(in.class_names.size()), device, {"", false}).miou_fg).mean;
-      }();
-      runlog.write({{"step", step}, {"epoch", epoch + 1}, {"val_miou", miou}, {"val_miou_unadapted", unadapted},
-                    {"val_oacc", mean_interval(s.oacc).mean}});
-      log::debug("epoch {}: val mIoU {:.3f} (unadapted {:.3f})", epoch + 1, miou, unadapted);
-      if (miou > best) {
-        best = miou;
-        save_checkpoint(best_path, make_ckpt(step));
+      const auto v = validate_split(theta.detached(), arch, opts, val_tasks, static_cast<int>(in.class_names.size()),
+                                    device, group);
+      if (runlog) {
+        runlog->write({{"step", step}, {"epoch", epoch + 1}, {"val_miou", v[0]}, {"val_miou_unadapted", v[1]},
+                       {"val_oacc", v[2]}});
+      }
+      log::debug("epoch {}: val mIoU {:.3f} (unadapted {:.3f})", epoch + 1, v[0], v[1]);
+      if (v[0] > best) {
+        best = v[0];
+        save(best_path, step);
       }
     }
-    if (step % opts.checkpoint_every == 0 || epoch_end || step == total) save_checkpoint(last_path, make_ckpt(step));
+    if (step % opts.checkpoint_every == 0 || epoch_end || step == total) save(last_path, step);
   }
   bar.finish();
-  if (!fs::exists(best_path)) save_checkpoint(best_path, make_ckpt(step));
+  if (root && !fs::exists(best_path)) save(best_path, step);
   result.steps = step;
   result.best_val_miou = best;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -9,6 +9,7 @@
 #include "pointmaml/data/class_index.h"
 #include "pointmaml/data/episodes.h"
 #include "pointmaml/meta/adapt.h"
+#include "pointmaml/meta/collective.h"
 #include "pointmaml/meta/maml.h"
 #include "pointmaml/model/checkpoint.h"
 
@@ -62,8 +63,14 @@ struct MetaTrainResult {
 };
 
 /// Meta-trains into out_dir (config.json, log.jsonl, last.ckpt, best.ckpt). With resume and an
-/// existing last.ckpt, continues exactly where it stopped (θ, Adam, RNG, step).
+/// existing last.ckpt, continues exactly where it stopped (θ, Adam, step).
+///
+/// Task i of meta-step s is drawn from its own stream (seed, s·T + i), dropout likewise, so the
+/// run does not depend on how the meta-batch is split: with a group of W workers, worker r
+/// computes tasks r, r+W, … of every step, the meta-gradients are summed over the group and
+/// every worker takes the same Adam step; W workers give the θ of one worker to rounding.
+/// Validation tasks are split the same way. Worker 0 alone writes the run folder.
 MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const MetaTrainOptions& opts,
-                           const std::string& out_dir, bool resume);
+                           const std::string& out_dir, bool resume, const GroupOptions& group = {});
 
 }  // namespace pointmaml

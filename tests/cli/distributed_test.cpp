@@ -1,0 +1,117 @@
+// Distributed meta-training (c10d Gloo on loopback): W workers give one worker's θ, resume works
+// for the group, and a dead or hung worker stops the others with an error instead of a hang.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <ATen/ATen.h>
+
+#include <filesystem>
+
+#include "cli/cli_fixture.h"
+#include "pointmaml/meta/collective.h"
+#include "pointmaml/meta/run_log.h"
+#include "pointmaml/model/checkpoint.h"
+
+namespace fs = std::filesystem;
+using namespace pointmaml;
+using namespace pointmaml::testing;
+
+namespace {
+
+// Dropout on, validation on, 4 tasks per meta-step: everything the split could perturb.
+std::string train_args(const std::string& out, int steps = 4) {
+  return "meta-train --blocks blocks/Area_1.h5 blocks/Area_2.h5 --config " + kTiny + " --meta-batch 4 --dropout 0.3" +
+         " --steps-per-epoch " + std::to_string(steps) + " --out " + out;
+}
+
+class Distributed : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (distributed_backends().empty()) GTEST_SKIP() << "built without c10d Gloo";
+  }
+};
+
+// Rank 0 and rank 1 started by hand on one file rendezvous; returns their pids.
+std::pair<pid_t, pid_t> start_pair(const std::string& out, const std::string& store, double timeout_s) {
+  fs::remove(path(store));
+  const std::string common = train_args(out, 2000) + " --world-size 2 --rendezvous file:" + store +
+                             " --dist-timeout " + std::to_string(timeout_s);
+  return {start("-q --threads 1 " + common + " --rank 0", out + ".rank0.txt"),
+          start("-q --threads 1 " + common + " --rank 1", "/dev/null")};
+}
+
+}  // namespace
+
+TEST_F(Distributed, TwoWorkersGiveTheThetaOfOneWorker) {
+  std::string out;
+  ASSERT_EQ(sh("--threads 1 " + train_args("dist_one"), &out), 0) << out;
+  ASSERT_EQ(sh("launch -n 2 --threads-per-worker 1 -- " + train_args("dist_two"), &out), 0) << out;
+  const Checkpoint one = load_checkpoint(path("dist_one/last.ckpt"));
+  const Checkpoint two = load_checkpoint(path("dist_two/last.ckpt"));
+  EXPECT_EQ(one.state.at("step"), 4);
+  EXPECT_EQ(two.state.at("step"), 4);
+  const Params init = init_pointnet(one.arch, 0);
+  EXPECT_GT(max_abs_diff(one.params(), init), 1e-3) << "the run must actually move θ";
+  EXPECT_LT(max_abs_diff(one.params(), two.params()), 1e-6);  // in practice bit for bit (same threads)
+  // The same losses were logged (by worker 0 alone: one line per step plus the validation).
+  const auto log1 = RunLog::read(path("dist_one/log.jsonl")), log2 = RunLog::read(path("dist_two/log.jsonl"));
+  ASSERT_EQ(log1.size(), log2.size());
+  for (size_t i = 0; i < log1.size(); ++i) {
+    if (log1[i].contains("query_loss")) EXPECT_NEAR(log1[i]["query_loss"], log2[i]["query_loss"], 1e-5);
+    if (log1[i].contains("val_miou")) EXPECT_NEAR(log1[i]["val_miou"], log2[i]["val_miou"], 1e-6);
+  }
+}
+
+TEST_F(Distributed, KilledGroupResumesToTheSameTheta) {
+  std::string out;
+  ASSERT_EQ(sh("--threads 1 " + train_args("dist_ref", 6), &out), 0) << out;
+  // SIGKILL the launcher and both workers as soon as a checkpoint exists, then launch again.
+  fs::remove_all(path("dist_killed"));
+  run_until_checkpoint_then_kill("launch -n 2 --threads-per-worker 1 -- " + train_args("dist_killed", 6), path("dist_killed/last.ckpt"));
+  const Checkpoint mid = load_checkpoint(path("dist_killed/last.ckpt"));  // never corrupt
+  EXPECT_LT(mid.state.at("step").get<int>(), 6);
+  ASSERT_EQ(sh("launch -n 2 --threads-per-worker 1 -- " + train_args("dist_killed", 6), &out), 0) << out;
+  const Checkpoint done = load_checkpoint(path("dist_killed/last.ckpt"));
+  EXPECT_EQ(done.state.at("step"), 6);
+  EXPECT_LT(max_abs_diff(done.params(), load_checkpoint(path("dist_ref/last.ckpt")).params()), 1e-5);
+}
+
+TEST_F(Distributed, ADeadWorkerStopsTheOtherWithAClearError) {
+  const auto [r0, r1] = start_pair("dist_dead", "dist_dead.store", 60);
+  ASSERT_TRUE(wait_for_file(path("dist_dead/last.ckpt")));
+  kill_group(r1);
+  const int status = wait_for_exit(r0, 30);  // far below --dist-timeout: a closed socket is seen at once
+  if (status == -1) kill_group(r0);
+  ASSERT_NE(status, -1) << "worker 0 hung after worker 1 died";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
+  EXPECT_NE(read_file(path("dist_dead.rank0.txt")).find("another worker died or hung"), std::string::npos)
+      << read_file(path("dist_dead.rank0.txt"));
+  EXPECT_NO_THROW(load_checkpoint(path("dist_dead/last.ckpt")));
+}
+
+TEST_F(Distributed, AHungWorkerStopsTheOtherWithinTheTimeout) {
+  const auto [r0, r1] = start_pair("dist_hung", "dist_hung.store", 3);
+  ASSERT_TRUE(wait_for_file(path("dist_hung/last.ckpt")));
+  kill(-r1, SIGSTOP);
+  const int status = wait_for_exit(r0, 60);
+  kill_group(r1);
+  if (status == -1) kill_group(r0);
+  ASSERT_NE(status, -1) << "worker 0 hung with worker 1 stopped";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
+  EXPECT_NE(read_file(path("dist_hung.rank0.txt")).find("--dist-timeout"), std::string::npos) << read_file(path("dist_hung.rank0.txt"));
+  EXPECT_NO_THROW(load_checkpoint(path("dist_hung/last.ckpt")));
+}
+
+TEST_F(Distributed, BadGroupOptionsAreRefusedBeforeAnyWork) {
+  std::string out;
+  EXPECT_NE(sh(train_args("dist_bad") + " --world-size 2 --rank 0 --rendezvous nowhere", &out), 0);
+  EXPECT_NE(out.find("expected --rendezvous file:PATH or tcp://HOST:PORT"), std::string::npos) << out;
+  EXPECT_NE(sh(train_args("dist_bad") + " --world-size 2 --rank 2 --rendezvous file:x", &out), 0);
+  EXPECT_NE(out.find("expected 0 <= --rank < --world-size"), std::string::npos) << out;
+  EXPECT_NE(sh("launch -n 8 -- " + train_args("dist_bad"), &out), 0);
+  EXPECT_NE(out.find("at most as many workers"), std::string::npos) << out;
+  EXPECT_NE(sh("launch -n 2 -- train --out x", &out), 0);
+  EXPECT_NE(out.find("expected the command to start"), std::string::npos) << out;
+  ASSERT_EQ(sh("--version", &out), 0);
+  EXPECT_NE(out.find("distributed c10d gloo"), std::string::npos) << out;
+}
