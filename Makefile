@@ -2,6 +2,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
+FUZZ_SECONDS ?= 60
 STAMP := $(BUILD)/.configured
 
 .PHONY: all deps build test test-asan demo bench fuzz clean
@@ -33,9 +34,15 @@ test-asan:
 demo: build
 	$(BUILD)/pointmaml demo --out demo
 
+# The readers under libFuzzer (clang, ASan + UBSan, torch-free) for FUZZ_SECONDS each; findings
+# go to build-fuzz/crashes/ and fail the target (see fuzz/run.sh).
+fuzz:
+	bash scripts/install-deps.sh --fuzz
+	JOBS=$(JOBS) bash fuzz/run.sh $(FUZZ_SECONDS)
+
 bench: build
 	bash scripts/install-deps.sh --bench
 	bash bench/run.sh $(BUILD)
 
 clean:
-	rm -rf $(BUILD) build-asan
+	rm -rf $(BUILD) build-asan build-fuzz

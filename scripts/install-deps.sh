@@ -15,14 +15,17 @@ build_pkgs=(
 bench_pkgs=(python3-torch python3-numpy python3-pandas)
 # The HTML report is checked in a real headless browser.
 browser_pkgs=(chromium)
+# `make fuzz`: clang with libFuzzer's runtime, and the seed generator's interpreter.
+fuzz_pkgs=(clang-14 libclang-rt-14-dev python3)
 
 want=("${build_pkgs[@]}")
 case "${1:-}" in
   --all) want+=("${bench_pkgs[@]}" "${browser_pkgs[@]}") ;;
   --bench) want+=("${bench_pkgs[@]}") ;;
   --test) want+=("${browser_pkgs[@]}") ;;
+  --fuzz) want+=("${fuzz_pkgs[@]}") ;;
   "") ;;
-  *) echo "install-deps.sh: expected no argument, --test, --bench or --all, got '$1'" >&2; exit 2 ;;
+  *) echo "install-deps.sh: expected no argument, --test, --bench, --fuzz or --all, got '$1'" >&2; exit 2 ;;
 esac
 
 missing=()

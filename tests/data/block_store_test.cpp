@@ -13,6 +13,11 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/data/blocks.h"
 
+// HDF5 1.10.8 leaks a few hundred bytes inside H5Fopen / H5Dopen2 each time they fail on a
+// corrupted file (these tests make thousands fail); pointmaml never gets those allocations. Under
+// LeakSanitizer (make test-asan) they are not counted.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libhdf5_serial.so\n"; }
+
 namespace fs = std::filesystem;
 using namespace pointmaml;
 using ::testing::HasSubstr;
@@ -65,6 +70,30 @@ void write_pointnet_file(const std::string& path, const std::vector<float>& data
   H5Sclose(ls);
   H5Fclose(f);
 }
+
+// A block file in HDF5's oldest format, as PointNet's are (headers without checksums): data
+// contiguous, label chunked as one [n,p] chunk with a Fletcher-32 checksum (and gzip if asked).
+void write_old_format_file(const std::string& path, hsize_t n, hsize_t p, bool gzip) {
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  const hsize_t dd[3] = {n, p, 9}, ld[2] = {n, p};
+  const hid_t ds = H5Screate_simple(3, dd, nullptr), ls = H5Screate_simple(2, ld, nullptr);
+  const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(plist, 2, ld);
+  if (gzip) H5Pset_deflate(plist, 6);
+  H5Pset_fletcher32(plist);
+  const hid_t d = H5Dcreate2(f, "data", H5T_NATIVE_FLOAT, ds, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t l = H5Dcreate2(f, "label", H5T_NATIVE_UINT8, ls, H5P_DEFAULT, plist, H5P_DEFAULT);
+  const std::vector<float> data(n * p * 9, 0.5f);
+  const std::vector<uint8_t> label(n * p, 2);
+  H5Dwrite(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data());
+  H5Dwrite(l, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, label.data());
+  for (hid_t id : {d, l}) H5Dclose(id);
+  for (hid_t id : {ds, ls}) H5Sclose(id);
+  H5Pclose(plist);
+  H5Fclose(f);
+}
+
+std::string le32(uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); }
 
 }  // namespace
 
@@ -186,6 +215,98 @@ TEST_F(BlockStore, BadFilesSayWhatAndWhere) {
   write_file_atomic(path("flipped.h5"), flipped);
   EXPECT_THAT([&] { load_blocks(path("flipped.h5")); },
               ThrowsMessage<Error>(HasSubstr("checksum")));
+}
+
+TEST_F(BlockStore, ChunksLargerThanTheDatasetAreRefusedBeforeReading) {
+  // Found by fuzz/block_store_fuzz: two bytes of the label's chunk shape changed made HDF5's
+  // H5Dread copy from outside its buffers (SEGV in H5VM_memcpyvv) instead of failing. A file in
+  // HDF5's oldest format (as PointNet's are), whose headers carry no checksum.
+  const hsize_t n = 5, p = 3;
+  write_old_format_file(path("old.h5"), n, p, false);
+  ASSERT_EQ(load_blocks(path("old.h5")).label, std::vector<uint8_t>(n * p, 2));
+  // The label's layout message: chunk shape [5,3] and 1 byte per value, as 32-bit words.
+  const std::string chunk = le32(5) + le32(3) + le32(1);
+  std::string bytes = read_file(path("old.h5"));
+  const size_t at = bytes.find(chunk);
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_EQ(bytes.find(chunk, at + 1), std::string::npos) << "the chunk shape is not unique";
+  bytes.replace(at + 4, 4, le32(3 << 16));  // [5,3] → [5,196608], as the fuzzer's input had it
+  write_file_atomic(path("old_chunk.h5"), bytes);
+  EXPECT_THAT([&] { load_blocks(path("old_chunk.h5")); },
+              ThrowsMessage<Error>(HasSubstr(path("old_chunk.h5") + ": dataset label: expected chunks within its "
+                                                                      "shape [5,3], got chunks [5,196608]; the file is corrupt")));
+}
+
+TEST_F(BlockStore, HiddenFilterPipelineIsRefusedNotReadRaw) {
+  // Found by fuzz/block_store_fuzz: one byte turned the label's filter pipeline message into an
+  // unknown message type, which HDF5 skips; it then copied a whole chunk out of the smaller
+  // gzipped bytes (heap overflow in H5VM_memcpyvv).
+  write_old_format_file(path("gz.h5"), 50, 30, true);
+  ASSERT_EQ(load_blocks(path("gz.h5")).label, std::vector<uint8_t>(50 * 30, 2));
+  std::string bytes = read_file(path("gz.h5"));
+  // The message header: type 11 (filter pipeline) as 16 bits, its size, flags 1 (constant),
+  // then the pipeline's version 1 and its 2 filters.
+  size_t at = std::string::npos;
+  for (size_t i = 0; i + 10 < bytes.size(); ++i) {
+    if (bytes.compare(i, 2, std::string("\x0b\x00", 2)) == 0 && bytes[i + 4] == 1 && bytes[i + 8] == 1 &&
+        bytes[i + 9] == 2) {
+      ASSERT_EQ(at, std::string::npos) << "two filter pipeline messages";
+      at = i;
+    }
+  }
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 1] = 4;  // type 0x040b: unknown, skipped
+  write_file_atomic(path("hidden.h5"), bytes);
+  EXPECT_THAT([&] { load_blocks(path("hidden.h5")); },
+              ThrowsMessage<Error>(HasSubstr(path("hidden.h5") + ": dataset label: the unfiltered chunk at [0,0] "
+                                                                 "stores ")));
+  EXPECT_THAT([&] { load_blocks(path("hidden.h5")); },
+              ThrowsMessage<Error>(HasSubstr("bytes, expected 1500; the file is corrupt")));
+}
+
+TEST_F(BlockStore, ClaimedShapeBeyondTheStoredDataIsRefusedBeforeAllocating) {
+  // A 100000 x 4096 x 9 'data' header over a few KB of file (contiguous storage never written):
+  // 14.7 GB to allocate and zero before the read could fail.
+  {
+    const hid_t f = H5Fcreate(path("huge.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    const hsize_t dims[3] = {100000, 4096, 9};
+    const hid_t s = H5Screate_simple(3, dims, nullptr);
+    const hid_t d = H5Dcreate2(f, "data", H5T_NATIVE_FLOAT, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Dclose(d);
+    H5Sclose(s);
+    H5Fclose(f);
+  }
+  EXPECT_LT(fs::file_size(path("huge.h5")), 100000u);
+  EXPECT_THAT([&] { load_blocks(path("huge.h5")); },
+              ThrowsMessage<Error>(HasSubstr(path("huge.h5") + ": dataset data claims 3686400000 elements (14745600000 "
+                                                                 "bytes) but the file stores 0 bytes of it")));
+}
+
+TEST_F(BlockStore, EveryCorruptedByteOfAWrittenFileIsRefusedOrHarmless) {
+  // The fuzzer's HDF5 crashes came from corrupted metadata of files in HDF5's oldest format;
+  // ours checksum it. Each byte of a small block file flipped in turn: an Error, or (bytes HDF5
+  // never reads, such as padding) the same blocks. Never a crash or other blocks.
+  const BlockSet blocks = fixtures::synthetic_blocks(3, 4, 13, 7);
+  save_blocks(path("b.h5"), blocks);
+  const std::string bytes = read_file(path("b.h5"));
+  int refused = 0;
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    std::string bad = bytes;
+    bad[i] = static_cast<char>(bad[i] ^ 0x41);
+    // A new file each time: rewriting one in place makes ext4 flush it on close (1.5 ms each).
+    fs::remove(path("bad.h5"));
+    std::ofstream(path("bad.h5"), std::ios::binary) << bad;
+    try {
+      const BlockSet got = load_blocks(path("bad.h5"));
+      ASSERT_EQ(got.data, blocks.data) << "byte " << i;
+      ASSERT_EQ(got.label, blocks.label) << "byte " << i;
+      ASSERT_EQ(got.room_names, blocks.room_names) << "byte " << i;
+    } catch (const Error& e) {
+      ASSERT_EQ(std::string(e.what()).rfind(path("bad.h5") + ": ", 0), 0u) << e.what();
+      ++refused;
+    }
+  }
+  EXPECT_GT(refused, static_cast<int>(bytes.size() / 2));
 }
 
 TEST_F(BlockStore, FailedSaveKeepsThePreviousFile) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 
 #include "data/data_fixtures.h"
@@ -42,6 +43,21 @@ class EpisodeFile : public ::testing::Test {
   ClassIndex index_;
   EpisodeSet set_;
 };
+
+// An episode file as the format in episode_file.h says: the checksum is the fnv1a64 (hex) of
+// the compact dump of everything else. For files that pass the checksum but lie inside.
+std::string with_checksum(Json j) {
+  j.erase("checksum");
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : j.dump()) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  j["checksum"] = hex;
+  return j.dump();
+}
 
 }  // namespace
 
@@ -93,4 +109,50 @@ TEST_F(EpisodeFile, CorruptTruncatedOrForeignFiles) {
                     std::string("{\"format\": \"pointmaml-episodes\", \"version\": 1}\n"));
   EXPECT_THAT([&] { read_episodes(path("partial.json")); },
               ThrowsMessage<Error>(HasSubstr(path("partial.json"))));
+}
+
+TEST_F(EpisodeFile, NonIntegerOrOutOfRangeIdsAreRefusedNotCast) {
+  // Found by fuzz/episode_file_fuzz: "classes": [4E10] was cast to int (undefined behaviour);
+  // 1.5 or 4294967296 became wrong ids silently.
+  const std::string head =
+      R"({"blocks": {"blocks": 12, "label_checksum": "0", "path": "t.h5", "points": 3}, "episodes": [{"classes": [)";
+  const std::string tail =
+      R"(], "query": [1], "support": [0]}], "format": "pointmaml-episodes", "meta": {}, "version": 1})";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"4E10", "episode 0: classes[0]: expected an integer in [0, 2147483647], got 40000000000.0"},
+      {"1.5", "episode 0: classes[0]: expected an integer in [0, 2147483647], got 1.5"},
+      {"4294967296", "episode 0: classes[0]: expected an integer in [0, 2147483647], got 4294967296"},
+      {"1, -2", "episode 0: classes[1]: expected an integer in [0, 2147483647], got -2"},
+      {"\"2\"", "episode 0: classes[0]: expected an integer in [0, 2147483647], got string"},
+  };
+  for (const auto& [classes, want] : cases) {
+    write_file_atomic(path("lying.json"), with_checksum(Json::parse(head + classes + tail)));
+    EXPECT_THAT([&] { read_episodes(path("lying.json")); },
+                ThrowsMessage<Error>(HasSubstr(path("lying.json") + ": " + want)))
+        << classes;
+  }
+  Json j = Json::parse(head + "1" + tail);
+  j["episodes"][0]["support"] = Json::array({1e19});
+  write_file_atomic(path("support.json"), with_checksum(j));
+  EXPECT_THAT([&] { read_episodes(path("support.json")); },
+              ThrowsMessage<Error>(HasSubstr("episode 0: support[0]: expected an integer in [0, ")));
+  j = Json::parse(head + "1" + tail);
+  j["blocks"]["points"] = 3.5;
+  write_file_atomic(path("points.json"), with_checksum(j));
+  EXPECT_THAT([&] { read_episodes(path("points.json")); },
+              ThrowsMessage<Error>(HasSubstr("blocks.points: expected an integer in [0, 2147483647], got 3.5")));
+  // The same file with honest numbers reads.
+  write_file_atomic(path("good.json"), with_checksum(Json::parse(head + "1" + tail)));
+  EXPECT_EQ(read_episodes(path("good.json")).episodes.at(0).classes, std::vector<int>{1});
+}
+
+TEST_F(EpisodeFile, DeeplyNestedJsonIsRefusedNotRecursedInto) {
+  // 100,000 nested lists in "meta": nlohmann parses them iteratively, but copying the document
+  // (as the checksum does) recursed once per level and overflowed the stack.
+  const int depth = 100000;
+  write_file_atomic(path("deep.json"), R"({"format": "pointmaml-episodes", "meta": )" + std::string(depth, '[') +
+                                           std::string(depth, ']') + "}\n");
+  EXPECT_THAT([&] { read_episodes(path("deep.json")); },
+              ThrowsMessage<Error>(HasSubstr(path("deep.json") +
+                                             ":1: expected JSON nested at most 256 levels deep, got deeper (byte 296)")));
 }

@@ -200,6 +200,29 @@ TEST_F(PrepareTree, RefusesFilesAsFoldersAndOtherClassLists) {
   EXPECT_EQ(read_npy_cloud(npy("Area_1_office_1")).label, std::vector<int32_t>(9, 0));
 }
 
+TEST_F(PrepareTree, OldManifestWithNonIntegerCountsIsDescribedAgain) {
+  PrepareOptions o;
+  o.threads = 1;
+  prepare_s3dis(src_.string(), out_.string(), o);
+  const Json good = load_manifest(out_.string());
+  // An edited manifest: counts that are not integers must not be cast (1e300 to int64 is
+  // undefined behaviour, 2.5 would become 2) but the room described again from its file.
+  Json edited = good;
+  edited["rooms"][0]["points"] = 1e300;
+  for (auto& c : edited["rooms"][1]["class_points"]) c = c.get<double>() + 0.5;
+  edited["rooms"][1]["warning_counts"]["repaired_lines"] = 1.5;
+  save_json((out_ / "manifest.json").string(), edited);
+  const PrepareReport again = prepare_s3dis(src_.string(), out_.string(), o);
+  EXPECT_EQ(again.kept, 2);
+  EXPECT_EQ(again.points, 14);
+  const Json m = load_manifest(out_.string());
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(m["rooms"][i]["points"], good["rooms"][i]["points"]) << i;
+    EXPECT_EQ(m["rooms"][i]["class_points"], good["rooms"][i]["class_points"]) << i;
+  }
+  EXPECT_EQ(m["totals"]["class_points"], good["totals"]["class_points"]);
+}
+
 TEST_F(PrepareTree, CommandLineSummaryAndExitStatus) {
   const std::string cli = PM_CLI;
   const std::string base = cli + " --quiet prepare --s3dis " + src_.string() + " --out " + out_.string();

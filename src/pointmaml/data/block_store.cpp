@@ -14,6 +14,8 @@ namespace {
 
 // Beyond this a header is corrupt rather than a real block file (64 GiB of features).
 constexpr uint64_t kMaxElements = uint64_t{1} << 34;
+// Stored bytes to data bytes: deflate's limit is about 1032 to 1.
+constexpr uint64_t kMaxExpansion = 1100;
 
 // HDF5 prints its error stack to stderr by default; we turn failures into Errors instead.
 void silence_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
@@ -136,6 +138,83 @@ struct DatasetInfo {
 
 bool has_dataset(hid_t file, const char* name) { return H5Lexists(file, name, H5P_DEFAULT) > 0; }
 
+std::string shape_string(const std::vector<hsize_t>& dims) {
+  std::string s = "[";
+  for (size_t i = 0; i < dims.size(); ++i) s += (i ? "," : "") + std::to_string(dims[i]);
+  return s + "]";
+}
+
+// HDF5 1.10 trusts a dataset's storage description when reading: chunks larger than a
+// fixed-size dataset, or a compact/contiguous size that disagrees with the shape, make H5Dread
+// read outside its buffers (a crash, found by fuzz/block_store_fuzz), and external storage would
+// read other files. What our writer and h5py write is checked before any read.
+// type_size: bytes per value in the file, 0 for variable-length values.
+void check_storage(hid_t ds, const std::vector<hsize_t>& dims, const std::vector<hsize_t>& max_dims,
+                   size_t type_size, const std::string& path, const char* name) {
+  Handle dcpl(H5Dget_create_plist(ds), H5Pclose);
+  check_h5(dcpl.ok() ? 0 : -1, path, cat("reading the storage of ", name));
+  PM_CHECK(H5Pget_external_count(dcpl.get()) == 0, path, ": dataset ", name,
+           " keeps its data in external files; expected it inside the file");
+  const H5D_layout_t layout = H5Pget_layout(dcpl.get());
+  if (layout == H5D_CHUNKED) {
+    std::vector<hsize_t> chunk(dims.size(), 0);
+    const int rank = H5Pget_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
+    PM_CHECK(rank == static_cast<int>(dims.size()), path, ": dataset ", name, ": expected chunks of rank ",
+             dims.size(), ", got rank ", rank, "; the file is corrupt");
+    bool empty = dims.empty();
+    for (size_t k = 0; k < dims.size(); ++k) {
+      PM_CHECK(chunk[k] >= 1 && (max_dims[k] == H5S_UNLIMITED || chunk[k] <= std::max<hsize_t>(max_dims[k], 1)),
+               path, ": dataset ", name, ": expected chunks within its shape ", shape_string(dims),
+               ", got chunks ", shape_string(chunk), "; the file is corrupt");
+      empty = empty || dims[k] == 0;
+    }
+    // A chunk missing from the index reads as zeros (the fill value) without an error: an
+    // unfinished write, or a corrupted index (the B-tree of files in the old formats, PointNet's
+    // own, has no checksum). Every chunk of the grid must be there. (Some corrupted B-tree keys
+    // still read as zeros; only files in our format are safe from that.)
+    // Unfiltered chunks must hold exactly their bytes: HDF5 copies the chunk's size out of the
+    // stored bytes unchecked (a heap overflow when a corrupted file hides its filter pipeline).
+    const int nfilters = H5Pget_nfilters(dcpl.get());
+    const unsigned all_skipped = nfilters >= 1 && nfilters < 32 ? (1u << nfilters) - 1 : 0;
+    hsize_t chunk_bytes = type_size;
+    for (hsize_t c : chunk) chunk_bytes *= c;
+    std::vector<hsize_t> at(dims.size(), 0);
+    hsize_t grid = 1;
+    for (size_t k = 0; k < dims.size(); ++k) grid *= (dims[k] + chunk[k] - 1) / chunk[k];
+    Handle space(H5Dget_space(ds), H5Sclose);
+    hsize_t indexed = 0;
+    check_h5(H5Dget_num_chunks(ds, space.get(), &indexed), path, cat("counting the chunks of ", name));
+    PM_CHECK(empty || indexed == grid, path, ": dataset ", name, ": expected ", grid, " chunks of ",
+             shape_string(chunk), " in its index, got ", indexed, "; the file is incomplete or corrupt");
+    while (!empty) {
+      unsigned filters = 0;
+      haddr_t addr = HADDR_UNDEF;
+      hsize_t bytes = 0;
+      check_h5(H5Dget_chunk_info_by_coord(ds, at.data(), &filters, &addr, &bytes), path,
+               cat("looking up a chunk of ", name));
+      PM_CHECK(addr != HADDR_UNDEF && bytes > 0, path, ": dataset ", name, ": the chunk at ", shape_string(at),
+               " is missing; the file is incomplete or corrupt");
+      const bool raw = nfilters <= 0 || (filters & all_skipped) == all_skipped;
+      PM_CHECK(!raw || type_size == 0 || bytes == chunk_bytes, path, ": dataset ", name, ": the unfiltered chunk at ",
+               shape_string(at), " stores ", bytes, " bytes, expected ", chunk_bytes, "; the file is corrupt");
+      size_t k = dims.size();
+      while (k > 0 && (at[k - 1] += chunk[k - 1]) >= dims[k - 1]) at[--k] = 0;  // next chunk, last axis fastest
+      if (k == 0) break;
+    }
+    return;
+  }
+  PM_CHECK(layout == H5D_CONTIGUOUS || layout == H5D_COMPACT, path, ": dataset ", name,
+           ": expected chunked, contiguous or compact storage, got HDF5 layout ", static_cast<int>(layout));
+  if (type_size == 0) return;  // variable-length: stored as heap references, not type_size each
+  uint64_t bytes = type_size;
+  for (hsize_t d : dims) bytes = d == 0 || bytes <= UINT64_MAX / d ? bytes * d : UINT64_MAX;
+  const hsize_t stored = H5Dget_storage_size(ds);
+  // 0: contiguous space never allocated; HDF5 reads the fill value.
+  PM_CHECK(stored == bytes || (stored == 0 && layout == H5D_CONTIGUOUS), path, ": dataset ", name, " stores ",
+           stored, " bytes, expected ", bytes, " for shape ", shape_string(dims), " of ", type_size,
+           "-byte values; the file is corrupt");
+}
+
 DatasetInfo dataset_info(hid_t ds, const std::string& path, const char* name) {
   DatasetInfo info;
   Handle space(H5Dget_space(ds), H5Sclose);
@@ -143,19 +222,16 @@ DatasetInfo dataset_info(hid_t ds, const std::string& path, const char* name) {
   const int rank = H5Sget_simple_extent_ndims(space.get());
   check_h5(rank, path, cat("reading the rank of ", name));
   info.dims.resize(static_cast<size_t>(rank));
-  if (rank > 0) H5Sget_simple_extent_dims(space.get(), info.dims.data(), nullptr);
+  std::vector<hsize_t> max_dims(static_cast<size_t>(rank));
+  if (rank > 0) H5Sget_simple_extent_dims(space.get(), info.dims.data(), max_dims.data());
   Handle type(H5Dget_type(ds), H5Tclose);
   check_h5(type.ok() ? 0 : -1, path, cat("reading the type of ", name));
   info.type_class = H5Tget_class(type.get());
   info.type_size = H5Tget_size(type.get());
   if (info.type_class == H5T_INTEGER) info.sign = H5Tget_sign(type.get());
+  const bool variable = H5Tis_variable_str(type.get()) > 0 || info.type_class == H5T_VLEN;
+  check_storage(ds, info.dims, max_dims, variable ? 0 : info.type_size, path, name);
   return info;
-}
-
-std::string shape_string(const std::vector<hsize_t>& dims) {
-  std::string s = "[";
-  for (size_t i = 0; i < dims.size(); ++i) s += (i ? "," : "") + std::to_string(dims[i]);
-  return s + "]";
 }
 
 std::string class_name(const DatasetInfo& info) {
@@ -177,6 +253,13 @@ void read_all(hid_t ds, hid_t mem_type, uint64_t count, std::vector<T>& out,
               const std::string& path, const char* name) {
   PM_CHECK(count <= kMaxElements, path, ": dataset ", name, " claims ", count,
            " elements; expected a block file");
+  // A header can claim any shape, but the data must be in the file: refuse before allocating
+  // (gzip expands at most ~1032 times; our features are stored uncompressed).
+  Handle type(H5Dget_type(ds), H5Tclose);
+  const uint64_t bytes = count * std::max<size_t>(H5Tget_size(type.get()), 1);
+  const uint64_t stored = H5Dget_storage_size(ds);
+  PM_CHECK(bytes <= kMaxExpansion * stored, path, ": dataset ", name, " claims ", count, " elements (", bytes,
+           " bytes) but the file stores ", stored, " bytes of it; truncated or corrupt?");
   try {
     out.resize(static_cast<size_t>(count));
   } catch (const std::bad_alloc&) {
@@ -306,7 +389,14 @@ void save_blocks(const std::string& path, const BlockSet& blocks,
   const hsize_t n = static_cast<hsize_t>(blocks.size());
   const hsize_t p = static_cast<hsize_t>(blocks.points);
   write_path_atomic(path, [&](const std::string& tmp) {
-    Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    // HDF5 1.10's format checksums all metadata, chunk indexes included, so that HDF5 refuses
+    // a corrupted header instead of parsing it (1.10.8 crashes on some, found by
+    // fuzz/block_store_fuzz) and a corrupted index is not read as zeros (1.8's chunk B-tree has
+    // no checksum). Readable by HDF5 >= 1.10, h5py included.
+    Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    check_h5(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V110, H5F_LIBVER_LATEST), path,
+             "choosing the file format");
+    Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
     check_h5(file.ok() ? 0 : -1, path, "creating the file (is the folder writable?)");
     const hid_t f = file.get();
     const int level = options.gzip_level;

@@ -9,7 +9,8 @@
 //   attributes on /: format "pointmaml-blocks", version, features ("pointnet"|"normalized"),
 //                    block_size, stride (metres).
 // Datasets are chunked by whole blocks with a Fletcher-32 checksum (corruption fails to read);
-// all but `data` are gzipped (float features barely shrink).
+// all but `data` are gzipped (float features barely shrink). Written in HDF5 1.10's format, whose
+// metadata (chunk indexes included) is checksummed too: reading needs HDF5 >= 1.10.
 // PointNet's own ply_data_all_*.h5 (data + label only, label of any integer type) read as is.
 // HDF5 here is the serial build: call these from one thread at a time.
 #include <string>

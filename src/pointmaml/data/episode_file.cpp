@@ -1,6 +1,7 @@
 #include "pointmaml/data/episode_file.h"
 
 #include <cstdio>
+#include <limits>
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
@@ -31,6 +32,27 @@ std::string content_checksum(const Json& j) {
   body.erase("checksum");
   const std::string s = body.dump();
   return hex(fnv1a(s.data(), s.size()));
+}
+
+// A JSON integer in [lo, hi]. nlohmann's get<int> casts whatever number it finds: 4E10 or 1.5
+// would become a wrong id silently (undefined behaviour for 4E10; found by fuzzing).
+int64_t integer(const Json& v, int64_t lo, int64_t hi, const std::string& what) {
+  const bool in_range = v.is_number_unsigned() ? v.get<uint64_t>() <= static_cast<uint64_t>(hi)
+                                               : v.is_number_integer() && v.get<int64_t>() >= lo &&
+                                                     v.get<int64_t>() <= hi;
+  PM_CHECK(in_range, what, ": expected an integer in [", lo, ", ", hi, "], got ",
+           v.is_number() ? v.dump() : std::string(v.type_name()));
+  return v.is_number_unsigned() ? static_cast<int64_t>(v.get<uint64_t>()) : v.get<int64_t>();
+}
+
+template <typename T>
+std::vector<T> integers(const Json& v, int64_t lo, int64_t hi, const std::string& what) {
+  PM_CHECK(v.is_array(), what, ": expected a list of integers, got ", v.type_name());
+  std::vector<T> out;
+  out.reserve(v.size());
+  for (size_t i = 0; i < v.size(); ++i)
+    out.push_back(static_cast<T>(integer(v[i], lo, hi, cat(what, "[", i, "]"))));
+  return out;
 }
 
 }  // namespace
@@ -72,11 +94,13 @@ void save_episodes(const std::string& path, const EpisodeSet& set) {
 
 EpisodeSet read_episodes(const std::string& path) {
   const Json j = load_json(path);
-  PM_CHECK(j.is_object() && j.value("format", std::string()) == kFormat, path,
+  PM_CHECK(j.is_object() && j.contains("format") && j["format"] == kFormat, path,
            ": expected an episode file (format \"", kFormat, "\"), got something else");
   EpisodeSet set;
+  constexpr int64_t kMaxInt = std::numeric_limits<int>::max();
+  constexpr int64_t kMaxId = std::numeric_limits<int64_t>::max();
   try {
-    const int version = j.at("version").get<int>();
+    const int64_t version = integer(j.at("version"), 0, kMaxInt, cat(path, ": version"));
     PM_CHECK(version >= 1 && version <= kVersion, path, ": expected episode file version 1..",
              kVersion, ", got ", version, "; written by a newer pointmaml?");
     const std::string stored = j.at("checksum").get<std::string>();
@@ -85,8 +109,9 @@ EpisodeSet read_episodes(const std::string& path) {
              "; the file was edited or corrupted; make the episodes again");
     const Json& b = j.at("blocks");
     set.blocks.path = b.at("path").get<std::string>();
-    set.blocks.blocks = b.at("blocks").get<int64_t>();
-    set.blocks.points = b.at("points").get<int>();
+    set.blocks.blocks = integer(b.at("blocks"), 0, kMaxId, cat(path, ": blocks.blocks"));
+    set.blocks.points =
+        static_cast<int>(integer(b.at("points"), 0, kMaxInt, cat(path, ": blocks.points")));
     set.blocks.label_checksum = b.at("label_checksum").get<std::string>();
     set.meta = j.at("meta");
     const Json& episodes = j.at("episodes");
@@ -95,9 +120,10 @@ EpisodeSet read_episodes(const std::string& path) {
     for (size_t i = 0; i < episodes.size(); ++i) {
       const Json& e = episodes[i];
       EpisodeSpec spec;
-      spec.classes = e.at("classes").get<std::vector<int>>();
-      spec.support = e.at("support").get<std::vector<int64_t>>();
-      spec.query = e.at("query").get<std::vector<int64_t>>();
+      const std::string where = cat(path, ": episode ", i, ": ");
+      spec.classes = integers<int>(e.at("classes"), 0, kMaxInt, where + "classes");
+      spec.support = integers<int64_t>(e.at("support"), 0, kMaxId, where + "support");
+      spec.query = integers<int64_t>(e.at("query"), 0, kMaxId, where + "query");
       PM_CHECK(!spec.classes.empty() && !spec.support.empty(), path, ": episode ", i,
                ": expected classes and support blocks, got none");
       set.episodes.push_back(std::move(spec));

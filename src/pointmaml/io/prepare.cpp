@@ -1,8 +1,13 @@
 #include "pointmaml/io/prepare.h"
 
+#include <signal.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <filesystem>
 #include <limits>
+#include <set>
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
@@ -59,8 +64,12 @@ Json entry_for(const S3disRoomEntry& e, int64_t points, const std::vector<int64_
 Json kept_entry(const S3disRoomEntry& e, const std::string& file, const Json* old, int classes) {
   const NpyArray header = read_npy_header(file);
   PM_CHECK(header.shape.size() == 2 && header.shape[1] == 7, file, ": expected a prepared room [P,7], got another shape");
-  if (old && old->value("points", int64_t{-1}) == header.shape[0] && old->contains("class_points") &&
-      (*old)["class_points"].size() == static_cast<size_t>(classes))
+  // Only integers are taken from the old manifest (get<int64_t> of 1e300 is undefined behaviour).
+  auto is_count = [](const Json& v) { return v.is_number_integer() && v.get<int64_t>() >= 0; };
+  if (old && old->is_object() && old->contains("points") && is_count((*old)["points"]) &&
+      (*old)["points"].get<int64_t>() == header.shape[0] && old->contains("class_points") &&
+      (*old)["class_points"].is_array() && (*old)["class_points"].size() == static_cast<size_t>(classes) &&
+      std::all_of((*old)["class_points"].begin(), (*old)["class_points"].end(), is_count))
     return *old;
   const Room room = read_npy_cloud(file);
   Json j = entry_for(e, room.size(), histogram(room.label, classes, file));
@@ -103,12 +112,34 @@ RoomResult prepare_room(const S3disRoomEntry& e, const std::string& out_dir, con
   return res;
 }
 
+// A run killed while writing leaves "<file>.tmp.<pid>" beside the file (core/atomic_file.h):
+// never taken for a room (the name does not end in .npy), it is removed once its writer is gone.
+void remove_stale_temp_files(const std::string& out_dir, const std::vector<S3disRoomEntry>& rooms) {
+  std::set<std::string> ours = {kManifest};
+  for (const auto& e : rooms) ours.insert(e.name() + ".npy");
+  std::error_code ec;
+  for (fs::directory_iterator it(out_dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string f = it->path().filename().string();
+    const size_t at = f.rfind(".tmp.");
+    if (at == std::string::npos || ours.count(f.substr(0, at)) == 0) continue;
+    const std::string digits = f.substr(at + 5);
+    if (digits.empty() || digits.size() > 9 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(digits));
+    if (pid <= 0 || pid == ::getpid() || ::kill(pid, 0) == 0 || errno != ESRCH) continue;  // writer may be alive
+    std::error_code rm;
+    if (fs::remove(it->path(), rm)) log::info("{}: removed, left by an interrupted run", it->path().string());
+  }
+}
+
 }  // namespace
 
 PrepareReport prepare_s3dis(const std::string& s3dis_root, const std::string& out_dir, const PrepareOptions& o) {
   const ClassMap classes = ClassMap::load_or_default(o.class_map);
   const std::vector<S3disRoomEntry> rooms = list_s3dis_rooms(s3dis_root);
   ensure_directory(out_dir);
+  remove_stale_temp_files(out_dir, rooms);
   const std::string manifest_path = (fs::path(out_dir) / kManifest).string();
 
   // Entries of an earlier run, to keep for rooms that are already written.
@@ -179,7 +210,8 @@ PrepareReport prepare_s3dis(const std::string& s3dis_root, const std::string& ou
     for (size_t c = 0; c < class_points.size() && c < hist.size(); ++c) class_points[c] += hist[c];
     for (const auto& [k, v] : r.counts) report.warning_counts[k] += v;
     if (r.entry.contains("warning_counts"))
-      for (const auto& [k, v] : r.entry["warning_counts"].items()) all_counts[k] += v.get<int64_t>();
+      for (const auto& [k, v] : r.entry["warning_counts"].items())
+        if (v.is_number_integer()) all_counts[k] += v.get<int64_t>();  // kept entries come from disk
     room_list.push_back(std::move(r.entry));
   }
   Json area_list = Json::array();

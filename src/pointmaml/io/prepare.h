@@ -29,7 +29,8 @@ struct PrepareReport {
 
 /// Prepares every room of `s3dis_root` into `out_dir` (see list_s3dis_rooms for the accepted
 /// layouts). A room that fails is reported in PrepareReport::failed and the manifest, and the
-/// others go on. Error when out_dir is a file, no rooms are found, the class map is bad, or
+/// others go on. Temp files left by a killed run (`<room>.npy.tmp.<pid>` of a process that is
+/// gone) are removed. Error when out_dir is a file, no rooms are found, the class map is bad, or
 /// out_dir was prepared with other classes (unless overwrite).
 PrepareReport prepare_s3dis(const std::string& s3dis_root, const std::string& out_dir,
                             const PrepareOptions& options = {});
