@@ -1,7 +1,10 @@
 // Distributed meta-training (c10d Gloo on loopback): W workers give one worker's θ, resume works
 // for the group, and a dead or hung worker stops the others with an error instead of a hang.
 #include <gtest/gtest.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 
 #include <ATen/ATen.h>
 
@@ -100,6 +103,32 @@ TEST_F(Distributed, AHungWorkerStopsTheOtherWithinTheTimeout) {
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
   EXPECT_NE(read_file(path("dist_hung.rank0.txt")).find("--dist-timeout"), std::string::npos) << read_file(path("dist_hung.rank0.txt"));
   EXPECT_NO_THROW(load_checkpoint(path("dist_hung/last.ckpt")));
+}
+
+TEST_F(Distributed, TcpRendezvousOnLoopbackGivesTheSameTheta) {
+  // A free port: bind to port 0, read it, release it.
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
+  socklen_t len = sizeof(addr);
+  ASSERT_EQ(getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
+  const int port = ntohs(addr.sin_port);
+  close(fd);
+  std::string out;
+  ASSERT_EQ(sh("--threads 1 " + train_args("tcp_one", 3), &out), 0) << out;
+  const std::string rdzv = " --world-size 2 --dist-timeout 60 --rendezvous tcp://127.0.0.1:" + std::to_string(port);
+  const pid_t r0 = start("-q --threads 1 " + train_args("tcp_two", 3) + rdzv + " --rank 0", "tcp.rank0.txt");
+  const pid_t r1 = start("-q --threads 1 " + train_args("tcp_two", 3) + rdzv + " --rank 1", "tcp.rank1.txt");
+  const int s0 = wait_for_exit(r0, 120), s1 = wait_for_exit(r1, 120);
+  if (s0 == -1) kill_group(r0);
+  if (s1 == -1) kill_group(r1);
+  ASSERT_TRUE(s0 != -1 && WIFEXITED(s0) && WEXITSTATUS(s0) == 0) << read_file(path("tcp.rank0.txt"));
+  ASSERT_TRUE(s1 != -1 && WIFEXITED(s1) && WEXITSTATUS(s1) == 0) << read_file(path("tcp.rank1.txt"));
+  EXPECT_LT(max_abs_diff(load_checkpoint(path("tcp_one/last.ckpt")).params(), load_checkpoint(path("tcp_two/last.ckpt")).params()),
+            1e-6);
 }
 
 TEST_F(Distributed, BadGroupOptionsAreRefusedBeforeAnyWork) {

@@ -49,6 +49,10 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   // Wrong invocations fail with a message, not a crash.
   EXPECT_NE(sh("segment --model nothing.ckpt --input " + room + " --out seg2", &out), 0);
   EXPECT_NE(out.find("nothing.ckpt"), std::string::npos) << out;
+  // A scan too large for the memory allowed is refused with the reason, and nothing is written.
+  EXPECT_NE(sh("segment --model site/best.ckpt --input " + room + " --points 128 --max-memory-gb 0.00001 --out seg3", &out), 0);
+  EXPECT_NE(out.find("GB allowed (--max-memory-gb)"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(path("seg3/" + fs::path(room).stem().string() + ".labels.ply")));
   EXPECT_NE(sh("meta-train --blocks blocks/Area_1.h5 --out run3 --norm fancy --config " + kTiny, &out), 0);
   EXPECT_NE(out.find("batch, group, layer, none"), std::string::npos) << out;
 }

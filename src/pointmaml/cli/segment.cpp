@@ -120,6 +120,8 @@ void setup(CLI::App& app) {
   app.add_option("--stride", o->seg.stride, "block stride (m); smaller than the block size: several votes per point")->capture_default_str();
   app.add_option("--points", o->seg.points, "points per forward chunk")->capture_default_str();
   app.add_option("--batch", o->seg.batch, "chunks per forward")->capture_default_str();
+  app.add_option("--max-memory-gb", o->seg.max_memory_gb, "refuse a scan needing more memory than this (0: what is available)")
+      ->capture_default_str();
   app.add_option("--features", o->features, "auto (from the checkpoint), pointnet or normalized")->capture_default_str();
   app.add_option("--seed", o->seed, "seed")->capture_default_str();
   app.add_flag("--no-render", o->no_render, "skip the PNG");

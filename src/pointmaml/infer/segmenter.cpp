@@ -1,11 +1,13 @@
 #include "pointmaml/infer/segmenter.h"
 
 #include <c10/core/InferenceMode.h>
+#include <fmt/format.h>
 #include <nanoflann.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <memory>
 
 #include "pointmaml/core/check.h"
@@ -55,8 +57,42 @@ void fill_from_neighbours(const std::vector<float>& xyz, const std::vector<uint8
   }
 }
 
+namespace {
+
+// MemAvailable of /proc/meminfo in bytes, or 0 when unknown.
+double available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kb = 0;
+  std::string unit;
+  while (in >> key >> kb >> unit) {
+    if (key == "MemAvailable:") return kb * 1024.0;
+  }
+  return 0;
+}
+
+}  // namespace
+
+double segment_memory_bytes(int64_t points, int64_t classes, const SegmentOptions& o) {
+  const double overlap = std::ceil(o.block_size / o.stride);
+  const double per_point = 4.0 * static_cast<double>(classes)  // probability sums
+                           + 8.0 * overlap * overlap             // block memberships
+                           + 4 + 4 + 1                           // label, confidence, seen
+                           + 16;                                  // k-d tree of the fill (worst case)
+  return per_point * static_cast<double>(points);
+}
+
 Segmentation segment_room(const Room& room, const Params& params, const PointNetOptions& arch, const Params* running,
                           const SegmentOptions& o, const at::Device& device) {
+  {
+    const double need = segment_memory_bytes(room.size(), arch.classes, o);
+    const double have = o.max_memory_gb > 0 ? o.max_memory_gb * 1e9 : available_memory_bytes();
+    PM_CHECK(have <= 0 || need <= have, "segment: ", room.name, " has ", room.size(), " points; labelling every one needs about ",
+             fmt::format("{:.2f}", need / 1e9), " GB (", arch.classes, " class probabilities and ",
+             std::ceil(o.block_size / o.stride) * std::ceil(o.block_size / o.stride), " block memberships per point), more than the ",
+             fmt::format("{:.2f}", have / 1e9), " GB ", o.max_memory_gb > 0 ? "allowed (--max-memory-gb)" : "available",
+             "; split the scan into parts, or use --stride equal to --block-size (one membership per point)");
+  }
   PM_CHECK(o.block_size > 0 && o.stride > 0 && o.stride <= o.block_size, "segment: expected 0 < stride <= block size, got stride ",
            o.stride, " and block size ", o.block_size);
   PM_CHECK(o.points >= 1 && o.batch >= 1, "segment: expected points and batch >= 1");

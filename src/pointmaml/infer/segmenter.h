@@ -25,7 +25,14 @@ struct SegmentOptions {
   uint64_t seed = 0;
   bool use_running_stats = false;  // supervised checkpoints: running statistics
   bool progress = true;
+  /// Refuse (with the reason) a scan whose segmentation would need more memory than this, in GB;
+  /// 0: the memory the system has available (MemAvailable).
+  double max_memory_gb = 0;
 };
+
+/// Bytes segment_room needs beyond the scan itself: per point the class probabilities, the
+/// block memberships (one per overlapping block), the outputs and the fill's k-d tree.
+double segment_memory_bytes(int64_t points, int64_t classes, const SegmentOptions& opts);
 
 struct Segmentation {
   std::vector<int32_t> label;     // [N] head index
