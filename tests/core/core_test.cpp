@@ -75,6 +75,53 @@ TEST(AtomicFile, FailedWriteKeepsPreviousContent) {
   fs::remove_all(dir);
 }
 
+// A real full disk: a 64 KiB tmpfs (needs mount rights, i.e. root; skipped otherwise).
+class FullDisk : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("pm_full_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    const std::string cmd = "mount -t tmpfs -o size=64k tmpfs " + dir_.string() + " 2>/dev/null";
+    if (std::system(cmd.c_str()) != 0) {
+      fs::remove_all(dir_);
+      GTEST_SKIP() << "cannot mount a small tmpfs here (not root)";
+    }
+    mounted_ = true;
+  }
+  void TearDown() override {
+    if (mounted_) std::system(("umount " + dir_.string()).c_str());
+    fs::remove_all(dir_);
+  }
+  fs::path dir_;
+  bool mounted_ = false;
+};
+
+TEST_F(FullDisk, AtomicWriteFailsClearlyAndKeepsThePreviousFile) {
+  const std::string path = (dir_ / "a.txt").string();
+  write_file_atomic(path, "first");
+  try {
+    write_file_atomic(path, std::string(200 * 1024, 'x'));
+    ADD_FAILURE() << "a 200 KB write to a 64 KB disk succeeded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("disk full?"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(read_file(path), "first");
+  for (auto& e : fs::directory_iterator(dir_)) EXPECT_EQ(e.path().filename(), "a.txt");  // no temp file left
+}
+
+TEST_F(FullDisk, SynthIntoAFullDiskExitsWithAMessageAndIsNotMarkedComplete) {
+  const std::string out = (dir_ / "raw").string();
+  const std::string cmd = std::string(PM_CLI) + " -q synth --areas 1 --rooms-per-area 2 --out " + out + " > " +
+                          (fs::temp_directory_path() / "pm_full_out.txt").string() + " 2>&1";
+  EXPECT_NE(std::system(cmd.c_str()), 0);
+  const std::string msg = read_file((fs::temp_directory_path() / "pm_full_out.txt").string());
+  EXPECT_NE(msg.find("No space left on device"), std::string::npos) << msg;
+  // The folder is not presented as complete: its manifest, if any, is the "incomplete" one.
+  const std::string manifest = out + "/synth_manifest.json";
+  if (fs::exists(manifest)) EXPECT_FALSE(load_json(manifest).value("complete", false)) << read_file(manifest);
+}
+
 TEST(Config, ParseErrorNamesTheLine) {
   const fs::path p = fs::temp_directory_path() / "pm_bad.json";
   { std::ofstream(p) << "{\n  \"a\": 1,\n  \"b\": ]\n}"; }
