@@ -13,6 +13,7 @@
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
+#include "pointmaml/io/header_tokens.h"
 #include "pointmaml/core/log.h"
 
 namespace pointmaml {
@@ -48,29 +49,9 @@ struct Header {
   int64_t tokens = 0;  // values per ascii line
 };
 
-std::string quote(const char* b, size_t n) {
-  std::string s = "\"";
-  for (size_t i = 0; i < n && i < 40; ++i) {
-    const unsigned char c = static_cast<unsigned char>(b[i]);
-    s += (c < 32 || c >= 127) ? fmt::format("\\x{:02x}", c) : std::string(1, static_cast<char>(c));
-  }
-  if (n > 40) s += "...";
-  return s + "\"";
-}
-std::string quote(const std::string& s) { return quote(s.data(), s.size()); }
 
-std::vector<std::string> split_ws(const std::string& line) {
-  std::vector<std::string> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    size_t j = i;
-    while (j < line.size() && line[j] != ' ' && line[j] != '\t') ++j;
-    if (j > i) out.push_back(line.substr(i, j - i));
-    i = j;
-  }
-  return out;
-}
+using header::quote;
+using header::split_ws;
 
 bool parse_int(const std::string& s, int64_t* out) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), *out);
@@ -205,70 +186,32 @@ Header parse_header(const std::string& path, const std::string& data) {
   return h;
 }
 
+// One little-endian value of type T at p (unaligned), as a double.
+template <class T>
+double load_as(const char* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return static_cast<double>(v);
+}
+
 double load(const char* p, const Field& f) {
   switch (f.type) {
-    case 'F': {
-      if (f.size == 4) {
-        float v;
-        std::memcpy(&v, p, 4);
-        return v;
-      }
-      double v;
-      std::memcpy(&v, p, 8);
-      return v;
-    }
-    case 'U': {
-      uint64_t v = 0;
+    case 'F':
+      return f.size == 4 ? load_as<float>(p) : load_as<double>(p);
+    case 'U':
       switch (f.size) {
-        case 1: {
-          uint8_t t;
-          std::memcpy(&t, p, 1);
-          v = t;
-          break;
-        }
-        case 2: {
-          uint16_t t;
-          std::memcpy(&t, p, 2);
-          v = t;
-          break;
-        }
-        case 4: {
-          uint32_t t;
-          std::memcpy(&t, p, 4);
-          v = t;
-          break;
-        }
-        default:
-          std::memcpy(&v, p, 8);
+        case 1: return load_as<uint8_t>(p);
+        case 2: return load_as<uint16_t>(p);
+        case 4: return load_as<uint32_t>(p);
+        default: return load_as<uint64_t>(p);
       }
-      return static_cast<double>(v);
-    }
-    default: {
-      int64_t v = 0;
+    default:
       switch (f.size) {
-        case 1: {
-          int8_t t;
-          std::memcpy(&t, p, 1);
-          v = t;
-          break;
-        }
-        case 2: {
-          int16_t t;
-          std::memcpy(&t, p, 2);
-          v = t;
-          break;
-        }
-        case 4: {
-          int32_t t;
-          std::memcpy(&t, p, 4);
-          v = t;
-          break;
-        }
-        default:
-          std::memcpy(&v, p, 8);
+        case 1: return load_as<int8_t>(p);
+        case 2: return load_as<int16_t>(p);
+        case 4: return load_as<int32_t>(p);
+        default: return load_as<int64_t>(p);
       }
-      return static_cast<double>(v);
-    }
   }
 }
 

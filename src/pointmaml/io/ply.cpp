@@ -13,6 +13,7 @@
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
+#include "pointmaml/io/header_tokens.h"
 #include "pointmaml/core/log.h"
 
 namespace pointmaml {
@@ -109,30 +110,9 @@ struct Header {
   int body_first_line = 0;  // 1-based line number of the first body line (ascii)
 };
 
-std::vector<std::string> split_ws(const std::string& line) {
-  std::vector<std::string> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    size_t j = i;
-    while (j < line.size() && line[j] != ' ' && line[j] != '\t') ++j;
-    if (j > i) out.push_back(line.substr(i, j - i));
-    i = j;
-  }
-  return out;
-}
+using header::quote;
+using header::split_ws;
 
-// Quotes a token for a message, cut short and with control bytes escaped.
-std::string quote(const char* b, size_t n) {
-  std::string s = "\"";
-  for (size_t i = 0; i < n && i < 40; ++i) {
-    const unsigned char c = static_cast<unsigned char>(b[i]);
-    s += (c < 32 || c >= 127) ? fmt::format("\\x{:02x}", c) : std::string(1, static_cast<char>(c));
-  }
-  if (n > 40) s += "...";
-  return s + "\"";
-}
-std::string quote(const std::string& s) { return quote(s.data(), s.size()); }
 
 bool parse_count(const std::string& s, int64_t* out) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), *out);
