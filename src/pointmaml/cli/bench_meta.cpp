@@ -82,6 +82,7 @@ struct InferOpts {
   int points = 4096, batch = 8, classes = 13;
   double width = 1.0;
   std::string device = "cpu";
+  std::string precision = SegmentOptions().precision;
 };
 
 void run_infer(const InferOpts& o) {
@@ -106,15 +107,18 @@ void run_infer(const InferOpts& o) {
   SegmentOptions s;
   s.points = o.points;
   s.batch = o.batch;
+  s.precision = o.precision;
   s.progress = false;
   segment_room(room, p, arch, nullptr, s, dev);  // warm-up
   const Segmentation seg = segment_room(room, p, arch, nullptr, s, dev);
-  const double gflop = 2 * forward_macs_per_point(arch) * static_cast<double>(seg.chunks) * o.points / 1e9;
+  // FLOPs as inference_reference.py counts them, for the points that went through the network.
+  const double gflop = 2 * forward_macs_per_point(arch) * static_cast<double>(seg.forwarded) / 1e9;
   std::printf("pointmaml points_per_s=%.0f seconds=%.2f gflop=%.0f gflops=%.1f points_total=%lld labelled=%lld chunks=%lld points=%d "
-              "batch=%d width=%g threads=%d device=%s peak_rss_mb=%.0f\n",
+              "batch=%d width=%g threads=%d device=%s precision=%s peak_rss_mb=%.0f\n",
               static_cast<double>(o.points_total) / seg.seconds, seg.seconds, gflop, gflop / seg.seconds,
               static_cast<long long>(o.points_total), static_cast<long long>(seg.predicted + seg.filled),
-              static_cast<long long>(seg.chunks), o.points, o.batch, o.width, at::get_num_threads(), o.device.c_str(), peak_rss_mb());
+              static_cast<long long>(seg.chunks), o.points, o.batch, o.width, at::get_num_threads(), o.device.c_str(), seg.precision.c_str(),
+              peak_rss_mb());
 }
 
 void setup_meta(CLI::App& app) {
@@ -140,6 +144,7 @@ void setup_infer(CLI::App& app) {
   app.add_option("--classes", o->classes, "classes")->capture_default_str();
   app.add_option("--width", o->width, "channel width multiplier")->capture_default_str();
   app.add_option("--device", o->device, "cpu or cuda")->capture_default_str();
+  app.add_option("--precision", o->precision, "auto, fp32 or bf16 (auto: bf16 on CPUs with AVX-512 BF16)")->capture_default_str();
   app.callback([o] { run_infer(*o); });
 }
 

@@ -84,7 +84,7 @@ void run(Opts o) {
   cli::write_labels(stem + ".labels.npy", out.label);
   cli::write_labels(stem + ".labels.txt", out.label);
   Json summary = {{"input", o.input}, {"points", room.size()}, {"predicted", s.predicted}, {"filled_from_neighbours", s.filled},
-                  {"seconds", s.seconds}, {"points_per_s", static_cast<double>(room.size()) / std::max(s.seconds, 1e-9)},
+                  {"seconds", s.seconds}, {"precision", s.precision}, {"points_per_s", static_cast<double>(room.size()) / std::max(s.seconds, 1e-9)},
                   {"classes", ck.class_names}};
   if (!o.no_render) {
     RenderOptions r;
@@ -102,9 +102,9 @@ void run(Opts o) {
     summary["metrics"] = metrics_json(cm, s3dis_class_names());
   }
   save_json(stem + ".summary.json", summary);
-  std::printf("segment: %lld points (%lld by the network, %lld from neighbours) in %.2f s, %.0f points/s → %s.labels.{ply,npy,txt,png}\n",
+  std::printf("segment: %lld points (%lld by the network, %lld from neighbours) in %.2f s, %.0f points/s (%s) → %s.labels.{ply,npy,txt,png}\n",
               static_cast<long long>(room.size()), static_cast<long long>(s.predicted), static_cast<long long>(s.filled), s.seconds,
-              summary["points_per_s"].get<double>(), stem.c_str());
+              summary["points_per_s"].get<double>(), s.precision.c_str(), stem.c_str());
 }
 
 void setup(CLI::App& app) {
@@ -119,7 +119,10 @@ void setup(CLI::App& app) {
   app.add_option("--block-size", o->seg.block_size, "block size (m)")->capture_default_str();
   app.add_option("--stride", o->seg.stride, "block stride (m); smaller than the block size: several votes per point")->capture_default_str();
   app.add_option("--points", o->seg.points, "points per forward chunk")->capture_default_str();
-  app.add_option("--batch", o->seg.batch, "chunks per forward")->capture_default_str();
+  app.add_option("--batch", o->seg.batch, "chunks per forward; a batch-norm model is normalised with the statistics of this many blocks")
+      ->capture_default_str();
+  app.add_option("--precision", o->seg.precision, "auto, fp32 or bf16 (auto: bf16 on CPUs with AVX-512 BF16, else fp32)")
+      ->capture_default_str();
   app.add_option("--max-memory-gb", o->seg.max_memory_gb, "refuse a scan needing more memory than this (0: what is available)")
       ->capture_default_str();
   app.add_option("--features", o->features, "auto (from the checkpoint), pointnet or normalized")->capture_default_str();

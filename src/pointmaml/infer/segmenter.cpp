@@ -8,11 +8,13 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <memory>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/progress.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/model/folded_pointnet.h"
 
 namespace pointmaml {
 namespace {
@@ -73,26 +75,194 @@ double available_memory_bytes() {
 
 }  // namespace
 
-double segment_memory_bytes(int64_t points, int64_t classes, const SegmentOptions& o) {
-  const double overlap = std::ceil(o.block_size / o.stride);
-  const double per_point = 4.0 * static_cast<double>(classes)  // probability sums
-                           + 8.0 * overlap * overlap             // block memberships
-                           + 4 + 4 + 1                           // label, confidence, seen
-                           + 16;                                  // k-d tree of the fill (worst case)
-  return per_point * static_cast<double>(points);
+double segment_memory_bytes(int64_t points, int64_t window_points, int64_t classes, const SegmentOptions& o) {
+  const double overlap = std::ceil(o.block_size / o.stride) + 1;
+  const double per_point = 4        // sweep order
+                           + 4 + 4 + 1  // label, confidence, predicted
+                           + 16;        // k-d tree of the fill (worst case)
+  const double per_window_point = 4.0 * static_cast<double>(classes)  // class sums
+                                  + 8.0 * overlap                     // block memberships in the column
+                                  + 4.0 * static_cast<double>(classes) / std::max(1.0, overlap);  // outputs of a batch
+  return per_point * static_cast<double>(points) + per_window_point * static_cast<double>(window_points);
 }
+
+namespace {
+
+// Where blocks lie: block (x, y) covers [x·stride, x·stride + size) × [y·stride, …) from the
+// room's minimum corner, over the whole height.
+struct Grid {
+  double size = 1, stride = 1;
+  int64_t gx = 1, gy = 1;
+  float lo[3] = {0, 0, 0};
+  float extent[3] = {1, 1, 1};  // room extent (PointNet's last 3 features divide by it)
+
+  // Block indices [a, b] along one axis (g blocks) whose span contains v.
+  void range(float v, int64_t g, int64_t& a, int64_t& b) const {
+    a = std::max<int64_t>(0, static_cast<int64_t>(std::floor((v - size) / stride)) + 1);
+    b = std::min<int64_t>(g - 1, static_cast<int64_t>(std::floor(v / stride)));
+    if (a > b) a = b = std::min<int64_t>(g - 1, std::max<int64_t>(0, a));
+  }
+  void x_range(const Room& r, int64_t i, int64_t& a, int64_t& b) const { range(r.xyz[static_cast<size_t>(i * 3)] - lo[0], gx, a, b); }
+  void y_range(const Room& r, int64_t i, int64_t& a, int64_t& b) const {
+    range(r.xyz[static_cast<size_t>(i * 3 + 1)] - lo[1], gy, a, b);
+  }
+};
+
+Grid make_grid(const Room& room, const SegmentOptions& o) {
+  Grid g;
+  g.size = o.block_size;
+  g.stride = o.stride;
+  float hi[3] = {room.xyz[0], room.xyz[1], room.xyz[2]};
+  for (int d = 0; d < 3; ++d) g.lo[d] = room.xyz[static_cast<size_t>(d)];
+  for (int64_t i = 0; i < room.size(); ++i) {
+    for (int d = 0; d < 3; ++d) {
+      g.lo[d] = std::min(g.lo[d], room.xyz[static_cast<size_t>(i * 3 + d)]);
+      hi[d] = std::max(hi[d], room.xyz[static_cast<size_t>(i * 3 + d)]);
+    }
+  }
+  for (int d = 0; d < 3; ++d) g.extent[d] = std::max(hi[d] - g.lo[d], 1e-6f);
+  g.gx = grid_count(hi[0] - g.lo[0], o.block_size, o.stride);
+  g.gy = grid_count(hi[1] - g.lo[1], o.block_size, o.stride);
+  return g;
+}
+
+// The 9 features of points `ids` of block (bx, by), as data/blocks.h computes them. out: [count, 9].
+void block_features(const Room& room, const Grid& g, FeatureMode mode, int64_t bx, int64_t by, const int64_t* ids,
+                    int64_t count, float* out) {
+  const float x0 = static_cast<float>(static_cast<double>(bx) * g.stride), y0 = static_cast<float>(static_cast<double>(by) * g.stride);
+  const float cx = x0 + static_cast<float>(g.size / 2), cy = y0 + static_cast<float>(g.size / 2);
+  for (int64_t j = 0; j < count; ++j) {
+    const size_t i = static_cast<size_t>(ids[j]);
+    const float px = room.xyz[i * 3] - g.lo[0], py = room.xyz[i * 3 + 1] - g.lo[1], pz = room.xyz[i * 3 + 2] - g.lo[2];
+    float* f = out + j * kFeatureDim;
+    if (mode == FeatureMode::kPointNet) {
+      f[0] = px - cx;
+      f[1] = py - cy;
+      f[2] = pz;
+    } else {
+      f[0] = (px - x0) / static_cast<float>(g.size);
+      f[1] = (py - y0) / static_cast<float>(g.size);
+      f[2] = pz / g.extent[2];
+    }
+    for (int d = 0; d < 3; ++d) f[3 + d] = room.has_rgb() ? room.rgb[i * 3 + d] / 255.f : 0.f;
+    f[6] = px / g.extent[0];
+    f[7] = py / g.extent[1];
+    f[8] = pz / g.extent[2];
+  }
+}
+
+// Statistics for a batch-norm model: one batch of `batch` blocks of P points drawn across the
+// scan (distinct blocks while there are enough; points with replacement in small blocks).
+Params scan_statistics(const Room& room, const Grid& g, const Params& params, const PointNetOptions& arch,
+                       const SegmentOptions& o, const at::Device& device) {
+  std::vector<int64_t> count(static_cast<size_t>(g.gx * g.gy), 0);
+  for (int64_t i = 0; i < room.size(); ++i) {
+    int64_t ax, bx, ay, by;
+    g.x_range(room, i, ax, bx);
+    g.y_range(room, i, ay, by);
+    for (int64_t x = ax; x <= bx; ++x) {
+      for (int64_t y = ay; y <= by; ++y) ++count[static_cast<size_t>(x * g.gy + y)];
+    }
+  }
+  std::vector<int64_t> cells;
+  for (size_t c = 0; c < count.size(); ++c) {
+    if (count[c] >= std::max(o.min_block_points, 1)) cells.push_back(static_cast<int64_t>(c));
+  }
+  PM_CHECK(!cells.empty(), "segment: no block has points");
+  Rng rng = Rng::derive(o.seed, 0x57a7);
+  const int64_t b = std::max(2, o.batch);  // batch norm of the per-block layers needs two blocks
+  std::vector<int64_t> chosen = rng.choose(static_cast<int64_t>(cells.size()), std::min<int64_t>(b, static_cast<int64_t>(cells.size())));
+  for (size_t k = 0; chosen.size() < static_cast<size_t>(b); ++k) chosen.push_back(chosen[k]);  // few blocks: again
+  std::vector<int64_t> slot(count.size(), -1);
+  std::vector<std::vector<int64_t>> members(chosen.size());
+  for (size_t k = 0; k < chosen.size(); ++k) {
+    if (slot[static_cast<size_t>(cells[static_cast<size_t>(chosen[k])])] < 0) slot[static_cast<size_t>(cells[static_cast<size_t>(chosen[k])])] = static_cast<int64_t>(k);
+  }
+  for (int64_t i = 0; i < room.size(); ++i) {
+    int64_t ax, bx, ay, by;
+    g.x_range(room, i, ax, bx);
+    g.y_range(room, i, ay, by);
+    for (int64_t x = ax; x <= bx; ++x) {
+      for (int64_t y = ay; y <= by; ++y) {
+        const int64_t s = slot[static_cast<size_t>(x * g.gy + y)];
+        if (s >= 0) members[static_cast<size_t>(s)].push_back(i);
+      }
+    }
+  }
+  const int64_t p = o.points;
+  at::Tensor x = at::empty({b, p, kFeatureDim}, at::kFloat);
+  std::vector<int64_t> ids(static_cast<size_t>(p));
+  for (int64_t k = 0; k < b; ++k) {
+    const int64_t cell = cells[static_cast<size_t>(chosen[static_cast<size_t>(k)])];
+    const std::vector<int64_t>& m = members[static_cast<size_t>(slot[static_cast<size_t>(cell)])];
+    const int64_t n = static_cast<int64_t>(m.size());
+    if (n >= p) {
+      const std::vector<int64_t> pick = rng.choose(n, p);
+      for (int64_t j = 0; j < p; ++j) ids[static_cast<size_t>(j)] = m[static_cast<size_t>(pick[static_cast<size_t>(j)])];
+    } else {
+      for (int64_t j = 0; j < p; ++j) ids[static_cast<size_t>(j)] = m[static_cast<size_t>(j < n ? j : rng.uniform_int(n))];
+    }
+    block_features(room, g, o.features, cell / g.gy, cell % g.gy, ids.data(), p, x.data_ptr<float>() + k * p * kFeatureDim);
+  }
+  return batch_statistics(params, arch, x.to(device));
+}
+
+// The network as segmentation runs it: folded (fixed statistics) when it can be, else forward()
+// one block at a time (per-block norms give the same result whatever the batch).
+class Network {
+ public:
+  Network(const Room& room, const Grid& g, const Params& params, const PointNetOptions& arch, const Params* running,
+          const SegmentOptions& o, const at::Device& device)
+      : params_(params), arch_(arch), device_(device) {
+    if (!can_fold(arch)) {
+      precision_ = "fp32";
+      return;
+    }
+    const Precision prec = parse_precision(o.precision, device);
+    precision_ = precision_name(prec);
+    folded_ = true;
+    if (arch.norm == Norm::kNone) {
+      net_ = fold_pointnet(params, arch, nullptr, prec);
+    } else if (o.use_running_stats && running != nullptr && running->size() > 0) {
+      net_ = fold_pointnet(params, arch, running, prec);
+    } else {
+      const Params stats = scan_statistics(room, g, params, arch, o, device);
+      net_ = fold_pointnet(params, arch, &stats, prec);
+    }
+  }
+
+  // rows: [R, 9] float on the CPU, blocks laid end to end → class probabilities [R, C] on the CPU.
+  at::Tensor probabilities(const at::Tensor& rows, const std::vector<int64_t>& lengths) const {
+    const at::Tensor in = rows.to(device_);
+    at::Tensor logits;
+    if (folded_) {
+      logits = folded_logits(net_, in, lengths);
+    } else {
+      std::vector<at::Tensor> parts;
+      int64_t at_row = 0;
+      for (const int64_t n : lengths) {
+        parts.push_back(forward(params_, arch_, in.narrow(0, at_row, n).view({1, n, arch_.in_dim})).logits.view({n, -1}));
+        at_row += n;
+      }
+      logits = at::cat(parts);
+    }
+    return at::softmax(logits, 1).to(at::kCPU).contiguous();
+  }
+  const std::string& precision() const { return precision_; }
+
+ private:
+  const Params& params_;
+  const PointNetOptions& arch_;
+  at::Device device_;
+  bool folded_ = false;
+  FoldedPointNet net_;
+  std::string precision_;
+};
+
+}  // namespace
 
 Segmentation segment_room(const Room& room, const Params& params, const PointNetOptions& arch, const Params* running,
                           const SegmentOptions& o, const at::Device& device) {
-  {
-    const double need = segment_memory_bytes(room.size(), arch.classes, o);
-    const double have = o.max_memory_gb > 0 ? o.max_memory_gb * 1e9 : available_memory_bytes();
-    PM_CHECK(have <= 0 || need <= have, "segment: ", room.name, " has ", room.size(), " points; labelling every one needs about ",
-             fmt::format("{:.2f}", need / 1e9), " GB (", arch.classes, " class probabilities and ",
-             std::ceil(o.block_size / o.stride) * std::ceil(o.block_size / o.stride), " block memberships per point), more than the ",
-             fmt::format("{:.2f}", have / 1e9), " GB ", o.max_memory_gb > 0 ? "allowed (--max-memory-gb)" : "available",
-             "; split the scan into parts, or use --stride equal to --block-size (one membership per point)");
-  }
   PM_CHECK(o.block_size > 0 && o.stride > 0 && o.stride <= o.block_size, "segment: expected 0 < stride <= block size, got stride ",
            o.stride, " and block size ", o.block_size);
   PM_CHECK(o.points >= 1 && o.batch >= 1, "segment: expected points and batch >= 1");
@@ -102,155 +272,164 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
   seg.label.assign(static_cast<size_t>(n), 0);
   seg.confidence.assign(static_cast<size_t>(n), 0.f);
   if (n == 0) return seg;
+  PM_CHECK(n < std::numeric_limits<int32_t>::max(), "segment: ", room.name, " has ", n, " points; expected fewer than 2^31: split the scan");
   const int64_t c = arch.classes;
+  const Grid g = make_grid(room, o);
 
-  // Room coordinates with the minimum corner at 0 (what the blocks were trained on).
-  float lo[3] = {room.xyz[0], room.xyz[1], room.xyz[2]}, hi[3] = {lo[0], lo[1], lo[2]};
+  // Sweep order: points sorted by the last block column that holds them, so that after column x
+  // every point of col_begin[x] .. col_begin[x+1] is final.
+  std::vector<int64_t> col_begin(static_cast<size_t>(g.gx + 1), 0);
   for (int64_t i = 0; i < n; ++i) {
-    for (int d = 0; d < 3; ++d) {
-      lo[d] = std::min(lo[d], room.xyz[static_cast<size_t>(i * 3 + d)]);
-      hi[d] = std::max(hi[d], room.xyz[static_cast<size_t>(i * 3 + d)]);
+    int64_t a, b;
+    g.x_range(room, i, a, b);
+    ++col_begin[static_cast<size_t>(b + 1)];
+  }
+  for (size_t k = 1; k < col_begin.size(); ++k) col_begin[k] += col_begin[k - 1];
+  std::vector<int32_t> order(static_cast<size_t>(n));
+  {
+    std::vector<int64_t> next(col_begin.begin(), col_begin.end() - 1);
+    for (int64_t i = 0; i < n; ++i) {
+      int64_t a, b;
+      g.x_range(room, i, a, b);
+      order[static_cast<size_t>(next[static_cast<size_t>(b)]++)] = static_cast<int32_t>(i);
     }
   }
-  const float mx[3] = {std::max(hi[0] - lo[0], 1e-6f), std::max(hi[1] - lo[1], 1e-6f), std::max(hi[2] - lo[2], 1e-6f)};
-  const int64_t gx = grid_count(hi[0] - lo[0], o.block_size, o.stride), gy = grid_count(hi[1] - lo[1], o.block_size, o.stride);
+  // Columns that can hold one point: the open window while sweeping.
+  const int64_t span = static_cast<int64_t>(std::ceil(o.block_size / o.stride - 1e-9)) + 1;
+  auto window_end = [&](int64_t x) { return col_begin[static_cast<size_t>(std::min(g.gx, x + span))]; };
+  int64_t window_max = 0;
+  for (int64_t x = 0; x < g.gx; ++x) window_max = std::max(window_max, window_end(x) - col_begin[static_cast<size_t>(x)]);
+  {
+    const double need = segment_memory_bytes(n, window_max, c, o);
+    const double have = o.max_memory_gb > 0 ? o.max_memory_gb * 1e9 : available_memory_bytes();
+    PM_CHECK(have <= 0 || need <= have, "segment: ", room.name, " has ", n, " points; labelling every one needs about ",
+             fmt::format("{:.2f}", need / 1e9), " GB (", window_max, " points in the widest window of ", span,
+             " block columns hold ", c, " class sums each), more than the ", fmt::format("{:.2f}", have / 1e9), " GB ",
+             o.max_memory_gb > 0 ? "allowed (--max-memory-gb)" : "available",
+             "; split the scan into parts, or use --stride equal to --block-size (fewer open columns)");
+  }
 
-  // Points of each block (CSR): a point belongs to every block whose square contains it.
-  auto range = [&](float v, int64_t g, int64_t& a, int64_t& b) {
-    a = std::max<int64_t>(0, static_cast<int64_t>(std::floor((v - o.block_size) / o.stride)) + 1);
-    b = std::min<int64_t>(g - 1, static_cast<int64_t>(std::floor(v / o.stride)));
-    if (a > b) a = b = std::min<int64_t>(g - 1, std::max<int64_t>(0, a));
-  };
-  std::vector<int64_t> offsets(static_cast<size_t>(gx * gy + 1), 0);
-  std::vector<int64_t> all_members;
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<int64_t> fill;
-    if (pass == 1) {
-      for (size_t k = 1; k < offsets.size(); ++k) offsets[k] += offsets[k - 1];
-      fill.assign(offsets.begin(), offsets.end() - 1);
-    }
-    if (pass == 1) all_members.assign(static_cast<size_t>(offsets.back()), 0);
-    for (int64_t i = 0; i < n; ++i) {
-      int64_t ax, bx, ay, by;
-      range(room.xyz[static_cast<size_t>(i * 3)] - lo[0], gx, ax, bx);
-      range(room.xyz[static_cast<size_t>(i * 3 + 1)] - lo[1], gy, ay, by);
-      for (int64_t x = ax; x <= bx; ++x) {
+  const Network net(room, g, params, arch, running, o, device);
+  seg.precision = net.precision();
+  c10::InferenceMode guard;
+  std::unique_ptr<ProgressBar> bar;
+  if (o.progress) bar = std::make_unique<ProgressBar>(n, "segment", "pt");
+
+  std::vector<uint8_t> have(static_cast<size_t>(n), 0);
+  std::vector<float> sums;  // [window points, C] class sums; row 0 is sweep position `base`
+  int64_t base = 0;
+  std::vector<int64_t> members;  // sweep positions of the points of each block of the column
+  std::vector<int64_t> member_begin(static_cast<size_t>(g.gy + 1));
+  struct Chunk { int64_t by, begin, count; };  // points members[begin .. begin+count) of block (x, by)
+  std::vector<Chunk> pending;
+  const int64_t row_budget = static_cast<int64_t>(o.batch) * o.points;
+  std::vector<int64_t> ids;
+
+  for (int64_t bx = 0; bx < g.gx; ++bx) {
+    const int64_t wb = col_begin[static_cast<size_t>(bx)], we = window_end(bx);
+    if (static_cast<int64_t>(sums.size()) < (we - base) * c) sums.resize(static_cast<size_t>((we - base) * c), 0.f);
+    // Points of each block (bx, y): window points whose x-span holds column bx.
+    std::fill(member_begin.begin(), member_begin.end(), 0);
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<int64_t> next;
+      if (pass == 1) {
+        for (size_t k = 1; k < member_begin.size(); ++k) member_begin[k] += member_begin[k - 1];
+        next.assign(member_begin.begin(), member_begin.end() - 1);
+        members.resize(static_cast<size_t>(member_begin.back()));
+      }
+      for (int64_t q = wb; q < we; ++q) {
+        const int64_t i = order[static_cast<size_t>(q)];
+        int64_t ax, bx2, ay, by;
+        g.x_range(room, i, ax, bx2);
+        if (ax > bx) continue;
+        g.y_range(room, i, ay, by);
         for (int64_t y = ay; y <= by; ++y) {
-          const size_t cell = static_cast<size_t>(x * gy + y);
           if (pass == 0) {
-            ++offsets[cell + 1];
+            ++member_begin[static_cast<size_t>(y + 1)];
           } else {
-            all_members[static_cast<size_t>(fill[cell]++)] = i;
+            members[static_cast<size_t>(next[static_cast<size_t>(y)]++)] = q;
           }
         }
       }
     }
-  }
-
-  // Chunks of P points: (block, first member, count).
-  struct Chunk { int64_t cell, begin, count; };
-  std::vector<Chunk> chunks;
-  Rng rng = Rng::derive(o.seed, 0x5e6);
-  for (int64_t cell = 0; cell < gx * gy; ++cell) {
-    const int64_t b = offsets[static_cast<size_t>(cell)], e = offsets[static_cast<size_t>(cell + 1)];
-    if (e - b < o.min_block_points) continue;
-    for (int64_t i = e - b; i > 1; --i) std::swap(all_members[static_cast<size_t>(b + i - 1)], all_members[static_cast<size_t>(b + rng.uniform_int(i))]);
-    for (int64_t s = b; s < e; s += o.points) chunks.push_back({cell, s, std::min<int64_t>(o.points, e - s)});
-  }
-  seg.chunks = static_cast<int64_t>(chunks.size());
-
-  std::vector<float> prob(static_cast<size_t>(n * c), 0.f);
-  std::vector<uint8_t> have(static_cast<size_t>(n), 0);
-  Params run;
-  ForwardOptions f;
-  if (o.use_running_stats && running != nullptr && running->size() > 0) {
-    run = *running;
-    f.running = &run;
-    f.use_running_stats = true;
-  }
-  c10::InferenceMode guard;
-  const int64_t p = o.points;
-  std::unique_ptr<ProgressBar> bar;
-  if (o.progress) bar = std::make_unique<ProgressBar>(n, "segment", "pt");
-  at::Tensor x = at::empty({o.batch, p, kFeatureDim}, at::kFloat);
-  std::vector<int64_t> rows(static_cast<size_t>(o.batch * p));
-  for (size_t first = 0; first < chunks.size(); first += static_cast<size_t>(o.batch)) {
-    // Batch-statistics models need full batches: a short last batch is topped up with earlier
-    // chunks whose outputs are not used again.
-    const size_t real = std::min<size_t>(static_cast<size_t>(o.batch), chunks.size() - first);
-    const size_t take = std::min<size_t>(static_cast<size_t>(o.batch), chunks.size());
-    const size_t begin = first + real < take ? 0 : first + real - take;
-    float* xd = x.data_ptr<float>();
-    for (size_t k = 0; k < take; ++k) {
-      const Chunk& ch = chunks[begin + k];
-      const int64_t bx = ch.cell / gy, by = ch.cell % gy;
-      const float cx = static_cast<float>(bx * o.stride + o.block_size / 2), cy = static_cast<float>(by * o.stride + o.block_size / 2);
-      const float bx0 = static_cast<float>(bx * o.stride), by0 = static_cast<float>(by * o.stride);
-      const int64_t cell_begin = offsets[static_cast<size_t>(ch.cell)], cell_n = offsets[static_cast<size_t>(ch.cell + 1)] - cell_begin;
-      for (int64_t j = 0; j < p; ++j) {
-        // Past the chunk's own points: repeats drawn from the whole block.
-        const int64_t m = j < ch.count ? ch.begin + j : cell_begin + rng.uniform_int(cell_n);
-        const int64_t i = all_members[static_cast<size_t>(m)];
-        rows[k * static_cast<size_t>(p) + static_cast<size_t>(j)] = j < ch.count ? i : -1;
-        const float px = room.xyz[static_cast<size_t>(i * 3)] - lo[0], py = room.xyz[static_cast<size_t>(i * 3 + 1)] - lo[1],
-                    pz = room.xyz[static_cast<size_t>(i * 3 + 2)] - lo[2];
-        float* fo = xd + (k * static_cast<size_t>(p) + static_cast<size_t>(j)) * kFeatureDim;
-        if (o.features == FeatureMode::kPointNet) {
-          fo[0] = px - cx;
-          fo[1] = py - cy;
-          fo[2] = pz;
-        } else {
-          fo[0] = (px - bx0) / static_cast<float>(o.block_size);
-          fo[1] = (py - by0) / static_cast<float>(o.block_size);
-          fo[2] = pz / mx[2];
+    auto flush = [&] {
+      if (pending.empty()) return;
+      int64_t rows = 0;
+      std::vector<int64_t> lengths;
+      for (const Chunk& ch : pending) {
+        rows += ch.count;
+        lengths.push_back(ch.count);
+      }
+      at::Tensor x = at::empty({rows, kFeatureDim}, at::kFloat);
+      int64_t at_row = 0;
+      for (const Chunk& ch : pending) {
+        ids.resize(static_cast<size_t>(ch.count));
+        for (int64_t j = 0; j < ch.count; ++j) ids[static_cast<size_t>(j)] = order[static_cast<size_t>(members[static_cast<size_t>(ch.begin + j)])];
+        block_features(room, g, o.features, bx, ch.by, ids.data(), ch.count, x.data_ptr<float>() + at_row * kFeatureDim);
+        at_row += ch.count;
+      }
+      const at::Tensor prob = net.probabilities(x, lengths);
+      const float* pd = prob.data_ptr<float>();
+      at_row = 0;
+      for (const Chunk& ch : pending) {
+        for (int64_t j = 0; j < ch.count; ++j, ++at_row) {
+          float* dst = sums.data() + (members[static_cast<size_t>(ch.begin + j)] - base) * c;
+          const float* src = pd + at_row * c;
+          for (int64_t q = 0; q < c; ++q) dst[q] += src[q];
         }
-        for (int d = 0; d < 3; ++d) fo[3 + d] = room.has_rgb() ? room.rgb[static_cast<size_t>(i * 3 + d)] / 255.f : 0.f;
-        fo[6] = px / mx[0];
-        fo[7] = py / mx[1];
-        fo[8] = pz / mx[2];
+      }
+      seg.chunks += static_cast<int64_t>(pending.size());
+      seg.forwarded += rows;
+      pending.clear();
+    };
+    int64_t pending_rows = 0;
+    for (int64_t by = 0; by < g.gy; ++by) {
+      const int64_t b = member_begin[static_cast<size_t>(by)], cnt = member_begin[static_cast<size_t>(by + 1)] - b;
+      if (cnt < o.min_block_points || cnt == 0) continue;
+      Rng rng = Rng::derive(o.seed, static_cast<uint64_t>(bx * g.gy + by));
+      for (int64_t i = cnt; i > 1; --i) std::swap(members[static_cast<size_t>(b + i - 1)], members[static_cast<size_t>(b + rng.uniform_int(i))]);
+      const int64_t k = (cnt + o.points - 1) / o.points;  // chunks of nearly equal size, none above P
+      for (int64_t j = 0; j < k; ++j) {
+        const int64_t s = cnt * j / k, e = cnt * (j + 1) / k;
+        pending.push_back({by, b + s, e - s});
+        pending_rows += e - s;
+        if (pending_rows >= row_budget) {
+          flush();
+          pending_rows = 0;
+        }
       }
     }
-    const at::Tensor in = x.narrow(0, 0, static_cast<int64_t>(take)).to(device);
-    const at::Tensor out = at::softmax(forward(params, arch, in, f).logits, -1).to(at::kCPU).contiguous();
-    const float* od = out.data_ptr<float>();
-    int64_t done = 0;
-    for (size_t k = take - real; k < take; ++k) {
-      for (int64_t j = 0; j < p; ++j) {
-        const int64_t i = rows[k * static_cast<size_t>(p) + static_cast<size_t>(j)];
-        if (i < 0) continue;
-        const float* src = od + (k * static_cast<size_t>(p) + static_cast<size_t>(j)) * static_cast<size_t>(c);
-        float* dst = prob.data() + i * c;
-        for (int64_t q = 0; q < c; ++q) dst[q] += src[q];
-        if (have[static_cast<size_t>(i)] == 0) ++done;
-        have[static_cast<size_t>(i)] = 1;
-      }
+    flush();
+    // Column bx was the last for these points: their labels are final.
+    const int64_t fe = col_begin[static_cast<size_t>(bx + 1)];
+    for (int64_t q = wb; q < fe; ++q) {
+      const float* pr = sums.data() + (q - base) * c;
+      float sum = 0;
+      for (int64_t k = 0; k < c; ++k) sum += pr[k];
+      if (sum <= 0) continue;
+      const int64_t best = std::max_element(pr, pr + c) - pr;
+      const size_t i = static_cast<size_t>(order[static_cast<size_t>(q)]);
+      seg.label[i] = static_cast<int32_t>(best);
+      seg.confidence[i] = pr[best] / sum;
+      have[i] = 1;
+      ++seg.predicted;
     }
-    if (bar) bar->advance(done);
-  }
-  for (int64_t i = 0; i < n; ++i) {
-    if (have[static_cast<size_t>(i)] == 0) continue;
-    const float* pr = prob.data() + i * c;
-    const int64_t best = std::max_element(pr, pr + c) - pr;
-    float sum = 0;
-    for (int64_t q = 0; q < c; ++q) sum += pr[q];
-    seg.label[static_cast<size_t>(i)] = static_cast<int32_t>(best);
-    seg.confidence[static_cast<size_t>(i)] = sum > 0 ? pr[best] / sum : 0.f;
-    ++seg.predicted;
+    sums.erase(sums.begin(), sums.begin() + (fe - base) * c);
+    base = fe;
+    if (bar) bar->advance(fe - wb);
   }
   seg.filled = n - seg.predicted;
   if (seg.predicted == 0) {
     // Not one block was large enough: run the whole scan as one block rather than give nothing.
+    PM_CHECK(o.min_block_points > 1, "segment: no point could be predicted");
     SegmentOptions whole = o;
     whole.min_block_points = 1;
-    whole.block_size = whole.stride = std::max<double>(mx[0], mx[1]) + 1.0;
-    PM_CHECK(o.min_block_points > 1, "segment: no point could be predicted");
+    whole.progress = false;
+    whole.block_size = whole.stride = std::max<double>(g.extent[0], g.extent[1]) + 1.0;
     return segment_room(room, params, arch, running, whole, device);
   }
   fill_from_neighbours(room.xyz, have, seg.label, seg.confidence);
-  if (bar) {
-    bar->advance(seg.filled);
-    bar->finish();
-  }
+  if (bar) bar->finish();
   seg.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return seg;
 }

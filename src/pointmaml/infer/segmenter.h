@@ -1,10 +1,15 @@
 #pragma once
-// Whole-scan segmentation: every input point gets a label.
-// Sliding blocks (size × size in x–y, over the whole height) with a stride; inside each block the
-// points are shuffled and cut into chunks of P (the last chunk topped up with repeats), so every
-// point of the block is seen once per block; softmax outputs are averaged over all blocks that saw
-// a point. Points in blocks too small to run (fewer than min_block_points) take the label of their
-// nearest predicted neighbour (a k-d tree, nanoflann).
+// Whole-scan segmentation: every input point gets a label, in memory that does not grow with
+// the overlap. Sliding blocks (size × size in x–y, over the whole height) with a stride; a block
+// of n points is cut into ⌈n/P⌉ shuffled chunks of nearly equal size (no repeats, no padding);
+// softmax outputs are averaged over all blocks that saw a point. The scan is swept column by
+// column of blocks: class sums are kept only for the points of the columns still open, and a
+// point's label is final once its last column is done. Points in blocks too small to run (fewer
+// than min_block_points) take the label of their nearest predicted neighbour (nanoflann k-d tree).
+//
+// Batch-statistics models (MAML's) are normalised with the statistics of one batch of blocks
+// drawn across the scan, then run with those fixed (folded into the weights, model/folded_pointnet.h),
+// so a point's label does not depend on which blocks shared its batch.
 #include <string>
 #include <vector>
 
@@ -18,8 +23,9 @@ namespace pointmaml {
 struct SegmentOptions {
   double block_size = 1.0;
   double stride = 1.0;          // < block_size: overlapping blocks, several votes per point
-  int points = 4096;            // P per forward chunk (the model's training P is best)
-  int batch = 8;                // chunks per forward (batch-statistics models need several)
+  int points = 4096;            // P: most points per chunk (the model's training P is best)
+  int batch = 8;                // chunks per forward; also the blocks whose statistics a batch-norm model uses
+  std::string precision = "auto";  // auto | fp32 | bf16 (auto: bf16 on CPUs with AVX-512 BF16)
   int min_block_points = 16;    // smaller blocks are filled from neighbours
   FeatureMode features = FeatureMode::kPointNet;
   uint64_t seed = 0;
@@ -30,16 +36,18 @@ struct SegmentOptions {
   double max_memory_gb = 0;
 };
 
-/// Bytes segment_room needs beyond the scan itself: per point the class probabilities, the
-/// block memberships (one per overlapping block), the outputs and the fill's k-d tree.
-double segment_memory_bytes(int64_t points, int64_t classes, const SegmentOptions& opts);
+/// Bytes segment_room needs beyond the scan itself: per point the sweep order, the outputs and the
+/// fill's k-d tree; class sums and block memberships for the `window_points` of the open columns.
+double segment_memory_bytes(int64_t points, int64_t window_points, int64_t classes, const SegmentOptions& opts);
 
 struct Segmentation {
   std::vector<int32_t> label;     // [N] head index
   std::vector<float> confidence;  // [N] mean softmax probability of the label
   int64_t predicted = 0;          // points labelled by the network
   int64_t filled = 0;             // points labelled from their nearest neighbour
-  int64_t chunks = 0;             // forward chunks of P points
+  int64_t chunks = 0;             // forward chunks (at most P points each)
+  int64_t forwarded = 0;          // points through the network (each point once per block that holds it)
+  std::string precision;          // what the network ran in: fp32 or bf16
   double seconds = 0;
 };
 

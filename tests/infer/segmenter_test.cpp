@@ -1,0 +1,288 @@
+// Whole-scan segmentation against a brute-force reference: every block of the grid run on its own,
+// softmax averaged per point over the blocks that hold it.
+#include <gtest/gtest.h>
+
+#include <c10/core/InferenceMode.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/rng.h"
+#include "pointmaml/infer/segmenter.h"
+#include "pointmaml/model/folded_pointnet.h"
+
+using namespace pointmaml;
+
+namespace {
+
+PointNetOptions arch(Norm norm) {
+  PointNetOptions o;
+  o.width = 0.125;
+  o.classes = 4;
+  o.dropout = 0.0;
+  o.norm = norm;
+  return o;
+}
+
+Params random_params(const PointNetOptions& o, uint64_t seed) {
+  Params p = init_pointnet(o, seed);
+  at::manual_seed(static_cast<int64_t>(seed));
+  for (const auto& name : p.names()) {
+    at::Tensor& t = p.at(name);
+    if (name.find("bn") != std::string::npos) t = name.find(".weight") != std::string::npos ? at::rand_like(t) + 0.5 : at::randn_like(t) * 0.3;
+  }
+  return p;
+}
+
+Params random_stats(const Params& p, const PointNetOptions& o) {
+  Params s = init_running_stats(p, o);
+  for (const auto& name : s.names()) {
+    at::Tensor& t = s.at(name);
+    t = name.find("mean") != std::string::npos ? at::randn_like(t) * 0.3 : at::rand_like(t) + 0.5;
+  }
+  return s;
+}
+
+// A 3 m × 2 m × 1.5 m room, corners included so the grid is exactly 0..3 × 0..2.
+Room test_room(int64_t n, uint64_t seed) {
+  Room r;
+  r.name = "test";
+  Rng rng(seed);
+  for (int64_t i = 0; i < n; ++i) {
+    const bool corner = i < 2;
+    r.xyz.push_back(corner ? static_cast<float>(3 * i) : static_cast<float>(rng.uniform(0, 3)));
+    r.xyz.push_back(corner ? static_cast<float>(2 * i) : static_cast<float>(rng.uniform(0, 2)));
+    r.xyz.push_back(corner ? static_cast<float>(1.5 * static_cast<double>(i)) : static_cast<float>(rng.uniform(0, 1.5)));
+    for (int d = 0; d < 3; ++d) r.rgb.push_back(static_cast<uint8_t>(rng.uniform_int(256)));
+  }
+  return r;
+}
+
+// Blocks along one axis holding v: start·stride <= v < start·stride + size; past the last block's
+// end, the last block.
+std::vector<int64_t> blocks_holding(double v, double extent, double size, double stride) {
+  const int64_t g = extent <= size ? 1 : static_cast<int64_t>(std::ceil((extent - size) / stride - 1e-9)) + 1;
+  std::vector<int64_t> out;
+  for (int64_t b = 0; b < g; ++b) {
+    if (b * stride <= v && v < b * stride + size) out.push_back(b);
+  }
+  if (out.empty()) out.push_back(g - 1);
+  return out;
+}
+
+struct Reference {
+  std::vector<std::vector<float>> prob;  // [N][C] mean softmax
+};
+
+// Every block through the network on its own (PointNet features of data/blocks.h), softmax averaged.
+Reference brute_force(const Room& room, const Params& p, const PointNetOptions& o, Params* stats, double size, double stride) {
+  c10::InferenceMode guard;
+  const int64_t n = room.size();
+  const double ex = 3, ey = 2, ez = 1.5;
+  const int64_t gx = blocks_holding(ex, ex, size, stride).back() + 1, gy = blocks_holding(ey, ey, size, stride).back() + 1;
+  std::vector<std::vector<int64_t>> members(static_cast<size_t>(gx * gy));
+  for (int64_t i = 0; i < n; ++i) {
+    for (int64_t x : blocks_holding(room.xyz[static_cast<size_t>(i * 3)], ex, size, stride)) {
+      for (int64_t y : blocks_holding(room.xyz[static_cast<size_t>(i * 3 + 1)], ey, size, stride)) {
+        members[static_cast<size_t>(x * gy + y)].push_back(i);
+      }
+    }
+  }
+  Reference ref;
+  ref.prob.assign(static_cast<size_t>(n), std::vector<float>(static_cast<size_t>(o.classes), 0.f));
+  std::vector<int> votes(static_cast<size_t>(n), 0);
+  ForwardOptions f;
+  if (stats != nullptr) {
+    f.running = stats;
+    f.use_running_stats = true;
+  }
+  for (int64_t cell = 0; cell < gx * gy; ++cell) {
+    const auto& m = members[static_cast<size_t>(cell)];
+    if (m.empty()) continue;
+    const double cx = static_cast<double>(cell / gy) * stride + size / 2, cy = static_cast<double>(cell % gy) * stride + size / 2;
+    at::Tensor x = at::empty({1, static_cast<int64_t>(m.size()), 9});
+    auto a = x.accessor<float, 3>();
+    for (size_t j = 0; j < m.size(); ++j) {
+      const size_t i = static_cast<size_t>(m[j]);
+      const double px = room.xyz[i * 3], py = room.xyz[i * 3 + 1], pz = room.xyz[i * 3 + 2];
+      const double v[9] = {px - cx, py - cy, pz, room.rgb[i * 3] / 255.0, room.rgb[i * 3 + 1] / 255.0, room.rgb[i * 3 + 2] / 255.0,
+                           px / ex, py / ey, pz / ez};
+      for (int d = 0; d < 9; ++d) a[0][static_cast<int64_t>(j)][d] = static_cast<float>(v[d]);
+    }
+    const at::Tensor prob = at::softmax(forward(p, o, x, f).logits[0], 1).contiguous();
+    for (size_t j = 0; j < m.size(); ++j) {
+      for (int64_t c = 0; c < o.classes; ++c) ref.prob[static_cast<size_t>(m[j])][static_cast<size_t>(c)] += prob[static_cast<int64_t>(j)][c].item<float>();
+      ++votes[static_cast<size_t>(m[j])];
+    }
+  }
+  for (int64_t i = 0; i < n; ++i) {
+    for (auto& v : ref.prob[static_cast<size_t>(i)]) v /= static_cast<float>(votes[static_cast<size_t>(i)]);
+  }
+  return ref;
+}
+
+SegmentOptions options(double size, double stride) {
+  SegmentOptions s;
+  s.block_size = size;
+  s.stride = stride;
+  s.points = 4096;  // every block in one chunk: the same points as the reference's block
+  s.precision = "fp32";
+  s.progress = false;
+  s.min_block_points = 1;
+  return s;
+}
+
+void expect_matches(const Segmentation& seg, const Reference& ref, const std::string& what) {
+  int64_t compared = 0;
+  for (size_t i = 0; i < ref.prob.size(); ++i) {
+    const auto& p = ref.prob[i];
+    const int64_t best = std::max_element(p.begin(), p.end()) - p.begin();
+    std::vector<float> sorted = p;
+    std::sort(sorted.rbegin(), sorted.rend());
+    EXPECT_NEAR(seg.confidence[i], p[static_cast<size_t>(best)], 1e-4) << what << " point " << i;
+    if (sorted[0] - sorted[1] < 1e-4) continue;  // a tie: either label is right
+    EXPECT_EQ(seg.label[i], best) << what << " point " << i;
+    ++compared;
+  }
+  EXPECT_GT(compared, static_cast<int64_t>(ref.prob.size()) * 9 / 10);
+}
+
+}  // namespace
+
+TEST(Segmenter, OverlappingBlocksAverageEveryBlockThatHoldsAPoint) {
+  const Room room = test_room(1500, 1);
+  for (Norm norm : {Norm::kBatch, Norm::kGroup}) {
+    const PointNetOptions o = arch(norm);
+    const Params p = random_params(o, 2);
+    Params stats = random_stats(p, o);
+    for (double stride : {1.0, 0.5}) {
+      SegmentOptions s = options(1.0, stride);
+      s.use_running_stats = norm == Norm::kBatch;
+      const Segmentation seg = segment_room(room, p, o, &stats, s, at::kCPU);
+      EXPECT_EQ(seg.predicted, room.size());
+      EXPECT_EQ(seg.filled, 0);
+      const Reference ref = brute_force(room, p, o, norm == Norm::kBatch ? &stats : nullptr, 1.0, stride);
+      expect_matches(seg, ref, norm_name(norm) + " stride " + std::to_string(stride));
+      if (stride == 1.0) {
+        EXPECT_EQ(seg.forwarded, room.size());  // each point once: no padding, no repeats
+      } else {
+        EXPECT_GT(seg.forwarded, 2 * room.size());  // 2.5 blocks per point on average here
+      }
+    }
+  }
+}
+
+TEST(Segmenter, LabelsFollowTheirPointsWhateverTheInputOrder) {
+  const Room room = test_room(1200, 3);
+  const PointNetOptions o = arch(Norm::kBatch);
+  const Params p = random_params(o, 4);
+  Params stats = random_stats(p, o);
+  SegmentOptions s = options(1.0, 0.5);
+  s.use_running_stats = true;
+  const Segmentation a = segment_room(room, p, o, &stats, s, at::kCPU);
+  // The same room, points in another order.
+  std::vector<int64_t> perm(static_cast<size_t>(room.size()));
+  std::iota(perm.begin(), perm.end(), 0);
+  Rng(9).shuffle(perm);
+  Room shuffled = room;
+  for (size_t k = 0; k < perm.size(); ++k) {
+    for (int d = 0; d < 3; ++d) {
+      shuffled.xyz[k * 3 + static_cast<size_t>(d)] = room.xyz[static_cast<size_t>(perm[k]) * 3 + static_cast<size_t>(d)];
+      shuffled.rgb[k * 3 + static_cast<size_t>(d)] = room.rgb[static_cast<size_t>(perm[k]) * 3 + static_cast<size_t>(d)];
+    }
+  }
+  const Segmentation b = segment_room(shuffled, p, o, &stats, s, at::kCPU);
+  for (size_t k = 0; k < perm.size(); ++k) {
+    EXPECT_EQ(b.label[k], a.label[static_cast<size_t>(perm[k])]) << k;
+    EXPECT_NEAR(b.confidence[k], a.confidence[static_cast<size_t>(perm[k])], 1e-5) << k;
+  }
+}
+
+TEST(Segmenter, LargeBlocksAreCutIntoBalancedChunksWithoutRepeats) {
+  const Room room = test_room(3000, 5);  // 6 blocks of ~500 points
+  const PointNetOptions o = arch(Norm::kBatch);
+  const Params p = random_params(o, 6);
+  Params stats = random_stats(p, o);
+  SegmentOptions s = options(1.0, 1.0);
+  s.points = 128;
+  s.batch = 3;
+  s.use_running_stats = true;
+  const Segmentation seg = segment_room(room, p, o, &stats, s, at::kCPU);
+  EXPECT_EQ(seg.predicted, room.size());
+  EXPECT_EQ(seg.forwarded, room.size());
+  // ⌈n_b / 128⌉ chunks per block.
+  std::vector<int64_t> count(6, 0);
+  for (int64_t i = 0; i < room.size(); ++i) {
+    const int64_t x = std::min<int64_t>(2, static_cast<int64_t>(room.xyz[static_cast<size_t>(i * 3)]));
+    const int64_t y = std::min<int64_t>(1, static_cast<int64_t>(room.xyz[static_cast<size_t>(i * 3 + 1)]));
+    ++count[static_cast<size_t>(x * 2 + y)];
+  }
+  int64_t chunks = 0;
+  for (int64_t c : count) chunks += (c + 127) / 128;
+  EXPECT_EQ(seg.chunks, chunks);
+}
+
+TEST(Segmenter, PointsOfTooSmallBlocksTakeTheirNearestNeighboursLabel) {
+  Room room = test_room(800, 7);
+  // A few stray points far outside the room: their block is too small to run.
+  for (int k = 0; k < 3; ++k) {
+    room.xyz.insert(room.xyz.end(), {8.0f + 0.1f * static_cast<float>(k), 1.0f, 0.5f});
+    room.rgb.insert(room.rgb.end(), {10, 20, 30});
+  }
+  const PointNetOptions o = arch(Norm::kBatch);
+  const Params p = random_params(o, 8);
+  Params stats = random_stats(p, o);
+  SegmentOptions s = options(1.0, 1.0);
+  s.min_block_points = 10;
+  s.use_running_stats = true;
+  const Segmentation seg = segment_room(room, p, o, &stats, s, at::kCPU);
+  // Filled: the strays, and the room's far corner (3, 2), alone in the block [3, 4) now.
+  EXPECT_EQ(seg.filled, 4);
+  EXPECT_EQ(seg.predicted + seg.filled, room.size());
+  for (int64_t i : {int64_t{1}, room.size() - 3, room.size() - 2, room.size() - 1}) {
+    // The nearest predicted point, by brute force.
+    double best = 1e30;
+    int64_t nearest = -1;
+    for (int64_t j = 2; j < room.size() - 3; ++j) {
+      double d = 0;
+      for (int k = 0; k < 3; ++k) d += std::pow(room.xyz[static_cast<size_t>(i * 3 + k)] - room.xyz[static_cast<size_t>(j * 3 + k)], 2);
+      if (d < best) best = d, nearest = j;
+    }
+    EXPECT_EQ(seg.label[static_cast<size_t>(i)], seg.label[static_cast<size_t>(nearest)]);
+  }
+}
+
+TEST(Segmenter, BatchNormModelsUseOneBatchOfTheScanAndAreDeterministic) {
+  const Room room = test_room(2000, 9);
+  const PointNetOptions o = arch(Norm::kBatch);
+  const Params p = random_params(o, 10);
+  SegmentOptions s = options(1.0, 0.5);
+  s.points = 256;
+  const Segmentation a = segment_room(room, p, o, nullptr, s, at::kCPU);
+  const Segmentation b = segment_room(room, p, o, nullptr, s, at::kCPU);
+  EXPECT_EQ(a.predicted, room.size());
+  EXPECT_EQ(a.label, b.label);
+  EXPECT_EQ(a.confidence, b.confidence);
+  // Not a constant answer: the batch statistics normalise, so several classes appear.
+  std::vector<int64_t> hist(4, 0);
+  for (int32_t l : a.label) ++hist[static_cast<size_t>(l)];
+  EXPECT_GE(std::count_if(hist.begin(), hist.end(), [](int64_t h) { return h > 0; }), 2);
+}
+
+TEST(Segmenter, RefusesAScanBeyondTheMemoryLimit) {
+  const Room room = test_room(500, 11);
+  const PointNetOptions o = arch(Norm::kBatch);
+  const Params p = random_params(o, 12);
+  SegmentOptions s = options(1.0, 0.5);
+  s.max_memory_gb = 1e-6;
+  try {
+    segment_room(room, p, o, nullptr, s, at::kCPU);
+    FAIL() << "expected a refusal";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs about"), std::string::npos) << e.what();
+  }
+  s.stride = 2.0;
+  EXPECT_THROW(segment_room(room, p, o, nullptr, s, at::kCPU), Error);  // stride > block size
+}
