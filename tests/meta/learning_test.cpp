@@ -1,6 +1,7 @@
 // Learning tests: small synthetic areas, tiny models, a real effect asserted.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "pointmaml/core/check.h"
@@ -20,12 +21,12 @@ using namespace pointmaml;
 
 namespace {
 
-BlockSet area_blocks(int area) {
+BlockSet area_blocks(int area, int points) {
   SynthOptions so;
   so.rooms_per_area = 4;
   so.density = 120;
   BlockOptions bo;
-  bo.points = 256;
+  bo.points = points;
   bo.stride = 1.0;
   bo.min_points = 50;
   BlockSet all;
@@ -37,15 +38,23 @@ struct Data {
   BlockSet train, test;
 };
 
+Data make_data(int points) {
+  set_torch_threads(0);
+  Data x;
+  append_blocks(x.train, area_blocks(1, points));
+  append_blocks(x.train, area_blocks(2, points));
+  x.test = area_blocks(3, points);
+  return x;
+}
+
 const Data& data() {
-  static const Data d = [] {
-    set_torch_threads(0);
-    Data x;
-    append_blocks(x.train, area_blocks(1));
-    append_blocks(x.train, area_blocks(2));
-    x.test = area_blocks(3);
-    return x;
-  }();
+  static const Data d = make_data(256);
+  return d;
+}
+
+// 128-point blocks: half the cost of a meta-step, so the meta-learning test affords 300 of them.
+const Data& small_data() {
+  static const Data d = make_data(128);
   return d;
 }
 
@@ -83,9 +92,9 @@ TEST(Learning, SupervisedPointNetBeatsChanceOnAnUnseenArea) {
   fs::remove_all(dir);
 }
 
-// Adaptation must help: adapted φ' beats the meta-trained θ it starts from. Scratch is reported,
-// not asserted: at this 50-step budget MAML and training from scratch are within noise
-// (measured: adapted 0.50, scratch 0.56 mIoU at 80 steps), see the methods experiment.
+// Full second-order MAML: adapted φ' beats the meta-trained θ it starts from. Against scratch,
+// at this size and budget full MAML is within noise (measured: adapted 0.50, scratch 0.56 mIoU
+// at 80 steps; 0.30 / 0.43 vs 0.36 / 0.32 after 500 steps): the ANIL test below asserts that.
 TEST(Learning, MamlAdaptationBeatsTheUnadaptedModel) {
   const Data& d = data();
   PointNetOptions arch;
@@ -125,5 +134,66 @@ TEST(Learning, MamlAdaptationBeatsTheUnadaptedModel) {
   EXPECT_GT(adapted, unadapted + 0.05) << "adapted " << adapted << " unadapted " << unadapted;
   RecordProperty("scratch_miou", std::to_string(scratch));
   EXPECT_GT(scratch, 0.0);
+  fs::remove_all(dir);
+}
+
+// Meta-learning must pay off on an unseen area: the meta-trained θ, adapted on a task's support,
+// beats θ itself and a PointNet trained from scratch on the same support with the same 15-step
+// budget (scratch both with MAML's own SGD rate and with the methods experiment's Adam 1e-3).
+// ANIL (inner loop on the head, as `experiment methods`' anil): at this size and budget full
+// second-order MAML is not yet better than scratch (0.30 / 0.43 vs 0.36 / 0.32 after 500 steps).
+// Measured (meta-train seed s, test tasks seed 7 + 100 s; 16 tasks, 2-way 2-shot, mIoU of the ways):
+//   seed            0      1      2      3      4
+//   adapted       0.510  0.441  0.464  0.410  0.492
+//   unadapted     0.131  0.146  0.092  0.098  0.074
+//   scratch SGD   0.358  0.322  0.288  0.251  0.355
+//   scratch Adam  0.339  0.280  0.288  0.248  0.313
+// Smallest gaps: 0.30 over unadapted, 0.12 over the better scratch; asserted with about half.
+// (Scratch given 100 steps, 6.7x the budget, still loses in all five: 0.43/0.41/0.43/0.32/0.49.)
+TEST(Learning, AnilAdaptationBeatsTheUnadaptedModelAndScratch) {
+  const Data& d = small_data();
+  PointNetOptions arch;
+  arch.width = 0.125;
+  arch.dropout = 0.0;
+  MetaTrainOptions m;
+  m.epochs = 1;
+  m.steps_per_epoch = 300;
+  m.meta_batch = 2;
+  m.n_way = 2;
+  m.k_shot = 2;
+  m.meta_lr = 3e-3;
+  m.maml.anil = true;
+  m.maml.inner_steps = 3;
+  m.maml.inner_lr = 0.5;
+  m.val_episodes = 0;
+  m.device = "cpu";
+  m.checkpoint_every = 1000;
+  const Protocol proto = cross_area_protocol({1, 2}, {3});
+  const ClassIndex index = class_index_for(d.train);
+  MetaTrainInput in;
+  in.sample_train = episodic_sampler(d.train, index, proto.episode_options(Split::kTrain, 2, 2, 1));
+  in.num_labels = 3;
+  in.label_names = {"background", "way1", "way2"};
+  in.class_names = s3dis_class_names();
+  const std::string dir = temp_dir("anil");
+  const MetaTrainResult r = meta_train(in, arch, m, dir, false);
+  const Checkpoint ck = load_checkpoint(r.last_path);
+  const auto tasks = cross_area_test_tasks(d.test, proto, 2, 2, 16, 7);
+  auto score = [&](const Predictor& p) {
+    return mean_interval(evaluate_episodes("m", p, tasks, 13, at::kCPU, {"", false}).miou_fg).mean;
+  };
+  AdaptOptions a{15, 0.5};
+  a.head_only = true;
+  AdaptOptions none = a;
+  none.steps = 0;
+  const double adapted = score(maml_predictor(ck.params(), ck.arch, a));
+  const double unadapted = score(maml_predictor(ck.params(), ck.arch, none));
+  const double scratch_sgd = score(scratch_predictor(ck.arch, AdaptOptions{15, 0.5}, 3));
+  const double scratch_adam = score(scratch_predictor(ck.arch, AdaptOptions{15, 1e-3, AdaptOptimizer::kAdam}, 3));
+  const std::string all = cat("adapted ", adapted, " unadapted ", unadapted, " scratch sgd ", scratch_sgd,
+                              " scratch adam ", scratch_adam);
+  EXPECT_GT(adapted, unadapted + 0.15) << all;
+  EXPECT_GT(adapted, std::max(scratch_sgd, scratch_adam) + 0.06) << all;
+  RecordProperty("scores", all);
   fs::remove_all(dir);
 }

@@ -143,6 +143,46 @@ TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
   for (size_t k = 0; k < a.theta.size(); ++k) EXPECT_LT((a.theta[k] - b.theta[k]).abs().max().item<double>(), 1e-12);
 }
 
+// The bf16 fast path (mixed precision) against the fp32 meta-gradient: the same direction and
+// size to bfloat16's precision (measured: cosine > 0.99, 13% relative difference; 8 blocks, as
+// batch norm over fewer blocks amplifies any rounding of the global feature).
+TEST(Maml, Bf16MetaGradientMatchesFp32ToItsPrecision) {
+  at::manual_seed(5);
+  PointNetOptions o = tiny();
+  o.width = 0.25;
+  MamlOptions m;
+  m.inner_steps = 1;
+  m.inner_lr = 0.1;
+  const Params theta = init_pointnet(o, 8).clone_leaves(true);
+  std::vector<TaskTensors> ts;
+  for (int i = 0; i < 2; ++i) {
+    TaskTensors t;
+    // Labels that depend on the points (random labels leave a gradient that is all cancellation).
+    auto part = [] {
+      const at::Tensor x = at::rand({8, 64, 9});
+      return Batch{x, (x.select(2, 0) > 0.5).to(at::kLong) + (x.select(2, 1) > 0.5).to(at::kLong)};
+    };
+    t.support = part();
+    t.query = part();
+    t.num_labels = 3;
+    ts.push_back(t);
+  }
+  const auto full = meta_gradient(theta, Params(), o, m, ts);
+  MamlOptions half = m;
+  half.bf16 = true;
+  const auto fast = meta_gradient(theta, Params(), o, half, ts);
+  std::vector<at::Tensor> a, b;
+  for (size_t k = 0; k < full.theta.size(); ++k) {
+    a.push_back(full.theta[k].flatten());
+    b.push_back(fast.theta[k].flatten());
+  }
+  const at::Tensor ga = at::cat(a), gb = at::cat(b);
+  const double cosine = (ga * gb).sum().item<double>() / (ga.norm().item<double>() * gb.norm().item<double>());
+  EXPECT_GT(cosine, 0.99);
+  EXPECT_LT((ga - gb).norm().item<double>() / ga.norm().item<double>(), 0.25);
+  EXPECT_NEAR(fast.query_loss, full.query_loss, 1e-2 * full.query_loss);
+}
+
 TEST(Adapt, StepsLowerTheSupportLoss) {
   at::manual_seed(5);
   auto o = tiny();

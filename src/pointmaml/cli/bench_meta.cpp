@@ -9,6 +9,7 @@
 #include <ATen/Parallel.h>
 
 #include "pointmaml/cli/command.h"
+#include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/meta/maml.h"
@@ -29,6 +30,7 @@ struct MetaOpts {
   int points = 4096, tasks = 2, blocks = 2, classes = 3, order = 2, inner_steps = 1, steps = 5, second_order_steps = 0;
   double width = 1.0;
   std::string device = "cpu";
+  std::string precision = "fp32";
 };
 
 void run_meta(const MetaOpts& o) {
@@ -41,6 +43,8 @@ void run_meta(const MetaOpts& o) {
   m.inner_steps = o.inner_steps;
   m.first_order = o.order == 1;
   m.second_order_steps = o.second_order_steps;
+  PM_CHECK(o.precision == "fp32" || o.precision == "bf16", "bench meta-step: expected --precision fp32 or bf16, got ", o.precision);
+  m.bf16 = o.precision == "bf16";
   Params theta = init_pointnet(arch, 0).to(dev).clone_leaves(true);
   Adam adam(theta, AdamOptions{1e-3});
   at::manual_seed(0);
@@ -72,9 +76,9 @@ void run_meta(const MetaOpts& o) {
   const double fwd = 2 * forward_macs_per_point(arch) * o.points * o.blocks * o.tasks;
   const double flops = (3 * fwd * o.inner_steps + 3 * fwd) * (o.order == 2 ? 2 : 1);
   std::printf("pointmaml ms_per_step=%.1f min=%.1f max=%.1f gflop_per_step=%.1f gflops=%.1f peak_rss_mb=%.0f threads=%d "
-              "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g loss=%.4f\n",
+              "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g precision=%s loss=%.4f\n",
               med, ms.front(), ms.back(), flops / 1e9, flops / 1e6 / med, peak_rss_mb(), at::get_num_threads(), o.device.c_str(),
-              o.points, o.tasks, o.blocks, o.order, o.inner_steps, o.width, loss);
+              o.points, o.tasks, o.blocks, o.order, o.inner_steps, o.width, o.precision.c_str(), loss);
 }
 
 struct InferOpts {
@@ -133,6 +137,7 @@ void setup_meta(CLI::App& app) {
   app.add_option("--second-order-steps", o->second_order_steps, "differentiate only the last k inner steps (0: all)")->capture_default_str();
   app.add_option("--steps", o->steps, "timed meta-steps after 2 warm-up steps")->capture_default_str();
   app.add_option("--device", o->device, "cpu or cuda")->capture_default_str();
+  app.add_option("--precision", o->precision, "fp32, or bf16 (mixed: the segmentation head's GEMMs in bfloat16)")->capture_default_str();
   app.callback([o] { run_meta(*o); });
 }
 

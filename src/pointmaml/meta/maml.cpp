@@ -68,6 +68,7 @@ Params inner_loop(const Params& theta, const Params& rates, const PointNetOption
     const Params phi = theta.with_tensors(fast);
     ForwardOptions f;
     f.train = train_mode;
+    f.bf16 = opts.bf16;
     const at::Tensor loss = segmentation_loss(forward(phi, arch, support.x, f), support.y);
     if (s == 0 && first_loss != nullptr) *first_loss = loss.item<double>();
     PM_CHECK(std::isfinite(loss.item<double>()), "inner loop: the support loss is not finite at step ", s,
@@ -113,6 +114,7 @@ MetaGradient meta_gradient(const Params& theta, const Params& rates, const Point
                                   /*train_mode=*/true, opts.multi_step_loss ? &steps : nullptr, &support_loss);
     ForwardOptions f;
     f.train = true;
+    f.bf16 = opts.bf16;
     at::Tensor qloss;
     at::Tensor final_logits;
     if (opts.multi_step_loss) {

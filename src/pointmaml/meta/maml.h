@@ -24,6 +24,7 @@ struct MamlOptions {
   bool learn_inner_lr = false;   // Meta-SGD / MAML++ LSLR: a learned β per layer and inner step
   bool anil = false;             // ANIL: adapt only the head in the inner loop
   double clip_grad = 0.0;        // max global norm of the meta-gradient (0: off)
+  bool bf16 = false;             // mixed precision: the head's GEMMs in bfloat16 (ForwardOptions::bf16)
 
   void validate() const;
 };

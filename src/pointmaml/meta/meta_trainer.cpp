@@ -29,7 +29,7 @@ Json maml_to_json(const MamlOptions& m) {
   return Json{{"inner_steps", m.inner_steps}, {"inner_lr", m.inner_lr}, {"first_order", m.first_order},
               {"second_order_steps", m.second_order_steps}, {"first_order_epochs", m.first_order_epochs},
               {"multi_step_loss", m.multi_step_loss}, {"multi_step_epochs", m.multi_step_epochs},
-              {"learn_inner_lr", m.learn_inner_lr}, {"anil", m.anil}, {"clip_grad", m.clip_grad}};
+              {"learn_inner_lr", m.learn_inner_lr}, {"anil", m.anil}, {"clip_grad", m.clip_grad}, {"bf16", m.bf16}};
 }
 
 MamlOptions maml_from_json(const Json& j) {
@@ -44,6 +44,7 @@ MamlOptions maml_from_json(const Json& j) {
   m.learn_inner_lr = j.value("learn_inner_lr", m.learn_inner_lr);
   m.anil = j.value("anil", m.anil);
   m.clip_grad = j.value("clip_grad", m.clip_grad);
+  m.bf16 = j.value("bf16", m.bf16);
   return m;
 }
 

@@ -33,8 +33,15 @@ void add_norm(Params& p, const PointNetOptions& o, const std::string& name, int 
 
 // Shared MLP and FC layers on rows [N, C] (points of all blocks, or blocks): one GEMM each.
 // Rows beat a 1x1 convolution here: its double backward (second-order MAML) takes slow paths.
-at::Tensor linear(const at::Tensor& h, const Params& p, const std::string& name) {
-  return at::addmm(p[name + ".bias"], h, p[name + ".weight"].t());
+// bf16: the product in bfloat16 (oneDNN, fp32 accumulation), its result back in fp32.
+at::Tensor mm(const at::Tensor& h, const at::Tensor& w, bool bf16) {
+  if (!bf16) return at::mm(h, w.t());
+  return at::mm(h.to(at::kBFloat16), w.to(at::kBFloat16).t()).to(at::kFloat);
+}
+
+at::Tensor linear(const at::Tensor& h, const Params& p, const std::string& name, bool bf16 = false) {
+  if (!bf16) return at::addmm(p[name + ".bias"], h, p[name + ".weight"].t());
+  return mm(h, p[name + ".weight"], true) + p[name + ".bias"];
 }
 
 // h: [N, C] rows; `blocks` = B when the rows are B blocks of N/B points (per-block norms).
@@ -69,14 +76,13 @@ at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions
 }
 
 at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o,
-                 const std::string& lin, const std::string& norm, const ForwardOptions& f, int64_t blocks) {
-  return at::relu(normalize(linear(h, p, lin), p, o, norm, f, blocks));
+                 const std::string& lin, const std::string& norm, const ForwardOptions& f, int64_t blocks, bool bf16 = false) {
+  return at::relu(normalize(linear(h, p, lin, bf16), p, o, norm, f, blocks));
 }
 
-// Max over the points of each block: rows [B·P, C] → [B, C].
-at::Tensor block_max(const at::Tensor& h, int64_t blocks) {
-  return std::get<0>(h.view({blocks, -1, h.size(1)}).max(1));
-}
+// Max over the points of each block: rows [B·P, C] → [B, C]. amax, not max: max also finds the
+// indices and is 10-25x slower here.
+at::Tensor block_max(const at::Tensor& h, int64_t blocks) { return h.view({blocks, -1, h.size(1)}).amax(1); }
 
 // T-Net: rows [B·P, k] → transform [B, k, k] (identity at initialisation).
 at::Tensor tnet(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& pre,
@@ -215,12 +221,12 @@ ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tenso
   const at::Tensor wg = w1.narrow(1, ch, w1.size(1) - ch);
   // W·[h; g] + b = W_h·h + (W_g·g + b): the global part once per block, broadcast over points.
   const at::Tensor gpart = at::addmm(p["seg1.bias"], g, wg.t());  // [B, 512]
-  at::Tensor s = (at::mm(h, w1.narrow(1, 0, ch).t()).view({nb, np, -1}) + gpart.unsqueeze(1)).view({nb * np, -1});
+  at::Tensor s = (mm(h, w1.narrow(1, 0, ch), f.bf16).view({nb, np, -1}) + gpart.unsqueeze(1)).view({nb * np, -1});
   s = at::relu(normalize(s, p, o, "seg1_bn", f, nb));
-  s = layer(s, p, o, "seg2", "seg2_bn", f, nb);
+  s = layer(s, p, o, "seg2", "seg2_bn", f, nb, f.bf16);
   out.features = s.view({nb, np, -1});
   if (f.train && o.dropout > 0) s = at::dropout(s, o.dropout, true);
-  out.logits = linear(s, p, "head").view({nb, np, -1});  // [B, P, C]
+  out.logits = linear(s, p, "head", f.bf16).view({nb, np, -1});  // [B, P, C]
   return out;
 }
 

@@ -49,6 +49,11 @@ struct ForwardOptions {
   Params* running = nullptr;       // running statistics to use or update
   bool update_running = false;     // update `running` from this batch (supervised training)
   double momentum = 0.1;
+  /// Mixed precision: the per-point GEMMs of the segmentation head (seg1, seg2, head: 80% of the
+  /// FLOPs) in bfloat16, fp32 accumulation; weights, norms, the feature layers and the loss stay
+  /// fp32. The feature layers stay fp32 because the batch norm of the global feature over a few
+  /// blocks amplifies their rounding (all layers in bf16: gradients 30% off; this way ~10%).
+  bool bf16 = false;
 };
 
 struct ForwardResult {
