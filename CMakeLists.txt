@@ -68,6 +68,18 @@ if(POINTMAML_TORCH)
 
   target_compile_definitions(pointmaml PUBLIC POINTMAML_TORCH_VERSION="${Torch_VERSION}")
 
+  # oneDNN's sgemm (libdnnl-dev; Debian's LibTorch links the same libdnnl) for the fp32 GEMMs.
+  find_path(DNNL_INCLUDE_DIR dnnl.h)
+  find_library(DNNL_LIBRARY dnnl)
+  if(DNNL_INCLUDE_DIR AND DNNL_LIBRARY)
+    message(STATUS "pointmaml: fp32 GEMMs through oneDNN (${DNNL_LIBRARY})")
+    target_compile_definitions(pointmaml PRIVATE POINTMAML_DNNL)
+    target_include_directories(pointmaml SYSTEM PRIVATE ${DNNL_INCLUDE_DIR})
+    target_link_libraries(pointmaml PUBLIC ${DNNL_LIBRARY})
+  else()
+    message(STATUS "pointmaml: no oneDNN headers (libdnnl-dev): fp32 GEMMs through at::mm")
+  endif()
+
   # Distributed meta-training on c10d: LibTorch ships the Gloo process group, libgloo-dev its headers.
   find_path(GLOO_INCLUDE_DIR gloo/config.h HINTS ${TORCH_INCLUDE_DIRS})
   find_file(PM_C10D_GLOO_HEADER torch/csrc/distributed/c10d/ProcessGroupGloo.hpp HINTS ${TORCH_INCLUDE_DIRS})

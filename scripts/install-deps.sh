@@ -9,7 +9,7 @@ build_pkgs=(
   libhdf5-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   libpng-dev liblzf-dev libnanoflann-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libgoogle-perftools-dev libgloo-dev
+  libgoogle-perftools-dev libgloo-dev libdnnl-dev
 )
 # Reference scripts in ../shared/bench run with Debian's interpreter.
 bench_pkgs=(python3-torch python3-numpy python3-pandas)

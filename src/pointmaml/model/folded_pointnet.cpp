@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "pointmaml/core/check.h"
+#include "pointmaml/model/gemm.h"
 
 namespace pointmaml {
 namespace {
@@ -28,7 +29,12 @@ FoldedLayer fold_layer(const Params& p, const PointNetOptions& o, const Params* 
   return {w.to(dtype).contiguous(), b.to(dtype).contiguous()};
 }
 
-at::Tensor apply(const FoldedLayer& l, const at::Tensor& h) { return at::addmm(l.bias, h, l.weight.t()); }
+// fp32 through oneDNN's sgemm where the build has it (model/gemm.h); bf16 through at::addmm,
+// which LibTorch sends to oneDNN's bf16 kernels.
+at::Tensor apply(const FoldedLayer& l, const at::Tensor& h) {
+  if (h.scalar_type() == at::kFloat && fast_gemm_enabled()) return gemm(h, l.weight.t()).add_(l.bias);
+  return at::addmm(l.bias, h, l.weight.t());
+}
 at::Tensor apply_relu(const FoldedLayer& l, const at::Tensor& h) { return apply(l, h).relu_(); }
 
 bool uniform(const std::vector<int64_t>& lengths) {
@@ -171,7 +177,7 @@ at::Tensor folded_logits(const FoldedPointNet& n, const at::Tensor& rows, const 
   g = apply_relu(n.fc1, g);
   g = apply_relu(n.fc2, g);
   const at::Tensor gpart = apply(n.seg1_global, g);  // [K, 512]: seg1's global half, once per block
-  at::Tensor s = at::mm(h, n.seg1_point.weight.t());
+  at::Tensor s = h.scalar_type() == at::kFloat ? gemm(h, n.seg1_point.weight.t()) : at::mm(h, n.seg1_point.weight.t());
   if (uniform(lengths)) {
     s.view({static_cast<int64_t>(lengths.size()), lengths[0], -1}).add_(gpart.unsqueeze(1));
   } else {

@@ -4,6 +4,7 @@
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/model/gemm.h"
 
 namespace pointmaml {
 namespace {
@@ -34,14 +35,15 @@ void add_norm(Params& p, const PointNetOptions& o, const std::string& name, int 
 // Shared MLP and FC layers on rows [N, C] (points of all blocks, or blocks): one GEMM each.
 // Rows beat a 1x1 convolution here: its double backward (second-order MAML) takes slow paths.
 // bf16: the product in bfloat16 (oneDNN, fp32 accumulation), its result back in fp32.
+// fp32: oneDNN's sgemm where this build has it (model/gemm.h), else at::mm.
 at::Tensor mm(const at::Tensor& h, const at::Tensor& w, bool bf16) {
-  if (!bf16) return at::mm(h, w.t());
+  if (!bf16) return gemm(h, w.t());
   return at::mm(h.to(at::kBFloat16), w.to(at::kBFloat16).t()).to(at::kFloat);
 }
 
 at::Tensor linear(const at::Tensor& h, const Params& p, const std::string& name, bool bf16 = false) {
-  if (!bf16) return at::addmm(p[name + ".bias"], h, p[name + ".weight"].t());
-  return mm(h, p[name + ".weight"], true) + p[name + ".bias"];
+  if (!bf16 && !fast_gemm_enabled()) return at::addmm(p[name + ".bias"], h, p[name + ".weight"].t());
+  return mm(h, p[name + ".weight"], bf16) + p[name + ".bias"];
 }
 
 // h: [N, C] rows; `blocks` = B when the rows are B blocks of N/B points (per-block norms).
