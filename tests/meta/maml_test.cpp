@@ -5,6 +5,7 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/meta/adapt.h"
 #include "pointmaml/meta/maml.h"
+#include "pointmaml/model/gemm.h"
 
 using namespace pointmaml;
 
@@ -30,6 +31,25 @@ std::vector<TaskTensors> tasks(int n, at::ScalarType type) {
     TaskTensors t;
     t.support = {at::rand({2, 6, 9}, type), at::randint(0, 3, {2, 6}, at::kLong)};
     t.query = {at::rand({2, 6, 9}, type), at::randint(0, 3, {2, 6}, at::kLong)};
+    t.num_labels = 3;
+    out.push_back(t);
+  }
+  return out;
+}
+
+// Tasks of 8 blocks × 64 points with labels that depend on the points: a well-conditioned
+// meta-gradient (random labels leave one that is all cancellation, and batch norm over 2 blocks
+// amplifies any rounding of the global feature).
+std::vector<TaskTensors> structured_tasks(int n) {
+  auto part = [] {
+    const at::Tensor x = at::rand({8, 64, 9});
+    return Batch{x, (x.select(2, 0) > 0.5).to(at::kLong) + (x.select(2, 1) > 0.5).to(at::kLong)};
+  };
+  std::vector<TaskTensors> out;
+  for (int i = 0; i < n; ++i) {
+    TaskTensors t;
+    t.support = part();
+    t.query = part();
     t.num_labels = 3;
     out.push_back(t);
   }
@@ -143,9 +163,45 @@ TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
   for (size_t k = 0; k < a.theta.size(); ++k) EXPECT_LT((a.theta[k] - b.theta[k]).abs().max().item<double>(), 1e-12);
 }
 
+// The oneDNN GEMM path (model/gemm.h) against plain at::mm, both in fp32, against the same
+// meta-gradient in double: the fast path is as accurate as the plain one. (Second-order MAML
+// through batch norm amplifies rounding: the two fp32 paths differ by ~0.5% from each other.)
+TEST(Maml, FastGemmMetaGradientIsAsAccurateAsThePlainOne) {
+  at::manual_seed(6);
+  PointNetOptions o = tiny();
+  o.width = 0.25;
+  MamlOptions m;
+  m.inner_steps = 2;
+  m.inner_lr = 0.1;
+  const Params theta = init_pointnet(o, 9).clone_leaves(true);
+  const auto ts = structured_tasks(2);
+  std::vector<TaskTensors> ts_double = ts;
+  for (auto& t : ts_double) {
+    t.support.x = t.support.x.to(at::kDouble);
+    t.query.x = t.query.x.to(at::kDouble);
+  }
+  const auto exact = meta_gradient(leaves_double(theta), Params(), o, m, ts_double);
+  set_fast_gemm(false);
+  const auto plain = meta_gradient(theta, Params(), o, m, ts);
+  set_fast_gemm(true);
+  const auto fast = meta_gradient(theta, Params(), o, m, ts);
+  auto error = [&](const MetaGradient& g) {
+    double num = 0, den = 0;
+    for (size_t k = 0; k < g.theta.size(); ++k) {
+      num += (g.theta[k].to(at::kDouble) - exact.theta[k]).pow(2).sum().item<double>();
+      den += exact.theta[k].pow(2).sum().item<double>();
+    }
+    return std::sqrt(num / den);
+  };
+  const double e_plain = error(plain), e_fast = error(fast);
+  EXPECT_LT(e_fast, 2 * e_plain + 1e-5) << "relative error: fast " << e_fast << ", plain " << e_plain;
+  EXPECT_LT(e_fast, 0.05);
+  EXPECT_NEAR(fast.query_loss, exact.query_loss, 1e-4);
+  RecordProperty("relative_error", cat("fast ", e_fast, " plain ", e_plain));
+}
+
 // The bf16 fast path (mixed precision) against the fp32 meta-gradient: the same direction and
-// size to bfloat16's precision (measured: cosine > 0.99, 13% relative difference; 8 blocks, as
-// batch norm over fewer blocks amplifies any rounding of the global feature).
+// size to bfloat16's precision (measured: cosine > 0.99, 13% relative difference).
 TEST(Maml, Bf16MetaGradientMatchesFp32ToItsPrecision) {
   at::manual_seed(5);
   PointNetOptions o = tiny();
@@ -154,19 +210,7 @@ TEST(Maml, Bf16MetaGradientMatchesFp32ToItsPrecision) {
   m.inner_steps = 1;
   m.inner_lr = 0.1;
   const Params theta = init_pointnet(o, 8).clone_leaves(true);
-  std::vector<TaskTensors> ts;
-  for (int i = 0; i < 2; ++i) {
-    TaskTensors t;
-    // Labels that depend on the points (random labels leave a gradient that is all cancellation).
-    auto part = [] {
-      const at::Tensor x = at::rand({8, 64, 9});
-      return Batch{x, (x.select(2, 0) > 0.5).to(at::kLong) + (x.select(2, 1) > 0.5).to(at::kLong)};
-    };
-    t.support = part();
-    t.query = part();
-    t.num_labels = 3;
-    ts.push_back(t);
-  }
+  const auto ts = structured_tasks(2);
   const auto full = meta_gradient(theta, Params(), o, m, ts);
   MamlOptions half = m;
   half.bf16 = true;
