@@ -14,6 +14,7 @@
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/meta/maml.h"
 #include "pointmaml/model/device.h"
+#include "pointmaml/model/gemm.h"
 #include "pointmaml/model/optimizer.h"
 
 namespace {
@@ -31,10 +32,20 @@ struct MetaOpts {
   double width = 1.0;
   std::string device = "cpu";
   std::string precision = "fp32";
+  std::string gemm = "onednn";
 };
+
+// --gemm torch: at::mm (OpenBLAS) for the fp32 products, to measure what oneDNN's sgemm brings.
+void select_gemm(const std::string& gemm) {
+  PM_CHECK(gemm == "onednn" || gemm == "torch", "bench: expected --gemm onednn or torch, got ", gemm);
+  set_fast_gemm(gemm == "onednn");
+}
+
+std::string gemm_name() { return fast_gemm_enabled() ? "onednn" : "torch"; }
 
 void run_meta(const MetaOpts& o) {
   set_torch_threads(cli::global().threads);
+  select_gemm(o.gemm);
   const at::Device dev = parse_device(o.device);
   PointNetOptions arch;
   arch.classes = o.classes;
@@ -76,9 +87,9 @@ void run_meta(const MetaOpts& o) {
   const double fwd = 2 * forward_macs_per_point(arch) * o.points * o.blocks * o.tasks;
   const double flops = (3 * fwd * o.inner_steps + 3 * fwd) * (o.order == 2 ? 2 : 1);
   std::printf("pointmaml ms_per_step=%.1f min=%.1f max=%.1f gflop_per_step=%.1f gflops=%.1f peak_rss_mb=%.0f threads=%d "
-              "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g precision=%s loss=%.4f\n",
+              "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g precision=%s gemm=%s loss=%.4f\n",
               med, ms.front(), ms.back(), flops / 1e9, flops / 1e6 / med, peak_rss_mb(), at::get_num_threads(), o.device.c_str(),
-              o.points, o.tasks, o.blocks, o.order, o.inner_steps, o.width, o.precision.c_str(), loss);
+              o.points, o.tasks, o.blocks, o.order, o.inner_steps, o.width, o.precision.c_str(), gemm_name().c_str(), loss);
 }
 
 struct InferOpts {
@@ -87,10 +98,12 @@ struct InferOpts {
   double width = 1.0;
   std::string device = "cpu";
   std::string precision = SegmentOptions().precision;
+  std::string gemm = "onednn";
 };
 
 void run_infer(const InferOpts& o) {
   set_torch_threads(cli::global().threads);
+  select_gemm(o.gemm);
   const at::Device dev = parse_device(o.device);
   PointNetOptions arch;
   arch.classes = o.classes;
@@ -118,11 +131,11 @@ void run_infer(const InferOpts& o) {
   // FLOPs as inference_reference.py counts them, for the points that went through the network.
   const double gflop = 2 * forward_macs_per_point(arch) * static_cast<double>(seg.forwarded) / 1e9;
   std::printf("pointmaml points_per_s=%.0f seconds=%.2f gflop=%.0f gflops=%.1f points_total=%lld labelled=%lld chunks=%lld points=%d "
-              "batch=%d width=%g threads=%d device=%s precision=%s peak_rss_mb=%.0f\n",
+              "batch=%d width=%g threads=%d device=%s precision=%s gemm=%s peak_rss_mb=%.0f\n",
               static_cast<double>(o.points_total) / seg.seconds, seg.seconds, gflop, gflop / seg.seconds,
               static_cast<long long>(o.points_total), static_cast<long long>(seg.predicted + seg.filled),
               static_cast<long long>(seg.chunks), o.points, o.batch, o.width, at::get_num_threads(), o.device.c_str(), seg.precision.c_str(),
-              peak_rss_mb());
+              gemm_name().c_str(), peak_rss_mb());
 }
 
 void setup_meta(CLI::App& app) {
@@ -138,6 +151,7 @@ void setup_meta(CLI::App& app) {
   app.add_option("--steps", o->steps, "timed meta-steps after 2 warm-up steps")->capture_default_str();
   app.add_option("--device", o->device, "cpu or cuda")->capture_default_str();
   app.add_option("--precision", o->precision, "fp32, or bf16 (mixed: the segmentation head's GEMMs in bfloat16)")->capture_default_str();
+  app.add_option("--gemm", o->gemm, "onednn (oneDNN's sgemm where built with it) or torch (at::mm)")->capture_default_str();
   app.callback([o] { run_meta(*o); });
 }
 
@@ -150,6 +164,7 @@ void setup_infer(CLI::App& app) {
   app.add_option("--width", o->width, "channel width multiplier")->capture_default_str();
   app.add_option("--device", o->device, "cpu or cuda")->capture_default_str();
   app.add_option("--precision", o->precision, "auto, fp32 or bf16 (auto: bf16 on CPUs with AVX-512 BF16)")->capture_default_str();
+  app.add_option("--gemm", o->gemm, "onednn (oneDNN's sgemm where built with it) or torch (at::mm)")->capture_default_str();
   app.callback([o] { run_infer(*o); });
 }
 
