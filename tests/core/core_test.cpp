@@ -122,6 +122,33 @@ TEST_F(FullDisk, SynthIntoAFullDiskExitsWithAMessageAndIsNotMarkedComplete) {
   if (fs::exists(manifest)) EXPECT_FALSE(load_json(manifest).value("complete", false)) << read_file(manifest);
 }
 
+TEST(Config, TypedFieldsRefuseWhatACastWouldHide) {
+  const Json j = Json::parse(R"({"n": 4096, "f": 4096.0, "half": 1.5, "big": 1e10, "neg": -1, "huge": 18446744073709551615,
+                                 "s": "x", "b": true, "lr": 1, "arr": [1, 2]})");
+  EXPECT_EQ(json_value(j, "n", 0), 4096);
+  EXPECT_EQ(json_value(j, "f", 0), 4096);           // a whole number written as a float
+  EXPECT_EQ(json_value(j, "absent", 7), 7);
+  EXPECT_EQ(json_value(j, "lr", 0.5), 1.0);          // an integer where a number is expected
+  EXPECT_EQ(json_value(j, "s", "d"), "x");
+  EXPECT_TRUE(json_value(j, "b", false));
+  EXPECT_EQ(json_value(j, "neg", int64_t{0}), -1);
+  EXPECT_EQ(json_value(j, "arr", std::vector<int>{}), (std::vector<int>{1, 2}));
+  EXPECT_THROW(json_value(j, "half", 0), Error);     // nlohmann's value() gives 1
+  EXPECT_THROW(json_value(j, "big", 0), Error);      // beyond int
+  EXPECT_THROW(json_value(j, "huge", int64_t{0}), Error);
+  EXPECT_THROW(json_value(j, "neg", uint64_t{0}), Error);
+  EXPECT_THROW(json_value(j, "s", 0), Error);
+  EXPECT_THROW(json_value(j, "n", false), Error);
+  EXPECT_THROW(json_value(j, "b", std::string()), Error);
+  try {
+    json_value(j, "half", 0);
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'half': expected an integer"), std::string::npos) << e.what();
+  }
+  // Nested deeper than the limit: refused with where it is, not a stack overflow later.
+  EXPECT_THROW(parse_json(std::string(300, '[') + std::string(300, ']'), "deep.json"), Error);
+}
+
 TEST(Config, ParseErrorNamesTheLine) {
   const fs::path p = fs::temp_directory_path() / "pm_bad.json";
   { std::ofstream(p) << "{\n  \"a\": 1,\n  \"b\": ]\n}"; }

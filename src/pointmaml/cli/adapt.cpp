@@ -34,8 +34,8 @@ void run(const Opts& o) {
   } else {
     const Room room = read_cloud(o.support);
     BlockOptions bo;
-    bo.points = model.features.value("points", bo.points);
-    bo.block_size = model.features.value("block_size", bo.block_size);
+    bo.points = json_value(model.features, "points", bo.points);
+    bo.block_size = json_value(model.features, "block_size", bo.block_size);
     support = select_support_blocks(room, bo, o.shots, o.block_ids, o.seed);
   }
   AdaptOptions a = o.adapt;

@@ -66,8 +66,8 @@ std::string default_config() {
 void run(const Opts& o) {
   const std::string config = o.config.empty() ? default_config() : o.config;
   const Json preset = load_json(config);
-  const int points = preset.value("blocks", Json::object()).value("points", 1024);
-  const int n_way = preset.at("meta_train").value("n_way", 2), k_shot = preset.at("meta_train").value("k_shot", 5);
+  const int points = json_value(preset, "blocks", Json::object()).value("points", 1024);
+  const int n_way = json_value(preset.at("meta_train"), "n_way", 2), k_shot = json_value(preset.at("meta_train"), "k_shot", 5);
   ensure_directory(o.out);
   const std::string raw = o.s3dis.empty() ? o.out + "/data/raw" : o.s3dis;
   const std::string prepared = o.out + "/data/prepared", blocks = o.out + "/data/blocks";
@@ -150,14 +150,14 @@ void run(const Opts& o) {
   for (auto it = m.begin(); it != m.end(); ++it) {
     const Json& mi = it.value()["miou_episode"];
     const Json& oa = it.value()["oacc_episode"];
-    std::printf("%-14s %9.1f ± %4.1f %9.1f ± %4.1f\n", it.key().c_str(), 100 * mi.value("mean", 0.0), 100 * mi.value("ci95", 0.0),
-                100 * oa.value("mean", 0.0), 100 * oa.value("ci95", 0.0));
+    std::printf("%-14s %9.1f ± %4.1f %9.1f ± %4.1f\n", it.key().c_str(), 100 * json_value(mi, "mean", 0.0), 100 * json_value(mi, "ci95", 0.0),
+                100 * json_value(oa, "mean", 0.0), 100 * json_value(oa, "ci95", 0.0));
   }
   const Json s = load_json(stem + ".summary.json");
   if (s.contains("metrics")) {
     std::printf("\nwhole room %s: oAcc %.1f%%, mIoU %.1f%% (%lld points, %.0f points/s)\n", fs::path(room).stem().c_str(),
-                100 * s["metrics"].value("oacc", 0.0), 100 * s["metrics"].value("miou", 0.0), s.value("points", 0LL),
-                s.value("points_per_s", 0.0));
+                100 * s["metrics"].value("oacc", 0.0), 100 * s["metrics"].value("miou", 0.0), json_value(s, "points", 0LL),
+                json_value(s, "points_per_s", 0.0));
   }
   std::printf("\nreport: %s/report.html   tables: %s/methods.md   figure: %s/figure.png\n", o.out.c_str(), results.c_str(), seg.c_str());
 }

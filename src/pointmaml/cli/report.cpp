@@ -34,7 +34,7 @@ void add_curves(HtmlReport& html, const fs::path& dir) {
   const std::vector<Json> log = RunLog::read((dir / "log.jsonl").string());
   Series loss{"training loss", {}, {}}, val{"validation mIoU (%)", {}, {}}, unadapted{"unadapted mIoU (%)", {}, {}};
   for (const Json& e : log) {
-    const double step = e.value("step", 0.0);
+    const double step = json_value(e, "step", 0.0);
     if (e.contains("query_loss")) { loss.x.push_back(step); loss.y.push_back(e["query_loss"].get<double>()); }
     if (e.contains("loss")) { loss.x.push_back(step); loss.y.push_back(e["loss"].get<double>()); }
     if (e.contains("val_miou") && !e["val_miou"].is_null()) { val.x.push_back(step); val.y.push_back(100 * e["val_miou"].get<double>()); }

@@ -52,13 +52,13 @@ void run(Opts o) {
     log::info("segment: adapted on {} labelled blocks of {} ({} steps)", support.size(), o.support, o.steps);
   }
   if (o.features == "auto") {
-    o.seg.features = parse_feature_mode(ck.features.value("mode", std::string("pointnet")));
+    o.seg.features = parse_feature_mode(json_value(ck.features, "mode", std::string("pointnet")));
   } else {
     o.seg.features = parse_feature_mode(o.features);
   }
   const Params params = ck.params().to(device);
   Params running;
-  if (ck.groups.count("running") != 0 && ck.state.value("kind", "") == "supervised") {
+  if (ck.groups.count("running") != 0 && json_value(ck.state, "kind", "") == "supervised") {
     running = ck.groups.at("running").to(device);
     o.seg.use_running_stats = true;
   }

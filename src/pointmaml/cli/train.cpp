@@ -27,7 +27,7 @@ void run(const Opts& o) {
   if (o.no_resume) std::filesystem::remove(run_dir + "/last.ckpt");
   const TrainedModel m = pretrain_cached(train, o.val_blocks.empty() ? nullptr : &val, make_protocol(o.protocol, o.fold), p, run_dir);
   std::printf("train: %s (best validation mIoU %.1f%%)\n", (run_dir + "/best.ckpt").c_str(),
-              100 * m.ckpt.state.value("best_val_miou", 0.0));
+              100 * json_value(m.ckpt.state, "best_val_miou", 0.0));
 }
 
 void setup(CLI::App& app) {

@@ -37,12 +37,11 @@ size_t too_deep_at(const std::string& text) {
 
 }  // namespace
 
-Json load_json(const std::string& path) {
-  const std::string text = read_file(path);
+Json parse_json(const std::string& text, const std::string& where) {
   const size_t deep = too_deep_at(text);
   if (deep != std::string::npos) {
     const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(deep), '\n');
-    fail(cat(path, ":", line, ": expected JSON nested at most ", kMaxJsonDepth, " levels deep, got deeper (byte ",
+    fail(cat(where, ":", line, ": expected JSON nested at most ", kMaxJsonDepth, " levels deep, got deeper (byte ",
              deep, ")"));
   }
   try {
@@ -51,9 +50,11 @@ Json load_json(const std::string& path) {
     // Byte offset to line number, so the message points at the line to fix.
     size_t line = 1;
     for (size_t i = 0; i < std::min(text.size(), static_cast<size_t>(e.byte)); ++i) line += text[i] == '\n';
-    fail(cat(path, ":", line, ": expected valid JSON, got a syntax error (", e.what(), ")"));
+    fail(cat(where, ":", line, ": expected valid JSON, got a syntax error (", e.what(), ")"));
   }
 }
+
+Json load_json(const std::string& path) { return parse_json(read_file(path), path); }
 
 void save_json(const std::string& path, const Json& j) { write_file_atomic(path, j.dump(2) + "\n"); }
 

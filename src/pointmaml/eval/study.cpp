@@ -16,10 +16,10 @@ namespace pointmaml {
 namespace {
 
 AdaptOptions adapt_from_json(const Json& j, AdaptOptions d) {
-  d.steps = j.value("steps", d.steps);
-  d.lr = j.value("lr", d.lr);
+  d.steps = json_value(j, "steps", d.steps);
+  d.lr = json_value(j, "lr", d.lr);
   if (j.contains("optimizer")) d.optimizer = parse_adapt_optimizer(j["optimizer"].get<std::string>());
-  d.head_only = j.value("head_only", d.head_only);
+  d.head_only = json_value(j, "head_only", d.head_only);
   return d;
 }
 
@@ -30,14 +30,14 @@ Json adapt_to_json(const AdaptOptions& a) {
 
 double run_seconds(const std::string& dir) {
   double s = 0;
-  for (const Json& e : RunLog::read(dir + "/log.jsonl")) s += e.value("seconds", 0.0);
+  for (const Json& e : RunLog::read(dir + "/log.jsonl")) s += json_value(e, "seconds", 0.0);
   return s;
 }
 
 bool finished(const std::string& dir, int64_t total_steps) {
   if (!fs::exists(dir + "/best.ckpt") || !fs::exists(dir + "/last.ckpt")) return false;
   try {
-    return load_checkpoint(dir + "/last.ckpt").state.value("step", int64_t{0}) >= total_steps;
+    return json_value(load_checkpoint(dir + "/last.ckpt").state, "step", int64_t{0}) >= total_steps;
   } catch (const Error&) {
     return false;
   }
@@ -57,14 +57,14 @@ Preset Preset::from_json(const Json& j) {
   if (j.contains("train")) p.train = TrainOptions::from_json(j["train"]);
   if (j.contains("eval")) {
     const Json& e = j["eval"];
-    p.eval.test_episodes = e.value("test_episodes", p.eval.test_episodes);
-    p.eval.episodes_per_combination = e.value("episodes_per_combination", p.eval.episodes_per_combination);
+    p.eval.test_episodes = json_value(e, "test_episodes", p.eval.test_episodes);
+    p.eval.episodes_per_combination = json_value(e, "episodes_per_combination", p.eval.episodes_per_combination);
     if (e.contains("maml")) p.eval.maml = adapt_from_json(e["maml"], p.eval.maml);
     if (e.contains("scratch")) p.eval.scratch = adapt_from_json(e["scratch"], p.eval.scratch);
     if (e.contains("finetune")) p.eval.finetune = adapt_from_json(e["finetune"], p.eval.finetune);
   }
-  p.seed = j.value("seed", p.seed);
-  p.device = j.value("device", p.device);
+  p.seed = json_value(j, "seed", p.seed);
+  p.device = json_value(j, "device", p.device);
   p.meta.seed = p.train.seed = p.seed;
   p.meta.device = p.train.device = p.device;
   p.meta.eval = p.eval.maml;

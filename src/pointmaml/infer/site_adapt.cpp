@@ -81,7 +81,7 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
   }
   out.arch = arch;
   out.groups["params"] = adapt(theta, arch, b, a).to(at::kCPU);
-  out.state = {{"kind", "adapted"}, {"from", model.state.value("kind", "?")}, {"support_blocks", support.size()},
+  out.state = {{"kind", "adapted"}, {"from", json_value(model.state, "kind", "?")}, {"support_blocks", support.size()},
                {"steps", opts.steps}, {"lr", opts.lr}};
   return out;
 }

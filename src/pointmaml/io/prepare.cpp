@@ -149,9 +149,9 @@ PrepareReport prepare_s3dis(const std::string& s3dis_root, const std::string& ou
   if (fs::exists(manifest_path, ec)) {
     try {
       const Json old = load_json(manifest_path);
-      if (old.value("format", "") == kFormat) {
+      if (json_value(old, "format", "") == kFormat) {
         old_classes = old.at("classes").get<std::vector<std::string>>();
-        for (const auto& r : old.value("rooms", Json::array())) old_entries[r.at("name").get<std::string>()] = r;
+        for (const auto& r : json_value(old, "rooms", Json::array())) old_entries[r.at("name").get<std::string>()] = r;
       }
     } catch (const std::exception& e) {
       log::warn("{}: ignoring the old manifest ({})", manifest_path, e.what());
@@ -234,7 +234,7 @@ Json load_manifest(const std::string& out_dir) {
   PM_CHECK(fs::exists(path, ec), out_dir, ": expected a prepared folder with ", kManifest,
            ", got none; run `pointmaml prepare --s3dis DIR --out ", out_dir, "`");
   Json m = load_json(path);
-  PM_CHECK(m.is_object() && m.value("format", "") == kFormat && m.contains("rooms") && m.contains("classes"), path,
+  PM_CHECK(m.is_object() && json_value(m, "format", "") == kFormat && m.contains("rooms") && m.contains("classes"), path,
            ": expected a manifest written by `pointmaml prepare` (format ", kFormat, "), got another JSON file");
   return m;
 }

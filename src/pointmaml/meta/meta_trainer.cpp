@@ -34,17 +34,17 @@ Json maml_to_json(const MamlOptions& m) {
 
 MamlOptions maml_from_json(const Json& j) {
   MamlOptions m;
-  m.inner_steps = j.value("inner_steps", m.inner_steps);
-  m.inner_lr = j.value("inner_lr", m.inner_lr);
-  m.first_order = j.value("first_order", m.first_order);
-  m.second_order_steps = j.value("second_order_steps", m.second_order_steps);
-  m.first_order_epochs = j.value("first_order_epochs", m.first_order_epochs);
-  m.multi_step_loss = j.value("multi_step_loss", m.multi_step_loss);
-  m.multi_step_epochs = j.value("multi_step_epochs", m.multi_step_epochs);
-  m.learn_inner_lr = j.value("learn_inner_lr", m.learn_inner_lr);
-  m.anil = j.value("anil", m.anil);
-  m.clip_grad = j.value("clip_grad", m.clip_grad);
-  m.bf16 = j.value("bf16", m.bf16);
+  m.inner_steps = json_value(j, "inner_steps", m.inner_steps);
+  m.inner_lr = json_value(j, "inner_lr", m.inner_lr);
+  m.first_order = json_value(j, "first_order", m.first_order);
+  m.second_order_steps = json_value(j, "second_order_steps", m.second_order_steps);
+  m.first_order_epochs = json_value(j, "first_order_epochs", m.first_order_epochs);
+  m.multi_step_loss = json_value(j, "multi_step_loss", m.multi_step_loss);
+  m.multi_step_epochs = json_value(j, "multi_step_epochs", m.multi_step_epochs);
+  m.learn_inner_lr = json_value(j, "learn_inner_lr", m.learn_inner_lr);
+  m.anil = json_value(j, "anil", m.anil);
+  m.clip_grad = json_value(j, "clip_grad", m.clip_grad);
+  m.bf16 = json_value(j, "bf16", m.bf16);
   return m;
 }
 
@@ -102,23 +102,23 @@ Json MetaTrainOptions::to_json() const {
 
 MetaTrainOptions MetaTrainOptions::from_json(const Json& j) {
   MetaTrainOptions o;
-  o.epochs = j.value("epochs", o.epochs);
-  o.steps_per_epoch = j.value("steps_per_epoch", o.steps_per_epoch);
-  o.meta_batch = j.value("meta_batch", o.meta_batch);
-  o.meta_lr = j.value("meta_lr", o.meta_lr);
-  o.cosine = j.value("cosine", o.cosine);
-  o.min_lr = j.value("min_lr", o.min_lr);
+  o.epochs = json_value(j, "epochs", o.epochs);
+  o.steps_per_epoch = json_value(j, "steps_per_epoch", o.steps_per_epoch);
+  o.meta_batch = json_value(j, "meta_batch", o.meta_batch);
+  o.meta_lr = json_value(j, "meta_lr", o.meta_lr);
+  o.cosine = json_value(j, "cosine", o.cosine);
+  o.min_lr = json_value(j, "min_lr", o.min_lr);
   if (j.contains("maml")) o.maml = maml_from_json(j["maml"]);
-  o.n_way = j.value("n_way", o.n_way);
-  o.k_shot = j.value("k_shot", o.k_shot);
-  o.t_query = j.value("t_query", o.t_query);
-  o.val_episodes = j.value("val_episodes", o.val_episodes);
-  o.eval.steps = j.value("eval_steps", o.eval.steps);
-  o.eval.lr = j.value("eval_lr", o.eval.lr);
-  o.checkpoint_every = j.value("checkpoint_every", o.checkpoint_every);
-  o.explode_ratio = j.value("explode_ratio", o.explode_ratio);
-  o.seed = j.value("seed", o.seed);
-  o.device = j.value("device", o.device);
+  o.n_way = json_value(j, "n_way", o.n_way);
+  o.k_shot = json_value(j, "k_shot", o.k_shot);
+  o.t_query = json_value(j, "t_query", o.t_query);
+  o.val_episodes = json_value(j, "val_episodes", o.val_episodes);
+  o.eval.steps = json_value(j, "eval_steps", o.eval.steps);
+  o.eval.lr = json_value(j, "eval_lr", o.eval.lr);
+  o.checkpoint_every = json_value(j, "checkpoint_every", o.checkpoint_every);
+  o.explode_ratio = json_value(j, "explode_ratio", o.explode_ratio);
+  o.seed = json_value(j, "seed", o.seed);
+  o.device = json_value(j, "device", o.device);
   return o;
 }
 
@@ -175,7 +175,7 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
                  {"protocol", in.protocol}, {"class_names", in.class_names}};
   if (resume && fs::exists(last_path)) {
     const Checkpoint ck = load_checkpoint(last_path);
-    PM_CHECK(ck.config.value("meta_train", Json::object()).value("seed", opts.seed) == opts.seed &&
+    PM_CHECK(json_value(ck.config, "meta_train", Json::object()).value("seed", opts.seed) == opts.seed &&
                  arch_to_json(ck.arch) == arch_to_json(arch),
              last_path, ": expected a checkpoint of the same run (seed and architecture), got another; use a new --out or --no-resume");
     theta = ck.params().to(device).clone_leaves(true);
@@ -187,8 +187,8 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
       rate_adam.load_state(ck.groups.at("lslr.m").to(device), ck.groups.at("lslr.v").to(device), ck.state.at("adam_steps"));
     }
     step = ck.state.at("step").get<int64_t>();
-    best = ck.state.value("best_val_miou", -1.0);
-    first_loss = ck.state.value("first_loss", -1.0);
+    best = json_value(ck.state, "best_val_miou", -1.0);
+    first_loss = json_value(ck.state, "first_loss", -1.0);
     if (root) log::info("meta-train: resuming {} at meta-step {}", last_path, step);
   }
   if (group.world_size() > 1) {

@@ -16,8 +16,8 @@ std::vector<Json> RunLog::read(const std::string& path) {
   while (std::getline(in, line)) {
     if (line.empty()) continue;
     try {
-      out.push_back(Json::parse(line));
-    } catch (const Json::exception&) {
+      out.push_back(parse_json(line, path));
+    } catch (const Error&) {
       // A line torn by a kill mid-write: everything before it is intact.
     }
   }
@@ -29,7 +29,7 @@ RunLog::RunLog(const std::string& dir, int64_t keep_until_step) : path_(dir + "/
   std::string kept;
   if (keep_until_step >= 0) {
     for (const Json& e : read(path_)) {
-      if (e.value("step", int64_t{0}) <= keep_until_step) kept += e.dump() + "\n";
+      if (json_value(e, "step", int64_t{0}) <= keep_until_step) kept += e.dump() + "\n";
     }
   }
   write_file_atomic(path_, kept);

@@ -55,16 +55,16 @@ Json TrainOptions::to_json() const {
 
 TrainOptions TrainOptions::from_json(const Json& j) {
   TrainOptions o;
-  o.epochs = j.value("epochs", o.epochs);
-  o.batch = j.value("batch", o.batch);
-  o.lr = j.value("lr", o.lr);
-  o.decay_rate = j.value("decay_rate", o.decay_rate);
-  o.decay_epochs = j.value("decay_epochs", o.decay_epochs);
-  o.steps_per_epoch = j.value("steps_per_epoch", o.steps_per_epoch);
-  o.checkpoint_every = j.value("checkpoint_every", o.checkpoint_every);
-  o.val_blocks = j.value("val_blocks", o.val_blocks);
-  o.seed = j.value("seed", o.seed);
-  o.device = j.value("device", o.device);
+  o.epochs = json_value(j, "epochs", o.epochs);
+  o.batch = json_value(j, "batch", o.batch);
+  o.lr = json_value(j, "lr", o.lr);
+  o.decay_rate = json_value(j, "decay_rate", o.decay_rate);
+  o.decay_epochs = json_value(j, "decay_epochs", o.decay_epochs);
+  o.steps_per_epoch = json_value(j, "steps_per_epoch", o.steps_per_epoch);
+  o.checkpoint_every = json_value(j, "checkpoint_every", o.checkpoint_every);
+  o.val_blocks = json_value(j, "val_blocks", o.val_blocks);
+  o.seed = json_value(j, "seed", o.seed);
+  o.device = json_value(j, "device", o.device);
   return o;
 }
 
@@ -122,7 +122,7 @@ TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const T
     adam = Adam(theta, AdamOptions{opts.lr});
     adam.load_state(ck.groups.at("adam.m").to(device), ck.groups.at("adam.v").to(device), ck.state.at("adam_steps"));
     step = ck.state.at("step");
-    best = ck.state.value("best_val_miou", -1.0);
+    best = json_value(ck.state, "best_val_miou", -1.0);
     log::info("train: resuming {} at step {}", last_path, step);
   }
   save_json(out_dir + "/config.json", config);

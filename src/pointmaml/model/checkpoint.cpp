@@ -41,14 +41,14 @@ Json arch_to_json(const PointNetOptions& o) {
 
 PointNetOptions arch_from_json(const Json& j) {
   PointNetOptions o;
-  o.in_dim = j.value("in_dim", o.in_dim);
-  o.classes = j.value("classes", o.classes);
-  o.width = j.value("width", o.width);
-  o.dropout = j.value("dropout", o.dropout);
-  o.tnet = j.value("tnet", o.tnet);
-  o.tnet_reg = j.value("tnet_reg", o.tnet_reg);
-  o.norm = parse_norm(j.value("norm", std::string("batch")));
-  o.groups = j.value("groups", o.groups);
+  o.in_dim = json_value(j, "in_dim", o.in_dim);
+  o.classes = json_value(j, "classes", o.classes);
+  o.width = json_value(j, "width", o.width);
+  o.dropout = json_value(j, "dropout", o.dropout);
+  o.tnet = json_value(j, "tnet", o.tnet);
+  o.tnet_reg = json_value(j, "tnet_reg", o.tnet_reg);
+  o.norm = parse_norm(json_value(j, "norm", std::string("batch")));
+  o.groups = json_value(j, "groups", o.groups);
   o.validate();
   return o;
 }
@@ -104,22 +104,17 @@ Checkpoint load_checkpoint(const std::string& path) {
   uint64_t hlen;
   std::memcpy(&hlen, bytes.data() + 8, 8);
   PM_CHECK(hlen <= bytes.size() - 20, path, ": expected a header of at most ", bytes.size() - 20, " bytes, got ", hlen);
-  Json header;
-  try {
-    header = Json::parse(bytes.substr(16, hlen));
-  } catch (const std::exception& e) {
-    fail(cat(path, ": checkpoint header is not valid JSON (", e.what(), ")"));
-  }
-  const int version = header.value("version", 0);
+  const Json header = parse_json(bytes.substr(16, hlen), path + " (checkpoint header)");
+  const int version = json_value(header, "version", 0);
   PM_CHECK(version == kCheckpointVersion, path, ": expected checkpoint version ", kCheckpointVersion,
            ", got ", version);
   Checkpoint ck;
   try {
     ck.arch = arch_from_json(header.at("arch"));
     ck.class_names = header.at("class_names").get<std::vector<std::string>>();
-    ck.features = header.value("features", Json::object());
-    ck.config = header.value("config", Json::object());
-    ck.state = header.value("state", Json::object());
+    ck.features = json_value(header, "features", Json::object());
+    ck.config = json_value(header, "config", Json::object());
+    ck.state = json_value(header, "state", Json::object());
   } catch (const Json::exception& e) {
     fail(cat(path, ": checkpoint header misses a field (", e.what(), ")"));
   }
