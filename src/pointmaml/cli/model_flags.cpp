@@ -62,6 +62,8 @@ Preset PresetFlags::resolve() const {
     return Preset::from_json(j);
   } catch (const Json::exception& e) {
     fail(cat(config.empty() ? std::string("flags") : config, ": expected a preset with arch, meta_train, train, eval; ", e.what()));
+  } catch (const Error& e) {
+    fail(cat(config.empty() ? std::string("flags") : config + " (with the flags)", ": ", e.what()));
   }
 }
 
