@@ -51,6 +51,10 @@ for v in bf16 fp32 fp32-torch-gemm; do
        "$(ratio "$(echo "$p" | val points_per_s)" "$rps")x (every point labelled: $(echo "$p" | sed -n 's/.*labelled=\([0-9]*\).*/\1/p'))"
 done
 
+p=$("$pm" bench infer --points-total 1000000 --adapt-steps 20 --shots 5 | tee /dev/stderr)
+echo "adapt (20 SGD steps on 5 labelled blocks of 4096 points, full width) + segment 1M points: $(echo "$p" | val adapt_and_segment_seconds) s" \
+     "($(echo "$p" | val adapt_seconds) s adapting)"
+
 "$pm" bench synth | tail -1
 bash "$here/dist.sh" "$build"
 bash "$here/parse.sh" "$build"

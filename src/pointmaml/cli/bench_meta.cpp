@@ -12,6 +12,7 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/infer/segmenter.h"
+#include "pointmaml/meta/adapt.h"
 #include "pointmaml/meta/maml.h"
 #include "pointmaml/model/device.h"
 #include "pointmaml/model/gemm.h"
@@ -99,6 +100,7 @@ struct InferOpts {
   std::string device = "cpu";
   std::string precision = SegmentOptions().precision;
   std::string gemm = "onednn";
+  int adapt_steps = 0, shots = 5;  // > 0: adapt on `shots` labelled blocks first (the construction-robot case)
 };
 
 void run_infer(const InferOpts& o) {
@@ -127,15 +129,26 @@ void run_infer(const InferOpts& o) {
   s.precision = o.precision;
   s.progress = false;
   segment_room(room, p, arch, nullptr, s, dev);  // warm-up
-  const Segmentation seg = segment_room(room, p, arch, nullptr, s, dev);
+  // Adaptation on k labelled blocks of P points (SGD, full model), timed with the segmentation.
+  double adapt_seconds = 0;
+  Params phi = p;
+  if (o.adapt_steps > 0) {
+    at::manual_seed(0);
+    const Batch support{at::rand({o.shots, o.points, kFeatureDim}).to(dev), at::randint(0, o.classes, {o.shots, o.points}, at::kLong).to(dev)};
+    const auto t0 = std::chrono::steady_clock::now();
+    phi = adapt(p, arch, support, AdaptOptions{o.adapt_steps, 0.01});
+    adapt_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  const Segmentation seg = segment_room(room, phi, arch, nullptr, s, dev);
   // FLOPs as inference_reference.py counts them, for the points that went through the network.
   const double gflop = 2 * forward_macs_per_point(arch) * static_cast<double>(seg.forwarded) / 1e9;
   std::printf("pointmaml points_per_s=%.0f seconds=%.2f gflop=%.0f gflops=%.1f points_total=%lld labelled=%lld chunks=%lld points=%d "
-              "batch=%d width=%g threads=%d device=%s precision=%s gemm=%s peak_rss_mb=%.0f\n",
+              "batch=%d width=%g threads=%d device=%s precision=%s gemm=%s adapt_steps=%d shots=%d adapt_seconds=%.2f "
+              "adapt_and_segment_seconds=%.2f peak_rss_mb=%.0f\n",
               static_cast<double>(o.points_total) / seg.seconds, seg.seconds, gflop, gflop / seg.seconds,
               static_cast<long long>(o.points_total), static_cast<long long>(seg.predicted + seg.filled),
               static_cast<long long>(seg.chunks), o.points, o.batch, o.width, at::get_num_threads(), o.device.c_str(), seg.precision.c_str(),
-              gemm_name().c_str(), peak_rss_mb());
+              gemm_name().c_str(), o.adapt_steps, o.shots, adapt_seconds, adapt_seconds + seg.seconds, peak_rss_mb());
 }
 
 void setup_meta(CLI::App& app) {
@@ -165,6 +178,9 @@ void setup_infer(CLI::App& app) {
   app.add_option("--device", o->device, "cpu or cuda")->capture_default_str();
   app.add_option("--precision", o->precision, "auto, fp32 or bf16 (auto: bf16 on CPUs with AVX-512 BF16)")->capture_default_str();
   app.add_option("--gemm", o->gemm, "onednn (oneDNN's sgemm where built with it) or torch (at::mm)")->capture_default_str();
+  app.add_option("--adapt-steps", o->adapt_steps, "adapt first on --shots labelled blocks for this many SGD steps (0: no)")
+      ->capture_default_str();
+  app.add_option("--shots", o->shots, "labelled blocks for --adapt-steps")->capture_default_str()->check(CLI::PositiveNumber);
   app.callback([o] { run_infer(*o); });
 }
 
