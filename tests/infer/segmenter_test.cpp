@@ -12,6 +12,7 @@
 #include "pointmaml/core/rng.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/model/folded_pointnet.h"
+#include "model/random_weights.h"
 
 using namespace pointmaml;
 
@@ -24,25 +25,6 @@ PointNetOptions arch(Norm norm) {
   o.dropout = 0.0;
   o.norm = norm;
   return o;
-}
-
-Params random_params(const PointNetOptions& o, uint64_t seed) {
-  Params p = init_pointnet(o, seed);
-  at::manual_seed(static_cast<int64_t>(seed));
-  for (const auto& name : p.names()) {
-    at::Tensor& t = p.at(name);
-    if (name.find("bn") != std::string::npos) t = name.find(".weight") != std::string::npos ? at::rand_like(t) + 0.5 : at::randn_like(t) * 0.3;
-  }
-  return p;
-}
-
-Params random_stats(const Params& p, const PointNetOptions& o) {
-  Params s = init_running_stats(p, o);
-  for (const auto& name : s.names()) {
-    at::Tensor& t = s.at(name);
-    t = name.find("mean") != std::string::npos ? at::randn_like(t) * 0.3 : at::rand_like(t) + 0.5;
-  }
-  return s;
 }
 
 // A 3 m × 2 m × 1.5 m room, corners included so the grid is exactly 0..3 × 0..2.
@@ -155,8 +137,8 @@ TEST(Segmenter, OverlappingBlocksAverageEveryBlockThatHoldsAPoint) {
   const Room room = test_room(1500, 1);
   for (Norm norm : {Norm::kBatch, Norm::kGroup}) {
     const PointNetOptions o = arch(norm);
-    const Params p = random_params(o, 2);
-    Params stats = random_stats(p, o);
+    const Params p = fixtures::random_pointnet(o, 2);
+    Params stats = fixtures::random_running_stats(p, o);
     for (double stride : {1.0, 0.5}) {
       SegmentOptions s = options(1.0, stride);
       s.use_running_stats = norm == Norm::kBatch;
@@ -177,8 +159,8 @@ TEST(Segmenter, OverlappingBlocksAverageEveryBlockThatHoldsAPoint) {
 TEST(Segmenter, LabelsFollowTheirPointsWhateverTheInputOrder) {
   const Room room = test_room(1200, 3);
   const PointNetOptions o = arch(Norm::kBatch);
-  const Params p = random_params(o, 4);
-  Params stats = random_stats(p, o);
+  const Params p = fixtures::random_pointnet(o, 4);
+  Params stats = fixtures::random_running_stats(p, o);
   SegmentOptions s = options(1.0, 0.5);
   s.use_running_stats = true;
   const Segmentation a = segment_room(room, p, o, &stats, s, at::kCPU);
@@ -203,8 +185,8 @@ TEST(Segmenter, LabelsFollowTheirPointsWhateverTheInputOrder) {
 TEST(Segmenter, LargeBlocksAreCutIntoBalancedChunksWithoutRepeats) {
   const Room room = test_room(3000, 5);  // 6 blocks of ~500 points
   const PointNetOptions o = arch(Norm::kBatch);
-  const Params p = random_params(o, 6);
-  Params stats = random_stats(p, o);
+  const Params p = fixtures::random_pointnet(o, 6);
+  Params stats = fixtures::random_running_stats(p, o);
   SegmentOptions s = options(1.0, 1.0);
   s.points = 128;
   s.batch = 3;
@@ -232,8 +214,8 @@ TEST(Segmenter, PointsOfTooSmallBlocksTakeTheirNearestNeighboursLabel) {
     room.rgb.insert(room.rgb.end(), {10, 20, 30});
   }
   const PointNetOptions o = arch(Norm::kBatch);
-  const Params p = random_params(o, 8);
-  Params stats = random_stats(p, o);
+  const Params p = fixtures::random_pointnet(o, 8);
+  Params stats = fixtures::random_running_stats(p, o);
   SegmentOptions s = options(1.0, 1.0);
   s.min_block_points = 10;
   s.use_running_stats = true;
@@ -257,7 +239,7 @@ TEST(Segmenter, PointsOfTooSmallBlocksTakeTheirNearestNeighboursLabel) {
 TEST(Segmenter, BatchNormModelsUseOneBatchOfTheScanAndAreDeterministic) {
   const Room room = test_room(2000, 9);
   const PointNetOptions o = arch(Norm::kBatch);
-  const Params p = random_params(o, 10);
+  const Params p = fixtures::random_pointnet(o, 10);
   SegmentOptions s = options(1.0, 0.5);
   s.points = 256;
   const Segmentation a = segment_room(room, p, o, nullptr, s, at::kCPU);
@@ -274,7 +256,7 @@ TEST(Segmenter, BatchNormModelsUseOneBatchOfTheScanAndAreDeterministic) {
 TEST(Segmenter, RefusesAScanBeyondTheMemoryLimit) {
   const Room room = test_room(500, 11);
   const PointNetOptions o = arch(Norm::kBatch);
-  const Params p = random_params(o, 12);
+  const Params p = fixtures::random_pointnet(o, 12);
   SegmentOptions s = options(1.0, 0.5);
   s.max_memory_gb = 1e-6;
   try {

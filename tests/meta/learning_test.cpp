@@ -92,25 +92,21 @@ TEST(Learning, SupervisedPointNetBeatsChanceOnAnUnseenArea) {
   fs::remove_all(dir);
 }
 
-// Full second-order MAML: adapted φ' beats the meta-trained θ it starts from. Against scratch,
-// at this size and budget full MAML is within noise (measured: adapted 0.50, scratch 0.56 mIoU
-// at 80 steps; 0.30 / 0.43 vs 0.36 / 0.32 after 500 steps): the ANIL test below asserts that.
-TEST(Learning, MamlAdaptationBeatsTheUnadaptedModel) {
-  const Data& d = data();
+namespace {
+
+// 2-way 2-shot meta-training on areas 1, 2 (tiny PointNet), scored on 16 fixed tasks of area 3.
+struct MetaFixture {
+  Checkpoint ck;
+  std::vector<Task> tasks;
+  double score(const Predictor& p) const {
+    return mean_interval(evaluate_episodes("m", p, tasks, 13, at::kCPU, {"", false}).miou_fg).mean;
+  }
+};
+
+MetaFixture meta_train_tiny(const Data& d, const MetaTrainOptions& m, const std::string& name) {
   PointNetOptions arch;
   arch.width = 0.125;
   arch.dropout = 0.0;
-  MetaTrainOptions m;
-  m.epochs = 1;
-  m.steps_per_epoch = 50;
-  m.meta_batch = 2;
-  m.n_way = 2;
-  m.k_shot = 2;
-  m.meta_lr = 3e-3;
-  m.maml.inner_lr = 0.05;
-  m.val_episodes = 0;
-  m.device = "cpu";
-  m.checkpoint_every = 1000;
   const Protocol proto = cross_area_protocol({1, 2}, {3});
   const ClassIndex index = class_index_for(d.train);
   MetaTrainInput in;
@@ -118,23 +114,45 @@ TEST(Learning, MamlAdaptationBeatsTheUnadaptedModel) {
   in.num_labels = 3;
   in.label_names = {"background", "way1", "way2"};
   in.class_names = s3dis_class_names();
-  const std::string dir = temp_dir("maml");
+  const std::string dir = temp_dir(name);
   const MetaTrainResult r = meta_train(in, arch, m, dir, false);
-  const Checkpoint ck = load_checkpoint(r.last_path);
-  const auto tasks = cross_area_test_tasks(d.test, proto, 2, 2, 16, 7);
-  auto score = [&](const Predictor& p) {
-    return mean_interval(evaluate_episodes("m", p, tasks, 13, at::kCPU, {"", false}).miou_fg).mean;
-  };
+  MetaFixture f{load_checkpoint(r.last_path), cross_area_test_tasks(d.test, proto, 2, 2, 16, 7)};
+  fs::remove_all(dir);
+  return f;
+}
+
+MetaTrainOptions tiny_meta_options(int steps) {
+  MetaTrainOptions m;
+  m.epochs = 1;
+  m.steps_per_epoch = steps;
+  m.meta_batch = 2;
+  m.n_way = 2;
+  m.k_shot = 2;
+  m.meta_lr = 3e-3;
+  m.val_episodes = 0;
+  m.device = "cpu";
+  m.checkpoint_every = 1000;
+  return m;
+}
+
+}  // namespace
+
+// Full second-order MAML: adapted φ' beats the meta-trained θ it starts from. Against scratch,
+// at this size and budget full MAML is within noise (measured: adapted 0.50, scratch 0.56 mIoU
+// at 80 steps; 0.30 / 0.43 vs 0.36 / 0.32 after 500 steps): the ANIL test below asserts that.
+TEST(Learning, MamlAdaptationBeatsTheUnadaptedModel) {
+  MetaTrainOptions m = tiny_meta_options(50);
+  m.maml.inner_lr = 0.05;
+  const MetaFixture f = meta_train_tiny(data(), m, "maml");
   AdaptOptions a{15, 0.05};
   AdaptOptions none = a;
   none.steps = 0;
-  const double adapted = score(maml_predictor(ck.params(), ck.arch, a));
-  const double unadapted = score(maml_predictor(ck.params(), ck.arch, none));
-  const double scratch = score(scratch_predictor(ck.arch, AdaptOptions{15, 0.05}, 3));
+  const double adapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, a));
+  const double unadapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, none));
+  const double scratch = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 0.05}, 3));
   EXPECT_GT(adapted, unadapted + 0.05) << "adapted " << adapted << " unadapted " << unadapted;
   RecordProperty("scratch_miou", std::to_string(scratch));
   EXPECT_GT(scratch, 0.0);
-  fs::remove_all(dir);
 }
 
 // Meta-learning must pay off on an unseen area: the meta-trained θ, adapted on a task's support,
@@ -151,49 +169,22 @@ TEST(Learning, MamlAdaptationBeatsTheUnadaptedModel) {
 // Smallest gaps: 0.30 over unadapted, 0.12 over the better scratch; asserted with about half.
 // (Scratch given 100 steps, 6.7x the budget, still loses in all five: 0.43/0.41/0.43/0.32/0.49.)
 TEST(Learning, AnilAdaptationBeatsTheUnadaptedModelAndScratch) {
-  const Data& d = small_data();
-  PointNetOptions arch;
-  arch.width = 0.125;
-  arch.dropout = 0.0;
-  MetaTrainOptions m;
-  m.epochs = 1;
-  m.steps_per_epoch = 300;
-  m.meta_batch = 2;
-  m.n_way = 2;
-  m.k_shot = 2;
-  m.meta_lr = 3e-3;
+  MetaTrainOptions m = tiny_meta_options(300);
   m.maml.anil = true;
   m.maml.inner_steps = 3;
   m.maml.inner_lr = 0.5;
-  m.val_episodes = 0;
-  m.device = "cpu";
-  m.checkpoint_every = 1000;
-  const Protocol proto = cross_area_protocol({1, 2}, {3});
-  const ClassIndex index = class_index_for(d.train);
-  MetaTrainInput in;
-  in.sample_train = episodic_sampler(d.train, index, proto.episode_options(Split::kTrain, 2, 2, 1));
-  in.num_labels = 3;
-  in.label_names = {"background", "way1", "way2"};
-  in.class_names = s3dis_class_names();
-  const std::string dir = temp_dir("anil");
-  const MetaTrainResult r = meta_train(in, arch, m, dir, false);
-  const Checkpoint ck = load_checkpoint(r.last_path);
-  const auto tasks = cross_area_test_tasks(d.test, proto, 2, 2, 16, 7);
-  auto score = [&](const Predictor& p) {
-    return mean_interval(evaluate_episodes("m", p, tasks, 13, at::kCPU, {"", false}).miou_fg).mean;
-  };
+  const MetaFixture f = meta_train_tiny(small_data(), m, "anil");
   AdaptOptions a{15, 0.5};
   a.head_only = true;
   AdaptOptions none = a;
   none.steps = 0;
-  const double adapted = score(maml_predictor(ck.params(), ck.arch, a));
-  const double unadapted = score(maml_predictor(ck.params(), ck.arch, none));
-  const double scratch_sgd = score(scratch_predictor(ck.arch, AdaptOptions{15, 0.5}, 3));
-  const double scratch_adam = score(scratch_predictor(ck.arch, AdaptOptions{15, 1e-3, AdaptOptimizer::kAdam}, 3));
+  const double adapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, a));
+  const double unadapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, none));
+  const double scratch_sgd = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 0.5}, 3));
+  const double scratch_adam = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 1e-3, AdaptOptimizer::kAdam}, 3));
   const std::string all = cat("adapted ", adapted, " unadapted ", unadapted, " scratch sgd ", scratch_sgd,
                               " scratch adam ", scratch_adam);
   EXPECT_GT(adapted, unadapted + 0.15) << all;
   EXPECT_GT(adapted, std::max(scratch_sgd, scratch_adam) + 0.06) << all;
   RecordProperty("scores", all);
-  fs::remove_all(dir);
 }

@@ -6,6 +6,7 @@
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/model/folded_pointnet.h"
+#include "model/random_weights.h"
 
 using namespace pointmaml;
 
@@ -22,26 +23,6 @@ PointNetOptions arch(bool tnet, Norm norm = Norm::kBatch) {
 }
 
 // Weights whose norms and T-Nets do something (init gives γ = 1, β = 0, identity transforms).
-Params random_params(const PointNetOptions& o, uint64_t seed) {
-  Params p = init_pointnet(o, seed);
-  at::manual_seed(static_cast<int64_t>(seed));
-  for (const auto& name : p.names()) {
-    at::Tensor& t = p.at(name);
-    if (name.find("bn") != std::string::npos) t = name.find(".weight") != std::string::npos ? at::rand_like(t) + 0.5 : at::randn_like(t) * 0.2;
-    if (name.find(".out.") != std::string::npos) t = at::randn_like(t) * 0.05;
-  }
-  return p;
-}
-
-Params random_stats(const Params& p, const PointNetOptions& o) {
-  Params s = init_running_stats(p, o);
-  for (const auto& name : s.names()) {
-    at::Tensor& t = s.at(name);
-    t = name.find("mean") != std::string::npos ? at::randn_like(t) * 0.3 : at::rand_like(t) * 1.5 + 0.25;
-  }
-  return s;
-}
-
 double max_rel_diff(const at::Tensor& a, const at::Tensor& b) {
   return (a - b).abs().max().item<double>() / std::max(1e-6, b.abs().max().item<double>());
 }
@@ -52,8 +33,8 @@ TEST(FoldedPointNet, EqualsForwardWithRunningStatistics) {
   c10::InferenceMode guard;
   for (bool tnet : {false, true}) {
     const PointNetOptions o = arch(tnet);
-    const Params p = random_params(o, 3);
-    Params stats = random_stats(p, o);
+    const Params p = fixtures::random_pointnet(o, 3);
+    Params stats = fixtures::random_running_stats(p, o);
     const at::Tensor x = at::rand({3, 64, 9});
     ForwardOptions f;
     f.running = &stats;
@@ -69,8 +50,8 @@ TEST(FoldedPointNet, BlocksOfDifferentSizesInOneCall) {
   c10::InferenceMode guard;
   for (bool tnet : {false, true}) {
     const PointNetOptions o = arch(tnet);
-    const Params p = random_params(o, 4);
-    Params stats = random_stats(p, o);
+    const Params p = fixtures::random_pointnet(o, 4);
+    Params stats = fixtures::random_running_stats(p, o);
     const FoldedPointNet net = fold_pointnet(p, o, &stats, Precision::kFloat32);
     const std::vector<int64_t> lengths = {7, 40, 1, 23};
     const at::Tensor rows = at::rand({71, 9});
@@ -93,7 +74,7 @@ TEST(FoldedPointNet, BatchStatisticsReproduceTheBatchNormalisedForward) {
   c10::InferenceMode guard;
   for (bool tnet : {false, true}) {
     const PointNetOptions o = arch(tnet);
-    const Params p = random_params(o, 5);
+    const Params p = fixtures::random_pointnet(o, 5);
     const at::Tensor x = at::rand({4, 50, 9}) * 2;
     const at::Tensor want = forward(p, o, x).logits.reshape({-1, o.classes});  // normalised with this batch
     const Params stats = batch_statistics(p, o, x);
@@ -116,8 +97,8 @@ TEST(FoldedPointNet, Bf16AgreesWithFp32) {
   c10::InferenceMode guard;
   PointNetOptions o = arch(false);
   o.width = 0.5;
-  const Params p = random_params(o, 7);
-  Params stats = random_stats(p, o);
+  const Params p = fixtures::random_pointnet(o, 7);
+  Params stats = fixtures::random_running_stats(p, o);
   const at::Tensor rows = at::rand({4 * 512, 9});
   const std::vector<int64_t> lengths(4, 512);
   const at::Tensor full = at::softmax(folded_logits(fold_pointnet(p, o, &stats, Precision::kFloat32), rows, lengths), 1);

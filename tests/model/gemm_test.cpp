@@ -43,6 +43,20 @@ TEST(Gemm, ValuesMatchMatmulForRowsAndTransposedViews) {
   EXPECT_EQ(rel(gemm(ad, bd), at::mm(ad, bd)), 0.0);
 }
 
+// Shapes of PointNet's layers and of their backward (transposed operands, a long inner dimension),
+// large enough that oneDNN splits them over threads.
+TEST(Gemm, LargeShapesMatchMatmulAtEveryThreadCount) {
+  at::manual_seed(2);
+  const int64_t shapes[][3] = {{4096, 128, 1024}, {4096, 1024, 512}, {1024, 4096, 128}, {64, 8192, 64}};
+  for (const auto& sh : shapes) {
+    const at::Tensor a = at::randn({sh[0], sh[1]}), b = at::randn({sh[1], sh[2]});
+    const at::Tensor at_ = a.t().contiguous().t(), bt = b.t().contiguous().t();  // column-major views
+    EXPECT_LT(rel(gemm(a, b), at::mm(a, b)), 1e-4) << sh[0] << "x" << sh[1] << "x" << sh[2];
+    EXPECT_LT(rel(gemm(at_, bt), at::mm(a, b)), 1e-4) << "transposed " << sh[0] << "x" << sh[1] << "x" << sh[2];
+    EXPECT_LT(rel(gemm(a, bt), at::mm(a, b)), 1e-4) << "b transposed " << sh[0] << "x" << sh[1] << "x" << sh[2];
+  }
+}
+
 TEST(Gemm, FirstAndSecondOrderGradientsMatchMatmul) {
   at::manual_seed(1);
   const at::Tensor w = at::randn({33, 21});
