@@ -38,7 +38,7 @@ void PresetFlags::add(CLI::App& app) {
   f.add_switch("--anil", "meta_train.maml.anil", "adapt only the head in the inner loop (ANIL)");
   f.add("--clip-grad", "meta_train.maml.clip_grad", m.maml.clip_grad, "max meta-gradient norm (0: off)");
   f.add_switch("--bf16", "meta_train.maml.bf16",
-               "mixed precision: the segmentation head's GEMMs in bfloat16 (1.7x per meta-step on AVX-512 BF16 CPUs)");
+               "mixed precision: the segmentation head's GEMMs in bfloat16 (1.2-1.3x per meta-step on AVX-512 BF16 CPUs)");
   f.add("--val-episodes", "meta_train.val_episodes", m.val_episodes, "validation tasks per epoch");
   f.add("--checkpoint-every", "meta_train.checkpoint_every", m.checkpoint_every, "meta-steps between checkpoints");
   f.add("--train-epochs", "train.epochs", t.epochs, "supervised epochs");
