@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
 #include "pointmaml/core/progress.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/model/folded_pointnet.h"
@@ -219,6 +220,9 @@ class Network {
       return;
     }
     const Precision prec = parse_precision(o.precision, device);
+    if (prec == Precision::kBFloat16 && device.is_cpu() && !cpu_has_fast_bf16()) {
+      log::warn("segment: bf16 on a CPU without AVX-512 BF16 runs emulated and is slower than fp32; --precision auto picks fp32 here");
+    }
     precision_ = precision_name(prec);
     folded_ = true;
     if (arch.norm == Norm::kNone) {
