@@ -22,6 +22,9 @@ find_package(CLI11 REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+# The E57 reader's XML section: libxml2 (MIT) rather than Xerces-C (Apache-2.0, a C++ DOM several times larger);
+# the section is a few kB, parsed once per file.
+find_package(LibXml2 REQUIRED)
 find_path(LZF_INCLUDE_DIR lzf.h PATH_SUFFIXES liblzf REQUIRED)
 find_library(LZF_LIBRARY lzf REQUIRED)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
@@ -49,7 +52,7 @@ endforeach()
 add_library(pointmaml_base STATIC ${PM_BASE_SOURCES})
 target_include_directories(pointmaml_base PUBLIC ${CMAKE_SOURCE_DIR}/src ${LZF_INCLUDE_DIR} ${NANOFLANN_INCLUDE_DIR})
 target_include_directories(pointmaml_base SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(pointmaml_base PUBLIC fmt::fmt nlohmann_json::nlohmann_json PNG::PNG ZLIB::ZLIB ${HDF5_C_LIBRARIES} ${LZF_LIBRARY} Threads::Threads)
+target_link_libraries(pointmaml_base PUBLIC fmt::fmt nlohmann_json::nlohmann_json PNG::PNG ZLIB::ZLIB ${HDF5_C_LIBRARIES} ${LZF_LIBRARY} LibXml2::LibXml2 Threads::Threads)
 target_compile_options(pointmaml_base PRIVATE ${PM_WARNINGS})
 target_compile_definitions(pointmaml_base PUBLIC POINTMAML_VERSION="${PROJECT_VERSION}")
 

@@ -27,7 +27,7 @@ fi
 # Inputs larger than this are not generated: a few times the seeds, small enough to stay fast.
 declare -A max_len=(
   [text_parse]=16384 [s3dis_room]=16384 [text_points]=16384 [npy]=8192 [ply]=16384 [pcd]=16384
-  [block_store]=65536 [episode_file]=8192 [config]=8192 [class_map]=4096
+  [block_store]=65536 [episode_file]=8192 [config]=8192 [class_map]=4096 [las]=16384 [e57]=16384
 )
 declare -A dict=(
   [text_parse]=text [s3dis_room]=text [text_points]=text [npy]=npy [ply]=ply [pcd]=pcd
@@ -42,7 +42,7 @@ declare -A extra=(
 declare -A asan_extra=(
   [block_store]=":allocator_may_return_null=1"
 )
-all_targets=(text_parse s3dis_room npy ply pcd text_points block_store episode_file config class_map)
+all_targets=(text_parse s3dis_room npy ply pcd text_points block_store episode_file config class_map las e57)
 targets=("${@:-${all_targets[@]}}")
 for t in "${targets[@]}"; do
   [ -n "${max_len[$t]:-}" ] || { echo "fuzz/run.sh: unknown target '$t'; expected one of ${all_targets[*]}" >&2; exit 2; }

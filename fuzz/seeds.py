@@ -291,6 +291,18 @@ def build(a, seeds, tmp):
             if name.endswith(".json"):
                 seeds.add_file("config", name, os.path.join(a.configs, name))
 
+    # LAS: the same small cloud as LAS, and the real samples under 16 KB (headers of every
+    # version, extra bytes, an EVLR, a zero-length VLR); E57: the real samples under 16 KB.
+    out = os.path.join(tmp, "small.las")
+    run(cli, "convert", small, out)
+    seeds.add("las", "written.las", read(out))
+    survey = os.path.join(shared, "survey_formats")
+    for sub, target in (("las", "las"), ("e57", "e57"), ("laz", "las")):
+        folder = os.path.join(survey, sub)
+        for name in sorted(os.listdir(folder)) if os.path.isdir(folder) else []:
+            if os.path.getsize(os.path.join(folder, name)) <= 16384:
+                seeds.add_file(target, name, os.path.join(folder, name))
+
     seeds.add("class_map", "aliases.classes", "# S3DIS plus aliases\nstairs clutter\nshelf 10\nunknown clutter\n")
     seeds.add("class_map", "custom.classes", "classes ground tree building car\nunknown error\nroad ground\n"
               "vegetation 1 # comment\n")

@@ -7,6 +7,8 @@
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/config.h"
+#include "pointmaml/io/cloud_io.h"
+#include "pointmaml/io/las.h"
 #include "pointmaml/meta/run_log.h"
 #include "pointmaml/model/checkpoint.h"
 #include "cli/cli_fixture.h"
@@ -39,6 +41,19 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   const Json s = load_json(stem + ".summary.json");
   EXPECT_EQ(s["points"].get<int64_t>(), s["predicted"].get<int64_t>() + s["filled_from_neighbours"].get<int64_t>());
   EXPECT_TRUE(s.contains("metrics"));
+  // A georeferenced survey file in, the same file with its classification set out, and every other
+  // output keeps the scan's coordinates through the origin (LAS offset, PLY sidecar, summary).
+  Room survey = read_cloud(room);
+  survey.origin = {639000.25, 485000.5, 81.0};
+  write_cloud(path("survey.las"), survey);
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input survey.las --points 128 --out seg_las", &out), 0) << out;
+  const LasCloud labelled = read_las(path("seg_las/survey.labels.las"));
+  const Room ply = read_cloud(path("seg_las/survey.labels.ply"));
+  ASSERT_EQ(labelled.points.size(), survey.size());
+  EXPECT_EQ(std::vector<int32_t>(labelled.points.classification.begin(), labelled.points.classification.end()), ply.label);
+  EXPECT_EQ(read_las_header(path("seg_las/survey.labels.las")).offset, read_las_header(path("survey.las")).offset);
+  for (size_t a = 0; a < 3; ++a) EXPECT_NEAR(ply.origin[a], survey.origin[a], 1e-3);
+  EXPECT_NEAR(load_json(path("seg_las/survey.summary.json"))["origin"][0].get<double>(), 639000.25, 1e-3);
   ASSERT_EQ(sh("score --pred " + stem + ".labels.npy --gt " + room + " --json score.json", &out), 0) << out;
   EXPECT_NE(out.find("mIoU"), std::string::npos);
   EXPECT_NEAR(load_json(path("score.json"))["oacc"].get<double>(), s["metrics"]["oacc"].get<double>(), 1e-9);

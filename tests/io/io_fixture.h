@@ -12,6 +12,23 @@
 
 namespace pointmaml::testing {
 
+/// `../shared/data/<rel>` (the developers' real files), or "" when this machine has no such path
+/// (a user's clone): tests that need it skip through PM_SKIP_WITHOUT_SHARED.
+inline std::string shared_data(const std::string& rel) {
+  const std::string p = std::string(PM_SHARED_DIR) + "/data/" + rel;
+  std::error_code ec;
+  return std::filesystem::exists(p, ec) ? p : "";
+}
+
+}  // namespace pointmaml::testing
+
+/// Skips the test with one line naming the missing real-data path.
+#define PM_SKIP_WITHOUT_SHARED(var, rel)                                                  \
+  const std::string var = ::pointmaml::testing::shared_data(rel);                         \
+  if (var.empty()) GTEST_SKIP() << "needs ../shared/data/" << (rel) << " (not on this machine)"
+
+namespace pointmaml::testing {
+
 class TempDirTest : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -48,7 +48,7 @@ void setup(CLI::App& app) {
 }
 
 const pointmaml::cli::Registrar reg("convert",
-                                    "convert a point cloud between npy, ply, pcd, text and bin",
+                                    "convert a point cloud between npy, ply, pcd, text, bin and las (e57: read only)",
                                     setup);
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "pointmaml/infer/site_adapt.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
+#include "pointmaml/io/las.h"
 #include "pointmaml/model/device.h"
 #include "pointmaml/viz/palette.h"
 #include "pointmaml/viz/render.h"
@@ -83,9 +84,13 @@ void run(Opts o) {
   write_cloud(stem + ".labels.ply", out, w);
   cli::write_labels(stem + ".labels.npy", out.label);
   cli::write_labels(stem + ".labels.txt", out.label);
+  // A survey tool opens the result: the input LAS, every byte kept but each point's classification.
+  const bool las = cloud_format_of(o.input) == CloudFormat::kLas;
+  if (las) write_las_labels(o.input, stem + ".labels.las", out.label);
   Json summary = {{"input", o.input}, {"points", room.size()}, {"predicted", s.predicted}, {"filled_from_neighbours", s.filled},
                   {"seconds", s.seconds}, {"precision", s.precision}, {"points_per_s", static_cast<double>(room.size()) / std::max(s.seconds, 1e-9)},
-                  {"classes", ck.class_names}};
+                  {"classes", ck.class_names},
+                  {"origin", {room.origin[0], room.origin[1], room.origin[2]}}};
   if (!o.no_render) {
     RenderOptions r;
     r.color = ColorMode::kPred;
@@ -93,7 +98,9 @@ void run(Opts o) {
     std::vector<int32_t> pred(s.label.begin(), s.label.end());
     save_png(stem + ".labels.png", render_cloud(room, &pred, ck.class_names, r));
   }
-  if (room.has_label()) {
+  if (room.has_label() && las) {
+    log::info("segment: {}'s classification (ASPRS codes) is not scored against the model's classes", o.input);
+  } else if (room.has_label()) {
     const int classes = std::max<int>(*std::max_element(to_class.begin(), to_class.end()),
                                       *std::max_element(room.label.begin(), room.label.end())) + 1;
     ConfusionMatrix cm(std::max(classes, static_cast<int>(s3dis_class_names().size())));
@@ -102,15 +109,15 @@ void run(Opts o) {
     summary["metrics"] = metrics_json(cm, s3dis_class_names());
   }
   save_json(stem + ".summary.json", summary);
-  std::printf("segment: %lld points (%lld by the network, %lld from neighbours) in %.2f s, %.0f points/s (%s) → %s.labels.{ply,npy,txt,png}\n",
+  std::printf("segment: %lld points (%lld by the network, %lld from neighbours) in %.2f s, %.0f points/s (%s) → %s.labels.{ply,npy,txt,png%s}\n",
               static_cast<long long>(room.size()), static_cast<long long>(s.predicted), static_cast<long long>(s.filled), s.seconds,
-              summary["points_per_s"].get<double>(), s.precision.c_str(), stem.c_str());
+              summary["points_per_s"].get<double>(), s.precision.c_str(), stem.c_str(), las ? ",las" : "");
 }
 
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("--model", o->model, "checkpoint (supervised, meta-trained+adapted, or site)")->required();
-  app.add_option("--input", o->input, "scan: S3DIS room npy, PLY, PCD, text, .bin")->required();
+  app.add_option("--input", o->input, "scan: S3DIS room npy, PLY, PCD, text, .bin, LAS, E57")->required();
   app.add_option("--out", o->out, "output folder")->required();
   app.add_option("--support", o->support, "a labelled scan of the site: adapt on --shots of its blocks first");
   app.add_option("--shots", o->shots, "k labelled blocks for --support")->capture_default_str();

@@ -9,6 +9,10 @@
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/config.h"
+#include "pointmaml/io/e57.h"
+#include "pointmaml/io/las.h"
 #include "pointmaml/io/npy.h"
 #include "pointmaml/io/pcd.h"
 #include "pointmaml/io/ply.h"
@@ -19,7 +23,7 @@ namespace fs = std::filesystem;
 namespace pointmaml {
 namespace {
 
-constexpr const char* kExtensions = ".npy .ply .pcd .txt .xyz .csv .pts .bin";
+constexpr const char* kExtensions = ".npy .ply .pcd .txt .xyz .csv .pts .bin .las .laz .e57";
 constexpr double kHugeCoordinate = 1e6;  // metres: beyond any building or site
 
 std::string lower_extension(const std::string& path) {
@@ -99,6 +103,18 @@ Room read_raw(const std::string& path, const CloudReadOptions& options, CloudFor
       if (header) *header = fmt::format("bin float32 x {} columns per point\n", bo.columns);
       return room;
     }
+    case CloudFormat::kLas: {
+      std::string summary;
+      Room room = read_las_room(path, header ? &summary : nullptr);
+      if (header) *header = summary;
+      return room;
+    }
+    case CloudFormat::kE57: {
+      std::string summary;
+      Room room = read_e57_room(path, header ? &summary : nullptr);
+      if (header) *header = summary;
+      return room;
+    }
     case CloudFormat::kAuto:
       break;
   }
@@ -110,6 +126,16 @@ Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
   const CloudFormat format = resolve(path, options.format);
   Room room = read_raw(path, options, format, header);
   room.name = fs::path(path).stem().string();
+  std::error_code ec;
+  const std::string sidecar = origin_sidecar_path(path);
+  if (format != CloudFormat::kLas && format != CloudFormat::kE57 && fs::exists(sidecar, ec)) {
+    const Json j = parse_json(read_file(sidecar), sidecar);
+    PM_CHECK(j.is_object() && j.contains("origin") && j["origin"].is_array() && j["origin"].size() == 3 &&
+                 std::all_of(j["origin"].begin(), j["origin"].end(), [](const Json& v) { return v.is_number(); }),
+             sidecar, ": expected {\"origin\": [x, y, z]}, got ", j.dump());
+    for (size_t a = 0; a < 3; ++a) room.origin[a] = j["origin"][a].get<double>();
+    if (header) *header += fmt::format("origin from {}: {:.3f} {:.3f} {:.3f}\n", sidecar, room.origin[0], room.origin[1], room.origin[2]);
+  }
   if (!options.labels_path.empty()) {
     if (room.has_label())
       log::info("{}: labels from {} replace the file's own", path, options.labels_path);
@@ -147,15 +173,19 @@ std::string cloud_format_name(CloudFormat format) {
       return "text";
     case CloudFormat::kBin:
       return "bin";
+    case CloudFormat::kLas:
+      return "las";
+    case CloudFormat::kE57:
+      return "e57";
   }
   return "?";
 }
 
 CloudFormat parse_cloud_format(const std::string& name) {
   for (CloudFormat f : {CloudFormat::kAuto, CloudFormat::kNpy, CloudFormat::kPly, CloudFormat::kPcd,
-                        CloudFormat::kText, CloudFormat::kBin})
+                        CloudFormat::kText, CloudFormat::kBin, CloudFormat::kLas, CloudFormat::kE57})
     if (name == cloud_format_name(f)) return f;
-  fail(cat("cloud format: expected one of auto npy ply pcd text bin, got \"", name, "\""));
+  fail(cat("cloud format: expected one of auto npy ply pcd text bin las e57, got \"", name, "\""));
 }
 
 CloudFormat cloud_format_of(const std::string& path) {
@@ -165,6 +195,8 @@ CloudFormat cloud_format_of(const std::string& path) {
   if (ext == ".pcd") return CloudFormat::kPcd;
   if (ext == ".txt" || ext == ".xyz" || ext == ".csv" || ext == ".pts") return CloudFormat::kText;
   if (ext == ".bin") return CloudFormat::kBin;
+  if (ext == ".las" || ext == ".laz") return CloudFormat::kLas;
+  if (ext == ".e57") return CloudFormat::kE57;
   fail(cat(path, ": expected a point-cloud file ending in one of ", kExtensions, ", got ",
            ext.empty() ? "no extension" : "\"" + ext + "\""));
 }
@@ -195,8 +227,18 @@ Room read_cloud(const std::string& path, const CloudReadOptions& options) {
   return read_cloud_impl(path, options, nullptr);
 }
 
+std::string origin_sidecar_path(const std::string& path) { return path + ".origin.json"; }
+
 void write_cloud(const std::string& path, const Room& room, const CloudWriteOptions& options) {
   const CloudFormat format = resolve(path, options.format);
+  PM_CHECK(format != CloudFormat::kE57, path,
+           ": pointmaml reads E57 but does not write it; write .las (survey tools open it) or .ply");
+  const bool shifted = room.origin[0] != 0 || room.origin[1] != 0 || room.origin[2] != 0;
+  if (shifted && format != CloudFormat::kLas) {
+    const Json j = {{"origin", {room.origin[0], room.origin[1], room.origin[2]}},
+                    {"meaning", "scan coordinates = xyz + origin (metres)"}};
+    write_file_atomic(origin_sidecar_path(path), j.dump(1) + "\n");
+  }
   PM_CHECK(options.confidence == nullptr || format == CloudFormat::kPly, path,
            ": per-point confidence is written to .ply only, got format ",
            cloud_format_name(format));
@@ -226,6 +268,11 @@ void write_cloud(const std::string& path, const Room& room, const CloudWriteOpti
     case CloudFormat::kBin:
       write_bin_points(path, room);
       return;
+    case CloudFormat::kLas:
+      PM_CHECK(lower_extension(path) != ".laz", path, ": pointmaml writes uncompressed LAS only; name it .las");
+      write_las_room(path, room, {2, room.has_rgb() ? 3 : 1});
+      return;
+    case CloudFormat::kE57:
     case CloudFormat::kAuto:
       break;
   }
@@ -268,6 +315,7 @@ std::string describe_cloud(const std::string& path, const CloudReadOptions& opti
   }
   std::map<int32_t, int64_t> hist;
   for (int32_t l : room.label) ++hist[l];
+  const bool asprs = resolve(path, options.format) == CloudFormat::kLas;
   s += fmt::format("labels:  yes, {} distinct\n", hist.size());
   constexpr size_t kShown = 40;
   size_t k = 0;
@@ -276,8 +324,9 @@ std::string describe_cloud(const std::string& path, const CloudReadOptions& opti
       s += fmt::format("         ... and {} more labels\n", hist.size() - kShown);
       break;
     }
-    s += fmt::format("         {:>6}: {:>10} ({:.1f}%)\n", label, count,
-                     100.0 * static_cast<double>(count) / static_cast<double>(n));
+    s += fmt::format("         {:>6}: {:>10} ({:.1f}%){}\n", label, count,
+                     100.0 * static_cast<double>(count) / static_cast<double>(n),
+                     asprs ? "  " + asprs_class_name(label) : "");
   }
   return s;
 }

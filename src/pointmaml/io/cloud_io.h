@@ -7,13 +7,14 @@
 
 namespace pointmaml {
 
-enum class CloudFormat { kAuto, kNpy, kPly, kPcd, kText, kBin };
+enum class CloudFormat { kAuto, kNpy, kPly, kPcd, kText, kBin, kLas, kE57 };
 
-/// "npy", "ply", "pcd", "text", "bin" ("auto" for kAuto).
+/// "npy", "ply", "pcd", "text", "bin", "las", "e57" ("auto" for kAuto).
 std::string cloud_format_name(CloudFormat format);
 /// Inverse of cloud_format_name; Error listing the valid names.
 CloudFormat parse_cloud_format(const std::string& name);
-/// By extension (case-insensitive): .npy .ply .pcd .txt .xyz .csv .pts .bin; Error listing them.
+/// By extension (case-insensitive): .npy .ply .pcd .txt .xyz .csv .pts .bin .las .laz .e57; Error
+/// listing them (.laz is LAS whose reader refuses compressed files with the command that decompresses).
 CloudFormat cloud_format_of(const std::string& path);
 
 struct CloudReadOptions {
@@ -26,7 +27,8 @@ struct CloudReadOptions {
   bool drop_non_finite = true;  // drop points with NaN/Inf coordinates, with a warning
 };
 
-/// Reads any supported cloud; room.name = the file's stem. Labels from `labels_path` replace the
+/// Reads any supported cloud; room.name = the file's stem; room.origin from the file (LAS, E57) or
+/// from the sidecar "<path>.origin.json" that write_cloud leaves beside a shifted cloud. Labels from `labels_path` replace the
 /// file's own. Points with NaN/Inf coordinates are dropped with a warning giving the count;
 /// coordinates beyond 1e6 (m) are kept but warned about (a wrong unit or a corrupt file).
 // returns xyz: [P,3] float32, rgb: [P,3] uint8 or empty, label: [P] int32 or empty
@@ -39,12 +41,17 @@ struct CloudWriteOptions {
 };
 
 /// Writes by extension: .npy ([P,7] float32), .ply, .pcd, .txt/.xyz/.pts (spaces), .csv (commas),
-/// .bin (x y z r g b float32). Atomic; Error when the folder is a file or cannot be written.
+/// .bin (x y z r g b float32), .las (LAS 1.2 format 3, or 1 without colour; labels as classification).
+/// Atomic; Error when the folder is a file or cannot be written, and for .e57 (read only). A room
+/// with a non-zero origin gets the sidecar "<path>.origin.json" (LAS keeps it in its own offset).
 void write_cloud(const std::string& path, const Room& room, const CloudWriteOptions& options = {});
 
 /// Multi-line human summary for `pointmaml info`: format, header fields, point count, bounds,
 /// colour and labels, label histogram.
 std::string describe_cloud(const std::string& path, const CloudReadOptions& options = {});
+
+/// Sidecar of a written cloud whose coordinates are shifted: "<path>.origin.json".
+std::string origin_sidecar_path(const std::string& path);
 
 /// Removes points whose x, y or z is NaN/Inf (with their colour and label); returns how many.
 int64_t drop_non_finite_points(Room& room);

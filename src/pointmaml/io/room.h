@@ -1,5 +1,6 @@
 #pragma once
 // A point cloud as every reader returns it: one room of S3DIS, or one scan of a user's site.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -11,6 +12,10 @@ struct Room {
   std::vector<float> xyz;       // [P, 3] metres
   std::vector<uint8_t> rgb;     // [P, 3] 0..255, or empty when the source has no colour
   std::vector<int32_t> label;   // [P] class index, or empty when the source has no labels
+  // The scan's own coordinates are xyz + origin: georeferenced formats (LAS, E57) hold
+  // coordinates that float32 cannot keep to the millimetre, so their readers subtract the minimum
+  // corner in double precision and keep it here (and in the sidecar of a written cloud).
+  std::array<double, 3> origin{};
 
   int64_t size() const { return static_cast<int64_t>(xyz.size() / 3); }
   bool has_rgb() const { return !rgb.empty(); }
