@@ -367,6 +367,31 @@ TEST_F(LasTest, OriginTravelsThroughTheSidecarOfOtherFormats) {
   EXPECT_THAT(error_of([&] { read_cloud(path("d.ply")); }), HasSubstr("expected {\"origin\": [x, y, z]}"));
 }
 
+TEST_F(LasTest, VlrsAndEvlrsKeptOnRewrite) {
+  LasCloud c;
+  c.points.xyz = {1, 2, 3, 4, 5, 6};
+  LasVlr wkt{"LASF_Projection", 2112, 5, "OGC WKT", false, {'P', 'R', 'O', 'J', '['}};
+  LasVlr empty{"funny", 12345, 0, "just a funny VLR", false, {}};
+  LasVlr ev{"pylastest", 42, 3, "just a test evlr", true, {1, 2, 3}};
+  c.header.vlrs = {wkt, empty};
+  c.header.evlrs = {ev};
+  write_las(path("v.las"), c, {4, 6});
+  LasReadOptions o;
+  o.keep_vlr_data = true;
+  const LasCloud r = read_las(path("v.las"), o);
+  ASSERT_EQ(r.header.vlrs.size(), 2u);
+  EXPECT_EQ(r.header.vlrs[0].data, wkt.data);
+  EXPECT_EQ(r.header.vlrs[1].description, "just a funny VLR");
+  ASSERT_EQ(r.header.evlrs.size(), 1u);
+  EXPECT_EQ(r.header.evlrs[0].user_id, "pylastest");
+  EXPECT_EQ(r.header.evlrs[0].data, ev.data);
+  EXPECT_EQ(r.points.size(), 2);
+  // Before 1.4 there is nowhere to put an EVLR: the VLRs stay, the EVLR goes.
+  write_las(path("v12.las"), c, {2, 1});
+  EXPECT_TRUE(read_las(path("v12.las"), o).header.evlrs.empty());
+  EXPECT_EQ(read_las(path("v12.las"), o).header.vlrs.size(), 2u);
+}
+
 TEST(LasNames, AsprsClasses) {
   EXPECT_EQ(asprs_class_name(2), "ground");
   EXPECT_EQ(asprs_class_name(6), "building");

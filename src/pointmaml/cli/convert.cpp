@@ -3,8 +3,10 @@
 #include <string>
 
 #include "pointmaml/cli/command.h"
+#include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/io/cloud_io.h"
+#include "pointmaml/io/las.h"
 
 namespace {
 
@@ -12,10 +14,34 @@ struct Opts {
   std::string in, out;
   pointmaml::CloudReadOptions read;
   pointmaml::CloudWriteOptions write;
+  std::string las_version;  // "1.0".."1.4"; empty: 1.2, or the input's for LAS to LAS
 };
 
-void run(const Opts& o) {
+void run(Opts o) {
   using namespace pointmaml;
+  if (!o.las_version.empty()) {
+    PM_CHECK(o.las_version.size() == 3 && o.las_version.rfind("1.", 0) == 0 && o.las_version[2] >= '0' &&
+                 o.las_version[2] <= '4',
+             "convert --las-version: expected 1.0, 1.1, 1.2, 1.3 or 1.4, got \"", o.las_version, "\"");
+    o.write.las_version_minor = o.las_version[2] - '0';
+  }
+  const bool las_to_las = cloud_format_of(o.in) == CloudFormat::kLas && cloud_format_of(o.out) == CloudFormat::kLas &&
+                          o.read.labels_path.empty();
+  if (las_to_las) {
+    // Every field, VLR and EVLR kept (a Room holds only xyz, colour and class).
+    LasReadOptions r;
+    r.all_fields = true;
+    r.keep_vlr_data = true;
+    const LasCloud c = read_las(o.in, r);
+    LasWriteOptions w;
+    w.version_minor = o.las_version.empty() ? c.header.version_minor : o.write.las_version_minor;
+    w.point_format = o.write.las_point_format >= 0 ? o.write.las_point_format : c.header.point_format;
+    w.scale = c.header.scale;
+    write_las(o.out, c, w);
+    log::info("wrote {}: {} points, LAS 1.{} point format {}, every field kept", o.out, c.points.size(),
+              w.version_minor, w.point_format);
+    return;
+  }
   const Room room = read_cloud(o.in, o.read);
   write_cloud(o.out, room, o.write);
   log::info("wrote {}: {} points{}{}", o.out, room.size(), room.has_rgb() ? ", colour" : "",
@@ -24,9 +50,9 @@ void run(const Opts& o) {
 
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
-  app.add_option("IN", o->in, "input cloud (.npy .ply .pcd .txt .xyz .csv .pts .bin)")->required();
+  app.add_option("IN", o->in, "input cloud (.npy .ply .pcd .txt .xyz .csv .pts .bin .las .e57)")->required();
   app.add_option("OUT", o->out,
-                 "output cloud, format by extension (.npy .ply .pcd .txt .xyz .csv .pts .bin)")
+                 "output cloud, format by extension (.npy .ply .pcd .txt .xyz .csv .pts .bin .las)")
       ->required();
   app.add_option("--label-column", o->read.label_column,
                  "text input: 0-based column holding the label (-1: 7th of 7 columns, 4th of 4)")
@@ -41,6 +67,11 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_flag("--mosd-two-class", o->read.mosd_two_class,
                "pcd input: map mOSD labels to 0 table / 1 object (drops points labelled 0)")
+      ->capture_default_str();
+  app.add_option("--las-version", o->las_version, "las output: 1.0 .. 1.4 (default 1.2; LAS to LAS: the input's)");
+  app.add_option("--las-format", o->write.las_point_format,
+                 "las output: point data format 0..10 (6-10 need 1.4; default 3 with colour, 1 without; LAS to LAS: "
+                 "the input's)")
       ->capture_default_str();
   app.add_flag("--ascii", o->write.ascii, "ply/pcd output: text body instead of binary")
       ->capture_default_str();

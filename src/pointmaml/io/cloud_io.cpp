@@ -268,10 +268,16 @@ void write_cloud(const std::string& path, const Room& room, const CloudWriteOpti
     case CloudFormat::kBin:
       write_bin_points(path, room);
       return;
-    case CloudFormat::kLas:
+    case CloudFormat::kLas: {
       PM_CHECK(lower_extension(path) != ".laz", path, ": pointmaml writes uncompressed LAS only; name it .las");
-      write_las_room(path, room, {2, room.has_rgb() ? 3 : 1});
+      LasWriteOptions lo;
+      lo.version_minor = options.las_version_minor;
+      lo.point_format = options.las_point_format >= 0 ? options.las_point_format
+                        : lo.version_minor == 4        ? (room.has_rgb() ? 7 : 6)
+                                                       : (room.has_rgb() ? 3 : 1);
+      write_las_room(path, room, lo);
       return;
+    }
     case CloudFormat::kE57:
     case CloudFormat::kAuto:
       break;

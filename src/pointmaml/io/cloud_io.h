@@ -38,6 +38,8 @@ struct CloudWriteOptions {
   CloudFormat format = CloudFormat::kAuto;         // kAuto: by extension
   bool ascii = false;                              // ply/pcd: text body instead of binary
   const std::vector<float>* confidence = nullptr;  // ply only: [P] per-point confidence
+  int las_version_minor = 2;  // las: LAS 1.<minor>
+  int las_point_format = -1;  // las: 0..10; -1: 3 with colour, 1 without (7 / 6 in LAS 1.4)
 };
 
 /// Writes by extension: .npy ([P,7] float32), .ply, .pcd, .txt/.xyz/.pts (spaces), .csv (commas),

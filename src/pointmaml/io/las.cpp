@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -575,6 +576,11 @@ void write_las(const std::string& path, const LasCloud& cloud, const LasWriteOpt
   b[25] = static_cast<uint8_t>(o.version_minor);
   put_string(b + 26, 32, "pointmaml");
   put_string(b + 58, 32, std::string("pointmaml ") + POINTMAML_VERSION);
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  store(b + 90, static_cast<uint16_t>(utc.tm_yday + 1));
+  store(b + 92, static_cast<uint16_t>(utc.tm_year + 1900));
   store(b + 94, header_size);
   store(b + 96, static_cast<uint32_t>(point_start));
   store(b + 100, static_cast<uint32_t>(vlrs.size()));
@@ -603,6 +609,26 @@ void write_las(const std::string& path, const LasCloud& cloud, const LasWriteOpt
     put_string(b + at + 22, 32, v.description);
     std::memcpy(b + at + kVlrHeader, v.data.data(), v.data.size());
     at += kVlrHeader + v.length;
+  }
+  // EVLRs (1.4 only) after the points: those whose payload the caller kept.
+  uint32_t n_evlrs = 0;
+  const uint64_t evlr_start = bytes.size();
+  for (const auto& v : cloud.header.evlrs) {
+    if (o.version_minor != 4 || v.data.size() != v.length) continue;
+    std::string e(kEvlrHeader, '\0');
+    uint8_t* h = reinterpret_cast<uint8_t*>(e.data());
+    put_string(h + 2, 16, v.user_id);
+    store(h + 18, v.record_id);
+    store(h + 20, static_cast<uint64_t>(v.length));
+    put_string(h + 28, 32, v.description);
+    bytes += e;
+    bytes.append(reinterpret_cast<const char*>(v.data.data()), v.data.size());
+    ++n_evlrs;
+  }
+  if (n_evlrs > 0) {
+    b = reinterpret_cast<uint8_t*>(bytes.data());
+    store(b + 235, evlr_start);
+    store(b + 243, n_evlrs);
   }
   write_file_atomic(path, bytes);
 }
