@@ -6,10 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/data/blocks.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/model/folded_pointnet.h"
 #include "model/random_weights.h"
@@ -42,15 +44,15 @@ Room test_room(int64_t n, uint64_t seed) {
   return r;
 }
 
-// Blocks along one axis holding v: start·stride <= v < start·stride + size; past the last block's
-// end, the last block.
+// Blocks along one axis holding v: start·stride <= v <= start·stride + size (closed, as the
+// blocker's), on the smallest grid whose last block reaches the extent.
 std::vector<int64_t> blocks_holding(double v, double extent, double size, double stride) {
-  const int64_t g = extent <= size ? 1 : static_cast<int64_t>(std::ceil((extent - size) / stride - 1e-9)) + 1;
+  int64_t g = 1;
+  while ((g - 1) * stride + size < extent) ++g;
   std::vector<int64_t> out;
   for (int64_t b = 0; b < g; ++b) {
-    if (b * stride <= v && v < b * stride + size) out.push_back(b);
+    if (b * stride <= v && v <= b * stride + size) out.push_back(b);
   }
-  if (out.empty()) out.push_back(g - 1);
   return out;
 }
 
@@ -220,10 +222,10 @@ TEST(Segmenter, PointsOfTooSmallBlocksTakeTheirNearestNeighboursLabel) {
   s.min_block_points = 10;
   s.use_running_stats = true;
   const Segmentation seg = segment_room(room, p, o, &stats, s, at::kCPU);
-  // Filled: the strays, and the room's far corner (3, 2), alone in the block [3, 4) now.
-  EXPECT_EQ(seg.filled, 4);
+  // Filled: the strays only (the room's far corner (3, 2) lies in the closed block [2, 3]).
+  EXPECT_EQ(seg.filled, 3);
   EXPECT_EQ(seg.predicted + seg.filled, room.size());
-  for (int64_t i : {int64_t{1}, room.size() - 3, room.size() - 2, room.size() - 1}) {
+  for (int64_t i : {room.size() - 3, room.size() - 2, room.size() - 1}) {
     // The nearest predicted point, by brute force.
     double best = 1e30;
     int64_t nearest = -1;
@@ -267,4 +269,53 @@ TEST(Segmenter, RefusesAScanBeyondTheMemoryLimit) {
   }
   s.stride = 2.0;
   EXPECT_THROW(segment_room(room, p, o, nullptr, s, at::kCPU), Error);  // stride > block size
+}
+
+// The network sees at inference exactly the inputs the blocker gives it in training: the same
+// blocks (closed spans), the same 9 features in every mode, bit for bit.
+TEST(Segmenter, SeesTheFeaturesTheBlockerComputes) {
+  Room room = test_room(900, 11);
+  room.xyz[3 * 5] = 1.0f;  // a point on a block boundary: in both blocks, for both
+  for (auto& v : room.xyz) v += 7.25f;  // a room not at the origin
+  const PointNetOptions o = arch(Norm::kGroup);
+  const Params p = fixtures::random_pointnet(o, 12);
+  for (FeatureMode mode : {FeatureMode::kPointNet, FeatureMode::kBlockNormalized}) {
+    SCOPED_TRACE(feature_mode_name(mode));
+    BlockOptions bo;
+    bo.block_size = bo.stride = 1.0;
+    bo.points = 4096;  // every point of a block (then repeats): the segmenter's one chunk per block
+    bo.min_points = 1;
+    bo.features = mode;
+    const BlockSet blocks = make_blocks(room, bo);
+    std::map<std::vector<int64_t>, std::map<int64_t, std::vector<float>>> by_rows;  // block rows → row → features
+    for (int64_t b = 0; b < blocks.size(); ++b) {
+      std::map<int64_t, std::vector<float>> f;
+      for (int64_t q = 0; q < bo.points; ++q) {
+        const int64_t r = blocks.point_index[static_cast<size_t>(b * bo.points + q)];
+        f[r].assign(blocks.block_data(b) + q * kFeatureDim, blocks.block_data(b) + (q + 1) * kFeatureDim);
+      }
+      std::vector<int64_t> rows;
+      for (const auto& [r, v] : f) rows.push_back(r);
+      by_rows[rows] = f;
+    }
+    SegmentOptions s = options(1.0, 1.0);
+    s.features = mode;
+    int64_t chunks = 0, boundary = 0;
+    s.on_chunk = [&](int64_t, int64_t, const int64_t* rows, int64_t count, const float* features) {
+      std::vector<int64_t> sorted(rows, rows + count);
+      std::sort(sorted.begin(), sorted.end());
+      const auto it = by_rows.find(sorted);
+      ASSERT_NE(it, by_rows.end()) << "a chunk of " << count << " points that is no block of the blocker";
+      for (int64_t j = 0; j < count; ++j) {
+        boundary += rows[j] == 5;
+        for (int d = 0; d < kFeatureDim; ++d)
+          ASSERT_EQ(features[j * kFeatureDim + d], it->second.at(rows[j])[static_cast<size_t>(d)])
+              << "row " << rows[j] << " feature " << d;
+      }
+      ++chunks;
+    };
+    segment_room(room, p, o, nullptr, s, at::kCPU);
+    EXPECT_EQ(chunks, blocks.size());
+    EXPECT_EQ(boundary, 2);  // the boundary point was seen in both blocks that hold it
+  }
 }

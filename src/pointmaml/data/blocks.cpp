@@ -8,6 +8,7 @@
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/data/block_features.h"
 
 namespace pointmaml {
 namespace {
@@ -16,20 +17,6 @@ namespace {
 constexpr int64_t kMaxGridCells = 4'000'000;
 // Point-in-block memberships (N · overlap): beyond this the stride is far too small for the room.
 constexpr int64_t kMaxMemberships = int64_t{1} << 30;
-
-// The block indices i (< n) with i·stride ≤ s ≤ i·stride + size: an interval, since both bounds
-// grow with i. Bracketed from the division, then trimmed with the exact test so that rounding
-// can never disagree with the membership rule written in the header.
-void member_range(double s, double size, double stride, int64_t n, int64_t& lo, int64_t& hi) {
-  lo = std::max<int64_t>(0, static_cast<int64_t>(std::ceil((s - size) / stride)) - 1);
-  hi = std::min<int64_t>(n - 1, static_cast<int64_t>(std::floor(s / stride)) + 1);
-  auto inside = [&](int64_t i) {
-    const double x0 = static_cast<double>(i) * stride;
-    return s >= x0 && s <= x0 + size;
-  };
-  while (lo <= hi && !inside(lo)) ++lo;
-  while (hi >= lo && !inside(hi)) --hi;
-}
 
 void check_room(const Room& room) {
   PM_CHECK(room.xyz.size() % 3 == 0, "make_blocks: room ", room.name,
@@ -63,20 +50,6 @@ void validate(const BlockOptions& o) {
   PM_CHECK(o.min_points >= 0, "blocks: expected min_points >= 0, got ", o.min_points);
 }
 
-int64_t block_count(double extent, double block_size, double stride) {
-  PM_CHECK(std::isfinite(extent) && extent >= 0 && extent / stride < 1e15,
-           "blocks: expected a finite extent, got ", extent, " m for stride ", stride);
-  int64_t n = 1;
-  if (extent > block_size) n = static_cast<int64_t>(std::ceil((extent - block_size) / stride)) + 1;
-  // The smallest count whose last block reaches the maximum, whatever the rounding above.
-  auto reaches = [&](int64_t k) {
-    return static_cast<double>(k - 1) * stride + block_size >= extent;
-  };
-  while (n > 1 && reaches(n - 1)) --n;
-  while (!reaches(n)) ++n;
-  return n;
-}
-
 uint64_t room_stream(const std::string& room_name) {
   uint64_t h = 1469598103934665603ULL;
   for (unsigned char c : room_name) {
@@ -99,21 +72,9 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   if (n == 0) return out;
 
   const float* xyz = room.xyz.data();
-  double lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = std::numeric_limits<double>::infinity();
-    hi[a] = -lo[a];
-  }
-  for (int64_t i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      const double v = xyz[3 * i + a];
-      PM_CHECK(std::isfinite(v), "make_blocks: room ", room.name, " point ", i,
-               ": expected finite coordinates, got ", v);
-      lo[a] = std::min(lo[a], v);
-      hi[a] = std::max(hi[a], v);
-    }
-  }
-  const double ext[3] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
+  const RoomFrame frame = room_frame(room);
+  const double* lo = frame.lo;
+  const double* ext = frame.extent;
   const double size = options.block_size, stride = options.stride;
   const int64_t nx = block_count(ext[0], size, stride);
   const int64_t ny = block_count(ext[1], size, stride);
@@ -134,8 +95,8 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   std::vector<int64_t> offset(static_cast<size_t>(nx * ny + 1), 0);
   for (int64_t p = 0; p < n; ++p) {
     int64_t ilo, ihi, jlo, jhi;
-    member_range(static_cast<double>(xyz[3 * p]) - lo[0], size, stride, nx, ilo, ihi);
-    member_range(static_cast<double>(xyz[3 * p + 1]) - lo[1], size, stride, ny, jlo, jhi);
+    blocks_holding(static_cast<double>(xyz[3 * p]) - lo[0], size, stride, nx, ilo, ihi);
+    blocks_holding(static_cast<double>(xyz[3 * p + 1]) - lo[1], size, stride, ny, jlo, jhi);
     const size_t up = static_cast<size_t>(p);
     first_i[up] = static_cast<int32_t>(ilo);
     first_j[up] = static_cast<int32_t>(jlo);
@@ -177,7 +138,7 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   out.with_replacement.assign(static_cast<size_t>(num_blocks), 0);
 
   Rng rng = Rng::derive(options.seed, room_stream(room.name));
-  const bool has_rgb = room.has_rgb(), has_label = room.has_label();
+  const bool has_label = room.has_label();
   for (int64_t k = 0; k < num_blocks; ++k) {
     const int64_t b = kept[static_cast<size_t>(k)];
     const uint32_t* m = members.get() + offset[static_cast<size_t>(b)];
@@ -193,49 +154,11 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
       out.with_replacement[static_cast<size_t>(k)] = 1;
     }
 
-    const double x0 = static_cast<double>(b / ny) * stride,
-                 y0 = static_cast<double>(b % ny) * stride;
-    double bmin[3] = {0, 0, 0}, bext[3] = {0, 0, 0};
-    if (options.features == FeatureMode::kBlockNormalized) {
-      double bmax[3];
-      for (int a = 0; a < 3; ++a) {
-        bmin[a] = std::numeric_limits<double>::infinity();
-        bmax[a] = -bmin[a];
-      }
-      for (int64_t q = 0; q < P; ++q) {
-        for (int a = 0; a < 3; ++a) {
-          const double s = static_cast<double>(xyz[3 * rows[q] + a]) - lo[a];
-          bmin[a] = std::min(bmin[a], s);
-          bmax[a] = std::max(bmax[a], s);
-        }
-      }
-      for (int a = 0; a < 3; ++a) bext[a] = bmax[a] - bmin[a];
-    }
-    float* f = out.data.data() + k * P * kFeatureDim;
-    uint8_t* l = out.label.data() + k * P;
-    for (int64_t q = 0; q < P; ++q, f += kFeatureDim) {
-      const int64_t r = rows[q];
-      const double s[3] = {static_cast<double>(xyz[3 * r]) - lo[0],
-                           static_cast<double>(xyz[3 * r + 1]) - lo[1],
-                           static_cast<double>(xyz[3 * r + 2]) - lo[2]};
-      if (options.features == FeatureMode::kPointNet) {
-        f[0] = static_cast<float>(s[0] - (x0 + size / 2));
-        f[1] = static_cast<float>(s[1] - (y0 + size / 2));
-        f[2] = static_cast<float>(s[2]);
-        for (int a = 0; a < 3; ++a)
-          f[6 + a] = ext[a] > 0 ? static_cast<float>(s[a] / ext[a]) : 0.0f;
-      } else {
-        for (int a = 0; a < 3; ++a) {
-          const double d = s[a] - bmin[a];
-          f[a] = static_cast<float>(d);
-          f[6 + a] = bext[a] > 0 ? static_cast<float>(d / bext[a]) : 0.0f;
-        }
-      }
-      if (has_rgb) {
-        for (int a = 0; a < 3; ++a)
-          f[3 + a] = static_cast<float>(room.rgb[static_cast<size_t>(3 * r + a)] / 255.0);
-      }
-      if (has_label) l[q] = static_cast<uint8_t>(room.label[static_cast<size_t>(r)]);
+    block_features(room, frame, options.features, size, stride, b / ny, b % ny, rows, P,
+                   out.data.data() + k * P * kFeatureDim);
+    if (has_label) {
+      uint8_t* l = out.label.data() + k * P;
+      for (int64_t q = 0; q < P; ++q) l[q] = static_cast<uint8_t>(room.label[static_cast<size_t>(rows[q])]);
     }
   }
   return out;

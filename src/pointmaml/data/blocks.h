@@ -1,23 +1,12 @@
 #pragma once
 // Room → fixed-size blocks: PointNet's room2blocks_plus_normalized (indoor3d_util.py), made fast.
 //
-// Grid: block origins at (i·stride, j·stride) from the room's minimum corner, i < nx, j < ny,
-// with nx the smallest count ≥ 1 whose last block reaches the room's maximum x (same for y).
-// A block spans [x0, x0 + block_size] × [y0, y0 + block_size] (both ends inclusive, as PointNet)
-// over the whole height. Blocks are numbered x-major (i·ny + j), as PointNet's loops.
-//
-// Features, with room coordinates s = xyz − room min (so the room spans [0, extent]):
-//   kPointNet:        s.x − (x0 + block_size/2), s.y − (y0 + block_size/2), s.z,
-//                     r/255, g/255, b/255, s.x/extent.x, s.y/extent.y, s.z/extent.z.
-//                     (PointNet centres on min(sampled x) + block_size/2; we use the grid block's
-//                     centre, which does not depend on the sampled points.)
-//   kBlockNormalized: attMPTI's xyzrgbXYZ: with m/M the per-axis min/max over the block's P
-//                     sampled points: s − m, rgb/255, (s − m)/(M − m).
-// A zero extent (a flat room, a block of one point) gives 0 for that normalised feature.
-// A room without colour gives rgb features 0; a room without labels gives label kUnlabeled.
+// Grid, block membership and features: data/block_features.h (shared with the segmenter).
+// A room without labels gives label kUnlabeled.
 #include <cstdint>
 #include <string>
 
+#include "pointmaml/data/block_features.h"
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/io/room.h"
 
@@ -37,9 +26,6 @@ struct BlockOptions {
 
 /// Error naming the field when an option is out of range (stride must be ≤ block_size).
 void validate(const BlockOptions& options);
-
-/// Block origins along one axis of length `extent` (see the grid rule above).
-int64_t block_count(double extent, double block_size, double stride);
 
 /// Blocks of one room: data [B,P,9] float32, label [B,P] uint8, point_index [B,P] = row in `room`.
 /// Exactly P points per block: drawn without replacement when the block has ≥ P points, else all

@@ -15,6 +15,7 @@
 #include "pointmaml/core/log.h"
 #include "pointmaml/core/progress.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/data/block_features.h"
 #include "pointmaml/model/folded_pointnet.h"
 
 namespace pointmaml {
@@ -30,10 +31,6 @@ struct CloudAdaptor {
 };
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>, CloudAdaptor, 3>;
 
-int64_t grid_count(double extent, double size, double stride) {
-  if (extent <= size) return 1;
-  return static_cast<int64_t>(std::ceil((extent - size) / stride - 1e-9)) + 1;
-}
 
 }  // namespace
 
@@ -89,23 +86,22 @@ double segment_memory_bytes(int64_t points, int64_t window_points, int64_t class
 
 namespace {
 
-// Where blocks lie: block (x, y) covers [x·stride, x·stride + size) × [y·stride, …) from the
-// room's minimum corner, over the whole height.
+// Where blocks lie (data/block_features.h, as the blocker that made the training blocks).
 struct Grid {
   double size = 1, stride = 1;
   int64_t gx = 1, gy = 1;
-  float lo[3] = {0, 0, 0};
-  float extent[3] = {1, 1, 1};  // room extent (PointNet's last 3 features divide by it)
+  RoomFrame frame;
 
-  // Block indices [a, b] along one axis (g blocks) whose span contains v.
-  void range(float v, int64_t g, int64_t& a, int64_t& b) const {
-    a = std::max<int64_t>(0, static_cast<int64_t>(std::floor((v - size) / stride)) + 1);
-    b = std::min<int64_t>(g - 1, static_cast<int64_t>(std::floor(v / stride)));
-    if (a > b) a = b = std::min<int64_t>(g - 1, std::max<int64_t>(0, a));
+  // Block indices [a, b] along one axis (g blocks) whose closed span holds room coordinate v.
+  void range(double v, int64_t g, int64_t& a, int64_t& b) const {
+    blocks_holding(v, size, stride, g, a, b);
+    if (a > b) a = b = std::min<int64_t>(g - 1, std::max<int64_t>(0, a));  // never on block_count's grid
   }
-  void x_range(const Room& r, int64_t i, int64_t& a, int64_t& b) const { range(r.xyz[static_cast<size_t>(i * 3)] - lo[0], gx, a, b); }
+  void x_range(const Room& r, int64_t i, int64_t& a, int64_t& b) const {
+    range(static_cast<double>(r.xyz[static_cast<size_t>(i * 3)]) - frame.lo[0], gx, a, b);
+  }
   void y_range(const Room& r, int64_t i, int64_t& a, int64_t& b) const {
-    range(r.xyz[static_cast<size_t>(i * 3 + 1)] - lo[1], gy, a, b);
+    range(static_cast<double>(r.xyz[static_cast<size_t>(i * 3 + 1)]) - frame.lo[1], gy, a, b);
   }
 };
 
@@ -113,43 +109,17 @@ Grid make_grid(const Room& room, const SegmentOptions& o) {
   Grid g;
   g.size = o.block_size;
   g.stride = o.stride;
-  float hi[3] = {room.xyz[0], room.xyz[1], room.xyz[2]};
-  for (int d = 0; d < 3; ++d) g.lo[d] = room.xyz[static_cast<size_t>(d)];
-  for (int64_t i = 0; i < room.size(); ++i) {
-    for (int d = 0; d < 3; ++d) {
-      g.lo[d] = std::min(g.lo[d], room.xyz[static_cast<size_t>(i * 3 + d)]);
-      hi[d] = std::max(hi[d], room.xyz[static_cast<size_t>(i * 3 + d)]);
-    }
-  }
-  for (int d = 0; d < 3; ++d) g.extent[d] = std::max(hi[d] - g.lo[d], 1e-6f);
-  g.gx = grid_count(hi[0] - g.lo[0], o.block_size, o.stride);
-  g.gy = grid_count(hi[1] - g.lo[1], o.block_size, o.stride);
+  g.frame = room_frame(room);
+  g.gx = block_count(g.frame.extent[0], o.block_size, o.stride);
+  g.gy = block_count(g.frame.extent[1], o.block_size, o.stride);
   return g;
 }
 
-// The 9 features of points `ids` of block (bx, by), as data/blocks.h computes them. out: [count, 9].
-void block_features(const Room& room, const Grid& g, FeatureMode mode, int64_t bx, int64_t by, const int64_t* ids,
-                    int64_t count, float* out) {
-  const float x0 = static_cast<float>(static_cast<double>(bx) * g.stride), y0 = static_cast<float>(static_cast<double>(by) * g.stride);
-  const float cx = x0 + static_cast<float>(g.size / 2), cy = y0 + static_cast<float>(g.size / 2);
-  for (int64_t j = 0; j < count; ++j) {
-    const size_t i = static_cast<size_t>(ids[j]);
-    const float px = room.xyz[i * 3] - g.lo[0], py = room.xyz[i * 3 + 1] - g.lo[1], pz = room.xyz[i * 3 + 2] - g.lo[2];
-    float* f = out + j * kFeatureDim;
-    if (mode == FeatureMode::kPointNet) {
-      f[0] = px - cx;
-      f[1] = py - cy;
-      f[2] = pz;
-    } else {
-      f[0] = (px - x0) / static_cast<float>(g.size);
-      f[1] = (py - y0) / static_cast<float>(g.size);
-      f[2] = pz / g.extent[2];
-    }
-    for (int d = 0; d < 3; ++d) f[3 + d] = room.has_rgb() ? room.rgb[i * 3 + d] / 255.f : 0.f;
-    f[6] = px / g.extent[0];
-    f[7] = py / g.extent[1];
-    f[8] = pz / g.extent[2];
-  }
+// The 9 features of points `ids` of block (bx, by): data/block_features.h. out: [count, 9].
+void chunk_features(const Room& room, const Grid& g, const SegmentOptions& o, int64_t bx, int64_t by,
+                    const int64_t* ids, int64_t count, float* out) {
+  block_features(room, g.frame, o.features, g.size, g.stride, bx, by, ids, count, out);
+  if (o.on_chunk) o.on_chunk(bx, by, ids, count, out);
 }
 
 // Statistics for a batch-norm model: one batch of `batch` blocks of P points drawn across the
@@ -203,7 +173,8 @@ Params scan_statistics(const Room& room, const Grid& g, const Params& params, co
     } else {
       for (int64_t j = 0; j < p; ++j) ids[static_cast<size_t>(j)] = m[static_cast<size_t>(j < n ? j : rng.uniform_int(n))];
     }
-    block_features(room, g, o.features, cell / g.gy, cell % g.gy, ids.data(), p, x.data_ptr<float>() + k * p * kFeatureDim);
+    block_features(room, g.frame, o.features, g.size, g.stride, cell / g.gy, cell % g.gy, ids.data(), p,
+                   x.data_ptr<float>() + k * p * kFeatureDim);
   }
   return batch_statistics(params, arch, x.to(device));
 }
@@ -369,7 +340,7 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
       for (const Chunk& ch : pending) {
         ids.resize(static_cast<size_t>(ch.count));
         for (int64_t j = 0; j < ch.count; ++j) ids[static_cast<size_t>(j)] = order[static_cast<size_t>(members[static_cast<size_t>(ch.begin + j)])];
-        block_features(room, g, o.features, bx, ch.by, ids.data(), ch.count, x.data_ptr<float>() + at_row * kFeatureDim);
+        chunk_features(room, g, o, bx, ch.by, ids.data(), ch.count, x.data_ptr<float>() + at_row * kFeatureDim);
         at_row += ch.count;
       }
       const at::Tensor prob = net.probabilities(x, lengths);
@@ -429,7 +400,7 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
     SegmentOptions whole = o;
     whole.min_block_points = 1;
     whole.progress = false;
-    whole.block_size = whole.stride = std::max<double>(g.extent[0], g.extent[1]) + 1.0;
+    whole.block_size = whole.stride = std::max(g.frame.extent[0], g.frame.extent[1]) + 1.0;
     return segment_room(room, params, arch, running, whole, device);
   }
   fill_from_neighbours(room.xyz, have, seg.label, seg.confidence);

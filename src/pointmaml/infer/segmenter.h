@@ -10,6 +10,7 @@
 // Batch-statistics models (MAML's) are normalised with the statistics of one batch of blocks
 // drawn across the scan, then run with those fixed (folded into the weights, model/folded_pointnet.h),
 // so a point's label does not depend on which blocks shared its batch.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,9 @@ struct SegmentOptions {
   /// Refuse (with the reason) a scan whose segmentation would need more memory than this, in GB;
   /// 0: the memory the system has available (MemAvailable).
   double max_memory_gb = 0;
+  /// Called with every chunk's points (rows of the room) and the features the network gets
+  /// ([count, 9]): for tests and debugging; empty by default.
+  std::function<void(int64_t bx, int64_t by, const int64_t* rows, int64_t count, const float* features)> on_chunk;
 };
 
 /// Bytes segment_room needs beyond the scan itself: per point the sweep order, the outputs and the
