@@ -133,6 +133,8 @@ else()
 endif()
 
 if(POINTMAML_TESTS)
+  # The developers' real files (../shared/data); tests that need them skip where it is absent.
+  set(POINTMAML_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "folder holding data/ with the real test files")
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
@@ -144,7 +146,7 @@ if(POINTMAML_TESTS)
   add_executable(base_tests ${PM_BASE_TESTS} ${CMAKE_SOURCE_DIR}/tests/test_main.cpp)
   target_link_libraries(base_tests PRIVATE pointmaml_base GTest::gtest GTest::gmock)
   target_include_directories(base_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests)
-  target_compile_definitions(base_tests PRIVATE PM_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+  target_compile_definitions(base_tests PRIVATE PM_SHARED_DIR="${POINTMAML_SHARED_DIR}"
     PM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PM_CLI="$<TARGET_FILE:pointmaml_cli>")
   add_dependencies(base_tests pointmaml_cli)
   gtest_discover_tests(base_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -157,7 +159,7 @@ if(POINTMAML_TESTS)
     add_executable(torch_tests ${PM_TORCH_TESTS} ${CMAKE_SOURCE_DIR}/tests/test_main.cpp)
     target_link_libraries(torch_tests PRIVATE pointmaml GTest::gtest GTest::gmock)
     target_include_directories(torch_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests)
-    target_compile_definitions(torch_tests PRIVATE PM_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+    target_compile_definitions(torch_tests PRIVATE PM_SHARED_DIR="${POINTMAML_SHARED_DIR}"
       PM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PM_CLI="$<TARGET_FILE:pointmaml_cli>")
     gtest_discover_tests(torch_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()

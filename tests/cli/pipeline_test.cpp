@@ -41,6 +41,9 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   const Json s = load_json(stem + ".summary.json");
   EXPECT_EQ(s["points"].get<int64_t>(), s["predicted"].get<int64_t>() + s["filled_from_neighbours"].get<int64_t>());
   EXPECT_TRUE(s.contains("metrics"));
+  // The support came from the scored scan: its blocks' points are left out of the score.
+  EXPECT_GT(s["support_points_not_scored"].get<int64_t>(), 0);
+  EXPECT_EQ(s["scored_points"].get<int64_t>() + s["support_points_not_scored"].get<int64_t>(), s["points"].get<int64_t>());
   // A georeferenced survey file in, the same file with its classification set out, and every other
   // output keeps the scan's coordinates through the origin (LAS offset, PLY sidecar, summary).
   Room survey = read_cloud(room);
@@ -54,9 +57,26 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_EQ(read_las_header(path("seg_las/survey.labels.las")).offset, read_las_header(path("survey.las")).offset);
   for (size_t a = 0; a < 3; ++a) EXPECT_NEAR(ply.origin[a], survey.origin[a], 1e-3);
   EXPECT_NEAR(load_json(path("seg_las/survey.summary.json"))["origin"][0].get<double>(), 639000.25, 1e-3);
-  ASSERT_EQ(sh("score --pred " + stem + ".labels.npy --gt " + room + " --json score.json", &out), 0) << out;
+  // One support path for adapt and segment: --steps auto (leave-one-block-out), --scratch, --compare.
+  ASSERT_EQ(sh("adapt --model site/best.ckpt --support " + room + " --shots 3 --steps auto --out auto.ckpt", &out), 0) << out;
+  EXPECT_NE(out.find("--steps auto: "), std::string::npos) << out;
+  EXPECT_NE(out.find("held-out mIoU %"), std::string::npos) << out;
+  ASSERT_EQ(sh("adapt --model site/best.ckpt --support " + room + " --shots 2 --out recipe.ckpt", &out), 0) << out;
+  EXPECT_NE(out.find("the adaptation its meta-training validated"), std::string::npos) << out;
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --support " + room +
+                   " --shots 3 --steps 2 --compare --points 128 --no-render --out seg_cmp", &out), 0) << out;
+  EXPECT_NE(out.find("prior - scratch: "), std::string::npos) << out;
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --support " + room +
+                   " --shots 2 --steps 2 --scratch --points 128 --no-render --out seg_scratch", &out), 0) << out;
+  EXPECT_NE(out.find("from random weights"), std::string::npos) << out;
+  EXPECT_NE(sh("segment --model site/best.ckpt --input " + room + " --compare --out seg_x", &out), 0);
+  EXPECT_NE(out.find("expected --support"), std::string::npos) << out;
+  // Without a support from the scan every point is scored, as `score` scores them.
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --points 128 --no-render --out seg_all", &out), 0) << out;
+  const std::string all = path("seg_all/" + fs::path(room).stem().string());
+  ASSERT_EQ(sh("score --pred " + all + ".labels.npy --gt " + room + " --json score.json", &out), 0) << out;
   EXPECT_NE(out.find("mIoU"), std::string::npos);
-  EXPECT_NEAR(load_json(path("score.json"))["oacc"].get<double>(), s["metrics"]["oacc"].get<double>(), 1e-9);
+  EXPECT_NEAR(load_json(path("score.json"))["oacc"].get<double>(), load_json(all + ".summary.json")["metrics"]["oacc"].get<double>(), 1e-9);
   ASSERT_EQ(sh("export --model run/best.ckpt --npz w.npz", &out), 0) << out;
   EXPECT_EQ(read_file(path("w.npz")).substr(0, 2), "PK");
   ASSERT_EQ(sh("report run seg --out report.html", &out), 0) << out;

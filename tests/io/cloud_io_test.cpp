@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "io/io_fixture.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/core/rng.h"
@@ -146,12 +147,15 @@ TEST_F(CloudIoTest, FormatByExtension) {
   EXPECT_EQ(cloud_format_of("x.xyz"), CloudFormat::kText);
   EXPECT_EQ(cloud_format_of("x.bin"), CloudFormat::kBin);
   EXPECT_EQ(cloud_format_of("x.npy"), CloudFormat::kNpy);
-  const std::string msg = error_of([] { read_cloud("scan.las"); });
+  EXPECT_EQ(cloud_format_of("x.LAS"), CloudFormat::kLas);
+  EXPECT_EQ(cloud_format_of("x.laz"), CloudFormat::kLas);  // whose reader refuses it with the fix
+  EXPECT_EQ(cloud_format_of("x.e57"), CloudFormat::kE57);
+  const std::string msg = error_of([] { read_cloud("scan.obj"); });
   EXPECT_THAT(
-      msg, HasSubstr("scan.las: expected a point-cloud file ending in one of .npy .ply .pcd .txt"));
-  EXPECT_THAT(msg, HasSubstr("got \".las\""));
-  EXPECT_THAT(error_of([] { parse_cloud_format("las"); }),
-              HasSubstr("expected one of auto npy ply pcd text bin"));
+      msg, HasSubstr("scan.obj: expected a point-cloud file ending in one of .npy .ply .pcd .txt"));
+  EXPECT_THAT(msg, HasSubstr(".las .laz .e57, got \".obj\""));
+  EXPECT_THAT(error_of([] { parse_cloud_format("obj"); }),
+              HasSubstr("expected one of auto npy ply pcd text bin las e57"));
   EXPECT_EQ(parse_cloud_format("pcd"), CloudFormat::kPcd);
   // An explicit format overrides the extension.
   CloudReadOptions o;
@@ -169,7 +173,8 @@ TEST_F(CloudIoTest, NonFiniteDroppedWithCountAndHugeKept) {
   CloudReadOptions keep;
   keep.drop_non_finite = false;
   EXPECT_EQ(read_cloud(p, keep).size(), 5);
-  EXPECT_EQ(read_cloud(data_dir() + "mosd_tabletop/test45.pcd", keep).size(), 640 * 480);
+  if (!pointmaml::testing::shared_data("mosd_tabletop/test45.pcd").empty())
+    EXPECT_EQ(read_cloud(data_dir() + "mosd_tabletop/test45.pcd", keep).size(), 640 * 480);
   Room room = r;
   room.xyz[1] = NAN;
   room.rgb = {1, 1, 1, 2, 2, 2, 3, 3, 3};
@@ -179,6 +184,7 @@ TEST_F(CloudIoTest, NonFiniteDroppedWithCountAndHugeKept) {
 }
 
 TEST_F(CloudIoTest, BinWithLabelsFromASeparateFile) {
+  PM_SKIP_WITHOUT_SHARED(shared_, "mmdet3d_fixtures");
   const Room s = read_cloud(data_dir() + "unlabeled_real/scannet_scene0000_00.bin");
   EXPECT_EQ(s.size(), 40684);
   EXPECT_EQ(s.name, "scannet_scene0000_00");
@@ -206,15 +212,17 @@ TEST_F(CloudIoTest, BinWithLabelsFromASeparateFile) {
 }
 
 TEST_F(CloudIoTest, DescribeSaysFormatHeaderCountBoundsAndLabels) {
-  const std::string d = describe_cloud(data_dir() + "mosd_tabletop/test44.pcd");
-  EXPECT_THAT(d, HasSubstr("format:  pcd"));
-  EXPECT_THAT(d, HasSubstr("FIELDS label x y z rgba"));
-  EXPECT_THAT(d, HasSubstr("WIDTH 640 HEIGHT 480 (organised) POINTS 307200"));
-  EXPECT_THAT(d, HasSubstr("134926 points with NaN/Inf coordinates dropped"));
-  EXPECT_THAT(d, HasSubstr("points:  172274\n"));
-  EXPECT_THAT(d, HasSubstr("bounds:  x [-0.567, 0.386]"));
-  EXPECT_THAT(d, HasSubstr("colour:  yes"));
-  EXPECT_THAT(d, HasSubstr("labels:  yes"));
+  if (!pointmaml::testing::shared_data("mosd_tabletop/test44.pcd").empty()) {
+    const std::string d = describe_cloud(data_dir() + "mosd_tabletop/test44.pcd");
+    EXPECT_THAT(d, HasSubstr("format:  pcd"));
+    EXPECT_THAT(d, HasSubstr("FIELDS label x y z rgba"));
+    EXPECT_THAT(d, HasSubstr("WIDTH 640 HEIGHT 480 (organised) POINTS 307200"));
+    EXPECT_THAT(d, HasSubstr("134926 points with NaN/Inf coordinates dropped"));
+    EXPECT_THAT(d, HasSubstr("points:  172274\n"));
+    EXPECT_THAT(d, HasSubstr("bounds:  x [-0.567, 0.386]"));
+    EXPECT_THAT(d, HasSubstr("colour:  yes"));
+    EXPECT_THAT(d, HasSubstr("labels:  yes"));
+  }
   Room room;
   room.xyz = {0, 0, 0, 1, 2, 3, 4, 4, 4};
   room.label = {5, 5, 2};
@@ -242,7 +250,7 @@ TEST_F(CloudIoTest, WriteErrors) {
   o.confidence = &conf;
   EXPECT_THAT(error_of([&] { write_cloud(path("c.pcd"), room, o); }),
               HasSubstr("confidence is written to .ply only"));
-  EXPECT_THAT(error_of([&] { write_cloud(path("c.las"), room); }),
+  EXPECT_THAT(error_of([&] { write_cloud(path("c.obj"), room); }),
               HasSubstr("expected a point-cloud file ending in"));
   fs::create_directories(path("dir.ply"));
   EXPECT_THAT(error_of([&] { read_cloud(path("dir.ply")); }),
@@ -262,6 +270,7 @@ std::string run(const std::string& cmd, int* rc) {
 }
 
 TEST_F(CloudIoTest, CliConvertsPcdToPlyAndDescribesIt) {
+  PM_SKIP_WITHOUT_SHARED(shared_, "mosd_tabletop/test43.pcd");
   const std::string in = data_dir() + "mosd_tabletop/test43.pcd";
   const std::string out = path("test43.ply");
   int rc = -1;

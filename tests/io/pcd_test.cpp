@@ -54,6 +54,7 @@ const RealPcd kMosd[] = {
 };
 
 TEST_F(PcdTest, MosdTabletopScenesExactCounts) {
+  PM_SKIP_WITHOUT_SHARED(shared_, "mosd_tabletop");
   for (const RealPcd& e : kMosd) {
     SCOPED_TRACE(e.file);
     PcdReadReport report;
@@ -81,6 +82,7 @@ TEST_F(PcdTest, MosdTabletopScenesExactCounts) {
 }
 
 TEST_F(PcdTest, MosdTwoClassOption) {
+  PM_SKIP_WITHOUT_SHARED(shared_, "mosd_tabletop/test44.pcd");
   PcdReadOptions o;
   o.mosd_two_class = true;
   const Room r = read_pcd(data_dir() + "mosd_tabletop/test44.pcd", o);
@@ -90,6 +92,7 @@ TEST_F(PcdTest, MosdTwoClassOption) {
 }
 
 TEST_F(PcdTest, OrganisedCloudKeepsItsPixelsWhenAsked) {
+  PM_SKIP_WITHOUT_SHARED(shared_, "mosd_tabletop/test44.pcd");
   PcdReadOptions keep;
   keep.drop_non_finite = false;
   PcdReadReport report;
@@ -102,6 +105,7 @@ TEST_F(PcdTest, OrganisedCloudKeepsItsPixelsWhenAsked) {
 }
 
 TEST_F(PcdTest, UnlabelledRealScans) {
+  PM_SKIP_WITHOUT_SHARED(shared_, "unlabeled_real");
   // Same independent reader as above.
   const Room a = read_pcd(data_dir() + "unlabeled_real/room_scan1.pcd");
   EXPECT_EQ(a.size(), 112586);

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <unistd.h>
 
+#include "io/io_fixture.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
 
@@ -214,6 +215,7 @@ TEST(TextParse, RangesRejectRowsAndInferredColumns) {
 }
 
 TEST(TextParse, RealS3disFixtureWithExtraColumns) {
+  PM_SKIP_WITHOUT_SHARED(shared_, "mmdet3d_fixtures/s3dis_Area_1_office_2_xyzrgb_sem_ins.txt");
   const std::string path = std::string(PM_SHARED_DIR) + "/data/mmdet3d_fixtures/s3dis_Area_1_office_2_xyzrgb_sem_ins.txt";
   TextParseOptions strict = quiet();
   EXPECT_THROW(parse_numeric_file(path, strict), Error);  // 8 columns where 6 are expected

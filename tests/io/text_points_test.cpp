@@ -56,6 +56,7 @@ TEST_F(TextPointsTest, SeparatorsCommentsHeaderCrlfAndPtsCount) {
 }
 
 TEST_F(TextPointsTest, EightColumnFixtureWithLabelColumn) {
+  PM_SKIP_WITHOUT_SHARED(shared_, "mmdet3d_fixtures");
   const std::string p = fixtures() + "s3dis_Area_1_office_2_xyzrgb_sem_ins.txt";
   const std::string msg = error_of([&] { read_text_points(p); });
   EXPECT_THAT(msg, HasSubstr(":1: expected 3, 4, 6 or 7 columns"));
@@ -81,6 +82,7 @@ TEST_F(TextPointsTest, EightColumnFixtureWithLabelColumn) {
 }
 
 TEST_F(TextPointsTest, BinPointsAndLabelFiles) {
+  PM_SKIP_WITHOUT_SHARED(shared_, "unlabeled_real/scannet_scene0000_00.bin");
   // 40,684 points: the file is 976,416 bytes = 40,684 x 6 float32 (README and numpy.fromfile
   // agree).
   const Room s =

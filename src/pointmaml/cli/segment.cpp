@@ -4,6 +4,7 @@
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/cli/label_file.h"
+#include "pointmaml/cli/support_flags.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/eval/metrics.h"
@@ -23,14 +24,36 @@ namespace {
 using namespace pointmaml;
 
 struct Opts {
-  std::string model, input, out, support, device = "auto";
-  int shots = 5, steps = 20;
-  double lr = 0.01;
+  std::string model, input, out, device = "auto";
+  cli::SupportFlags support;
+  bool compare = false;
   SegmentOptions seg;
   std::string features = "auto";
-  uint64_t seed = 0;
   bool no_render = false;
 };
+
+// Prior vs scratch, leave-one-block-out on the support, at the recipe's steps: does the prior help here?
+void print_comparison(const Checkpoint& prior, const cli::SupportPlan& plan, const at::Device& device, uint64_t seed) {
+  PM_CHECK(plan.blocks.size() >= 2, "segment --compare: expected at least 2 support blocks (one is held out in turn), got ",
+           plan.blocks.size());
+  const std::vector<int> steps = {plan.adapt.steps};
+  const HeldOutScores a = held_out_scores(prior, plan.blocks, plan.adapt, steps, seed, device);
+  const HeldOutScores b = held_out_scores(scratch_model(prior, seed), plan.blocks, plan.adapt, steps, seed, device);
+  std::vector<double> diff;
+  std::printf("segment --compare: each of the %lld support blocks held out in turn, %d steps on the others\n",
+              static_cast<long long>(plan.blocks.size()), plan.adapt.steps);
+  std::printf("  %-6s %10s %10s\n", "block", "prior %", "scratch %");
+  for (size_t f = 0; f < a.miou.size(); ++f) {
+    std::printf("  %-6zu %10.1f %10.1f\n", f, 100 * a.miou[f][0], 100 * b.miou[f][0]);
+    diff.push_back(a.miou[f][0] - b.miou[f][0]);
+  }
+  const Interval d = mean_interval_t(diff);
+  std::printf("  prior - scratch: %+.1f ± %.1f mIoU points (paired, 95%% t interval over the held-out blocks): %s\n",
+              100 * d.mean, 100 * d.half_width,
+              d.mean - d.half_width > 0   ? "the prior helps on this site"
+              : d.mean + d.half_width < 0 ? "scratch is better on this site: do not trust the prior here"
+                                          : "no clear difference on these blocks");
+}
 
 void run(Opts o) {
   set_torch_threads(cli::global().threads);
@@ -42,16 +65,21 @@ void run(Opts o) {
     log::warn("{}: the scan has no colour; the model was trained with rgb, which is set to 0 (black): expect lower accuracy",
               o.input);
   }
-  if (!o.support.empty()) {
-    const Room sroom = read_cloud(o.support);
-    BlockOptions bo;
-    bo.points = o.seg.points;
-    bo.block_size = o.seg.block_size;
-    const BlockSet support = select_support_blocks(sroom, bo, o.shots, {}, o.seed);
-    AdaptOptions a{o.steps, o.lr};
-    ck = adapt_to_site(ck, support, a, o.seed, device);
-    log::info("segment: adapted on {} labelled blocks of {} ({} steps)", support.size(), o.support, o.steps);
+  BlockSet support;
+  const std::string& support_path = o.support.support.path;
+  PM_CHECK(!o.compare || !support_path.empty(), "segment --compare: expected --support (the blocks to compare on)");
+  PM_CHECK(!o.support.scratch || !support_path.empty(), "segment --scratch: expected --support (the blocks to train on)");
+  if (!support_path.empty()) {
+    const cli::SupportPlan plan = cli::plan_support(o.support, ck, device);
+    std::printf("%s\n", plan.recipe_line.c_str());
+    if (o.compare) print_comparison(ck, plan, device, o.support.support.seed);
+    support = plan.blocks;
+    ck = adapt_to_site(plan.model, plan.blocks, plan.adapt, o.support.support.seed, device);
   }
+  // Support cut from the scan itself: the user labelled those blocks, so they are not scored.
+  std::error_code ec;
+  const bool self_support = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
+  const std::vector<uint8_t> unscored = self_support ? support_point_mask(room, support) : std::vector<uint8_t>();
   if (o.features == "auto") {
     o.seg.features = parse_feature_mode(json_value(ck.features, "mode", std::string("pointnet")));
   } else {
@@ -63,6 +91,7 @@ void run(Opts o) {
     running = ck.groups.at("running").to(device);
     o.seg.use_running_stats = true;
   }
+  o.seg.seed = o.support.support.seed;
   const Segmentation s = segment_room(room, params, ck.arch, &running, o.seg, device);
   const std::vector<int32_t> to_class = head_to_class_ids(ck.class_names);
   Room out = room;
@@ -104,9 +133,22 @@ void run(Opts o) {
     const int classes = std::max<int>(*std::max_element(to_class.begin(), to_class.end()),
                                       *std::max_element(room.label.begin(), room.label.end())) + 1;
     ConfusionMatrix cm(std::max(classes, static_cast<int>(s3dis_class_names().size())));
-    for (size_t i = 0; i < out.label.size(); ++i) cm.add(out.label[i], room.label[i]);
+    int64_t left_out = 0;
+    for (size_t i = 0; i < out.label.size(); ++i) {
+      if (!unscored.empty() && unscored[i]) {
+        ++left_out;
+        continue;
+      }
+      cm.add(out.label[i], room.label[i]);
+    }
+    if (self_support)
+      std::printf("segment: the %lld points of the %lld support blocks (labelled by you) are not scored; %lld points are\n",
+                  static_cast<long long>(left_out), static_cast<long long>(support.size()),
+                  static_cast<long long>(cm.total()));
     std::printf("%s", metrics_table(cm, s3dis_class_names()).c_str());
     summary["metrics"] = metrics_json(cm, s3dis_class_names());
+    summary["scored_points"] = cm.total();
+    summary["support_points_not_scored"] = left_out;
   }
   save_json(stem + ".summary.json", summary);
   std::printf("segment: %lld points (%lld by the network, %lld from neighbours) in %.2f s, %.0f points/s (%s) → %s.labels.{ply,npy,txt,png%s}\n",
@@ -119,10 +161,10 @@ void setup(CLI::App& app) {
   app.add_option("--model", o->model, "checkpoint (supervised, meta-trained+adapted, or site)")->required();
   app.add_option("--input", o->input, "scan: S3DIS room npy, PLY, PCD, text, .bin, LAS, E57")->required();
   app.add_option("--out", o->out, "output folder")->required();
-  app.add_option("--support", o->support, "a labelled scan of the site: adapt on --shots of its blocks first");
-  app.add_option("--shots", o->shots, "k labelled blocks for --support")->capture_default_str();
-  app.add_option("--steps", o->steps, "adaptation steps for --support")->capture_default_str();
-  app.add_option("--lr", o->lr, "adaptation learning rate for --support")->capture_default_str();
+  o->support.add(app, false);
+  app.add_flag("--compare", o->compare,
+               "with --support: the prior against scratch (random weights, same recipe) on each support block held out "
+               "in turn, before segmenting");
   app.add_option("--block-size", o->seg.block_size, "block size (m)")->capture_default_str();
   app.add_option("--stride", o->seg.stride, "block stride (m); smaller than the block size: several votes per point")->capture_default_str();
   app.add_option("--points", o->seg.points, "points per forward chunk")->capture_default_str();
@@ -133,7 +175,6 @@ void setup(CLI::App& app) {
   app.add_option("--max-memory-gb", o->seg.max_memory_gb, "refuse a scan needing more memory than this (0: what is available)")
       ->capture_default_str();
   app.add_option("--features", o->features, "auto (from the checkpoint), pointnet or normalized")->capture_default_str();
-  app.add_option("--seed", o->seed, "seed")->capture_default_str();
   app.add_flag("--no-render", o->no_render, "skip the PNG");
   app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();
   app.callback([o] { run(*o); });

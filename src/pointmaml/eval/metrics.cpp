@@ -120,6 +120,18 @@ Interval mean_interval(const std::vector<double>& values) {
   return r;
 }
 
+Interval mean_interval_t(const std::vector<double>& values) {
+  Interval r = mean_interval(values);
+  if (r.count < 2) return r;
+  // t(0.975, df) for df = 1..30; beyond, the normal 1.96 is within 2%.
+  static const double kT[30] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+                                2.201,  2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+                                2.080,  2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
+  const int64_t df = r.count - 1;
+  r.half_width *= (df <= 30 ? kT[df - 1] : 1.96) / 1.96;
+  return r;
+}
+
 Json metrics_json(const ConfusionMatrix& cm, const std::vector<std::string>& names, const std::vector<int>& selected) {
   auto num = [](double v) { return std::isnan(v) ? Json(nullptr) : Json(v); };
   Json iou = Json::object();

@@ -44,6 +44,9 @@ struct Interval {
   int64_t count = 0;
 };
 Interval mean_interval(const std::vector<double>& values);
+/// The same with Student's t quantile for n − 1 degrees of freedom: for a handful of values
+/// (support blocks, support draws), where 1.96 would understate the interval.
+Interval mean_interval_t(const std::vector<double>& values);
 
 /// {"oacc", "macc", "miou", "iou": {name: value|null}} for the given class names.
 Json metrics_json(const ConfusionMatrix& cm, const std::vector<std::string>& class_names,

@@ -1,11 +1,19 @@
 #include "pointmaml/infer/site_adapt.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cmath>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/data/block_features.h"
+#include "pointmaml/data/block_store.h"
 #include "pointmaml/data/protocols.h"
+#include "pointmaml/eval/metrics.h"
+#include "pointmaml/io/cloud_io.h"
+#include "pointmaml/model/pointnet.h"
 
 namespace pointmaml {
 
@@ -55,8 +63,14 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
   Params theta = model.params().to(device);
   std::vector<int> classes;
   const bool full_head = model.class_names == s3;
-  if (full_head) {
-    for (int c = 0; c < static_cast<int>(s3.size()); ++c) classes.push_back(c);
+  // An adapted model adapted again (more steps, `--steps auto`) keeps its head when it covers the support.
+  const std::vector<int32_t> head_ids = head_to_class_ids(model.class_names);
+  const bool covers = std::all_of(present.begin(), present.end(), [&](int c) {
+    return std::find(head_ids.begin(), head_ids.end(), c) != head_ids.end();
+  });
+  const bool keep_head = full_head || (json_value(model.state, "kind", std::string()) == "adapted" && covers);
+  if (keep_head) {
+    classes.assign(head_ids.begin(), head_ids.end());
   } else {
     classes = present;
     theta = replace_head(theta, arch, static_cast<int>(classes.size()), seed);
@@ -82,8 +96,151 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
   out.arch = arch;
   out.groups["params"] = adapt(theta, arch, b, a).to(at::kCPU);
   out.state = {{"kind", "adapted"}, {"from", json_value(model.state, "kind", "?")}, {"support_blocks", support.size()},
-               {"steps", opts.steps}, {"lr", opts.lr}};
+               {"steps", opts.steps}, {"lr", opts.lr},
+               {"optimizer", opts.optimizer == AdaptOptimizer::kSgd ? "sgd" : "adam"}};
   return out;
+}
+
+AdaptRecipe adaptation_recipe(const Checkpoint& model) {
+  AdaptRecipe r;
+  const Json meta = json_value(model.config, "meta_train", Json::object());
+  const std::string kind = json_value(model.state, "kind", std::string("?"));
+  if (kind == "adapted" && model.state.contains("steps")) {
+    r.options.steps = json_value(model.state, "steps", 20);
+    r.options.lr = json_value(model.state, "lr", 0.01);
+    r.options.optimizer = parse_adapt_optimizer(json_value(model.state, "optimizer", std::string("sgd")));
+    r.source = "the recipe this adapted model was made with";
+  } else if (meta.contains("eval_steps") && meta.contains("eval_lr")) {
+    r.options.steps = json_value(meta, "eval_steps", 20);
+    r.options.lr = json_value(meta, "eval_lr", 0.01);
+    r.options.optimizer = AdaptOptimizer::kSgd;
+    r.source = "the adaptation its meta-training validated (best.ckpt was chosen with it)";
+  } else {
+    r.options.steps = 30;
+    r.options.lr = 0.001;
+    r.options.optimizer = AdaptOptimizer::kAdam;
+    r.source = "fine-tuning's default (the checkpoint records no validated adaptation)";
+  }
+  return r;
+}
+
+BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
+  const std::string& p = o.path;
+  if (p.size() > 3 && p.substr(p.size() - 3) == ".h5") {
+    BlockSet blocks = load_blocks(p);
+    if (o.block_ids.empty()) return blocks;
+    for (int64_t b : o.block_ids)
+      PM_CHECK(b >= 0 && b < blocks.size(), p, ": expected block ids in 0..", blocks.size() - 1, ", got ", b);
+    return subset_blocks(blocks, o.block_ids);
+  }
+  const Room room = read_cloud(p);
+  BlockOptions bo;
+  bo.points = json_value(model.features, "points", bo.points);
+  bo.block_size = json_value(model.features, "block_size", bo.block_size);
+  bo.features = parse_feature_mode(json_value(model.features, "mode", std::string("pointnet")));
+  return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed);
+}
+
+Checkpoint scratch_model(const Checkpoint& model, uint64_t seed) {
+  Checkpoint out = model;
+  out.groups.clear();
+  out.groups["params"] = init_pointnet(model.arch, seed);
+  out.state = {{"kind", "scratch"}, {"from", json_value(model.state, "kind", "?")}};
+  out.config = Json::object();
+  return out;
+}
+
+std::vector<double> HeldOutScores::mean() const {
+  std::vector<double> m(steps.size(), 0.0);
+  for (const auto& fold : miou)
+    for (size_t s = 0; s < m.size(); ++s) m[s] += fold[s] / static_cast<double>(miou.size());
+  return m;
+}
+
+HeldOutScores held_out_scores(const Checkpoint& model, const BlockSet& support, const AdaptOptions& recipe,
+                              const std::vector<int>& steps, uint64_t seed, const at::Device& device) {
+  PM_CHECK(support.size() >= 2, "leave-one-block-out: expected at least 2 support blocks, got ", support.size());
+  PM_CHECK(!steps.empty() && std::is_sorted(steps.begin(), steps.end()) && steps.front() >= 0, "leave-one-block-out: expected ascending step counts");
+  HeldOutScores out;
+  out.steps = steps;
+  const int classes = static_cast<int>(s3dis_class_names().size());
+  for (int64_t held = 0; held < support.size(); ++held) {
+    std::vector<int64_t> rest;
+    for (int64_t b = 0; b < support.size(); ++b)
+      if (b != held) rest.push_back(b);
+    const BlockSet train = subset_blocks(support, rest), test = subset_blocks(support, {held});
+    at::manual_seed(static_cast<int64_t>(seed + static_cast<uint64_t>(held)));
+    // Adapted in increments: the model after steps[s] is the model after steps[s-1], s more steps on.
+    Checkpoint cur = model;
+    int done = 0;
+    std::vector<double> fold;
+    for (int target : steps) {
+      AdaptOptions a = recipe;
+      a.steps = target - done;
+      if (a.steps > 0 || done == 0) cur = adapt_to_site(cur, train, a, seed, device);
+      done = target;
+      const std::vector<int32_t> to_class = head_to_class_ids(cur.class_names);
+      const at::Tensor x =
+          at::from_blob(const_cast<float*>(test.data.data()), {1, test.points, kFeatureDim}, at::kFloat).clone().to(device);
+      const at::Tensor pred = predict_logits(cur.params().to(device), cur.arch, x).argmax(2).to(at::kCPU).contiguous();
+      const int64_t* pd = pred.data_ptr<int64_t>();
+      ConfusionMatrix cm(std::max(classes, static_cast<int>(cur.class_names.size())));
+      for (int64_t q = 0; q < test.points; ++q) {
+        const uint8_t gt = test.label[static_cast<size_t>(q)];
+        if (gt >= classes) continue;
+        cm.add(to_class[static_cast<size_t>(pd[q])], gt);
+      }
+      fold.push_back(cm.total() > 0 ? cm.miou() : 0.0);
+    }
+    out.miou.push_back(fold);
+  }
+  return out;
+}
+
+StepsChoice choose_steps(const Checkpoint& model, const BlockSet& support, const AdaptOptions& recipe, uint64_t seed,
+                         const at::Device& device) {
+  StepsChoice c;
+  c.scores = held_out_scores(model, support, recipe, {0, 5, 10, 20, 40, 60, 100, 150}, seed, device);
+  const std::vector<double> m = c.scores.mean();
+  size_t best = 0;
+  for (size_t s = 1; s < m.size(); ++s)
+    if (m[s] > m[best] + 0.005) best = s;
+  c.steps = c.scores.steps[best];
+  std::string table;
+  for (size_t s = 0; s < m.size(); ++s) table += fmt::format("{}{} steps {:.1f}", s ? ", " : "", c.scores.steps[s], 100 * m[s]);
+  c.why = fmt::format(
+      "--steps auto: {} steps, the best mean mIoU of each support block held out in turn while adapting on the other {} "
+      "({}); held-out mIoU %: {}",
+      c.steps, support.size() - 1, recipe.optimizer == AdaptOptimizer::kSgd ? fmt::format("SGD, lr {:g}", recipe.lr) : fmt::format("Adam, lr {:g}", recipe.lr), table);
+  return c;
+}
+
+std::vector<uint8_t> support_point_mask(const Room& room, const BlockSet& support) {
+  const int64_t n = room.size();
+  std::vector<uint8_t> mask(static_cast<size_t>(n), 0);
+  if (support.size() == 0 || n == 0) return mask;
+  PM_CHECK(support.point_index.size() == support.label.size(), "support_point_mask: expected the support's point rows");
+  const RoomFrame frame = room_frame(room);
+  const double size = support.block_size;
+  const int64_t nx = block_count(frame.extent[0], size, size), ny = block_count(frame.extent[1], size, size);
+  for (int64_t b = 0; b < support.size(); ++b) {
+    // The block's cell: the one holding its sampled points (all of them lie in its closed span).
+    double sx = 0, sy = 0;
+    for (int64_t q = 0; q < support.points; ++q) {
+      const int64_t r = support.point_index[static_cast<size_t>(b * support.points + q)];
+      PM_CHECK(r >= 0 && r < n, "support_point_mask: support row ", r, " is not a row of ", room.name);
+      sx += room.xyz[static_cast<size_t>(3 * r)] - frame.lo[0];
+      sy += room.xyz[static_cast<size_t>(3 * r + 1)] - frame.lo[1];
+    }
+    const double cx = sx / static_cast<double>(support.points), cy = sy / static_cast<double>(support.points);
+    const int64_t bx = std::min<int64_t>(nx - 1, static_cast<int64_t>(std::floor(cx / size)));
+    const int64_t by = std::min<int64_t>(ny - 1, static_cast<int64_t>(std::floor(cy / size)));
+    for (int64_t i = 0; i < n; ++i) {
+      const double x = room.xyz[static_cast<size_t>(3 * i)] - frame.lo[0], y = room.xyz[static_cast<size_t>(3 * i + 1)] - frame.lo[1];
+      if (x >= bx * size && x <= (bx + 1) * size && y >= by * size && y <= (by + 1) * size) mask[static_cast<size_t>(i)] = 1;
+    }
+  }
+  return mask;
 }
 
 }  // namespace pointmaml

@@ -1,6 +1,7 @@
 #pragma once
 // Few-shot adaptation to a new site: k labelled blocks of the site → an adapted checkpoint that
 // predicts the classes of the support (the construction-robot use case).
+#include <string>
 #include <vector>
 
 #include "pointmaml/data/block_set.h"
@@ -21,6 +22,55 @@ BlockSet select_support_blocks(const Room& room, const BlockOptions& blocks, int
 /// over the classes present in the support. The result has kind "adapted" and no running stats.
 Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts, uint64_t seed,
                          const at::Device& device);
+
+/// The adaptation a checkpoint's own run validated, used by `adapt` and `segment --support` unless
+/// flags override it: a meta-trained model's validation recipe (eval steps and β, SGD), an adapted
+/// model's recipe, else fine-tuning (30 Adam steps at 0.001, the presets' `eval.finetune`).
+struct AdaptRecipe {
+  AdaptOptions options;
+  std::string source;  // where it came from, for the user
+};
+AdaptRecipe adaptation_recipe(const Checkpoint& model);
+
+/// The labelled support of `adapt` and `segment --support`: blocks of an .h5 file (all, or
+/// `block_ids`), or `shots` disjoint blocks of a labelled scan cut as the model's blocks (block
+/// size and points per block from the checkpoint's features).
+struct SupportOptions {
+  std::string path;
+  std::vector<int64_t> block_ids;
+  int shots = 5;
+  uint64_t seed = 0;
+};
+BlockSet load_support(const SupportOptions& options, const Checkpoint& model);
+
+/// The same architecture with fresh random weights (PointNet's initialisation): the scratch
+/// baseline a site's prior is compared against.
+Checkpoint scratch_model(const Checkpoint& model, uint64_t seed);
+
+/// Leave-one-block-out on the support (k ≥ 2): for each block, adapt on the others and score the
+/// held-out block after each of `steps` (ascending) adaptation steps. miou[f][s]: fold f, steps[s].
+struct HeldOutScores {
+  std::vector<int> steps;
+  std::vector<std::vector<double>> miou;
+  std::vector<double> mean() const;  // per steps[s], over the folds
+};
+HeldOutScores held_out_scores(const Checkpoint& model, const BlockSet& support, const AdaptOptions& recipe,
+                              const std::vector<int>& steps, uint64_t seed, const at::Device& device);
+
+/// `--steps auto`: the candidate whose mean held-out mIoU is highest (the fewest steps on a tie
+/// within 0.5 points); `why` says what was measured.
+struct StepsChoice {
+  int steps = 0;
+  HeldOutScores scores;
+  std::string why;
+};
+StepsChoice choose_steps(const Checkpoint& model, const BlockSet& support, const AdaptOptions& recipe,
+                         uint64_t seed, const at::Device& device);
+
+/// Points of `room` inside the span of any of the support blocks cut from it (1 = a support
+/// point): a block labelled by the user is labelled in full, not only in the points sampled from it.
+/// The support must come from this room (its point_index rows are rows of `room`).
+std::vector<uint8_t> support_point_mask(const Room& room, const BlockSet& support);
 
 /// The S3DIS class index of each head output (by name), or the head index when not an S3DIS name.
 std::vector<int32_t> head_to_class_ids(const std::vector<std::string>& class_names);

@@ -1,0 +1,64 @@
+#include "pointmaml/cli/support_flags.h"
+
+#include <fmt/format.h>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
+
+namespace pointmaml::cli {
+
+void SupportFlags::add(CLI::App& app, bool required) {
+  auto* s = app.add_option("--support", support.path,
+                           "labelled support: blocks (.h5) or a labelled scan (npy/ply/pcd/txt/las), cut as the model's "
+                           "blocks");
+  if (required) s->required();
+  app.add_option("--block-ids", support.block_ids, "the support blocks to use (default: --shots random blocks)")
+      ->delimiter(',');
+  app.add_option("--shots", support.shots, "k: labelled blocks taken from a labelled scan")->capture_default_str();
+  app.add_option("--steps", steps,
+                 "adaptation steps: a count, `auto` (leave-one-block-out on the support, k >= 2), or empty for the "
+                 "checkpoint's validated recipe");
+  app.add_option("--lr", lr, "adaptation learning rate (default: the checkpoint's recipe)");
+  app.add_option("--optimizer", optimizer, "sgd (MAML's inner loop) or adam (default: the checkpoint's recipe)");
+  app.add_flag("--head-only", head_only, "adapt only the classifier head");
+  app.add_flag("--scratch", scratch,
+               "start from random weights of the same architecture (the baseline the prior must beat), same recipe");
+  app.add_option("--seed", support.seed, "seed for the support choice, a new head and --scratch's weights")
+      ->capture_default_str();
+}
+
+SupportPlan plan_support(const SupportFlags& f, const Checkpoint& prior, const at::Device& device) {
+  SupportPlan p;
+  p.blocks = load_support(f.support, prior);
+  const AdaptRecipe recipe = adaptation_recipe(prior);
+  p.adapt = recipe.options;
+  std::string from = recipe.source;
+  if (f.lr > 0) p.adapt.lr = f.lr;
+  if (!f.optimizer.empty()) p.adapt.optimizer = parse_adapt_optimizer(f.optimizer);
+  p.adapt.head_only = f.head_only;
+  if (f.lr > 0 || !f.optimizer.empty()) from += "; overridden by flags";
+  p.model = f.scratch ? scratch_model(prior, f.support.seed) : prior;
+  if (f.steps == "auto") {
+    PM_CHECK(p.blocks.size() >= 2, "--steps auto: expected at least 2 support blocks (one is held out in turn), got ",
+             p.blocks.size());
+    const StepsChoice c = choose_steps(p.model, p.blocks, p.adapt, f.support.seed, device);
+    p.adapt.steps = c.steps;
+    p.steps_why = c.why;
+    from += "; steps chosen on the support";
+  } else if (!f.steps.empty()) {
+    char* end = nullptr;
+    const long v = std::strtol(f.steps.c_str(), &end, 10);
+    PM_CHECK(end && *end == '\0' && v >= 0 && v <= 100000, "--steps: expected a count 0..100000 or auto, got \"",
+             f.steps, "\"");
+    p.adapt.steps = static_cast<int>(v);
+    from += "; steps from --steps";
+  }
+  p.recipe_line = fmt::format("{} {} steps, {} lr {:g}{} on {} support blocks ({}){}", f.scratch ? "scratch:" : "adapt:",
+                              p.adapt.steps, p.adapt.optimizer == AdaptOptimizer::kSgd ? "SGD" : "Adam", p.adapt.lr,
+                              p.adapt.head_only ? ", head only" : "", p.blocks.size(), from,
+                              f.scratch ? ", from random weights" : "");
+  if (!p.steps_why.empty()) p.recipe_line = p.steps_why + "\n" + p.recipe_line;
+  return p;
+}
+
+}  // namespace pointmaml::cli
