@@ -183,6 +183,25 @@ TEST_F(CloudIoTest, NonFiniteDroppedWithCountAndHugeKept) {
   EXPECT_EQ(room.label, (std::vector<int32_t>{8, 9}));
 }
 
+// Labels from a separate file, on files written here (covered where ../shared is absent).
+TEST_F(CloudIoTest, BinWithLabelsFromAFileMadeHere) {
+  Room room;
+  room.xyz = {0, 0, 0, 1, 1, 1, 2, 2, 2};
+  room.rgb = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  write_cloud(path("p.bin"), room);
+  const int64_t labels[3] = {4, 0, 12};
+  put("p.labels.bin", std::string(reinterpret_cast<const char*>(labels), sizeof(labels)));
+  put("p.labels.txt", "4\n0\n12\n");
+  CloudReadOptions o;
+  o.labels_path = path("p.labels.bin");
+  EXPECT_EQ(read_cloud(path("p.bin"), o).label, (std::vector<int32_t>{4, 0, 12}));
+  o.labels_path = path("p.labels.txt");
+  EXPECT_EQ(read_cloud(path("p.bin"), o).label, (std::vector<int32_t>{4, 0, 12}));
+  put("short.txt", "4\n0\n");
+  o.labels_path = path("short.txt");
+  EXPECT_THAT(error_of([&] { read_cloud(path("p.bin"), o); }), HasSubstr("short.txt"));
+}
+
 TEST_F(CloudIoTest, BinWithLabelsFromASeparateFile) {
   PM_SKIP_WITHOUT_SHARED(shared_, "mmdet3d_fixtures");
   const Room s = read_cloud(data_dir() + "unlabeled_real/scannet_scene0000_00.bin");

@@ -91,6 +91,21 @@ TEST_F(PcdTest, MosdTwoClassOption) {
   EXPECT_EQ(std::count(r.label.begin(), r.label.end(), 1), 43780);
 }
 
+// The same option on a PCD written here (covered where ../shared is absent): 0 invalid (dropped),
+// 1..9 the table, 10·k.. object k.
+TEST_F(PcdTest, MosdTwoClassOptionOnAFileMadeHere) {
+  const std::string body = "0 0 0 0\n3 1 0 0\n9 2 0 0\n10 3 0 0\n47 4 0 0\n";
+  const std::string f = put("m.pcd", "VERSION 0.7\nFIELDS label x y z\nSIZE 4 4 4 4\nTYPE U F F F\nCOUNT 1 1 1 1\n"
+                                      "WIDTH 5\nHEIGHT 1\nPOINTS 5\nDATA ascii\n" + body);
+  PcdReadOptions o;
+  o.mosd_two_class = true;
+  PcdReadReport report;
+  const Room r = read_pcd(f, o, &report);
+  EXPECT_EQ(r.label, (std::vector<int32_t>{0, 0, 1, 1}));
+  EXPECT_EQ(report.dropped_unlabelled, 1);
+  EXPECT_EQ(read_pcd(f).label, (std::vector<int32_t>{0, 3, 9, 10, 47}));
+}
+
 TEST_F(PcdTest, OrganisedCloudKeepsItsPixelsWhenAsked) {
   PM_SKIP_WITHOUT_SHARED(shared_, "mosd_tabletop/test44.pcd");
   PcdReadOptions keep;

@@ -4,6 +4,7 @@
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/infer/site_adapt.h"  // (a tensor command: the torch-free CLI leaves this file out)
 
 namespace pointmaml::cli {
 
