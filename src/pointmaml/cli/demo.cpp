@@ -101,12 +101,13 @@ void run(const Opts& o) {
   sh({"experiment", "methods", "--data", blocks, "--out", results, "--runs", runs, "--config", config, "--device", o.device,
       "--methods", "maml,unadapted,scratch,finetune,finetune-head,protonet"});
 
-  stage(4, "site adaptation: meta-train in the full label space, adapt on k labelled blocks, segment a whole Area 6 room");
-  std::vector<std::string> blocks_1_5;
-  for (int a = 1; a <= 5; ++a) blocks_1_5.push_back(blocks + "/Area_" + std::to_string(a) + ".h5");
-  std::vector<std::string> mt = {"meta-train", "--protocol", "site", "--out", runs + "/site_A12345", "--config", config,
-                                 "--device", o.device, "--val-blocks", blocks + "/Area_6.h5", "--blocks"};
-  mt.insert(mt.end(), blocks_1_5.begin(), blocks_1_5.end());
+  stage(4, "site adaptation: meta-train in the full label space on Areas 1-4 (best.ckpt chosen on Area 5, never on the "
+           "test area), adapt on k labelled blocks of an Area 6 room, segment the rest of it");
+  std::vector<std::string> blocks_1_4;
+  for (int a = 1; a <= 4; ++a) blocks_1_4.push_back(blocks + "/Area_" + std::to_string(a) + ".h5");
+  std::vector<std::string> mt = {"meta-train", "--protocol", "site", "--out", runs + "/site_A1234", "--config", config,
+                                 "--device", o.device, "--val-blocks", blocks + "/Area_5.h5", "--blocks"};
+  mt.insert(mt.end(), blocks_1_4.begin(), blocks_1_4.end());
   sh(mt);
   std::string room = o.room;
   if (room.empty()) {
@@ -118,7 +119,9 @@ void run(const Opts& o) {
     }
     PM_CHECK(!room.empty(), prepared, ": expected an Area_6 office to segment, found none; pass --room FILE");
   }
-  sh({"segment", "--model", runs + "/site_A12345/best.ckpt", "--input", room, "--support", room, "--shots", std::to_string(k_shot),
+  // The adaptation recipe is the checkpoint's (the one its validation used); the support blocks'
+  // points are left out of the room's score.
+  sh({"segment", "--model", runs + "/site_A1234/best.ckpt", "--input", room, "--support", room, "--shots", std::to_string(k_shot),
       "--out", seg, "--points", std::to_string(points), "--device", o.device});
   // Original / ground truth / prediction, side by side.
   const Room r = read_cloud(room);
@@ -142,7 +145,7 @@ void run(const Opts& o) {
                                           "Whole-room segmentation after adapting on " + std::to_string(k_shot) + " labelled blocks", go));
 
   stage(5, "write the report and the summary");
-  sh({"report", results, seg, runs + "/site_A12345", "--out", o.out + "/report.html", "--title", "pointmaml demo"});
+  sh({"report", results, seg, runs + "/site_A1234", "--out", o.out + "/report.html", "--title", "pointmaml demo"});
   const Json m = load_json(results + "/methods.json")["results"];
   std::printf("\npointmaml demo — Areas 1-5 -> Area 6, %d-way %d-shot (synthetic S3DIS%s)\n", n_way, k_shot,
               o.s3dis.empty() ? "" : ": real S3DIS");
@@ -155,8 +158,10 @@ void run(const Opts& o) {
   }
   const Json s = load_json(stem + ".summary.json");
   if (s.contains("metrics")) {
-    std::printf("\nwhole room %s: oAcc %.1f%%, mIoU %.1f%% (%lld points, %.0f points/s)\n", fs::path(room).stem().c_str(),
-                100 * s["metrics"].value("oacc", 0.0), 100 * s["metrics"].value("miou", 0.0), json_value(s, "points", 0LL),
+    std::printf("\nwhole room %s: oAcc %.1f%%, mIoU %.1f%% over the %lld points outside the %d support blocks "
+                "(%lld support points not scored; %.0f points/s)\n",
+                fs::path(room).stem().c_str(), 100 * s["metrics"].value("oacc", 0.0), 100 * s["metrics"].value("miou", 0.0),
+                json_value(s, "scored_points", 0LL), k_shot, json_value(s, "support_points_not_scored", 0LL),
                 json_value(s, "points_per_s", 0.0));
   }
   std::printf("\nreport: %s/report.html   tables: %s/methods.md   figure: %s/figure.png\n", o.out.c_str(), results.c_str(), seg.c_str());

@@ -14,6 +14,7 @@ using namespace pointmaml;
 
 struct Opts {
   std::vector<std::string> blocks, val_blocks;
+  std::string select_on = "train-classes";
   std::string out, protocol = "cross-area";
   int fold = 0;
   bool no_resume = false;
@@ -47,8 +48,12 @@ void run(const Opts& o) {
     in.num_labels = p.meta.n_way + 1;
     in.label_names = {"background"};
     for (int i = 1; i <= p.meta.n_way; ++i) in.label_names.push_back(fmt::format("way{}", i));
-    // Validation: the test split's classes of the validation blocks (or of the training blocks).
-    const Split split = proto.kind == ProtocolKind::kCrossClass ? Split::kTest : Split::kTrain;
+    // Validation: episodes of the training classes (of the validation blocks, or of the training
+    // blocks), never the held-out test classes unless asked for the field's selection by name.
+    PM_CHECK(o.select_on == "train-classes" || o.select_on == "test-classes",
+             "meta-train --select-on: expected train-classes or test-classes, got \"", o.select_on, "\"");
+    const Split split = proto.kind == ProtocolKind::kCrossClass && o.select_on == "test-classes" ? Split::kTest : Split::kTrain;
+    in.protocol["selection"] = proto.kind == ProtocolKind::kCrossClass ? o.select_on : "train-classes";
     const EpisodeSampler vs(vb, vindex, proto.episode_options(split, p.meta.n_way, p.meta.k_shot, p.meta.t_query));
     if (p.meta.val_episodes > 0) in.val_tasks = vs.sample_batch(p.meta.val_episodes, vr);
   }
@@ -65,6 +70,10 @@ void setup(CLI::App& app) {
   app.add_option("--out", o->out, "run folder: config.json, log.jsonl, last.ckpt, best.ckpt")->required();
   app.add_option("--protocol", o->protocol, "cross-area (the paper), cross-class (attMPTI/COSeg) or site")->capture_default_str();
   app.add_option("--fold", o->fold, "cross-class: the held-out test fold (0 = S0, 1 = S1)")->capture_default_str();
+  app.add_option("--select-on", o->select_on,
+                 "cross-class: the classes whose validation episodes choose best.ckpt: train-classes (ours: no test "
+                 "labels read), or test-classes (attMPTI's and COSeg's selection, only to reproduce their numbers)")
+      ->capture_default_str();
   app.add_flag("--no-resume", o->no_resume, "start afresh even if the run folder has a checkpoint");
   auto* dist = app.add_option_group("distributed", "several workers share each meta-batch (c10d; see `pointmaml launch`)");
   dist->add_option("--world-size", o->group.world_size, "number of workers")->capture_default_str();
