@@ -45,7 +45,7 @@ BlockSet support_of(const Room& room) {
   BlockOptions bo;
   bo.points = 64;
   bo.min_points = 10;
-  return select_support_blocks(room, bo, 4, {}, 0);
+  return select_support_blocks(room, bo, 4, {}, 0, BlockPick::kRandom);
 }
 
 TEST(SiteAdapt, RecipeComesFromTheCheckpoint) {
@@ -106,7 +106,7 @@ TEST(SiteAdapt, SupportMaskCoversTheWholeOfEachSupportBlock) {
   BlockOptions bo;
   bo.points = 16;  // far fewer than a block's ~400 points: the mask is the block, not the sample
   bo.min_points = 10;
-  const BlockSet support = select_support_blocks(room, bo, 1, {2}, 0);
+  const BlockSet support = select_support_blocks(room, bo, 1, {2}, 0, BlockPick::kRandom);
   const std::vector<uint8_t> mask = support_point_mask(room, support);
   float lo = room.xyz[0];
   for (int64_t i = 0; i < room.size(); ++i) lo = std::min(lo, room.xyz[static_cast<size_t>(3 * i)]);

@@ -16,6 +16,9 @@ void SupportFlags::add(CLI::App& app, bool required) {
   app.add_option("--block-ids", support.block_ids, "the support blocks to use (default: --shots random blocks)")
       ->delimiter(',');
   app.add_option("--shots", support.shots, "k: labelled blocks taken from a labelled scan")->capture_default_str();
+  app.add_option("--pick", pick, "how the k blocks are taken from a labelled scan: suggest (as `suggest-blocks`: "
+                                 "coverage of geometry and colour, labels unread) or random")
+      ->capture_default_str();
   app.add_option("--steps", steps,
                  "adaptation steps: a count, `auto` (leave-one-block-out on the support, k >= 2), or empty for the "
                  "checkpoint's validated recipe");
@@ -30,7 +33,9 @@ void SupportFlags::add(CLI::App& app, bool required) {
 
 SupportPlan plan_support(const SupportFlags& f, const Checkpoint& prior, const at::Device& device) {
   SupportPlan p;
-  p.blocks = load_support(f.support, prior);
+  SupportOptions so = f.support;
+  so.pick = parse_block_pick(f.pick);
+  p.blocks = load_support(so, prior);
   const AdaptRecipe recipe = adaptation_recipe(prior);
   p.adapt = recipe.options;
   std::string from = recipe.source;
@@ -54,9 +59,13 @@ SupportPlan plan_support(const SupportFlags& f, const Checkpoint& prior, const a
     p.adapt.steps = static_cast<int>(v);
     from += "; steps from --steps";
   }
-  p.recipe_line = fmt::format("{} {} steps, {} lr {:g}{} on {} support blocks ({}){}", f.scratch ? "scratch:" : "adapt:",
+  p.recipe_line = fmt::format("{} {} steps, {} lr {:g}{} on {} support blocks{} ({}){}", f.scratch ? "scratch:" : "adapt:",
                               p.adapt.steps, p.adapt.optimizer == AdaptOptimizer::kSgd ? "SGD" : "Adam", p.adapt.lr,
-                              p.adapt.head_only ? ", head only" : "", p.blocks.size(), from,
+                              p.adapt.head_only ? ", head only" : "", p.blocks.size(),
+                              f.support.block_ids.empty() && f.support.path.find(".h5") == std::string::npos
+                                  ? fmt::format(" ({})", f.pick == "suggest" ? "suggested" : "random")
+                                  : "",
+                              from,
                               f.scratch ? ", from random weights" : "");
   if (!p.steps_why.empty()) p.recipe_line = p.steps_why + "\n" + p.recipe_line;
   return p;

@@ -15,6 +15,7 @@ struct SupportFlags {
   std::string optimizer;   // "": the recipe's; sgd | adam
   bool head_only = false;
   bool scratch = false;    // random weights of the same architecture instead of the prior
+  std::string pick = "suggest";  // suggest | random: how --shots blocks are taken from a labelled scan
 
   /// Declares the flags; --support is required when `required`.
   void add(CLI::App& app, bool required);

@@ -8,7 +8,7 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/core/rng.h"
-#include "pointmaml/data/block_features.h"
+#include "pointmaml/data/block_choice.h"
 #include "pointmaml/data/block_store.h"
 #include "pointmaml/data/protocols.h"
 #include "pointmaml/eval/metrics.h"
@@ -18,17 +18,19 @@
 namespace pointmaml {
 
 BlockSet select_support_blocks(const Room& room, const BlockOptions& bo, int k_shot, const std::vector<int64_t>& ids,
-                               uint64_t seed) {
+                               uint64_t seed, BlockPick pick) {
   PM_CHECK(room.has_label(), room.name, ": expected a labelled scan for the support, got one without labels");
-  BlockOptions o = bo;
-  o.stride = o.block_size;  // disjoint blocks: the support never overlaps itself
-  const BlockSet all = make_blocks(room, o);
+  const BlockSet all = support_candidates(room, bo);
   std::vector<int64_t> chosen = ids;
   if (chosen.empty()) {
     PM_CHECK(k_shot >= 1 && k_shot <= all.size(), room.name, ": expected 1 <= --shots <= ", all.size(),
-             " (the blocks of at least ", o.min_points, " points), got ", k_shot);
-    Rng rng = Rng::derive(seed, 0x5170);
-    chosen = rng.choose(all.size(), k_shot);
+             " (the blocks of at least ", bo.min_points, " points), got ", k_shot);
+    if (pick == BlockPick::kSuggest) {
+      chosen = suggest_blocks(all, room, k_shot);  // from geometry and colour: the labels are not read
+    } else {
+      Rng rng = Rng::derive(seed, 0x5170);
+      chosen = rng.choose(all.size(), k_shot);
+    }
     std::sort(chosen.begin(), chosen.end());
   }
   for (int64_t b : chosen) {
@@ -138,7 +140,7 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
   bo.points = json_value(model.features, "points", bo.points);
   bo.block_size = json_value(model.features, "block_size", bo.block_size);
   bo.features = parse_feature_mode(json_value(model.features, "mode", std::string("pointnet")));
-  return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed);
+  return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick);
 }
 
 Checkpoint scratch_model(const Checkpoint& model, uint64_t seed) {
@@ -216,30 +218,11 @@ StepsChoice choose_steps(const Checkpoint& model, const BlockSet& support, const
 }
 
 std::vector<uint8_t> support_point_mask(const Room& room, const BlockSet& support) {
-  const int64_t n = room.size();
-  std::vector<uint8_t> mask(static_cast<size_t>(n), 0);
-  if (support.size() == 0 || n == 0) return mask;
-  PM_CHECK(support.point_index.size() == support.label.size(), "support_point_mask: expected the support's point rows");
-  const RoomFrame frame = room_frame(room);
-  const double size = support.block_size;
-  const int64_t nx = block_count(frame.extent[0], size, size), ny = block_count(frame.extent[1], size, size);
-  for (int64_t b = 0; b < support.size(); ++b) {
-    // The block's cell: the one holding its sampled points (all of them lie in its closed span).
-    double sx = 0, sy = 0;
-    for (int64_t q = 0; q < support.points; ++q) {
-      const int64_t r = support.point_index[static_cast<size_t>(b * support.points + q)];
-      PM_CHECK(r >= 0 && r < n, "support_point_mask: support row ", r, " is not a row of ", room.name);
-      sx += room.xyz[static_cast<size_t>(3 * r)] - frame.lo[0];
-      sy += room.xyz[static_cast<size_t>(3 * r + 1)] - frame.lo[1];
-    }
-    const double cx = sx / static_cast<double>(support.points), cy = sy / static_cast<double>(support.points);
-    const int64_t bx = std::min<int64_t>(nx - 1, static_cast<int64_t>(std::floor(cx / size)));
-    const int64_t by = std::min<int64_t>(ny - 1, static_cast<int64_t>(std::floor(cy / size)));
-    for (int64_t i = 0; i < n; ++i) {
-      const double x = room.xyz[static_cast<size_t>(3 * i)] - frame.lo[0], y = room.xyz[static_cast<size_t>(3 * i + 1)] - frame.lo[1];
-      if (x >= bx * size && x <= (bx + 1) * size && y >= by * size && y <= (by + 1) * size) mask[static_cast<size_t>(i)] = 1;
-    }
-  }
+  std::vector<int64_t> all(static_cast<size_t>(support.size()));
+  for (int64_t b = 0; b < support.size(); ++b) all[static_cast<size_t>(b)] = b;
+  const std::vector<int32_t> in = points_in_blocks(room, support, all);
+  std::vector<uint8_t> mask(in.size());
+  for (size_t i = 0; i < in.size(); ++i) mask[i] = in[i] >= 0;
   return mask;
 }
 

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "pointmaml/data/block_choice.h"
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/data/blocks.h"
 #include "pointmaml/io/room.h"
@@ -12,10 +13,11 @@
 
 namespace pointmaml {
 
-/// k random blocks (non-overlapping grid, at least min_points points) of a labelled room; or the
-/// given block ids of that grid. Error when the room has no labels or too few blocks.
+/// k blocks (non-overlapping grid, at least min_points points) of a labelled room, suggested from
+/// geometry and colour (data/block_choice.h) or drawn at random; or the given block ids of that
+/// grid. Error when the room has no labels or too few blocks.
 BlockSet select_support_blocks(const Room& room, const BlockOptions& blocks, int k_shot, const std::vector<int64_t>& ids,
-                               uint64_t seed);
+                               uint64_t seed, BlockPick pick);
 
 /// Adapts `model` on the support blocks. A model whose head covers the 13 S3DIS classes keeps
 /// its head (labels = class index); an episodic model (n-way + background head) gets a new head
@@ -40,6 +42,7 @@ struct SupportOptions {
   std::vector<int64_t> block_ids;
   int shots = 5;
   uint64_t seed = 0;
+  BlockPick pick = BlockPick::kSuggest;  // how the shots are chosen from a labelled scan
 };
 BlockSet load_support(const SupportOptions& options, const Checkpoint& model);
 

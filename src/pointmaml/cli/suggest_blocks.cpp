@@ -1,0 +1,80 @@
+// pointmaml suggest-blocks SCAN --shots k: the k blocks of an unlabelled scan most worth labelling.
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <memory>
+
+#include "pointmaml/cli/command.h"
+#include "pointmaml/core/check.h"
+#include "pointmaml/data/block_choice.h"
+#include "pointmaml/io/cloud_io.h"
+#include "pointmaml/viz/palette.h"
+
+namespace {
+
+using namespace pointmaml;
+
+struct Opts {
+  std::string scan, ply;
+  int shots = 5;
+  BlockOptions blocks;
+};
+
+void run(const Opts& o) {
+  Room room = read_cloud(o.scan);
+  const BlockSet candidates = support_candidates(room, o.blocks);
+  std::vector<double> coverage;
+  const std::vector<int64_t> chosen = suggest_blocks(candidates, room, o.shots, &coverage);
+  const std::vector<int32_t> member = points_in_blocks(room, candidates, chosen);
+  std::vector<int64_t> count(chosen.size(), 0);
+  std::vector<std::array<double, 4>> box(chosen.size(), {1e300, 1e300, -1e300, -1e300});
+  for (size_t i = 0; i < member.size(); ++i) {
+    if (member[i] < 0) continue;
+    const size_t k = static_cast<size_t>(member[i]);
+    ++count[k];
+    const double x = room.xyz[3 * i] + room.origin[0], y = room.xyz[3 * i + 1] + room.origin[1];
+    box[k] = {std::min(box[k][0], x), std::min(box[k][1], y), std::max(box[k][2], x), std::max(box[k][3], y)};
+  }
+  std::printf("suggest-blocks: %d of the %lld blocks of %s (%.1f m, at least %d points), chosen from geometry and colour "
+              "alone (labels are not read)\n",
+              o.shots, static_cast<long long>(candidates.size()), o.scan.c_str(), o.blocks.block_size, o.blocks.min_points);
+  std::printf("%4s %6s %10s  %-40s %9s\n", "pick", "block", "points", "x, y span (scan coordinates, m)", "coverage");
+  for (size_t k = 0; k < chosen.size(); ++k)
+    std::printf("%4zu %6lld %10lld  %-40s %8.1f%%\n", k + 1, static_cast<long long>(chosen[k]),
+                static_cast<long long>(count[k]),
+                fmt::format("[{:.2f}, {:.2f}] x [{:.2f}, {:.2f}]", box[k][0], box[k][2], box[k][1], box[k][3]).c_str(),
+                100 * coverage[k]);
+  std::printf("label these blocks, then: pointmaml segment --model M --input %s --support LABELLED --shots %d\n",
+              o.scan.c_str(), o.shots);
+  if (!o.ply.empty()) {
+    // The suggested blocks in class colours (pick 1 = first colour), the rest of the scan grey.
+    const std::vector<Rgb8>& pal = s3dis_palette();
+    room.rgb.resize(static_cast<size_t>(room.size()) * 3);
+    room.label.assign(static_cast<size_t>(room.size()), -1);
+    for (size_t i = 0; i < member.size(); ++i) {
+      const bool in = member[i] >= 0;
+      const Rgb8 c = in ? pal[static_cast<size_t>(member[i]) % pal.size()] : Rgb8{150, 150, 150};
+      room.rgb[3 * i] = c.r;
+      room.rgb[3 * i + 1] = c.g;
+      room.rgb[3 * i + 2] = c.b;
+      room.label[i] = in ? static_cast<int32_t>(chosen[static_cast<size_t>(member[i])]) : -1;
+    }
+    write_cloud(o.ply, room);
+    std::printf("wrote %s: the suggested blocks coloured, label = block id (-1 elsewhere)\n", o.ply.c_str());
+  }
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<Opts>();
+  o->blocks.points = 512;  // enough points to describe a block's geometry and colour
+  app.add_option("SCAN", o->scan, "the unlabelled scan (any format pointmaml reads)")->required();
+  app.add_option("--shots", o->shots, "k: blocks to label")->capture_default_str();
+  app.add_option("--block-size", o->blocks.block_size, "block size (m): the model's")->capture_default_str();
+  app.add_option("--min-points", o->blocks.min_points, "blocks with fewer points are not proposed")->capture_default_str();
+  app.add_option("--ply", o->ply, "write the scan as a PLY with the suggested blocks coloured");
+  app.callback([o] { run(*o); });
+}
+
+const pointmaml::cli::Registrar reg("suggest-blocks", "the k blocks of an unlabelled scan most worth labelling", setup);
+
+}  // namespace

@@ -1,0 +1,158 @@
+#include "pointmaml/data/block_choice.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/data/block_features.h"
+
+namespace pointmaml {
+namespace {
+
+constexpr int kHeightSlices = 8;
+
+}  // namespace
+
+const char* block_pick_name(BlockPick pick) { return pick == BlockPick::kSuggest ? "suggest" : "random"; }
+
+BlockPick parse_block_pick(const std::string& name) {
+  if (name == "suggest") return BlockPick::kSuggest;
+  if (name == "random") return BlockPick::kRandom;
+  fail(cat("--pick: expected suggest or random, got \"", name, "\""));
+}
+
+BlockSet support_candidates(const Room& room, const BlockOptions& options) {
+  BlockOptions o = options;
+  o.stride = o.block_size;  // disjoint blocks: the support never overlaps itself
+  return make_blocks(room, o);
+}
+
+std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const Room& room) {
+  const RoomFrame frame = room_frame(room);
+  const double height = std::max(frame.extent[2], 1e-6);
+  const int64_t P = blocks.points;
+  PM_CHECK(blocks.point_index.size() == blocks.label.size(), "block_descriptors: expected the blocks' point rows");
+  std::vector<std::vector<double>> d(static_cast<size_t>(blocks.size()));
+  for (int64_t b = 0; b < blocks.size(); ++b) {
+    std::vector<double>& v = d[static_cast<size_t>(b)];
+    v.assign(kHeightSlices + 1 + 6, 0.0);
+    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
+    for (int64_t q = 0; q < P; ++q) {
+      const int64_t r = blocks.point_index[static_cast<size_t>(b * P + q)];
+      const double z = (static_cast<double>(room.xyz[static_cast<size_t>(3 * r + 2)]) - frame.lo[2]) / height;
+      v[static_cast<size_t>(std::clamp(static_cast<int>(z * kHeightSlices), 0, kHeightSlices - 1))] += 1.0 / static_cast<double>(P);
+      for (int c = 0; c < 3; ++c) {
+        const double x = room.has_rgb() ? room.rgb[static_cast<size_t>(3 * r + c)] / 255.0 : 0.0;
+        sum[c] += x;
+        sq[c] += x * x;
+      }
+    }
+    // Density: blocks with fewer points than P were filled with repeats (with_replacement).
+    const bool repeats = !blocks.with_replacement.empty() && blocks.with_replacement[static_cast<size_t>(b)] != 0;
+    int64_t distinct = P;
+    if (repeats) {
+      std::vector<int64_t> rows(blocks.point_index.begin() + b * P, blocks.point_index.begin() + (b + 1) * P);
+      std::sort(rows.begin(), rows.end());
+      distinct = std::unique(rows.begin(), rows.end()) - rows.begin();
+    }
+    v[kHeightSlices] = std::log1p(static_cast<double>(distinct));
+    for (int c = 0; c < 3; ++c) {
+      const double m = sum[c] / static_cast<double>(P);
+      v[static_cast<size_t>(kHeightSlices + 1 + c)] = m;
+      v[static_cast<size_t>(kHeightSlices + 4 + c)] = std::sqrt(std::max(0.0, sq[c] / static_cast<double>(P) - m * m));
+    }
+  }
+  // Standardise each dimension over the blocks (constant dimensions drop out).
+  if (!d.empty()) {
+    for (size_t j = 0; j < d[0].size(); ++j) {
+      double m = 0, s = 0;
+      for (const auto& v : d) m += v[j] / static_cast<double>(d.size());
+      for (const auto& v : d) s += (v[j] - m) * (v[j] - m) / static_cast<double>(d.size());
+      s = std::sqrt(s);
+      for (auto& v : d) v[j] = s > 1e-12 ? (v[j] - m) / s : 0.0;
+    }
+  }
+  return d;
+}
+
+std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, int k, std::vector<double>* coverage) {
+  const int64_t n = blocks.size();
+  PM_CHECK(k >= 1 && k <= n, room.name, ": expected 1 <= --shots <= ", n, " (its blocks of at least the minimum points), got ", k);
+  const auto d = block_descriptors(blocks, room);
+  std::vector<double> dist2(static_cast<size_t>(n * n), 0.0), pairs;
+  for (int64_t a = 0; a < n; ++a)
+    for (int64_t b = a + 1; b < n; ++b) {
+      double s = 0;
+      for (size_t j = 0; j < d[0].size(); ++j) s += (d[static_cast<size_t>(a)][j] - d[static_cast<size_t>(b)][j]) * (d[static_cast<size_t>(a)][j] - d[static_cast<size_t>(b)][j]);
+      dist2[static_cast<size_t>(a * n + b)] = dist2[static_cast<size_t>(b * n + a)] = s;
+      pairs.push_back(s);
+    }
+  double sigma2 = 1.0;
+  if (!pairs.empty()) {
+    std::nth_element(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(pairs.size() / 2), pairs.end());
+    sigma2 = std::max(pairs[pairs.size() / 2], 1e-9);
+  }
+  // Every block of the scan counts once: coverage of the scan's area.
+  const std::vector<double> w(static_cast<size_t>(n), 1.0);
+  double total = 0;
+  for (double x : w) total += x;
+  std::vector<double> best(static_cast<size_t>(n), 0.0);  // max similarity to the chosen set
+  std::vector<int64_t> chosen;
+  std::vector<uint8_t> taken(static_cast<size_t>(n), 0);
+  for (int pick = 0; pick < k; ++pick) {
+    int64_t arg = -1;
+    double gain_best = -1;
+    for (int64_t c = 0; c < n; ++c) {
+      if (taken[static_cast<size_t>(c)]) continue;
+      double gain = 0;
+      for (int64_t b = 0; b < n; ++b) {
+        const double s = std::exp(-dist2[static_cast<size_t>(c * n + b)] / sigma2);
+        gain += w[static_cast<size_t>(b)] * std::max(0.0, s - best[static_cast<size_t>(b)]);
+      }
+      if (gain > gain_best + 1e-12) gain_best = gain, arg = c;
+    }
+    taken[static_cast<size_t>(arg)] = 1;
+    chosen.push_back(arg);
+    double covered = 0;
+    for (int64_t b = 0; b < n; ++b) {
+      best[static_cast<size_t>(b)] = std::max(best[static_cast<size_t>(b)], std::exp(-dist2[static_cast<size_t>(arg * n + b)] / sigma2));
+      covered += w[static_cast<size_t>(b)] * best[static_cast<size_t>(b)];
+    }
+    if (coverage) coverage->push_back(covered / total);
+  }
+  return chosen;
+}
+
+std::vector<int32_t> points_in_blocks(const Room& room, const BlockSet& blocks, const std::vector<int64_t>& chosen) {
+  const int64_t n = room.size();
+  std::vector<int32_t> out(static_cast<size_t>(n), -1);
+  if (chosen.empty() || n == 0) return out;
+  PM_CHECK(blocks.point_index.size() == blocks.label.size(), "points_in_blocks: expected the blocks' point rows");
+  const RoomFrame frame = room_frame(room);
+  const double size = blocks.block_size;
+  const int64_t nx = block_count(frame.extent[0], size, size), ny = block_count(frame.extent[1], size, size);
+  const int64_t P = blocks.points;
+  for (size_t k = 0; k < chosen.size(); ++k) {
+    const int64_t b = chosen[k];
+    PM_CHECK(b >= 0 && b < blocks.size(), "points_in_blocks: expected block ids in 0..", blocks.size() - 1, ", got ", b);
+    // The block's cell: the one holding its sampled points (all lie in its closed span).
+    double sx = 0, sy = 0;
+    for (int64_t q = 0; q < P; ++q) {
+      const int64_t r = blocks.point_index[static_cast<size_t>(b * P + q)];
+      PM_CHECK(r >= 0 && r < n, "points_in_blocks: block row ", r, " is not a row of ", room.name);
+      sx += room.xyz[static_cast<size_t>(3 * r)] - frame.lo[0];
+      sy += room.xyz[static_cast<size_t>(3 * r + 1)] - frame.lo[1];
+    }
+    const int64_t bx = std::min<int64_t>(nx - 1, static_cast<int64_t>(std::floor(sx / static_cast<double>(P) / size)));
+    const int64_t by = std::min<int64_t>(ny - 1, static_cast<int64_t>(std::floor(sy / static_cast<double>(P) / size)));
+    for (int64_t i = 0; i < n; ++i) {
+      const double x = room.xyz[static_cast<size_t>(3 * i)] - frame.lo[0], y = room.xyz[static_cast<size_t>(3 * i + 1)] - frame.lo[1];
+      if (out[static_cast<size_t>(i)] < 0 && x >= bx * size && x <= (bx + 1) * size && y >= by * size && y <= (by + 1) * size)
+        out[static_cast<size_t>(i)] = static_cast<int32_t>(k);
+    }
+  }
+  return out;
+}
+
+}  // namespace pointmaml

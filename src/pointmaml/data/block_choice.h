@@ -1,0 +1,40 @@
+#pragma once
+// Which blocks of an unlabelled scan to label: the k disjoint blocks that best cover the scan,
+// chosen from geometry and colour alone (labels are never read). Each block is described by its
+// height profile (the share of its points in 8 slices of the scan's height), its density and its
+// colour (mean and spread of r, g, b); descriptors are standardised per dimension. The k blocks are
+// picked greedily for coverage (facility location, as in ReDAL/Annotator-style selection at a
+// handful of picks): each next block is the one that most raises Σ_b max_{s∈S} sim(b, s) over
+// every block b of the scan (each counts once: coverage of the scan's area), and sim = exp(−d²/σ²) with σ the median distance
+// between blocks. That favours blocks typical of much of the scan and unlike the ones already taken.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pointmaml/data/block_set.h"
+#include "pointmaml/data/blocks.h"
+#include "pointmaml/io/room.h"
+
+namespace pointmaml {
+
+enum class BlockPick { kSuggest, kRandom };
+const char* block_pick_name(BlockPick pick);
+BlockPick parse_block_pick(const std::string& name);  // "suggest" | "random"
+
+/// The descriptor of each block of `blocks` (as make_blocks cut them): [B, D].
+std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const Room& room);
+
+/// Indices into `blocks` of the k suggested blocks, in the order picked; Error when k is not in
+/// 1..blocks.size(). `coverage` (optional) gets the covered share of the scan after each pick.
+std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, int k,
+                                    std::vector<double>* coverage = nullptr);
+
+/// For each point of `room`, the position in `chosen` of the block (of `blocks`, disjoint blocks cut
+/// from this room) whose closed span holds it, or -1: a block is labelled in full, not only in the
+/// points sampled from it.
+std::vector<int32_t> points_in_blocks(const Room& room, const BlockSet& blocks, const std::vector<int64_t>& chosen);
+
+/// The disjoint blocks a support is chosen from: make_blocks with stride = block size.
+BlockSet support_candidates(const Room& room, const BlockOptions& options);
+
+}  // namespace pointmaml

@@ -1,0 +1,101 @@
+#include "pointmaml/data/block_choice.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/rng.h"
+
+using namespace pointmaml;
+
+namespace {
+
+// A 10 m × 1 m strip: 8 blocks of bare grey floor and, at x in [3, 4] and [7, 8], 2 blocks with a
+// red table 0.8 m high. Labels: random (they must not matter).
+Room strip(uint64_t seed) {
+  Room r;
+  r.name = "strip";
+  Rng rng(seed);
+  for (int i = 0; i < 6000; ++i) {
+    const double x = rng.uniform(0, 10), y = rng.uniform(0, 1);
+    const bool table_block = (x > 3.05 && x < 3.95) || (x > 7.05 && x < 7.95);
+    const bool on_table = table_block && rng.bernoulli(0.6);
+    r.xyz.insert(r.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(on_table ? 0.8 : rng.uniform(0, 0.02))});
+    const uint8_t g = static_cast<uint8_t>(110 + rng.uniform_int(20));
+    if (on_table) r.rgb.insert(r.rgb.end(), {200, 30, 30});
+    else r.rgb.insert(r.rgb.end(), {g, g, g});
+    r.label.push_back(static_cast<int32_t>(rng.uniform_int(13)));
+  }
+  r.xyz.insert(r.xyz.end(), {0, 0, 2.5f});  // a ceiling point: the scan's height
+  r.rgb.insert(r.rgb.end(), {0, 0, 0});
+  r.label.push_back(0);
+  return r;
+}
+
+BlockOptions opts() {
+  BlockOptions o;
+  o.block_size = 1.0;
+  o.points = 128;
+  o.min_points = 50;
+  return o;
+}
+
+bool is_table_block(const BlockSet& b, int64_t k, const Room& room) {
+  double x = 0;
+  for (int64_t q = 0; q < b.points; ++q) x += room.xyz[static_cast<size_t>(3 * b.point_index[static_cast<size_t>(k * b.points + q)])];
+  x /= static_cast<double>(b.points);
+  return (x > 3 && x < 4) || (x > 7 && x < 8);
+}
+
+TEST(BlockChoice, TwoPicksCoverFloorAndTable) {
+  const Room room = strip(1);
+  const BlockSet c = support_candidates(room, opts());
+  ASSERT_EQ(c.size(), 10);
+  std::vector<double> coverage;
+  const std::vector<int64_t> two = suggest_blocks(c, room, 2, &coverage);
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_NE(is_table_block(c, two[0], room), is_table_block(c, two[1], room));  // one of each kind
+  EXPECT_LT(coverage[0], coverage[1]);
+  EXPECT_LE(coverage[1], 1.0 + 1e-12);
+  // Random pairs hold one of each kind 16/45 of the time; k-center would pick the outliers first.
+  const std::vector<int64_t> all = suggest_blocks(c, room, 10);
+  EXPECT_EQ(std::set<int64_t>(all.begin(), all.end()).size(), 10u);  // no block twice
+  EXPECT_THROW(suggest_blocks(c, room, 11), Error);
+  EXPECT_THROW(suggest_blocks(c, room, 0), Error);
+}
+
+TEST(BlockChoice, NeverReadsLabels) {
+  Room a = strip(2), b = a;
+  for (auto& l : b.label) l = (l * 7 + 3) % 13;
+  b.label.back() = a.label.back();
+  const BlockSet ca = support_candidates(a, opts()), cb = support_candidates(b, opts());
+  EXPECT_EQ(suggest_blocks(ca, a, 3), suggest_blocks(cb, b, 3));
+  Room unlabelled = a;
+  unlabelled.label.clear();
+  EXPECT_EQ(suggest_blocks(support_candidates(unlabelled, opts()), unlabelled, 3), suggest_blocks(ca, a, 3));
+}
+
+// Every point of a chosen block, sampled or not, by brute force over the closed spans.
+TEST(BlockChoice, PointsInBlocksAgainstBruteForce) {
+  const Room room = strip(3);
+  const BlockSet c = support_candidates(room, opts());
+  const std::vector<int64_t> chosen = {4, 1};
+  const std::vector<int32_t> in = points_in_blocks(room, c, chosen);
+  float lo = 1e30f;
+  for (int64_t i = 0; i < room.size(); ++i) lo = std::min(lo, room.xyz[static_cast<size_t>(3 * i)]);
+  for (int64_t i = 0; i < room.size(); ++i) {
+    const double x = static_cast<double>(room.xyz[static_cast<size_t>(3 * i)]) - lo;
+    const int32_t want = x >= 4 && x <= 5 ? 0 : x >= 1 && x <= 2 ? 1 : -1;  // blocks 4 and 1 of the x-major grid
+    ASSERT_EQ(in[static_cast<size_t>(i)], want) << "point " << i << " at x " << x;
+  }
+}
+
+TEST(BlockChoice, PickNames) {
+  EXPECT_EQ(parse_block_pick("suggest"), BlockPick::kSuggest);
+  EXPECT_EQ(parse_block_pick("random"), BlockPick::kRandom);
+  EXPECT_THROW(parse_block_pick("best"), Error);
+}
+
+}  // namespace
