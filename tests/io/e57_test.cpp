@@ -181,6 +181,8 @@ TEST_F(E57Test, DamagedFilesAreRefusedClearly) {
   TinyE57 lying = t;
   lying.declared_records = 1000000;
   EXPECT_THAT(error_of([&] { read_cloud(put("count.e57", lying.bytes())); }), HasSubstr("wrong recordCount"));
+  lying.declared_records = int64_t{1} << 62;  // found by fuzzing: the message itself overflowed
+  EXPECT_THAT(error_of([&] { read_cloud(put("huge.e57", lying.bytes())); }), HasSubstr("wrong recordCount"));
   TinyE57 bad_pose = t;
   bad_pose.pose = "<pose type=\"Structure\"><rotation type=\"Structure\"><w type=\"Float\">zero</w></rotation></pose>";
   EXPECT_THAT(error_of([&] { E57Reader(put("pose.e57", bad_pose.bytes())); }), HasSubstr("expected a number"));

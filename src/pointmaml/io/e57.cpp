@@ -145,8 +145,12 @@ E57Scan parse_scan(const xmlNode* n, size_t index, const std::string& path) {
   const xmlNode* points = child(n, "points");
   PM_CHECK(points && attr(points, "type") == "CompressedVector", where,
            ": expected a <points type=\"CompressedVector\"> element, got ", points ? attr(points, "type") : "none");
-  s.record_count = static_cast<uint64_t>(to_int(attr(points, "recordCount"), where + " recordCount", -1));
-  s.file_offset = static_cast<uint64_t>(to_int(attr(points, "fileOffset"), where + " fileOffset", -1));
+  const int64_t records = to_int(attr(points, "recordCount"), where + " recordCount", -1);
+  const int64_t offset = to_int(attr(points, "fileOffset"), where + " fileOffset", -1);
+  PM_CHECK(records >= 0 && offset >= 0, where, ": expected <points> with recordCount >= 0 and fileOffset >= 0, got ",
+           records, " and ", offset);
+  s.record_count = static_cast<uint64_t>(records);
+  s.file_offset = static_cast<uint64_t>(offset);
   const xmlNode* proto = child(points, "prototype");
   PM_CHECK(proto != nullptr, where, ": expected a <prototype> in <points>, got none");
   for (const xmlNode* c = proto->children; c; c = c->next)
@@ -364,7 +368,7 @@ E57ScanData E57Reader::read_scan(size_t index) const {
     bits_per_record += f.bits;
     const double need = static_cast<double>(s.record_count) * f.bits;
     PM_CHECK(need <= 8.0 * static_cast<double>(streams[k].size()), where, ": field ", f.name, ": ", s.record_count,
-             " records of ", f.bits, " bits need ", static_cast<uint64_t>(std::ceil(need / 8)), " bytes, the file has ",
+             " records of ", f.bits, " bits need ", fmt::format("{:.0f}", std::ceil(need / 8)), " bytes, the file has ",
              streams[k].size(), " (truncated scan or wrong recordCount)");
   }
   PM_CHECK(bits_per_record > 0 || s.record_count <= kMaxZeroBitRecords, where, ": ", s.record_count,

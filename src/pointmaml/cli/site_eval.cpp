@@ -1,0 +1,94 @@
+// pointmaml site-eval --model M --scan S: on a labelled scan of one's own, does the prior beat
+// training from scratch on the same few blocks, and do suggested blocks beat random ones?
+#include <cstdio>
+#include <memory>
+
+#include "pointmaml/cli/command.h"
+#include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/config.h"
+#include "pointmaml/infer/site_eval.h"
+#include "pointmaml/io/class_map.h"
+#include "pointmaml/io/cloud_io.h"
+#include "pointmaml/model/device.h"
+
+namespace {
+
+using namespace pointmaml;
+
+struct Opts {
+  std::string model, scan, support, class_map, out, device = "auto", steps, title, format = "auto";
+  double lr = 0;
+  CloudReadOptions read;
+  SiteEvalOptions eval;
+};
+
+// Labels as written in the file, mapped through a class map (Oakland's codes → dense classes).
+void remap(Room& room, const std::string& class_map) {
+  if (class_map.empty()) return;
+  const ClassMap m = ClassMap::load(class_map);
+  for (int32_t& l : room.label) l = m.index_of(std::to_string(l));
+}
+
+void run(Opts o) {
+  set_torch_threads(cli::global().threads);
+  const at::Device device = parse_device(o.device);
+  const Checkpoint prior = load_checkpoint(o.model);
+  o.read.format = parse_cloud_format(o.format);
+  Room scan = read_cloud(o.scan, o.read);
+  remap(scan, o.class_map);
+  Room support;
+  if (!o.support.empty()) {
+    support = read_cloud(o.support, o.read);
+    remap(support, o.class_map);
+  }
+  const AdaptRecipe r = adaptation_recipe(prior);
+  o.eval.recipe = r.options;
+  if (!o.steps.empty()) o.eval.recipe.steps = std::stoi(o.steps);
+  if (o.lr > 0) o.eval.recipe.lr = o.lr;
+  o.eval.segment.progress = false;
+  std::printf("site-eval: %d shots, %d random draws + the suggested blocks, %d steps (%s)\n", o.eval.shots, o.eval.draws,
+              o.eval.recipe.steps, r.source.c_str());
+  const SiteEvalResult res = evaluate_site(prior, scan, o.support.empty() ? nullptr : &support, o.eval, device);
+  const std::string title = o.title.empty() ? scan.name : o.title;
+  const std::string table = site_eval_table(res, title);
+  std::printf("%s", table.c_str());
+  if (!o.out.empty()) {
+    ensure_directory(o.out);
+    write_file_atomic(o.out + "/" + scan.name + ".site_eval.md", table);
+    Json rows = Json::array();
+    for (const auto& row : res.rows)
+      rows.push_back({{"model", row.model}, {"pick", row.pick}, {"miou", row.miou}, {"oacc", row.oacc},
+                      {"miou_mean", row.miou_ci.mean}, {"miou_ci95", row.miou_ci.half_width}});
+    save_json(o.out + "/" + scan.name + ".site_eval.json",
+              {{"scan", o.scan}, {"support", o.support}, {"model", o.model}, {"rows", rows},
+               {"prior_minus_scratch", res.prior_minus_scratch}, {"gain_mean", res.gain.mean},
+               {"gain_ci95", res.gain.half_width}, {"steps", o.eval.recipe.steps}, {"lr", o.eval.recipe.lr}});
+  }
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<Opts>();
+  app.add_option("--model", o->model, "the prior (checkpoint)")->required();
+  app.add_option("--scan", o->scan, "a labelled scan to score")->required();
+  app.add_option("--support-scan", o->support, "take the support from this scan (default: the scan's black 2 m squares)");
+  app.add_option("--class-map", o->class_map, "map the file's label values to classes (e.g. Oakland's codes)");
+  app.add_option("--format", o->format, "input format when the extension does not say (auto npy ply pcd text bin las e57)")
+      ->capture_default_str();
+  app.add_option("--label-column", o->read.label_column, "text scans: 0-based label column")->capture_default_str();
+  app.add_flag("--mosd-two-class", o->read.mosd_two_class, "pcd: mOSD labels to table / object");
+  app.add_option("--shots", o->eval.shots, "support blocks per draw")->capture_default_str();
+  app.add_option("--draws", o->eval.draws, "random support draws")->capture_default_str();
+  app.add_option("--square", o->eval.square, "checkerboard square (m)")->capture_default_str();
+  app.add_option("--steps", o->steps, "adaptation steps (default: the checkpoint's recipe)");
+  app.add_option("--lr", o->lr, "adaptation learning rate (default: the checkpoint's recipe)");
+  app.add_option("--points", o->eval.segment.points, "points per forward chunk")->capture_default_str();
+  app.add_option("--seed", o->eval.seed, "first draw's seed")->capture_default_str();
+  app.add_option("--title", o->title, "table title");
+  app.add_option("--out", o->out, "folder for NAME.site_eval.{md,json}");
+  app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();
+  app.callback([o] { run(*o); });
+}
+
+const pointmaml::cli::Registrar reg("site-eval", "prior vs scratch, suggested vs random blocks, on a labelled scan of your own", setup);
+
+}  // namespace

@@ -1,0 +1,125 @@
+#include "pointmaml/infer/site_eval.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/data/block_features.h"
+
+namespace pointmaml {
+namespace {
+
+Room subset(const Room& room, const std::vector<uint8_t>& keep) {
+  Room r;
+  r.name = room.name;
+  r.origin = room.origin;
+  for (int64_t i = 0; i < room.size(); ++i) {
+    if (!keep[static_cast<size_t>(i)]) continue;
+    r.xyz.insert(r.xyz.end(), room.xyz.begin() + 3 * i, room.xyz.begin() + 3 * i + 3);
+    if (room.has_rgb()) r.rgb.insert(r.rgb.end(), room.rgb.begin() + 3 * i, room.rgb.begin() + 3 * i + 3);
+    if (room.has_label()) r.label.push_back(room.label[static_cast<size_t>(i)]);
+  }
+  return r;
+}
+
+struct Score {
+  double miou = 0, oacc = 0;
+};
+
+Score score(const Checkpoint& adapted, const Room& target, const SegmentOptions& so, int classes, const at::Device& device) {
+  SegmentOptions o = so;
+  o.features = parse_feature_mode(json_value(adapted.features, "mode", std::string("pointnet")));
+  o.progress = false;
+  const Params params = adapted.params().to(device);
+  const Segmentation s = segment_room(target, params, adapted.arch, nullptr, o, device);
+  const std::vector<int32_t> to_class = head_to_class_ids(adapted.class_names);
+  ConfusionMatrix cm(classes);
+  for (size_t i = 0; i < s.label.size(); ++i) {
+    const int32_t p = to_class[static_cast<size_t>(s.label[i])];
+    cm.add(p < classes ? p : classes - 1, target.label[i]);
+  }
+  return {cm.miou(), cm.oacc()};
+}
+
+}  // namespace
+
+SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, const Room* support_in,
+                             const SiteEvalOptions& o, const at::Device& device) {
+  PM_CHECK(target_in.has_label(), target_in.name, ": expected a labelled scan to score, got one without labels");
+  PM_CHECK(o.draws >= 2, "site evaluation: expected at least 2 support draws, got ", o.draws);
+  Room target = target_in, support;
+  if (support_in != nullptr) {
+    support = *support_in;
+  } else {
+    // Checkerboard: black squares give the support, white squares are scored.
+    const RoomFrame f = room_frame(target_in);
+    std::vector<uint8_t> black(static_cast<size_t>(target_in.size()));
+    for (int64_t i = 0; i < target_in.size(); ++i) {
+      const int64_t qx = static_cast<int64_t>(std::floor((target_in.xyz[static_cast<size_t>(3 * i)] - f.lo[0]) / o.square));
+      const int64_t qy = static_cast<int64_t>(std::floor((target_in.xyz[static_cast<size_t>(3 * i + 1)] - f.lo[1]) / o.square));
+      black[static_cast<size_t>(i)] = ((qx + qy) % 2) == 0;
+    }
+    std::vector<uint8_t> white(black.size());
+    for (size_t i = 0; i < black.size(); ++i) white[i] = !black[i];
+    support = subset(target_in, black);
+    target = subset(target_in, white);
+  }
+  int top = 0;
+  for (int32_t l : target.label) top = std::max(top, l);
+  for (int32_t l : support.label) top = std::max(top, l);
+  SiteEvalResult res;
+  res.classes = std::max(top + 1, static_cast<int>(prior.class_names.size()));
+  res.support_points = support.size();
+  res.scored_points = target.size();
+  BlockOptions bo;
+  bo.points = json_value(prior.features, "points", bo.points);
+  bo.block_size = json_value(prior.features, "block_size", bo.block_size);
+  bo.features = parse_feature_mode(json_value(prior.features, "mode", std::string("pointnet")));
+  bo.min_points = std::min(bo.min_points, std::max(10, bo.points / 8));
+  SiteEvalRow rows[4] = {{"prior", "suggest", {}, {}, {}}, {"prior", "random", {}, {}, {}},
+                         {"scratch", "suggest", {}, {}, {}}, {"scratch", "random", {}, {}, {}}};
+  for (int d = 0; d < o.draws; ++d) {
+    const uint64_t seed = o.seed + static_cast<uint64_t>(d);
+    for (BlockPick pick : {BlockPick::kSuggest, BlockPick::kRandom}) {
+      if (pick == BlockPick::kSuggest && d > 0) continue;  // deterministic: one draw
+      const BlockSet blocks = select_support_blocks(support, bo, o.shots, {}, seed, pick);
+      for (int m = 0; m < 2; ++m) {
+        const Checkpoint start = m == 0 ? prior : scratch_model(prior, seed);
+        at::manual_seed(static_cast<int64_t>(seed));
+        const Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
+        const Score s = score(adapted, target, o.segment, res.classes, device);
+        SiteEvalRow& row = rows[m * 2 + (pick == BlockPick::kRandom ? 1 : 0)];
+        row.miou.push_back(s.miou);
+        row.oacc.push_back(s.oacc);
+        log::info("site evaluation: draw {} {} {}: mIoU {:.1f}%", d, m == 0 ? "prior" : "scratch", block_pick_name(pick), 100 * s.miou);
+      }
+    }
+  }
+  for (auto& r : rows) {
+    r.miou_ci = mean_interval_t(r.miou);
+    res.rows.push_back(r);
+  }
+  for (size_t d = 0; d < rows[1].miou.size(); ++d) res.prior_minus_scratch.push_back(rows[1].miou[d] - rows[3].miou[d]);
+  res.gain = mean_interval_t(res.prior_minus_scratch);
+  return res;
+}
+
+std::string site_eval_table(const SiteEvalResult& r, const std::string& title) {
+  std::string s = fmt::format("### {}\n\n{} support points, {} scored points, {} classes\n\n", title, r.support_points,
+                              r.scored_points, r.classes);
+  s += "| model | blocks | draws | mIoU % (mean ± 95% t CI) | per draw |\n|---|---|---|---|---|\n";
+  for (const auto& row : r.rows) {
+    std::string per;
+    for (double v : row.miou) per += fmt::format("{}{:.1f}", per.empty() ? "" : " / ", 100 * v);
+    s += fmt::format("| {} | {} | {} | {:.1f} ± {:.1f} | {} |\n", row.model, row.pick, row.miou.size(),
+                     100 * row.miou_ci.mean, 100 * row.miou_ci.half_width, per);
+  }
+  s += fmt::format("\nprior − scratch on the same random blocks: {:+.1f} ± {:.1f} mIoU points (paired, {} draws)\n",
+                   100 * r.gain.mean, 100 * r.gain.half_width, r.prior_minus_scratch.size());
+  return s;
+}
+
+}  // namespace pointmaml

@@ -1,0 +1,49 @@
+#pragma once
+// The real-scan check a user can run on their own labelled scan: does the prior beat training from
+// scratch on the same few blocks, and do suggested blocks beat random ones? The scan is split into
+// a checkerboard of `square`-metre squares: the support is taken from the black squares, every point
+// of the white squares is segmented and scored (or the support comes from a second scan, and the
+// whole first scan is scored). For each support draw the prior and a scratch model (same
+// architecture, random weights) are adapted with the same recipe on the same blocks, so the
+// comparison is paired.
+#include <string>
+#include <vector>
+
+#include "pointmaml/eval/metrics.h"
+#include "pointmaml/infer/segmenter.h"
+#include "pointmaml/infer/site_adapt.h"
+
+namespace pointmaml {
+
+struct SiteEvalOptions {
+  int shots = 5;
+  int draws = 5;          // random support draws (suggested blocks are one deterministic draw)
+  double square = 2.0;    // checkerboard square (m)
+  AdaptOptions recipe;    // the adaptation (default: the checkpoint's recipe, set by the caller)
+  SegmentOptions segment;
+  uint64_t seed = 0;
+};
+
+struct SiteEvalRow {
+  std::string model, pick;  // "prior" | "scratch", "suggest" | "random"
+  std::vector<double> miou, oacc;  // per draw
+  Interval miou_ci;                // mean ± t interval over draws
+};
+
+struct SiteEvalResult {
+  std::vector<SiteEvalRow> rows;
+  std::vector<double> prior_minus_scratch;  // paired, per random draw (mIoU)
+  Interval gain;                            // its mean ± t interval
+  int64_t support_points = 0, scored_points = 0;
+  int classes = 0;
+};
+
+/// `target` scored; support from `support` (a second scan) or, when it is null, from the black
+/// squares of `target` (then only its white squares are scored). Labels: class indices.
+SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target, const Room* support,
+                             const SiteEvalOptions& options, const at::Device& device);
+
+/// The result as a Markdown table.
+std::string site_eval_table(const SiteEvalResult& result, const std::string& title);
+
+}  // namespace pointmaml
