@@ -57,6 +57,19 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_EQ(read_las_header(path("seg_las/survey.labels.las")).offset, read_las_header(path("survey.las")).offset);
   for (size_t a = 0; a < 3; ++a) EXPECT_NEAR(ply.origin[a], survey.origin[a], 1e-3);
   EXPECT_NEAR(load_json(path("seg_las/survey.summary.json"))["origin"][0].get<double>(), 639000.25, 1e-3);
+  // A user's own classes travel: the scan's sidecar → the support → the adapted head → every output.
+  Room forest = read_cloud(room);
+  for (int32_t& l : forest.label) l %= 3;
+  forest.class_names = {"ground", "tree", "clutter"};
+  write_cloud(path("forest.ply"), forest);
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input forest.ply --support forest.ply --shots 2 --steps 1 --points 128 "
+               "--no-render --out seg_forest", &out), 0) << out;
+  const Json fs_summary = load_json(path("seg_forest/forest.summary.json"));
+  EXPECT_EQ(fs_summary["classes"], Json({"ground", "tree", "clutter"})) << fs_summary.dump();
+  EXPECT_TRUE(fs_summary["metrics"]["iou"].contains("tree")) << fs_summary.dump();
+  EXPECT_FALSE(fs_summary["metrics"]["iou"].contains("ceiling")) << fs_summary.dump();
+  EXPECT_EQ(read_cloud(path("seg_forest/forest.labels.ply")).class_names, forest.class_names);
+  EXPECT_NE(out.find("tree"), std::string::npos) << out;
   // One support path for adapt and segment: --steps auto (leave-one-block-out), --scratch, --compare.
   ASSERT_EQ(sh("adapt --model site/best.ckpt --support " + room + " --shots 3 --steps auto --out auto.ckpt", &out), 0) << out;
   EXPECT_NE(out.find("--steps auto: "), std::string::npos) << out;

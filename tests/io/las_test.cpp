@@ -362,7 +362,7 @@ TEST_F(LasTest, OriginTravelsThroughTheSidecarOfOtherFormats) {
   const Room ply = read_cloud(path("b.ply"));
   EXPECT_EQ(ply.origin, las.origin);
   EXPECT_THAT(error_of([&] { write_cloud(path("c.e57"), las); }), HasSubstr("does not write it"));
-  put("d.ply.origin.json", "{\"origin\": [1, 2]}");
+  put("d.ply.pointmaml.json", "{\"origin\": [1, 2]}");
   write_ply(path("d.ply"), room);
   EXPECT_THAT(error_of([&] { read_cloud(path("d.ply")); }), HasSubstr("expected {\"origin\": [x, y, z]}"));
 }

@@ -109,6 +109,8 @@ void run(const Opts& o) {
                                  "--device", o.device, "--val-blocks", blocks + "/Area_5.h5", "--blocks"};
   mt.insert(mt.end(), blocks_1_4.begin(), blocks_1_4.end());
   sh(mt);
+  // The model recommended for a new scan (adapt / segment --support / site-eval start from it).
+  write_file_atomic(o.out + "/prior.ckpt", read_file(runs + "/site_A1234/best.ckpt"));
   std::string room = o.room;
   if (room.empty()) {
     for (const auto& e : fs::directory_iterator(prepared)) {
@@ -165,6 +167,8 @@ void run(const Opts& o) {
                 json_value(s, "points_per_s", 0.0));
   }
   std::printf("\nreport: %s/report.html   tables: %s/methods.md   figure: %s/figure.png\n", o.out.c_str(), results.c_str(), seg.c_str());
+  std::printf("prior for your own scans: %s/prior.ckpt (pointmaml segment --model %s/prior.ckpt --input SCAN --support LABELLED "
+              "--compare --out seg/)\n", o.out.c_str(), o.out.c_str());
 }
 
 void setup(CLI::App& app) {

@@ -93,8 +93,14 @@ void run(Opts o) {
   }
   o.seg.seed = o.support.support.seed;
   const Segmentation s = segment_room(room, params, ck.arch, &running, o.seg, device);
-  const std::vector<int32_t> to_class = head_to_class_ids(ck.class_names);
+  // The label space of the outputs: the scan's own classes (sidecar, manifest), else the support's,
+  // else S3DIS's 13; each head output goes to the class of its name there.
+  const std::vector<std::string> space = !room.class_names.empty() ? room.class_names
+                                         : !support.class_names.empty() ? support.class_names
+                                                                        : s3dis_class_names();
+  const std::vector<int32_t> to_class = head_to_class_ids(ck.class_names, space);
   Room out = room;
+  out.class_names = space;
   out.label.resize(static_cast<size_t>(room.size()));
   for (size_t i = 0; i < out.label.size(); ++i) out.label[i] = to_class[static_cast<size_t>(s.label[i])];
   // Class colours: the PLY opens in CloudCompare/MeshLab coloured by class.
@@ -118,7 +124,8 @@ void run(Opts o) {
   if (las) write_las_labels(o.input, stem + ".labels.las", out.label);
   Json summary = {{"input", o.input}, {"points", room.size()}, {"predicted", s.predicted}, {"filled_from_neighbours", s.filled},
                   {"seconds", s.seconds}, {"precision", s.precision}, {"points_per_s", static_cast<double>(room.size()) / std::max(s.seconds, 1e-9)},
-                  {"classes", ck.class_names},
+                  {"classes", space},  // the label values written: indices into these
+                  {"head_classes", ck.class_names},
                   {"origin", {room.origin[0], room.origin[1], room.origin[2]}}};
   if (!o.no_render) {
     RenderOptions r;
@@ -132,7 +139,9 @@ void run(Opts o) {
   } else if (room.has_label()) {
     const int classes = std::max<int>(*std::max_element(to_class.begin(), to_class.end()),
                                       *std::max_element(room.label.begin(), room.label.end())) + 1;
-    ConfusionMatrix cm(std::max(classes, static_cast<int>(s3dis_class_names().size())));
+    ConfusionMatrix cm(std::max(classes, static_cast<int>(space.size())));
+    std::vector<std::string> cm_names = space;
+    for (int c = static_cast<int>(cm_names.size()); c < cm.classes(); ++c) cm_names.push_back("class " + std::to_string(c));
     int64_t left_out = 0;
     for (size_t i = 0; i < out.label.size(); ++i) {
       if (!unscored.empty() && unscored[i]) {
@@ -145,8 +154,8 @@ void run(Opts o) {
       std::printf("segment: the %lld points of the %lld support blocks (labelled by you) are not scored; %lld points are\n",
                   static_cast<long long>(left_out), static_cast<long long>(support.size()),
                   static_cast<long long>(cm.total()));
-    std::printf("%s", metrics_table(cm, s3dis_class_names()).c_str());
-    summary["metrics"] = metrics_json(cm, s3dis_class_names());
+    std::printf("%s", metrics_table(cm, cm_names).c_str());
+    summary["metrics"] = metrics_json(cm, cm_names);
     summary["scored_points"] = cm.total();
     summary["support_points_not_scored"] = left_out;
   }

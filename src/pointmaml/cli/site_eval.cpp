@@ -27,6 +27,7 @@ void remap(Room& room, const std::string& class_map) {
   if (class_map.empty()) return;
   const ClassMap m = ClassMap::load(class_map);
   for (int32_t& l : room.label) l = m.index_of(std::to_string(l));
+  room.class_names = m.names();
 }
 
 void run(Opts o) {

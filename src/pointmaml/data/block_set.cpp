@@ -68,6 +68,7 @@ BlockSet subset_blocks(const BlockSet& blocks, const std::vector<int64_t>& ids) 
   out.block_size = blocks.block_size;
   out.stride = blocks.stride;
   out.room_names = blocks.room_names;
+  out.class_names = blocks.class_names;
   const int64_t n = blocks.size();
   const size_t p = static_cast<size_t>(blocks.points);
   const bool has_room = blocks.room.size() == static_cast<size_t>(n);

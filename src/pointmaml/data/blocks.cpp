@@ -68,6 +68,7 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   out.block_size = options.block_size;
   out.stride = options.stride;
   out.room_names = {room.name};
+  out.class_names = room.class_names;
   const int64_t n = room.size();
   if (n == 0) return out;
 

@@ -39,8 +39,7 @@ BlockSet select_support_blocks(const Room& room, const BlockOptions& bo, int k_s
   return subset_blocks(all, chosen);
 }
 
-std::vector<int32_t> head_to_class_ids(const std::vector<std::string>& names) {
-  const auto& s3 = s3dis_class_names();
+std::vector<int32_t> head_to_class_ids(const std::vector<std::string>& names, const std::vector<std::string>& s3) {
   std::vector<int32_t> ids;
   for (size_t i = 0; i < names.size(); ++i) {
     const auto it = std::find(s3.begin(), s3.end(), names[i]);
@@ -53,9 +52,11 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
                          const at::Device& device) {
   PM_CHECK(support.size() > 0, "adapt: expected at least one support block, got none");
   const auto& s3 = s3dis_class_names();
+  // The support's label values name classes: its own list (a class map, a manifest, a sidecar) or S3DIS's 13.
+  const std::vector<std::string>& names = support.class_names.empty() ? s3 : support.class_names;
   std::vector<int> present;
   for (uint8_t l : support.label) {
-    if (l < s3.size() && std::find(present.begin(), present.end(), l) == present.end()) present.push_back(l);
+    if (l < names.size() && std::find(present.begin(), present.end(), l) == present.end()) present.push_back(l);
   }
   std::sort(present.begin(), present.end());
   PM_CHECK(!present.empty(), "adapt: expected labelled support points, got none");
@@ -63,27 +64,25 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
   out.groups.clear();
   PointNetOptions arch = model.arch;
   Params theta = model.params().to(device);
-  std::vector<int> classes;
-  const bool full_head = model.class_names == s3;
-  // An adapted model adapted again (more steps, `--steps auto`) keeps its head when it covers the support.
-  const std::vector<int32_t> head_ids = head_to_class_ids(model.class_names);
-  const bool covers = std::all_of(present.begin(), present.end(), [&](int c) {
-    return std::find(head_ids.begin(), head_ids.end(), c) != head_ids.end();
-  });
+  auto head_of = [&](const std::vector<std::string>& head, int label) {
+    const auto it = std::find(head.begin(), head.end(), names[static_cast<size_t>(label)]);
+    return it == head.end() ? -1 : static_cast<int>(it - head.begin());
+  };
+  const bool full_head = model.class_names == names;
+  // A head that already predicts the support's classes by name (S3DIS's 13 for S3DIS-named support,
+  // or an adapted model adapted again) is kept; otherwise a new head over the support's classes.
+  const bool covers = std::all_of(present.begin(), present.end(), [&](int c) { return head_of(model.class_names, c) >= 0; });
   const bool keep_head = full_head || (json_value(model.state, "kind", std::string()) == "adapted" && covers);
-  if (keep_head) {
-    classes.assign(head_ids.begin(), head_ids.end());
-  } else {
-    classes = present;
-    theta = replace_head(theta, arch, static_cast<int>(classes.size()), seed);
+  if (!keep_head) {
+    theta = replace_head(theta, arch, static_cast<int>(present.size()), seed);
     out.class_names.clear();
-    for (int c : classes) out.class_names.push_back(s3[static_cast<size_t>(c)]);
+    for (int c : present) out.class_names.push_back(names[static_cast<size_t>(c)]);
     log::info("adapt: the model's head ({} outputs) is replaced by one for the {} classes of the support", model.arch.classes,
-              classes.size());
+              present.size());
   }
-  // Support labels → head labels.
+  // Support labels → head outputs (by name).
   std::vector<int> map(256, 0);
-  for (size_t i = 0; i < classes.size(); ++i) map[static_cast<size_t>(classes[i])] = static_cast<int>(i);
+  for (int c : present) map[static_cast<size_t>(c)] = head_of(out.class_names, c);
   Batch b;
   b.x = at::from_blob(const_cast<float*>(support.data.data()), {support.size(), support.points, kFeatureDim}, at::kFloat).clone().to(device);
   std::vector<int64_t> y(support.label.size());
@@ -165,7 +164,8 @@ HeldOutScores held_out_scores(const Checkpoint& model, const BlockSet& support, 
   PM_CHECK(!steps.empty() && std::is_sorted(steps.begin(), steps.end()) && steps.front() >= 0, "leave-one-block-out: expected ascending step counts");
   HeldOutScores out;
   out.steps = steps;
-  const int classes = static_cast<int>(s3dis_class_names().size());
+  const std::vector<std::string>& space = support.class_names.empty() ? s3dis_class_names() : support.class_names;
+  const int classes = static_cast<int>(space.size());
   for (int64_t held = 0; held < support.size(); ++held) {
     std::vector<int64_t> rest;
     for (int64_t b = 0; b < support.size(); ++b)
@@ -181,7 +181,7 @@ HeldOutScores held_out_scores(const Checkpoint& model, const BlockSet& support, 
       a.steps = target - done;
       if (a.steps > 0 || done == 0) cur = adapt_to_site(cur, train, a, seed, device);
       done = target;
-      const std::vector<int32_t> to_class = head_to_class_ids(cur.class_names);
+      const std::vector<int32_t> to_class = head_to_class_ids(cur.class_names, space);
       const at::Tensor x =
           at::from_blob(const_cast<float*>(test.data.data()), {1, test.points, kFeatureDim}, at::kFloat).clone().to(device);
       const at::Tensor pred = predict_logits(cur.params().to(device), cur.arch, x).argmax(2).to(at::kCPU).contiguous();

@@ -7,6 +7,7 @@
 #include "pointmaml/data/block_choice.h"
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/data/blocks.h"
+#include "pointmaml/io/class_map.h"
 #include "pointmaml/io/room.h"
 #include "pointmaml/meta/adapt.h"
 #include "pointmaml/model/checkpoint.h"
@@ -75,7 +76,9 @@ StepsChoice choose_steps(const Checkpoint& model, const BlockSet& support, const
 /// The support must come from this room (its point_index rows are rows of `room`).
 std::vector<uint8_t> support_point_mask(const Room& room, const BlockSet& support);
 
-/// The S3DIS class index of each head output (by name), or the head index when not an S3DIS name.
-std::vector<int32_t> head_to_class_ids(const std::vector<std::string>& class_names);
+/// The index in `space` (default: S3DIS's 13) of each head output, by name; the head index when the
+/// name is not in `space`.
+std::vector<int32_t> head_to_class_ids(const std::vector<std::string>& class_names,
+                                       const std::vector<std::string>& space = s3dis_class_names());
 
 }  // namespace pointmaml

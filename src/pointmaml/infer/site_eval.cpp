@@ -16,6 +16,7 @@ Room subset(const Room& room, const std::vector<uint8_t>& keep) {
   Room r;
   r.name = room.name;
   r.origin = room.origin;
+  r.class_names = room.class_names;
   for (int64_t i = 0; i < room.size(); ++i) {
     if (!keep[static_cast<size_t>(i)]) continue;
     r.xyz.insert(r.xyz.end(), room.xyz.begin() + 3 * i, room.xyz.begin() + 3 * i + 3);
@@ -35,7 +36,8 @@ Score score(const Checkpoint& adapted, const Room& target, const SegmentOptions&
   o.progress = false;
   const Params params = adapted.params().to(device);
   const Segmentation s = segment_room(target, params, adapted.arch, nullptr, o, device);
-  const std::vector<int32_t> to_class = head_to_class_ids(adapted.class_names);
+  const std::vector<int32_t> to_class =
+      head_to_class_ids(adapted.class_names, target.class_names.empty() ? s3dis_class_names() : target.class_names);
   ConfusionMatrix cm(classes);
   for (size_t i = 0; i < s.label.size(); ++i) {
     const int32_t p = to_class[static_cast<size_t>(s.label[i])];

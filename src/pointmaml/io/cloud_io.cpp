@@ -127,14 +127,41 @@ Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
   Room room = read_raw(path, options, format, header);
   room.name = fs::path(path).stem().string();
   std::error_code ec;
-  const std::string sidecar = origin_sidecar_path(path);
-  if (format != CloudFormat::kLas && format != CloudFormat::kE57 && fs::exists(sidecar, ec)) {
+  const std::string sidecar = cloud_sidecar_path(path);
+  if (fs::exists(sidecar, ec)) {
     const Json j = parse_json(read_file(sidecar), sidecar);
-    PM_CHECK(j.is_object() && j.contains("origin") && j["origin"].is_array() && j["origin"].size() == 3 &&
-                 std::all_of(j["origin"].begin(), j["origin"].end(), [](const Json& v) { return v.is_number(); }),
-             sidecar, ": expected {\"origin\": [x, y, z]}, got ", j.dump());
-    for (size_t a = 0; a < 3; ++a) room.origin[a] = j["origin"][a].get<double>();
-    if (header) *header += fmt::format("origin from {}: {:.3f} {:.3f} {:.3f}\n", sidecar, room.origin[0], room.origin[1], room.origin[2]);
+    PM_CHECK(j.is_object(), sidecar, ": expected a JSON object, got ", j.dump());
+    if (j.contains("origin") && format != CloudFormat::kLas && format != CloudFormat::kE57) {
+      PM_CHECK(j["origin"].is_array() && j["origin"].size() == 3 &&
+                   std::all_of(j["origin"].begin(), j["origin"].end(), [](const Json& v) { return v.is_number(); }),
+               sidecar, ": expected {\"origin\": [x, y, z]}, got ", j["origin"].dump());
+      for (size_t a = 0; a < 3; ++a) room.origin[a] = j["origin"][a].get<double>();
+      if (header) *header += fmt::format("origin from {}: {:.3f} {:.3f} {:.3f}\n", sidecar, room.origin[0], room.origin[1], room.origin[2]);
+    }
+    if (j.contains("class_names")) {
+      PM_CHECK(j["class_names"].is_array() && !j["class_names"].empty() &&
+                   std::all_of(j["class_names"].begin(), j["class_names"].end(), [](const Json& v) { return v.is_string(); }),
+               sidecar, ": expected {\"class_names\": [\"name\", ...]}, got ", j["class_names"].dump());
+      room.class_names = j["class_names"].get<std::vector<std::string>>();
+    }
+  }
+  // A prepared room: the class list of its dataset's manifest.
+  const fs::path manifest = fs::path(path).parent_path() / "manifest.json";
+  if (room.class_names.empty() && format == CloudFormat::kNpy && fs::exists(manifest, ec)) {
+    const Json m = parse_json(read_file(manifest.string()), manifest.string());
+    if (m.is_object() && m.contains("classes") && m["classes"].is_array() && !m["classes"].empty() &&
+        std::all_of(m["classes"].begin(), m["classes"].end(), [](const Json& v) { return v.is_string(); }))
+      room.class_names = m["classes"].get<std::vector<std::string>>();
+  }
+  if (room.has_label() && !room.class_names.empty()) {
+    const int32_t top = *std::max_element(room.label.begin(), room.label.end());
+    PM_CHECK(top < static_cast<int32_t>(room.class_names.size()), path, ": label ", top, " has no name among the ",
+             room.class_names.size(), " classes of its sidecar or manifest");
+    if (header) {
+      std::string names;
+      for (const auto& n : room.class_names) names += " " + n;
+      *header += "classes:" + names + "\n";
+    }
   }
   if (!options.labels_path.empty()) {
     if (room.has_label())
@@ -227,17 +254,21 @@ Room read_cloud(const std::string& path, const CloudReadOptions& options) {
   return read_cloud_impl(path, options, nullptr);
 }
 
-std::string origin_sidecar_path(const std::string& path) { return path + ".origin.json"; }
+std::string cloud_sidecar_path(const std::string& path) { return path + ".pointmaml.json"; }
 
 void write_cloud(const std::string& path, const Room& room, const CloudWriteOptions& options) {
   const CloudFormat format = resolve(path, options.format);
   PM_CHECK(format != CloudFormat::kE57, path,
            ": pointmaml reads E57 but does not write it; write .las (survey tools open it) or .ply");
   const bool shifted = room.origin[0] != 0 || room.origin[1] != 0 || room.origin[2] != 0;
-  if (shifted && format != CloudFormat::kLas) {
-    const Json j = {{"origin", {room.origin[0], room.origin[1], room.origin[2]}},
-                    {"meaning", "scan coordinates = xyz + origin (metres)"}};
-    write_file_atomic(origin_sidecar_path(path), j.dump(1) + "\n");
+  if ((shifted && format != CloudFormat::kLas) || !room.class_names.empty()) {
+    Json j = Json::object();
+    if (shifted && format != CloudFormat::kLas) {
+      j["origin"] = {room.origin[0], room.origin[1], room.origin[2]};
+      j["origin_meaning"] = "scan coordinates = xyz + origin (metres)";
+    }
+    if (!room.class_names.empty()) j["class_names"] = room.class_names;
+    write_file_atomic(cloud_sidecar_path(path), j.dump(1) + "\n");
   }
   PM_CHECK(options.confidence == nullptr || format == CloudFormat::kPly, path,
            ": per-point confidence is written to .ply only, got format ",
@@ -321,7 +352,7 @@ std::string describe_cloud(const std::string& path, const CloudReadOptions& opti
   }
   std::map<int32_t, int64_t> hist;
   for (int32_t l : room.label) ++hist[l];
-  const bool asprs = resolve(path, options.format) == CloudFormat::kLas;
+  const bool asprs = resolve(path, options.format) == CloudFormat::kLas && room.class_names.empty();
   s += fmt::format("labels:  yes, {} distinct\n", hist.size());
   constexpr size_t kShown = 40;
   size_t k = 0;
@@ -332,7 +363,9 @@ std::string describe_cloud(const std::string& path, const CloudReadOptions& opti
     }
     s += fmt::format("         {:>6}: {:>10} ({:.1f}%){}\n", label, count,
                      100.0 * static_cast<double>(count) / static_cast<double>(n),
-                     asprs ? "  " + asprs_class_name(label) : "");
+                     asprs ? "  " + asprs_class_name(label)
+                     : label >= 0 && label < static_cast<int32_t>(room.class_names.size()) ? "  " + room.class_names[static_cast<size_t>(label)]
+                                                                                            : "");
   }
   return s;
 }

@@ -28,7 +28,8 @@ struct CloudReadOptions {
 };
 
 /// Reads any supported cloud; room.name = the file's stem; room.origin from the file (LAS, E57) or
-/// from the sidecar "<path>.origin.json" that write_cloud leaves beside a shifted cloud. Labels from `labels_path` replace the
+/// from the sidecar "<path>.pointmaml.json" that write_cloud leaves beside a shifted cloud;
+/// room.class_names from that sidecar, or for a prepared room (.npy) from the manifest beside it. Labels from `labels_path` replace the
 /// file's own. Points with NaN/Inf coordinates are dropped with a warning giving the count;
 /// coordinates beyond 1e6 (m) are kept but warned about (a wrong unit or a corrupt file).
 // returns xyz: [P,3] float32, rgb: [P,3] uint8 or empty, label: [P] int32 or empty
@@ -45,15 +46,16 @@ struct CloudWriteOptions {
 /// Writes by extension: .npy ([P,7] float32), .ply, .pcd, .txt/.xyz/.pts (spaces), .csv (commas),
 /// .bin (x y z r g b float32), .las (LAS 1.2 format 3, or 1 without colour; labels as classification).
 /// Atomic; Error when the folder is a file or cannot be written, and for .e57 (read only). A room
-/// with a non-zero origin gets the sidecar "<path>.origin.json" (LAS keeps it in its own offset).
+/// with a non-zero origin (LAS keeps it in its own offset) or class names gets the sidecar
+/// "<path>.pointmaml.json": {"origin": [x, y, z], "class_names": [...]}.
 void write_cloud(const std::string& path, const Room& room, const CloudWriteOptions& options = {});
 
 /// Multi-line human summary for `pointmaml info`: format, header fields, point count, bounds,
 /// colour and labels, label histogram.
 std::string describe_cloud(const std::string& path, const CloudReadOptions& options = {});
 
-/// Sidecar of a written cloud whose coordinates are shifted: "<path>.origin.json".
-std::string origin_sidecar_path(const std::string& path);
+/// Sidecar of a written cloud (origin, class names): "<path>.pointmaml.json".
+std::string cloud_sidecar_path(const std::string& path);
 
 /// Removes points whose x, y or z is NaN/Inf (with their colour and label); returns how many.
 int64_t drop_non_finite_points(Room& room);

@@ -16,6 +16,9 @@ struct Room {
   // coordinates that float32 cannot keep to the millimetre, so their readers subtract the minimum
   // corner in double precision and keep it here (and in the sidecar of a written cloud).
   std::array<double, 3> origin{};
+  // The names of the label values (label i is class_names[i]) when the source says them (a
+  // prepared room's manifest, the cloud's sidecar); empty: unknown (S3DIS's 13 are assumed).
+  std::vector<std::string> class_names;
 
   int64_t size() const { return static_cast<int64_t>(xyz.size() / 3); }
   bool has_rgb() const { return !rgb.empty(); }
