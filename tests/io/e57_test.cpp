@@ -10,6 +10,7 @@
 #include <map>
 
 #include "io/io_fixture.h"
+#include "io/survey_truth.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/config.h"
 #include "pointmaml/io/cloud_io.h"
@@ -192,20 +193,15 @@ TEST_F(E57Test, DamagedFilesAreRefusedClearly) {
 // first/last records, integer sums and histograms, valid points and their bounds.
 TEST_F(E57Test, EveryRealSampleMatchesTheIndependentDecode) {
   PM_SKIP_WITHOUT_SHARED(dir, "survey_formats/truth.json");
-  const Json truth = load_json(dir);
-  const std::string root = dir.substr(0, dir.size() - std::string("truth.json").size());
   int checked = 0;
-  for (const Json& entry : truth) {
-    const std::string file = entry["file"];
-    if (file.rfind("e57/", 0) != 0) continue;
+  for (const auto& [full, file, t] : pointmaml::testing::survey_truth(dir, "e57/")) {
     SCOPED_TRACE(file);
-    const Json& t = entry["decoded"];
     if (!t["bad_crc_pages"].empty()) {
-      EXPECT_THAT(error_of([&] { read_cloud(root + file); }), HasSubstr("CRC-32C check failed"));
+      EXPECT_THAT(error_of([&] { read_cloud(full); }), HasSubstr("CRC-32C check failed"));
       ++checked;
       continue;
     }
-    const E57Reader r(root + file);
+    const E57Reader r(full);
     const E57Info& info = r.info();
     EXPECT_EQ(info.physical_length, t["filePhysicalLength"].get<uint64_t>());
     EXPECT_EQ(info.xml_offset, t["xmlPhysicalOffset"].get<uint64_t>());
@@ -274,7 +270,7 @@ TEST_F(E57Test, EveryRealSampleMatchesTheIndependentDecode) {
                                                          : b["valid_spherical_points"].get<int64_t>();
     }
     // The Room: valid points of every scan, in one frame.
-    const Room room = read_cloud(root + file);
+    const Room room = read_cloud(full);
     EXPECT_EQ(room.size(), valid_total);
     if (t["data3D"].size() == 1) {
       const Json& b = t["data3D"][0]["binary"];

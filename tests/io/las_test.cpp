@@ -10,6 +10,7 @@
 #include <random>
 
 #include "io/io_fixture.h"
+#include "io/survey_truth.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/config.h"
 #include "pointmaml/io/cloud_io.h"
@@ -43,17 +44,12 @@ std::pair<double, double> range(const std::vector<T>& v) {
 // cross-checked against the upstream projects' own test assertions) for every LAS file.
 TEST_F(LasTest, EveryRealSampleMatchesTheIndependentDecode) {
   PM_SKIP_WITHOUT_SHARED(dir, "survey_formats/truth.json");
-  const Json truth = load_json(dir);
-  const std::string root = dir.substr(0, dir.size() - std::string("truth.json").size());
   int checked = 0;
-  for (const Json& entry : truth) {
-    const std::string file = entry["file"];
-    if (file.rfind("las/", 0) != 0) continue;
+  for (const auto& [full, file, t] : pointmaml::testing::survey_truth(dir, "las/")) {
     SCOPED_TRACE(file);
-    const Json& t = entry["decoded"];
     LasReadOptions o;
     o.all_fields = true;
-    const LasCloud c = read_las(root + file, o);
+    const LasCloud c = read_las(full, o);
     const LasHeader& h = c.header;
     const LasPoints& p = c.points;
     EXPECT_EQ(h.version(), t["version"].get<std::string>());
@@ -173,7 +169,7 @@ TEST_F(LasTest, EveryRealSampleMatchesTheIndependentDecode) {
       for (size_t d = 0; d < p.extra.size(); ++d) EXPECT_NEAR(p.extra[d][0], f["extra"][d].get<double>(), 1e-9);
 
     // The Room every command reads: the minimum corner subtracted in double, classes as labels.
-    const Room room = read_cloud(root + file);
+    const Room room = read_cloud(full);
     ASSERT_EQ(room.size(), p.size());
     EXPECT_EQ(histogram(room.label), json_histogram(t["classification_hist"]));
     for (size_t a = 0; a < 3; ++a) {
