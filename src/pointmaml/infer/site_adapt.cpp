@@ -74,11 +74,20 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
   const bool covers = std::all_of(present.begin(), present.end(), [&](int c) { return head_of(model.class_names, c) >= 0; });
   const bool keep_head = full_head || (json_value(model.state, "kind", std::string()) == "adapted" && covers);
   if (!keep_head) {
-    theta = replace_head(theta, arch, static_cast<int>(present.size()), seed);
+    // The support's own class list when it has one (every class of the scan, even one its k blocks
+    // miss), else the S3DIS classes present in the support.
+    std::vector<int> head = present;
+    if (!support.class_names.empty()) {
+      head.clear();
+      for (int c = 0; c < static_cast<int>(names.size()); ++c) head.push_back(c);
+    }
+    PM_CHECK(head.size() >= 2, "adapt: the support holds only class ", names[static_cast<size_t>(head[0])],
+             "; expected at least 2 classes to tell apart (label more blocks, or blocks of other classes)");
+    theta = replace_head(theta, arch, static_cast<int>(head.size()), seed);
     out.class_names.clear();
-    for (int c : present) out.class_names.push_back(names[static_cast<size_t>(c)]);
+    for (int c : head) out.class_names.push_back(names[static_cast<size_t>(c)]);
     log::info("adapt: the model's head ({} outputs) is replaced by one for the {} classes of the support", model.arch.classes,
-              present.size());
+              out.class_names.size());
   }
   // Support labels → head outputs (by name).
   std::vector<int> map(256, 0);

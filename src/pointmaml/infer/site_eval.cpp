@@ -73,7 +73,8 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   for (int32_t l : target.label) top = std::max(top, l);
   for (int32_t l : support.label) top = std::max(top, l);
   SiteEvalResult res;
-  res.classes = std::max(top + 1, static_cast<int>(prior.class_names.size()));
+  res.classes = !target.class_names.empty() ? std::max(top + 1, static_cast<int>(target.class_names.size()))
+                                             : std::max(top + 1, static_cast<int>(prior.class_names.size()));
   res.support_points = support.size();
   res.scored_points = target.size();
   BlockOptions bo;
