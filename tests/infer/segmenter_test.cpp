@@ -158,14 +158,20 @@ TEST(Segmenter, OverlappingBlocksAverageEveryBlockThatHoldsAPoint) {
   }
 }
 
-TEST(Segmenter, LabelsFollowTheirPointsWhateverTheInputOrder) {
+// Also on the default path of a MAML model: batch-norm statistics from a batch of the scan's blocks
+// (no running statistics) and blocks larger than P cut into random chunks.
+class SegmenterOrder : public ::testing::TestWithParam<bool> {};
+
+TEST_P(SegmenterOrder, LabelsFollowTheirPointsWhateverTheInputOrder) {
+  const bool running_stats = GetParam();
   const Room room = test_room(1200, 3);
   const PointNetOptions o = arch(Norm::kBatch);
   const Params p = fixtures::random_pointnet(o, 4);
   Params stats = fixtures::random_running_stats(p, o);
   SegmentOptions s = options(1.0, 0.5);
-  s.use_running_stats = true;
-  const Segmentation a = segment_room(room, p, o, &stats, s, at::kCPU);
+  s.use_running_stats = running_stats;
+  if (!running_stats) s.points = 64;  // every block (~200-400 points) cut into chunks
+  const Segmentation a = segment_room(room, p, o, running_stats ? &stats : nullptr, s, at::kCPU);
   // The same room, points in another order.
   std::vector<int64_t> perm(static_cast<size_t>(room.size()));
   std::iota(perm.begin(), perm.end(), 0);
@@ -177,12 +183,16 @@ TEST(Segmenter, LabelsFollowTheirPointsWhateverTheInputOrder) {
       shuffled.rgb[k * 3 + static_cast<size_t>(d)] = room.rgb[static_cast<size_t>(perm[k]) * 3 + static_cast<size_t>(d)];
     }
   }
-  const Segmentation b = segment_room(shuffled, p, o, &stats, s, at::kCPU);
+  const Segmentation b = segment_room(shuffled, p, o, running_stats ? &stats : nullptr, s, at::kCPU);
+  EXPECT_GT(a.chunks, running_stats ? 0 : 2 * 15);  // chunked: more chunks than the 15 blocks' 2 per block
   for (size_t k = 0; k < perm.size(); ++k) {
     EXPECT_EQ(b.label[k], a.label[static_cast<size_t>(perm[k])]) << k;
     EXPECT_NEAR(b.confidence[k], a.confidence[static_cast<size_t>(perm[k])], 1e-5) << k;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Segmenter, SegmenterOrder, ::testing::Values(true, false),
+                         [](const ::testing::TestParamInfo<bool>& i) { return i.param ? "RunningStats" : "ScanBatchStatsAndChunks"; });
 
 TEST(Segmenter, LargeBlocksAreCutIntoBalancedChunksWithoutRepeats) {
   const Room room = test_room(3000, 5);  // 6 blocks of ~500 points

@@ -115,6 +115,26 @@ Grid make_grid(const Room& room, const SegmentOptions& o) {
   return g;
 }
 
+// An order of points that does not depend on their order in the file: by x, y, z, then colour
+// (exact duplicates are interchangeable: the same features). Random choices made from a list in this
+// order (the statistics batch, the chunks of a large block) give every point the same label
+// whatever the input order.
+struct SpatialOrder {
+  const Room& room;
+  bool operator()(int64_t a, int64_t b) const {
+    const float* pa = &room.xyz[static_cast<size_t>(3 * a)];
+    const float* pb = &room.xyz[static_cast<size_t>(3 * b)];
+    for (int d = 0; d < 3; ++d)
+      if (pa[d] != pb[d]) return pa[d] < pb[d];
+    if (room.has_rgb())
+      for (int d = 0; d < 3; ++d) {
+        const uint8_t ca = room.rgb[static_cast<size_t>(3 * a + d)], cb = room.rgb[static_cast<size_t>(3 * b + d)];
+        if (ca != cb) return ca < cb;
+      }
+    return false;
+  }
+};
+
 // The 9 features of points `ids` of block (bx, by): data/block_features.h. out: [count, 9].
 void chunk_features(const Room& room, const Grid& g, const SegmentOptions& o, int64_t bx, int64_t by,
                     const int64_t* ids, int64_t count, float* out) {
@@ -160,6 +180,7 @@ Params scan_statistics(const Room& room, const Grid& g, const Params& params, co
       }
     }
   }
+  for (auto& m : members) std::stable_sort(m.begin(), m.end(), SpatialOrder{room});
   const int64_t p = o.points;
   at::Tensor x = at::empty({b, p, kFeatureDim}, at::kFloat);
   std::vector<int64_t> ids(static_cast<size_t>(p));
@@ -362,6 +383,10 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
       const int64_t b = member_begin[static_cast<size_t>(by)], cnt = member_begin[static_cast<size_t>(by + 1)] - b;
       if (cnt < o.min_block_points || cnt == 0) continue;
       Rng rng = Rng::derive(o.seed, static_cast<uint64_t>(bx * g.gy + by));
+      const SpatialOrder by_point{room};
+      std::stable_sort(members.begin() + b, members.begin() + b + cnt, [&](int64_t qa, int64_t qb) {
+        return by_point(order[static_cast<size_t>(qa)], order[static_cast<size_t>(qb)]);
+      });
       for (int64_t i = cnt; i > 1; --i) std::swap(members[static_cast<size_t>(b + i - 1)], members[static_cast<size_t>(b + rng.uniform_int(i))]);
       const int64_t k = (cnt + o.points - 1) / o.points;  // chunks of nearly equal size, none above P
       for (int64_t j = 0; j < k; ++j) {
