@@ -55,7 +55,7 @@ TEST_F(Distributed, TwoWorkersGiveTheThetaOfOneWorker) {
   EXPECT_EQ(two.state.at("step"), 4);
   const Params init = init_pointnet(one.arch, 0);
   EXPECT_GT(max_abs_diff(one.params(), init), 1e-3) << "the run must actually move θ";
-  EXPECT_LT(max_abs_diff(one.params(), two.params()), 1e-6);  // in practice bit for bit (same threads)
+  EXPECT_EQ(max_abs_diff(one.params(), two.params()), 0.0);  // bit for bit, as the README says (same threads)
   // The same losses were logged (by worker 0 alone: one line per step plus the validation).
   const auto log1 = RunLog::read(path("dist_one/log.jsonl")), log2 = RunLog::read(path("dist_two/log.jsonl"));
   ASSERT_EQ(log1.size(), log2.size());

@@ -134,6 +134,7 @@ TEST(Pipeline, KilledMetaTrainingResumesWithTheSameEpisodeStream) {
   ASSERT_TRUE(fs::exists(path("kill/last.ckpt")));
   const Checkpoint mid = load_checkpoint(path("kill/last.ckpt"));  // never corrupt
   EXPECT_GE(mid.state["step"].get<int64_t>(), 5);
+  ASSERT_LT(mid.state["step"].get<int64_t>(), 40) << "the kill came after the run ended: nothing was resumed";
   ASSERT_EQ(sh(args, &out), 0) << out;
   const Checkpoint resumed = load_checkpoint(path("kill/last.ckpt"));
   const Checkpoint ref = load_checkpoint(path("ref/last.ckpt"));
@@ -162,6 +163,8 @@ TEST(Pipeline, KilledSupervisedTrainingResumesToTheSameWeights) {
   run_until_checkpoint_then_kill(common + " --out tkill", path("tkill/last.ckpt"));
   ASSERT_TRUE(fs::exists(path("tkill/last.ckpt")));
   EXPECT_NO_THROW(load_checkpoint(path("tkill/last.ckpt")));
+  ASSERT_LT(load_checkpoint(path("tkill/last.ckpt")).state["step"].get<int64_t>(), 30)
+      << "the kill came after the run ended: nothing was resumed";
   ASSERT_EQ(sh(common + " --out tkill", &out), 0) << out;
   const Checkpoint a = load_checkpoint(path("tkill/last.ckpt"));
   const Checkpoint b = load_checkpoint(path("tref/last.ckpt"));

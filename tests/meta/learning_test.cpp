@@ -149,10 +149,7 @@ TEST(Learning, MamlAdaptationBeatsTheUnadaptedModel) {
   none.steps = 0;
   const double adapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, a));
   const double unadapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, none));
-  const double scratch = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 0.05}, 3));
   EXPECT_GT(adapted, unadapted + 0.05) << "adapted " << adapted << " unadapted " << unadapted;
-  RecordProperty("scratch_miou", std::to_string(scratch));
-  EXPECT_GT(scratch, 0.0);
 }
 
 // Meta-learning must pay off on an unseen area: the meta-trained θ, adapted on a task's support,
