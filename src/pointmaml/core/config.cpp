@@ -66,4 +66,24 @@ void merge_json(Json& base, const Json& patch) {
   for (auto it = patch.begin(); it != patch.end(); ++it) merge_json(base[it.key()], it.value());
 }
 
+std::vector<std::string> json_differences(const Json& a, const Json& b, const std::string& prefix) {
+  std::vector<std::string> out;
+  if (a.is_object() && b.is_object()) {
+    for (auto it = a.begin(); it != a.end(); ++it) {
+      const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+      if (!b.contains(it.key())) {
+        out.push_back(key);
+        continue;
+      }
+      const auto sub = json_differences(it.value(), b.at(it.key()), key);
+      out.insert(out.end(), sub.begin(), sub.end());
+    }
+    for (auto it = b.begin(); it != b.end(); ++it)
+      if (!a.contains(it.key())) out.push_back(prefix.empty() ? it.key() : prefix + "." + it.key());
+    return out;
+  }
+  if (a != b) out.push_back(prefix.empty() ? "(the whole value)" : prefix);
+  return out;
+}
+
 }  // namespace pointmaml

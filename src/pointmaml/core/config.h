@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 #include <type_traits>
 
 #include "pointmaml/core/check.h"
@@ -21,6 +22,9 @@ Json parse_json(const std::string& text, const std::string& where);
 void save_json(const std::string& path, const Json& j);
 /// Recursively merges `patch` into `base` (objects merge, everything else replaces).
 void merge_json(Json& base, const Json& patch);
+/// The dotted keys (objects walked, other values compared whole) where `a` and `b` differ, e.g.
+/// "meta_train.meta_lr"; empty when equal.
+std::vector<std::string> json_differences(const Json& a, const Json& b, const std::string& prefix = "");
 
 /// j[key] as T, or `fallback` when j has no such key. Strict where nlohmann's value() casts: a
 /// number for an integer field must be a whole number in T's range (value() turns 1.5 into 1 and

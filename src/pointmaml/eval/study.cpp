@@ -1,5 +1,7 @@
 #include "pointmaml/eval/study.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <filesystem>
 
@@ -41,6 +43,30 @@ bool finished(const std::string& dir, int64_t total_steps) {
   } catch (const Error&) {
     return false;
   }
+}
+
+// A cached run is reused only when the whole config that trained it is the one asked for now; a
+// run trained otherwise is set aside (never deleted) and trained again, with the keys that differ.
+void set_aside_if_stale(const std::string& dir, const Json& want) {
+  if (!fs::exists(dir + "/last.ckpt")) return;
+  Json have;
+  try {
+    have = load_checkpoint(dir + "/last.ckpt").config;
+  } catch (const Error&) {
+    return;  // unreadable: training starts afresh anyway
+  }
+  const std::vector<std::string> diff = json_differences(want, have);
+  if (diff.empty()) return;
+  std::string keys;
+  for (size_t i = 0; i < diff.size() && i < 8; ++i) keys += (i ? ", " : "") + diff[i];
+  if (diff.size() > 8) keys += fmt::format(" and {} more", diff.size() - 8);
+  std::string aside;
+  for (int k = 1;; ++k) {
+    aside = dir + ".stale-" + std::to_string(k);
+    if (!fs::exists(aside)) break;
+  }
+  fs::rename(dir, aside);
+  log::warn("{}: the cached run was trained with another config ({}); kept as {} and trained again", dir, keys, aside);
 }
 
 }  // namespace
@@ -114,6 +140,13 @@ TrainedModel meta_train_cached(const BlockSet& train, const Protocol& protocol, 
                                const std::string& run_dir) {
   TrainedModel m;
   const int64_t total = static_cast<int64_t>(preset.meta.epochs) * preset.meta.steps_per_epoch;
+  const Json features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
+  const Json protocol_json = {{"name", protocol.name()}, {"fold", protocol.fold}};
+  // What meta_train records for this run (meta/meta_trainer.cpp).
+  PointNetOptions arch = preset.arch;
+  arch.classes = protocol.kind == ProtocolKind::kSiteAdaptation ? kS3disNumClasses : preset.meta.n_way + 1;
+  set_aside_if_stale(run_dir, {{"meta_train", preset.meta.to_json()}, {"arch", arch_to_json(arch)}, {"features", features},
+                               {"protocol", protocol_json}, {"class_names", s3dis_class_names()}});
   if (!finished(run_dir, total)) {
     MetaTrainInput in;
     const ClassIndex index = class_index_for(train);
@@ -130,8 +163,8 @@ TrainedModel meta_train_cached(const BlockSet& train, const Protocol& protocol, 
       for (int i = 1; i <= preset.meta.n_way; ++i) in.label_names.push_back("way" + std::to_string(i));
     }
     in.class_names = s3dis_class_names();
-    in.features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
-    in.protocol = {{"name", protocol.name()}, {"fold", protocol.fold}};
+    in.features = features;
+    in.protocol = protocol_json;
     meta_train(in, preset.arch, preset.meta, run_dir, /*resume=*/true);
   } else {
     log::info("reusing the finished run {}", run_dir);
@@ -159,6 +192,11 @@ TrainedModel pretrain_cached(const BlockSet& train, const BlockSet* val, const P
     in.class_names = s3dis_class_names();
   }
   in.features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
+  // What train_supervised records for this run (meta/supervised.cpp).
+  PointNetOptions arch = preset.arch;
+  arch.classes = static_cast<int>(in.class_names.size());
+  set_aside_if_stale(run_dir, {{"train", preset.train.to_json()}, {"arch", arch_to_json(arch)}, {"features", in.features},
+                               {"label_map", in.label_map}});
   const int64_t per_epoch = preset.train.steps_per_epoch > 0 ? preset.train.steps_per_epoch
                                                              : std::max<int64_t>(1, train.size() / preset.train.batch);
   if (!finished(run_dir, per_epoch * preset.train.epochs)) {
