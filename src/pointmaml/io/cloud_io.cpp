@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <mutex>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
@@ -121,6 +122,26 @@ Room read_raw(const std::string& path, const CloudReadOptions& options, CloudFor
   fail(cat(path, ": no reader for format ", cloud_format_name(format)));
 }
 
+// The class list of a prepared dataset's manifest (empty when there is none), parsed once per
+// manifest version: `blocks` reads every room of a dataset, and the manifest lists them all.
+std::vector<std::string> manifest_class_names(const std::string& manifest) {
+  std::error_code ec;
+  const auto stamp = fs::last_write_time(manifest, ec);
+  if (ec) return {};
+  static std::mutex mutex;
+  static std::map<std::string, std::pair<fs::file_time_type, std::vector<std::string>>> cache;
+  std::lock_guard<std::mutex> lock(mutex);
+  const auto it = cache.find(manifest);
+  if (it != cache.end() && it->second.first == stamp) return it->second.second;
+  const Json m = parse_json(read_file(manifest), manifest);
+  std::vector<std::string> names;
+  if (m.is_object() && m.contains("classes") && m["classes"].is_array() && !m["classes"].empty() &&
+      std::all_of(m["classes"].begin(), m["classes"].end(), [](const Json& v) { return v.is_string(); }))
+    names = m["classes"].get<std::vector<std::string>>();
+  cache[manifest] = {stamp, names};
+  return names;
+}
+
 Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
                      std::string* header) {
   const CloudFormat format = resolve(path, options.format);
@@ -146,13 +167,8 @@ Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
     }
   }
   // A prepared room: the class list of its dataset's manifest.
-  const fs::path manifest = fs::path(path).parent_path() / "manifest.json";
-  if (room.class_names.empty() && format == CloudFormat::kNpy && fs::exists(manifest, ec)) {
-    const Json m = parse_json(read_file(manifest.string()), manifest.string());
-    if (m.is_object() && m.contains("classes") && m["classes"].is_array() && !m["classes"].empty() &&
-        std::all_of(m["classes"].begin(), m["classes"].end(), [](const Json& v) { return v.is_string(); }))
-      room.class_names = m["classes"].get<std::vector<std::string>>();
-  }
+  if (room.class_names.empty() && format == CloudFormat::kNpy)
+    room.class_names = manifest_class_names((fs::path(path).parent_path() / "manifest.json").string());
   if (room.has_label() && !room.class_names.empty()) {
     const int32_t top = *std::max_element(room.label.begin(), room.label.end());
     PM_CHECK(top < static_cast<int32_t>(room.class_names.size()), path, ": label ", top, " has no name among the ",
