@@ -1,11 +1,16 @@
 // End to end through the CLI on a tiny synthetic dataset: every command of the README runs.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
+#include <set>
+#include <sstream>
 
 #include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
 #include "pointmaml/core/config.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/io/las.h"
@@ -17,6 +22,110 @@ namespace fs = std::filesystem;
 using namespace pointmaml;
 
 using namespace pointmaml::testing;
+
+namespace {
+
+// A table as written by write_table: cells separated by commas, quoted when they hold , " or a newline.
+std::vector<std::vector<std::string>> read_csv(const std::string& file) {
+  const std::string text = read_file(file);
+  std::vector<std::vector<std::string>> rows(1);
+  std::string cell;
+  bool quoted = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
+        cell += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        cell += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',' || c == '\n') {
+      rows.back().push_back(cell);
+      cell.clear();
+      if (c == '\n') rows.emplace_back();
+    } else {
+      cell += c;
+    }
+  }
+  if (!cell.empty()) rows.back().push_back(cell);
+  if (rows.back().empty()) rows.pop_back();
+  return rows;
+}
+
+// The numbers of a cell: "45.2 ± 3.1" (mean ± 95% half-width), "12.3 (81.4) mIoU 5.0", "0.001".
+std::vector<double> numbers_in(const std::string& cell) {
+  static const std::regex number(R"([-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)");
+  std::vector<double> out;
+  for (auto it = std::sregex_iterator(cell.begin(), cell.end(), number); it != std::sregex_iterator(); ++it) {
+    out.push_back(std::stod(it->str()));
+  }
+  return out;
+}
+
+// What one experiment's table must hold: its row labels (first column), its header, and the
+// columns that are not percentages (seconds, losses); every other cell is one or more
+// percentages in [0, 100]. `blank`: the one cell text allowed to hold no number.
+struct TableSpec {
+  std::vector<std::string> rows, header;
+  std::set<std::string> not_percent;
+  std::string blank;
+};
+
+void expect_table(const std::string& name, const TableSpec& spec) {
+  const auto t = read_csv(path("exp/" + name + ".csv"));
+  ASSERT_EQ(t.size(), spec.rows.size() + 1) << name << ": header and one line per row";
+  EXPECT_EQ(t[0], spec.header) << name;
+  for (size_t r = 1; r < t.size(); ++r) {
+    const auto& row = t[r];
+    EXPECT_EQ(row[0], spec.rows[r - 1]) << name << " row " << r;
+    ASSERT_EQ(row.size(), spec.header.size()) << name << " row " << row[0];
+    for (size_t c = 1; c < row.size(); ++c) {
+      const std::string where = cat(name, ".csv [", row[0], ", ", spec.header[c], "] = '", row[c], "'");
+      if (!spec.blank.empty() && row[c] == spec.blank) continue;
+      EXPECT_EQ(row[c].find("nan"), std::string::npos) << where;
+      EXPECT_EQ(row[c].find("inf"), std::string::npos) << where;
+      const auto v = numbers_in(row[c]);
+      EXPECT_FALSE(v.empty()) << where << ": no value";
+      for (double x : v) {
+        EXPECT_TRUE(std::isfinite(x)) << where;
+        if (spec.not_percent.count(spec.header[c]) > 0) {
+          EXPECT_GE(x, 0.0) << where;
+        } else {
+          EXPECT_TRUE(x >= 0.0 && x <= 100.0) << where << ": a percentage outside [0, 100]";
+        }
+      }
+    }
+  }
+}
+
+void expect_fraction(const Json& v, const std::string& where) {
+  ASSERT_TRUE(v.is_number()) << where << " = " << v.dump();
+  const double x = v.get<double>();
+  EXPECT_TRUE(std::isfinite(x) && x >= 0.0 && x <= 1.0) << where << " = " << x << ": expected a fraction in [0, 1]";
+}
+
+// One evaluate_episodes result (EpisodeScores::to_json): every score a fraction, an interval ≥ 0.
+void expect_scores(const Json& j, const std::string& where) {
+  ASSERT_TRUE(j.is_object()) << where << " missing";
+  for (const char* k : {"miou_episode", "oacc_episode", "miou_with_background"}) {
+    const Json iv = j.value(k, Json::object());
+    expect_fraction(iv.value("mean", Json()), where + "." + k + ".mean");
+    EXPECT_GE(iv.value("ci95", -1.0), 0.0) << where << "." << k << ".ci95";
+  }
+  for (const char* k : {"oacc", "macc", "miou"}) expect_fraction(j.value(k, Json()), where + "." + k);
+  ASSERT_TRUE(j.contains("iou")) << where;
+  for (const auto& [cls, v] : j["iou"].items()) {
+    if (!v.is_null()) expect_fraction(v, where + ".iou." + cls);  // null: the class is in neither truth nor prediction
+  }
+  EXPECT_GE(j.value("episodes", 0), 1) << where;
+}
+
+}  // namespace
 
 TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   std::string out;
@@ -105,6 +214,9 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_NE(out.find("batch, group, layer, none"), std::string::npos) << out;
 }
 
+// Each experiment on the tiny preset: its tables (.csv) have the rows and columns of
+// eval/experiments.cpp with every value finite and every percentage in [0, 100], and its .json
+// has a score object, all fractions, for every cell of the table.
 TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   for (const std::string name : {"methods", "leave-one-area", "nway-kshot", "cross-area", "cross-class", "lr-sweep"}) {
     std::string out;
@@ -120,6 +232,75 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   EXPECT_TRUE(fs::exists(path("exp/methods.png")));
   EXPECT_TRUE(fs::exists(path("exp/lr-sweep.png")));
   EXPECT_NE(read_file(path("exp/cross-area.md")).find("NOT comparable"), std::string::npos);
+
+  const std::vector<std::string> methods = {"maml", "fomaml", "anil", "unadapted", "scratch", "finetune", "finetune-head", "protonet"};
+  expect_table("methods", {methods, {"method", "mIoU %", "mIoU with bg %", "oAcc %", "adapt s/task", "training s"},
+                           {"adapt s/task", "training s"}, ""});
+  const Json jm = load_json(path("exp/methods.json"))["results"];
+  for (const auto& m : methods) {
+    expect_scores(jm.value(m, Json()), "methods.json " + m);
+    EXPECT_GE(jm.value(m, Json::object()).value("training_seconds", -1.0), 0.0) << m;
+  }
+
+  expect_table("leave-one-area", {{"MAML (ours)"}, {"", "oAcc %", "mIoU %", "mIoU with background %", "paper oAcc %"}, {}, ""});
+  expect_scores(load_json(path("exp/leave-one-area.json"))["results"].value("maml", Json()), "leave-one-area.json maml");
+
+  std::vector<std::string> nk_header = {"test area"}, areas_2_6;
+  for (const char* shape : {"2w2s", "2w6s", "6w2s", "6w6s"}) {
+    for (const char* col : {" oAcc", " mIoU", " paper"}) nk_header.push_back(shape + std::string(col));
+  }
+  for (int a = 2; a <= 6; ++a) areas_2_6.push_back("Area " + std::to_string(a));
+  expect_table("nway-kshot", {areas_2_6, nk_header, {}, ""});
+  const Json jn = load_json(path("exp/nway-kshot.json"))["results"];
+  for (const char* shape : {"2w2s", "2w6s", "6w2s", "6w6s"}) {
+    for (int a = 2; a <= 6; ++a) {
+      const std::string area = "Area_" + std::to_string(a);
+      expect_scores(jn.value(shape, Json::object()).value(area, Json()), cat("nway-kshot.json ", shape, " ", area));
+    }
+  }
+
+  std::vector<std::string> areas_1_6;
+  for (int a = 1; a <= 6; ++a) areas_1_6.push_back("Area " + std::to_string(a));
+  std::vector<std::string> ca_header = {"pre-training"};
+  ca_header.insert(ca_header.end(), areas_1_6.begin(), areas_1_6.end());
+  expect_table("cross-area", {areas_1_6, ca_header, {}, "—"});  // "—": the diagonal
+  const auto ca = read_csv(path("exp/cross-area.csv"));
+  for (size_t a = 1; a < ca.size() && a < ca[a].size(); ++a) EXPECT_EQ(ca[a][a], "—") << "cross-area diagonal, row " << a;
+  const Json jc = load_json(path("exp/cross-area.json"))["results"];
+  for (int a = 1; a <= 6; ++a) {
+    for (int b = 1; b <= 6; ++b) {
+      const Json cell = jc.value("Area_" + std::to_string(a), Json::object()).value("Area_" + std::to_string(b), Json());
+      if (a == b) {
+        EXPECT_TRUE(cell.is_null()) << "cross-area.json: no score on the diagonal, Area_" << a;
+      } else {
+        expect_scores(cell, cat("cross-area.json Area_", a, " Area_", b));
+      }
+    }
+  }
+
+  std::vector<std::string> cc_header = {"method"};
+  for (int fold = 0; fold < 2; ++fold) {
+    for (const char* shape : {"2w1s", "2w5s", "3w1s", "3w5s"}) cc_header.push_back(cat("S", fold, " ", shape));
+  }
+  expect_table("cross-class", {{"maml", "protonet"}, cc_header, {}, ""});
+  const Json jx = load_json(path("exp/cross-class.json"))["results"];
+  for (size_t c = 1; c < cc_header.size(); ++c) {
+    const Json col = jx.value(cc_header[c], Json::object());
+    for (const char* m : {"maml", "protonet"}) expect_scores(col.value(m, Json()), cat("cross-class.json ", cc_header[c], " ", m));
+    EXPECT_GE(col.value("episodes", 0), 1) << cc_header[c];
+  }
+
+  const std::vector<std::string> alphas = {"0.01", "0.001", "0.0001"};
+  expect_table("lr-sweep", {alphas, {"alpha", "first loss", "last loss (mean of last 10%)", "min loss"},
+                            {"first loss", "last loss (mean of last 10%)", "min loss"}, ""});
+  const Json jl = load_json(path("exp/lr-sweep.json"))["results"];
+  for (const auto& a : alphas) {
+    const Json run = jl.value(a, Json::object());
+    const Json loss = run.value("loss", Json::array());
+    EXPECT_FALSE(loss.empty()) << "lr-sweep.json " << a << ": no loss curve";
+    for (const Json& v : loss) EXPECT_TRUE(v.is_number() && std::isfinite(v.get<double>()) && v.get<double>() > 0) << "lr-sweep " << a << ": " << v;
+    EXPECT_TRUE(run.value("last", Json()).is_number()) << "lr-sweep.json " << a;
+  }
 }
 
 TEST(Pipeline, KilledMetaTrainingResumesWithTheSameEpisodeStream) {
@@ -157,7 +338,7 @@ TEST(Pipeline, KilledMetaTrainingResumesWithTheSameEpisodeStream) {
 
 TEST(Pipeline, KilledSupervisedTrainingResumesToTheSameWeights) {
   const std::string common = "train --blocks blocks/Area_1.h5 --config " + kTiny +
-                             " --train-epochs 1 --train-steps-per-epoch 30 --batch 4";
+                             " --epochs 1 --steps-per-epoch 30 --batch 4";
   std::string out;
   ASSERT_EQ(sh(common + " --out tref", &out), 0) << out;
   run_until_checkpoint_then_kill(common + " --out tkill", path("tkill/last.ckpt"));

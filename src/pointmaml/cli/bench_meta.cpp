@@ -84,8 +84,9 @@ void run_meta(const MetaOpts& o) {
   }
   std::sort(ms.begin(), ms.end());
   const double med = ms[ms.size() / 2];
-  // FLOPs counted as maml_reference.py counts them.
-  const double fwd = 2 * forward_macs_per_point(arch) * o.points * o.blocks * o.tasks;
+  // FLOPs of what is computed (model/pointnet.h forward_macs), with maml_reference.py's rule
+  // for a step: forward+backward = 3 forwards, second order doubles the step.
+  const double fwd = 2 * forward_macs(arch, o.points) * o.blocks * o.tasks;
   const double flops = (3 * fwd * o.inner_steps + 3 * fwd) * (o.order == 2 ? 2 : 1);
   std::printf("pointmaml ms_per_step=%.1f min=%.1f max=%.1f gflop_per_step=%.1f gflops=%.1f peak_rss_mb=%.0f threads=%d "
               "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g precision=%s gemm=%s loss=%.4f\n",
@@ -140,8 +141,9 @@ void run_infer(const InferOpts& o) {
     adapt_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   const Segmentation seg = segment_room(room, phi, arch, nullptr, s, dev);
-  // FLOPs as inference_reference.py counts them, for the points that went through the network.
-  const double gflop = 2 * forward_macs_per_point(arch) * static_cast<double>(seg.forwarded) / 1e9;
+  // FLOPs of what went through the network: every forwarded point, and each chunk's global part once.
+  const double gflop = 2 * (forward_macs(arch, static_cast<double>(seg.forwarded)) +
+                            static_cast<double>(std::max<int64_t>(0, seg.chunks - 1)) * forward_macs(arch, 0)) / 1e9;
   std::printf("pointmaml points_per_s=%.0f seconds=%.2f gflop=%.0f gflops=%.1f points_total=%lld labelled=%lld chunks=%lld points=%d "
               "batch=%d width=%g threads=%d device=%s precision=%s gemm=%s adapt_steps=%d shots=%d adapt_seconds=%.2f "
               "adapt_and_segment_seconds=%.2f peak_rss_mb=%.0f\n",

@@ -12,6 +12,7 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/config.h"
+#include "pointmaml/data/block_store.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/viz/figure.h"
@@ -66,7 +67,9 @@ std::string default_config() {
 void run(const Opts& o) {
   const std::string config = o.config.empty() ? default_config() : o.config;
   const Json preset = load_json(config);
-  const int points = json_value(preset, "blocks", Json::object()).value("points", 1024);
+  const Json bj = json_value(preset, "blocks", Json::object());
+  BlocksPreset want{json_value(bj, "points", 1024), json_value(bj, "block_size", 0.0), json_value(bj, "stride", 0.0)};
+  const int points = want.points;
   const int n_way = json_value(preset.at("meta_train"), "n_way", 2), k_shot = json_value(preset.at("meta_train"), "k_shot", 5);
   ensure_directory(o.out);
   const std::string raw = o.s3dis.empty() ? o.out + "/data/raw" : o.s3dis;
@@ -87,8 +90,20 @@ void run(const Opts& o) {
   sh({"prepare", "--s3dis", raw, "--out", prepared});
   bool have_blocks = true;
   for (int a = 1; a <= 6; ++a) have_blocks = have_blocks && fs::exists(blocks + "/Area_" + std::to_string(a) + ".h5");
+  if (have_blocks) {
+    // Blocks cut for another preset are cut again.
+    try {
+      check_blocks_match(want, load_blocks(blocks + "/Area_1.h5"), blocks);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "%s: cutting them again\n", e.what());
+      have_blocks = false;
+    }
+  }
   if (!have_blocks) {
-    sh({"blocks", "--prepared", prepared, "--out-dir", blocks, "--points", std::to_string(points)});
+    std::vector<std::string> args = {"blocks", "--prepared", prepared, "--out-dir", blocks, "--points", std::to_string(points)};
+    if (want.block_size > 0) args.insert(args.end(), {"--block-size", fmt::format("{}", want.block_size)});
+    if (want.stride > 0) args.insert(args.end(), {"--stride", fmt::format("{}", want.stride)});
+    sh(args);
   } else {
     std::fprintf(stderr, "reusing %s\n", blocks.c_str());
   }

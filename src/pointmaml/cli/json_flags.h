@@ -6,6 +6,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pointmaml/core/config.h"
@@ -24,6 +25,7 @@ class JsonFlags {
     setters_.push_back([opt, value, path](Json& j) {
       if (opt->count() > 0) at_path(j, path) = *value;
     });
+    options_.push_back({opt, flag, path});
   }
   /// A boolean switch: present → true.
   void add_switch(const std::string& flag, const std::string& path, const std::string& help) {
@@ -31,6 +33,14 @@ class JsonFlags {
     setters_.push_back([opt, path](Json& j) {
       if (opt->count() > 0) at_path(j, path) = true;
     });
+    options_.push_back({opt, flag, path});
+  }
+  /// (flag, path) of each flag given on the command line.
+  std::vector<std::pair<std::string, std::string>> given() const {
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const auto& o : options_)
+      if (o.opt->count() > 0) out.emplace_back(o.flag, o.path);
+    return out;
   }
   void apply(Json& j) const {
     for (const auto& s : setters_) s(j);
@@ -48,8 +58,13 @@ class JsonFlags {
   }
 
  private:
+  struct Declared {
+    CLI::Option* opt;
+    std::string flag, path;
+  };
   CLI::App& app_;
   std::vector<std::function<void(Json&)>> setters_;
+  std::vector<Declared> options_;
 };
 
 }  // namespace pointmaml::cli

@@ -1,11 +1,8 @@
 // pointmaml meta-train: MAML meta-training of PointNet on block files (the paper's Algorithm 2).
-#include <fmt/format.h>
-
 #include "pointmaml/cli/command.h"
 #include "pointmaml/cli/model_flags.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/data/block_store.h"
-#include "pointmaml/data/class_index.h"
 #include "pointmaml/eval/study.h"
 
 namespace {
@@ -26,37 +23,13 @@ void run(const Opts& o) {
   if (o.group.rank > 0) log::set_level(log::Level::kWarn);  // worker 0 speaks for the group
   Preset p = o.preset.resolve();
   const BlockSet train = load_blocks_many(o.blocks);
-  Protocol proto = make_protocol(o.protocol, o.fold);
-  MetaTrainInput in;
-  in.class_names = s3dis_class_names();
-  in.features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
-  in.protocol = {{"name", proto.name()}, {"fold", proto.fold}};
-  const ClassIndex index = class_index_for(train);
+  check_blocks_match(p.blocks, train, o.blocks.front());
   BlockSet val;
   if (!o.val_blocks.empty()) val = load_blocks_many(o.val_blocks);
-  const BlockSet& vb = o.val_blocks.empty() ? train : val;
-  const ClassIndex vindex = o.val_blocks.empty() ? index : class_index_for(val);
-  Rng vr = Rng::derive(p.seed, 0x7661);
-  if (proto.kind == ProtocolKind::kSiteAdaptation) {
-    in.sample_train = site_sampler(train, p.meta.k_shot, p.meta.t_query * p.meta.k_shot, kS3disNumClasses);
-    in.num_labels = kS3disNumClasses;
-    in.label_names = s3dis_class_names();
-    const TaskSampler vs = site_sampler(vb, p.meta.k_shot, p.meta.t_query * p.meta.k_shot, kS3disNumClasses);
-    for (int i = 0; i < p.meta.val_episodes; ++i) in.val_tasks.push_back(vs(vr));
-  } else {
-    in.sample_train = episodic_sampler(train, index, proto.episode_options(Split::kTrain, p.meta.n_way, p.meta.k_shot, p.meta.t_query));
-    in.num_labels = p.meta.n_way + 1;
-    in.label_names = {"background"};
-    for (int i = 1; i <= p.meta.n_way; ++i) in.label_names.push_back(fmt::format("way{}", i));
-    // Validation: episodes of the training classes (of the validation blocks, or of the training
-    // blocks), never the held-out test classes unless asked for the field's selection by name.
-    PM_CHECK(o.select_on == "train-classes" || o.select_on == "test-classes",
-             "meta-train --select-on: expected train-classes or test-classes, got \"", o.select_on, "\"");
-    const Split split = proto.kind == ProtocolKind::kCrossClass && o.select_on == "test-classes" ? Split::kTest : Split::kTrain;
-    in.protocol["selection"] = proto.kind == ProtocolKind::kCrossClass ? o.select_on : "train-classes";
-    const EpisodeSampler vs(vb, vindex, proto.episode_options(split, p.meta.n_way, p.meta.k_shot, p.meta.t_query));
-    if (p.meta.val_episodes > 0) in.val_tasks = vs.sample_batch(p.meta.val_episodes, vr);
-  }
+  const Protocol proto = make_protocol(o.protocol, o.fold);
+  PM_CHECK(o.select_on == "train-classes" || proto.kind == ProtocolKind::kCrossClass,
+           "meta-train --select-on: only the cross-class protocol has test classes to select on; leave it out");
+  const MetaTrainInput in = meta_train_input(train, o.val_blocks.empty() ? nullptr : &val, proto, p, parse_select_on(o.select_on));
   const MetaTrainResult r = meta_train(in, p.arch, p.meta, o.out, !o.no_resume, o.group);
   if (o.group.rank != 0) return;  // worker 0 reports for the group
   std::printf("meta-train: %lld meta-steps in %.1f s; best validation mIoU %.1f%%\n  best: %s\n  last: %s\n",
@@ -81,7 +54,7 @@ void setup(CLI::App& app) {
   dist->add_option("--rendezvous", o->group.rendezvous, "file:PATH (a fresh file on a shared disk) or tcp://HOST:PORT (rank 0's host)");
   dist->add_option("--dist-timeout", o->group.timeout_s, "seconds a worker waits for the others before stopping with an error")
       ->capture_default_str();
-  o->preset.add(app);
+  o->preset.add(app, cli::kArchPart | cli::kMetaTrainPart | cli::kEvalAdaptPart);
   app.callback([o] { run(*o); });
 }
 

@@ -21,6 +21,7 @@ struct Opts {
 void run(const Opts& o) {
   Preset p = o.preset.resolve();
   const BlockSet train = load_blocks_many(o.blocks);
+  check_blocks_match(p.blocks, train, o.blocks.front());
   BlockSet val;
   if (!o.val_blocks.empty()) val = load_blocks_many(o.val_blocks);
   const std::string run_dir = o.out;
@@ -38,7 +39,7 @@ void setup(CLI::App& app) {
   app.add_option("--protocol", o->protocol, "cross-area: all 13 classes; cross-class: the training fold's classes")->capture_default_str();
   app.add_option("--fold", o->fold, "cross-class: the held-out fold")->capture_default_str();
   app.add_flag("--no-resume", o->no_resume, "start afresh");
-  o->preset.add(app);
+  o->preset.add(app, cli::kArchPart | cli::kTrainPart);
   app.callback([o] { run(*o); });
 }
 

@@ -1,6 +1,7 @@
 #include "pointmaml/core/config.h"
 
 #include <algorithm>
+#include <functional>
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
@@ -84,6 +85,53 @@ std::vector<std::string> json_differences(const Json& a, const Json& b, const st
   }
   if (a != b) out.push_back(prefix.empty() ? "(the whole value)" : prefix);
   return out;
+}
+
+std::string nearest_name(const std::string& word, const std::vector<std::string>& candidates) {
+  std::string best;
+  size_t best_d = std::string::npos;
+  for (const std::string& c : candidates) {
+    // Levenshtein distance, one row at a time.
+    std::vector<size_t> row(c.size() + 1);
+    for (size_t j = 0; j <= c.size(); ++j) row[j] = j;
+    for (size_t i = 1; i <= word.size(); ++i) {
+      size_t diag = row[0];
+      row[0] = i;
+      for (size_t j = 1; j <= c.size(); ++j) {
+        const size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (word[i - 1] == c[j - 1] ? 0 : 1)});
+        diag = up;
+      }
+    }
+    if (row[c.size()] < best_d) {
+      best_d = row[c.size()];
+      best = c;
+    }
+  }
+  // Close: at most a third of the word's letters changed.
+  return best_d <= std::max<size_t>(2, word.size() / 3) ? best : std::string();
+}
+
+void check_known_keys(const Json& j, const Json& schema, const std::string& where) {
+  std::function<void(const Json&, const Json&, const std::string&)> walk = [&](const Json& v, const Json& s,
+                                                                             const std::string& prefix) {
+    if (!v.is_object() || !s.is_object()) return;
+    std::vector<std::string> names;
+    for (auto it = s.begin(); it != s.end(); ++it) names.push_back(it.key());
+    for (auto it = v.begin(); it != v.end(); ++it) {
+      const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+      if (!it.key().empty() && it.key()[0] == '_') continue;
+      if (!s.contains(it.key())) {
+        const std::string near = nearest_name(it.key(), names);
+        std::string valid;
+        for (const auto& n : names) valid += (valid.empty() ? "" : ", ") + n;
+        fail(cat(where, ": unknown key '", key, "'",
+                 near.empty() ? cat("; expected one of ", valid) : cat("; did you mean '", prefix.empty() ? near : prefix + "." + near, "'?")));
+      }
+      walk(it.value(), s.at(it.key()), key);
+    }
+  };
+  walk(j, schema, "");
 }
 
 }  // namespace pointmaml

@@ -25,6 +25,11 @@ void merge_json(Json& base, const Json& patch);
 /// The dotted keys (objects walked, other values compared whole) where `a` and `b` differ, e.g.
 /// "meta_train.meta_lr"; empty when equal.
 std::vector<std::string> json_differences(const Json& a, const Json& b, const std::string& prefix = "");
+/// Refuses a key of `j` that `schema` does not have (objects walked; keys starting with '_' are
+/// comments): Error "where: unknown key 'meta_train.meta_lrr'; did you mean 'meta_train.meta_lr'?".
+void check_known_keys(const Json& j, const Json& schema, const std::string& where);
+/// The candidate nearest to `word` by edit distance (empty when none is close).
+std::string nearest_name(const std::string& word, const std::vector<std::string>& candidates);
 
 /// j[key] as T, or `fallback` when j has no such key. Strict where nlohmann's value() casts: a
 /// number for an integer field must be a whole number in T's range (value() turns 1.5 into 1 and

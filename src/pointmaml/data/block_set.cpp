@@ -1,5 +1,7 @@
 #include "pointmaml/data/block_set.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <unordered_map>
 
@@ -93,6 +95,19 @@ BlockSet subset_blocks(const BlockSet& blocks, const std::vector<int64_t>& ids) 
     out.with_replacement.push_back(has_repl ? blocks.with_replacement[ub] : 0);
   }
   return out;
+}
+
+void check_blocks_match(const BlocksPreset& b, const BlockSet& blocks, const std::string& where) {
+  PM_CHECK(b.points == 0 || b.points == blocks.points, where, ": the preset is made for blocks of ", b.points,
+           " points (blocks.points), these have ", blocks.points, "; cut them with `pointmaml blocks --points ", b.points,
+           "` or use a preset for ", blocks.points, "-point blocks");
+  auto same = [](double a, double c) { return std::abs(a - c) <= 1e-6 * std::max(1.0, std::abs(a)); };
+  PM_CHECK(b.block_size == 0 || blocks.block_size == 0 || same(b.block_size, blocks.block_size), where,
+           ": the preset is made for ", b.block_size, " m blocks (blocks.block_size), these are ", blocks.block_size,
+           " m; cut them with `pointmaml blocks --block-size ", b.block_size, "`");
+  PM_CHECK(b.stride == 0 || blocks.stride == 0 || same(b.stride, blocks.stride), where, ": the preset is made for blocks at a ",
+           b.stride, " m stride (blocks.stride), these are at ", blocks.stride, " m; cut them with `pointmaml blocks --stride ",
+           b.stride, "`");
 }
 
 }  // namespace pointmaml

@@ -38,6 +38,15 @@ struct BlockSet {
 /// that differs between the two becomes unknown (0).
 void append_blocks(BlockSet& all, const BlockSet& more);
 
+/// How blocks are to be cut, as a preset states it (`blocks` of a preset JSON; 0: not stated).
+struct BlocksPreset {
+  int points = 0;
+  double block_size = 0, stride = 0;
+};
+/// Error when `blocks` were cut otherwise than `want` says (points, block size or stride), with
+/// the `pointmaml blocks` flags that cut them as wanted.
+void check_blocks_match(const BlocksPreset& want, const BlockSet& blocks, const std::string& where);
+
 /// The blocks `ids` of `blocks`, in that order (room names kept whole so room indices stay valid).
 BlockSet subset_blocks(const BlockSet& blocks, const std::vector<int64_t>& ids);
 

@@ -42,6 +42,13 @@ double mean_of(const Json& iv) { return iv["mean"].is_null() ? kNa : iv["mean"].
 
 std::string runs(const ExperimentOptions& o) { return o.runs_dir.empty() ? o.out_dir + "/runs" : o.runs_dir; }
 
+// The blocks of the areas, cut as the preset says (blocks.points, block_size, stride).
+BlockSet area_blocks(const Preset& preset, const ExperimentOptions& o, const std::vector<int>& areas) {
+  BlockSet b = load_area_blocks(o.data_dir, areas);
+  check_blocks_match(preset.blocks, b, o.data_dir);
+  return b;
+}
+
 std::string anchor_note(const ExperimentOptions& o) {
   return o.s3dis ? "Paper: the published oAcc on S3DIS (TensorFlow, GTX 1080 Ti), the anchors for this table."
                  : "Paper: the published oAcc on real S3DIS. This run used the synthetic dataset, so the paper's "
@@ -63,7 +70,7 @@ Json score_maml(const Checkpoint& ck, const Preset& preset, const std::vector<Ta
 
 Json nway_kshot(const Preset& preset, const ExperimentOptions& o) {
   const std::vector<std::pair<int, int>> shapes = {{2, 2}, {2, 6}, {6, 2}, {6, 6}};
-  const BlockSet train = load_area_blocks(o.data_dir, {1});
+  const BlockSet train = area_blocks(preset, o, {1});
   Table t;
   t.title = "n-way × k-shot after meta-training on Area 1 (the paper's Table 2): oAcc and mIoU (%)";
   t.header = {"test area"};
@@ -80,10 +87,10 @@ Json nway_kshot(const Preset& preset, const ExperimentOptions& o) {
     const auto [n, k] = shapes[s];
     const Preset p = with_shape(preset, n, k);
     const Protocol proto = cross_area_protocol({1}, {2, 3, 4, 5, 6});
-    const TrainedModel m = meta_train_cached(train, proto, p, fmt::format("{}/maml_A1_{}w{}s", runs(o), n, k));
+    const TrainedModel m = meta_train_cached(train, proto, p, fmt::format("{}/maml_A1_{}w{}s", runs(o), n, k), o.stale);
     BarSeries bars{fmt::format("{}-way {}-shot", n, k), {}, {}};
     for (int a = 2; a <= 6; ++a) {
-      const BlockSet test = load_area_blocks(o.data_dir, {a});
+      const BlockSet test = area_blocks(preset, o, {a});
       const auto tasks = cross_area_test_tasks(test, cross_area_protocol({1}, {a}), n, k, p.eval.test_episodes, p.seed + a);
       const Json j = score_maml(m.ckpt, p, tasks, fmt::format("Area {} {}w{}s", a, n, k));
       out[fmt::format("{}w{}s", n, k)][fmt::format("Area_{}", a)] = j;
@@ -116,10 +123,10 @@ Json cross_area(const Preset& preset, const ExperimentOptions& o) {
   for (int b = 1; b <= 6; ++b) t.header.push_back("Area " + std::to_string(b));
   Json out = Json::object();
   std::vector<BlockSet> areas;
-  for (int a = 1; a <= 6; ++a) areas.push_back(load_area_blocks(o.data_dir, {a}));
+  for (int a = 1; a <= 6; ++a) areas.push_back(area_blocks(preset, o, {a}));
   for (int a = 1; a <= 6; ++a) {
     const TrainedModel m = meta_train_cached(areas[static_cast<size_t>(a - 1)], cross_area_protocol({a}, {a % 6 + 1}), p,
-                                             fmt::format("{}/maml_A{}_2w6s", runs(o), a));
+                                             fmt::format("{}/maml_A{}_2w6s", runs(o), a), o.stale);
     std::vector<std::string> row = {"Area " + std::to_string(a)};
     for (int b = 1; b <= 6; ++b) {
       if (a == b) {
@@ -142,10 +149,10 @@ Json cross_area(const Preset& preset, const ExperimentOptions& o) {
 
 Json leave_one_area(const Preset& preset, const ExperimentOptions& o) {
   const Protocol proto = cross_area_protocol({1, 2, 3, 4, 5}, {6});
-  const BlockSet train = load_area_blocks(o.data_dir, {1, 2, 3, 4, 5});
-  const BlockSet test = load_area_blocks(o.data_dir, {6});
+  const BlockSet train = area_blocks(preset, o, {1, 2, 3, 4, 5});
+  const BlockSet test = area_blocks(preset, o, {6});
   const TrainedModel m = meta_train_cached(train, proto, preset,
-                                           fmt::format("{}/maml_A12345_{}w{}s", runs(o), preset.meta.n_way, preset.meta.k_shot));
+                                           fmt::format("{}/maml_A12345_{}w{}s", runs(o), preset.meta.n_way, preset.meta.k_shot), o.stale);
   const auto tasks = cross_area_test_tasks(test, proto, preset.meta.n_way, preset.meta.k_shot, preset.eval.test_episodes, preset.seed + 6);
   const Json j = score_maml(m.ckpt, preset, tasks, "Areas 1-5 → 6");
   Table t;
@@ -161,8 +168,8 @@ Json leave_one_area(const Preset& preset, const ExperimentOptions& o) {
 
 Json methods(const Preset& preset, const ExperimentOptions& o) {
   const Protocol proto = cross_area_protocol({1, 2, 3, 4, 5}, {6});
-  const BlockSet train = load_area_blocks(o.data_dir, {1, 2, 3, 4, 5});
-  const BlockSet test = load_area_blocks(o.data_dir, {6});
+  const BlockSet train = area_blocks(preset, o, {1, 2, 3, 4, 5});
+  const BlockSet test = area_blocks(preset, o, {6});
   const int n = preset.meta.n_way, k = preset.meta.k_shot;
   const std::string tag = fmt::format("A12345_{}w{}s", n, k);
   std::vector<std::string> names = o.methods;
@@ -173,12 +180,12 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
       Preset p = preset;
       if (variant == "fomaml") p.meta.maml.first_order = true;
       if (variant == "anil") p.meta.maml.anil = true;
-      models[variant] = meta_train_cached(train, proto, p, fmt::format("{}/{}_{}", runs(o), variant, tag));
+      models[variant] = meta_train_cached(train, proto, p, fmt::format("{}/{}_{}", runs(o), variant, tag), o.stale);
     }
     return models[variant];
   };
   auto pretrained = [&]() -> TrainedModel& {
-    if (models.count("pretrain") == 0) models["pretrain"] = pretrain_cached(train, nullptr, proto, preset, runs(o) + "/pretrain_A12345");
+    if (models.count("pretrain") == 0) models["pretrain"] = pretrain_cached(train, nullptr, proto, preset, runs(o) + "/pretrain_A12345", o.stale);
     return models["pretrain"];
   };
   const auto tasks = cross_area_test_tasks(test, proto, n, k, preset.eval.test_episodes, preset.seed + 6);
@@ -218,7 +225,7 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
              "the support only; finetune / finetune-head: supervised pre-training on Areas 1–5 (13 classes), a new head, "
              "then the support (whole network / head only); protonet: cosine nearest prototype of pre-trained features.",
              "mIoU over the n foreground classes per episode, mean ± 95% CI over episodes; training s: meta-training or "
-             "pre-training time (0 when a cached run was reused)."};
+             "pre-training time, summed from the run's log.jsonl (the same when a cached run is reused)."};
   PlotOptions po;
   // The plots' bitmap font is ASCII.
   po.title = fmt::format("Methods on the same {} test episodes: Areas 1-5 -> Area 6, {}-way {}-shot", tasks.size(), n, k);
@@ -230,7 +237,7 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
 }
 
 Json cross_class(const Preset& preset, const ExperimentOptions& o) {
-  const BlockSet blocks = load_area_blocks(o.data_dir, {1, 2, 3, 4, 5, 6});
+  const BlockSet blocks = area_blocks(preset, o, {1, 2, 3, 4, 5, 6});
   const ClassIndex index = class_index_for(blocks);
   Table t;
   t.title = "Cross-class benchmark (attMPTI / COSeg protocol): mIoU % over the test fold's classes";
@@ -239,20 +246,33 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
   Json out = Json::object();
   for (int fold = 0; fold < 2; ++fold) {
     const Protocol proto = cross_class_protocol(fold);
-    const TrainedModel pre = pretrain_cached(blocks, nullptr, proto, preset, fmt::format("{}/pretrain_fold{}", runs(o), fold));
+    const TrainedModel pre = pretrain_cached(blocks, nullptr, proto, preset, fmt::format("{}/pretrain_fold{}", runs(o), fold), o.stale);
     for (int n : {2, 3}) {
       for (int k : {1, 5}) {
         const std::string col = fmt::format("S{} {}w{}s", fold, n, k);
         t.header.push_back(col);
         const Preset p = with_shape(preset, n, k);
-        const TrainedModel m = meta_train_cached(blocks, proto, p, fmt::format("{}/maml_fold{}_{}w{}s", runs(o), fold, n, k));
+        const TrainedModel m = meta_train_cached(blocks, proto, p, fmt::format("{}/maml_fold{}_{}w{}s", runs(o), fold, n, k), o.stale);
         // The fixed test episodes, written once and reused so that every method sees the same tasks.
         const std::string ep_path = fmt::format("{}/episodes_fold{}_{}w{}s.json", runs(o), fold, n, k);
+        // Reused only when drawn as asked now (seed, tasks per combination); otherwise set aside.
+        const Json ep_meta = {{"protocol", "cross-class"}, {"fold", fold}, {"n_way", n}, {"k_shot", k}, {"seed", p.seed},
+                              {"episodes_per_combination", p.eval.episodes_per_combination}};
         std::vector<Task> tasks;
         if (fs::exists(ep_path)) {
           const EpisodeSet set = load_episodes(ep_path, blocks);
-          for (const auto& spec : set.episodes) tasks.push_back(make_task(blocks, spec));
-        } else {
+          const std::vector<std::string> diff = json_differences(ep_meta, set.meta);
+          if (diff.empty()) {
+            for (const auto& spec : set.episodes) tasks.push_back(make_task(blocks, spec));
+          } else {
+            std::string aside;
+            for (int i = 1; fs::exists(aside = fmt::format("{}.stale-{}", ep_path, i)); ++i) {
+            }
+            fs::rename(ep_path, aside);
+            log::warn("{}: drawn with another {}; kept as {} and drawn again", ep_path, diff.front(), aside);
+          }
+        }
+        if (tasks.empty()) {
           TestEpisodeOptions te;
           te.n_way = n;
           te.k_shot = k;
@@ -262,7 +282,7 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
           EpisodeSet set;
           set.episodes = specs_of(tasks);
           set.blocks = blocks_identity(blocks, o.data_dir);
-          set.meta = {{"protocol", "cross-class"}, {"fold", fold}, {"n_way", n}, {"k_shot", k}};
+          set.meta = ep_meta;
           save_episodes(ep_path, set);
         }
         const auto dev = parse_device(p.device);
@@ -287,7 +307,7 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
 }
 
 Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
-  const BlockSet train = load_area_blocks(o.data_dir, {1});
+  const BlockSet train = area_blocks(preset, o, {1});
   const Protocol proto = cross_area_protocol({1}, {2});
   std::vector<Series> series;
   Table t;
@@ -300,7 +320,7 @@ Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
     Preset p = preset;
     p.meta.meta_lr = lr;
     const std::string dir = fmt::format("{}/lr_{:g}", runs(o), lr);
-    meta_train_cached(train, proto, p, dir);
+    meta_train_cached(train, proto, p, dir, o.stale);
     Series s{fmt::format("alpha = {:g}", lr), {}, {}};
     std::vector<double> raw;
     for (const Json& e : RunLog::read(dir + "/log.jsonl")) {

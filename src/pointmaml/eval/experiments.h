@@ -14,6 +14,7 @@ struct ExperimentOptions {
   std::string runs_dir;     // cached training runs (default: out_dir/runs)
   bool s3dis = false;       // the data is real S3DIS: the paper's numbers are comparable anchors
   std::vector<std::string> methods;  // `methods` experiment: which (empty: all)
+  StaleRun stale = StaleRun::kRetrain;  // cached runs trained with another config
 };
 
 /// Names: nway-kshot, cross-area, leave-one-area, methods, cross-class, lr-sweep.

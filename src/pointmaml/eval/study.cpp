@@ -46,20 +46,25 @@ bool finished(const std::string& dir, int64_t total_steps) {
 }
 
 // A cached run is reused only when the whole config that trained it is the one asked for now; a
-// run trained otherwise is set aside (never deleted) and trained again, with the keys that differ.
-void set_aside_if_stale(const std::string& dir, const Json& want) {
-  if (!fs::exists(dir + "/last.ckpt")) return;
+// run trained otherwise is set aside (never deleted) and trained again, with the keys that differ
+// (or, with StaleRun::kReuse, reused with a warning). True when a stale run is kept for reuse.
+bool handle_stale(const std::string& dir, const Json& want, StaleRun policy) {
+  if (!fs::exists(dir + "/last.ckpt")) return false;
   Json have;
   try {
     have = load_checkpoint(dir + "/last.ckpt").config;
   } catch (const Error&) {
-    return;  // unreadable: training starts afresh anyway
+    return false;  // unreadable: training starts afresh anyway
   }
   const std::vector<std::string> diff = json_differences(want, have);
-  if (diff.empty()) return;
+  if (diff.empty()) return false;
   std::string keys;
   for (size_t i = 0; i < diff.size() && i < 8; ++i) keys += (i ? ", " : "") + diff[i];
   if (diff.size() > 8) keys += fmt::format(" and {} more", diff.size() - 8);
+  if (policy == StaleRun::kReuse && fs::exists(dir + "/best.ckpt")) {
+    log::warn("{}: reusing a run trained with another config ({}) as --reuse-stale asks", dir, keys);
+    return true;
+  }
   std::string aside;
   for (int k = 1;; ++k) {
     aside = dir + ".stale-" + std::to_string(k);
@@ -67,6 +72,24 @@ void set_aside_if_stale(const std::string& dir, const Json& want) {
   }
   fs::rename(dir, aside);
   log::warn("{}: the cached run was trained with another config ({}); kept as {} and trained again", dir, keys, aside);
+  return false;
+}
+
+}  // namespace
+
+namespace {
+
+// meta_train.seed/device/eval_* and train.seed/device are set from the preset's seed, device and
+// eval.maml; the preset file does not carry them twice.
+Json preset_sections(const Preset& p) {
+  Json meta = p.meta.to_json(), train = p.train.to_json();
+  for (const char* k : {"seed", "device", "eval_steps", "eval_lr"}) meta.erase(k);
+  for (const char* k : {"seed", "device"}) train.erase(k);
+  return Json{{"arch", arch_to_json(p.arch)}, {"meta_train", meta}, {"train", train},
+              {"eval", {{"test_episodes", p.eval.test_episodes}, {"episodes_per_combination", p.eval.episodes_per_combination},
+                        {"maml", adapt_to_json(p.eval.maml)}, {"scratch", adapt_to_json(p.eval.scratch)},
+                        {"finetune", adapt_to_json(p.eval.finetune)}}},
+              {"seed", p.seed}, {"device", p.device}};
 }
 
 }  // namespace
@@ -74,6 +97,17 @@ void set_aside_if_stale(const std::string& dir, const Json& want) {
 Preset Preset::from_json(const Json& j) {
   Preset p;
   p.source = j;
+  Json schema = preset_sections(p);
+  schema["blocks"] = {{"points", 0}, {"block_size", 0}, {"stride", 0}};
+  check_known_keys(j, schema, "preset");
+  if (j.contains("blocks")) {
+    const Json& b = j["blocks"];
+    p.blocks.points = json_value(b, "points", 0);
+    p.blocks.block_size = json_value(b, "block_size", 0.0);
+    p.blocks.stride = json_value(b, "stride", 0.0);
+    PM_CHECK(p.blocks.points >= 0 && p.blocks.block_size >= 0 && p.blocks.stride >= 0,
+             "preset: expected blocks.points, block_size and stride >= 0, got ", b.dump());
+  }
   if (j.contains("arch")) {
     Json a = arch_to_json(p.arch);
     merge_json(a, j["arch"]);
@@ -89,6 +123,9 @@ Preset Preset::from_json(const Json& j) {
     if (e.contains("scratch")) p.eval.scratch = adapt_from_json(e["scratch"], p.eval.scratch);
     if (e.contains("finetune")) p.eval.finetune = adapt_from_json(e["finetune"], p.eval.finetune);
   }
+  PM_CHECK(p.eval.test_episodes >= 1 && p.eval.episodes_per_combination >= 1,
+           "preset: expected eval.test_episodes and eval.episodes_per_combination >= 1, got ", p.eval.test_episodes, " and ",
+           p.eval.episodes_per_combination);
   p.seed = json_value(j, "seed", p.seed);
   p.device = json_value(j, "device", p.device);
   p.meta.seed = p.train.seed = p.seed;
@@ -100,11 +137,10 @@ Preset Preset::from_json(const Json& j) {
 }
 
 Json Preset::to_json() const {
-  return Json{{"arch", arch_to_json(arch)}, {"meta_train", meta.to_json()}, {"train", train.to_json()},
-              {"eval", {{"test_episodes", eval.test_episodes}, {"episodes_per_combination", eval.episodes_per_combination},
-                        {"maml", adapt_to_json(eval.maml)}, {"scratch", adapt_to_json(eval.scratch)},
-                        {"finetune", adapt_to_json(eval.finetune)}}},
-              {"seed", seed}, {"device", device}};
+  Json j = preset_sections(*this);
+  if (blocks.points > 0 || blocks.block_size > 0 || blocks.stride > 0)
+    j["blocks"] = {{"points", blocks.points}, {"block_size", blocks.block_size}, {"stride", blocks.stride}};
+  return j;
 }
 
 Preset load_preset(const std::string& path) {
@@ -136,35 +172,61 @@ BlockSet load_area_blocks(const std::string& dir, const std::vector<int>& areas)
   return load_blocks_many(paths);
 }
 
+SelectOn parse_select_on(const std::string& name) {
+  if (name == "train-classes") return SelectOn::kTrainClasses;
+  if (name == "test-classes") return SelectOn::kTestClasses;
+  fail(cat("--select-on: expected train-classes or test-classes, got \"", name, "\""));
+}
+
+MetaTrainInput meta_train_input(const BlockSet& train, const BlockSet* val, const Protocol& protocol, const Preset& preset,
+                                SelectOn select_on) {
+  const MetaTrainOptions& m = preset.meta;
+  MetaTrainInput in;
+  in.class_names = s3dis_class_names();
+  in.features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
+  in.protocol = {{"name", protocol.name()}, {"fold", protocol.fold}};
+  const BlockSet& vb = val != nullptr ? *val : train;
+  Rng vr = Rng::derive(preset.seed, 0x7661);
+  if (protocol.kind == ProtocolKind::kSiteAdaptation) {
+    in.sample_train = site_sampler(train, m.k_shot, m.t_query * m.k_shot, kS3disNumClasses);
+    in.num_labels = kS3disNumClasses;
+    in.label_names = s3dis_class_names();
+    if (m.val_episodes > 0) {
+      const TaskSampler vs = site_sampler(vb, m.k_shot, m.t_query * m.k_shot, kS3disNumClasses);
+      for (int i = 0; i < m.val_episodes; ++i) in.val_tasks.push_back(vs(vr));
+    }
+    return in;
+  }
+  const ClassIndex index = class_index_for(train);
+  in.sample_train = episodic_sampler(train, index, protocol.episode_options(Split::kTrain, m.n_way, m.k_shot, m.t_query));
+  in.num_labels = m.n_way + 1;
+  in.label_names = {"background"};
+  for (int i = 1; i <= m.n_way; ++i) in.label_names.push_back(fmt::format("way{}", i));
+  // Validation: episodes of the training classes (of the validation blocks, or of the training
+  // blocks), never the held-out test classes unless asked for the field's selection by name.
+  const bool cross_class = protocol.kind == ProtocolKind::kCrossClass;
+  const Split split = cross_class && select_on == SelectOn::kTestClasses ? Split::kTest : Split::kTrain;
+  in.protocol["selection"] = split == Split::kTest ? "test-classes" : "train-classes";
+  if (m.val_episodes > 0) {
+    const ClassIndex vindex = val != nullptr ? class_index_for(vb) : index;
+    const EpisodeSampler vs(vb, vindex, protocol.episode_options(split, m.n_way, m.k_shot, m.t_query));
+    in.val_tasks = vs.sample_batch(m.val_episodes, vr);
+  }
+  return in;
+}
+
 TrainedModel meta_train_cached(const BlockSet& train, const Protocol& protocol, const Preset& preset,
-                               const std::string& run_dir) {
+                               const std::string& run_dir, StaleRun stale) {
   TrainedModel m;
   const int64_t total = static_cast<int64_t>(preset.meta.epochs) * preset.meta.steps_per_epoch;
-  const Json features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
-  const Json protocol_json = {{"name", protocol.name()}, {"fold", protocol.fold}};
+  MetaTrainInput in = meta_train_input(train, nullptr, protocol, preset);
   // What meta_train records for this run (meta/meta_trainer.cpp).
   PointNetOptions arch = preset.arch;
-  arch.classes = protocol.kind == ProtocolKind::kSiteAdaptation ? kS3disNumClasses : preset.meta.n_way + 1;
-  set_aside_if_stale(run_dir, {{"meta_train", preset.meta.to_json()}, {"arch", arch_to_json(arch)}, {"features", features},
-                               {"protocol", protocol_json}, {"class_names", s3dis_class_names()}});
-  if (!finished(run_dir, total)) {
-    MetaTrainInput in;
-    const ClassIndex index = class_index_for(train);
-    const bool site = protocol.kind == ProtocolKind::kSiteAdaptation;
-    if (site) {
-      in.sample_train = site_sampler(train, preset.meta.k_shot, preset.meta.t_query * preset.meta.k_shot, kS3disNumClasses);
-      in.num_labels = kS3disNumClasses;
-      in.label_names = s3dis_class_names();
-    } else {
-      in.sample_train = episodic_sampler(train, index, protocol.episode_options(Split::kTrain, preset.meta.n_way,
-                                                                                preset.meta.k_shot, preset.meta.t_query));
-      in.num_labels = preset.meta.n_way + 1;
-      in.label_names = {"background"};
-      for (int i = 1; i <= preset.meta.n_way; ++i) in.label_names.push_back("way" + std::to_string(i));
-    }
-    in.class_names = s3dis_class_names();
-    in.features = features;
-    in.protocol = protocol_json;
+  arch.classes = in.num_labels;
+  const bool reuse = handle_stale(run_dir, {{"meta_train", preset.meta.to_json()}, {"arch", arch_to_json(arch)},
+                                            {"features", in.features}, {"protocol", in.protocol}, {"class_names", in.class_names}},
+                                  stale);
+  if (!reuse && !finished(run_dir, total)) {
     meta_train(in, preset.arch, preset.meta, run_dir, /*resume=*/true);
   } else {
     log::info("reusing the finished run {}", run_dir);
@@ -175,7 +237,7 @@ TrainedModel meta_train_cached(const BlockSet& train, const Protocol& protocol, 
 }
 
 TrainedModel pretrain_cached(const BlockSet& train, const BlockSet* val, const Protocol& protocol, const Preset& preset,
-                             const std::string& run_dir) {
+                             const std::string& run_dir, StaleRun stale) {
   TrainedModel m;
   TrainInput in;
   in.train = &train;
@@ -195,15 +257,18 @@ TrainedModel pretrain_cached(const BlockSet& train, const BlockSet* val, const P
   // What train_supervised records for this run (meta/supervised.cpp).
   PointNetOptions arch = preset.arch;
   arch.classes = static_cast<int>(in.class_names.size());
-  set_aside_if_stale(run_dir, {{"train", preset.train.to_json()}, {"arch", arch_to_json(arch)}, {"features", in.features},
-                               {"label_map", in.label_map}});
+  const bool reuse = handle_stale(run_dir, {{"train", preset.train.to_json()}, {"arch", arch_to_json(arch)},
+                                            {"features", in.features}, {"label_map", in.label_map}},
+                                  stale);
   const int64_t per_epoch = preset.train.steps_per_epoch > 0 ? preset.train.steps_per_epoch
                                                              : std::max<int64_t>(1, train.size() / preset.train.batch);
-  if (!finished(run_dir, per_epoch * preset.train.epochs)) {
-    const auto r = train_supervised(in, preset.arch, preset.train, run_dir, true);
-    m.seconds = r.seconds;
+  if (!reuse && !finished(run_dir, per_epoch * preset.train.epochs)) {
+    train_supervised(in, preset.arch, preset.train, run_dir, true);
+  } else {
+    log::info("reusing the finished run {}", run_dir);
   }
   m.ckpt = load_checkpoint(run_dir + "/best.ckpt");
+  m.seconds = run_seconds(run_dir);
   return m;
 }
 

@@ -23,6 +23,7 @@ struct EvalPreset {
 };
 
 struct Preset {
+  BlocksPreset blocks;  // `demo` cuts its blocks so; train, meta-train, experiment refuse others
   PointNetOptions arch;
   MetaTrainOptions meta;
   TrainOptions train;
@@ -31,9 +32,11 @@ struct Preset {
   std::string device = "auto";
   Json source = Json::object();  // the JSON it was read from (saved with results)
 
+  /// Refuses unknown keys (naming the nearest valid one) and out-of-range values.
   static Preset from_json(const Json& j);
   Json to_json() const;
 };
+
 Preset load_preset(const std::string& path);
 
 /// attMPTI's class-index rule, max(5% of the block, 100 points), is made for 2048-point blocks;
@@ -44,15 +47,34 @@ ClassIndex class_index_for(const BlockSet& blocks);
 /// The prepared block files of a dataset folder: <dir>/Area_N.h5 for N in areas.
 BlockSet load_area_blocks(const std::string& dir, const std::vector<int>& areas);
 
+/// Which classes' validation episodes choose best.ckpt in cross-class meta-training.
+enum class SelectOn {
+  kTrainClasses,  // ours: episodes of the training classes; no test label is read
+  kTestClasses,   // attMPTI's and COSeg's selection, only to reproduce their numbers
+};
+SelectOn parse_select_on(const std::string& name);
+
+/// What meta_train needs for `protocol` on `train`: the task sampler, the head's labels, and
+/// preset.meta.val_episodes fixed validation tasks from `val` (nullptr: from `train`), of the
+/// training split (or of the test classes with SelectOn::kTestClasses, cross-class only).
+MetaTrainInput meta_train_input(const BlockSet& train, const BlockSet* val, const Protocol& protocol, const Preset& preset,
+                                SelectOn select_on = SelectOn::kTrainClasses);
+
+/// How a cached run whose config differs from the one asked for is treated.
+enum class StaleRun {
+  kRetrain,  // set it aside (DIR.stale-N), naming the keys that differ, and train again
+  kReuse,    // reuse it anyway, with a warning naming the keys (--reuse-stale)
+};
+
 /// Meta-trains (or reuses a finished run in run_dir) on `train` with the protocol's train split.
 struct TrainedModel {
   Checkpoint ckpt;
-  double seconds = 0;  // training time (0 when reused: read from the run's log)
+  double seconds = 0;  // training time, summed from the run's log.jsonl (also when reused)
 };
 TrainedModel meta_train_cached(const BlockSet& train, const Protocol& protocol, const Preset& preset,
-                               const std::string& run_dir);
+                               const std::string& run_dir, StaleRun stale = StaleRun::kRetrain);
 TrainedModel pretrain_cached(const BlockSet& train, const BlockSet* val, const Protocol& protocol, const Preset& preset,
-                             const std::string& run_dir);
+                             const std::string& run_dir, StaleRun stale = StaleRun::kRetrain);
 
 /// Fixed test tasks of the protocol's test split from `blocks` (seeded: the same for every method).
 std::vector<Task> cross_area_test_tasks(const BlockSet& blocks, const Protocol& protocol, int n_way, int k_shot,

@@ -57,9 +57,10 @@ double lr_at(const MetaTrainOptions& o, int64_t step) {
 
 }  // namespace
 
-TaskSampler episodic_sampler(const BlockSet& blocks, const ClassIndex& index, EpisodeOptions options) {
-  auto sampler = std::make_shared<EpisodeSampler>(blocks, index, std::move(options));
-  return [sampler](Rng& rng) { return sampler->sample(rng); };
+TaskSampler episodic_sampler(const BlockSet& blocks, ClassIndex index, EpisodeOptions options) {
+  auto owned = std::make_shared<const ClassIndex>(std::move(index));  // the sampler keeps a reference
+  auto sampler = std::make_shared<EpisodeSampler>(blocks, *owned, std::move(options));
+  return [owned, sampler](Rng& rng) { return sampler->sample(rng); };
 }
 
 TaskSampler site_sampler(const BlockSet& blocks, int k_shot, int t_query, int num_classes) {
@@ -175,9 +176,9 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
                  {"protocol", in.protocol}, {"class_names", in.class_names}};
   if (resume && fs::exists(last_path)) {
     const Checkpoint ck = load_checkpoint(last_path);
-    PM_CHECK(json_value(ck.config, "meta_train", Json::object()).value("seed", opts.seed) == opts.seed &&
-                 arch_to_json(ck.arch) == arch_to_json(arch),
-             last_path, ": expected a checkpoint of the same run (seed and architecture), got another; use a new --out or --no-resume");
+    // The same run: every key of its config but the length of the run, how often it is saved and
+    // where it runs.
+    check_resumable(last_path, config, ck.config, {"meta_train.epochs", "meta_train.checkpoint_every", "meta_train.device"});
     theta = ck.params().to(device).clone_leaves(true);
     adam = Adam(theta, AdamOptions{opts.meta_lr});
     adam.load_state(ck.groups.at("adam.m").to(device), ck.groups.at("adam.v").to(device), ck.state.at("adam_steps"));

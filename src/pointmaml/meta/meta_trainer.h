@@ -50,8 +50,9 @@ struct MetaTrainInput {
   Json protocol = Json::object();        // saved in the checkpoint's config
 };
 
-/// An n-way k-shot sampler over a BlockSet (the paper's Algorithm 1).
-TaskSampler episodic_sampler(const BlockSet& blocks, const ClassIndex& index, EpisodeOptions options);
+/// An n-way k-shot sampler over a BlockSet (the paper's Algorithm 1); it keeps its own copy of
+/// the class index, and a reference to `blocks`.
+TaskSampler episodic_sampler(const BlockSet& blocks, ClassIndex index, EpisodeOptions options);
 /// Site tasks: a random room, k support and t query blocks of it, labels = the class index.
 TaskSampler site_sampler(const BlockSet& blocks, int k_shot, int t_query, int num_classes);
 

@@ -1,5 +1,6 @@
 #include "pointmaml/meta/run_log.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 
@@ -40,6 +41,18 @@ RunLog::RunLog(const std::string& dir, int64_t keep_until_step) : path_(dir + "/
 void RunLog::write(const Json& entry) {
   out_ << entry.dump() << '\n';
   out_.flush();
+}
+
+void check_resumable(const std::string& path, const Json& want, const Json& have, const std::vector<std::string>& may_differ) {
+  std::string keys;
+  int n = 0;
+  for (const std::string& k : json_differences(want, have)) {
+    if (std::find(may_differ.begin(), may_differ.end(), k) != may_differ.end()) continue;
+    if (++n <= 8) keys += (n > 1 ? ", " : "") + k;
+  }
+  if (n > 8) keys += cat(" and ", n - 8, " more");
+  PM_CHECK(n == 0, path, ": expected a checkpoint of this run's config, got one trained with other ", keys,
+           "; use a new --out, or --no-resume to start afresh");
 }
 
 }  // namespace pointmaml

@@ -3,6 +3,7 @@
 // checkpoint being resumed are dropped, so the log always matches the weights on disk.
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "pointmaml/core/config.h"
 
@@ -22,5 +23,10 @@ class RunLog {
   std::string path_;
   std::ofstream out_;
 };
+
+/// Error when a run folder's checkpoint `path` was trained with another config than `want`
+/// (other than the keys in `may_differ`, e.g. "meta_train.epochs" to extend a run): names the
+/// keys that differ and says to use a new --out or --no-resume.
+void check_resumable(const std::string& path, const Json& want, const Json& have, const std::vector<std::string>& may_differ);
 
 }  // namespace pointmaml

@@ -116,7 +116,7 @@ TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const T
                        {"label_map", in.label_map}};
   if (resume && fs::exists(last_path)) {
     const Checkpoint ck = load_checkpoint(last_path);
-    PM_CHECK(arch_to_json(ck.arch) == arch_to_json(arch), last_path, ": expected a checkpoint of the same architecture; use a new --out");
+    check_resumable(last_path, config, ck.config, {"train.epochs", "train.checkpoint_every", "train.device"});
     theta = ck.params().to(device).clone_leaves(true);
     running = ck.groups.at("running").to(device);
     adam = Adam(theta, AdamOptions{opts.lr});
@@ -146,6 +146,7 @@ TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const T
   bar.advance(step);
   double ema = -1;
   while (step < total) {
+    const auto t_step = std::chrono::steady_clock::now();
     const int64_t epoch = step / per_epoch;
     // The order of an epoch depends only on (seed, epoch): resuming mid-epoch continues it.
     Rng order = Rng::derive(opts.seed, static_cast<uint64_t>(epoch));
@@ -169,7 +170,8 @@ TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const T
     adam.step(theta, grads);
     ++step;
     ema = ema < 0 ? l : 0.95 * ema + 0.05 * l;
-    runlog.write({{"step", step}, {"epoch", epoch}, {"loss", l}, {"lr", adam.lr()}});
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_step).count();
+    runlog.write({{"step", step}, {"epoch", epoch}, {"loss", l}, {"lr", adam.lr()}, {"seconds", secs}});
     bar.advance(1, fmt::format("loss {:.3f}", ema));
     const bool epoch_end = step % per_epoch == 0;
     if (epoch_end && in.val != nullptr && in.val->size() > 0) {

@@ -239,13 +239,24 @@ at::Tensor segmentation_loss(const ForwardResult& out, const at::Tensor& labels)
   return loss;
 }
 
-double forward_macs_per_point(const PointNetOptions& o) {
+double forward_macs(const PointNetOptions& o, double points) {
   const double dims[] = {static_cast<double>(o.in_dim), static_cast<double>(o.dim(64)), static_cast<double>(o.dim(64)),
                          static_cast<double>(o.dim(64)), static_cast<double>(o.dim(128)), static_cast<double>(o.dim(1024))};
-  double macs = 0;
-  for (int i = 0; i < 5; ++i) macs += dims[i] * dims[i + 1];
-  return macs + (o.dim(1024) + o.dim(128)) * static_cast<double>(o.dim(512)) +
-         o.dim(512) * static_cast<double>(o.dim(256)) + o.dim(256) * static_cast<double>(o.classes);
+  double per_point = 0;
+  for (int i = 0; i < 5; ++i) per_point += dims[i] * dims[i + 1];
+  per_point += static_cast<double>(o.dim(1024)) * o.dim(512) + static_cast<double>(o.dim(512)) * o.dim(256) +
+               static_cast<double>(o.dim(256)) * o.classes;
+  double per_block = static_cast<double>(o.dim(1024)) * o.dim(256) + static_cast<double>(o.dim(256)) * o.dim(128) +
+                     static_cast<double>(o.dim(128)) * o.dim(512);
+  if (o.tnet) {
+    for (const int k : {3, o.dim(64)}) {
+      per_point += static_cast<double>(k) * o.dim(64) + static_cast<double>(o.dim(64)) * o.dim(128) +
+                   static_cast<double>(o.dim(128)) * o.dim(1024) + static_cast<double>(k) * k;  // convs and x·A
+      per_block += static_cast<double>(o.dim(1024)) * o.dim(512) + static_cast<double>(o.dim(512)) * o.dim(256) +
+                   static_cast<double>(o.dim(256)) * k * k;
+    }
+  }
+  return per_point * points + per_block;
 }
 
 }  // namespace pointmaml

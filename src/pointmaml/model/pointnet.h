@@ -69,7 +69,10 @@ ForwardResult forward(const Params& params, const PointNetOptions& opts, const a
 /// Cross-entropy of logits [B,P,C] against labels [B,P] int64 (+ the T-Net regulariser).
 at::Tensor segmentation_loss(const ForwardResult& out, const at::Tensor& labels);
 
-/// Multiply-adds per point of one forward pass, as ../shared/bench counts them.
-double forward_macs_per_point(const PointNetOptions& opts);
+/// Multiply-adds of one forward pass over a block of `points` points, counting what forward()
+/// computes: the point layers, seg1's point half, seg2 and the head per point; the global
+/// feature layers (fc1, fc2) and seg1's global half once per block; the T-Nets when enabled.
+/// (../shared/bench's references charge seg1's global half per point, as their models compute it.)
+double forward_macs(const PointNetOptions& opts, double points);
 
 }  // namespace pointmaml
