@@ -4,12 +4,15 @@
 
 #include <cmath>
 #include <filesystem>
-#include <sstream>
+#include <map>
 #include <regex>
 #include <set>
+#include <sstream>
+#include <vector>
 
 #include "cli/cli_fixture.h"
 #include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -22,6 +25,77 @@ double value_of(const std::string& line, const std::string& key) {
   const std::regex re("(^| )" + key + "=([0-9.eE+-]+)");
   std::smatch m;
   return std::regex_search(line, m, re) ? std::stod(m[2]) : std::nan("");
+}
+
+// What `pointmaml PATH --help` lists: the options (every spelling: "-n,--workers" gives both)
+// and the subcommands. Read at run time, so a flag renamed in the code shows up here at once.
+struct Help {
+  std::set<std::string> flags, subcommands;
+};
+
+const Help& help_of(const std::string& path) {
+  static std::map<std::string, Help> cache;
+  const auto it = cache.find(path);
+  if (it != cache.end()) return it->second;
+  std::string out;
+  const int rc = sh(path + " --help", &out);
+  EXPECT_EQ(rc, 0) << "pointmaml " << path << " --help: " << out;
+  Help h;
+  std::istringstream in(out);
+  std::string line, section;
+  const std::regex option(R"(^ {1,8}(-[^ ]+))");        // "  -n,--workers INT=2   ..."; deeper: wrapped help text
+  const std::regex subcommand(R"(^  ([a-z][a-z0-9-]*)(  |$))");
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (!line.empty() && line[0] != ' ') {
+      section = line;
+    } else if (section == "Subcommands:" && std::regex_search(line, m, subcommand)) {
+      h.subcommands.insert(m[1]);
+    } else if (std::regex_search(line, m, option)) {
+      std::istringstream names(m[1].str());
+      for (std::string n; std::getline(names, n, ',');) h.flags.insert(n);
+    }
+  }
+  return cache[path] = h;
+}
+
+bool is_flag(const std::string& t) { return std::regex_match(t, std::regex("--?[A-Za-z][A-Za-z0-9-]*(=.*)?")); }
+
+std::vector<std::string> words(const std::string& line) {
+  std::vector<std::string> out;
+  std::istringstream in(line);
+  for (std::string w; in >> w;) {
+    while (!w.empty() && (w.front() == '[' || w.front() == '(')) w.erase(0, 1);
+    while (!w.empty() && (w.back() == ']' || w.back() == ')' || w.back() == ',')) w.pop_back();
+    if (!w.empty()) out.push_back(w);
+  }
+  return out;
+}
+
+// The flags of a command line (after "pointmaml") that its command does not list: "FLAG (in
+// `pointmaml CMD --help`)". The command is the longest run of subcommand names; `--` starts a
+// command line of its own (launch's `-- meta-train ARGS`).
+std::vector<std::string> unknown_flags(const std::vector<std::string>& tokens, size_t from = 0) {
+  std::vector<std::string> bad;
+  std::string path;
+  bool positional = false;
+  for (size_t i = from; i < tokens.size(); ++i) {
+    const std::string& t = tokens[i];
+    if (t == "--") {
+      const auto rest = unknown_flags(tokens, i + 1);
+      bad.insert(bad.end(), rest.begin(), rest.end());
+      break;
+    }
+    if (is_flag(t)) {
+      const std::string name = t.substr(0, t.find('='));
+      if (help_of(path).flags.count(name) == 0) bad.push_back(cat(name, " (not in `pointmaml ", path, " --help`)"));
+    } else if (!positional && help_of(path).subcommands.count(t) > 0) {
+      path += (path.empty() ? "" : " ") + t;
+    } else {
+      positional = true;  // a value or a positional: no subcommand follows
+    }
+  }
+  return bad;
 }
 
 }  // namespace
@@ -55,6 +129,37 @@ TEST(Commands, EveryCommandOfTheReadmeTableExists) {
     bool named = false;
     for (const auto& n : names) named = named || n == cmd || n.rfind(cmd + " ", 0) == 0;
     EXPECT_TRUE(named) << cmd;
+  }
+  // Every flag of every `pointmaml ...` line of the README (the table's examples, code spans, the
+  // lines of code blocks) is one its command lists in --help; so is every lone `--flag` span of a
+  // table row's description, for the row's first command.
+  std::vector<std::string> lines;
+  const std::regex span("`(?:\\./build/)?pointmaml ([^`]+)`");
+  for (auto it = std::sregex_iterator(readme.begin(), readme.end(), span); it != std::sregex_iterator(); ++it) {
+    lines.push_back((*it)[1]);
+  }
+  std::istringstream doc(readme);
+  bool code = false;
+  for (std::string line; std::getline(doc, line);) {
+    if (line.rfind("```", 0) == 0) {
+      code = !code;
+    } else if (code && std::regex_search(line, std::regex("^(\\./build/)?pointmaml "))) {
+      lines.push_back(line.substr(line.find("pointmaml ") + 10));
+    }
+  }
+  std::istringstream table_rows(rows);
+  const std::regex lone_flag("`(--[a-z0-9-]+)[^`]*`"), first_command("^\\| `([a-z -]+)`");
+  for (std::string row; std::getline(table_rows, row);) {
+    std::smatch m;
+    if (!std::regex_search(row, m, first_command)) continue;
+    const std::string command = m[1];
+    for (auto it = std::sregex_iterator(row.begin(), row.end(), lone_flag); it != std::sregex_iterator(); ++it) {
+      lines.push_back(command + " " + (*it)[1].str());
+    }
+  }
+  EXPECT_GE(lines.size(), 30u);
+  for (const std::string& line : lines) {
+    for (const std::string& bad : unknown_flags(words(line))) ADD_FAILURE() << "README: `pointmaml " << line << "`: " << bad;
   }
 }
 

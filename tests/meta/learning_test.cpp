@@ -103,7 +103,7 @@ struct MetaFixture {
   }
 };
 
-MetaFixture meta_train_tiny(const Data& d, const MetaTrainOptions& m, const std::string& name) {
+MetaFixture meta_train_tiny(const Data& d, const MetaTrainOptions& m, const std::string& name, uint64_t task_seed = 7) {
   PointNetOptions arch;
   arch.width = 0.125;
   arch.dropout = 0.0;
@@ -116,7 +116,7 @@ MetaFixture meta_train_tiny(const Data& d, const MetaTrainOptions& m, const std:
   in.class_names = s3dis_class_names();
   const std::string dir = temp_dir(name);
   const MetaTrainResult r = meta_train(in, arch, m, dir, false);
-  MetaFixture f{load_checkpoint(r.last_path), cross_area_test_tasks(d.test, proto, 2, 2, 16, 7)};
+  MetaFixture f{load_checkpoint(r.last_path), cross_area_test_tasks(d.test, proto, 2, 2, 16, task_seed)};
   fs::remove_all(dir);
   return f;
 }
@@ -184,4 +184,51 @@ TEST(Learning, AnilAdaptationBeatsTheUnadaptedModelAndScratch) {
   EXPECT_GT(adapted, unadapted + 0.15) << all;
   EXPECT_GT(adapted, std::max(scratch_sgd, scratch_adam) + 0.06) << all;
   RecordProperty("scores", all);
+}
+
+#include <chrono>
+#include <ATen/Parallel.h>
+namespace {
+double envd(const char* k, double dflt) { const char* v = std::getenv(k); return v ? std::atof(v) : dflt; }
+Predictor oracle_constant() {
+  return [](const TaskTensors& t) {
+    const at::Tensor c = at::bincount(t.query.y.reshape({-1}), {}, t.num_labels);
+    const int64_t best = c.narrow(0, 1, t.num_labels - 1).argmax().item<int64_t>() + 1;
+    return at::full_like(t.query.y, best);
+  };
+}
+}
+TEST(Learning, DISABLED_Explore) {
+  const int steps = static_cast<int>(envd("EXP_STEPS", 50));
+  const bool anil = envd("EXP_ANIL", 0) != 0;
+  const int seeds = static_cast<int>(envd("EXP_SEEDS", 5));
+  (void)small_data(); (void)data();
+  if (envd("EXP_THREADS", 0) > 0) at::set_num_threads(static_cast<int>(envd("EXP_THREADS", 0)));
+  const int first = static_cast<int>(envd("EXP_FIRST", 0));
+  for (int s = first; s < first + seeds; ++s) {
+    const auto t0 = std::chrono::steady_clock::now();
+    MetaTrainOptions m = tiny_meta_options(steps);
+    m.seed = static_cast<uint64_t>(s);
+    m.maml.anil = anil;
+    m.maml.inner_steps = static_cast<int>(envd("EXP_INNER_STEPS", 1));
+    m.maml.inner_lr = envd("EXP_INNER_LR", 0.05);
+    m.maml.first_order = envd("EXP_FO", 0) != 0;
+    m.meta_lr = envd("EXP_META_LR", 3e-3);
+    const MetaFixture f = meta_train_tiny(envd("EXP_SMALL", 0) != 0 ? small_data() : data(), m, "x", 7 + 100 * s);
+    const double t1 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    AdaptOptions a{static_cast<int>(envd("EXP_ADAPT_STEPS", 15)), envd("EXP_ADAPT_LR", 0.05)};
+    a.head_only = anil;
+    AdaptOptions none = a;
+    none.steps = 0;
+    const double adapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, a));
+    const double unadapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, none));
+    AdaptOptions sc = a; sc.head_only = false;
+    const double scratch = f.score(scratch_predictor(f.ck.arch, sc, 3));
+    const double scratch_adam = f.score(scratch_predictor(f.ck.arch, AdaptOptions{a.steps, 1e-3, AdaptOptimizer::kAdam}, 3));
+    const double oracle = f.score(oracle_constant());
+    const double t2 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("seed %d adapted %.3f unadapted %.3f scratch %.3f scratch_adam %.3f const %.3f  (train %.1fs total %.1fs)\n",
+                s, adapted, unadapted, scratch, scratch_adam, oracle, t1, t2);
+    std::fflush(stdout);
+  }
 }

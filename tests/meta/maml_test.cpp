@@ -148,19 +148,79 @@ TEST(Maml, AnilAdaptsOnlyTheHeadAndLearnedRatesGetGradients) {
   EXPECT_GT(g.lslr[0].abs().sum().item<double>(), 0.0);
 }
 
+namespace {
+
+// The meta-gradient of second_order_steps = k of s inner steps, built by hand: the first s − k
+// steps first order (values only: each step's gradient taken at a fresh leaf, no graph), then
+// from that point ψ, itself a fresh leaf, k steps differentiated through. First-order steps are
+// the identity to the meta-gradient (∂φ_{s−k}/∂θ = I), so ∂L_Q(φ')/∂ψ is the truncated one.
+std::vector<at::Tensor> truncated_meta_gradient(const Params& theta, const PointNetOptions& o, double beta, int s, int k,
+                                                const TaskTensors& t) {
+  ForwardOptions f;
+  f.train = true;  // as meta_gradient runs the inner loop and the query
+  auto loss = [&](const std::vector<at::Tensor>& w, const Batch& b) {
+    return segmentation_loss(forward(theta.with_tensors(w), o, b.x, f), b.y);
+  };
+  auto step = [&](const std::vector<at::Tensor>& w, bool graph) {
+    const auto g = torch::autograd::grad({loss(w, t.support)}, w, {}, graph, graph, /*allow_unused=*/true);
+    std::vector<at::Tensor> next;
+    for (size_t i = 0; i < w.size(); ++i) next.push_back(g[i].defined() ? w[i] - beta * g[i] : w[i]);
+    return next;
+  };
+  auto leaves = [](const std::vector<at::Tensor>& w) {
+    std::vector<at::Tensor> out;
+    for (const auto& x : w) out.push_back(x.detach().clone().set_requires_grad(true));
+    return out;
+  };
+  std::vector<at::Tensor> w = leaves(theta.tensors());
+  for (int i = 0; i < s - k; ++i) w = leaves(step(w, false));
+  const std::vector<at::Tensor> psi = w;
+  for (int i = 0; i < k; ++i) w = step(w, true);
+  const auto g = torch::autograd::grad({loss(w, t.query)}, psi, {}, false, false, /*allow_unused=*/true);
+  std::vector<at::Tensor> out;
+  for (size_t i = 0; i < g.size(); ++i) out.push_back(g[i].defined() ? g[i] : at::zeros_like(psi[i]));
+  return out;
+}
+
+double max_abs_diff(const std::vector<at::Tensor>& a, const std::vector<at::Tensor>& b) {
+  double d = 0;
+  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, (a[i] - b[i]).abs().max().item<double>());
+  return d;
+}
+
+}  // namespace
+
+// second_order_steps = k of s = 3 inner steps: k = 1, 2 against the hand-built reference above,
+// k = 3 (all) against full second order; each k differs from the others and from first order,
+// so the truncation is not silently full or first order.
 TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
   at::manual_seed(4);
   const auto o = tiny();
   MamlOptions full;
   full.inner_steps = 3;
   full.inner_lr = 0.4;
-  MamlOptions last = full;
-  last.second_order_steps = 3;  // == all steps: identical to full second order
   const Params theta = leaves_double(init_pointnet(o, 7));
   const auto ts = tasks(1, at::kDouble);
-  const auto a = meta_gradient(theta, Params(), o, full, ts);
-  const auto b = meta_gradient(theta, Params(), o, last, ts);
-  for (size_t k = 0; k < a.theta.size(); ++k) EXPECT_LT((a.theta[k] - b.theta[k]).abs().max().item<double>(), 1e-12);
+  const auto second = meta_gradient(theta, Params(), o, full, ts).theta;
+  MamlOptions fo = full;
+  fo.first_order = true;
+  const auto first = meta_gradient(theta, Params(), o, fo, ts).theta;
+  std::vector<std::vector<at::Tensor>> got;
+  for (int k = 1; k <= 3; ++k) {
+    MamlOptions m = full;
+    m.second_order_steps = k;
+    got.push_back(meta_gradient(theta, Params(), o, m, ts).theta);
+    const auto want = truncated_meta_gradient(theta, o, full.inner_lr, 3, k, ts[0]);
+    EXPECT_LT(max_abs_diff(got.back(), want), 1e-12) << "second_order_steps " << k;
+  }
+  EXPECT_LT(max_abs_diff(got[2], second), 1e-12) << "k = all steps is full second order";
+  // The differences are O(β²·curvature): measured 2e-3 to 2e-2 here; 1e-5 is far above double rounding.
+  const std::string sizes = cat("|k1 - first| ", max_abs_diff(got[0], first), " |k2 - k1| ", max_abs_diff(got[1], got[0]),
+                                " |second - k2| ", max_abs_diff(second, got[1]));
+  EXPECT_GT(max_abs_diff(got[0], first), 1e-5) << sizes;
+  EXPECT_GT(max_abs_diff(got[1], got[0]), 1e-5) << sizes;
+  EXPECT_GT(max_abs_diff(second, got[1]), 1e-5) << sizes;
+  RecordProperty("differences", sizes);
 }
 
 // The oneDNN GEMM path (model/gemm.h) against the same meta-gradient in double, beside plain
@@ -208,8 +268,15 @@ TEST(Maml, FastGemmMetaGradientPointsWhereTheExactOneDoes) {
 }
 
 // The bf16 fast path (mixed precision) against the fp32 meta-gradient: the same direction and
-// size to bfloat16's precision (measured: cosine > 0.99, 13% relative difference).
+// size to bfloat16's precision (measured: cosine > 0.99, 13% relative difference), and not fp32
+// itself: bfloat16 keeps 8 significant bits (rounding 2^-9 = 2e-3), fp32 24 (6e-8), so a
+// relative difference above 1e-3 says the products did run in bfloat16.
 TEST(Maml, Bf16MetaGradientMatchesFp32ToItsPrecision) {
+  try {
+    (void)at::mm(at::ones({2, 2}, at::kBFloat16), at::ones({2, 2}, at::kBFloat16));
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "this LibTorch build has no bfloat16 matrix product on CPU: " << e.what();
+  }
   at::manual_seed(5);
   PointNetOptions o = tiny();
   o.width = 0.25;
@@ -229,9 +296,13 @@ TEST(Maml, Bf16MetaGradientMatchesFp32ToItsPrecision) {
   }
   const at::Tensor ga = at::cat(a), gb = at::cat(b);
   const double cosine = (ga * gb).sum().item<double>() / (ga.norm().item<double>() * gb.norm().item<double>());
+  const double rel = (ga - gb).norm().item<double>() / ga.norm().item<double>();
   EXPECT_GT(cosine, 0.99);
-  EXPECT_LT((ga - gb).norm().item<double>() / ga.norm().item<double>(), 0.25);
+  EXPECT_LT(rel, 0.25);
+  EXPECT_GT(rel, 1e-3) << "bf16 meta-gradient equals fp32's to fp32 rounding: the bf16 path did not run";
   EXPECT_NEAR(fast.query_loss, full.query_loss, 1e-2 * full.query_loss);
+  EXPECT_NE(fast.query_loss, full.query_loss) << "bf16 query loss equals fp32's: the bf16 path did not run";
+  RecordProperty("relative_difference", cat(rel));
 }
 
 TEST(Adapt, StepsLowerTheSupportLoss) {

@@ -93,21 +93,33 @@ TEST(FoldedPointNet, WithoutNormalisation) {
   EXPECT_LT(max_rel_diff(got, want), 1e-4);
 }
 
+// bf16 (explicitly asked for: it runs on any CPU, fast only with AVX-512 BF16 / AMX) close to
+// fp32, and not fp32 itself: bfloat16 rounds at 2^-9 = 2e-3 relative, fp32 at 6e-8, so
+// probabilities that differ by more than 1e-4 somewhere say the products ran in bfloat16.
 TEST(FoldedPointNet, Bf16AgreesWithFp32) {
   c10::InferenceMode guard;
+  try {
+    (void)at::mm(at::ones({2, 2}, at::kBFloat16), at::ones({2, 2}, at::kBFloat16));
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "this LibTorch build has no bfloat16 matrix product on CPU: " << e.what();
+  }
   PointNetOptions o = arch(false);
   o.width = 0.5;
   const Params p = fixtures::random_pointnet(o, 7);
   Params stats = fixtures::random_running_stats(p, o);
   const at::Tensor rows = at::rand({4 * 512, 9});
   const std::vector<int64_t> lengths(4, 512);
+  const FoldedPointNet bf16 = fold_pointnet(p, o, &stats, Precision::kBFloat16);
+  ASSERT_EQ(bf16.dtype, at::kBFloat16);
   const at::Tensor full = at::softmax(folded_logits(fold_pointnet(p, o, &stats, Precision::kFloat32), rows, lengths), 1);
-  const at::Tensor half = at::softmax(folded_logits(fold_pointnet(p, o, &stats, Precision::kBFloat16), rows, lengths), 1);
+  const at::Tensor half = at::softmax(folded_logits(bf16, rows, lengths), 1);
   ASSERT_EQ(half.scalar_type(), at::kFloat);
   const double agree = full.argmax(1).eq(half.argmax(1)).to(at::kDouble).mean().item<double>();
   const double prob = (full - half).abs().max().item<double>();
   EXPECT_GT(agree, 0.97) << "labels agreeing";
   EXPECT_LT(prob, 0.05) << "largest probability difference";
+  EXPECT_GT(prob, 1e-4) << "bf16 probabilities equal fp32's to fp32 rounding: the bf16 path did not run";
+  RecordProperty("largest_probability_difference", cat(prob));
 }
 
 TEST(FoldedPointNet, RefusesWhatItCannotFold) {

@@ -1,7 +1,9 @@
 // The oneDNN product against at::mm: values, gradients and second-order gradients, for rows,
-// transposed views and broadcast operands.
+// transposed views and broadcast operands. A build without libdnnl has no fast path (gemm() is
+// at::mm): the comparisons skip there rather than compare at::mm with itself.
 #include <gtest/gtest.h>
 
+#include <ATen/Parallel.h>
 #include <torch/csrc/autograd/autograd.h>
 
 #include "pointmaml/core/check.h"
@@ -23,9 +25,33 @@ at::Tensor objective(const at::Tensor& a, const at::Tensor& b, const at::Tensor&
   return out;
 }
 
+// gemm() goes through oneDNN: this build has libdnnl (POINTMAML_DNNL) and the switch is on.
+bool has_fast_path() {
+  set_fast_gemm(true);
+  return fast_gemm_enabled();
+}
+
+constexpr const char* kNoFastPath = "this build has no libdnnl: gemm() is at::mm, nothing to compare it with";
+
+// Sets the ATen/OpenMP thread count for a scope and restores the one before.
+struct ThreadCount {
+  explicit ThreadCount(int n) : before_(at::get_num_threads()) { at::set_num_threads(n); }
+  ~ThreadCount() { at::set_num_threads(before_); }
+  int before_;
+};
+
 }  // namespace
 
+// What holds on every build, fast path or not.
+TEST(Gemm, EmptyShapesAndMismatchedOperands) {
+  EXPECT_EQ(gemm(at::zeros({0, 4}), at::zeros({4, 3})).sizes(), (std::vector<int64_t>{0, 3}));
+  EXPECT_EQ(gemm(at::zeros({2, 0}), at::zeros({0, 3})).abs().sum().item<double>(), 0.0);
+  const at::Tensor a = at::randn({37, 19});
+  EXPECT_THROW(gemm(a, a), Error);
+}
+
 TEST(Gemm, ValuesMatchMatmulForRowsAndTransposedViews) {
+  if (!has_fast_path()) GTEST_SKIP() << kNoFastPath;
   at::manual_seed(0);
   const at::Tensor a = at::randn({37, 19}), b = at::randn({19, 23});
   EXPECT_LT(rel(gemm(a, b), at::mm(a, b)), 1e-5);
@@ -35,29 +61,37 @@ TEST(Gemm, ValuesMatchMatmulForRowsAndTransposedViews) {
   EXPECT_LT(rel(gemm(wide, b), at::mm(wide, b)), 1e-5);
   const at::Tensor bcast = at::randn({1, 23}).expand({19, 23});  // stride 0: copied first
   EXPECT_LT(rel(gemm(a, bcast), at::mm(a, bcast)), 1e-5);
-  EXPECT_EQ(gemm(at::zeros({0, 4}), at::zeros({4, 3})).sizes(), (std::vector<int64_t>{0, 3}));
-  EXPECT_EQ(gemm(at::zeros({2, 0}), at::zeros({0, 3})).abs().sum().item<double>(), 0.0);
-  EXPECT_THROW(gemm(a, a), Error);
   // Double and other types go to at::mm.
   const at::Tensor ad = a.to(at::kDouble), bd = b.to(at::kDouble);
   EXPECT_EQ(rel(gemm(ad, bd), at::mm(ad, bd)), 0.0);
 }
 
 // Shapes of PointNet's layers and of their backward (transposed operands, a long inner dimension),
-// large enough that oneDNN splits them over threads.
+// large enough that oneDNN splits them over threads: at 1, 2, 3 and 4 threads (an odd split, and
+// more threads than this 2-core machine's cores), the count restored afterwards.
 TEST(Gemm, LargeShapesMatchMatmulAtEveryThreadCount) {
+  if (!has_fast_path()) GTEST_SKIP() << kNoFastPath;
   at::manual_seed(2);
   const int64_t shapes[][3] = {{4096, 128, 1024}, {4096, 1024, 512}, {1024, 4096, 128}, {64, 8192, 64}};
-  for (const auto& sh : shapes) {
-    const at::Tensor a = at::randn({sh[0], sh[1]}), b = at::randn({sh[1], sh[2]});
-    const at::Tensor at_ = a.t().contiguous().t(), bt = b.t().contiguous().t();  // column-major views
-    EXPECT_LT(rel(gemm(a, b), at::mm(a, b)), 1e-4) << sh[0] << "x" << sh[1] << "x" << sh[2];
-    EXPECT_LT(rel(gemm(at_, bt), at::mm(a, b)), 1e-4) << "transposed " << sh[0] << "x" << sh[1] << "x" << sh[2];
-    EXPECT_LT(rel(gemm(a, bt), at::mm(a, b)), 1e-4) << "b transposed " << sh[0] << "x" << sh[1] << "x" << sh[2];
+  const int before = at::get_num_threads();
+  for (const int threads : {1, 2, 3, 4}) {
+    const ThreadCount scope(threads);
+    ASSERT_EQ(at::get_num_threads(), threads);
+    for (const auto& sh : shapes) {
+      const at::Tensor a = at::randn({sh[0], sh[1]}), b = at::randn({sh[1], sh[2]});
+      const at::Tensor at_ = a.t().contiguous().t(), bt = b.t().contiguous().t();  // column-major views
+      const at::Tensor want = at::mm(a, b);
+      const std::string where = cat(sh[0], "x", sh[1], "x", sh[2], " at ", threads, " threads");
+      EXPECT_LT(rel(gemm(a, b), want), 1e-4) << where;
+      EXPECT_LT(rel(gemm(at_, bt), want), 1e-4) << "transposed " << where;
+      EXPECT_LT(rel(gemm(a, bt), want), 1e-4) << "b transposed " << where;
+    }
   }
+  EXPECT_EQ(at::get_num_threads(), before);
 }
 
 TEST(Gemm, FirstAndSecondOrderGradientsMatchMatmul) {
+  if (!has_fast_path()) GTEST_SKIP() << kNoFastPath;
   at::manual_seed(1);
   const at::Tensor w = at::randn({33, 21});
   std::vector<at::Tensor> first[2], second[2];
