@@ -1,28 +1,44 @@
 #!/usr/bin/env bash
 # The real-scan check of the recommended prior (demo/prior.ckpt): on each labelled real scan of
 # ../shared/data, the prior against a model trained from scratch on the same blocks with the same
-# recipe, suggested against random blocks, over support draws (pointmaml site-eval).
-#   bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS]
+# recipe, suggested against random blocks, over support draws (pointmaml site-eval); each scan
+# with the adaptation variants VARIANTS (default: plain, balanced, balanced+self-train).
+#   bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]
 set -euo pipefail
-BUILD=${1:?usage: bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS]}
+BUILD=${1:?usage: bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]}
 PRIOR=${2:?prior checkpoint}
 OUT=${3:?output folder}
 DRAWS=${4:-5}
+VARIANTS=${5:-"plain balanced balanced+self-train"}
 CLI="$BUILD/pointmaml"
 here=$(cd "$(dirname "$0")" && pwd)
 data=$(cd "$here/../../shared/data" 2>/dev/null && pwd || true)
 [ -n "$data" ] || { echo "real_scans.sh: needs ../shared/data" >&2; exit 2; }
 mkdir -p "$OUT"
-# Forest TLS plots (S3DIS layout, classes ground / tree / clutter): support from one plot, the other scored.
 "$CLI" -q prepare --s3dis "$data/forest_tls" --out "$OUT/forest" --class-map "$here/../configs/classes/forest.classes" > /dev/null
-"$CLI" -q site-eval --model "$PRIOR" --scan "$OUT/forest/Area_2_linchang_2.npy" --support-scan "$OUT/forest/Area_1_Park_1.npy" \
-  --draws "$DRAWS" --title "forest TLS: support Park_1, scored linchang_2" --out "$OUT"
-"$CLI" -q site-eval --model "$PRIOR" --scan "$OUT/forest/Area_1_Park_1.npy" --support-scan "$OUT/forest/Area_2_linchang_2.npy" \
-  --draws "$DRAWS" --title "forest TLS: support linchang_2, scored Park_1" --out "$OUT"
-# Oakland outdoor LiDAR tiles (codes mapped to ground / vegetation / facade / vehicle / other).
-"$CLI" -q site-eval --model "$PRIOR" --scan "$data/oakland3d/oakland_part2_1.xyz_label_conf" --format text --label-column 3 \
-  --class-map "$here/../configs/classes/oakland.classes" --draws "$DRAWS" \
-  --title "Oakland tile 1: 2 m checkerboard, support from black squares, white squares scored" --out "$OUT"
+: > "$OUT/real_scans.md"
+for variant in $VARIANTS; do
+  case "$variant" in
+    plain) flags="--balance off --self-train 0" ;;
+    balanced) flags="--balance on --self-train 0" ;;
+    balanced+self-train) flags="--balance on --self-train 1" ;;
+    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train)" >&2; exit 2 ;;
+  esac
+  dir="$OUT/$variant"
+  mkdir -p "$dir"
+  # Forest TLS plots (S3DIS layout, classes ground / tree / clutter): support from one plot, the other scored.
+  # shellcheck disable=SC2086
+  "$CLI" -q site-eval --model "$PRIOR" --scan "$OUT/forest/Area_2_linchang_2.npy" --support-scan "$OUT/forest/Area_1_Park_1.npy" \
+    --draws "$DRAWS" $flags --title "[$variant] forest TLS: support Park_1, scored linchang_2" --out "$dir"
+  # shellcheck disable=SC2086
+  "$CLI" -q site-eval --model "$PRIOR" --scan "$OUT/forest/Area_1_Park_1.npy" --support-scan "$OUT/forest/Area_2_linchang_2.npy" \
+    --draws "$DRAWS" $flags --title "[$variant] forest TLS: support linchang_2, scored Park_1" --out "$dir"
+  # Oakland outdoor LiDAR tiles (codes mapped to ground / vegetation / facade / vehicle / other).
+  # shellcheck disable=SC2086
+  "$CLI" -q site-eval --model "$PRIOR" --scan "$data/oakland3d/oakland_part2_1.xyz_label_conf" --format text --label-column 3 \
+    --class-map "$here/../configs/classes/oakland.classes" --draws "$DRAWS" $flags \
+    --title "[$variant] Oakland tile 1: 2 m checkerboard, support from black squares, white squares scored" --out "$dir"
+  cat "$dir"/*.site_eval.md >> "$OUT/real_scans.md"
+done
 echo "mOSD tabletop scenes: skipped (a whole scene, ~1.4 x 0.5 m, is smaller than two of the prior's 1 m blocks)"
-cat "$OUT"/*.site_eval.md > "$OUT/real_scans.md"
 echo "tables: $OUT/real_scans.md"

@@ -1,5 +1,6 @@
 // pointmaml segment: label every point of a whole scan (optionally adapting first on labelled blocks).
 #include <filesystem>
+#include <optional>
 
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
@@ -69,21 +70,39 @@ void run(Opts o) {
   const std::string& support_path = o.support.support.path;
   PM_CHECK(!o.compare || !support_path.empty(), "segment --compare: expected --support (the blocks to compare on)");
   PM_CHECK(!o.support.scratch || !support_path.empty(), "segment --scratch: expected --support (the blocks to train on)");
+  std::optional<cli::SupportPlan> plan;
   if (!support_path.empty()) {
-    const cli::SupportPlan plan = cli::plan_support(o.support, ck, device);
-    std::printf("%s\n", plan.recipe_line.c_str());
-    if (o.compare) print_comparison(ck, plan, device, o.support.support.seed);
-    support = plan.blocks;
-    ck = adapt_to_site(plan.model, plan.blocks, plan.adapt, o.support.support.seed, device);
+    plan = cli::plan_support(o.support, ck, device);
+    std::printf("%s\n", plan->recipe_line.c_str());
+    if (o.compare) print_comparison(ck, *plan, device, o.support.support.seed);
+    support = plan->blocks;
   }
-  // Support cut from the scan itself: the user labelled those blocks, so they are not scored.
-  std::error_code ec;
-  const bool self_support = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
-  const std::vector<uint8_t> unscored = self_support ? support_point_mask(room, support) : std::vector<uint8_t>();
+  // Blocks as the model's: block size and points per chunk from the checkpoint unless given.
+  if (o.seg.block_size <= 0) o.seg.block_size = json_value(ck.features, "block_size", 1.0);
+  if (o.seg.stride <= 0) o.seg.stride = o.seg.block_size;
+  if (o.seg.points <= 0) o.seg.points = json_value(ck.features, "points", 4096);
   if (o.features == "auto") {
     o.seg.features = parse_feature_mode(json_value(ck.features, "mode", std::string("pointnet")));
   } else {
     o.seg.features = parse_feature_mode(o.features);
+  }
+  o.seg.seed = o.support.support.seed;
+  // Support cut from the scan itself: the user labelled those blocks, so they are not scored.
+  std::error_code ec;
+  const bool self_support = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
+  const std::vector<uint8_t> unscored = self_support ? support_point_mask(room, support) : std::vector<uint8_t>();
+  if (plan) {
+    const Checkpoint adapted = adapt_to_site(plan->model, plan->blocks, plan->adapt, o.support.support.seed, device);
+    ck = adapted;
+    if (o.support.self_train.rounds > 0) {
+      const SelfTrainResult st = self_train(plan->model, adapted, plan->blocks, room, unscored, plan->adapt,
+                                            o.support.self_train, o.seg, o.support.support.seed, device);
+      ck = st.model;
+      std::printf("self-training: %d round(s), %lld confident points of the scan, %lld pseudo-labelled blocks beside the %lld "
+                  "support blocks\n",
+                  o.support.self_train.rounds, static_cast<long long>(st.pseudo_points), static_cast<long long>(st.pseudo_blocks),
+                  static_cast<long long>(plan->blocks.size()));
+    }
   }
   const Params params = ck.params().to(device);
   Params running;
@@ -91,7 +110,6 @@ void run(Opts o) {
     running = ck.groups.at("running").to(device);
     o.seg.use_running_stats = true;
   }
-  o.seg.seed = o.support.support.seed;
   const Segmentation s = segment_room(room, params, ck.arch, &running, o.seg, device);
   // The label space of the outputs: the scan's own classes (sidecar, manifest), else the support's,
   // else S3DIS's 13; each head output goes to the class of its name there.
@@ -170,13 +188,15 @@ void setup(CLI::App& app) {
   app.add_option("--model", o->model, "checkpoint (supervised, meta-trained+adapted, or site)")->required();
   app.add_option("--input", o->input, "scan: S3DIS room npy, PLY, PCD, text, .bin, LAS, E57")->required();
   app.add_option("--out", o->out, "output folder")->required();
-  o->support.add(app, false);
+  o->support.add(app, false, /*transductive=*/true);
   app.add_flag("--compare", o->compare,
                "with --support: the prior against scratch (random weights, same recipe) on each support block held out "
                "in turn, before segmenting");
-  app.add_option("--block-size", o->seg.block_size, "block size (m)")->capture_default_str();
-  app.add_option("--stride", o->seg.stride, "block stride (m); smaller than the block size: several votes per point")->capture_default_str();
-  app.add_option("--points", o->seg.points, "points per forward chunk")->capture_default_str();
+  o->seg.block_size = o->seg.stride = 0;
+  o->seg.points = 0;
+  app.add_option("--block-size", o->seg.block_size, "block size (m; default: the checkpoint's blocks)");
+  app.add_option("--stride", o->seg.stride, "block stride (m; default: the block size); smaller: several votes per point");
+  app.add_option("--points", o->seg.points, "points per forward chunk (default: the checkpoint's points per block)");
   app.add_option("--batch", o->seg.batch, "chunks per forward; a batch-norm model is normalised with the statistics of this many blocks")
       ->capture_default_str();
   app.add_option("--precision", o->seg.precision, "auto, fp32 or bf16 (auto: bf16 on CPUs with AVX-512 BF16, else fp32)")

@@ -6,6 +6,7 @@
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/config.h"
+#include "pointmaml/core/log.h"
 #include "pointmaml/infer/site_eval.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
@@ -16,7 +17,7 @@ namespace {
 using namespace pointmaml;
 
 struct Opts {
-  std::string model, scan, support, class_map, out, device = "auto", steps, title, format = "auto";
+  std::string model, scan, support, class_map, out, device = "auto", steps, title, format = "auto", balance, features;
   double lr = 0;
   CloudReadOptions read;
   SiteEvalOptions eval;
@@ -33,7 +34,14 @@ void remap(Room& room, const std::string& class_map) {
 void run(Opts o) {
   set_torch_threads(cli::global().threads);
   const at::Device device = parse_device(o.device);
-  const Checkpoint prior = load_checkpoint(o.model);
+  Checkpoint prior = load_checkpoint(o.model);
+  if (!o.features.empty()) {
+    const std::string trained = json_value(prior.features, "mode", std::string("pointnet"));
+    if (o.features != trained)
+      log::warn("site-eval: the prior learned {} features; with --features {} only its scratch rows are a fair measure",
+                trained, o.features);
+    prior.features["mode"] = feature_mode_name(parse_feature_mode(o.features));
+  }
   o.read.format = parse_cloud_format(o.format);
   Room scan = read_cloud(o.scan, o.read);
   remap(scan, o.class_map);
@@ -46,9 +54,11 @@ void run(Opts o) {
   o.eval.recipe = r.options;
   if (!o.steps.empty()) o.eval.recipe.steps = std::stoi(o.steps);
   if (o.lr > 0) o.eval.recipe.lr = o.lr;
+  if (!o.balance.empty()) o.eval.recipe.balance = o.balance == "on";
   o.eval.segment.progress = false;
-  std::printf("site-eval: %d shots, %d random draws + the suggested blocks, %d steps (%s)\n", o.eval.shots, o.eval.draws,
-              o.eval.recipe.steps, r.source.c_str());
+  std::printf("site-eval: %d shots, %d random draws + the suggested blocks, %d steps%s, %d self-training round(s) (%s)\n",
+              o.eval.shots, o.eval.draws, o.eval.recipe.steps, o.eval.recipe.balance ? ", class-balanced" : "",
+              o.eval.self_train.rounds, r.source.c_str());
   const SiteEvalResult res = evaluate_site(prior, scan, o.support.empty() ? nullptr : &support, o.eval, device);
   const std::string title = o.title.empty() ? scan.name : o.title;
   const std::string table = site_eval_table(res, title);
@@ -63,7 +73,8 @@ void run(Opts o) {
     save_json(o.out + "/" + scan.name + ".site_eval.json",
               {{"scan", o.scan}, {"support", o.support}, {"model", o.model}, {"rows", rows},
                {"prior_minus_scratch", res.prior_minus_scratch}, {"gain_mean", res.gain.mean},
-               {"gain_ci95", res.gain.half_width}, {"steps", o.eval.recipe.steps}, {"lr", o.eval.recipe.lr}});
+               {"gain_ci95", res.gain.half_width}, {"steps", o.eval.recipe.steps}, {"lr", o.eval.recipe.lr},
+               {"balance", o.eval.recipe.balance}, {"self_train_rounds", o.eval.self_train.rounds}});
   }
 }
 
@@ -82,7 +93,16 @@ void setup(CLI::App& app) {
   app.add_option("--square", o->eval.square, "checkerboard square (m)")->capture_default_str();
   app.add_option("--steps", o->steps, "adaptation steps (default: the checkpoint's recipe)");
   app.add_option("--lr", o->lr, "adaptation learning rate (default: the checkpoint's recipe)");
-  app.add_option("--points", o->eval.segment.points, "points per forward chunk")->capture_default_str();
+  o->eval.segment.points = 0;
+  app.add_option("--points", o->eval.segment.points, "points per forward chunk (default: the prior's points per block)");
+  app.add_option("--features", o->features, "block features (default: the prior's): pointnet or normalized");
+  app.add_option("--balance", o->balance, "on | off: class-balanced adaptation loss (default: the recipe's)")
+      ->check(CLI::IsMember({"on", "off"}));
+  app.add_option("--self-train", o->eval.self_train.rounds,
+                 "rounds of self-training on the scored scan (pseudo-labels of its confident points; labels unread)")
+      ->capture_default_str();
+  app.add_option("--pseudo-blocks", o->eval.self_train.max_blocks, "self-training: pseudo-labelled blocks per round")
+      ->capture_default_str();
   app.add_option("--seed", o->eval.seed, "first draw's seed")->capture_default_str();
   app.add_option("--title", o->title, "table title");
   app.add_option("--out", o->out, "folder for NAME.site_eval.{md,json}");

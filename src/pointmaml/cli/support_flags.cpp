@@ -8,7 +8,7 @@
 
 namespace pointmaml::cli {
 
-void SupportFlags::add(CLI::App& app, bool required) {
+void SupportFlags::add(CLI::App& app, bool required, bool transductive) {
   auto* s = app.add_option("--support", support.path,
                            "labelled support: blocks (.h5) or a labelled scan (npy/ply/pcd/txt/las), cut as the model's "
                            "blocks");
@@ -25,6 +25,17 @@ void SupportFlags::add(CLI::App& app, bool required) {
   app.add_option("--lr", lr, "adaptation learning rate (default: the checkpoint's recipe)");
   app.add_option("--optimizer", optimizer, "sgd (MAML's inner loop) or adam (default: the checkpoint's recipe)");
   app.add_flag("--head-only", head_only, "adapt only the classifier head");
+  app.add_option("--balance", balance,
+                 "on: class-balanced loss (each class of the support weighs the same), off: plain; default: the recipe's")
+      ->check(CLI::IsMember({"on", "off"}));
+  if (transductive) {
+    app.add_option("--self-train", self_train.rounds,
+                   "rounds of self-training on the scan: adapt, pseudo-label its confident points, adapt again on the "
+                   "support plus those blocks (0: off)")
+        ->capture_default_str();
+    app.add_option("--pseudo-blocks", self_train.max_blocks, "self-training: pseudo-labelled blocks per round")
+        ->capture_default_str();
+  }
   app.add_flag("--scratch", scratch,
                "start from random weights of the same architecture (the baseline the prior must beat), same recipe");
   app.add_option("--seed", support.seed, "seed for the support choice, a new head and --scratch's weights")
@@ -42,6 +53,7 @@ SupportPlan plan_support(const SupportFlags& f, const Checkpoint& prior, const a
   if (f.lr > 0) p.adapt.lr = f.lr;
   if (!f.optimizer.empty()) p.adapt.optimizer = parse_adapt_optimizer(f.optimizer);
   p.adapt.head_only = f.head_only;
+  if (!f.balance.empty()) p.adapt.balance = f.balance == "on";
   if (f.lr > 0 || !f.optimizer.empty()) from += "; overridden by flags";
   p.model = f.scratch ? scratch_model(prior, f.support.seed) : prior;
   if (f.steps == "auto") {
@@ -59,9 +71,10 @@ SupportPlan plan_support(const SupportFlags& f, const Checkpoint& prior, const a
     p.adapt.steps = static_cast<int>(v);
     from += "; steps from --steps";
   }
-  p.recipe_line = fmt::format("{} {} steps, {} lr {:g}{} on {} support blocks{} ({}){}", f.scratch ? "scratch:" : "adapt:",
+  p.recipe_line = fmt::format("{} {} steps, {} lr {:g}{}{} on {} support blocks{} ({}){}", f.scratch ? "scratch:" : "adapt:",
                               p.adapt.steps, p.adapt.optimizer == AdaptOptimizer::kSgd ? "SGD" : "Adam", p.adapt.lr,
-                              p.adapt.head_only ? ", head only" : "", p.blocks.size(),
+                              p.adapt.head_only ? ", head only" : "", p.adapt.balance ? ", class-balanced" : "",
+                              p.blocks.size(),
                               f.support.block_ids.empty() && f.support.path.find(".h5") == std::string::npos
                                   ? fmt::format(" ({})", f.pick == "suggest" ? "suggested" : "random")
                                   : "",

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "pointmaml/cli/command.h"
+#include "pointmaml/infer/self_train.h"
 #include "pointmaml/infer/site_adapt.h"
 
 namespace pointmaml::cli {
@@ -16,9 +17,12 @@ struct SupportFlags {
   bool head_only = false;
   bool scratch = false;    // random weights of the same architecture instead of the prior
   std::string pick = "suggest";  // suggest | random: how --shots blocks are taken from a labelled scan
+  std::string balance;     // "": the recipe's; on | off: class-balanced loss
+  SelfTrainOptions self_train;  // --self-train rounds on the unlabelled scan (segment only)
 
-  /// Declares the flags; --support is required when `required`.
-  void add(CLI::App& app, bool required);
+  /// Declares the flags; --support is required when `required`; --self-train when `transductive`
+  /// (segment has the scan to pseudo-label; adapt has none).
+  void add(CLI::App& app, bool required, bool transductive = false);
 };
 
 /// What to adapt, on what, how: the support blocks, the model (the prior or, with --scratch, random

@@ -191,7 +191,8 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
   const auto tasks = cross_area_test_tasks(test, proto, n, k, preset.eval.test_episodes, preset.seed + 6);
   Table t;
   t.title = fmt::format("Methods on the same {} test episodes: Areas 1–5 → Area 6, {}-way {}-shot", tasks.size(), n, k);
-  t.header = {"method", "mIoU %", "mIoU with bg %", "oAcc %", "adapt s/task", "training s"};
+  t.header = {"method", "mIoU %", "mIoU with bg %", "oAcc %", "adapt s/task", "training s", "mIoU − maml, paired"};
+  std::map<std::string, std::vector<double>> per_episode;  // foreground mIoU of each method on each episode
   Json out = Json::object();
   BarChart chart;
   chart.groups = {"mIoU", "oAcc"};
@@ -214,18 +215,36 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
     Json j = s.to_json(s3dis_class_names());
     j["training_seconds"] = train_s;
     out[name] = j;
+    per_episode[name] = s.miou_fg;
     t.rows.push_back({name, pct_ci(j["miou_episode"]), pct_ci(j["miou_with_background"]), pct_ci(j["oacc_episode"]),
                       fmt::format("{:.2f}", j["seconds_per_task"].get<double>()), fmt::format("{:.0f}", train_s)});
     chart.series.push_back({name,
                             {100 * mean_of(j["miou_episode"]), 100 * mean_of(j["oacc_episode"])},
                             {100 * j["miou_episode"]["ci95"].get<double>(), 100 * j["oacc_episode"]["ci95"].get<double>()}});
   }
+  // Each method against MAML on the same episodes: the paired difference with its 95% t interval.
+  for (auto& row : t.rows) {
+    const auto maml = per_episode.find("maml");
+    if (maml == per_episode.end() || row[0] == "maml") {
+      row.push_back("—");
+      continue;
+    }
+    std::vector<double> diff;
+    const std::vector<double>& mine = per_episode[row[0]];
+    for (size_t i = 0; i < mine.size() && i < maml->second.size(); ++i) diff.push_back(mine[i] - maml->second[i]);
+    const Interval d = mean_interval_t(diff);
+    const bool apart = d.count >= 2 && std::abs(d.mean) > d.half_width;
+    row.push_back(fmt::format("{:+.1f} ± {:.1f}{}", 100 * d.mean, 100 * d.half_width, apart ? (d.mean > 0 ? " (above)" : " (below)") : ""));
+    out[row[0]]["paired_vs_maml"] = {{"mean", d.mean}, {"ci95", d.half_width}, {"episodes", d.count}};
+  }
   t.notes = {"maml: second-order MAML adapted with SGD; fomaml: first-order meta-training; anil: inner loop on the head only; "
              "unadapted: the meta-trained weights with no adaptation step; scratch: PointNet from random weights trained on "
              "the support only; finetune / finetune-head: supervised pre-training on Areas 1–5 (13 classes), a new head, "
              "then the support (whole network / head only); protonet: cosine nearest prototype of pre-trained features.",
              "mIoU over the n foreground classes per episode, mean ± 95% CI over episodes; training s: meta-training or "
-             "pre-training time, summed from the run's log.jsonl (the same when a cached run is reused)."};
+             "pre-training time, summed from the run's log.jsonl (the same when a cached run is reused); mIoU − maml, "
+             "paired: the method's mIoU minus MAML's on each episode, mean ± 95% t interval; (above)/(below) where the "
+             "interval excludes 0, otherwise the table does not show a difference."};
   PlotOptions po;
   // The plots' bitmap font is ASCII.
   po.title = fmt::format("Methods on the same {} test episodes: Areas 1-5 -> Area 6, {}-way {}-shot", tasks.size(), n, k);

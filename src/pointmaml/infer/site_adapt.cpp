@@ -107,7 +107,7 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
   out.groups["params"] = adapt(theta, arch, b, a).to(at::kCPU);
   out.state = {{"kind", "adapted"}, {"from", json_value(model.state, "kind", "?")}, {"support_blocks", support.size()},
                {"steps", opts.steps}, {"lr", opts.lr},
-               {"optimizer", opts.optimizer == AdaptOptimizer::kSgd ? "sgd" : "adam"}};
+               {"optimizer", opts.optimizer == AdaptOptimizer::kSgd ? "sgd" : "adam"}, {"balance", opts.balance}};
   return out;
 }
 
@@ -119,7 +119,9 @@ AdaptRecipe adaptation_recipe(const Checkpoint& model) {
     r.options.steps = json_value(model.state, "steps", 20);
     r.options.lr = json_value(model.state, "lr", 0.01);
     r.options.optimizer = parse_adapt_optimizer(json_value(model.state, "optimizer", std::string("sgd")));
+    r.options.balance = json_value(model.state, "balance", false);
     r.source = "the recipe this adapted model was made with";
+    return r;
   } else if (meta.contains("eval_steps") && meta.contains("eval_lr")) {
     r.options.steps = json_value(meta, "eval_steps", 20);
     r.options.lr = json_value(meta, "eval_lr", 0.01);
@@ -131,6 +133,7 @@ AdaptRecipe adaptation_recipe(const Checkpoint& model) {
     r.options.optimizer = AdaptOptimizer::kAdam;
     r.source = "fine-tuning's default (the checkpoint records no validated adaptation)";
   }
+  r.options.balance = kBalanceByDefault;
   return r;
 }
 

@@ -29,6 +29,10 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
 /// The adaptation a checkpoint's own run validated, used by `adapt` and `segment --support` unless
 /// flags override it: a meta-trained model's validation recipe (eval steps and β, SGD), an adapted
 /// model's recipe, else fine-tuning (30 Adam steps at 0.001, the presets' `eval.finetune`).
+/// Whether adaptation to a site weighs every class of the support the same (AdaptOptions::balance)
+/// unless --balance says otherwise: measured on the real scans (README "Real scans").
+constexpr bool kBalanceByDefault = false;
+
 struct AdaptRecipe {
   AdaptOptions options;
   std::string source;  // where it came from, for the user

@@ -82,6 +82,11 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   bo.block_size = json_value(prior.features, "block_size", bo.block_size);
   bo.features = parse_feature_mode(json_value(prior.features, "mode", std::string("pointnet")));
   bo.min_points = std::min(bo.min_points, std::max(10, bo.points / 8));
+  SegmentOptions seg = o.segment;
+  if (seg.points <= 0) seg.points = bo.points;
+  seg.block_size = seg.stride = bo.block_size;
+  seg.features = bo.features;
+  seg.progress = false;
   SiteEvalRow rows[4] = {{"prior", "suggest", {}, {}, {}}, {"prior", "random", {}, {}, {}},
                          {"scratch", "suggest", {}, {}, {}}, {"scratch", "random", {}, {}, {}}};
   for (int d = 0; d < o.draws; ++d) {
@@ -92,8 +97,10 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
       for (int m = 0; m < 2; ++m) {
         const Checkpoint start = m == 0 ? prior : scratch_model(prior, seed);
         at::manual_seed(static_cast<int64_t>(seed));
-        const Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
-        const Score s = score(adapted, target, o.segment, res.classes, device);
+        Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
+        if (o.self_train.rounds > 0)
+          adapted = self_train(start, adapted, blocks, target, {}, o.recipe, o.self_train, seg, seed, device).model;
+        const Score s = score(adapted, target, seg, res.classes, device);
         SiteEvalRow& row = rows[m * 2 + (pick == BlockPick::kRandom ? 1 : 0)];
         row.miou.push_back(s.miou);
         row.oacc.push_back(s.oacc);

@@ -11,6 +11,7 @@
 
 #include "pointmaml/eval/metrics.h"
 #include "pointmaml/infer/segmenter.h"
+#include "pointmaml/infer/self_train.h"
 #include "pointmaml/infer/site_adapt.h"
 
 namespace pointmaml {
@@ -20,7 +21,8 @@ struct SiteEvalOptions {
   int draws = 5;          // random support draws (suggested blocks are one deterministic draw)
   double square = 2.0;    // checkerboard square (m)
   AdaptOptions recipe;    // the adaptation (default: the checkpoint's recipe, set by the caller)
-  SegmentOptions segment;
+  SelfTrainOptions self_train;  // transductive rounds on the scored scan (its labels unread)
+  SegmentOptions segment; // points <= 0: the prior's points per block; block size: the prior's
   uint64_t seed = 0;
 };
 

@@ -16,6 +16,14 @@ AdaptOptimizer parse_adapt_optimizer(const std::string& name) {
   fail(cat("adapt optimizer: expected sgd or adam, got '", name, "'"));
 }
 
+at::Tensor balanced_class_weights(const at::Tensor& labels, int classes) {
+  const at::Tensor counts = at::bincount(labels.reshape({-1}).cpu(), {}, classes).to(at::kFloat);
+  const at::Tensor present = counts > 0;
+  // Inverse frequency over the labels present (mean weight 1 per labelled point), 0 for the absent.
+  at::Tensor w = at::where(present, counts.sum() / (present.sum().to(at::kFloat) * counts.clamp_min(1)), at::zeros_like(counts));
+  return w.to(labels.device());
+}
+
 Params adapt(const Params& theta, const PointNetOptions& arch, const Batch& support, const AdaptOptions& opts) {
   PM_CHECK(opts.steps >= 0, "adapt: expected steps >= 0, got ", opts.steps);
   PM_CHECK(support.blocks() > 0, "adapt: expected at least one support block, got none");
@@ -25,12 +33,14 @@ Params adapt(const Params& theta, const PointNetOptions& arch, const Batch& supp
   at::AutoGradMode enable(true);
   Params leaves = theta.clone_leaves(true);
   if (opts.steps == 0) return leaves.detached();
+  Batch s_batch = support;
+  if (opts.balance && !s_batch.class_weight.defined()) s_batch.class_weight = balanced_class_weights(support.y, arch.classes);
   if (opts.optimizer == AdaptOptimizer::kSgd) {
     MamlOptions m;
     m.inner_lr = opts.lr;
     m.anil = opts.head_only;
     const Params none;
-    const Params phi = inner_loop(leaves, opts.rates != nullptr ? *opts.rates : none, arch, m, support, opts.steps,
+    const Params phi = inner_loop(leaves, opts.rates != nullptr ? *opts.rates : none, arch, m, s_batch, opts.steps,
                                   /*create_graph=*/false, opts.dropout);
     return phi.detached();
   }
@@ -41,7 +51,7 @@ Params adapt(const Params& theta, const PointNetOptions& arch, const Batch& supp
   for (int s = 0; s < opts.steps; ++s) {
     ForwardOptions f;
     f.train = opts.dropout;
-    const at::Tensor loss = segmentation_loss(forward(leaves, arch, support.x, f), support.y);
+    const at::Tensor loss = segmentation_loss(forward(leaves, arch, support.x, f), s_batch.y, s_batch.class_weight);
     std::vector<at::Tensor> inputs;
     for (int64_t i : idx) inputs.push_back(leaves.tensors()[static_cast<size_t>(i)]);
     const auto g = torch::autograd::grad({loss}, inputs, {}, false, false, true);

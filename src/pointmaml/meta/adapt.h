@@ -18,8 +18,12 @@ struct AdaptOptions {
   AdaptOptimizer optimizer = AdaptOptimizer::kSgd;
   bool head_only = false;   // ANIL / fine-tune-head: only the classifier moves
   bool dropout = true;      // dropout during the adaptation steps (as in meta-training)
+  bool balance = false;     // class-balanced loss: each label present in the support weighs the same
   const Params* rates = nullptr;  // learned per-layer rates (MAML++ LSLR), used with kSgd
 };
+
+/// Inverse-frequency weights [classes] of the labels (0 for labels absent), on labels' device.
+at::Tensor balanced_class_weights(const at::Tensor& labels, int classes);
 
 /// φ' after opts.steps steps on the support blocks; detached (no graph kept).
 Params adapt(const Params& theta, const PointNetOptions& arch, const Batch& support, const AdaptOptions& opts);

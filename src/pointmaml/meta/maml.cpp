@@ -69,7 +69,7 @@ Params inner_loop(const Params& theta, const Params& rates, const PointNetOption
     ForwardOptions f;
     f.train = train_mode;
     f.bf16 = opts.bf16;
-    const at::Tensor loss = segmentation_loss(forward(phi, arch, support.x, f), support.y);
+    const at::Tensor loss = segmentation_loss(forward(phi, arch, support.x, f), support.y, support.class_weight);
     if (s == 0 && first_loss != nullptr) *first_loss = loss.item<double>();
     PM_CHECK(std::isfinite(loss.item<double>()), "inner loop: the support loss is not finite at step ", s,
              "; lower the inner learning rate (--inner-lr)");

@@ -232,9 +232,9 @@ ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tenso
   return out;
 }
 
-at::Tensor segmentation_loss(const ForwardResult& out, const at::Tensor& labels) {
+at::Tensor segmentation_loss(const ForwardResult& out, const at::Tensor& labels, const at::Tensor& class_weight) {
   const int64_t c = out.logits.size(2);
-  at::Tensor loss = at::cross_entropy_loss(out.logits.reshape({-1, c}), labels.reshape({-1}));
+  at::Tensor loss = at::cross_entropy_loss(out.logits.reshape({-1, c}), labels.reshape({-1}), class_weight);
   if (out.transform_loss.defined()) loss = loss + out.transform_loss;
   return loss;
 }

@@ -67,7 +67,8 @@ ForwardResult forward(const Params& params, const PointNetOptions& opts, const a
                       const ForwardOptions& fwd = {});
 
 /// Cross-entropy of logits [B,P,C] against labels [B,P] int64 (+ the T-Net regulariser).
-at::Tensor segmentation_loss(const ForwardResult& out, const at::Tensor& labels);
+/// class_weight [C] (optional): cross-entropy weighted per label, normalised by the weights of the targets.
+at::Tensor segmentation_loss(const ForwardResult& out, const at::Tensor& labels, const at::Tensor& class_weight = {});
 
 /// Multiply-adds of one forward pass over a block of `points` points, counting what forward()
 /// computes: the point layers, seg1's point half, seg2 and the head per point; the global
