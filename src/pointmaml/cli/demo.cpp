@@ -118,14 +118,25 @@ void run(const Opts& o) {
 
   stage(4, "site adaptation: meta-train in the full label space on Areas 1-4 (best.ckpt chosen on Area 5, never on the "
            "test area), adapt on k labelled blocks of an Area 6 room, segment the rest of it");
+  // The site model (the prior for new scans) learns block-local features (attMPTI's xyzrgbXYZ:
+  // coordinates from the block's own minimum), which mean the same on a partial real scan as on a
+  // whole synthetic room; PointNet's room-normalised ones do not (README "Real scans").
+  const std::string local = o.out + "/data/blocks_local";
+  if (!fs::exists(local + "/Area_5.h5")) {
+    std::vector<std::string> args = {"blocks", "--prepared", prepared, "--out-dir", local, "--points", std::to_string(points),
+                                     "--features", "normalized"};
+    if (want.block_size > 0) args.insert(args.end(), {"--block-size", fmt::format("{}", want.block_size)});
+    if (want.stride > 0) args.insert(args.end(), {"--stride", fmt::format("{}", want.stride)});
+    sh(args);
+  }
   std::vector<std::string> blocks_1_4;
-  for (int a = 1; a <= 4; ++a) blocks_1_4.push_back(blocks + "/Area_" + std::to_string(a) + ".h5");
-  std::vector<std::string> mt = {"meta-train", "--protocol", "site", "--out", runs + "/site_A1234", "--config", config,
-                                 "--device", o.device, "--val-blocks", blocks + "/Area_5.h5", "--blocks"};
+  for (int a = 1; a <= 4; ++a) blocks_1_4.push_back(local + "/Area_" + std::to_string(a) + ".h5");
+  std::vector<std::string> mt = {"meta-train", "--protocol", "site", "--out", runs + "/site_local_A1234", "--config", config,
+                                 "--device", o.device, "--val-blocks", local + "/Area_5.h5", "--blocks"};
   mt.insert(mt.end(), blocks_1_4.begin(), blocks_1_4.end());
   sh(mt);
   // The model recommended for a new scan (adapt / segment --support / site-eval start from it).
-  write_file_atomic(o.out + "/prior.ckpt", read_file(runs + "/site_A1234/best.ckpt"));
+  write_file_atomic(o.out + "/prior.ckpt", read_file(runs + "/site_local_A1234/best.ckpt"));
   std::string room = o.room;
   if (room.empty()) {
     for (const auto& e : fs::directory_iterator(prepared)) {
@@ -138,7 +149,7 @@ void run(const Opts& o) {
   }
   // The adaptation recipe is the checkpoint's (the one its validation used); the support blocks'
   // points are left out of the room's score.
-  sh({"segment", "--model", runs + "/site_A1234/best.ckpt", "--input", room, "--support", room, "--shots", std::to_string(k_shot),
+  sh({"segment", "--model", runs + "/site_local_A1234/best.ckpt", "--input", room, "--support", room, "--shots", std::to_string(k_shot),
       "--out", seg, "--points", std::to_string(points), "--device", o.device});
   // Original / ground truth / prediction, side by side.
   const Room r = read_cloud(room);
@@ -162,7 +173,7 @@ void run(const Opts& o) {
                                           "Whole-room segmentation after adapting on " + std::to_string(k_shot) + " labelled blocks", go));
 
   stage(5, "write the report and the summary");
-  sh({"report", results, seg, runs + "/site_A1234", "--out", o.out + "/report.html", "--title", "pointmaml demo"});
+  sh({"report", results, seg, runs + "/site_local_A1234", "--out", o.out + "/report.html", "--title", "pointmaml demo"});
   const Json m = load_json(results + "/methods.json")["results"];
   std::printf("\npointmaml demo — Areas 1-5 -> Area 6, %d-way %d-shot (synthetic S3DIS%s)\n", n_way, k_shot,
               o.s3dis.empty() ? "" : ": real S3DIS");

@@ -74,7 +74,7 @@ void run(Opts o) {
               {{"scan", o.scan}, {"support", o.support}, {"model", o.model}, {"rows", rows},
                {"prior_minus_scratch", res.prior_minus_scratch}, {"gain_mean", res.gain.mean},
                {"gain_ci95", res.gain.half_width}, {"steps", o.eval.recipe.steps}, {"lr", o.eval.recipe.lr},
-               {"balance", o.eval.recipe.balance}, {"self_train_rounds", o.eval.self_train.rounds}});
+               {"balance", o.eval.recipe.balance}, {"constant_miou", res.constant_miou}, {"self_train_rounds", o.eval.self_train.rounds}});
   }
 }
 

@@ -77,6 +77,14 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
                                              : std::max(top + 1, static_cast<int>(prior.class_names.size()));
   res.support_points = support.size();
   res.scored_points = target.size();
+  {
+    std::vector<int64_t> count(static_cast<size_t>(res.classes), 0);
+    for (int32_t l : target.label) ++count[static_cast<size_t>(l)];
+    const auto present = std::count_if(count.begin(), count.end(), [](int64_t c) { return c > 0; });
+    const int64_t top_count = *std::max_element(count.begin(), count.end());
+    res.constant_miou = static_cast<double>(top_count) / static_cast<double>(std::max<int64_t>(1, target.size())) /
+                        static_cast<double>(std::max<std::ptrdiff_t>(1, present));
+  }
   BlockOptions bo;
   bo.points = json_value(prior.features, "points", bo.points);
   bo.block_size = json_value(prior.features, "block_size", bo.block_size);
@@ -127,6 +135,7 @@ std::string site_eval_table(const SiteEvalResult& r, const std::string& title) {
     s += fmt::format("| {} | {} | {} | {:.1f} ± {:.1f} | {} |\n", row.model, row.pick, row.miou.size(),
                      100 * row.miou_ci.mean, 100 * row.miou_ci.half_width, per);
   }
+  s += fmt::format("\na constant predictor (the scan's majority class everywhere) scores {:.1f} mIoU\n", 100 * r.constant_miou);
   s += fmt::format("\nprior − scratch on the same random blocks: {:+.1f} ± {:.1f} mIoU points (paired, {} draws)\n",
                    100 * r.gain.mean, 100 * r.gain.half_width, r.prior_minus_scratch.size());
   return s;

@@ -38,6 +38,7 @@ struct SiteEvalResult {
   Interval gain;                            // its mean ± t interval
   int64_t support_points = 0, scored_points = 0;
   int classes = 0;
+  double constant_miou = 0;  // the scan's majority class for every point: the floor a model must clear
 };
 
 /// `target` scored; support from `support` (a second scan) or, when it is null, from the black
