@@ -1,0 +1,93 @@
+// Self-training on the unlabelled scan: pseudo-labels come only from confident predictions, never
+// from points marked as skipped (the support's own), and a round adapts again on support + them.
+#include "pointmaml/infer/self_train.h"
+
+#include <gtest/gtest.h>
+
+#include "pointmaml/core/rng.h"
+#include "pointmaml/data/blocks.h"
+#include "pointmaml/infer/site_adapt.h"
+
+using namespace pointmaml;
+
+namespace {
+
+// A 4 m × 2 m room of floor (z < 0.5, class 1) and ceiling (z > 2.5, class 0).
+Room two_class_room(uint64_t seed) {
+  Room r;
+  r.name = "two_class";
+  r.class_names = {"ceiling", "floor"};
+  Rng rng(seed);
+  for (int i = 0; i < 3200; ++i) {
+    const bool ceiling = i % 2 == 0;
+    r.xyz.push_back(static_cast<float>(rng.uniform(0, 4)));
+    r.xyz.push_back(static_cast<float>(rng.uniform(0, 2)));
+    r.xyz.push_back(static_cast<float>(ceiling ? rng.uniform(2.5, 3) : rng.uniform(0, 0.5)));
+    for (int c = 0; c < 3; ++c) r.rgb.push_back(static_cast<uint8_t>(rng.uniform_int(256)));
+    r.label.push_back(ceiling ? 0 : 1);
+  }
+  return r;
+}
+
+Checkpoint tiny_prior() {
+  Checkpoint c;
+  c.arch.width = 0.125;
+  c.arch.classes = 3;
+  c.arch.dropout = 0.0;
+  c.arch.norm = Norm::kGroup;
+  c.class_names = {"background", "way1", "way2"};
+  c.groups["params"] = init_pointnet(c.arch, 3);
+  c.features = {{"mode", "normalized"}, {"points", 64}, {"block_size", 1.0}};
+  c.state = {{"kind", "maml"}};
+  return c;
+}
+
+}  // namespace
+
+TEST(SelfTrain, PseudoLabelsComeFromConfidentPointsAndNeverFromSkippedOnes) {
+  const Room room = two_class_room(1);
+  BlockOptions bo;
+  bo.points = 64;
+  bo.min_points = 10;
+  bo.features = FeatureMode::kBlockNormalized;
+  const BlockSet support = select_support_blocks(room, bo, 2, {}, 0, BlockPick::kRandom);
+  const Checkpoint prior = tiny_prior();
+  const AdaptOptions recipe{30, 0.1};
+  const Checkpoint adapted = adapt_to_site(prior, support, recipe, 0, at::kCPU);
+  Room scan = room;
+  scan.label.clear();
+  SegmentOptions seg;
+  seg.points = 64;
+  seg.features = FeatureMode::kBlockNormalized;
+  SelfTrainOptions st;
+  st.rounds = 1;
+  st.confidence = 0.9;
+  st.top_fraction = 0.2;
+  st.max_blocks = 4;
+  const SelfTrainResult r = self_train(prior, adapted, support, scan, {}, recipe, st, seg, 0, at::kCPU);
+  // Only the confident part of the scan: at most the top fraction of each class or those above 0.9.
+  EXPECT_GT(r.pseudo_points, 0);
+  EXPECT_LT(r.pseudo_points, scan.size());
+  EXPECT_GT(r.pseudo_blocks, 0);
+  EXPECT_LE(r.pseudo_blocks, st.max_blocks);
+  EXPECT_FALSE(r.model.params()["head.weight"].equal(adapted.params()["head.weight"])) << "a round adapts again";
+  // Every point skipped: nothing to pseudo-label, the adapted model comes back as it was.
+  const std::vector<uint8_t> all(static_cast<size_t>(scan.size()), 1);
+  const SelfTrainResult none = self_train(prior, adapted, support, scan, all, recipe, st, seg, 0, at::kCPU);
+  EXPECT_EQ(none.pseudo_points, 0);
+  EXPECT_EQ(none.pseudo_blocks, 0);
+  EXPECT_TRUE(none.model.params()["head.weight"].equal(adapted.params()["head.weight"]));
+}
+
+TEST(SelfTrain, RefusesOptionsOutOfRange) {
+  const Room room = two_class_room(2);
+  BlockOptions bo;
+  bo.points = 64;
+  bo.min_points = 10;
+  const BlockSet support = select_support_blocks(room, bo, 2, {}, 0, BlockPick::kRandom);
+  SelfTrainOptions st;
+  st.rounds = 1;
+  st.confidence = 1.5;
+  const Checkpoint prior = tiny_prior();
+  EXPECT_THROW(self_train(prior, prior, support, room, {}, AdaptOptions{}, st, SegmentOptions{}, 0, at::kCPU), Error);
+}
