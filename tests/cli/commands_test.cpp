@@ -30,6 +30,8 @@ double value_of(const std::string& line, const std::string& key) {
 // What `pointmaml PATH --help` lists: the options (every spelling: "-n,--workers" gives both)
 // and the subcommands. Read at run time, so a flag renamed in the code shows up here at once.
 struct Help {
+  int rc = 0;
+  std::string text;
   std::set<std::string> flags, subcommands;
 };
 
@@ -37,13 +39,11 @@ const Help& help_of(const std::string& path) {
   static std::map<std::string, Help> cache;
   const auto it = cache.find(path);
   if (it != cache.end()) return it->second;
-  std::string out;
-  const int rc = sh(path + " --help", &out);
-  EXPECT_EQ(rc, 0) << "pointmaml " << path << " --help: " << out;
   Help h;
-  std::istringstream in(out);
+  h.rc = sh(path + " --help", &h.text);
+  std::istringstream in(h.text);
   std::string line, section;
-  const std::regex option(R"(^ {1,8}(-[^ ]+))");        // "  -n,--workers INT=2   ..."; deeper: wrapped help text
+  const std::regex option(R"(^ {1,8}(-[^ ]+))");  // "  -n,--workers INT=2  ..." (indented deeper: wrapped help)
   const std::regex subcommand(R"(^  ([a-z][a-z0-9-]*)(  |$))");
   while (std::getline(in, line)) {
     std::smatch m;
@@ -72,9 +72,9 @@ std::vector<std::string> words(const std::string& line) {
   return out;
 }
 
-// The flags of a command line (after "pointmaml") that its command does not list: "FLAG (in
-// `pointmaml CMD --help`)". The command is the longest run of subcommand names; `--` starts a
-// command line of its own (launch's `-- meta-train ARGS`).
+// The flags of a command line (after "pointmaml") that its command does not list, each as
+// "FLAG (not in `pointmaml CMD --help`)". The command is the longest run of subcommand names;
+// `--` starts a command line of its own (launch's `-- meta-train ARGS`).
 std::vector<std::string> unknown_flags(const std::vector<std::string>& tokens, size_t from = 0) {
   std::vector<std::string> bad;
   std::string path;
@@ -88,7 +88,12 @@ std::vector<std::string> unknown_flags(const std::vector<std::string>& tokens, s
     }
     if (is_flag(t)) {
       const std::string name = t.substr(0, t.find('='));
-      if (help_of(path).flags.count(name) == 0) bad.push_back(cat(name, " (not in `pointmaml ", path, " --help`)"));
+      const Help& h = help_of(path);
+      if (h.rc != 0) {
+        bad.push_back(cat(name, " (`pointmaml ", path, " --help` failed: ", h.text, ")"));
+      } else if (h.flags.count(name) == 0) {
+        bad.push_back(cat(name, " (not in `pointmaml ", path, " --help`)"));
+      }
     } else if (!positional && help_of(path).subcommands.count(t) > 0) {
       path += (path.empty() ? "" : " ") + t;
     } else {
@@ -118,10 +123,7 @@ TEST(Commands, EveryCommandOfTheReadmeTableExists) {
     }
   }
   EXPECT_GE(names.size(), 20u);
-  for (const std::string& name : names) {
-    std::string out;
-    EXPECT_EQ(sh(name + " --help", &out), 0) << "README names `" << name << "`: " << out;
-  }
+  for (const std::string& name : names) EXPECT_EQ(help_of(name).rc, 0) << "README names `" << name << "`: " << help_of(name).text;
   // And every example in the table starts with a command the table names.
   const std::regex example("\\| `pointmaml ([a-z-]+)");
   for (auto it = std::sregex_iterator(rows.begin(), rows.end(), example); it != std::sregex_iterator(); ++it) {
@@ -158,6 +160,9 @@ TEST(Commands, EveryCommandOfTheReadmeTableExists) {
     }
   }
   EXPECT_GE(lines.size(), 30u);
+  // The check itself finds a flag no command has, and follows launch's `-- meta-train ARGS`.
+  EXPECT_EQ(unknown_flags(words("synth --out x --no-such-flag 1")).size(), 1u);
+  EXPECT_EQ(unknown_flags(words("launch -n 2 -- meta-train --no-such-flag 1")).size(), 1u);
   for (const std::string& line : lines) {
     for (const std::string& bad : unknown_flags(words(line))) ADD_FAILURE() << "README: `pointmaml " << line << "`: " << bad;
   }

@@ -67,12 +67,13 @@ std::vector<double> numbers_in(const std::string& cell) {
   return out;
 }
 
-// What one experiment's table must hold: its row labels (first column), its header, and the
-// columns that are not percentages (seconds, losses); every other cell is one or more
-// percentages in [0, 100]. `blank`: the one cell text allowed to hold no number.
+// What one experiment's table must hold: its row labels (first column), its header, the columns
+// that are not percentages (seconds, losses: ≥ 0) and those that are differences of two
+// percentages (in [-100, 100]); every other cell is one or more percentages in [0, 100].
+// `blank`: the one cell text allowed to hold no number.
 struct TableSpec {
   std::vector<std::string> rows, header;
-  std::set<std::string> not_percent;
+  std::set<std::string> not_percent, difference;
   std::string blank;
 };
 
@@ -95,6 +96,8 @@ void expect_table(const std::string& name, const TableSpec& spec) {
         EXPECT_TRUE(std::isfinite(x)) << where;
         if (spec.not_percent.count(spec.header[c]) > 0) {
           EXPECT_GE(x, 0.0) << where;
+        } else if (spec.difference.count(spec.header[c]) > 0) {
+          EXPECT_TRUE(x >= -100.0 && x <= 100.0) << where << ": a difference of percentages outside [-100, 100]";
         } else {
           EXPECT_TRUE(x >= 0.0 && x <= 100.0) << where << ": a percentage outside [0, 100]";
         }
@@ -219,11 +222,10 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
 // has a score object, all fractions, for every cell of the table.
 TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   for (const std::string name : {"methods", "leave-one-area", "nway-kshot", "cross-area", "cross-class", "lr-sweep"}) {
+    // One test episode each: the flag the experiment reads (the others refuse it).
+    const std::string episodes = name == "cross-class" ? " --episodes-per-combination 1" : name == "lr-sweep" ? "" : " --test-episodes 1";
     std::string out;
-    ASSERT_EQ(sh("experiment " + name + " --data blocks --out exp --runs exp_runs --config " + kTiny +
-                     " --test-episodes 1 --episodes-per-combination 1",
-                 &out),
-              0)
+    ASSERT_EQ(sh("experiment " + name + " --data blocks --out exp --runs exp_runs --config " + kTiny + episodes, &out), 0)
         << name << ": " << out;
     EXPECT_TRUE(fs::exists(path("exp/" + name + ".md"))) << name;
     EXPECT_TRUE(fs::exists(path("exp/" + name + ".csv"))) << name;
@@ -234,15 +236,23 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   EXPECT_NE(read_file(path("exp/cross-area.md")).find("NOT comparable"), std::string::npos);
 
   const std::vector<std::string> methods = {"maml", "fomaml", "anil", "unadapted", "scratch", "finetune", "finetune-head", "protonet"};
-  expect_table("methods", {methods, {"method", "mIoU %", "mIoU with bg %", "oAcc %", "adapt s/task", "training s"},
-                           {"adapt s/task", "training s"}, ""});
+  const std::string paired = "mIoU − maml, paired";  // each method's mIoU minus MAML's, per episode
+  expect_table("methods", {methods, {"method", "mIoU %", "mIoU with bg %", "oAcc %", "adapt s/task", "training s", paired},
+                           {"adapt s/task", "training s"}, {paired}, "—"});
+  const auto mt = read_csv(path("exp/methods.csv"));
+  ASSERT_GE(mt.size(), 2u);
+  EXPECT_EQ(mt[1].back(), "—") << "methods.csv: maml against itself";
   const Json jm = load_json(path("exp/methods.json"))["results"];
   for (const auto& m : methods) {
-    expect_scores(jm.value(m, Json()), "methods.json " + m);
-    EXPECT_GE(jm.value(m, Json::object()).value("training_seconds", -1.0), 0.0) << m;
+    const Json j = jm.value(m, Json::object());
+    expect_scores(j, "methods.json " + m);
+    EXPECT_GE(j.value("training_seconds", -1.0), 0.0) << m;
+    if (m == "maml") continue;
+    const Json d = j.value("paired_vs_maml", Json::object()).value("mean", Json());
+    EXPECT_TRUE(d.is_number() && std::abs(d.get<double>()) <= 1.0) << "methods.json " << m << ".paired_vs_maml.mean = " << d;
   }
 
-  expect_table("leave-one-area", {{"MAML (ours)"}, {"", "oAcc %", "mIoU %", "mIoU with background %", "paper oAcc %"}, {}, ""});
+  expect_table("leave-one-area", {{"MAML (ours)"}, {"", "oAcc %", "mIoU %", "mIoU with background %", "paper oAcc %"}, {}, {}, ""});
   expect_scores(load_json(path("exp/leave-one-area.json"))["results"].value("maml", Json()), "leave-one-area.json maml");
 
   std::vector<std::string> nk_header = {"test area"}, areas_2_6;
@@ -250,7 +260,7 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
     for (const char* col : {" oAcc", " mIoU", " paper"}) nk_header.push_back(shape + std::string(col));
   }
   for (int a = 2; a <= 6; ++a) areas_2_6.push_back("Area " + std::to_string(a));
-  expect_table("nway-kshot", {areas_2_6, nk_header, {}, ""});
+  expect_table("nway-kshot", {areas_2_6, nk_header, {}, {}, ""});
   const Json jn = load_json(path("exp/nway-kshot.json"))["results"];
   for (const char* shape : {"2w2s", "2w6s", "6w2s", "6w6s"}) {
     for (int a = 2; a <= 6; ++a) {
@@ -263,7 +273,7 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   for (int a = 1; a <= 6; ++a) areas_1_6.push_back("Area " + std::to_string(a));
   std::vector<std::string> ca_header = {"pre-training"};
   ca_header.insert(ca_header.end(), areas_1_6.begin(), areas_1_6.end());
-  expect_table("cross-area", {areas_1_6, ca_header, {}, "—"});  // "—": the diagonal
+  expect_table("cross-area", {areas_1_6, ca_header, {}, {}, "—"});  // "—": the diagonal
   const auto ca = read_csv(path("exp/cross-area.csv"));
   for (size_t a = 1; a < ca.size() && a < ca[a].size(); ++a) EXPECT_EQ(ca[a][a], "—") << "cross-area diagonal, row " << a;
   const Json jc = load_json(path("exp/cross-area.json"))["results"];
@@ -282,7 +292,7 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   for (int fold = 0; fold < 2; ++fold) {
     for (const char* shape : {"2w1s", "2w5s", "3w1s", "3w5s"}) cc_header.push_back(cat("S", fold, " ", shape));
   }
-  expect_table("cross-class", {{"maml", "protonet"}, cc_header, {}, ""});
+  expect_table("cross-class", {{"maml", "protonet"}, cc_header, {}, {}, ""});
   const Json jx = load_json(path("exp/cross-class.json"))["results"];
   for (size_t c = 1; c < cc_header.size(); ++c) {
     const Json col = jx.value(cc_header[c], Json::object());
@@ -292,7 +302,7 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
 
   const std::vector<std::string> alphas = {"0.01", "0.001", "0.0001"};
   expect_table("lr-sweep", {alphas, {"alpha", "first loss", "last loss (mean of last 10%)", "min loss"},
-                            {"first loss", "last loss (mean of last 10%)", "min loss"}, ""});
+                            {"first loss", "last loss (mean of last 10%)", "min loss"}, {}, ""});
   const Json jl = load_json(path("exp/lr-sweep.json"))["results"];
   for (const auto& a : alphas) {
     const Json run = jl.value(a, Json::object());

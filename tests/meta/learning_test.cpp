@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <iterator>
+#include <string>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/data/blocks.h"
@@ -52,11 +54,14 @@ const Data& data() {
   return d;
 }
 
-// 128-point blocks: half the cost of a meta-step, so the meta-learning test affords 300 of them.
+// 128-point blocks: half the cost of a meta-step, so the meta-learning tests afford 300 of them.
 const Data& small_data() {
   static const Data d = make_data(128);
   return d;
 }
+
+// Every learning test runs over these seeds (training and test tasks) and must hold for each.
+constexpr uint64_t kSeeds[] = {0, 1, 2};
 
 std::string temp_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("pm_learn_" + name + "_" + std::to_string(::getpid()));
@@ -66,35 +71,63 @@ std::string temp_dir(const std::string& name) {
 
 }  // namespace
 
+// Supervised PointNet on areas 1, 2, scored on area 3. The constant predictor (area 3's majority
+// class, wall, for every point) scores oAcc = that class's share and mIoU = the share / the
+// classes present (its IoU is the share, every other class's 0). Measured, seeds 0 / 1 / 2:
+//   oAcc  0.741 / 0.752 / 0.636    constant 0.319
+//   mIoU  0.229 / 0.258 / 0.202    constant 0.025 (13 classes present)
+// Asserted per seed with about half the smallest gap: oAcc 0.15 and mIoU 0.1 above the constant's.
 TEST(Learning, SupervisedPointNetBeatsChanceOnAnUnseenArea) {
   const Data& d = data();
   PointNetOptions arch;
   arch.width = 0.125;
-  TrainOptions t;
-  t.epochs = 3;
-  t.steps_per_epoch = 60;
-  t.batch = 8;
-  t.lr = 3e-3;
-  t.device = "cpu";
-  TrainInput in;
-  in.train = &d.train;
-  in.class_names = s3dis_class_names();
-  const std::string dir = temp_dir("sup");
-  const TrainResult r = train_supervised(in, arch, t, dir, false);
-  const Checkpoint ck = load_checkpoint(r.last_path);
-  const ConfusionMatrix cm = score_blocks(predict_blocks(ck, d.test, at::kCPU), d.test, {}, 13);
-  // Chance: oAcc of the majority class (wall) ~0.3-0.4; mIoU ~0.03.
-  int64_t most = 0;
-  for (int c = 0; c < 13; ++c) most = std::max(most, cm.gt_count(c));
-  const double majority = static_cast<double>(most) / static_cast<double>(cm.total());
-  EXPECT_GT(cm.oacc(), majority + 0.15) << metrics_table(cm, s3dis_class_names());
-  EXPECT_GT(cm.miou(), 0.2) << metrics_table(cm, s3dis_class_names());
-  fs::remove_all(dir);
+  for (const uint64_t seed : kSeeds) {
+    TrainOptions t;
+    t.epochs = 3;
+    t.steps_per_epoch = 60;
+    t.batch = 8;
+    t.lr = 3e-3;
+    t.seed = seed;
+    t.device = "cpu";
+    TrainInput in;
+    in.train = &d.train;
+    in.class_names = s3dis_class_names();
+    const std::string dir = temp_dir("sup" + std::to_string(seed));
+    const TrainResult r = train_supervised(in, arch, t, dir, false);
+    const Checkpoint ck = load_checkpoint(r.last_path);
+    const ConfusionMatrix cm = score_blocks(predict_blocks(ck, d.test, at::kCPU), d.test, {}, 13);
+    fs::remove_all(dir);
+    int64_t most = 0;
+    int present = 0;
+    for (int c = 0; c < 13; ++c) {
+      most = std::max(most, cm.gt_count(c));
+      present += cm.gt_count(c) > 0 ? 1 : 0;
+    }
+    const double const_oacc = static_cast<double>(most) / static_cast<double>(cm.total());
+    const double const_miou = const_oacc / present;
+    const std::string all = cat("seed ", seed, ": oAcc ", cm.oacc(), " mIoU ", cm.miou(), "; constant predictor (majority class): oAcc ",
+                                const_oacc, " mIoU ", const_miou, "\n", metrics_table(cm, s3dis_class_names()));
+    EXPECT_GT(cm.oacc(), const_oacc + 0.15) << all;
+    EXPECT_GT(cm.miou(), const_miou + 0.1) << all;
+    RecordProperty("seed_" + std::to_string(seed), all.substr(0, all.find('\n')));
+  }
 }
 
 namespace {
 
-// 2-way 2-shot meta-training on areas 1, 2 (tiny PointNet), scored on 16 fixed tasks of area 3.
+// The best constant predictor of a task: every query point gets the query's most frequent
+// foreground label (an oracle: it reads the query). Its IoU is that label's share of the points
+// and the other way's is 0, so its mIoU is half the share; no constant labelling scores more
+// (background for every point scores 0).
+Predictor best_constant() {
+  return [](const TaskTensors& t) {
+    const at::Tensor count = at::bincount(t.query.y.reshape({-1}), {}, t.num_labels);
+    return at::full_like(t.query.y, count.narrow(0, 1, t.num_labels - 1).argmax().item<int64_t>() + 1);
+  };
+}
+
+// 2-way 2-shot meta-training on areas 1, 2 (tiny PointNet) with seed s, scored on 16 fixed tasks
+// of area 3 drawn with seed 7 + 100 s.
 struct MetaFixture {
   Checkpoint ck;
   std::vector<Task> tasks;
@@ -103,10 +136,11 @@ struct MetaFixture {
   }
 };
 
-MetaFixture meta_train_tiny(const Data& d, const MetaTrainOptions& m, const std::string& name, uint64_t task_seed = 7) {
+MetaFixture meta_train_tiny(const Data& d, MetaTrainOptions m, const std::string& name, uint64_t seed) {
   PointNetOptions arch;
   arch.width = 0.125;
   arch.dropout = 0.0;
+  m.seed = seed;
   const Protocol proto = cross_area_protocol({1, 2}, {3});
   const ClassIndex index = class_index_for(d.train);
   MetaTrainInput in;
@@ -114,9 +148,9 @@ MetaFixture meta_train_tiny(const Data& d, const MetaTrainOptions& m, const std:
   in.num_labels = 3;
   in.label_names = {"background", "way1", "way2"};
   in.class_names = s3dis_class_names();
-  const std::string dir = temp_dir(name);
+  const std::string dir = temp_dir(name + std::to_string(seed));
   const MetaTrainResult r = meta_train(in, arch, m, dir, false);
-  MetaFixture f{load_checkpoint(r.last_path), cross_area_test_tasks(d.test, proto, 2, 2, 16, task_seed)};
+  MetaFixture f{load_checkpoint(r.last_path), cross_area_test_tasks(d.test, proto, 2, 2, 16, 7 + 100 * seed)};
   fs::remove_all(dir);
   return f;
 }
@@ -137,98 +171,88 @@ MetaTrainOptions tiny_meta_options(int steps) {
 
 }  // namespace
 
-// Full second-order MAML: adapted φ' beats the meta-trained θ it starts from. Against scratch,
-// at this size and budget full MAML is within noise (measured: adapted 0.50, scratch 0.56 mIoU
-// at 80 steps; 0.30 / 0.43 vs 0.36 / 0.32 after 500 steps): the ANIL test below asserts that.
+// Full second-order MAML (1 inner step, β = 0.3, 200 meta-steps on 128-point blocks), adapted
+// with 15 SGD steps of 0.3, against what needs no meta-learning: the meta-trained θ unadapted,
+// the best constant predictor, and the same 15 steps from the random init meta-training started
+// from (init_pointnet with the same seed): only meta-learning makes that start better.
+// Measured (mIoU of the ways, 16 tasks, 2 threads):
+//   seed            0      1      2      3      4
+//   adapted       0.358  0.374  0.380  0.314  0.367
+//   unadapted     0.037  0.096  0.113  0.084  0.013
+//   scratch (θ0)  0.263  0.265  0.317  0.250  0.355
+//   constant      0.129  0.105  0.103  0.085  0.099
+// Asserted: per seed, adapted 0.15 above unadapted and 0.1 above the constant (smallest gaps
+// 0.23, 0.23); on the mean of seeds 0-2, adapted 0.03 above scratch (measured 0.09; single
+// seeds are noisy: seed 4's gap is 0.01, and at 300 meta-steps on 1 thread the mean gap was
+// 0.06). With 50 meta-steps at β = 0.05 (this test before) adapted was 0.05 / 0.12 / 0.20, no
+// better than the constant (0.11 / 0.09 / 0.10). Against Adam 1e-3 scratch second-order MAML
+// at this budget is within noise; ANIL below asserts that comparison.
 TEST(Learning, MamlAdaptationBeatsTheUnadaptedModel) {
-  MetaTrainOptions m = tiny_meta_options(50);
-  m.maml.inner_lr = 0.05;
-  const MetaFixture f = meta_train_tiny(data(), m, "maml");
-  AdaptOptions a{15, 0.05};
+  MetaTrainOptions m = tiny_meta_options(200);
+  m.maml.inner_lr = 0.3;
+  const AdaptOptions a{15, 0.3};
   AdaptOptions none = a;
   none.steps = 0;
-  const double adapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, a));
-  const double unadapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, none));
-  EXPECT_GT(adapted, unadapted + 0.05) << "adapted " << adapted << " unadapted " << unadapted;
+  double adapted_sum = 0, scratch_sum = 0;
+  std::string all;
+  for (const uint64_t seed : kSeeds) {
+    const MetaFixture f = meta_train_tiny(small_data(), m, "maml", seed);
+    const double adapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, a));
+    const double unadapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, none));
+    const double scratch = f.score(scratch_predictor(f.ck.arch, a, seed));  // θ0 of this meta-training
+    const double constant = f.score(best_constant());
+    const std::string s = cat("seed ", seed, ": adapted ", adapted, " unadapted ", unadapted, " scratch ", scratch,
+                              " constant ", constant, "; ");
+    EXPECT_GT(adapted, unadapted + 0.15) << s;
+    EXPECT_GT(adapted, constant + 0.1) << s << "(constant: the query's most frequent way for every point)";
+    adapted_sum += adapted;
+    scratch_sum += scratch;
+    all += s;
+  }
+  const double n = static_cast<double>(std::size(kSeeds));
+  EXPECT_GT(adapted_sum / n, scratch_sum / n + 0.03) << "mean over seeds, adapted vs scratch: " << all;
+  RecordProperty("scores", all);
 }
 
 // Meta-learning must pay off on an unseen area: the meta-trained θ, adapted on a task's support,
-// beats θ itself and a PointNet trained from scratch on the same support with the same 15-step
-// budget (scratch both with MAML's own SGD rate and with the methods experiment's Adam 1e-3).
-// ANIL (inner loop on the head, as `experiment methods`' anil): at this size and budget full
-// second-order MAML is not yet better than scratch (0.30 / 0.43 vs 0.36 / 0.32 after 500 steps).
-// Measured (meta-train seed s, test tasks seed 7 + 100 s; 16 tasks, 2-way 2-shot, mIoU of the ways):
-//   seed            0      1      2      3      4
-//   adapted       0.510  0.441  0.464  0.410  0.492
-//   unadapted     0.131  0.146  0.092  0.098  0.074
-//   scratch SGD   0.358  0.322  0.288  0.251  0.355
-//   scratch Adam  0.339  0.280  0.288  0.248  0.313
-// Smallest gaps: 0.30 over unadapted, 0.12 over the better scratch; asserted with about half.
-// (Scratch given 100 steps, 6.7x the budget, still loses in all five: 0.43/0.41/0.43/0.32/0.49.)
+// beats θ itself, the best constant predictor and a PointNet trained from scratch on the same
+// support with the same 15-step budget (scratch both with MAML's own SGD rate and with the
+// methods experiment's Adam 1e-3). ANIL (inner loop on the head, as `experiment methods`' anil).
+// Measured (mIoU of the ways, 16 tasks, 2 threads):
+//   seed            0      1      2
+//   adapted       0.475  0.418  0.442
+//   unadapted     0.126  0.166  0.090
+//   scratch SGD   0.338  0.309  0.320
+//   scratch Adam  0.338  0.280  0.288
+//   constant      0.129  0.105  0.103
+// Smallest gaps: 0.25 over unadapted, 0.11 over the better scratch, 0.31 over the constant;
+// asserted per seed with about half (0.15, 0.06, 0.15). At 200 meta-steps the scratch margin
+// fails on two seeds of five; an earlier measurement, seeds 0-4 before the tree's current
+// state: adapted 0.51/0.44/0.46/0.41/0.49, scratch given 100 steps (6.7x the budget) still
+// below in all five (0.43/0.41/0.43/0.32/0.49).
 TEST(Learning, AnilAdaptationBeatsTheUnadaptedModelAndScratch) {
   MetaTrainOptions m = tiny_meta_options(300);
   m.maml.anil = true;
   m.maml.inner_steps = 3;
   m.maml.inner_lr = 0.5;
-  const MetaFixture f = meta_train_tiny(small_data(), m, "anil");
   AdaptOptions a{15, 0.5};
   a.head_only = true;
   AdaptOptions none = a;
   none.steps = 0;
-  const double adapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, a));
-  const double unadapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, none));
-  const double scratch_sgd = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 0.5}, 3));
-  const double scratch_adam = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 1e-3, AdaptOptimizer::kAdam}, 3));
-  const std::string all = cat("adapted ", adapted, " unadapted ", unadapted, " scratch sgd ", scratch_sgd,
-                              " scratch adam ", scratch_adam);
-  EXPECT_GT(adapted, unadapted + 0.15) << all;
-  EXPECT_GT(adapted, std::max(scratch_sgd, scratch_adam) + 0.06) << all;
-  RecordProperty("scores", all);
-}
-
-#include <chrono>
-#include <ATen/Parallel.h>
-namespace {
-double envd(const char* k, double dflt) { const char* v = std::getenv(k); return v ? std::atof(v) : dflt; }
-Predictor oracle_constant() {
-  return [](const TaskTensors& t) {
-    const at::Tensor c = at::bincount(t.query.y.reshape({-1}), {}, t.num_labels);
-    const int64_t best = c.narrow(0, 1, t.num_labels - 1).argmax().item<int64_t>() + 1;
-    return at::full_like(t.query.y, best);
-  };
-}
-}
-TEST(Learning, DISABLED_Explore) {
-  const int steps = static_cast<int>(envd("EXP_STEPS", 50));
-  const bool anil = envd("EXP_ANIL", 0) != 0;
-  const int seeds = static_cast<int>(envd("EXP_SEEDS", 5));
-  (void)small_data(); (void)data();
-  if (envd("EXP_THREADS", 0) > 0) at::set_num_threads(static_cast<int>(envd("EXP_THREADS", 0)));
-  const int first = static_cast<int>(envd("EXP_FIRST", 0));
-  for (int s = first; s < first + seeds; ++s) {
-    const auto t0 = std::chrono::steady_clock::now();
-    MetaTrainOptions m = tiny_meta_options(steps);
-    m.seed = static_cast<uint64_t>(s);
-    m.maml.anil = anil;
-    m.maml.inner_steps = static_cast<int>(envd("EXP_INNER_STEPS", 1));
-    m.maml.inner_lr = envd("EXP_INNER_LR", 0.05);
-    m.maml.first_order = envd("EXP_FO", 0) != 0;
-    m.meta_lr = envd("EXP_META_LR", 3e-3);
-    const MetaFixture f = meta_train_tiny(envd("EXP_SMALL", 0) != 0 ? small_data() : data(), m, "x", 7 + 100 * s);
-    const double t1 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    AdaptOptions a{static_cast<int>(envd("EXP_ADAPT_STEPS", 15)), envd("EXP_ADAPT_LR", 0.05)};
-    a.head_only = anil;
-    AdaptOptions none = a;
-    none.steps = 0;
+  std::string report;
+  for (const uint64_t seed : kSeeds) {
+    const MetaFixture f = meta_train_tiny(small_data(), m, "anil", seed);
     const double adapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, a));
     const double unadapted = f.score(maml_predictor(f.ck.params(), f.ck.arch, none));
-    AdaptOptions sc = a; sc.head_only = false;
-    const double scratch = f.score(scratch_predictor(f.ck.arch, sc, 3));
-    const double scratch_adam = f.score(scratch_predictor(f.ck.arch, AdaptOptions{a.steps, 1e-3, AdaptOptimizer::kAdam}, 3));
-    const double oracle = f.score(oracle_constant());
-    const double t2 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("seed %d adapted %.3f unadapted %.3f scratch %.3f scratch_adam %.3f const %.3f  (train %.1fs total %.1fs)\n",
-                s, adapted, unadapted, scratch, scratch_adam, oracle, t1, t2);
-    std::fflush(stdout);
+    const double scratch_sgd = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 0.5}, 3));
+    const double scratch_adam = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 1e-3, AdaptOptimizer::kAdam}, 3));
+    const double constant = f.score(best_constant());
+    const std::string all = cat("seed ", seed, ": adapted ", adapted, " unadapted ", unadapted, " scratch sgd ", scratch_sgd,
+                                " scratch adam ", scratch_adam, " constant ", constant, "; ");
+    EXPECT_GT(adapted, unadapted + 0.15) << all;
+    EXPECT_GT(adapted, std::max(scratch_sgd, scratch_adam) + 0.06) << all;
+    EXPECT_GT(adapted, constant + 0.15) << all << "(constant: the query's most frequent way for every point)";
+    report += all;
   }
+  RecordProperty("scores", report);
 }

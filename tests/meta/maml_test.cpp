@@ -192,7 +192,9 @@ double max_abs_diff(const std::vector<at::Tensor>& a, const std::vector<at::Tens
 
 // second_order_steps = k of s = 3 inner steps: k = 1, 2 against the hand-built reference above,
 // k = 3 (all) against full second order; each k differs from the others and from first order,
-// so the truncation is not silently full or first order.
+// so the truncation is neither silently full nor first order. Batch norm over 2 blocks of 6
+// random points makes the second-order terms large (measured max |g|: first order 0.49, k = 1
+// 247, full 4.3e3), so the agreement is relative to the gradient's size.
 TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
   at::manual_seed(4);
   const auto o = tiny();
@@ -205,21 +207,26 @@ TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
   MamlOptions fo = full;
   fo.first_order = true;
   const auto first = meta_gradient(theta, Params(), o, fo, ts).theta;
+  auto size = [](const std::vector<at::Tensor>& g) {
+    double m = 0;
+    for (const auto& x : g) m = std::max(m, x.abs().max().item<double>());
+    return m;
+  };
   std::vector<std::vector<at::Tensor>> got;
   for (int k = 1; k <= 3; ++k) {
     MamlOptions m = full;
     m.second_order_steps = k;
     got.push_back(meta_gradient(theta, Params(), o, m, ts).theta);
     const auto want = truncated_meta_gradient(theta, o, full.inner_lr, 3, k, ts[0]);
-    EXPECT_LT(max_abs_diff(got.back(), want), 1e-12) << "second_order_steps " << k;
+    EXPECT_LT(max_abs_diff(got.back(), want), 1e-10 * size(want)) << "second_order_steps " << k << ", max |g| " << size(want);
   }
-  EXPECT_LT(max_abs_diff(got[2], second), 1e-12) << "k = all steps is full second order";
-  // The differences are O(β²·curvature): measured 2e-3 to 2e-2 here; 1e-5 is far above double rounding.
+  EXPECT_LT(max_abs_diff(got[2], second), 1e-10 * size(second)) << "k = all steps is full second order";
+  // Measured: |k1 - first| 247, |k2 - k1| 271, |full - k2| 4.3e3; 1e-3 of the larger is far above rounding.
   const std::string sizes = cat("|k1 - first| ", max_abs_diff(got[0], first), " |k2 - k1| ", max_abs_diff(got[1], got[0]),
                                 " |second - k2| ", max_abs_diff(second, got[1]));
-  EXPECT_GT(max_abs_diff(got[0], first), 1e-5) << sizes;
-  EXPECT_GT(max_abs_diff(got[1], got[0]), 1e-5) << sizes;
-  EXPECT_GT(max_abs_diff(second, got[1]), 1e-5) << sizes;
+  EXPECT_GT(max_abs_diff(got[0], first), 1e-3 * size(got[0])) << sizes;
+  EXPECT_GT(max_abs_diff(got[1], got[0]), 1e-3 * size(got[1])) << sizes;
+  EXPECT_GT(max_abs_diff(second, got[1]), 1e-3 * size(second)) << sizes;
   RecordProperty("differences", sizes);
 }
 
@@ -269,8 +276,8 @@ TEST(Maml, FastGemmMetaGradientPointsWhereTheExactOneDoes) {
 
 // The bf16 fast path (mixed precision) against the fp32 meta-gradient: the same direction and
 // size to bfloat16's precision (measured: cosine > 0.99, 13% relative difference), and not fp32
-// itself: bfloat16 keeps 8 significant bits (rounding 2^-9 = 2e-3), fp32 24 (6e-8), so a
-// relative difference above 1e-3 says the products did run in bfloat16.
+// itself: bfloat16 keeps 8 significant bits (rounding 2^-9 = 2e-3), fp32 24 (6e-8); fp32 through
+// oneDNN vs at::mm differ by 2e-6 here. Above 1e-3, the products did run in bfloat16.
 TEST(Maml, Bf16MetaGradientMatchesFp32ToItsPrecision) {
   try {
     (void)at::mm(at::ones({2, 2}, at::kBFloat16), at::ones({2, 2}, at::kBFloat16));

@@ -94,8 +94,9 @@ TEST(FoldedPointNet, WithoutNormalisation) {
 }
 
 // bf16 (explicitly asked for: it runs on any CPU, fast only with AVX-512 BF16 / AMX) close to
-// fp32, and not fp32 itself: bfloat16 rounds at 2^-9 = 2e-3 relative, fp32 at 6e-8, so
-// probabilities that differ by more than 1e-4 somewhere say the products ran in bfloat16.
+// fp32, and not fp32 itself: bfloat16 rounds at 2^-9 = 2e-3 relative, fp32 at 6e-8. Measured
+// largest probability difference: bf16 5.4e-4; fp32 through oneDNN vs at::addmm 6e-8. Above
+// 1e-5, the products ran in bfloat16.
 TEST(FoldedPointNet, Bf16AgreesWithFp32) {
   c10::InferenceMode guard;
   try {
@@ -118,7 +119,7 @@ TEST(FoldedPointNet, Bf16AgreesWithFp32) {
   const double prob = (full - half).abs().max().item<double>();
   EXPECT_GT(agree, 0.97) << "labels agreeing";
   EXPECT_LT(prob, 0.05) << "largest probability difference";
-  EXPECT_GT(prob, 1e-4) << "bf16 probabilities equal fp32's to fp32 rounding: the bf16 path did not run";
+  EXPECT_GT(prob, 1e-5) << "bf16 probabilities equal fp32's to fp32 rounding: the bf16 path did not run";
   RecordProperty("largest_probability_difference", cat(prob));
 }
 
