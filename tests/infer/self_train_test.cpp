@@ -4,28 +4,18 @@
 
 #include <gtest/gtest.h>
 
-#include "pointmaml/core/rng.h"
 #include "pointmaml/data/blocks.h"
 #include "pointmaml/infer/site_adapt.h"
+#include "infer/two_class_room.h"
 
 using namespace pointmaml;
 
 namespace {
 
-// A 4 m × 2 m room of floor (z < 0.5, class 1) and ceiling (z > 2.5, class 0).
-Room two_class_room(uint64_t seed) {
-  Room r;
-  r.name = "two_class";
+// 4 m × 2 m of ceiling (class 0) and floor (class 1).
+Room named_room(uint64_t seed) {
+  Room r = pointmaml::testing::two_class_room(seed, 2.0, 3200);
   r.class_names = {"ceiling", "floor"};
-  Rng rng(seed);
-  for (int i = 0; i < 3200; ++i) {
-    const bool ceiling = i % 2 == 0;
-    r.xyz.push_back(static_cast<float>(rng.uniform(0, 4)));
-    r.xyz.push_back(static_cast<float>(rng.uniform(0, 2)));
-    r.xyz.push_back(static_cast<float>(ceiling ? rng.uniform(2.5, 3) : rng.uniform(0, 0.5)));
-    for (int c = 0; c < 3; ++c) r.rgb.push_back(static_cast<uint8_t>(rng.uniform_int(256)));
-    r.label.push_back(ceiling ? 0 : 1);
-  }
   return r;
 }
 
@@ -45,7 +35,7 @@ Checkpoint tiny_prior() {
 }  // namespace
 
 TEST(SelfTrain, PseudoLabelsComeFromConfidentPointsAndNeverFromSkippedOnes) {
-  const Room room = two_class_room(1);
+  const Room room = named_room(1);
   BlockOptions bo;
   bo.points = 64;
   bo.min_points = 10;
@@ -80,7 +70,7 @@ TEST(SelfTrain, PseudoLabelsComeFromConfidentPointsAndNeverFromSkippedOnes) {
 }
 
 TEST(SelfTrain, RefusesOptionsOutOfRange) {
-  const Room room = two_class_room(2);
+  const Room room = named_room(2);
   BlockOptions bo;
   bo.points = 64;
   bo.min_points = 10;

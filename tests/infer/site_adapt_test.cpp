@@ -7,26 +7,13 @@
 #include "pointmaml/core/rng.h"
 #include "pointmaml/data/blocks.h"
 #include "pointmaml/io/class_map.h"
+#include "infer/two_class_room.h"
 
 using namespace pointmaml;
 
 namespace {
 
-// A 4 m × 1 m room of floor (z < 0.5, class 1) and ceiling (z > 2.5, class 0): 4 blocks of 1 m.
-Room two_class_room(uint64_t seed) {
-  Room r;
-  r.name = "two_class";
-  Rng rng(seed);
-  for (int i = 0; i < 1600; ++i) {
-    const bool ceiling = i % 2 == 0;
-    r.xyz.push_back(static_cast<float>(rng.uniform(0, 4)));
-    r.xyz.push_back(static_cast<float>(rng.uniform(0, 1)));
-    r.xyz.push_back(static_cast<float>(ceiling ? rng.uniform(2.5, 3) : rng.uniform(0, 0.5)));
-    for (int c = 0; c < 3; ++c) r.rgb.push_back(static_cast<uint8_t>(rng.uniform_int(256)));
-    r.label.push_back(ceiling ? 0 : 1);
-  }
-  return r;
-}
+using pointmaml::testing::two_class_room;
 
 Checkpoint tiny_model(uint64_t seed) {
   Checkpoint c;
