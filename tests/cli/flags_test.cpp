@@ -1,9 +1,11 @@
 // Every flag a command accepts reaches the options it runs with: the preset commands (train,
 // meta-train, experiment, lr-sweep) are run once with each of their preset flags set away from
 // its default, and the config the run recorded must hold every value; a flag for a part of the
-// preset the command does not read is refused; a preset key that does not exist is refused.
+// preset the command does not read is refused; a preset key that does not exist is refused; and
+// every other command's flags set fields that the command reads.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <map>
 #include <regex>
 #include <set>
@@ -213,4 +215,52 @@ TEST(Flags, APresetKeyThatDoesNotExistIsRefusedWithTheNearestName) {
   EXPECT_NE(sh("meta-train --blocks blocks/Area_1.h5 --out flags_typo --config other_blocks.json", &out), 0);
   EXPECT_NE(out.find("pointmaml blocks --points 256"), std::string::npos) << out;
   EXPECT_FALSE(std::filesystem::exists(path("flags_typo/last.ckpt")));
+}
+
+// The other commands bind each flag to a field of their options (CLI11 add_option/add_flag): each
+// such field must be read by the command (the field itself, or the struct holding it passed on
+// whole), or the flag would be accepted and ignored. Reads every command's source.
+TEST(Flags, EveryCommandReadsEachFlagsField) {
+  namespace fs = std::filesystem;
+  const std::regex decl(R"re(add_(?:option|flag)\("([^"]+)",\s*([A-Za-z_][\w.>-]*))re");
+  // Each source without its declaring lines: where a field must be read.
+  std::map<std::string, std::string> rest;
+  std::map<std::string, std::string> text;
+  for (const auto& entry : fs::directory_iterator(std::string(PM_SOURCE_DIR) + "/src/pointmaml/cli")) {
+    if (entry.path().extension() != ".cpp") continue;
+    const std::string name = entry.path().filename().string();
+    text[name] = read_file(entry.path().string());
+    std::istringstream lines(text[name]);
+    for (std::string line; std::getline(lines, line);)
+      if (line.find("add_option(") == std::string::npos && line.find("add_flag(") == std::string::npos) rest[name] += line + "\n";
+  }
+  std::string all;
+  for (const auto& [name, r] : rest) all += r;
+  int checked = 0;
+  for (const auto& [name, src] : text) {
+    for (auto it = std::sregex_iterator(src.begin(), src.end(), decl); it != std::sregex_iterator(); ++it) {
+      const std::string flag = (*it)[1];
+      std::string field = (*it)[2];
+      // A command's own options (o->...) are read in its file; the fields of a shared flags struct
+      // or of the global options, wherever a command reads them.
+      const bool own = field.rfind("o->", 0) == 0;
+      if (own) field = field.substr(3);
+      const std::string& where = own ? rest[name] : all;
+      const std::string before = own ? "(?:\\bo\\.|\\bo->)" : "(?:^|[^\\w])";
+      // The field, or a struct on its path passed on whole (followed by neither '.' nor a letter).
+      bool read = false;
+      for (size_t end = field.size(); end > 0 && !read;) {
+        const std::string part = field.substr(0, end);
+        std::string escaped;
+        for (char c : part) escaped += (c == '.' ? std::string("\\.") : std::string(1, c));
+        const std::string tail = end == field.size() ? "(?![\\w])" : "(?![\\w.])";
+        read = std::regex_search(where, std::regex(before + escaped + tail));
+        const size_t dot = part.rfind('.');
+        end = dot == std::string::npos ? 0 : dot;
+      }
+      ++checked;
+      EXPECT_TRUE(read) << name << ": " << flag << " sets " << field << ", which no command reads";
+    }
+  }
+  EXPECT_GE(checked, 150);
 }
