@@ -20,8 +20,10 @@ $(STAMP): CMakeLists.txt
 build: $(STAMP)
 	cmake --build $(BUILD) -j $(JOBS)
 
+# Tests run JOBS at a time, each with LibTorch's threads: OpenMP threads that spin while they wait
+# would take the cores from the other tests (5-14x slower learning tests on 2 cores), so they sleep.
 test: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+	cd $(BUILD) && OMP_WAIT_POLICY=PASSIVE ctest --output-on-failure -j $(JOBS) --timeout 900
 
 # The test suite under AddressSanitizer and UndefinedBehaviorSanitizer (torch-free parts:
 # Debian's LibTorch is not built with ASan, so its tests run in the normal build).
