@@ -70,6 +70,11 @@ void run(const Opts& o) {
   const Json bj = json_value(preset, "blocks", Json::object());
   BlocksPreset want{json_value(bj, "points", 1024), json_value(bj, "block_size", 0.0), json_value(bj, "stride", 0.0)};
   const int points = want.points;
+  // The preset's block geometry, as `pointmaml blocks` flags.
+  auto add_geometry = [&want](std::vector<std::string>& args) {
+    if (want.block_size > 0) args.insert(args.end(), {"--block-size", fmt::format("{}", want.block_size)});
+    if (want.stride > 0) args.insert(args.end(), {"--stride", fmt::format("{}", want.stride)});
+  };
   const int n_way = json_value(preset.at("meta_train"), "n_way", 2), k_shot = json_value(preset.at("meta_train"), "k_shot", 5);
   ensure_directory(o.out);
   const std::string raw = o.s3dis.empty() ? o.out + "/data/raw" : o.s3dis;
@@ -101,8 +106,7 @@ void run(const Opts& o) {
   }
   if (!have_blocks) {
     std::vector<std::string> args = {"blocks", "--prepared", prepared, "--out-dir", blocks, "--points", std::to_string(points)};
-    if (want.block_size > 0) args.insert(args.end(), {"--block-size", fmt::format("{}", want.block_size)});
-    if (want.stride > 0) args.insert(args.end(), {"--stride", fmt::format("{}", want.stride)});
+    add_geometry(args);
     sh(args);
   } else {
     std::fprintf(stderr, "reusing %s\n", blocks.c_str());
@@ -125,8 +129,7 @@ void run(const Opts& o) {
   if (!fs::exists(local + "/Area_5.h5")) {
     std::vector<std::string> args = {"blocks", "--prepared", prepared, "--out-dir", local, "--points", std::to_string(points),
                                      "--features", "normalized"};
-    if (want.block_size > 0) args.insert(args.end(), {"--block-size", fmt::format("{}", want.block_size)});
-    if (want.stride > 0) args.insert(args.end(), {"--stride", fmt::format("{}", want.stride)});
+    add_geometry(args);
     sh(args);
   }
   std::vector<std::string> blocks_1_4;

@@ -284,11 +284,7 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
           if (diff.empty()) {
             for (const auto& spec : set.episodes) tasks.push_back(make_task(blocks, spec));
           } else {
-            std::string aside;
-            for (int i = 1; fs::exists(aside = fmt::format("{}.stale-{}", ep_path, i)); ++i) {
-            }
-            fs::rename(ep_path, aside);
-            log::warn("{}: drawn with another {}; kept as {} and drawn again", ep_path, diff.front(), aside);
+            log::warn("{}: drawn with another {}; kept as {} and drawn again", ep_path, diff.front(), set_aside(ep_path));
           }
         }
         if (tasks.empty()) {

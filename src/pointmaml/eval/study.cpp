@@ -45,6 +45,20 @@ bool finished(const std::string& dir, int64_t total_steps) {
   }
 }
 
+}  // namespace
+
+std::string set_aside(const std::string& path) {
+  std::string aside;
+  for (int k = 1;; ++k) {
+    aside = path + ".stale-" + std::to_string(k);
+    if (!fs::exists(aside)) break;
+  }
+  fs::rename(path, aside);
+  return aside;
+}
+
+namespace {
+
 // A cached run is reused only when the whole config that trained it is the one asked for now; a
 // run trained otherwise is set aside (never deleted) and trained again, with the keys that differ
 // (or, with StaleRun::kReuse, reused with a warning). True when a stale run is kept for reuse.
@@ -65,12 +79,7 @@ bool handle_stale(const std::string& dir, const Json& want, StaleRun policy) {
     log::warn("{}: reusing a run trained with another config ({}) as --reuse-stale asks", dir, keys);
     return true;
   }
-  std::string aside;
-  for (int k = 1;; ++k) {
-    aside = dir + ".stale-" + std::to_string(k);
-    if (!fs::exists(aside)) break;
-  }
-  fs::rename(dir, aside);
+  const std::string aside = set_aside(dir);
   log::warn("{}: the cached run was trained with another config ({}); kept as {} and trained again", dir, keys, aside);
   return false;
 }

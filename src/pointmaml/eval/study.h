@@ -60,6 +60,10 @@ SelectOn parse_select_on(const std::string& name);
 MetaTrainInput meta_train_input(const BlockSet& train, const BlockSet* val, const Protocol& protocol, const Preset& preset,
                                 SelectOn select_on = SelectOn::kTrainClasses);
 
+/// Renames a cached file or folder that no longer matches to PATH.stale-N (the first free N),
+/// never deleting it; returns the new name.
+std::string set_aside(const std::string& path);
+
 /// How a cached run whose config differs from the one asked for is treated.
 enum class StaleRun {
   kRetrain,  // set it aside (DIR.stale-N), naming the keys that differ, and train again
