@@ -8,8 +8,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build-gpu}
 py=${PYTHON:-python3}
 ref=$(cd "$here/../../shared/bench" && pwd)
-val() { sed -n "s/.*$1=\([0-9.]*\).*/\1/p" | head -1; }
-ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "?" }'; }
+. "$(dirname "$0")/lib.sh"
 
 $py -c 'import torch, sys; sys.exit(0 if torch.cuda.is_available() else "bench/gpu.sh: this torch sees no CUDA device")'
 prefix=$($py -c 'import torch; print(torch.utils.cmake_prefix_path)')
@@ -23,13 +22,13 @@ cmake --build "$build" --target pointmaml_cli torch_tests -j "$(nproc)"
 for points in 4096 2048; do
   for order in 2 1; do
     args="--points $points --tasks 2 --blocks 2 --classes 3 --width 1.0 --order $order --inner-steps 1 --steps 5 --device cuda"
-    r=$($py "$ref/maml_reference.py" $args | tee -a /dev/stderr)
-    p=$("$build/pointmaml" bench meta-step $args | tee -a /dev/stderr)
+    r=$($py "$ref/maml_reference.py" $args | show)
+    p=$("$build/pointmaml" bench meta-step $args | show)
     echo "GPU meta-step points=$points order=$order: pointmaml $(echo "$p" | val ms_per_step) ms vs reference" \
          "$(echo "$r" | val ms_per_step) ms = $(ratio "$(echo "$r" | val ms_per_step)" "$(echo "$p" | val ms_per_step)")x"
   done
 done
-r=$($py "$ref/inference_reference.py" --points-total 1000000 --device cuda | tee -a /dev/stderr)
-p=$("$build/pointmaml" bench infer --points-total 1000000 --device cuda --precision fp32 | tee -a /dev/stderr)
+r=$($py "$ref/inference_reference.py" --points-total 1000000 --device cuda | show)
+p=$("$build/pointmaml" bench infer --points-total 1000000 --device cuda --precision fp32 | show)
 echo "GPU inference 1M points: pointmaml $(echo "$p" | val points_per_s) points/s vs reference $(echo "$r" | val points_per_s) points/s" \
      "= $(ratio "$(echo "$p" | val points_per_s)" "$(echo "$r" | val points_per_s)")x"

@@ -10,18 +10,17 @@ py=/usr/bin/python3
 [ -x "$pm" ] || { echo "bench: expected the pointmaml binary at $pm (run make build)" >&2; exit 2; }
 [ -n "$ref" ] || { echo "bench: expected ../shared/bench beside the repository" >&2; exit 2; }
 
-val() { sed -n "s/.*$1=\([0-9.]*\).*/\1/p" | head -1; }
-ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "?" }'; }
+. "$(dirname "$0")/lib.sh"
 
 echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(date -u +%Y-%m-%d)"
-limit=$($py "$ref/matmul_limit.py" | tee -a /dev/stderr | val gflops)
+limit=$($py "$ref/matmul_limit.py" | show | val gflops)
 
 limit_line() { awk -v g="$1" -v l="$limit" 'BEGIN { printf "%.0f%%", 100 * g / l }'; }
 
 for points in 4096 2048; do
   for order in 2 1; do
     args="--points $points --tasks 2 --blocks 2 --classes 3 --width 1.0 --order $order --inner-steps 1 --steps 3"
-    r=$($py "$ref/maml_reference.py" $args | tee -a /dev/stderr)
+    r=$($py "$ref/maml_reference.py" $args | show)
     rms=$(echo "$r" | val ms_per_step)
     variants="fp32 bf16"
     [ "$points" = 4096 ] && [ "$order" = 2 ] && variants="fp32 bf16 fp32-torch-gemm"
@@ -30,7 +29,7 @@ for points in 4096 2048; do
         fp32-torch-gemm) flags="--precision fp32 --gemm torch" ;;
         *) flags="--precision $v" ;;
       esac
-      p=$("$pm" bench meta-step $args $flags | tee -a /dev/stderr)
+      p=$("$pm" bench meta-step $args $flags | show)
       pms=$(echo "$p" | val ms_per_step)
       echo "meta-step points=$points order=$order $v: pointmaml ${pms} ms vs reference ${rms} ms = $(ratio "$rms" "$pms")x faster;" \
            "$(limit_line "$(echo "$p" | val gflops)") of the matmul limit;" \
@@ -39,19 +38,19 @@ for points in 4096 2048; do
   done
 done
 
-r=$($py "$ref/inference_reference.py" --points-total 1000000 | tee -a /dev/stderr)
+r=$($py "$ref/inference_reference.py" --points-total 1000000 | show)
 rps=$(echo "$r" | val points_per_s)
 for v in bf16 fp32 fp32-torch-gemm; do
   case $v in
     fp32-torch-gemm) flags="--precision fp32 --gemm torch" ;;
     *) flags="--precision $v" ;;
   esac
-  p=$("$pm" bench infer --points-total 1000000 $flags | tee -a /dev/stderr)
+  p=$("$pm" bench infer --points-total 1000000 $flags | show)
   echo "inference 1M points $v: pointmaml $(echo "$p" | val points_per_s) points/s ($(echo "$p" | val seconds) s) vs reference $rps points/s =" \
        "$(ratio "$(echo "$p" | val points_per_s)" "$rps")x (every point labelled: $(echo "$p" | sed -n 's/.*labelled=\([0-9]*\).*/\1/p'))"
 done
 
-p=$("$pm" bench infer --points-total 1000000 --adapt-steps 20 --shots 5 | tee -a /dev/stderr)
+p=$("$pm" bench infer --points-total 1000000 --adapt-steps 20 --shots 5 | show)
 echo "adapt (20 SGD steps on 5 labelled blocks of 4096 points, full width) + segment 1M points: $(echo "$p" | val adapt_and_segment_seconds) s" \
      "($(echo "$p" | val adapt_seconds) s adapting)"
 
