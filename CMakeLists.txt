@@ -106,21 +106,24 @@ if(POINTMAML_TORCH)
   endif()
 endif()
 
-# The CLI: one file per subcommand. Files that include the tensor modules need LibTorch;
-# without it the data commands (prepare, synth, blocks, convert, render, ...) still build.
+# The CLI: one file per subcommand. Files that include the tensor modules need LibTorch. With
+# LibTorch, pointmaml-torch has every command and the torch-free `pointmaml` the data commands,
+# handing the tensor ones to pointmaml-torch (cli/tensor_forward.h): data commands start at once.
 file(GLOB PM_CLI_ALL CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/pointmaml/cli/*.cpp)
-set(PM_CLI_SOURCES)
+set(PM_CLI_FORWARD ${CMAKE_SOURCE_DIR}/src/pointmaml/cli/tensor_forward.cpp)
+list(REMOVE_ITEM PM_CLI_ALL ${PM_CLI_FORWARD})
+set(PM_CLI_FREE)
 foreach(f ${PM_CLI_ALL})
   file(READ ${f} _content)
-  if(POINTMAML_TORCH OR NOT _content MATCHES "pointmaml/(model|meta|eval|infer)/")
-    list(APPEND PM_CLI_SOURCES ${f})
+  if(NOT _content MATCHES "pointmaml/(model|meta|eval|infer)/")
+    list(APPEND PM_CLI_FREE ${f})
   endif()
 endforeach()
-add_executable(pointmaml_cli ${PM_CLI_SOURCES})
-set_target_properties(pointmaml_cli PROPERTIES OUTPUT_NAME pointmaml)
-target_compile_options(pointmaml_cli PRIVATE ${PM_WARNINGS})
-target_compile_definitions(pointmaml_cli PRIVATE PM_SOURCE_CONFIGS="${CMAKE_SOURCE_DIR}/configs")
 if(POINTMAML_TORCH)
+  add_executable(pointmaml_cli ${PM_CLI_ALL})
+  set_target_properties(pointmaml_cli PROPERTIES OUTPUT_NAME pointmaml-torch)
+  target_compile_options(pointmaml_cli PRIVATE ${PM_WARNINGS})
+  target_compile_definitions(pointmaml_cli PRIVATE PM_SOURCE_CONFIGS="${CMAKE_SOURCE_DIR}/configs")
   target_link_libraries(pointmaml_cli PRIVATE pointmaml CLI11::CLI11)
   target_precompile_headers(pointmaml_cli PRIVATE <ATen/ATen.h>)
   # tcmalloc keeps the large activation buffers instead of returning them to the OS each step.
@@ -128,9 +131,29 @@ if(POINTMAML_TORCH)
   if(TCMALLOC_LIBRARY AND NOT POINTMAML_SANITIZE)
     target_link_libraries(pointmaml_cli PRIVATE ${TCMALLOC_LIBRARY})
   endif()
+  # The tensor commands' names and help, from pointmaml-torch itself (rewritten only when they change).
+  set(PM_COMMAND_TABLE ${CMAKE_BINARY_DIR}/generated/tensor_commands.inc)
+  add_custom_command(OUTPUT ${PM_COMMAND_TABLE}
+    COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pointmaml_cli> -DOUT=${PM_COMMAND_TABLE}
+            -P ${CMAKE_SOURCE_DIR}/cmake/command_table.cmake
+    DEPENDS pointmaml_cli ${CMAKE_SOURCE_DIR}/cmake/command_table.cmake
+    COMMENT "Listing pointmaml-torch's commands")
+  add_executable(pointmaml_main ${PM_CLI_FREE} ${PM_CLI_FORWARD} ${PM_COMMAND_TABLE})
+  target_include_directories(pointmaml_main PRIVATE ${CMAKE_BINARY_DIR}/generated)
+  # What --version says without loading LibTorch: the build's facts.
+  set(_dist "")
+  if(GLOO_INCLUDE_DIR AND PM_C10D_GLOO_HEADER)
+    set(_dist "gloo")
+  endif()
+  target_compile_definitions(pointmaml_main PRIVATE POINTMAML_FORWARD_TENSOR_COMMANDS
+    POINTMAML_BUILD_TORCH_VERSION="${Torch_VERSION}" POINTMAML_BUILD_DISTRIBUTED="${_dist}")
 else()
-  target_link_libraries(pointmaml_cli PRIVATE pointmaml_base CLI11::CLI11)
+  add_executable(pointmaml_main ${PM_CLI_FREE})
 endif()
+set_target_properties(pointmaml_main PROPERTIES OUTPUT_NAME pointmaml)
+target_compile_options(pointmaml_main PRIVATE ${PM_WARNINGS})
+target_compile_definitions(pointmaml_main PRIVATE PM_SOURCE_CONFIGS="${CMAKE_SOURCE_DIR}/configs")
+target_link_libraries(pointmaml_main PRIVATE pointmaml_base CLI11::CLI11)
 
 if(POINTMAML_TESTS)
   # The developers' real files (../shared/data); tests that need them skip where it is absent.
@@ -147,8 +170,8 @@ if(POINTMAML_TESTS)
   target_link_libraries(base_tests PRIVATE pointmaml_base GTest::gtest GTest::gmock)
   target_include_directories(base_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(base_tests PRIVATE PM_SHARED_DIR="${POINTMAML_SHARED_DIR}"
-    PM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PM_CLI="$<TARGET_FILE:pointmaml_cli>")
-  add_dependencies(base_tests pointmaml_cli)
+    PM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PM_CLI="$<TARGET_FILE:pointmaml_main>")
+  add_dependencies(base_tests pointmaml_main)
   gtest_discover_tests(base_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   if(POINTMAML_TORCH)
     set(PM_TORCH_TESTS)
@@ -158,9 +181,10 @@ if(POINTMAML_TESTS)
     endforeach()
     add_executable(torch_tests ${PM_TORCH_TESTS} ${CMAKE_SOURCE_DIR}/tests/test_main.cpp)
     target_link_libraries(torch_tests PRIVATE pointmaml GTest::gtest GTest::gmock)
+    add_dependencies(torch_tests pointmaml_main)
     target_include_directories(torch_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests)
     target_compile_definitions(torch_tests PRIVATE PM_SHARED_DIR="${POINTMAML_SHARED_DIR}"
-      PM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PM_CLI="$<TARGET_FILE:pointmaml_cli>")
+      PM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PM_CLI="$<TARGET_FILE:pointmaml_main>")
     gtest_discover_tests(torch_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()
 endif()
@@ -177,3 +201,6 @@ endif()
 if(POINTMAML_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# The pages' JavaScript (web/: three.js bundled by esbuild, embedded into pointmaml_base) and their browser tests.
+include(cmake/web.cmake)

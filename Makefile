@@ -13,11 +13,12 @@ deps:
 	bash scripts/install-deps.sh --test
 
 $(STAMP): CMakeLists.txt
-	bash scripts/install-deps.sh --test
+	bash scripts/install-deps.sh
 	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
 	touch $(STAMP)
 
 build: $(STAMP)
+	bash scripts/install-deps.sh --test
 	cmake --build $(BUILD) -j $(JOBS)
 
 # Tests run JOBS at a time, each with LibTorch's threads: OpenMP threads that spin while they wait
@@ -33,7 +34,9 @@ test-asan:
 	cmake --build build-asan -j $(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j $(JOBS)
 
-demo: build
+# The demo builds the command-line tools only (pointmaml and pointmaml-torch; the test binaries build with `make test`).
+demo: $(STAMP)
+	cmake --build $(BUILD) -j $(JOBS) --target pointmaml_main
 	$(BUILD)/pointmaml demo --out demo
 
 # The readers under libFuzzer (clang, ASan + UBSan, torch-free) for FUZZ_SECONDS each; findings

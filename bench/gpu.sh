@@ -16,7 +16,7 @@ abi=$($py -c 'import torch; print(int(torch._C._GLIBCXX_USE_CXX11_ABI))')
 echo "== GPU: $(nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | head -1); torch $($py -c 'import torch; print(torch.__version__, torch.version.cuda)')"
 cmake -S "$here/.." -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$prefix" \
       -DCMAKE_CXX_FLAGS="-D_GLIBCXX_USE_CXX11_ABI=$abi" -DPOINTMAML_BENCH=OFF >/dev/null
-cmake --build "$build" --target pointmaml_cli torch_tests -j "$(nproc)"
+cmake --build "$build" --target pointmaml_main torch_tests -j "$(nproc)"
 "$build/torch_tests" --gtest_filter='Cuda*:FoldedPointNet*:Segmenter*:Maml*'
 
 for points in 4096 2048; do

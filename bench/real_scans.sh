@@ -2,7 +2,7 @@
 # The real-scan check of the recommended prior (demo/prior.ckpt): on each labelled real scan of
 # ../shared/data, the prior against a model trained from scratch on the same blocks with the same
 # recipe, suggested against random blocks, over support draws (pointmaml site-eval); each scan
-# with the adaptation variants VARIANTS (default: plain, balanced, balanced+self-train).
+# with the adaptation variants VARIANTS (default: plain, balanced, balanced+self-train; also support-stats).
 #   bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]
 set -euo pipefail
 BUILD=${1:?usage: bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]}
@@ -22,7 +22,8 @@ for variant in $VARIANTS; do
     plain) flags="--balance off --self-train 0" ;;
     balanced) flags="--balance on --self-train 0" ;;
     balanced+self-train) flags="--balance on --self-train 1" ;;
-    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train)" >&2; exit 2 ;;
+    support-stats) flags="--balance off --self-train 0 --norm-stats support" ;;
+    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train, support-stats)" >&2; exit 2 ;;
   esac
   dir="$OUT/$variant"
   mkdir -p "$dir"
@@ -38,7 +39,11 @@ for variant in $VARIANTS; do
   "$CLI" -q site-eval --model "$PRIOR" --scan "$data/oakland3d/oakland_part2_1.xyz_label_conf" --format text --label-column 3 \
     --class-map "$here/../configs/classes/oakland.classes" --draws "$DRAWS" $flags \
     --title "[$variant] Oakland tile 1: 2 m checkerboard, support from black squares, white squares scored" --out "$dir"
+  # mOSD Kinect tabletop scenes (table / object): a scene is ~1.4 x 0.5 m, two 1 m blocks: the support is 2 blocks of
+  # another scene, the whole scene is scored.
+  # shellcheck disable=SC2086
+  "$CLI" -q site-eval --model "$PRIOR" --scan "$data/mosd_learn/learn1.pcd" --support-scan "$data/mosd_learn/learn0.pcd" \
+    --mosd-two-class --shots 2 --draws "$DRAWS" $flags --title "[$variant] mOSD learn1, support 2 blocks of learn0" --out "$dir"
   cat "$dir"/*.site_eval.md >> "$OUT/real_scans.md"
 done
-echo "mOSD tabletop scenes: skipped (a whole scene, ~1.4 x 0.5 m, is smaller than two of the prior's 1 m blocks)"
 echo "tables: $OUT/real_scans.md"

@@ -58,3 +58,4 @@ echo "adapt (20 SGD steps on 5 labelled blocks of 4096 points, full width) + seg
 bash "$here/dist.sh" "$build"
 bash "$here/parse.sh" "$build"
 bash "$here/survey.sh" "$build"
+bash "$here/startup.sh" "$build"

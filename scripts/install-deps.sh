@@ -11,9 +11,15 @@ build_pkgs=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libgoogle-perftools-dev libgloo-dev libdnnl-dev
 )
+# The viewer's and label page's JavaScript is bundled at build time (cmake/web.cmake, npm ci +
+# esbuild): Node.js and npm from Debian, unless the machine has them already (a NodeSource nodejs
+# carries its own npm, which Debian's npm package would conflict with).
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  build_pkgs+=(nodejs npm)
+fi
 # Reference scripts in ../shared/bench run with Debian's interpreter.
 bench_pkgs=(python3-torch python3-numpy python3-pandas)
-# The HTML report is checked in a real headless browser.
+# The HTML report, the viewer and the label page are checked in a real headless browser.
 browser_pkgs=(chromium)
 # `make fuzz`: clang with libFuzzer's runtime, and the seed generator's interpreter.
 fuzz_pkgs=(clang-14 libclang-rt-14-dev python3)

@@ -324,3 +324,33 @@ TEST_F(CloudIoTest, CliConvertsPcdToPlyAndDescribesIt) {
 }
 
 }  // namespace
+
+TEST_F(CloudIoTest, ClassNamesInPlyAndPcdHeadersTravelWithoutASidecar) {
+  // A PLY a user made, naming its classes in a header comment.
+  const std::string ply = put("forest.ply",
+                              "ply\nformat ascii 1.0\ncomment classes ground tree clutter\nelement vertex 3\n"
+                              "property float x\nproperty float y\nproperty float z\nproperty int label\nend_header\n"
+                              "0 0 0 0\n1 0 2 1\n2 1 1 2\n");
+  Room r = read_cloud(ply);
+  EXPECT_EQ(r.class_names, (std::vector<std::string>{"ground", "tree", "clutter"}));
+  // A label beyond the names is an error that says so.
+  const std::string bad = put("bad.ply",
+                              "ply\nformat ascii 1.0\ncomment classes ground tree\nelement vertex 1\n"
+                              "property float x\nproperty float y\nproperty float z\nproperty int label\nend_header\n"
+                              "0 0 0 5\n");
+  EXPECT_THAT(error_of([&] { read_cloud(bad); }), HasSubstr("label 5 has no name"));
+  // Written PLY and PCD carry the names in their headers; read back with the sidecar removed.
+  for (const std::string name : {"out.ply", "out.pcd"}) {
+    write_cloud(path(name), r);
+    fs::remove(cloud_sidecar_path(path(name)));
+    const Room back = read_cloud(path(name));
+    EXPECT_EQ(back.class_names, r.class_names) << name;
+    EXPECT_EQ(back.label, r.label) << name;
+  }
+  // A name with a space cannot go in the header: the sidecar alone carries it.
+  r.class_names = {"bare ground", "tree", "clutter"};
+  write_cloud(path("spaced.ply"), r);
+  EXPECT_EQ(read_cloud(path("spaced.ply")).class_names, r.class_names);
+  fs::remove(cloud_sidecar_path(path("spaced.ply")));
+  EXPECT_TRUE(read_cloud(path("spaced.ply")).class_names.empty());
+}

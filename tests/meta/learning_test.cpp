@@ -10,7 +10,7 @@
 #include "pointmaml/data/blocks.h"
 #include "pointmaml/data/class_index.h"
 #include "pointmaml/data/protocols.h"
-#include "pointmaml/eval/evaluate.h"
+#include "pointmaml/meta/evaluate.h"
 #include "pointmaml/eval/study.h"
 #include "pointmaml/meta/baselines.h"
 #include "pointmaml/meta/meta_trainer.h"

@@ -124,18 +124,34 @@ void run(const Opts& o) {
            "test area), adapt on k labelled blocks of an Area 6 room, segment the rest of it");
   // The site model (the prior for new scans) learns block-local features (attMPTI's xyzrgbXYZ:
   // coordinates from the block's own minimum), which mean the same on a partial real scan as on a
-  // whole synthetic room; PointNet's room-normalised ones do not (README "Real scans").
+  // whole synthetic room; PointNet's room-normalised ones do not. On synthetic data it learns from
+  // domain-randomised rooms (virtual scans with occlusion, wider colour and noise, dropouts) with
+  // augmented tasks (README "Real scans": level or slightly ahead of the plain prior there).
+  std::string prior_prepared = prepared;
+  if (o.s3dis.empty()) {
+    const std::string raw_dr = o.out + "/data/raw_randomized";
+    prior_prepared = o.out + "/data/prepared_randomized";
+    if (!fs::exists(raw_dr + "/.complete")) {
+      sh({"synth", "--out", raw_dr, "--randomize", "1"});
+      write_file_atomic(raw_dr + "/.complete", "synth --randomize 1\n");
+    }
+    sh({"prepare", "--s3dis", raw_dr, "--out", prior_prepared});
+  }
   const std::string local = o.out + "/data/blocks_local";
-  if (!fs::exists(local + "/Area_5.h5")) {
-    std::vector<std::string> args = {"blocks", "--prepared", prepared, "--out-dir", local, "--points", std::to_string(points),
+  // Blocks cut from other rooms (an earlier demo's plain synthetic ones) are cut again.
+  const std::string source_note = local + "/.source";
+  const bool have_local = fs::exists(local + "/Area_5.h5") && fs::exists(source_note) && read_file(source_note) == prior_prepared;
+  if (!have_local) {
+    std::vector<std::string> args = {"blocks", "--prepared", prior_prepared, "--out-dir", local, "--points", std::to_string(points),
                                      "--features", "normalized"};
     add_geometry(args);
     sh(args);
+    write_file_atomic(source_note, prior_prepared);
   }
   std::vector<std::string> blocks_1_4;
   for (int a = 1; a <= 4; ++a) blocks_1_4.push_back(local + "/Area_" + std::to_string(a) + ".h5");
   std::vector<std::string> mt = {"meta-train", "--protocol", "site", "--out", runs + "/site_local_A1234", "--config", config,
-                                 "--device", o.device, "--val-blocks", local + "/Area_5.h5", "--blocks"};
+                                 "--device", o.device, "--augment", "--val-blocks", local + "/Area_5.h5", "--blocks"};
   mt.insert(mt.end(), blocks_1_4.begin(), blocks_1_4.end());
   sh(mt);
   // The model recommended for a new scan (adapt / segment --support / site-eval start from it).

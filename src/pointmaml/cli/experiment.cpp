@@ -1,4 +1,5 @@
 // pointmaml experiment NAME: the paper's tables and the field's benchmark, one command each.
+#include <filesystem>
 #include <sstream>
 
 #include "pointmaml/cli/command.h"
@@ -6,6 +7,7 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/eval/experiments.h"
+#include "pointmaml/viz/plot_spec.h"
 
 namespace {
 
@@ -37,6 +39,12 @@ void refuse_unread_flags(const Opts& o) {
                        "the sweep meta-trains with alpha in {1e-2, 1e-3, 1e-4} and plots the query loss");
 }
 
+// The experiment's figure, from the data it wrote (NAME.figure.json), to NAME.png.
+void draw_figure(const std::string& out, const std::string& name) {
+  const std::string spec = out + "/" + name + ".figure.json";
+  if (std::filesystem::exists(spec)) draw_plot_spec(load_json(spec), out + "/" + name);
+}
+
 void run(const Opts& o) {
   refuse_unread_flags(o);
   PM_CHECK(o.methods.empty() || o.name == "methods", "experiment ", o.name, ": --methods is for the methods experiment only");
@@ -53,6 +61,7 @@ void run(const Opts& o) {
     if (!m.empty()) e.methods.push_back(m);
   }
   run_experiment(o.name, p, e);
+  draw_figure(o.out, o.name);
   std::printf("%s", read_file(o.out + "/" + o.name + ".md").c_str());
   std::printf("\nwritten: %s/%s.{md,csv,json}\n", o.out.c_str(), o.name.c_str());
 }
@@ -91,6 +100,7 @@ void setup_sweep(CLI::App& app) {
     e.data_dir = o->data;
     e.out_dir = o->out;
     run_experiment("lr-sweep", o->preset.resolve(), e);
+    draw_figure(o->out, "lr-sweep");
     std::printf("%s\nwritten: %s/lr-sweep.{md,csv,json,png,svg}, lr-sweep-curves.csv\n", read_file(o->out + "/lr-sweep.md").c_str(),
                 o->out.c_str());
   });

@@ -2,8 +2,12 @@
 #include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "pointmaml/cli/command.h"
+#ifdef POINTMAML_FORWARD_TENSOR_COMMANDS
+#include "pointmaml/cli/tensor_forward.h"
+#endif
 #include "pointmaml/cli/version.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
@@ -11,6 +15,11 @@
 
 int main(int argc, char** argv) {
   using namespace pointmaml;
+  // The build asks each program for its commands (the torch-free one lists the tensor ones).
+  if (argc == 2 && std::string(argv[1]) == "--commands") {
+    for (const auto& c : cli::registry()) std::printf("%s\t%s\n", c.name.c_str(), c.help.c_str());
+    return 0;
+  }
   CLI::App app{"pointmaml: few-shot semantic segmentation of 3D point clouds (PointNet + MAML)"};
   app.require_subcommand(0, 1);
   auto& g = cli::global();
@@ -24,6 +33,9 @@ int main(int argc, char** argv) {
       "print the version and the build's features");
 
   auto commands = cli::registry();
+#ifdef POINTMAML_FORWARD_TENSOR_COMMANDS
+  for (auto& c : cli::forwarded_commands(commands, argc, argv)) commands.push_back(std::move(c));
+#endif
   std::sort(commands.begin(), commands.end(),
             [](const cli::CommandInfo& a, const cli::CommandInfo& b) { return a.name < b.name; });
   for (const auto& c : commands) {

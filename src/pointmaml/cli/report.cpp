@@ -9,6 +9,7 @@
 #include "pointmaml/meta/run_log.h"
 #include "pointmaml/viz/html.h"
 #include "pointmaml/viz/plot.h"
+#include "pointmaml/viz/viewer.h"
 
 namespace fs = std::filesystem;
 
@@ -74,6 +75,7 @@ void add_dir(HtmlReport& html, const fs::path& dir, int depth) {
     if (end != std::string::npos && end + 2 < text.size()) html.add_paragraph(text.substr(end + 2));
   }
   for (const auto& png : files_with(dir, ".png")) html.add_image(png.string(), png.filename().string());
+  for (const auto& ply : files_with(dir, ".ply")) add_segmented_scan_viewer(html, ply.string());  // segment's SCAN.labels.ply
   if (fs::exists(dir / "log.jsonl")) add_curves(html, dir);
   if (fs::exists(dir / "config.json")) html.add_preformatted(load_json((dir / "config.json").string()).dump(2));
   if (depth == 0) {

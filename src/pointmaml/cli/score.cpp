@@ -7,7 +7,7 @@
 #include "pointmaml/cli/label_file.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
-#include "pointmaml/eval/metrics.h"
+#include "pointmaml/data/metrics.h"
 #include "pointmaml/io/class_map.h"
 
 namespace {

@@ -8,7 +8,7 @@
 #include "pointmaml/cli/support_flags.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/log.h"
-#include "pointmaml/eval/metrics.h"
+#include "pointmaml/data/metrics.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/site_adapt.h"
 #include "pointmaml/io/class_map.h"
@@ -30,6 +30,7 @@ struct Opts {
   bool compare = false;
   SegmentOptions seg;
   std::string features = "auto";
+  std::string norm_stats = "scan";
   bool no_render = false;
 };
 
@@ -106,8 +107,8 @@ void run(Opts o) {
   }
   const Params params = ck.params().to(device);
   Params running;
-  if (ck.groups.count("running") != 0 && json_value(ck.state, "kind", "") == "supervised") {
-    running = ck.groups.at("running").to(device);
+  if (normalisation_stats(ck, parse_norm_stats(o.norm_stats), running)) {
+    running = running.to(device);
     o.seg.use_running_stats = true;
   }
   const Segmentation s = segment_room(room, params, ck.arch, &running, o.seg, device);
@@ -204,6 +205,9 @@ void setup(CLI::App& app) {
   app.add_option("--max-memory-gb", o->seg.max_memory_gb, "refuse a scan needing more memory than this (0: what is available)")
       ->capture_default_str();
   app.add_option("--features", o->features, "auto (from the checkpoint), pointnet or normalized")->capture_default_str();
+  app.add_option("--norm-stats", o->norm_stats,
+                 "batch-norm statistics: scan (of blocks across the scan itself) or support (of the support it was adapted on)")
+      ->capture_default_str();
   app.add_flag("--no-render", o->no_render, "skip the PNG");
   app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();
   app.callback([o] { run(*o); });

@@ -18,6 +18,7 @@ using namespace pointmaml;
 
 struct Opts {
   std::string model, scan, support, class_map, out, device = "auto", steps, title, format = "auto", balance, features;
+  std::string norm_stats = "scan";
   double lr = 0;
   CloudReadOptions read;
   SiteEvalOptions eval;
@@ -55,6 +56,7 @@ void run(Opts o) {
   if (!o.steps.empty()) o.eval.recipe.steps = std::stoi(o.steps);
   if (o.lr > 0) o.eval.recipe.lr = o.lr;
   if (!o.balance.empty()) o.eval.recipe.balance = o.balance == "on";
+  o.eval.norm_stats = parse_norm_stats(o.norm_stats);
   o.eval.segment.progress = false;
   std::printf("site-eval: %d shots, %d random draws + the suggested blocks, %d steps%s, %d self-training round(s) (%s)\n",
               o.eval.shots, o.eval.draws, o.eval.recipe.steps, o.eval.recipe.balance ? ", class-balanced" : "",
@@ -74,7 +76,8 @@ void run(Opts o) {
               {{"scan", o.scan}, {"support", o.support}, {"model", o.model}, {"rows", rows},
                {"prior_minus_scratch", res.prior_minus_scratch}, {"gain_mean", res.gain.mean},
                {"gain_ci95", res.gain.half_width}, {"steps", o.eval.recipe.steps}, {"lr", o.eval.recipe.lr},
-               {"balance", o.eval.recipe.balance}, {"constant_miou", res.constant_miou}, {"self_train_rounds", o.eval.self_train.rounds}});
+               {"balance", o.eval.recipe.balance}, {"constant_miou", res.constant_miou}, {"self_train_rounds", o.eval.self_train.rounds},
+               {"norm_stats", o.norm_stats}});
   }
 }
 
@@ -102,6 +105,8 @@ void setup(CLI::App& app) {
                  "rounds of self-training on the scored scan (pseudo-labels of its confident points; labels unread)")
       ->capture_default_str();
   app.add_option("--pseudo-blocks", o->eval.self_train.max_blocks, "self-training: pseudo-labelled blocks per round")
+      ->capture_default_str();
+  app.add_option("--norm-stats", o->norm_stats, "batch-norm statistics when scoring: scan or support (as segment --norm-stats)")
       ->capture_default_str();
   app.add_option("--seed", o->eval.seed, "first draw's seed")->capture_default_str();
   app.add_option("--title", o->title, "table title");

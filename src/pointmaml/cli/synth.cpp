@@ -48,6 +48,10 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--density", o->synth.density, "mean points per m² of surface (S3DIS: ~8000)")
       ->capture_default_str();
+  app.add_option("--randomize", o->synth.randomize,
+                 "domain randomisation 0..1: virtual scanning with occlusion, wider per-room exposure, white "
+                 "balance and noise, missing patches (0: the styles' rooms)")
+      ->capture_default_str();
   app.add_option("--seed", o->synth.seed, "random seed (same seed: byte-identical files)")
       ->capture_default_str();
   app.callback([o] { run(*o); });

@@ -124,28 +124,40 @@ std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, in
   return chosen;
 }
 
-std::vector<int32_t> points_in_blocks(const Room& room, const BlockSet& blocks, const std::vector<int64_t>& chosen) {
+std::vector<std::array<int64_t, 2>> block_cells(const Room& room, const BlockSet& blocks, const std::vector<int64_t>& chosen) {
+  std::vector<std::array<int64_t, 2>> cells;
+  if (chosen.empty() || room.size() == 0) return cells;
+  PM_CHECK(blocks.point_index.size() == blocks.label.size(), "block_cells: expected the blocks' point rows");
   const int64_t n = room.size();
-  std::vector<int32_t> out(static_cast<size_t>(n), -1);
-  if (chosen.empty() || n == 0) return out;
-  PM_CHECK(blocks.point_index.size() == blocks.label.size(), "points_in_blocks: expected the blocks' point rows");
   const RoomFrame frame = room_frame(room);
   const double size = blocks.block_size;
   const int64_t nx = block_count(frame.extent[0], size, size), ny = block_count(frame.extent[1], size, size);
   const int64_t P = blocks.points;
-  for (size_t k = 0; k < chosen.size(); ++k) {
-    const int64_t b = chosen[k];
-    PM_CHECK(b >= 0 && b < blocks.size(), "points_in_blocks: expected block ids in 0..", blocks.size() - 1, ", got ", b);
-    // The block's cell: the one holding its sampled points (all lie in its closed span).
+  for (const int64_t b : chosen) {
+    PM_CHECK(b >= 0 && b < blocks.size(), "block_cells: expected block ids in 0..", blocks.size() - 1, ", got ", b);
+    // The mean of the block's sampled points lies inside its cell (all lie in its closed span).
     double sx = 0, sy = 0;
     for (int64_t q = 0; q < P; ++q) {
       const int64_t r = blocks.point_index[static_cast<size_t>(b * P + q)];
-      PM_CHECK(r >= 0 && r < n, "points_in_blocks: block row ", r, " is not a row of ", room.name);
+      PM_CHECK(r >= 0 && r < n, "block_cells: block row ", r, " is not a row of ", room.name);
       sx += room.xyz[static_cast<size_t>(3 * r)] - frame.lo[0];
       sy += room.xyz[static_cast<size_t>(3 * r + 1)] - frame.lo[1];
     }
-    const int64_t bx = std::min<int64_t>(nx - 1, static_cast<int64_t>(std::floor(sx / static_cast<double>(P) / size)));
-    const int64_t by = std::min<int64_t>(ny - 1, static_cast<int64_t>(std::floor(sy / static_cast<double>(P) / size)));
+    cells.push_back({std::min<int64_t>(nx - 1, static_cast<int64_t>(std::floor(sx / static_cast<double>(P) / size))),
+                     std::min<int64_t>(ny - 1, static_cast<int64_t>(std::floor(sy / static_cast<double>(P) / size)))});
+  }
+  return cells;
+}
+
+std::vector<int32_t> points_in_blocks(const Room& room, const BlockSet& blocks, const std::vector<int64_t>& chosen) {
+  const int64_t n = room.size();
+  std::vector<int32_t> out(static_cast<size_t>(n), -1);
+  if (chosen.empty() || n == 0) return out;
+  const std::vector<std::array<int64_t, 2>> cells = block_cells(room, blocks, chosen);
+  const RoomFrame frame = room_frame(room);
+  const double size = blocks.block_size;
+  for (size_t k = 0; k < chosen.size(); ++k) {
+    const int64_t bx = cells[k][0], by = cells[k][1];
     for (int64_t i = 0; i < n; ++i) {
       const double x = room.xyz[static_cast<size_t>(3 * i)] - frame.lo[0], y = room.xyz[static_cast<size_t>(3 * i + 1)] - frame.lo[1];
       if (out[static_cast<size_t>(i)] < 0 && x >= bx * size && x <= (bx + 1) * size && y >= by * size && y <= (by + 1) * size)

@@ -7,6 +7,7 @@
 // handful of picks): each next block is the one that most raises Σ_b max_{s∈S} sim(b, s) over
 // every block b of the scan (each counts once: coverage of the scan's area), and sim = exp(−d²/σ²) with σ the median distance
 // between blocks. That favours blocks typical of much of the scan and unlike the ones already taken.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -28,6 +29,10 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
 /// 1..blocks.size(). `coverage` (optional) gets the covered share of the scan after each pick.
 std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, int k,
                                     std::vector<double>* coverage = nullptr);
+
+/// The grid cell (bx, by) of each of the `chosen` blocks (of `blocks`, disjoint blocks cut from this
+/// room): the cell whose closed span holds the block's sampled points.
+std::vector<std::array<int64_t, 2>> block_cells(const Room& room, const BlockSet& blocks, const std::vector<int64_t>& chosen);
 
 /// For each point of `room`, the position in `chosen` of the block (of `blocks`, disjoint blocks cut
 /// from this room) whose closed span holds it, or -1: a block is labelled in full, not only in the

@@ -13,8 +13,6 @@
 #include "pointmaml/data/episode_file.h"
 #include "pointmaml/meta/run_log.h"
 #include "pointmaml/model/device.h"
-#include "pointmaml/viz/image.h"
-#include "pointmaml/viz/plot.h"
 
 namespace fs = std::filesystem;
 
@@ -38,6 +36,11 @@ std::string pct_ci(const Json& iv) {
   return fmt::format("{:.1f} ± {:.1f}", 100 * iv["mean"].get<double>(), 100 * iv["ci95"].get<double>());
 }
 std::string paper(double v) { return std::isnan(v) ? "-" : fmt::format("{:.1f}", v); }
+// The experiment's figure as data (viz/plot_spec.h), out_dir/NAME.figure.json: the command draws it.
+void write_figure(const std::string& out_dir, const std::string& name, const Json& spec) {
+  save_json(out_dir + "/" + name + ".figure.json", spec);
+}
+
 double mean_of(const Json& iv) { return iv["mean"].is_null() ? kNa : iv["mean"].get<double>(); }
 
 std::string runs(const ExperimentOptions& o) { return o.runs_dir.empty() ? o.out_dir + "/runs" : o.runs_dir; }
@@ -81,14 +84,15 @@ Json nway_kshot(const Preset& preset, const ExperimentOptions& o) {
   }
   Json out = Json::object();
   std::vector<std::vector<std::string>> rows(5);
-  BarChart chart;
-  for (int a = 2; a <= 6; ++a) chart.groups.push_back("Area " + std::to_string(a));
+  Json chart = {{"kind", "bars"}, {"title", "mIoU after meta-training on Area 1"}, {"y_label", "mIoU (%)"},
+                {"groups", Json::array()}, {"series", Json::array()}};
+  for (int a = 2; a <= 6; ++a) chart["groups"].push_back("Area " + std::to_string(a));
   for (size_t s = 0; s < shapes.size(); ++s) {
     const auto [n, k] = shapes[s];
     const Preset p = with_shape(preset, n, k);
     const Protocol proto = cross_area_protocol({1}, {2, 3, 4, 5, 6});
     const TrainedModel m = meta_train_cached(train, proto, p, fmt::format("{}/maml_A1_{}w{}s", runs(o), n, k), o.stale);
-    BarSeries bars{fmt::format("{}-way {}-shot", n, k), {}, {}};
+    Json bars = {{"name", fmt::format("{}-way {}-shot", n, k)}, {"value", Json::array()}, {"error", Json::array()}};
     for (int a = 2; a <= 6; ++a) {
       const BlockSet test = area_blocks(preset, o, {a});
       const auto tasks = cross_area_test_tasks(test, cross_area_protocol({1}, {a}), n, k, p.eval.test_episodes, p.seed + a);
@@ -99,18 +103,15 @@ Json nway_kshot(const Preset& preset, const ExperimentOptions& o) {
       row.push_back(pct_ci(j["oacc_episode"]));
       row.push_back(pct_ci(j["miou_episode"]));
       row.push_back(paper(kPaperTable2[a - 2][s]));
-      bars.value.push_back(100 * mean_of(j["miou_episode"]));
-      bars.error.push_back(100 * j["miou_episode"]["ci95"].get<double>());
+      bars["value"].push_back(100 * mean_of(j["miou_episode"]));
+      bars["error"].push_back(100 * j["miou_episode"]["ci95"].get<double>());
     }
-    chart.series.push_back(bars);
+    chart["series"].push_back(bars);
   }
   t.rows = rows;
   t.notes = {"oAcc and mIoU: mean ± 95% CI over the fixed test episodes; mIoU over the task's n foreground classes.",
              anchor_note(o)};
-  PlotOptions po;
-  po.title = "mIoU after meta-training on Area 1";
-  po.y_label = "mIoU (%)";
-  save_png(o.out_dir + "/nway-kshot.png", plot_bars(chart, po));
+  write_figure(o.out_dir, "nway-kshot", chart);
   write_table(o.out_dir, "nway-kshot", t, out);
   return out;
 }
@@ -194,8 +195,9 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
   t.header = {"method", "mIoU %", "mIoU with bg %", "oAcc %", "adapt s/task", "training s", "mIoU − maml, paired"};
   std::map<std::string, std::vector<double>> per_episode;  // foreground mIoU of each method on each episode
   Json out = Json::object();
-  BarChart chart;
-  chart.groups = {"mIoU", "oAcc"};
+  // The plots' bitmap font is ASCII.
+  Json chart = {{"kind", "bars"}, {"y_label", "%"}, {"width", 1000}, {"groups", Json::array({"mIoU", "oAcc"})}, {"series", Json::array()},
+                {"title", fmt::format("Methods on the same {} test episodes: Areas 1-5 -> Area 6, {}-way {}-shot", tasks.size(), n, k)}};
   for (const std::string& name : names) {
     const Checkpoint* meta = nullptr;
     const Checkpoint* pre = nullptr;
@@ -218,9 +220,10 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
     per_episode[name] = s.miou_fg;
     t.rows.push_back({name, pct_ci(j["miou_episode"]), pct_ci(j["miou_with_background"]), pct_ci(j["oacc_episode"]),
                       fmt::format("{:.2f}", j["seconds_per_task"].get<double>()), fmt::format("{:.0f}", train_s)});
-    chart.series.push_back({name,
-                            {100 * mean_of(j["miou_episode"]), 100 * mean_of(j["oacc_episode"])},
-                            {100 * j["miou_episode"]["ci95"].get<double>(), 100 * j["oacc_episode"]["ci95"].get<double>()}});
+    chart["series"].push_back(
+        {{"name", name},
+         {"value", {100 * mean_of(j["miou_episode"]), 100 * mean_of(j["oacc_episode"])}},
+         {"error", {100 * j["miou_episode"]["ci95"].get<double>(), 100 * j["oacc_episode"]["ci95"].get<double>()}}});
   }
   // Each method against MAML on the same episodes: the paired difference with its 95% t interval.
   for (auto& row : t.rows) {
@@ -245,12 +248,7 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
              "pre-training time, summed from the run's log.jsonl (the same when a cached run is reused); mIoU − maml, "
              "paired: the method's mIoU minus MAML's on each episode, mean ± 95% t interval; (above)/(below) where the "
              "interval excludes 0, otherwise the table does not show a difference."};
-  PlotOptions po;
-  // The plots' bitmap font is ASCII.
-  po.title = fmt::format("Methods on the same {} test episodes: Areas 1-5 -> Area 6, {}-way {}-shot", tasks.size(), n, k);
-  po.y_label = "%";
-  po.width = 1000;
-  save_png(o.out_dir + "/methods.png", plot_bars(chart, po));
+  write_figure(o.out_dir, "methods", chart);
   write_table(o.out_dir, "methods", t, out);
   return out;
 }
@@ -324,7 +322,7 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
 Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
   const BlockSet train = area_blocks(preset, o, {1});
   const Protocol proto = cross_area_protocol({1}, {2});
-  std::vector<Series> series;
+  Json series = Json::array();
   Table t;
   t.title = "Meta learning rate α (the paper's Fig. 2): query loss during meta-training on Area 1";
   t.header = {"alpha", "first loss", "last loss (mean of last 10%)", "min loss"};
@@ -336,7 +334,7 @@ Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
     p.meta.meta_lr = lr;
     const std::string dir = fmt::format("{}/lr_{:g}", runs(o), lr);
     meta_train_cached(train, proto, p, dir, o.stale);
-    Series s{fmt::format("alpha = {:g}", lr), {}, {}};
+    std::vector<double> xs, ys;
     std::vector<double> raw;
     for (const Json& e : RunLog::read(dir + "/log.jsonl")) {
       if (e.contains("query_loss")) raw.push_back(e["query_loss"].get<double>());
@@ -347,10 +345,10 @@ Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
     for (size_t i = 0; i < raw.size(); ++i) {
       acc += raw[i];
       if (i >= w) acc -= raw[i - w];
-      s.x.push_back(static_cast<double>(i + 1));
-      s.y.push_back(acc / static_cast<double>(std::min(i + 1, w)));
+      xs.push_back(static_cast<double>(i + 1));
+      ys.push_back(acc / static_cast<double>(std::min(i + 1, w)));
     }
-    curves.push_back(s.y);
+    curves.push_back(ys);
     csv += fmt::format(",alpha_{:g}", lr);
     double tail = 0, mn = 1e30;
     const size_t from = raw.size() - std::max<size_t>(1, raw.size() / 10);
@@ -360,7 +358,7 @@ Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
     t.rows.push_back({fmt::format("{:g}", lr), fmt::format("{:.3f}", raw.empty() ? kNa : raw.front()), fmt::format("{:.3f}", tail),
                       fmt::format("{:.3f}", mn)});
     out[fmt::format("{:g}", lr)] = {{"loss", raw}, {"last", tail}};
-    series.push_back(s);
+    series.push_back({{"name", fmt::format("alpha = {:g}", lr)}, {"x", xs}, {"y", ys}});
   }
   csv += "\n";
   size_t len = 0;
@@ -371,12 +369,9 @@ Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
     csv += "\n";
   }
   write_file_atomic(o.out_dir + "/lr-sweep-curves.csv", csv);
-  PlotOptions po;
-  po.title = "Query loss during meta-training (smoothed)";
-  po.x_label = "meta-step";
-  po.y_label = "query loss";
-  save_png(o.out_dir + "/lr-sweep.png", plot_lines(series, po));
-  write_file_atomic(o.out_dir + "/lr-sweep.svg", plot_lines_svg(series, po));
+  write_figure(o.out_dir, "lr-sweep",
+               {{"kind", "lines"}, {"title", "Query loss during meta-training (smoothed)"}, {"x_label", "meta-step"},
+                {"y_label", "query loss"}, {"svg", true}, {"series", series}});
   t.notes = {"The paper chose α = 1e-3: too large or too small slows convergence."};
   write_table(o.out_dir, "lr-sweep", t, out);
   return out;

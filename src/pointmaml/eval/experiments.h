@@ -1,6 +1,7 @@
 #pragma once
 // The paper's experiments and the field's benchmark as commands (`pointmaml experiment NAME`).
-// Each writes NAME.md, NAME.csv, NAME.json and, where a figure fits, NAME.png into out_dir.
+// Each writes NAME.md, NAME.csv, NAME.json and, where a figure fits, its data as NAME.figure.json
+// (viz/plot_spec.h; `pointmaml experiment` draws it to NAME.png) into out_dir.
 #include <string>
 #include <vector>
 

@@ -193,6 +193,7 @@ MetaTrainInput meta_train_input(const BlockSet& train, const BlockSet* val, cons
   MetaTrainInput in;
   in.class_names = s3dis_class_names();
   in.features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
+  in.feature_mode = train.features;
   in.protocol = {{"name", protocol.name()}, {"fold", protocol.fold}};
   const BlockSet& vb = val != nullptr ? *val : train;
   Rng vr = Rng::derive(preset.seed, 0x7661);

@@ -8,7 +8,7 @@
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/data/class_index.h"
 #include "pointmaml/data/protocols.h"
-#include "pointmaml/eval/evaluate.h"
+#include "pointmaml/meta/evaluate.h"
 #include "pointmaml/meta/meta_trainer.h"
 #include "pointmaml/meta/supervised.h"
 

@@ -11,8 +11,9 @@
 #include "pointmaml/data/block_choice.h"
 #include "pointmaml/data/block_store.h"
 #include "pointmaml/data/protocols.h"
-#include "pointmaml/eval/metrics.h"
+#include "pointmaml/data/metrics.h"
 #include "pointmaml/io/cloud_io.h"
+#include "pointmaml/model/folded_pointnet.h"
 #include "pointmaml/model/pointnet.h"
 
 namespace pointmaml {
@@ -104,11 +105,35 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
     a.rates = &rates;
   }
   out.arch = arch;
-  out.groups["params"] = adapt(theta, arch, b, a).to(at::kCPU);
+  const Params phi = adapt(theta, arch, b, a);
+  out.groups["params"] = phi.to(at::kCPU);
+  if (arch.norm == Norm::kBatch) {
+    // The support's own batch-norm statistics under φ', for `--norm-stats support`.
+    out.groups["support_stats"] = batch_statistics(phi, arch, b.x).to(at::kCPU);
+  }
   out.state = {{"kind", "adapted"}, {"from", json_value(model.state, "kind", "?")}, {"support_blocks", support.size()},
                {"steps", opts.steps}, {"lr", opts.lr},
                {"optimizer", opts.optimizer == AdaptOptimizer::kSgd ? "sgd" : "adam"}, {"balance", opts.balance}};
   return out;
+}
+
+NormStats parse_norm_stats(const std::string& name) {
+  if (name == "scan") return NormStats::kScan;
+  if (name == "support") return NormStats::kSupport;
+  fail(cat("--norm-stats: expected scan or support, got '", name, "'"));
+}
+
+bool normalisation_stats(const Checkpoint& model, NormStats choice, Params& running) {
+  if (json_value(model.state, "kind", std::string()) == "supervised" && model.groups.count("running") != 0) {
+    running = model.groups.at("running");
+    return true;
+  }
+  if (choice == NormStats::kScan || model.arch.norm != Norm::kBatch) return false;
+  PM_CHECK(model.groups.count("support_stats") != 0, "--norm-stats support: expected a model adapted on a support (",
+           "`pointmaml adapt` or `segment --support`), got a ", json_value(model.state, "kind", std::string("?")),
+           " checkpoint without the support's statistics; use --norm-stats scan");
+  running = model.groups.at("support_stats");
+  return true;
 }
 
 AdaptRecipe adaptation_recipe(const Checkpoint& model) {

@@ -22,9 +22,20 @@ BlockSet select_support_blocks(const Room& room, const BlockOptions& blocks, int
 
 /// Adapts `model` on the support blocks. A model whose head covers the 13 S3DIS classes keeps
 /// its head (labels = class index); an episodic model (n-way + background head) gets a new head
-/// over the classes present in the support. The result has kind "adapted" and no running stats.
+/// over the classes present in the support. The result has kind "adapted"; a batch-norm model
+/// also keeps the support's statistics under φ' (group "support_stats", see NormStats).
 Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts, uint64_t seed,
                          const at::Device& device);
+
+/// Which statistics a batch-norm model normalises with when it segments a scan: those of blocks
+/// drawn across the scan itself (transductive, the segmenter's way) or those of the support it was
+/// adapted on (stored in the adapted checkpoint as "support_stats"). Measured on the real scans
+/// (README "Real scans"); supervised checkpoints always use their running statistics.
+enum class NormStats { kScan, kSupport };
+NormStats parse_norm_stats(const std::string& name);  // "scan" | "support"; Error otherwise
+/// The statistics `model` segments with under `choice`: true and `running` set, or false for the
+/// scan's own batch statistics. Error when the support's are asked of a model that has none.
+bool normalisation_stats(const Checkpoint& model, NormStats choice, Params& running);
 
 /// The adaptation a checkpoint's own run validated, used by `adapt` and `segment --support` unless
 /// flags override it: a meta-trained model's validation recipe (eval steps and β, SGD), an adapted

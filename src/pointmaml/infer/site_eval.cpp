@@ -30,12 +30,18 @@ struct Score {
   double miou = 0, oacc = 0;
 };
 
-Score score(const Checkpoint& adapted, const Room& target, const SegmentOptions& so, int classes, const at::Device& device) {
+Score score(const Checkpoint& adapted, const Room& target, const SegmentOptions& so, NormStats norm_stats, int classes,
+            const at::Device& device) {
   SegmentOptions o = so;
   o.features = parse_feature_mode(json_value(adapted.features, "mode", std::string("pointnet")));
   o.progress = false;
   const Params params = adapted.params().to(device);
-  const Segmentation s = segment_room(target, params, adapted.arch, nullptr, o, device);
+  Params running;
+  if (normalisation_stats(adapted, norm_stats, running)) {
+    running = running.to(device);
+    o.use_running_stats = true;
+  }
+  const Segmentation s = segment_room(target, params, adapted.arch, &running, o, device);
   const std::vector<int32_t> to_class =
       head_to_class_ids(adapted.class_names, target.class_names.empty() ? s3dis_class_names() : target.class_names);
   ConfusionMatrix cm(classes);
@@ -108,7 +114,7 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
         Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
         if (o.self_train.rounds > 0)
           adapted = self_train(start, adapted, blocks, target, {}, o.recipe, o.self_train, seg, seed, device).model;
-        const Score s = score(adapted, target, seg, res.classes, device);
+        const Score s = score(adapted, target, seg, o.norm_stats, res.classes, device);
         SiteEvalRow& row = rows[m * 2 + (pick == BlockPick::kRandom ? 1 : 0)];
         row.miou.push_back(s.miou);
         row.oacc.push_back(s.oacc);

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "pointmaml/eval/metrics.h"
+#include "pointmaml/data/metrics.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/self_train.h"
 #include "pointmaml/infer/site_adapt.h"
@@ -22,6 +22,7 @@ struct SiteEvalOptions {
   double square = 2.0;    // checkerboard square (m)
   AdaptOptions recipe;    // the adaptation (default: the checkpoint's recipe, set by the caller)
   SelfTrainOptions self_train;  // transductive rounds on the scored scan (its labels unread)
+  NormStats norm_stats = NormStats::kScan;  // what a batch-norm model is normalised with when scored
   SegmentOptions segment; // points <= 0: the prior's points per block; block size: the prior's
   uint64_t seed = 0;
 };

@@ -49,7 +49,7 @@ Room read_raw(const std::string& path, const CloudReadOptions& options, CloudFor
     }
     case CloudFormat::kPly: {
       PlyReadReport r;
-      Room room = read_ply(path, &r);
+      Room room = read_ply(path, &r, options.confidence);
       if (header) {
         *header = fmt::format("ply {}\n", r.format);
         for (const auto& e : r.elements) *header += "element " + e + "\n";
@@ -145,6 +145,7 @@ std::vector<std::string> manifest_class_names(const std::string& manifest) {
 Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
                      std::string* header) {
   const CloudFormat format = resolve(path, options.format);
+  if (options.confidence) options.confidence->clear();
   Room room = read_raw(path, options, format, header);
   room.name = fs::path(path).stem().string();
   std::error_code ec;
@@ -186,6 +187,15 @@ Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
   }
   if (options.drop_non_finite) {
     const int64_t before = room.size();
+    std::vector<float>* conf = options.confidence;
+    if (conf && static_cast<int64_t>(conf->size()) == before) {  // the same points as the coordinates
+      size_t kept = 0;
+      for (size_t i = 0; i < conf->size(); ++i) {
+        const float* p = &room.xyz[3 * i];
+        if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])) (*conf)[kept++] = (*conf)[i];
+      }
+      conf->resize(kept);
+    }
     const int64_t dropped = drop_non_finite_points(room);
     if (dropped > 0)
       log::warn("{}: dropped {} of {} points with NaN/Inf coordinates", path, dropped, before);

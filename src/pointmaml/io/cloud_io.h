@@ -25,6 +25,8 @@ struct CloudReadOptions {
   bool skip_bad_lines = false;  // text: skip malformed lines with a warning
   bool mosd_two_class = false;  // pcd: mOSD labels → 0 table, 1 object
   bool drop_non_finite = true;  // drop points with NaN/Inf coordinates, with a warning
+  std::vector<float>* confidence = nullptr;  // ply: receives the per-point `confidence` ([P], kept
+                                             // with the points); cleared for files without one
 };
 
 /// Reads any supported cloud; room.name = the file's stem; room.origin from the file (LAS, E57) or

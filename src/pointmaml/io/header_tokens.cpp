@@ -29,4 +29,20 @@ std::string quote(const char* b, size_t n) {
 
 std::string quote(const std::string& s) { return quote(s.data(), s.size()); }
 
+std::vector<std::string> comment_class_names(const std::string& comment) {
+  std::vector<std::string> tok = split_ws(comment);
+  if (tok.size() < 2 || tok[0] != "classes") return {};
+  tok.erase(tok.begin());
+  return tok;
+}
+
+std::string class_names_comment(const std::vector<std::string>& names) {
+  std::string out = "classes";
+  for (const std::string& n : names) {
+    if (const std::vector<std::string> t = split_ws(n); t.size() != 1 || t[0] != n) return {};
+    out += " " + n;
+  }
+  return names.empty() ? std::string() : out;
+}
+
 }  // namespace pointmaml::header

@@ -47,11 +47,14 @@ struct Header {
   int fields_line = 0;
   size_t stride = 0;   // bytes per point
   int64_t tokens = 0;  // values per ascii line
+  std::vector<std::string> class_names;  // from a `# classes ...` comment
 };
 
 
 using header::quote;
 using header::split_ws;
+using header::class_names_comment;
+using header::comment_class_names;
 
 bool parse_int(const std::string& s, int64_t* out) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), *out);
@@ -84,6 +87,9 @@ Header parse_header(const std::string& path, const std::string& data) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::string where = cat(path, ": header line ", line_no);
     const auto tok = split_ws(line);
+    if (!tok.empty() && tok[0] == "#" && line.size() > 1) {
+      if (auto names = comment_class_names(line.substr(line.find('#') + 1)); !names.empty()) h.class_names = std::move(names);
+    }
     if (tok.empty() || tok[0][0] == '#') continue;
     const std::string& key = tok[0];
     const std::vector<std::string> rest(tok.begin() + 1, tok.end());
@@ -518,6 +524,8 @@ Room read_pcd(const std::string& path, const PcdReadOptions& options, PcdReadRep
     report->points = h.points;
   }
   Room room;
+  room.class_names = h.class_names;
+  if (options.mosd_two_class) room.class_names = {"table", "object"};
   // Binary data is checked against the file size before decoding; an ascii point takes at
   // least two bytes per value; LZF expands at most kLzfMaxRatio times.
   const int64_t body = static_cast<int64_t>(data.size() - h.body_offset);
@@ -556,7 +564,9 @@ void write_pcd(const std::string& path, const Room& room, const PcdWriteOptions&
   const bool signed_label =
       label && std::any_of(room.label.begin(), room.label.end(), [](int32_t v) { return v < 0; });
 
-  std::string out = "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z";
+  std::string out = "# .PCD v0.7 - Point Cloud Data file format\n";
+  if (const std::string c = class_names_comment(room.class_names); !c.empty()) out += "# " + c + "\n";
+  out += "VERSION 0.7\nFIELDS x y z";
   if (rgb) out += " rgb";
   if (label) out += " label";
   const int nf = 3 + rgb + label;

@@ -10,8 +10,8 @@
 namespace pointmaml {
 
 struct PcdReadOptions {
-  // mOSD tabletop labels (0 invalid, 1..9 table, 10k..10k+9 object k) → 0 table, 1 object;
-  // points labelled 0 are dropped. Off: the raw label is kept.
+  // mOSD tabletop labels (0 invalid, 1..9 table, 10k..10k+9 object k) → 0 table, 1 object (the
+  // room's class names); points labelled 0 are dropped. Off: the raw label is kept.
   bool mosd_two_class = false;
   // Off: points with NaN/Inf xyz are kept, so an organised cloud keeps all WIDTH x HEIGHT rows.
   bool drop_non_finite = true;

@@ -112,6 +112,8 @@ struct Header {
 
 using header::quote;
 using header::split_ws;
+using header::class_names_comment;
+using header::comment_class_names;
 
 
 bool parse_count(const std::string& s, int64_t* out) {
@@ -259,8 +261,8 @@ class VertexSink {
   // max_vertices: the most the rest of the file can hold, so a lying header cannot make us
   // reserve gigabytes.
   VertexSink(const std::string& path, const Element& e, int64_t max_vertices, Room* room,
-             PlyReadReport* report)
-      : path_(path), e_(e), room_(room) {
+             PlyReadReport* report, std::vector<float>* confidence)
+      : path_(path), e_(e), room_(room), confidence_(confidence) {
     xyz_[0] = find_prop(e, {"x"});
     xyz_[1] = find_prop(e, {"y"});
     xyz_[2] = find_prop(e, {"z"});
@@ -290,6 +292,11 @@ class VertexSink {
     }
     label_ = find_prop(e, {"label", "class", "scalar_label", "semantic", "scalar_Label"});
     if (label_ >= 0) check_scalar(label_);
+    if (confidence_) {
+      confidence_->clear();
+      conf_ = find_prop(e, {"confidence"});
+      if (conf_ >= 0) check_scalar(conf_);
+    }
     const int64_t reserve = std::min(e.count, max_vertices);
     room_->xyz.reserve(static_cast<size_t>(3 * reserve));
     if (has_rgb_) {
@@ -299,6 +306,7 @@ class VertexSink {
         room_->rgb.reserve(static_cast<size_t>(3 * reserve));
     }
     if (label_ >= 0) room_->label.reserve(static_cast<size_t>(reserve));
+    if (conf_ >= 0) confidence_->reserve(static_cast<size_t>(reserve));
     if (report) {
       report->vertices = e.count;
       report->colour_property_type = has_rgb_ ? type_name(colour_type_) : "";
@@ -311,6 +319,7 @@ class VertexSink {
     std::vector<int> n = {xyz_[0], xyz_[1], xyz_[2]};
     if (has_rgb_) n.insert(n.end(), rgb_, rgb_ + 3);
     if (label_ >= 0) n.push_back(label_);
+    if (conf_ >= 0) n.push_back(conf_);
     return n;
   }
 
@@ -349,6 +358,7 @@ class VertexSink {
                ": expected an integer label (int32), got ", v);
       room_->label.push_back(static_cast<int32_t>(v));
     }
+    if (conf_ >= 0) confidence_->push_back(static_cast<float>(values[conf_]));
   }
 
   void finish() {
@@ -383,6 +393,8 @@ class VertexSink {
   int xyz_[3] = {-1, -1, -1};
   int rgb_[3] = {-1, -1, -1};
   int label_ = -1;
+  std::vector<float>* confidence_;
+  int conf_ = -1;
   bool has_rgb_ = false;
   Type colour_type_ = Type::kUInt8;
   std::vector<float> colour_raw_;
@@ -392,7 +404,7 @@ class VertexSink {
 // ---- binary body ----
 
 void read_binary(const std::string& path, const std::string& data, const Header& h, Room* room,
-                 PlyReadReport* report) {
+                 PlyReadReport* report, std::vector<float>* confidence) {
   const bool swap = (h.format == Format::kBinaryBE) == host_is_little();
   const char* base = data.data();
   const size_t size = data.size();
@@ -440,7 +452,7 @@ void read_binary(const std::string& path, const std::string& data, const Header&
       continue;
     }
     seen_vertex = true;
-    VertexSink sink(path, e, e.count, room, report);  // count checked against the size above
+    VertexSink sink(path, e, e.count, room, report, confidence);  // count checked against the size above
     const std::vector<int> needed = sink.needed();
     if (!e.has_list()) {
       std::vector<size_t> offset(e.props.size(), 0);
@@ -544,7 +556,7 @@ bool next_number(const char** p, const char* e, double* v, const char** tok_b, c
 }
 
 void read_ascii(const std::string& path, const std::string& data, const Header& h, Room* room,
-                PlyReadReport* report) {
+                PlyReadReport* report, std::vector<float>* confidence) {
   LineReader lines(data, h.body_offset, h.body_first_line);
   bool seen_vertex = false;
   const char* b = nullptr;
@@ -557,7 +569,7 @@ void read_ascii(const std::string& path, const std::string& data, const Header& 
       // An ascii vertex takes at least two bytes per property ("0 ").
       const int64_t max_vertices = static_cast<int64_t>(data.size() - h.body_offset) /
                                    static_cast<int64_t>(2 * std::max<size_t>(el.props.size(), 1));
-      sink = std::make_unique<VertexSink>(path, el, max_vertices, room, report);
+      sink = std::make_unique<VertexSink>(path, el, max_vertices, room, report, confidence);
     }
     std::vector<double> values(el.props.size(), 0.0);
     for (int64_t i = 0; i < el.count; ++i) {
@@ -606,7 +618,7 @@ void read_ascii(const std::string& path, const std::string& data, const Header& 
 
 }  // namespace
 
-Room read_ply(const std::string& path, PlyReadReport* report) {
+Room read_ply(const std::string& path, PlyReadReport* report, std::vector<float>* confidence) {
   const std::string data = read_file(path);
   const Header h = parse_header(path, data);
   if (report) {
@@ -623,9 +635,11 @@ Room read_ply(const std::string& path, PlyReadReport* report) {
   }
   Room room;
   if (h.format == Format::kAscii)
-    read_ascii(path, data, h, &room, report);
+    read_ascii(path, data, h, &room, report, confidence);
   else
-    read_binary(path, data, h, &room, report);
+    read_binary(path, data, h, &room, report, confidence);
+  for (const std::string& c : h.comments)
+    if (const auto names = comment_class_names(c); !names.empty()) room.class_names = names;
   return room;
 }
 
@@ -647,6 +661,7 @@ void write_ply(const std::string& path, const Room& room, const PlyWriteOptions&
   out += "ply\n";
   out += options.ascii ? "format ascii 1.0\n" : "format binary_little_endian 1.0\n";
   if (!options.comment.empty()) out += "comment " + options.comment + "\n";
+  if (const std::string c = class_names_comment(room.class_names); !c.empty()) out += "comment " + c + "\n";
   out += cat("element vertex ", n, "\n");
   out += "property float x\nproperty float y\nproperty float z\n";
   if (rgb) out += "property uchar red\nproperty uchar green\nproperty uchar blue\n";

@@ -25,9 +25,10 @@ struct PlyReadReport {
 /// first of `label`, `class`, `scalar_label`, `semantic`, `scalar_Label` (integer-valued, any
 /// type). NaN/Inf coordinates are kept (read_cloud drops them). Error names path and header line,
 /// body line (ascii) or byte offset (binary) when the file is malformed, truncated or longer than
-/// declared.
+/// declared. `confidence` (optional) receives the `confidence` property (as write_ply writes it),
+/// or is cleared when the file has none.
 // returns xyz: [P,3] float32, rgb: [P,3] uint8 or empty, label: [P] int32 or empty
-Room read_ply(const std::string& path, PlyReadReport* report = nullptr);
+Room read_ply(const std::string& path, PlyReadReport* report = nullptr, std::vector<float>* confidence = nullptr);
 
 struct PlyWriteOptions {
   bool ascii = false;       // binary_little_endian unless set

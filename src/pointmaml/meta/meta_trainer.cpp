@@ -15,7 +15,8 @@
 #include "pointmaml/core/log.h"
 #include "pointmaml/core/progress.h"
 #include "pointmaml/core/rng.h"
-#include "pointmaml/eval/evaluate.h"
+#include "pointmaml/data/augment.h"
+#include "pointmaml/meta/evaluate.h"
 #include "pointmaml/meta/run_log.h"
 #include "pointmaml/model/device.h"
 #include "pointmaml/model/optimizer.h"
@@ -91,6 +92,7 @@ void MetaTrainOptions::validate() const {
   PM_CHECK(n_way >= 1 && k_shot >= 1 && t_query >= 1, "meta-train: expected n-way, k-shot, t >= 1, got ", n_way, ", ", k_shot, ", ", t_query);
   PM_CHECK(checkpoint_every >= 1, "meta-train: expected checkpoint_every >= 1, got ", checkpoint_every);
   maml.validate();
+  augment.validate();
 }
 
 Json MetaTrainOptions::to_json() const {
@@ -98,7 +100,8 @@ Json MetaTrainOptions::to_json() const {
               {"meta_lr", meta_lr}, {"cosine", cosine}, {"min_lr", min_lr}, {"maml", maml_to_json(maml)},
               {"n_way", n_way}, {"k_shot", k_shot}, {"t_query", t_query}, {"val_episodes", val_episodes},
               {"eval_steps", eval.steps}, {"eval_lr", eval.lr}, {"checkpoint_every", checkpoint_every},
-              {"explode_ratio", explode_ratio}, {"seed", seed}, {"device", device}};
+              {"explode_ratio", explode_ratio}, {"seed", seed}, {"device", device},
+              {"augment", augment.to_json()}};
 }
 
 MetaTrainOptions MetaTrainOptions::from_json(const Json& j) {
@@ -120,6 +123,7 @@ MetaTrainOptions MetaTrainOptions::from_json(const Json& j) {
   o.explode_ratio = json_value(j, "explode_ratio", o.explode_ratio);
   o.seed = json_value(j, "seed", o.seed);
   o.device = json_value(j, "device", o.device);
+  if (j.contains("augment")) o.augment = AugmentOptions::from_json(j["augment"]);
   return o;
 }
 
@@ -250,7 +254,12 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
     for (int j = 0, i = group.rank(); i < T; ++j, i += W) {
       const uint64_t id = static_cast<uint64_t>(step) * static_cast<uint64_t>(T) + static_cast<uint64_t>(i);
       Rng task_rng = Rng::derive(opts.seed ^ 0x7472ULL, id);
-      const std::vector<TaskTensors> one{to_tensors(in.sample_train(task_rng), device)};
+      Task task = in.sample_train(task_rng);
+      if (opts.augment.on) {
+        augment_batch(task.support, in.feature_mode, opts.augment, task_rng);
+        augment_batch(task.query, in.feature_mode, opts.augment, task_rng);
+      }
+      const std::vector<TaskTensors> one{to_tensors(task, device)};
       // Dropout draws from LibTorch's generator: seeded per task, so resume and any split are exact.
       at::manual_seed(Rng::derive(opts.seed ^ 0x64726fULL, id).next_u64());
       const MetaGradient g = meta_gradient(theta, rates, arch, opts.maml, one, epoch);

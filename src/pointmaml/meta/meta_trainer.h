@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "pointmaml/data/augment.h"
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/data/class_index.h"
 #include "pointmaml/data/episodes.h"
@@ -30,6 +31,7 @@ struct MetaTrainOptions {
   double explode_ratio = 50;   // stop when the loss exceeds this × its first value
   uint64_t seed = 0;
   std::string device = "auto";
+  AugmentOptions augment;      // of the training tasks' support and query blocks (off: none)
 
   void validate() const;
   Json to_json() const;
@@ -47,6 +49,7 @@ struct MetaTrainInput {
   std::vector<std::string> label_names;  // names of the head's outputs ("background", "way1", ... or classes)
   std::vector<std::string> class_names;  // the original label space (for scoring)
   Json features = Json::object();
+  FeatureMode feature_mode = FeatureMode::kPointNet;  // of the blocks the sampler draws (augmentation)
   Json protocol = Json::object();        // saved in the checkpoint's config
 };
 

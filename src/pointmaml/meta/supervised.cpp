@@ -23,8 +23,10 @@ namespace pointmaml {
 namespace {
 
 // Blocks [ids] as tensors with mapped labels.
+// The blocks `ids` as tensors on `device`, augmented when `augment` is given.
 std::pair<at::Tensor, at::Tensor> gather(const BlockSet& b, const std::vector<int64_t>& ids, const std::vector<int>& map,
-                                         const at::Device& device) {
+                                         const at::Device& device, const AugmentOptions* augment = nullptr,
+                                         Rng* rng = nullptr) {
   const int64_t p = b.points, n = static_cast<int64_t>(ids.size());
   at::Tensor x = at::empty({n, p, kFeatureDim}, at::kFloat);
   at::Tensor y = at::empty({n, p}, at::kLong);
@@ -35,6 +37,7 @@ std::pair<at::Tensor, at::Tensor> gather(const BlockSet& b, const std::vector<in
     const uint8_t* l = b.block_label(ids[static_cast<size_t>(i)]);
     for (int64_t j = 0; j < p; ++j) yd[i * p + j] = map.empty() ? l[j] : map[l[j]];
   }
+  if (augment != nullptr) augment_blocks(xd, yd, n, static_cast<int>(p), b.features, *augment, *rng);
   return {x.to(device), y.to(device)};
 }
 
@@ -45,12 +48,14 @@ void TrainOptions::validate() const {
   PM_CHECK(batch >= 2, "train: expected a batch of at least 2 blocks (batch norm), got ", batch);
   PM_CHECK(lr > 0, "train: expected a positive learning rate, got ", lr);
   PM_CHECK(decay_epochs >= 1, "train: expected decay_epochs >= 1, got ", decay_epochs);
+  augment.validate();
 }
 
 Json TrainOptions::to_json() const {
   return Json{{"epochs", epochs}, {"batch", batch}, {"lr", lr}, {"decay_rate", decay_rate},
               {"decay_epochs", decay_epochs}, {"steps_per_epoch", steps_per_epoch},
-              {"checkpoint_every", checkpoint_every}, {"val_blocks", val_blocks}, {"seed", seed}, {"device", device}};
+              {"checkpoint_every", checkpoint_every}, {"val_blocks", val_blocks}, {"seed", seed}, {"device", device},
+              {"augment", augment.to_json()}};
 }
 
 TrainOptions TrainOptions::from_json(const Json& j) {
@@ -65,6 +70,7 @@ TrainOptions TrainOptions::from_json(const Json& j) {
   o.val_blocks = json_value(j, "val_blocks", o.val_blocks);
   o.seed = json_value(j, "seed", o.seed);
   o.device = json_value(j, "device", o.device);
+  if (j.contains("augment")) o.augment = AugmentOptions::from_json(j["augment"]);
   return o;
 }
 
@@ -157,7 +163,8 @@ TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const T
     std::vector<int64_t> ids;
     for (int64_t k = 0; k < opts.batch; ++k) ids.push_back(perm[static_cast<size_t>((in_epoch * opts.batch + k) % n)]);
     at::manual_seed(opts.seed * 1000003ULL + static_cast<uint64_t>(step));
-    const auto xy = gather(*in.train, ids, in.label_map, device);
+    Rng augment_rng = Rng::derive(opts.seed ^ 0x617567ULL, static_cast<uint64_t>(step));
+    const auto xy = gather(*in.train, ids, in.label_map, device, opts.augment.on ? &opts.augment : nullptr, &augment_rng);
     ForwardOptions f;
     f.train = true;
     f.running = &running;

@@ -4,8 +4,9 @@
 #include <string>
 #include <vector>
 
+#include "pointmaml/data/augment.h"
 #include "pointmaml/data/block_set.h"
-#include "pointmaml/eval/metrics.h"
+#include "pointmaml/data/metrics.h"
 #include "pointmaml/model/checkpoint.h"
 
 namespace pointmaml {
@@ -21,6 +22,7 @@ struct TrainOptions {
   int val_blocks = 0;          // 0: all validation blocks
   uint64_t seed = 0;
   std::string device = "auto";
+  AugmentOptions augment;      // of every training batch (off: none)
 
   void validate() const;
   Json to_json() const;

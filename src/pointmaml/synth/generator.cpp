@@ -106,6 +106,39 @@ void remove_stale_files(const fs::path& root, const std::set<std::string>& keep)
   for (const fs::path& d : dirs) fs::remove(d, ec);
 }
 
+// Domain randomisation of one room's scan (see SynthOptions::randomize).
+void randomize_scan(synth::ScanSetup& setup, const SynthRoomSpec& spec, double r, Rng& rng) {
+  setup.occlusion = true;
+  setup.exposure *= std::exp(rng.uniform(-0.45, 0.35) * r);
+  setup.white_balance = {setup.white_balance.r * (1 + rng.uniform(-0.15, 0.15) * r),
+                         setup.white_balance.g * (1 + rng.uniform(-0.15, 0.15) * r),
+                         setup.white_balance.b * (1 + rng.uniform(-0.15, 0.15) * r)};
+  setup.colour_noise *= std::exp(rng.uniform(-0.3, 0.8) * r);
+  setup.sensor_noise *= std::exp(rng.uniform(-0.2, 1.0) * r);
+  // Virtual scans from 0.45-0.9 of the ceiling height (DODA, ECCV 2022), not only from eye level.
+  const double floor_z = spec.origin.z, height = spec.size.z;
+  for (synth::Vec3& sc : setup.scanners) {
+    const double h = sc.z - floor_z;
+    sc.z = floor_z + h + (rng.uniform(0.45, 0.9) * height - h) * r;
+  }
+}
+
+// Missing patches: up to 5·r dropouts of radius 0.15-0.5 m around random scanned points.
+void drop_patches(std::vector<synth::SampledPoint>& points, double r, Rng& rng) {
+  const int holes = static_cast<int>(std::lround(rng.uniform(0, 5) * r));
+  if (points.empty() || holes == 0) return;
+  std::vector<std::pair<synth::Vec3, double>> spheres;
+  for (int k = 0; k < holes; ++k)
+    spheres.push_back({points[static_cast<size_t>(rng.uniform_int(static_cast<int64_t>(points.size())))].p,
+                       rng.uniform(0.15, 0.5)});
+  auto dropped = [&](const synth::SampledPoint& q) {
+    for (const auto& [c, radius] : spheres)
+      if (synth::norm(q.p - c) < radius) return true;
+    return false;
+  };
+  points.erase(std::remove_if(points.begin(), points.end(), dropped), points.end());
+}
+
 }  // namespace
 
 void check_synth_options(const SynthOptions& o) {
@@ -116,6 +149,8 @@ void check_synth_options(const SynthOptions& o) {
            "synth: expected --density in (0, 100000] points per m², got ", o.density,
            " (S3DIS is about 8000)");
   PM_CHECK(o.threads >= 0, "synth: expected threads >= 0 (0: all cores), got ", o.threads);
+  PM_CHECK(std::isfinite(o.randomize) && o.randomize >= 0 && o.randomize <= 1,
+           "synth: expected --randomize in [0, 1], got ", o.randomize);
 }
 
 std::vector<SynthRoomSpec> plan_area(int area, const SynthOptions& options) {
@@ -216,8 +251,10 @@ SynthRoom sample_room(const SynthRoomSpec& spec, const SynthOptions& options) {
   synth::ScanSetup setup = spec.scan;
   setup.density = options.density;
   Rng rng = Rng::derive(room_seed(options.seed, spec.global_index), 1);
-  const std::vector<synth::SampledPoint> points =
-      synth::sample_surfaces(spec.surfaces, spec.solids, setup, rng);
+  Rng dr_rng = Rng::derive(room_seed(options.seed, spec.global_index), 2);
+  if (options.randomize > 0) randomize_scan(setup, spec, options.randomize, dr_rng);
+  std::vector<synth::SampledPoint> points = synth::sample_surfaces(spec.surfaces, spec.solids, setup, rng);
+  if (options.randomize > 0) drop_patches(points, options.randomize, dr_rng);
 
   // Group points by object (stable) in the order of the annotation files' names (class name,
   // then instance), so that the room file, the annotation files read in natural order and the
@@ -297,7 +334,8 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
   const Json options_json = {{"areas", options.areas},
                              {"rooms_per_area", options.rooms_per_area},
                              {"density", options.density},
-                             {"seed", options.seed}};
+                             {"seed", options.seed},
+                             {"randomize", options.randomize}};
   // The folder is ours from now on, and incomplete until the final manifest replaces this one.
   save_json(manifest_path,
             Json{{"format", kFormat}, {"complete", false}, {"options", options_json}});

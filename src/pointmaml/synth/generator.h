@@ -22,6 +22,11 @@ struct SynthOptions {
   double density = 350.0;  // mean points per m² of visible surface (S3DIS itself: ~8000)
   uint64_t seed = 0;
   int threads = 0;  // 0: all cores
+  // Domain randomisation, 0..1 (0: each room as its area's style makes it): virtual scanning
+  // (only what a scanner sees past the furniture, scanners at 0.45-0.9 of the ceiling height),
+  // per-room exposure, white balance, colour and sensor noise spread wider, and missing patches
+  // (dropouts of 0.15-0.5 m). The layout does not depend on it.
+  double randomize = 0;
 };
 
 /// Error naming the option, unless areas in 1..99, rooms_per_area in 1..999, density in

@@ -148,17 +148,84 @@ bool in_hole(const Surface& f, const SurfacePoint& q) {
   return false;
 }
 
-double density_weight(const ScanSetup& setup, Vec3 p, Vec3 n) {
+// True when the open segment a → b passes through `solid` (slab test in the box's own frame; for
+// a cylinder, the segment's span inside the circle intersected with its span inside the height).
+bool segment_hits(const Solid& solid, Vec3 a, Vec3 b) {
+  Vec3 p = a - solid.center, d = b - a;
+  if (solid.shape == Solid::Shape::kBox) {
+    const double c = std::cos(solid.yaw), s = std::sin(solid.yaw);
+    p = {p.x * c + p.y * s, -p.x * s + p.y * c, p.z};
+    d = {d.x * c + d.y * s, -d.x * s + d.y * c, d.z};
+  }
+  double t0 = 0, t1 = 1;
+  auto slab = [&](double o, double v, double h) {
+    if (std::abs(v) < 1e-12) return std::abs(o) < h;
+    double u0 = (-h - o) / v, u1 = (h - o) / v;
+    if (u0 > u1) std::swap(u0, u1);
+    t0 = std::max(t0, u0);
+    t1 = std::min(t1, u1);
+    return t0 < t1;
+  };
+  if (!slab(p.z, d.z, solid.half.z)) return false;
+  if (solid.shape == Solid::Shape::kBox) return slab(p.x, d.x, solid.half.x) && slab(p.y, d.y, solid.half.y);
+  const double r = solid.half.x, qa = d.x * d.x + d.y * d.y, qb = 2 * (p.x * d.x + p.y * d.y),
+               qc = p.x * p.x + p.y * p.y - r * r;
+  if (qa < 1e-12) return qc < 0;
+  const double disc = qb * qb - 4 * qa * qc;
+  if (disc <= 0) return false;
+  const double sq = std::sqrt(disc);
+  t0 = std::max(t0, (-qb - sq) / (2 * qa));
+  t1 = std::min(t1, (-qb + sq) / (2 * qa));
+  return t0 < t1;
+}
+
+// Lines of sight from the scanners: a point is seen from a scanner when no solid other than its
+// own lies between them (the point is first moved kSightGap towards the scanner, off the surface
+// it lies on and the ones it touches).
+class Sight {
+ public:
+  explicit Sight(const std::vector<Solid>& solids) : solids_(solids), lo_(solids.size()), hi_(solids.size()) {
+    for (size_t i = 0; i < solids.size(); ++i) solids[i].bounds(lo_[i], hi_[i]);
+  }
+  bool clear(Vec3 p, Vec3 scanner, int own) const {
+    const Vec3 d = scanner - p;
+    const double len = norm(d);
+    if (len <= kSightGap) return true;
+    const Vec3 a = p + d * (kSightGap / len);
+    const Vec3 lo{std::min(a.x, scanner.x), std::min(a.y, scanner.y), std::min(a.z, scanner.z)};
+    const Vec3 hi{std::max(a.x, scanner.x), std::max(a.y, scanner.y), std::max(a.z, scanner.z)};
+    for (size_t i = 0; i < solids_.size(); ++i) {
+      if (static_cast<int>(i) == own) continue;
+      if (hi_[i].x < lo.x || lo_[i].x > hi.x || hi_[i].y < lo.y || lo_[i].y > hi.y || hi_[i].z < lo.z ||
+          lo_[i].z > hi.z)
+        continue;
+      if (segment_hits(solids_[i], a, scanner)) return false;
+    }
+    return true;
+  }
+
+ private:
+  static constexpr double kSightGap = 0.02;
+  const std::vector<Solid>& solids_;
+  std::vector<Vec3> lo_, hi_;
+};
+
+// Scan density weight at p (normal n): ~1/d² from each scanner facing it, clipped to
+// [kMinWeight, kMaxWeight]. With `sight`, only the scanners that see p count, and a point that no
+// scanner sees weighs 0 (it is not scanned).
+double density_weight(const ScanSetup& setup, Vec3 p, Vec3 n, const Sight* sight = nullptr, int own = -1) {
   double w = 0;
   for (const Vec3& sc : setup.scanners) {
     const Vec3 d = sc - p;
     const double facing = dot(n, d);
     // A scanner behind the surface sees none of it (undersides of tables, backs of panels).
     if (facing <= 0) continue;
+    if (sight != nullptr && !sight->clear(p, sc, own)) continue;
     const double dist = norm(d);
     const double incidence = dist > 1e-9 ? facing / dist : 1.0;
     w += (0.3 + 0.7 * incidence) / (1.0 + (dist / kFalloff) * (dist / kFalloff));
   }
+  if (sight != nullptr && w <= 0) return 0.0;
   return std::clamp(w, kMinWeight, kMaxWeight);
 }
 
@@ -257,6 +324,7 @@ std::vector<SampledPoint> sample_surfaces(const std::vector<Surface>& surfaces,
   std::vector<SampledPoint> out;
   if (surfaces.empty() || setup.density <= 0) return out;
   const SolidGrid grid(solids);
+  const Sight sight(solids);
 
   // Mean density weight over the room's surface (area-weighted Monte Carlo), so that `density`
   // is the room's mean points per m² whatever the scanner layout.
@@ -297,6 +365,8 @@ std::vector<SampledPoint> sample_surfaces(const std::vector<Surface>& surfaces,
       if (keep * kMaxWeight >= density_weight(setup, q.p, q.n)) continue;
       if (!f.holes.empty() && in_hole(f, q)) continue;
       if (grid.hidden(q.p, f.solid)) continue;
+      // Occlusion can only lower the weight: it is tested on the points the cheap weight keeps.
+      if (setup.occlusion && keep * kMaxWeight >= density_weight(setup, q.p, q.n, &sight, f.solid)) continue;
 
       Rgb c = texture_colour(f, q, rng);
       if (!f.material.emissive) {

@@ -74,6 +74,7 @@ struct ScanSetup {
   double exposure = 1.0;
   Rgb white_balance{1, 1, 1};
   double colour_noise = 1.0;  // multiplies each material's noise
+  bool occlusion = false;     // keep only what some scanner sees past the solids (virtual scanning)
 };
 
 /// One sampled point (room or area coordinates, whichever the surfaces are in).

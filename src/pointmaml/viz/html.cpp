@@ -7,11 +7,10 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/viz/canvas.h"
+#include "pointmaml/viz/web_bundle.h"
 
 namespace pointmaml {
 namespace {
-
-constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
 constexpr char kCss[] =
     R"(body{font-family:-apple-system,"Segoe UI",Roboto,"Helvetica Neue",Arial,sans-serif;
@@ -48,51 +47,16 @@ bool looks_numeric(const std::string& s) {
 
 }  // namespace
 
-std::string base64_encode(const std::string& bytes) {
+std::string json_for_script(const Json& value) {
+  const std::string text = value.dump();
   std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  size_t i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
-    const uint32_t v = (static_cast<uint8_t>(bytes[i]) << 16) |
-                       (static_cast<uint8_t>(bytes[i + 1]) << 8) |
-                       static_cast<uint8_t>(bytes[i + 2]);
-    out += kAlphabet[(v >> 18) & 63], out += kAlphabet[(v >> 12) & 63],
-        out += kAlphabet[(v >> 6) & 63], out += kAlphabet[v & 63];
-  }
-  if (i + 1 == bytes.size()) {
-    const uint32_t v = static_cast<uint8_t>(bytes[i]) << 16;
-    out += kAlphabet[(v >> 18) & 63], out += kAlphabet[(v >> 12) & 63], out += "==";
-  } else if (i + 2 == bytes.size()) {
-    const uint32_t v =
-        (static_cast<uint8_t>(bytes[i]) << 16) | (static_cast<uint8_t>(bytes[i + 1]) << 8);
-    out += kAlphabet[(v >> 18) & 63], out += kAlphabet[(v >> 12) & 63],
-        out += kAlphabet[(v >> 6) & 63], out += '=';
-  }
-  return out;
-}
-
-std::string base64_decode(const std::string& text) {
-  PM_CHECK(text.size() % 4 == 0, "base64_decode: expected a length divisible by 4, got ",
-           text.size());
-  int8_t value[256];
-  std::fill(value, value + 256, int8_t{-1});
-  for (int k = 0; k < 64; ++k) value[static_cast<uint8_t>(kAlphabet[k])] = static_cast<int8_t>(k);
-  std::string out;
-  out.reserve(text.size() / 4 * 3);
-  for (size_t i = 0; i < text.size(); i += 4) {
-    const bool last = i + 4 == text.size();
-    const int pad = last ? (text[i + 3] == '=') + (text[i + 2] == '=') : 0;
-    uint32_t v = 0;
-    for (int k = 0; k < 4; ++k) {
-      const char c = text[i + k];
-      const bool padded = k >= 4 - pad;
-      PM_CHECK(padded ? c == '=' : value[static_cast<uint8_t>(c)] >= 0, "base64_decode: byte ",
-               i + k, ": expected a base64 character, got '", c, "'");
-      v = (v << 6) | static_cast<uint32_t>(padded ? 0 : value[static_cast<uint8_t>(c)]);
-    }
-    out += static_cast<char>((v >> 16) & 255);
-    if (pad < 2) out += static_cast<char>((v >> 8) & 255);
-    if (pad < 1) out += static_cast<char>(v & 255);
+  out.reserve(text.size());
+  // Outside strings JSON has no '<', so this changes only string contents, and those not in value.
+  for (const char c : text) {
+    if (c == '<')
+      out += "\\u003c";
+    else
+      out += c;
   }
   return out;
 }
@@ -261,13 +225,26 @@ void HtmlReport::add_preformatted(const std::string& text) {
   body_ += "<pre>" + xml_escape(text) + "</pre>\n";
 }
 
+void HtmlReport::add_widget(const Json& payload, const std::string& caption) {
+  PM_CHECK(payload.is_object() && payload.contains("kind"), "add_widget: expected a widget payload (an object with a \"kind\"), got ",
+           payload.is_object() ? "an object without one" : payload.type_name());
+  const std::string id = "pm-widget-" + std::to_string(widgets_++);
+  body_ += "<figure class=\"pm-figure\"><div id=\"" + id + "\" class=\"pm-host\"></div>";
+  body_ += "<script type=\"application/json\" class=\"pm-data\" data-for=\"" + id + "\">" + json_for_script(payload) + "</script>";
+  if (!caption.empty()) body_ += "<figcaption>" + xml_escape(caption) + "</figcaption>";
+  body_ += "</figure>\n";
+}
+
 std::string HtmlReport::str() const {
   std::string out = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
   out += "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n";
+  // A page with widgets may be served: no icon request (it would be the page's only other one).
+  if (widgets_ > 0) out += "<link rel=\"icon\" href=\"data:,\">\n";
   out +=
       "<title>" + xml_escape(title_) + "</title>\n<style>\n" + kCss + "</style>\n</head>\n<body>\n";
   if (!title_.empty()) out += "<h1>" + xml_escape(title_) + "</h1>\n";
   out += body_;
+  if (widgets_ > 0) out += "<script>\n" + web_bundle_js() + "\n</script>\n";
   out += "</body>\n</html>\n";
   return out;
 }

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "pointmaml/core/base64.h"  // the images' data URIs; callers of the report find it here
+#include "pointmaml/core/config.h"
 #include "pointmaml/viz/image.h"
 
 namespace pointmaml {
@@ -31,6 +33,9 @@ class HtmlReport {
   void add_image_bytes(const std::string& bytes, const std::string& caption = "");
   /// E.g. the config JSON; escaped, whitespace kept.
   void add_preformatted(const std::string& text);
+  /// An interactive widget of viz/web_bundle.h (a viewer, a label page) showing `payload` (its
+  /// "kind" says which); the bundle is inlined once per page, whatever the number of widgets.
+  void add_widget(const Json& payload, const std::string& caption = "");
 
   std::string str() const;
   /// Writes atomically (temp file + rename).
@@ -39,11 +44,11 @@ class HtmlReport {
  private:
   std::string title_;
   std::string body_;
+  int widgets_ = 0;
 };
 
-std::string base64_encode(const std::string& bytes);
-/// Error on characters outside the base64 alphabet or a bad length.
-std::string base64_decode(const std::string& text);
+/// JSON text safe inside a <script> element: every '<' written as \u003c (same JSON value).
+std::string json_for_script(const Json& value);
 /// "image/png", "image/jpeg", "image/gif", "image/svg+xml" from the first bytes; "" if none.
 std::string sniff_image_mime(const std::string& bytes);
 /// RFC 4180 rows (quoted fields, "" escapes, CRLF or LF; blank lines skipped); `where` names the

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "pointmaml/data/task.h"
-#include "pointmaml/eval/metrics.h"
+#include "pointmaml/data/metrics.h"
 #include "pointmaml/meta/baselines.h"
 
 namespace pointmaml {

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "pointmaml/core/check.h"
-#include "pointmaml/eval/metrics.h"
+#include "pointmaml/data/metrics.h"
 
 using namespace pointmaml;
 

@@ -1,4 +1,4 @@
-#include "pointmaml/eval/evaluate.h"
+#include "pointmaml/meta/evaluate.h"
 
 #include <fmt/format.h>
 

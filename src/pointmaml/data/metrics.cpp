@@ -1,4 +1,4 @@
-#include "pointmaml/eval/metrics.h"
+#include "pointmaml/data/metrics.h"
 
 #include <fmt/format.h>
 

@@ -1,0 +1,180 @@
+#include "pointmaml/data/augment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "pointmaml/core/check.h"
+
+namespace pointmaml {
+
+void AugmentOptions::validate() const {
+  auto in = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+  PM_CHECK(in(rotate, 0, 7), "augment.rotate: expected an angle in [0, 7] rad, got ", rotate);
+  PM_CHECK(in(scale_lo, 0.1, 10) && in(scale_hi, scale_lo, 10),
+           "augment.scale_lo/scale_hi: expected 0.1 <= scale_lo <= scale_hi <= 10, got ", scale_lo, " and ", scale_hi);
+  PM_CHECK(in(jitter, 0, 1) && in(jitter_clip, 0, 1), "augment.jitter/jitter_clip: expected metres in [0, 1], got ",
+           jitter, " and ", jitter_clip);
+  PM_CHECK(in(drop, 0, 0.95), "augment.drop: expected a fraction in [0, 0.95], got ", drop);
+  PM_CHECK(in(white_balance, 0, 1), "augment.white_balance: expected [0, 1], got ", white_balance);
+  PM_CHECK(in(brightness, 0, 1), "augment.brightness: expected [0, 1], got ", brightness);
+  PM_CHECK(in(contrast, 0, 1), "augment.contrast: expected [0, 1], got ", contrast);
+  PM_CHECK(in(colour_noise, 0, 1), "augment.colour_noise: expected [0, 1], got ", colour_noise);
+  PM_CHECK(in(greyscale, 0, 1), "augment.greyscale: expected a probability, got ", greyscale);
+  PM_CHECK(in(colour_drop, 0, 1), "augment.colour_drop: expected a probability, got ", colour_drop);
+}
+
+Json AugmentOptions::to_json() const {
+  return Json{{"on", on},
+              {"rotate", rotate},
+              {"scale_lo", scale_lo},
+              {"scale_hi", scale_hi},
+              {"jitter", jitter},
+              {"jitter_clip", jitter_clip},
+              {"drop", drop},
+              {"white_balance", white_balance},
+              {"brightness", brightness},
+              {"contrast", contrast},
+              {"colour_noise", colour_noise},
+              {"greyscale", greyscale},
+              {"colour_drop", colour_drop}};
+}
+
+AugmentOptions AugmentOptions::from_json(const Json& j) {
+  AugmentOptions o;
+  o.on = json_value(j, "on", o.on);
+  o.rotate = json_value(j, "rotate", o.rotate);
+  o.scale_lo = json_value(j, "scale_lo", o.scale_lo);
+  o.scale_hi = json_value(j, "scale_hi", o.scale_hi);
+  o.jitter = json_value(j, "jitter", o.jitter);
+  o.jitter_clip = json_value(j, "jitter_clip", o.jitter_clip);
+  o.drop = json_value(j, "drop", o.drop);
+  o.white_balance = json_value(j, "white_balance", o.white_balance);
+  o.brightness = json_value(j, "brightness", o.brightness);
+  o.contrast = json_value(j, "contrast", o.contrast);
+  o.colour_noise = json_value(j, "colour_noise", o.colour_noise);
+  o.greyscale = json_value(j, "greyscale", o.greyscale);
+  o.colour_drop = json_value(j, "colour_drop", o.colour_drop);
+  o.validate();
+  return o;
+}
+
+namespace {
+
+float clamp01(double v) { return static_cast<float>(std::clamp(v, 0.0, 1.0)); }
+
+// Rotation about z (around the block's xy centre), isotropic scale and clipped jitter of the
+// xyz channels; kBlockNormalized then re-derives its block-local and normalised channels.
+void move_points(float* x, int points, FeatureMode mode, const AugmentOptions& o, Rng& rng) {
+  const double angle = rng.uniform(-o.rotate, o.rotate), scale = rng.uniform(o.scale_lo, o.scale_hi);
+  const double c = std::cos(angle) * scale, s = std::sin(angle) * scale;
+  double cx = 0, cy = 0;
+  if (mode == FeatureMode::kBlockNormalized) {
+    // Block-local xy start at the block's minimum: turn about the middle of its points' span.
+    double lo[2] = {1e30, 1e30}, hi[2] = {-1e30, -1e30};
+    for (int p = 0; p < points; ++p)
+      for (int a = 0; a < 2; ++a) {
+        lo[a] = std::min(lo[a], static_cast<double>(x[p * kFeatureDim + a]));
+        hi[a] = std::max(hi[a], static_cast<double>(x[p * kFeatureDim + a]));
+      }
+    cx = (lo[0] + hi[0]) / 2;
+    cy = (lo[1] + hi[1]) / 2;
+  }
+  auto jit = [&] { return o.jitter > 0 ? std::clamp(rng.normal(0, o.jitter), -o.jitter_clip, o.jitter_clip) : 0.0; };
+  for (int p = 0; p < points; ++p) {
+    float* q = x + p * kFeatureDim;
+    const double dx = q[0] - cx, dy = q[1] - cy;
+    q[0] = static_cast<float>(cx + c * dx - s * dy + jit());
+    q[1] = static_cast<float>(cy + s * dx + c * dy + jit());
+    // kPointNet's z is the height above the room's floor: jitter only, no scale.
+    q[2] = static_cast<float>((mode == FeatureMode::kBlockNormalized ? scale * q[2] : q[2]) + jit());
+  }
+  if (mode != FeatureMode::kBlockNormalized || points == 0) return;
+  double lo[3] = {1e30, 1e30, 1e30}, hi[3] = {-1e30, -1e30, -1e30};
+  for (int p = 0; p < points; ++p)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], static_cast<double>(x[p * kFeatureDim + a]));
+      hi[a] = std::max(hi[a], static_cast<double>(x[p * kFeatureDim + a]));
+    }
+  for (int p = 0; p < points; ++p) {
+    float* q = x + p * kFeatureDim;
+    for (int a = 0; a < 3; ++a) {
+      const double d = q[a] - lo[a], ext = hi[a] - lo[a];
+      q[a] = static_cast<float>(d);
+      q[6 + a] = ext > 0 ? static_cast<float>(d / ext) : 0.0f;
+    }
+  }
+}
+
+// Each dropped point becomes a copy of a kept one (labels travel with the caller's copy map).
+void drop_points(float* x, int points, double fraction, std::vector<int>& source, Rng& rng) {
+  source.resize(static_cast<size_t>(points));
+  for (int p = 0; p < points; ++p) source[static_cast<size_t>(p)] = p;
+  const int drop = std::min(points - 1, static_cast<int>(fraction * points));
+  if (drop <= 0) return;
+  std::vector<int> order(static_cast<size_t>(points));
+  for (int p = 0; p < points; ++p) order[static_cast<size_t>(p)] = p;
+  rng.shuffle(order);
+  const int kept = points - drop;
+  for (int k = kept; k < points; ++k) {
+    const int to = order[static_cast<size_t>(k)];
+    const int from = order[static_cast<size_t>(rng.uniform_int(kept))];
+    std::copy(x + from * kFeatureDim, x + (from + 1) * kFeatureDim, x + to * kFeatureDim);
+    source[static_cast<size_t>(to)] = from;
+  }
+}
+
+void recolour(float* x, int points, const AugmentOptions& o, Rng& rng) {
+  if (rng.bernoulli(o.colour_drop)) {
+    for (int p = 0; p < points; ++p) std::fill(x + p * kFeatureDim + 3, x + p * kFeatureDim + 6, 0.0f);
+    return;
+  }
+  double gain[3];
+  for (double& g : gain) g = rng.uniform(1 - o.white_balance, 1 + o.white_balance);
+  const double shift = rng.uniform(-o.brightness, o.brightness);
+  const double contrast = rng.uniform(1 - o.contrast, 1 + o.contrast);
+  const bool grey = rng.bernoulli(o.greyscale);
+  double mean[3] = {0, 0, 0};
+  for (int p = 0; p < points; ++p)
+    for (int a = 0; a < 3; ++a) mean[a] += x[p * kFeatureDim + 3 + a];
+  for (double& m : mean) m /= std::max(1, points);
+  for (int p = 0; p < points; ++p) {
+    float* rgb = x + p * kFeatureDim + 3;
+    double v[3];
+    for (int a = 0; a < 3; ++a)
+      v[a] = ((rgb[a] - mean[a]) * contrast + mean[a] + shift) * gain[a] +
+             (o.colour_noise > 0 ? rng.normal(0, o.colour_noise) : 0.0);
+    if (grey) v[0] = v[1] = v[2] = 0.299 * v[0] + 0.587 * v[1] + 0.114 * v[2];
+    for (int a = 0; a < 3; ++a) rgb[a] = clamp01(v[a]);
+  }
+}
+
+}  // namespace
+
+void augment_blocks(float* x, int64_t* y, int64_t blocks, int points, FeatureMode mode, const AugmentOptions& o,
+                    Rng& rng) {
+  std::vector<int> source;
+  std::vector<int64_t> moved(static_cast<size_t>(points));
+  for (int64_t b = 0; b < blocks; ++b) {
+    float* xb = x + b * points * kFeatureDim;
+    drop_points(xb, points, rng.uniform(0, o.drop), source, rng);
+    if (y != nullptr) {
+      int64_t* yb = y + b * points;
+      for (int p = 0; p < points; ++p) moved[static_cast<size_t>(p)] = yb[source[static_cast<size_t>(p)]];
+      std::copy(moved.begin(), moved.end(), yb);
+    }
+    move_points(xb, points, mode, o, rng);
+    recolour(xb, points, o, rng);
+  }
+}
+
+void augment_batch(BlockBatch& batch, FeatureMode mode, const AugmentOptions& o, Rng& rng) {
+  const int P = batch.points;
+  PM_CHECK(batch.x.size() == static_cast<size_t>(batch.blocks) * P * kFeatureDim,
+           "augment: expected ", batch.blocks, " blocks of ", P, " points x ", kFeatureDim, " features, got ",
+           batch.x.size(), " values");
+  const bool labelled = batch.y.size() == static_cast<size_t>(batch.blocks) * P;
+  augment_blocks(batch.x.data(), labelled ? batch.y.data() : nullptr, batch.blocks, P, mode, o, rng);
+}
+
+}  // namespace pointmaml
