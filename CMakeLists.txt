@@ -173,6 +173,9 @@ if(POINTMAML_TESTS)
     PM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PM_CLI="$<TARGET_FILE:pointmaml_main>")
   add_dependencies(base_tests pointmaml_main)
   gtest_discover_tests(base_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # The tree's formatting (.clang-format), skipped where clang-format is missing.
+  add_test(NAME format COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check-format.sh)
+  set_tests_properties(format PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
   if(POINTMAML_TORCH)
     set(PM_TORCH_TESTS)
     foreach(m ${PM_TORCH_MODULES} cli)
@@ -204,3 +207,6 @@ endif()
 
 # The pages' JavaScript (web/: three.js bundled by esbuild, embedded into pointmaml_base) and their browser tests.
 include(cmake/web.cmake)
+
+# import pointmaml (python/): the pybind11 module over pointmaml and pointmaml_base, and its tests.
+include(cmake/python.cmake)

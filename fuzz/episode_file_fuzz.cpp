@@ -53,8 +53,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::expect_clean([&] { load_episodes(path, tiny_blocks()); });
   // The same episodes claimed for the tiny block set: reaches the block-id range checks.
   const BlocksIdentity id = blocks_identity(tiny_blocks(), "tiny.h5");
-  j["blocks"] = {{"path", id.path}, {"blocks", id.blocks}, {"points", id.points},
-                 {"label_checksum", id.label_checksum}};
+  j["blocks"] = {
+      {"path", id.path}, {"blocks", id.blocks}, {"points", id.points}, {"label_checksum", id.label_checksum}};
   j["checksum"] = checksum_of(j);
   const std::string claimed = j.dump();
   fuzz::put_file("in.json", reinterpret_cast<const uint8_t*>(claimed.data()), claimed.size());

@@ -31,7 +31,10 @@ inline const std::filesystem::path& scratch_dir() {
     if (!std::filesystem::is_directory(base, ec)) base = std::filesystem::temp_directory_path();
     const std::filesystem::path d = base / ("pm_fuzz_" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
-    std::atexit([] { std::error_code e; std::filesystem::remove_all(scratch_dir(), e); });
+    std::atexit([] {
+      std::error_code e;
+      std::filesystem::remove_all(scratch_dir(), e);
+    });
     return d;
   }();
   return dir;

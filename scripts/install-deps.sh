@@ -10,6 +10,8 @@ build_pkgs=(
   libpng-dev liblzf-dev libnanoflann-dev libxml2-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libgoogle-perftools-dev libgloo-dev libdnnl-dev
+  # import pointmaml (python/, cmake/python.cmake) for Debian's /usr/bin/python3
+  pybind11-dev python3-dev python3-numpy
 )
 # The viewer's and label page's JavaScript is bundled at build time (cmake/web.cmake, npm ci +
 # esbuild): Node.js and npm from Debian, unless the machine has them already (a NodeSource nodejs
@@ -17,18 +19,20 @@ build_pkgs=(
 if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
   build_pkgs+=(nodejs npm)
 fi
-# Reference scripts in ../shared/bench run with Debian's interpreter.
-bench_pkgs=(python3-torch python3-numpy python3-pandas)
+# Reference scripts in ../shared/bench run with Debian's interpreter; bench/python_sampler.py reads h5 with h5py.
+bench_pkgs=(python3-torch python3-numpy python3-pandas python3-h5py)
 # The HTML report, the viewer and the label page are checked in a real headless browser.
 browser_pkgs=(chromium)
+# `make test` checks the tree's formatting.
+format_pkgs=(clang-format)
 # `make fuzz`: clang with libFuzzer's runtime, and the seed generator's interpreter.
 fuzz_pkgs=(clang-14 libclang-rt-14-dev python3)
 
 want=("${build_pkgs[@]}")
 case "${1:-}" in
-  --all) want+=("${bench_pkgs[@]}" "${browser_pkgs[@]}") ;;
+  --all) want+=("${bench_pkgs[@]}" "${browser_pkgs[@]}" "${format_pkgs[@]}") ;;
   --bench) want+=("${bench_pkgs[@]}") ;;
-  --test) want+=("${browser_pkgs[@]}") ;;
+  --test) want+=("${browser_pkgs[@]}" "${format_pkgs[@]}") ;;
   --fuzz) want+=("${fuzz_pkgs[@]}") ;;
   "") ;;
   *) echo "install-deps.sh: expected no argument, --test, --bench, --fuzz or --all, got '$1'" >&2; exit 2 ;;

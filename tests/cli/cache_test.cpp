@@ -11,8 +11,9 @@ using namespace pointmaml::testing;
 namespace fs = std::filesystem;
 
 TEST(Cache, AStaleCachedRunIsSetAsideAndTrainedAgain) {
-  const std::string base = "experiment methods --data blocks --out cache_exp --runs cache_runs --methods maml --config " +
-                           kTiny + " --test-episodes 1";
+  const std::string base =
+      "experiment methods --data blocks --out cache_exp --runs cache_runs --methods maml --config " + kTiny +
+      " --test-episodes 1";
   std::string out;
   ASSERT_EQ(sh(base, &out), 0) << out;
   const std::string ckpt = path("cache_runs/maml_A12345_2w1s/best.ckpt");

@@ -123,7 +123,8 @@ TEST(Commands, EveryCommandOfTheReadmeTableExists) {
     }
   }
   EXPECT_GE(names.size(), 20u);
-  for (const std::string& name : names) EXPECT_EQ(help_of(name).rc, 0) << "README names `" << name << "`: " << help_of(name).text;
+  for (const std::string& name : names)
+    EXPECT_EQ(help_of(name).rc, 0) << "README names `" << name << "`: " << help_of(name).text;
   // And every example in the table starts with a command the table names.
   const std::regex example("\\| `pointmaml ([a-z-]+)");
   for (auto it = std::sregex_iterator(rows.begin(), rows.end(), example); it != std::sregex_iterator(); ++it) {
@@ -164,7 +165,8 @@ TEST(Commands, EveryCommandOfTheReadmeTableExists) {
   EXPECT_EQ(unknown_flags(words("synth --out x --no-such-flag 1")).size(), 1u);
   EXPECT_EQ(unknown_flags(words("launch -n 2 -- meta-train --no-such-flag 1")).size(), 1u);
   for (const std::string& line : lines) {
-    for (const std::string& bad : unknown_flags(words(line))) ADD_FAILURE() << "README: `pointmaml " << line << "`: " << bad;
+    for (const std::string& bad : unknown_flags(words(line)))
+      ADD_FAILURE() << "README: `pointmaml " << line << "`: " << bad;
   }
 }
 

@@ -1,12 +1,11 @@
 // Distributed meta-training (c10d Gloo on loopback): W workers give one worker's θ, resume works
 // for the group, and a dead or hung worker stops the others with an error instead of a hang.
-#include <gtest/gtest.h>
+#include <ATen/ATen.h>
 #include <arpa/inet.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
-
-#include <ATen/ATen.h>
 
 #include <filesystem>
 
@@ -37,8 +36,8 @@ class Distributed : public ::testing::Test {
 // Rank 0 and rank 1 started by hand on one file rendezvous; returns their pids.
 std::pair<pid_t, pid_t> start_pair(const std::string& out, const std::string& store, double timeout_s) {
   fs::remove(path(store));
-  const std::string common = train_args(out, 2000) + " --world-size 2 --rendezvous file:" + store +
-                             " --dist-timeout " + std::to_string(timeout_s);
+  const std::string common = train_args(out, 2000) + " --world-size 2 --rendezvous file:" + store + " --dist-timeout " +
+                             std::to_string(timeout_s);
   return {start("-q --threads 1 " + common + " --rank 0", out + ".rank0.txt"),
           start("-q --threads 1 " + common + " --rank 1", "/dev/null")};
 }
@@ -70,7 +69,8 @@ TEST_F(Distributed, KilledGroupResumesToTheSameTheta) {
   ASSERT_EQ(sh("--threads 1 " + train_args("dist_ref", 6), &out), 0) << out;
   // SIGKILL the launcher and both workers as soon as a checkpoint exists, then launch again.
   fs::remove_all(path("dist_killed"));
-  run_until_checkpoint_then_kill("launch -n 2 --threads-per-worker 1 -- " + train_args("dist_killed", 6), path("dist_killed/last.ckpt"));
+  run_until_checkpoint_then_kill("launch -n 2 --threads-per-worker 1 -- " + train_args("dist_killed", 6),
+                                 path("dist_killed/last.ckpt"));
   const Checkpoint mid = load_checkpoint(path("dist_killed/last.ckpt"));  // never corrupt
   EXPECT_LT(mid.state.at("step").get<int>(), 6);
   ASSERT_EQ(sh("launch -n 2 --threads-per-worker 1 -- " + train_args("dist_killed", 6), &out), 0) << out;
@@ -101,7 +101,8 @@ TEST_F(Distributed, AHungWorkerStopsTheOtherWithinTheTimeout) {
   if (status == -1) kill_group(r0);
   ASSERT_NE(status, -1) << "worker 0 hung with worker 1 stopped";
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
-  EXPECT_NE(read_file(path("dist_hung.rank0.txt")).find("--dist-timeout"), std::string::npos) << read_file(path("dist_hung.rank0.txt"));
+  EXPECT_NE(read_file(path("dist_hung.rank0.txt")).find("--dist-timeout"), std::string::npos)
+      << read_file(path("dist_hung.rank0.txt"));
   EXPECT_NO_THROW(load_checkpoint(path("dist_hung/last.ckpt")));
 }
 
@@ -127,7 +128,8 @@ TEST_F(Distributed, TcpRendezvousOnLoopbackGivesTheSameTheta) {
   if (s1 == -1) kill_group(r1);
   ASSERT_TRUE(s0 != -1 && WIFEXITED(s0) && WEXITSTATUS(s0) == 0) << read_file(path("tcp.rank0.txt"));
   ASSERT_TRUE(s1 != -1 && WIFEXITED(s1) && WEXITSTATUS(s1) == 0) << read_file(path("tcp.rank1.txt"));
-  EXPECT_LT(max_abs_diff(load_checkpoint(path("tcp_one/last.ckpt")).params(), load_checkpoint(path("tcp_two/last.ckpt")).params()),
+  EXPECT_LT(max_abs_diff(load_checkpoint(path("tcp_one/last.ckpt")).params(),
+                         load_checkpoint(path("tcp_two/last.ckpt")).params()),
             1e-6);
 }
 

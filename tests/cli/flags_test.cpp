@@ -109,7 +109,8 @@ const Json* at_path(const Json& j, const std::string& path) {
 }
 
 // Runs `cmd` with every flag of `table` that its --help lists; returns the flags used.
-std::set<std::string> run_with_all(const std::string& cmd, const std::string& args, const std::map<std::string, PresetFlag>& table) {
+std::set<std::string> run_with_all(const std::string& cmd, const std::string& args,
+                                   const std::map<std::string, PresetFlag>& table) {
   const std::set<std::string> have = help_flags(cmd);
   std::string line = cmd + " " + args;
   std::set<std::string> used;
@@ -136,8 +137,8 @@ void expect_recorded(const Json& config, const std::string& path, const Json& ex
 }  // namespace
 
 TEST(Flags, EveryMetaTrainFlagReachesTheRunsConfig) {
-  const std::set<std::string> used = run_with_all("meta-train", "--blocks blocks/Area_1.h5 --out flags_mt --config " + kTiny,
-                                                  preset_flags());
+  const std::set<std::string> used =
+      run_with_all("meta-train", "--blocks blocks/Area_1.h5 --out flags_mt --config " + kTiny, preset_flags());
   EXPECT_GE(used.size(), 25u);
   const Json config = load_json(path("flags_mt/config.json"));
   for (const std::string& flag : used) {
@@ -156,7 +157,8 @@ TEST(Flags, EveryMetaTrainFlagReachesTheRunsConfig) {
 
 TEST(Flags, EveryTrainFlagReachesTheRunsConfig) {
   const auto table = train_flags();
-  const std::set<std::string> used = run_with_all("train", "--blocks blocks/Area_1.h5 --out flags_tr --config " + kTiny, table);
+  const std::set<std::string> used =
+      run_with_all("train", "--blocks blocks/Area_1.h5 --out flags_tr --config " + kTiny, table);
   EXPECT_GE(used.size(), 11u);
   const Json config = load_json(path("flags_tr/config.json"));
   for (const std::string& flag : used) {
@@ -164,15 +166,17 @@ TEST(Flags, EveryTrainFlagReachesTheRunsConfig) {
     std::string p = f.path == "seed" || f.path == "device" ? "train." + f.path : f.path;
     expect_recorded(config, p, f.expected, "train " + flag);
   }
-  for (const char* flag : {"--inner-lr", "--anil", "--bf16", "--meta-lr", "--val-episodes", "--test-episodes", "--eval-steps"})
+  for (const char* flag :
+       {"--inner-lr", "--anil", "--bf16", "--meta-lr", "--val-episodes", "--test-episodes", "--eval-steps"})
     EXPECT_EQ(help_flags("train").count(flag), 0u) << flag;
 }
 
 TEST(Flags, EveryExperimentFlagReachesThePresetAndTheRuns) {
   auto table = preset_flags();
   table.erase("--episodes-per-combination");  // the methods table has no class combinations: refused (below)
-  const std::set<std::string> used = run_with_all(
-      "experiment methods", "--data blocks --out flags_exp --runs flags_runs --methods maml,finetune --config " + kTiny, table);
+  const std::set<std::string> used =
+      run_with_all("experiment methods",
+                   "--data blocks --out flags_exp --runs flags_runs --methods maml,finetune --config " + kTiny, table);
   EXPECT_GE(used.size(), 33u);
   const Json preset = load_json(path("flags_exp/methods.preset.json"));
   const Json meta = load_json(path("flags_runs/maml_A12345_1w2s/config.json"));
@@ -180,7 +184,8 @@ TEST(Flags, EveryExperimentFlagReachesThePresetAndTheRuns) {
   for (const std::string& flag : used) {
     const PresetFlag& f = table.at(flag);
     expect_recorded(preset, f.path, f.expected, "experiment " + flag);
-    if (f.path.rfind("meta_train.", 0) == 0 || f.path.rfind("arch.", 0) == 0) expect_recorded(meta, f.path, f.expected, flag);
+    if (f.path.rfind("meta_train.", 0) == 0 || f.path.rfind("arch.", 0) == 0)
+      expect_recorded(meta, f.path, f.expected, flag);
     if (f.path.rfind("train.", 0) == 0) expect_recorded(sup, f.path, f.expected, flag);
   }
   // The table's test episodes: one, as --test-episodes asked.
@@ -196,7 +201,9 @@ TEST(Flags, FlagsAPresetPartDoesNotReadAreRefused) {
   EXPECT_NE(out.find("--train-lr has no effect"), std::string::npos) << out;
   EXPECT_NE(sh("lr-sweep --data blocks --out flags_x --config " + kTiny + " --meta-lr 0.1", &out), 0);
   EXPECT_NE(out.find("--meta-lr has no effect"), std::string::npos) << out;
-  EXPECT_NE(sh("meta-train --blocks blocks/Area_1.h5 --out flags_x --config " + kTiny + " --select-on test-classes", &out), 0);
+  EXPECT_NE(
+      sh("meta-train --blocks blocks/Area_1.h5 --out flags_x --config " + kTiny + " --select-on test-classes", &out),
+      0);
   EXPECT_NE(out.find("only the cross-class protocol"), std::string::npos) << out;
   EXPECT_FALSE(std::filesystem::exists(path("flags_x")));
 }
@@ -207,7 +214,8 @@ TEST(Flags, APresetKeyThatDoesNotExistIsRefusedWithTheNearestName) {
   save_json(path("typo.json"), tiny);
   std::string out;
   EXPECT_NE(sh("meta-train --blocks blocks/Area_1.h5 --out flags_typo --config typo.json", &out), 0);
-  EXPECT_NE(out.find("unknown key 'meta_train.meta_lrr'; did you mean 'meta_train.meta_lr'?"), std::string::npos) << out;
+  EXPECT_NE(out.find("unknown key 'meta_train.meta_lrr'; did you mean 'meta_train.meta_lr'?"), std::string::npos)
+      << out;
   // A preset made for other blocks is refused with the command that cuts them.
   tiny = load_json(kTiny);
   tiny["blocks"]["points"] = 256;
@@ -232,7 +240,8 @@ TEST(Flags, EveryCommandReadsEachFlagsField) {
     text[name] = read_file(entry.path().string());
     std::istringstream lines(text[name]);
     for (std::string line; std::getline(lines, line);)
-      if (line.find("add_option(") == std::string::npos && line.find("add_flag(") == std::string::npos) rest[name] += line + "\n";
+      if (line.find("add_option(") == std::string::npos && line.find("add_flag(") == std::string::npos)
+        rest[name] += line + "\n";
   }
   std::string all;
   for (const auto& [name, r] : rest) all += r;

@@ -29,8 +29,8 @@ void shuffle_test_labels(const std::string& in, const std::string& out, const st
 
 Checkpoint run(const std::string& name, const std::string& blocks, const std::string& extra) {
   std::string out;
-  EXPECT_EQ(sh("meta-train --protocol cross-class --fold 0 --blocks " + blocks + " --out " + name + " --config " + kTiny +
-                   " --no-resume --epochs 3 --val-episodes 4 " + extra,
+  EXPECT_EQ(sh("meta-train --protocol cross-class --fold 0 --blocks " + blocks + " --out " + name + " --config " +
+                   kTiny + " --no-resume --epochs 3 --val-episodes 4 " + extra,
                &out),
             0)
       << out;

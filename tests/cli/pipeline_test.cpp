@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "cli/cli_fixture.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/config.h"
@@ -16,7 +17,6 @@
 #include "pointmaml/io/las.h"
 #include "pointmaml/meta/run_log.h"
 #include "pointmaml/model/checkpoint.h"
-#include "cli/cli_fixture.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -142,10 +142,15 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
     if (e.path().filename().string().rfind("Area_6_", 0) == 0) room = e.path().string();
   }
   ASSERT_FALSE(room.empty());
-  ASSERT_EQ(sh("adapt --model run/best.ckpt --support " + room + " --shots 2 --steps 2 --out adapted.ckpt", &out), 0) << out;
+  ASSERT_EQ(sh("adapt --model run/best.ckpt --support " + room + " --shots 2 --steps 2 --out adapted.ckpt", &out), 0)
+      << out;
   const Checkpoint a = load_checkpoint(path("adapted.ckpt"));
   EXPECT_EQ(a.state["kind"], "adapted");
-  ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --support " + room + " --shots 2 --steps 2 --points 128 --out seg", &out), 0) << out;
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --support " + room +
+                   " --shots 2 --steps 2 --points 128 --out seg",
+               &out),
+            0)
+      << out;
   const std::string stem = path("seg/" + fs::path(room).stem().string());
   for (const char* ext : {".labels.ply", ".labels.npy", ".labels.txt", ".labels.png", ".summary.json"}) {
     EXPECT_TRUE(fs::exists(stem + ext)) << ext;
@@ -155,7 +160,8 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_TRUE(s.contains("metrics"));
   // The support came from the scored scan: its blocks' points are left out of the score.
   EXPECT_GT(s["support_points_not_scored"].get<int64_t>(), 0);
-  EXPECT_EQ(s["scored_points"].get<int64_t>() + s["support_points_not_scored"].get<int64_t>(), s["points"].get<int64_t>());
+  EXPECT_EQ(s["scored_points"].get<int64_t>() + s["support_points_not_scored"].get<int64_t>(),
+            s["points"].get<int64_t>());
   // A georeferenced survey file in, the same file with its classification set out, and every other
   // output keeps the scan's coordinates through the origin (LAS offset, PLY sidecar, summary).
   Room survey = read_cloud(room);
@@ -165,7 +171,8 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   const LasCloud labelled = read_las(path("seg_las/survey.labels.las"));
   const Room ply = read_cloud(path("seg_las/survey.labels.ply"));
   ASSERT_EQ(labelled.points.size(), survey.size());
-  EXPECT_EQ(std::vector<int32_t>(labelled.points.classification.begin(), labelled.points.classification.end()), ply.label);
+  EXPECT_EQ(std::vector<int32_t>(labelled.points.classification.begin(), labelled.points.classification.end()),
+            ply.label);
   EXPECT_EQ(read_las_header(path("seg_las/survey.labels.las")).offset, read_las_header(path("survey.las")).offset);
   for (size_t a = 0; a < 3; ++a) EXPECT_NEAR(ply.origin[a], survey.origin[a], 1e-3);
   EXPECT_NEAR(load_json(path("seg_las/survey.summary.json"))["origin"][0].get<double>(), 639000.25, 1e-3);
@@ -174,8 +181,12 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   for (int32_t& l : forest.label) l %= 3;
   forest.class_names = {"ground", "tree", "clutter"};
   write_cloud(path("forest.ply"), forest);
-  ASSERT_EQ(sh("segment --model site/best.ckpt --input forest.ply --support forest.ply --shots 2 --steps 1 --points 128 "
-               "--no-render --out seg_forest", &out), 0) << out;
+  ASSERT_EQ(
+      sh("segment --model site/best.ckpt --input forest.ply --support forest.ply --shots 2 --steps 1 --points 128 "
+         "--no-render --out seg_forest",
+         &out),
+      0)
+      << out;
   const Json fs_summary = load_json(path("seg_forest/forest.summary.json"));
   EXPECT_EQ(fs_summary["classes"], Json({"ground", "tree", "clutter"})) << fs_summary.dump();
   EXPECT_TRUE(fs_summary["metrics"]["iou"].contains("tree")) << fs_summary.dump();
@@ -183,25 +194,34 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_EQ(read_cloud(path("seg_forest/forest.labels.ply")).class_names, forest.class_names);
   EXPECT_NE(out.find("tree"), std::string::npos) << out;
   // One support path for adapt and segment: --steps auto (leave-one-block-out), --scratch, --compare.
-  ASSERT_EQ(sh("adapt --model site/best.ckpt --support " + room + " --shots 3 --steps auto --out auto.ckpt", &out), 0) << out;
+  ASSERT_EQ(sh("adapt --model site/best.ckpt --support " + room + " --shots 3 --steps auto --out auto.ckpt", &out), 0)
+      << out;
   EXPECT_NE(out.find("--steps auto: "), std::string::npos) << out;
   EXPECT_NE(out.find("held-out mIoU %"), std::string::npos) << out;
   ASSERT_EQ(sh("adapt --model site/best.ckpt --support " + room + " --shots 2 --out recipe.ckpt", &out), 0) << out;
   EXPECT_NE(out.find("the adaptation its meta-training validated"), std::string::npos) << out;
   ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --support " + room +
-                   " --shots 3 --steps 2 --compare --points 128 --no-render --out seg_cmp", &out), 0) << out;
+                   " --shots 3 --steps 2 --compare --points 128 --no-render --out seg_cmp",
+               &out),
+            0)
+      << out;
   EXPECT_NE(out.find("prior - scratch: "), std::string::npos) << out;
   ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --support " + room +
-                   " --shots 2 --steps 2 --scratch --points 128 --no-render --out seg_scratch", &out), 0) << out;
+                   " --shots 2 --steps 2 --scratch --points 128 --no-render --out seg_scratch",
+               &out),
+            0)
+      << out;
   EXPECT_NE(out.find("from random weights"), std::string::npos) << out;
   EXPECT_NE(sh("segment --model site/best.ckpt --input " + room + " --compare --out seg_x", &out), 0);
   EXPECT_NE(out.find("expected --support"), std::string::npos) << out;
   // Without a support from the scan every point is scored, as `score` scores them.
-  ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --points 128 --no-render --out seg_all", &out), 0) << out;
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --points 128 --no-render --out seg_all", &out), 0)
+      << out;
   const std::string all = path("seg_all/" + fs::path(room).stem().string());
   ASSERT_EQ(sh("score --pred " + all + ".labels.npy --gt " + room + " --json score.json", &out), 0) << out;
   EXPECT_NE(out.find("mIoU"), std::string::npos);
-  EXPECT_NEAR(load_json(path("score.json"))["oacc"].get<double>(), load_json(all + ".summary.json")["metrics"]["oacc"].get<double>(), 1e-9);
+  EXPECT_NEAR(load_json(path("score.json"))["oacc"].get<double>(),
+              load_json(all + ".summary.json")["metrics"]["oacc"].get<double>(), 1e-9);
   ASSERT_EQ(sh("export --model run/best.ckpt --npz w.npz", &out), 0) << out;
   EXPECT_EQ(read_file(path("w.npz")).substr(0, 2), "PK");
   ASSERT_EQ(sh("report run seg --out report.html", &out), 0) << out;
@@ -210,7 +230,9 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_NE(sh("segment --model nothing.ckpt --input " + room + " --out seg2", &out), 0);
   EXPECT_NE(out.find("nothing.ckpt"), std::string::npos) << out;
   // A scan too large for the memory allowed is refused with the reason, and nothing is written.
-  EXPECT_NE(sh("segment --model site/best.ckpt --input " + room + " --points 128 --max-memory-gb 0.00001 --out seg3", &out), 0);
+  EXPECT_NE(
+      sh("segment --model site/best.ckpt --input " + room + " --points 128 --max-memory-gb 0.00001 --out seg3", &out),
+      0);
   EXPECT_NE(out.find("GB allowed (--max-memory-gb)"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(path("seg3/" + fs::path(room).stem().string() + ".labels.ply")));
   EXPECT_NE(sh("meta-train --blocks blocks/Area_1.h5 --out run3 --norm fancy --config " + kTiny, &out), 0);
@@ -223,9 +245,12 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
 TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   for (const std::string name : {"methods", "leave-one-area", "nway-kshot", "cross-area", "cross-class", "lr-sweep"}) {
     // One test episode each: the flag the experiment reads (the others refuse it).
-    const std::string episodes = name == "cross-class" ? " --episodes-per-combination 1" : name == "lr-sweep" ? "" : " --test-episodes 1";
+    const std::string episodes = name == "cross-class" ? " --episodes-per-combination 1"
+                                 : name == "lr-sweep"  ? ""
+                                                       : " --test-episodes 1";
     std::string out;
-    ASSERT_EQ(sh("experiment " + name + " --data blocks --out exp --runs exp_runs --config " + kTiny + episodes, &out), 0)
+    ASSERT_EQ(sh("experiment " + name + " --data blocks --out exp --runs exp_runs --config " + kTiny + episodes, &out),
+              0)
         << name << ": " << out;
     EXPECT_TRUE(fs::exists(path("exp/" + name + ".md"))) << name;
     EXPECT_TRUE(fs::exists(path("exp/" + name + ".csv"))) << name;
@@ -235,10 +260,14 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   EXPECT_TRUE(fs::exists(path("exp/lr-sweep.png")));
   EXPECT_NE(read_file(path("exp/cross-area.md")).find("NOT comparable"), std::string::npos);
 
-  const std::vector<std::string> methods = {"maml", "fomaml", "anil", "unadapted", "scratch", "finetune", "finetune-head", "protonet"};
+  const std::vector<std::string> methods = {"maml",    "fomaml",   "anil",          "unadapted",
+                                            "scratch", "finetune", "finetune-head", "protonet"};
   const std::string paired = "mIoU − maml, paired";  // each method's mIoU minus MAML's, per episode
-  expect_table("methods", {methods, {"method", "mIoU %", "mIoU with bg %", "oAcc %", "adapt s/task", "training s", paired},
-                           {"adapt s/task", "training s"}, {paired}, "—"});
+  expect_table("methods", {methods,
+                           {"method", "mIoU %", "mIoU with bg %", "oAcc %", "adapt s/task", "training s", paired},
+                           {"adapt s/task", "training s"},
+                           {paired},
+                           "—"});
   const auto mt = read_csv(path("exp/methods.csv"));
   ASSERT_GE(mt.size(), 2u);
   EXPECT_EQ(mt[1].back(), "—") << "methods.csv: maml against itself";
@@ -249,11 +278,14 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
     EXPECT_GE(j.value("training_seconds", -1.0), 0.0) << m;
     if (m == "maml") continue;
     const Json d = j.value("paired_vs_maml", Json::object()).value("mean", Json());
-    EXPECT_TRUE(d.is_number() && std::abs(d.get<double>()) <= 1.0) << "methods.json " << m << ".paired_vs_maml.mean = " << d;
+    EXPECT_TRUE(d.is_number() && std::abs(d.get<double>()) <= 1.0)
+        << "methods.json " << m << ".paired_vs_maml.mean = " << d;
   }
 
-  expect_table("leave-one-area", {{"MAML (ours)"}, {"", "oAcc %", "mIoU %", "mIoU with background %", "paper oAcc %"}, {}, {}, ""});
-  expect_scores(load_json(path("exp/leave-one-area.json"))["results"].value("maml", Json()), "leave-one-area.json maml");
+  expect_table("leave-one-area",
+               {{"MAML (ours)"}, {"", "oAcc %", "mIoU %", "mIoU with background %", "paper oAcc %"}, {}, {}, ""});
+  expect_scores(load_json(path("exp/leave-one-area.json"))["results"].value("maml", Json()),
+                "leave-one-area.json maml");
 
   std::vector<std::string> nk_header = {"test area"}, areas_2_6;
   for (const char* shape : {"2w2s", "2w6s", "6w2s", "6w6s"}) {
@@ -275,11 +307,13 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   ca_header.insert(ca_header.end(), areas_1_6.begin(), areas_1_6.end());
   expect_table("cross-area", {areas_1_6, ca_header, {}, {}, "—"});  // "—": the diagonal
   const auto ca = read_csv(path("exp/cross-area.csv"));
-  for (size_t a = 1; a < ca.size() && a < ca[a].size(); ++a) EXPECT_EQ(ca[a][a], "—") << "cross-area diagonal, row " << a;
+  for (size_t a = 1; a < ca.size() && a < ca[a].size(); ++a)
+    EXPECT_EQ(ca[a][a], "—") << "cross-area diagonal, row " << a;
   const Json jc = load_json(path("exp/cross-area.json"))["results"];
   for (int a = 1; a <= 6; ++a) {
     for (int b = 1; b <= 6; ++b) {
-      const Json cell = jc.value("Area_" + std::to_string(a), Json::object()).value("Area_" + std::to_string(b), Json());
+      const Json cell =
+          jc.value("Area_" + std::to_string(a), Json::object()).value("Area_" + std::to_string(b), Json());
       if (a == b) {
         EXPECT_TRUE(cell.is_null()) << "cross-area.json: no score on the diagonal, Area_" << a;
       } else {
@@ -296,19 +330,25 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   const Json jx = load_json(path("exp/cross-class.json"))["results"];
   for (size_t c = 1; c < cc_header.size(); ++c) {
     const Json col = jx.value(cc_header[c], Json::object());
-    for (const char* m : {"maml", "protonet"}) expect_scores(col.value(m, Json()), cat("cross-class.json ", cc_header[c], " ", m));
+    for (const char* m : {"maml", "protonet"})
+      expect_scores(col.value(m, Json()), cat("cross-class.json ", cc_header[c], " ", m));
     EXPECT_GE(col.value("episodes", 0), 1) << cc_header[c];
   }
 
   const std::vector<std::string> alphas = {"0.01", "0.001", "0.0001"};
-  expect_table("lr-sweep", {alphas, {"alpha", "first loss", "last loss (mean of last 10%)", "min loss"},
-                            {"first loss", "last loss (mean of last 10%)", "min loss"}, {}, ""});
+  expect_table("lr-sweep", {alphas,
+                            {"alpha", "first loss", "last loss (mean of last 10%)", "min loss"},
+                            {"first loss", "last loss (mean of last 10%)", "min loss"},
+                            {},
+                            ""});
   const Json jl = load_json(path("exp/lr-sweep.json"))["results"];
   for (const auto& a : alphas) {
     const Json run = jl.value(a, Json::object());
     const Json loss = run.value("loss", Json::array());
     EXPECT_FALSE(loss.empty()) << "lr-sweep.json " << a << ": no loss curve";
-    for (const Json& v : loss) EXPECT_TRUE(v.is_number() && std::isfinite(v.get<double>()) && v.get<double>() > 0) << "lr-sweep " << a << ": " << v;
+    for (const Json& v : loss)
+      EXPECT_TRUE(v.is_number() && std::isfinite(v.get<double>()) && v.get<double>() > 0)
+          << "lr-sweep " << a << ": " << v;
     EXPECT_TRUE(run.value("last", Json()).is_number()) << "lr-sweep.json " << a;
   }
 }
@@ -347,8 +387,8 @@ TEST(Pipeline, KilledMetaTrainingResumesWithTheSameEpisodeStream) {
 }
 
 TEST(Pipeline, KilledSupervisedTrainingResumesToTheSameWeights) {
-  const std::string common = "train --blocks blocks/Area_1.h5 --config " + kTiny +
-                             " --epochs 1 --steps-per-epoch 30 --batch 4";
+  const std::string common =
+      "train --blocks blocks/Area_1.h5 --config " + kTiny + " --epochs 1 --steps-per-epoch 30 --batch 4";
   std::string out;
   ASSERT_EQ(sh(common + " --out tref", &out), 0) << out;
   run_until_checkpoint_then_kill(common + " --out tkill", path("tkill/last.ckpt"));

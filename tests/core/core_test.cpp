@@ -1,7 +1,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
 #include <filesystem>
 #include <fstream>
 
@@ -66,7 +65,12 @@ TEST(AtomicFile, FailedWriteKeepsPreviousContent) {
   const std::string path = (dir / "a.txt").string();
   write_file_atomic(path, "first");
   EXPECT_EQ(read_file(path), "first");
-  EXPECT_THROW(write_file_atomic(path, [](std::ostream& o) { o << "half"; fail("interrupted"); }), Error);
+  EXPECT_THROW(write_file_atomic(path,
+                                 [](std::ostream& o) {
+                                   o << "half";
+                                   fail("interrupted");
+                                 }),
+               Error);
   EXPECT_EQ(read_file(path), "first");
   for (auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename(), "a.txt");
   // A folder that is a file.
@@ -123,18 +127,19 @@ TEST_F(FullDisk, SynthIntoAFullDiskExitsWithAMessageAndIsNotMarkedComplete) {
 }
 
 TEST(Config, TypedFieldsRefuseWhatACastWouldHide) {
-  const Json j = Json::parse(R"({"n": 4096, "f": 4096.0, "half": 1.5, "big": 1e10, "neg": -1, "huge": 18446744073709551615,
+  const Json j =
+      Json::parse(R"({"n": 4096, "f": 4096.0, "half": 1.5, "big": 1e10, "neg": -1, "huge": 18446744073709551615,
                                  "s": "x", "b": true, "lr": 1, "arr": [1, 2]})");
   EXPECT_EQ(json_value(j, "n", 0), 4096);
-  EXPECT_EQ(json_value(j, "f", 0), 4096);           // a whole number written as a float
+  EXPECT_EQ(json_value(j, "f", 0), 4096);  // a whole number written as a float
   EXPECT_EQ(json_value(j, "absent", 7), 7);
-  EXPECT_EQ(json_value(j, "lr", 0.5), 1.0);          // an integer where a number is expected
+  EXPECT_EQ(json_value(j, "lr", 0.5), 1.0);  // an integer where a number is expected
   EXPECT_EQ(json_value(j, "s", "d"), "x");
   EXPECT_TRUE(json_value(j, "b", false));
   EXPECT_EQ(json_value(j, "neg", int64_t{0}), -1);
   EXPECT_EQ(json_value(j, "arr", std::vector<int>{}), (std::vector<int>{1, 2}));
-  EXPECT_THROW(json_value(j, "half", 0), Error);     // nlohmann's value() gives 1
-  EXPECT_THROW(json_value(j, "big", 0), Error);      // beyond int
+  EXPECT_THROW(json_value(j, "half", 0), Error);  // nlohmann's value() gives 1
+  EXPECT_THROW(json_value(j, "big", 0), Error);   // beyond int
   EXPECT_THROW(json_value(j, "huge", int64_t{0}), Error);
   EXPECT_THROW(json_value(j, "neg", uint64_t{0}), Error);
   EXPECT_THROW(json_value(j, "s", 0), Error);

@@ -14,8 +14,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // Bottom to top; modules of one rank do not include each other.
-const std::map<std::string, int> kRank = {{"core", 0}, {"io", 1},    {"synth", 2}, {"data", 3}, {"model", 4},
-                                          {"meta", 5}, {"eval", 6},  {"infer", 6}, {"viz", 7},  {"cli", 8}};
+const std::map<std::string, int> kRank = {{"core", 0}, {"io", 1},   {"synth", 2}, {"data", 3}, {"model", 4},
+                                          {"meta", 5}, {"eval", 6}, {"infer", 6}, {"viz", 7},  {"cli", 8}};
 const char* const kTorchFree[] = {"core", "io", "synth", "data", "viz"};
 
 }  // namespace
@@ -27,7 +27,8 @@ TEST(Layers, EveryIncludeGoesDownAndTorchFreeModulesStayFree) {
   for (const auto& e : fs::recursive_directory_iterator(root)) {
     if (!e.is_regular_file()) continue;
     const std::string module = e.path().parent_path().filename().string();
-    ASSERT_TRUE(kRank.count(module)) << e.path() << ": a module the layer rule does not know; add it to docs/design.md and here";
+    ASSERT_TRUE(kRank.count(module)) << e.path()
+                                     << ": a module the layer rule does not know; add it to docs/design.md and here";
     const bool free = std::find(std::begin(kTorchFree), std::end(kTorchFree), module) != std::end(kTorchFree);
     std::ifstream in(e.path());
     std::string line;
@@ -44,8 +45,9 @@ TEST(Layers, EveryIncludeGoesDownAndTorchFreeModulesStayFree) {
             << e.path().string() << ":" << n << ": " << module << " includes " << to << " (" << line
             << "); expected only modules below it: core < io < synth < data < model < meta < eval, infer < viz < cli";
       }
-      if (free) EXPECT_FALSE(std::regex_search(line, torch)) << e.path().string() << ":" << n << ": " << module
-                                                             << " is torch-free but includes " << line;
+      if (free)
+        EXPECT_FALSE(std::regex_search(line, torch))
+            << e.path().string() << ":" << n << ": " << module << " is torch-free but includes " << line;
     }
   }
   EXPECT_GT(files, 100) << "read the sources under " << root;

@@ -49,14 +49,12 @@ TEST(LocalServer, AnswersOnLoopbackUntilStopped) {
         [&](const HttpRequest& r) -> HttpResponse {
           ++handled;
           if (r.path == "/fail") fail("handler: expected something, got nothing");
-          if (r.method == "POST")
-            return {200, "text/plain", "got " + std::to_string(r.body.size()) + ": " + r.body};
+          if (r.method == "POST") return {200, "text/plain", "got " + std::to_string(r.body.size()) + ": " + r.body};
           return {r.path == "/" ? 200 : 404, "text/plain", "path " + r.path};
         },
         [&] { return handled == 4; });
   });
-  EXPECT_THAT(exchange(server.port(), "GET /?x=1 HTTP/1.1\r\nHost: x\r\n\r\n"),
-              HasSubstr("HTTP/1.1 200 OK"));
+  EXPECT_THAT(exchange(server.port(), "GET /?x=1 HTTP/1.1\r\nHost: x\r\n\r\n"), HasSubstr("HTTP/1.1 200 OK"));
   EXPECT_THAT(exchange(server.port(), "POST /labels HTTP/1.1\r\nContent-Length: 5\r\n\r\nhello"),
               HasSubstr("got 5: hello"));
   EXPECT_THAT(exchange(server.port(), "GET /nope HTTP/1.1\r\n\r\n"), HasSubstr("404 Not Found"));

@@ -1,12 +1,13 @@
 // Training-block augmentation: labels follow their points, geometry stays rigid, features stay
 // what block_features makes, colour modes do what they say.
+#include "pointmaml/data/augment.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <set>
 
 #include "pointmaml/core/check.h"
-#include "pointmaml/data/augment.h"
 
 using namespace pointmaml;
 
@@ -71,7 +72,8 @@ TEST(Augment, DroppedPointsBecomeCopiesOfKeptOnesWithTheirLabels) {
   for (int p = 0; p < 400; ++p) {
     const int64_t src = b.y[static_cast<size_t>(p)];
     for (int a = 3; a < 6; ++a)
-      EXPECT_FLOAT_EQ(b.x[static_cast<size_t>(p * kFeatureDim + a)], before.x[static_cast<size_t>(src * kFeatureDim + a)])
+      EXPECT_FLOAT_EQ(b.x[static_cast<size_t>(p * kFeatureDim + a)],
+                      before.x[static_cast<size_t>(src * kFeatureDim + a)])
           << "point " << p << " label " << src;
   }
 }
@@ -117,7 +119,8 @@ TEST(Augment, PointNetModeKeepsHeightAndRoomPosition) {
   for (int p = 0; p < 200; ++p) {
     EXPECT_FLOAT_EQ(b.x[static_cast<size_t>(p * kFeatureDim + 2)], before.x[static_cast<size_t>(p * kFeatureDim + 2)]);
     for (int a = 6; a < 9; ++a)
-      EXPECT_FLOAT_EQ(b.x[static_cast<size_t>(p * kFeatureDim + a)], before.x[static_cast<size_t>(p * kFeatureDim + a)]);
+      EXPECT_FLOAT_EQ(b.x[static_cast<size_t>(p * kFeatureDim + a)],
+                      before.x[static_cast<size_t>(p * kFeatureDim + a)]);
   }
   EXPECT_NE(b.x[0], before.x[0]);
 }

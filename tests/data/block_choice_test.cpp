@@ -22,10 +22,13 @@ Room strip(uint64_t seed) {
     const double x = rng.uniform(0, 10), y = rng.uniform(0, 1);
     const bool table_block = (x > 3.05 && x < 3.95) || (x > 7.05 && x < 7.95);
     const bool on_table = table_block && rng.bernoulli(0.6);
-    r.xyz.insert(r.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(on_table ? 0.8 : rng.uniform(0, 0.02))});
+    r.xyz.insert(r.xyz.end(), {static_cast<float>(x), static_cast<float>(y),
+                               static_cast<float>(on_table ? 0.8 : rng.uniform(0, 0.02))});
     const uint8_t g = static_cast<uint8_t>(110 + rng.uniform_int(20));
-    if (on_table) r.rgb.insert(r.rgb.end(), {200, 30, 30});
-    else r.rgb.insert(r.rgb.end(), {g, g, g});
+    if (on_table)
+      r.rgb.insert(r.rgb.end(), {200, 30, 30});
+    else
+      r.rgb.insert(r.rgb.end(), {g, g, g});
     r.label.push_back(static_cast<int32_t>(rng.uniform_int(13)));
   }
   r.xyz.insert(r.xyz.end(), {0, 0, 2.5f});  // a ceiling point: the scan's height
@@ -44,7 +47,8 @@ BlockOptions opts() {
 
 bool is_table_block(const BlockSet& b, int64_t k, const Room& room) {
   double x = 0;
-  for (int64_t q = 0; q < b.points; ++q) x += room.xyz[static_cast<size_t>(3 * b.point_index[static_cast<size_t>(k * b.points + q)])];
+  for (int64_t q = 0; q < b.points; ++q)
+    x += room.xyz[static_cast<size_t>(3 * b.point_index[static_cast<size_t>(k * b.points + q)])];
   x /= static_cast<double>(b.points);
   return (x > 3 && x < 4) || (x > 7 && x < 8);
 }

@@ -28,9 +28,8 @@ namespace {
 class BlockStore : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("pm_block_store_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("pm_block_store_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -53,14 +52,12 @@ void expect_equal(const BlockSet& a, const BlockSet& b) {
 
 // A PointNet-style file: only `data` and `label`, label of the given integer type.
 template <typename L>
-void write_pointnet_file(const std::string& path, const std::vector<float>& data,
-                         const std::vector<L>& label, hsize_t n, hsize_t p, hid_t label_type,
-                         hsize_t feature_dim = 9) {
+void write_pointnet_file(const std::string& path, const std::vector<float>& data, const std::vector<L>& label,
+                         hsize_t n, hsize_t p, hid_t label_type, hsize_t feature_dim = 9) {
   const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   const hsize_t dd[3] = {n, p, feature_dim}, ld[2] = {n, p};
   const hid_t ds = H5Screate_simple(3, dd, nullptr), ls = H5Screate_simple(2, ld, nullptr);
-  const hid_t d =
-      H5Dcreate2(f, "data", H5T_NATIVE_FLOAT, ds, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t d = H5Dcreate2(f, "data", H5T_NATIVE_FLOAT, ds, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   const hid_t l = H5Dcreate2(f, "label", label_type, ls, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   H5Dwrite(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data());
   H5Dwrite(l, label_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, label.data());
@@ -125,8 +122,7 @@ TEST_F(BlockStore, ReadsPointNetFiles) {
   for (size_t i = 0; i < data.size(); ++i) data[i] = float(i) * 0.5f;
   std::vector<uint8_t> label8(n * p);
   std::vector<int32_t> label32(n * p);
-  for (size_t i = 0; i < label8.size(); ++i)
-    label8[i] = uint8_t(i % 13), label32[i] = int32_t(i % 13);
+  for (size_t i = 0; i < label8.size(); ++i) label8[i] = uint8_t(i % 13), label32[i] = int32_t(i % 13);
   write_pointnet_file(path("ply_data_all_0.h5"), data, label8, n, p, H5T_NATIVE_UINT8);
   write_pointnet_file(path("ply_data_all_1.h5"), data, label32, n, p, H5T_STD_I32LE);
   for (const char* name : {"ply_data_all_0.h5", "ply_data_all_1.h5"}) {
@@ -144,8 +140,7 @@ TEST_F(BlockStore, ReadsPointNetFiles) {
   EXPECT_EQ(both.size(), 6);
   label32[4] = -1;
   write_pointnet_file(path("neg.h5"), data, label32, n, p, H5T_STD_I32LE);
-  EXPECT_THAT([&] { load_blocks(path("neg.h5")); },
-              ThrowsMessage<Error>(HasSubstr("block 0 point 4")));
+  EXPECT_THAT([&] { load_blocks(path("neg.h5")); }, ThrowsMessage<Error>(HasSubstr("block 0 point 4")));
 }
 
 TEST_F(BlockStore, AppendsFilesRemappingRooms) {
@@ -156,8 +151,7 @@ TEST_F(BlockStore, AppendsFilesRemappingRooms) {
   const BlockSet all = load_blocks_many({path("a.h5"), path("b.h5")});
   ASSERT_EQ(all.size(), 7);
   for (int64_t k = 0; k < 3; ++k) {
-    EXPECT_EQ(all.room_names[size_t(all.room[size_t(4 + k)])],
-              b.room_names[size_t(b.room[size_t(k)])]);
+    EXPECT_EQ(all.room_names[size_t(all.room[size_t(4 + k)])], b.room_names[size_t(b.room[size_t(k)])]);
   }
   BlockSet other = fixtures::synthetic_blocks(2, 16, 13, 3);
   save_blocks(path("c.h5"), other);
@@ -169,8 +163,7 @@ TEST_F(BlockStore, AppendsFilesRemappingRooms) {
 }
 
 TEST_F(BlockStore, BadFilesSayWhatAndWhere) {
-  EXPECT_THAT([&] { load_blocks(path("missing.h5")); },
-              ThrowsMessage<Error>(HasSubstr("no such file")));
+  EXPECT_THAT([&] { load_blocks(path("missing.h5")); }, ThrowsMessage<Error>(HasSubstr("no such file")));
   write_file_atomic(path("text.h5"), std::string("x y z\n1 2 3\n"));
   EXPECT_THAT([&] { load_blocks(path("text.h5")); },
               ThrowsMessage<Error>(HasSubstr(path("text.h5") + ": expected an HDF5 file")));
@@ -179,9 +172,8 @@ TEST_F(BlockStore, BadFilesSayWhatAndWhere) {
   std::vector<float> data6(n * p * 6, 1.0f), data9(n * p * 9, 1.0f);
   std::vector<uint8_t> label(n * p, 1);
   write_pointnet_file(path("six.h5"), data6, label, n, p, H5T_NATIVE_UINT8, 6);
-  EXPECT_THAT(
-      [&] { load_blocks(path("six.h5")); },
-      ThrowsMessage<Error>(HasSubstr("expected dataset 'data' of shape [B,P,9], got [2,4,6]")));
+  EXPECT_THAT([&] { load_blocks(path("six.h5")); },
+              ThrowsMessage<Error>(HasSubstr("expected dataset 'data' of shape [B,P,9], got [2,4,6]")));
   std::vector<float> flabel(n * p, 1.0f);
   write_pointnet_file(path("float_label.h5"), data9, flabel, n, p, H5T_NATIVE_FLOAT);
   EXPECT_THAT([&] { load_blocks(path("float_label.h5")); },
@@ -190,16 +182,14 @@ TEST_F(BlockStore, BadFilesSayWhatAndWhere) {
     const hid_t f = H5Fcreate(path("nolabel.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     const hsize_t dd[3] = {n, p, 9};
     const hid_t s = H5Screate_simple(3, dd, nullptr);
-    const hid_t d =
-        H5Dcreate2(f, "data", H5T_NATIVE_FLOAT, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t d = H5Dcreate2(f, "data", H5T_NATIVE_FLOAT, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     H5Dwrite(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, data9.data());
     H5Dclose(d);
     H5Sclose(s);
     H5Fclose(f);
   }
-  EXPECT_THAT(
-      [&] { load_blocks(path("nolabel.h5")); },
-      ThrowsMessage<Error>(HasSubstr("expected a dataset 'label' (uint8 [B,P]), found none")));
+  EXPECT_THAT([&] { load_blocks(path("nolabel.h5")); },
+              ThrowsMessage<Error>(HasSubstr("expected a dataset 'label' (uint8 [B,P]), found none")));
 
   // Truncated: the first half of a real block file.
   const BlockSet blocks = fixtures::synthetic_blocks(50, 64, 13, 4);
@@ -210,11 +200,9 @@ TEST_F(BlockStore, BadFilesSayWhatAndWhere) {
               ThrowsMessage<Error>(HasSubstr(path("cut.h5") + ": could not open")));
   // Flipped bytes in the middle (the features): caught by the chunk checksums.
   std::string flipped = bytes;
-  for (size_t i = bytes.size() / 2; i < bytes.size() / 2 + 16; ++i)
-    flipped[i] = char(flipped[i] ^ 0x5a);
+  for (size_t i = bytes.size() / 2; i < bytes.size() / 2 + 16; ++i) flipped[i] = char(flipped[i] ^ 0x5a);
   write_file_atomic(path("flipped.h5"), flipped);
-  EXPECT_THAT([&] { load_blocks(path("flipped.h5")); },
-              ThrowsMessage<Error>(HasSubstr("checksum")));
+  EXPECT_THAT([&] { load_blocks(path("flipped.h5")); }, ThrowsMessage<Error>(HasSubstr("checksum")));
 }
 
 TEST_F(BlockStore, ChunksLargerThanTheDatasetAreRefusedBeforeReading) {
@@ -233,8 +221,9 @@ TEST_F(BlockStore, ChunksLargerThanTheDatasetAreRefusedBeforeReading) {
   bytes.replace(at + 4, 4, le32(3 << 16));  // [5,3] → [5,196608], as the fuzzer's input had it
   write_file_atomic(path("old_chunk.h5"), bytes);
   EXPECT_THAT([&] { load_blocks(path("old_chunk.h5")); },
-              ThrowsMessage<Error>(HasSubstr(path("old_chunk.h5") + ": dataset label: expected chunks within its "
-                                                                      "shape [5,3], got chunks [5,196608]; the file is corrupt")));
+              ThrowsMessage<Error>(HasSubstr(path("old_chunk.h5") +
+                                             ": dataset label: expected chunks within its "
+                                             "shape [5,3], got chunks [5,196608]; the file is corrupt")));
 }
 
 TEST_F(BlockStore, HiddenFilterPipelineIsRefusedNotReadRaw) {
@@ -279,7 +268,7 @@ TEST_F(BlockStore, ClaimedShapeBeyondTheStoredDataIsRefusedBeforeAllocating) {
   EXPECT_LT(fs::file_size(path("huge.h5")), 100000u);
   EXPECT_THAT([&] { load_blocks(path("huge.h5")); },
               ThrowsMessage<Error>(HasSubstr(path("huge.h5") + ": dataset data claims 3686400000 elements (14745600000 "
-                                                                 "bytes) but the file stores 0 bytes of it")));
+                                                               "bytes) but the file stores 0 bytes of it")));
 }
 
 TEST_F(BlockStore, EveryCorruptedByteOfAWrittenFileIsRefusedOrHarmless) {
@@ -314,8 +303,7 @@ TEST_F(BlockStore, FailedSaveKeepsThePreviousFile) {
   save_blocks(path("b.h5"), good);
   BlockSet bad = good;
   bad.data.pop_back();
-  EXPECT_THAT([&] { save_blocks(path("b.h5"), bad); },
-              ThrowsMessage<Error>(HasSubstr("expected data of")));
+  EXPECT_THAT([&] { save_blocks(path("b.h5"), bad); }, ThrowsMessage<Error>(HasSubstr("expected data of")));
   bad = good;
   bad.room[1] = 9;
   EXPECT_THAT([&] { save_blocks(path("b.h5"), bad); }, ThrowsMessage<Error>(HasSubstr("block 1")));

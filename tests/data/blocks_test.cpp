@@ -50,10 +50,8 @@ Reference brute_force(const Room& room, const BlockOptions& o) {
       const double x0 = double(i) * o.stride, y0 = double(j) * o.stride;
       std::vector<int64_t> in;
       for (int64_t p = 0; p < room.size(); ++p) {
-        const double sx = double(room.xyz[3 * p]) - r.lo[0],
-                     sy = double(room.xyz[3 * p + 1]) - r.lo[1];
-        if (sx >= x0 && sx <= x0 + o.block_size && sy >= y0 && sy <= y0 + o.block_size)
-          in.push_back(p);
+        const double sx = double(room.xyz[3 * p]) - r.lo[0], sy = double(room.xyz[3 * p + 1]) - r.lo[1];
+        if (sx >= x0 && sx <= x0 + o.block_size && sy >= y0 && sy <= y0 + o.block_size) in.push_back(p);
       }
       if (!in.empty() && int64_t(in.size()) >= o.min_points) {
         r.kept.push_back(i * r.ny + j);
@@ -65,8 +63,7 @@ Reference brute_force(const Room& room, const BlockOptions& o) {
 }
 
 // Compares every block of `b` with the reference: rows, sampling, labels, features.
-void expect_matches_reference(const Room& room, const BlockOptions& o, const BlockSet& b,
-                              int* with_repl = nullptr) {
+void expect_matches_reference(const Room& room, const BlockOptions& o, const BlockSet& b, int* with_repl = nullptr) {
   const Reference r = brute_force(room, o);
   ASSERT_EQ(b.size(), int64_t(r.kept.size()));
   ASSERT_EQ(b.points, o.points);
@@ -78,8 +75,7 @@ void expect_matches_reference(const Room& room, const BlockOptions& o, const Blo
     const std::set<int64_t> in_set(in.begin(), in.end());
     const int64_t* rows = b.point_index.data() + k * o.points;
     std::set<int64_t> drawn(rows, rows + o.points);
-    for (int q = 0; q < o.points; ++q)
-      ASSERT_TRUE(in_set.count(rows[q])) << "block " << k << " row " << rows[q];
+    for (int q = 0; q < o.points; ++q) ASSERT_TRUE(in_set.count(rows[q])) << "block " << k << " row " << rows[q];
     const bool repl = int64_t(in.size()) < o.points;
     EXPECT_EQ(b.with_replacement[size_t(k)], repl ? 1 : 0);
     if (repl) {
@@ -116,8 +112,7 @@ void expect_matches_reference(const Room& room, const BlockOptions& o, const Blo
           want[6 + a] = bmax[a] > bmin[a] ? (s[a] - bmin[a]) / (bmax[a] - bmin[a]) : 0;
         }
       }
-      for (int a = 0; a < 3; ++a)
-        want[3 + a] = room.has_rgb() ? room.rgb[size_t(3 * row + a)] / 255.0 : 0.0;
+      for (int a = 0; a < 3; ++a) want[3 + a] = room.has_rgb() ? room.rgb[size_t(3 * row + a)] / 255.0 : 0.0;
       for (int d = 0; d < 9; ++d)
         ASSERT_NEAR(f[d], want[d], 2e-5) << "block " << k << " point " << q << " feature " << d;
       const int want_label = room.has_label() ? room.label[size_t(row)] : int(kUnlabeled);
@@ -160,12 +155,11 @@ TEST_P(BlocksVsBruteForce, EveryBlockMatchesTheLoops) {
 
 INSTANTIATE_TEST_SUITE_P(
     Grids, BlocksVsBruteForce,
-    ::testing::Values(
-        BlockCase{1.0, 0.5, 300, 100, FeatureMode::kPointNet},  // PointNet train: mixed sampling
-        BlockCase{1.0, 1.0, 256, 100, FeatureMode::kPointNet},  // PointNet test
-        BlockCase{1.0, 0.5, 4000, 1, FeatureMode::kPointNet},   // all points kept: full membership
-        BlockCase{0.7, 0.3, 150, 20, FeatureMode::kBlockNormalized},
-        BlockCase{1.0, 0.5, 300, 0, FeatureMode::kBlockNormalized}));
+    ::testing::Values(BlockCase{1.0, 0.5, 300, 100, FeatureMode::kPointNet},  // PointNet train: mixed sampling
+                      BlockCase{1.0, 1.0, 256, 100, FeatureMode::kPointNet},  // PointNet test
+                      BlockCase{1.0, 0.5, 4000, 1, FeatureMode::kPointNet},   // all points kept: full membership
+                      BlockCase{0.7, 0.3, 150, 20, FeatureMode::kBlockNormalized},
+                      BlockCase{1.0, 0.5, 300, 0, FeatureMode::kBlockNormalized}));
 
 TEST(Blocks, PointsOnGridLinesBelongToEveryBlockTheyTouch) {
   Room room;
@@ -185,8 +179,7 @@ TEST(Blocks, PointsOnGridLinesBelongToEveryBlockTheyTouch) {
   // three.
   ASSERT_EQ(b.size(), 3);
   for (int64_t k = 0; k < 3; ++k) {
-    const std::set<int64_t> rows(b.point_index.begin() + k * 64,
-                                 b.point_index.begin() + (k + 1) * 64);
+    const std::set<int64_t> rows(b.point_index.begin() + k * 64, b.point_index.begin() + (k + 1) * 64);
     EXPECT_TRUE(rows.count(6)) << "the point at x = 1.0 is in block " << k;
   }
 }
@@ -203,8 +196,7 @@ TEST(Blocks, OddSizesAndEmptyRooms) {
     ASSERT_EQ(b.size(), 1);
     EXPECT_EQ(b.with_replacement[0], 1);
     expect_matches_reference(room, o, b);
-    for (int64_t r : b.point_index)
-      EXPECT_TRUE(r >= 0 && r < n) << "repeats map back to valid rows";
+    for (int64_t r : b.point_index) EXPECT_TRUE(r >= 0 && r < n) << "repeats map back to valid rows";
   }
   Room empty;
   empty.name = "empty";
@@ -265,28 +257,23 @@ TEST(Blocks, BadInputSaysWhat) {
   Room room = random_room("r", 50, ext, kOrigin, 13, 1);
   BlockOptions o;
   o.stride = 1.5;
-  EXPECT_THAT([&] { make_blocks(room, o); },
-              ::testing::ThrowsMessage<Error>(::testing::HasSubstr("stride")));
+  EXPECT_THAT([&] { make_blocks(room, o); }, ::testing::ThrowsMessage<Error>(::testing::HasSubstr("stride")));
   o = BlockOptions{};
   o.points = 0;
   EXPECT_THROW(make_blocks(room, o), Error);
   o = BlockOptions{};
   Room bad = room;
   bad.rgb.pop_back();
-  EXPECT_THAT([&] { make_blocks(bad, o); },
-              ::testing::ThrowsMessage<Error>(::testing::HasSubstr("rgb")));
+  EXPECT_THAT([&] { make_blocks(bad, o); }, ::testing::ThrowsMessage<Error>(::testing::HasSubstr("rgb")));
   bad = room;
   bad.label[7] = 300;
-  EXPECT_THAT([&] { make_blocks(bad, o); },
-              ::testing::ThrowsMessage<Error>(::testing::HasSubstr("point 7")));
+  EXPECT_THAT([&] { make_blocks(bad, o); }, ::testing::ThrowsMessage<Error>(::testing::HasSubstr("point 7")));
   bad = room;
   bad.xyz[3 * 4 + 1] = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_THAT([&] { make_blocks(bad, o); },
-              ::testing::ThrowsMessage<Error>(::testing::HasSubstr("point 4")));
+  EXPECT_THAT([&] { make_blocks(bad, o); }, ::testing::ThrowsMessage<Error>(::testing::HasSubstr("point 4")));
   bad = room;
   bad.xyz[0] = 3e7f;  // millimetres, or a stray point: refuse a grid of millions of blocks
-  EXPECT_THAT([&] { make_blocks(bad, o); },
-              ::testing::ThrowsMessage<Error>(::testing::HasSubstr("units")));
+  EXPECT_THAT([&] { make_blocks(bad, o); }, ::testing::ThrowsMessage<Error>(::testing::HasSubstr("units")));
 }
 
 TEST(Blocks, MillionPointRoomIsFast) {
@@ -297,8 +284,8 @@ TEST(Blocks, MillionPointRoomIsFast) {
   const std::clock_t c0 = std::clock();
   const BlockSet b = make_blocks(room, o);
   const double s = double(std::clock() - c0) / CLOCKS_PER_SEC;
-  std::printf("[ timing ] make_blocks: 1M points, %lld blocks of %d: %.3f s CPU\n",
-              static_cast<long long>(b.size()), b.points, s);
+  std::printf("[ timing ] make_blocks: 1M points, %lld blocks of %d: %.3f s CPU\n", static_cast<long long>(b.size()),
+              b.points, s);
   EXPECT_EQ(b.size(), 11 * 9);
   EXPECT_LT(s, 5.0) << "far slower than O(N + B·P): per-block scans of all points?";
 }

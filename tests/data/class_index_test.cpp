@@ -13,8 +13,8 @@ using namespace pointmaml;
 
 TEST(ClassIndex, MatchesBruteForce) {
   const BlockSet b = fixtures::synthetic_blocks(200, 40, 13, 3);
-  for (const ClassIndexOptions o : {ClassIndexOptions{0.05, 2}, ClassIndexOptions{0.2, 3},
-                                    ClassIndexOptions{0.0, 0}, ClassIndexOptions{0.3, 12}}) {
+  for (const ClassIndexOptions o :
+       {ClassIndexOptions{0.05, 2}, ClassIndexOptions{0.2, 3}, ClassIndexOptions{0.0, 0}, ClassIndexOptions{0.3, 12}}) {
     const ClassIndex index = build_class_index(b, 13, o);
     const double threshold = std::max(o.min_fraction * b.points, double(o.min_points));
     EXPECT_DOUBLE_EQ(index.threshold, threshold);

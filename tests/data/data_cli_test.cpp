@@ -22,8 +22,7 @@ namespace {
 
 // A prepared room as `pointmaml prepare` writes it: float32 [P,7] x y z r g b label.
 void write_npy(const std::string& path, const Room& room) {
-  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" +
-                       std::to_string(room.size()) + ", 7), }";
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(room.size()) + ", 7), }";
   header.append(64 - (10 + header.size() + 1) % 64, ' ');
   header += '\n';
   std::ofstream out(path, std::ios::binary);
@@ -32,10 +31,9 @@ void write_npy(const std::string& path, const Room& room) {
   out.write(reinterpret_cast<const char*>(&len), 2);
   out << header;
   for (int64_t i = 0; i < room.size(); ++i) {
-    const float row[7] = {
-        room.xyz[3 * i],        room.xyz[3 * i + 1],        room.xyz[3 * i + 2],
-        float(room.rgb[3 * i]), float(room.rgb[3 * i + 1]), float(room.rgb[3 * i + 2]),
-        float(room.label[i])};
+    const float row[7] = {room.xyz[3 * i],        room.xyz[3 * i + 1],        room.xyz[3 * i + 2],
+                          float(room.rgb[3 * i]), float(room.rgb[3 * i + 1]), float(room.rgb[3 * i + 2]),
+                          float(room.label[i])};
     out.write(reinterpret_cast<const char*>(row), sizeof row);
   }
 }
@@ -61,15 +59,13 @@ CliResult run_cli(const std::string& args) {
 class DataCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("pm_data_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("pm_data_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_ / "rooms");
     const double ext[3] = {2.6, 2.1, 2.0}, origin[3] = {0, 0, 0};
     const char* names[] = {"Area_1_office_1", "Area_1_office_2", "Area_2_hallway_1"};
     for (int i = 0; i < 3; ++i) {
-      rooms_.push_back(
-          fixtures::random_room(names[i], 1500 + 300 * i, ext, origin, 13, uint64_t(i)));
+      rooms_.push_back(fixtures::random_room(names[i], 1500 + 300 * i, ext, origin, 13, uint64_t(i)));
       write_npy((dir_ / "rooms" / (std::string(names[i]) + ".npy")).string(), rooms_.back());
     }
   }
@@ -84,8 +80,8 @@ class DataCli : public ::testing::Test {
 
 TEST_F(DataCli, BlocksPerAreaAndEpisodes) {
   const std::string opts = " --points 128 --min-points 50 --seed 3";
-  CliResult r = run_cli("--quiet --threads 2 blocks --prepared " + path("rooms") + " --out-dir " +
-                        path("blocks") + opts);
+  CliResult r =
+      run_cli("--quiet --threads 2 blocks --prepared " + path("rooms") + " --out-dir " + path("blocks") + opts);
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("chair"));
   BlockOptions o;
@@ -100,8 +96,7 @@ TEST_F(DataCli, BlocksPerAreaAndEpisodes) {
   const BlockSet area2 = load_blocks(path("blocks/Area_2.h5"));
   EXPECT_EQ(area2.point_index, make_blocks(rooms_[2], o).point_index);
 
-  r = run_cli("--quiet blocks --rooms " + path("rooms") + " --area Area_2 --out " + path("a2.h5") +
-              opts);
+  r = run_cli("--quiet blocks --rooms " + path("rooms") + " --area Area_2 --out " + path("a2.h5") + opts);
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(load_blocks(path("a2.h5")).data, area2.data);
 
@@ -111,8 +106,8 @@ TEST_F(DataCli, BlocksPerAreaAndEpisodes) {
               "--min-class-points 5 --out " +
               path("e.json"));
   ASSERT_EQ(r.code, 0) << r.output;
-  const EpisodeSet set = load_episodes(
-      path("e.json"), load_blocks_many({path("blocks/Area_1.h5"), path("blocks/Area_2.h5")}));
+  const EpisodeSet set =
+      load_episodes(path("e.json"), load_blocks_many({path("blocks/Area_1.h5"), path("blocks/Area_2.h5")}));
   EXPECT_EQ(set.episodes.size(), 30u);
   EXPECT_EQ(set.meta.at("fold"), 1);
 
@@ -133,12 +128,10 @@ TEST_F(DataCli, UsageErrors) {
   r = run_cli("blocks --rooms " + path("rooms"));
   EXPECT_EQ(r.code, 1);
   EXPECT_THAT(r.output, HasSubstr("--out"));
-  r = run_cli("blocks --prepared " + path("rooms") + " --out-dir " + path("o") +
-              " --features fancy");
+  r = run_cli("blocks --prepared " + path("rooms") + " --out-dir " + path("o") + " --features fancy");
   EXPECT_EQ(r.code, 1);
   EXPECT_THAT(r.output, HasSubstr("pointnet, normalized"));
-  r = run_cli("blocks --rooms " + path("rooms") + " --out " + path("x.h5") +
-              " --min-points 100000");
+  r = run_cli("blocks --rooms " + path("rooms") + " --out " + path("x.h5") + " --min-points 100000");
   EXPECT_EQ(r.code, 1);
   EXPECT_THAT(r.output, HasSubstr("lower --min-points"));
   EXPECT_FALSE(fs::exists(path("x.h5")));

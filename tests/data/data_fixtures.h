@@ -11,15 +11,13 @@
 namespace pointmaml::fixtures {
 
 /// n points uniform in origin + [0, extent]^3, rgb and labels in [0, num_classes) unless disabled.
-inline Room random_room(const std::string& name, int64_t n, const double extent[3],
-                        const double origin[3], int num_classes, uint64_t seed, bool rgb = true,
-                        bool labels = true) {
+inline Room random_room(const std::string& name, int64_t n, const double extent[3], const double origin[3],
+                        int num_classes, uint64_t seed, bool rgb = true, bool labels = true) {
   Rng rng(seed);
   Room room;
   room.name = name;
   for (int64_t i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a)
-      room.xyz.push_back(static_cast<float>(origin[a] + rng.uniform(0, extent[a])));
+    for (int a = 0; a < 3; ++a) room.xyz.push_back(static_cast<float>(origin[a] + rng.uniform(0, extent[a])));
     if (rgb) {
       for (int a = 0; a < 3; ++a) room.rgb.push_back(static_cast<uint8_t>(rng.uniform_int(256)));
     }
@@ -46,8 +44,7 @@ inline BlockSet synthetic_blocks(int64_t num_blocks, int points, int num_classes
         label = static_cast<int>(rng.uniform_int(num_classes));
       }
       b.label.push_back(static_cast<uint8_t>(label));
-      for (int f = 0; f < kFeatureDim; ++f)
-        b.data.push_back(static_cast<float>(rng.uniform(-1, 1)));
+      for (int f = 0; f < kFeatureDim; ++f) b.data.push_back(static_cast<float>(rng.uniform(-1, 1)));
       b.point_index.push_back(k * points + p);
     }
     b.room.push_back(static_cast<int32_t>(k % 4));

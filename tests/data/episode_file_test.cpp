@@ -22,9 +22,8 @@ namespace {
 class EpisodeFile : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("pm_episode_file_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("pm_episode_file_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
     blocks_ = fixtures::synthetic_blocks(300, 16, 13, 21);
     index_ = build_class_index(blocks_, 13, {0.2, 2});
@@ -82,12 +81,10 @@ TEST_F(EpisodeFile, OtherBlocksAreRefused) {
   save_episodes(path("e.json"), set_);
   BlockSet relabelled = blocks_;
   relabelled.label[100] = uint8_t((relabelled.label[100] + 1) % 13);
-  EXPECT_THAT(
-      [&] { load_episodes(path("e.json"), relabelled); },
-      ThrowsMessage<Error>(HasSubstr("the episodes were made from 300 blocks of 16 points")));
+  EXPECT_THAT([&] { load_episodes(path("e.json"), relabelled); },
+              ThrowsMessage<Error>(HasSubstr("the episodes were made from 300 blocks of 16 points")));
   const BlockSet fewer = subset_blocks(blocks_, {0, 1, 2});
-  EXPECT_THAT([&] { load_episodes(path("e.json"), fewer); },
-              ThrowsMessage<Error>(HasSubstr("same order")));
+  EXPECT_THAT([&] { load_episodes(path("e.json"), fewer); }, ThrowsMessage<Error>(HasSubstr("same order")));
 }
 
 TEST_F(EpisodeFile, CorruptTruncatedOrForeignFiles) {
@@ -97,18 +94,13 @@ TEST_F(EpisodeFile, CorruptTruncatedOrForeignFiles) {
   const size_t at = text.find("\"support\":[") + 11;
   text[at] = text[at] == '1' ? '2' : '1';
   write_file_atomic(path("edited.json"), text);
-  EXPECT_THAT([&] { read_episodes(path("edited.json")); },
-              ThrowsMessage<Error>(HasSubstr("edited or corrupted")));
+  EXPECT_THAT([&] { read_episodes(path("edited.json")); }, ThrowsMessage<Error>(HasSubstr("edited or corrupted")));
   write_file_atomic(path("cut.json"), read_file(path("e.json")).substr(0, 200));
-  EXPECT_THAT([&] { read_episodes(path("cut.json")); },
-              ThrowsMessage<Error>(HasSubstr(path("cut.json") + ":1:")));
+  EXPECT_THAT([&] { read_episodes(path("cut.json")); }, ThrowsMessage<Error>(HasSubstr(path("cut.json") + ":1:")));
   write_file_atomic(path("other.json"), std::string("{\"lr\": 0.1}\n"));
-  EXPECT_THAT([&] { read_episodes(path("other.json")); },
-              ThrowsMessage<Error>(HasSubstr("expected an episode file")));
-  write_file_atomic(path("partial.json"),
-                    std::string("{\"format\": \"pointmaml-episodes\", \"version\": 1}\n"));
-  EXPECT_THAT([&] { read_episodes(path("partial.json")); },
-              ThrowsMessage<Error>(HasSubstr(path("partial.json"))));
+  EXPECT_THAT([&] { read_episodes(path("other.json")); }, ThrowsMessage<Error>(HasSubstr("expected an episode file")));
+  write_file_atomic(path("partial.json"), std::string("{\"format\": \"pointmaml-episodes\", \"version\": 1}\n"));
+  EXPECT_THAT([&] { read_episodes(path("partial.json")); }, ThrowsMessage<Error>(HasSubstr(path("partial.json"))));
 }
 
 TEST_F(EpisodeFile, NonIntegerOrOutOfRangeIdsAreRefusedNotCast) {
@@ -153,6 +145,6 @@ TEST_F(EpisodeFile, DeeplyNestedJsonIsRefusedNotRecursedInto) {
   write_file_atomic(path("deep.json"), R"({"format": "pointmaml-episodes", "meta": )" + std::string(depth, '[') +
                                            std::string(depth, ']') + "}\n");
   EXPECT_THAT([&] { read_episodes(path("deep.json")); },
-              ThrowsMessage<Error>(HasSubstr(path("deep.json") +
-                                             ":1: expected JSON nested at most 256 levels deep, got deeper (byte 296)")));
+              ThrowsMessage<Error>(HasSubstr(
+                  path("deep.json") + ":1: expected JSON nested at most 256 levels deep, got deeper (byte 296)")));
 }

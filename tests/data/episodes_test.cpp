@@ -23,8 +23,8 @@ bool in_index(const ClassIndex& index, int c, int64_t b) {
 }
 
 // Everything Algorithm 1 promises about one task.
-void expect_valid_task(const BlockSet& blocks, const ClassIndex& index, const Task& t, int n, int k,
-                       int q, const std::vector<int>& pool) {
+void expect_valid_task(const BlockSet& blocks, const ClassIndex& index, const Task& t, int n, int k, int q,
+                       const std::vector<int>& pool) {
   ASSERT_EQ(t.ways(), n);
   EXPECT_TRUE(t.background);
   ASSERT_EQ(t.support.blocks, n * k);
@@ -38,10 +38,8 @@ void expect_valid_task(const BlockSet& blocks, const ClassIndex& index, const Ta
   for (int i = 0; i < n; ++i) {
     const int c = t.classes[size_t(i)];
     EXPECT_NE(std::find(pool.begin(), pool.end(), c), pool.end());
-    for (int j = 0; j < k; ++j)
-      EXPECT_TRUE(in_index(index, c, t.support.block_ids[size_t(i * k + j)]));
-    for (int j = 0; j < q; ++j)
-      EXPECT_TRUE(in_index(index, c, t.query.block_ids[size_t(i * q + j)]));
+    for (int j = 0; j < k; ++j) EXPECT_TRUE(in_index(index, c, t.support.block_ids[size_t(i * k + j)]));
+    for (int j = 0; j < q; ++j) EXPECT_TRUE(in_index(index, c, t.query.block_ids[size_t(i * q + j)]));
   }
   for (const BlockBatch* batch : {&t.support, &t.query}) {
     ASSERT_EQ(batch->points, blocks.points);
@@ -54,8 +52,7 @@ void expect_valid_task(const BlockSet& blocks, const ClassIndex& index, const Ta
         ASSERT_EQ(batch->y[size_t(s * blocks.points + p)], want);
         ASSERT_EQ(t.label_of_class(orig), want);
       }
-      ASSERT_TRUE(std::equal(blocks.block_data(b),
-                             blocks.block_data(b) + blocks.points * kFeatureDim,
+      ASSERT_TRUE(std::equal(blocks.block_data(b), blocks.block_data(b) + blocks.points * kFeatureDim,
                              batch->x.begin() + s * blocks.points * kFeatureDim));
     }
   }
@@ -88,9 +85,7 @@ BlockSet pure_blocks(const std::vector<int>& counts, int points = 8) {
 
 class Episodes : public ::testing::Test {
  protected:
-  Episodes()
-      : blocks_(fixtures::synthetic_blocks(600, 32, 13, 7)),
-        index_(build_class_index(blocks_, 13, {0.2, 2})) {}
+  Episodes() : blocks_(fixtures::synthetic_blocks(600, 32, 13, 7)), index_(build_class_index(blocks_, 13, {0.2, 2})) {}
   BlockSet blocks_;
   ClassIndex index_;
 };
@@ -98,8 +93,7 @@ class Episodes : public ::testing::Test {
 }  // namespace
 
 TEST_F(Episodes, TasksFollowAlgorithmOne) {
-  for (const auto& [n, k, t] :
-       std::vector<std::tuple<int, int, int>>{{2, 1, 1}, {3, 2, 2}, {5, 3, 1}}) {
+  for (const auto& [n, k, t] : std::vector<std::tuple<int, int, int>>{{2, 1, 1}, {3, 2, 2}, {5, 3, 1}}) {
     EpisodeOptions o;
     o.n_way = n;
     o.k_shot = k;
@@ -156,9 +150,9 @@ TEST(EpisodesImpossible, MessagesNameTheClassAndCounts) {
   const ClassIndex index = build_class_index(b, 3, {0.5, 1});
   EpisodeOptions o;
   o.eligible_classes = {0, 1};
-  EXPECT_THAT([&] { EpisodeSampler(b, index, o); },
-              ThrowsMessage<Error>(HasSubstr(
-                  "class 1 has 1 blocks with at least 4 of its points, expected at least 2")));
+  EXPECT_THAT(
+      [&] { EpisodeSampler(b, index, o); },
+      ThrowsMessage<Error>(HasSubstr("class 1 has 1 blocks with at least 4 of its points, expected at least 2")));
   o.eligible_classes = {};
   o.n_way = 3;  // class 1 is present but short: left out, leaving 2 classes
   log::set_level(log::Level::kError);
@@ -173,14 +167,9 @@ TEST(EpisodesImpossible, MessagesNameTheClassAndCounts) {
   log::set_level(log::Level::kInfo);
   EXPECT_EQ(s.pool(), (std::vector<int>{0, 2}));
   Rng rng(1);
-  EXPECT_THAT(
-      [&] {
-        s.sample_spec_for({0, 1}, rng);
-      },
-      ThrowsMessage<Error>(HasSubstr("not among")));
+  EXPECT_THAT([&] { s.sample_spec_for({0, 1}, rng); }, ThrowsMessage<Error>(HasSubstr("not among")));
   o.background_only = {2};
-  EXPECT_THAT([&] { EpisodeSampler(b, index, o); },
-              ThrowsMessage<Error>(HasSubstr("both eligible and background")));
+  EXPECT_THAT([&] { EpisodeSampler(b, index, o); }, ThrowsMessage<Error>(HasSubstr("both eligible and background")));
   o = EpisodeOptions{};
   o.k_shot = 0;
   EXPECT_THAT([&] { EpisodeSampler(b, index, o); }, ThrowsMessage<Error>(HasSubstr("k_shot")));
@@ -199,15 +188,13 @@ TEST(EpisodesImpossible, ClassesSharingAllTheirBlocks) {
   o.max_attempts = 5;
   const EpisodeSampler s(b, index, o);
   Rng rng(0);
-  EXPECT_THAT([&] { s.sample_spec(rng); },
-              ThrowsMessage<Error>(HasSubstr("share too many blocks")));
+  EXPECT_THAT([&] { s.sample_spec(rng); }, ThrowsMessage<Error>(HasSubstr("share too many blocks")));
 }
 
 TEST(SiteTask, FullLabelSpace) {
   const BlockSet b = fixtures::synthetic_blocks(12, 16, 13, 5);
   std::vector<int> classes(13);
-  for (int c = 0; c < 13; ++c)
-    classes[size_t(c)] = 12 - c;  // any order: label = index in `classes`
+  for (int c = 0; c < 13; ++c) classes[size_t(c)] = 12 - c;  // any order: label = index in `classes`
   const Task t = make_site_task(b, {3, 7}, {0, 1, 2}, classes);
   EXPECT_FALSE(t.background);
   EXPECT_EQ(t.num_labels(), 13);
@@ -216,13 +203,8 @@ TEST(SiteTask, FullLabelSpace) {
     EXPECT_EQ(t.support.y[size_t(p)], 12 - b.block_label(3)[p]);
     EXPECT_EQ(t.query.y[size_t(2 * 16 + p)], 12 - b.block_label(2)[p]);
   }
-  EXPECT_THAT(
-      [&] {
-        make_site_task(b, {3}, {3, 4}, classes);
-      },
-      ThrowsMessage<Error>(HasSubstr("disjoint")));
-  EXPECT_THAT([&] { make_site_task(b, {3}, {99}, classes); },
-              ThrowsMessage<Error>(HasSubstr("[0, 12)")));
+  EXPECT_THAT([&] { make_site_task(b, {3}, {3, 4}, classes); }, ThrowsMessage<Error>(HasSubstr("disjoint")));
+  EXPECT_THAT([&] { make_site_task(b, {3}, {99}, classes); }, ThrowsMessage<Error>(HasSubstr("[0, 12)")));
   EXPECT_THAT(
       [&] {
         make_site_task(b, {3}, {4}, {0, 1});

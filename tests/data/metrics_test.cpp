@@ -1,9 +1,10 @@
+#include "pointmaml/data/metrics.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "pointmaml/core/check.h"
-#include "pointmaml/data/metrics.h"
 
 using namespace pointmaml;
 

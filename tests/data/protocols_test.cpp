@@ -15,10 +15,8 @@ using ::testing::HasSubstr;
 using ::testing::ThrowsMessage;
 
 TEST(Protocols, CrossClassFoldsAreAttMptiS0AndS1) {
-  EXPECT_EQ(cross_class_fold(0),
-            (std::vector<int>{0, 3, 4, 8, 10, 11}));  // ceiling beam column chair bookcase board
-  EXPECT_EQ(cross_class_fold(1),
-            (std::vector<int>{1, 2, 5, 6, 7, 9}));  // floor wall window door table sofa
+  EXPECT_EQ(cross_class_fold(0), (std::vector<int>{0, 3, 4, 8, 10, 11}));  // ceiling beam column chair bookcase board
+  EXPECT_EQ(cross_class_fold(1), (std::vector<int>{1, 2, 5, 6, 7, 9}));    // floor wall window door table sofa
   EXPECT_THROW(cross_class_fold(2), Error);
   const Protocol p = cross_class_protocol(0);
   EXPECT_EQ(p.name(), "cross-class");
@@ -32,8 +30,7 @@ TEST(Protocols, CrossClassFoldsAreAttMptiS0AndS1) {
   EXPECT_THAT([] { s3dis_class_id("stairs"); }, ThrowsMessage<Error>(HasSubstr("ceiling")));
   EXPECT_EQ(make_protocol("cross-area").train_classes.size(), 13u);
   EXPECT_TRUE(make_protocol("cross-area").episode_options(Split::kTest, 2, 1).skip_short_classes);
-  EXPECT_THAT([] { make_protocol("leave-one-out"); },
-              ThrowsMessage<Error>(HasSubstr("cross-class")));
+  EXPECT_THAT([] { make_protocol("leave-one-out"); }, ThrowsMessage<Error>(HasSubstr("cross-class")));
   EXPECT_THROW(cross_area_protocol({1, 6}, {6}), Error);
 }
 
@@ -47,16 +44,14 @@ TEST(Protocols, CrossClassTrainingNeverShowsATestClass) {
     for (int e = 0; e < 200; ++e) {
       const Task t = sampler.sample(rng);
       for (int c : t.classes) {
-        EXPECT_TRUE(std::binary_search(p.train_classes.begin(), p.train_classes.end(), c))
-            << "class " << c;
+        EXPECT_TRUE(std::binary_search(p.train_classes.begin(), p.train_classes.end(), c)) << "class " << c;
       }
       for (const BlockBatch* batch : {&t.support, &t.query}) {
         for (int64_t s = 0; s < batch->blocks; ++s) {
           const uint8_t* l = blocks.block_label(batch->block_ids[size_t(s)]);
           for (int q = 0; q < blocks.points; ++q) {
             const bool test_or_clutter =
-                l[q] == kS3disClutter ||
-                std::binary_search(p.test_classes.begin(), p.test_classes.end(), int(l[q]));
+                l[q] == kS3disClutter || std::binary_search(p.test_classes.begin(), p.test_classes.end(), int(l[q]));
             if (test_or_clutter) {
               ASSERT_EQ(batch->y[size_t(s * blocks.points + q)], 0) << "fold " << fold;
             }
@@ -116,8 +111,7 @@ TEST(Protocols, AreasAndSiteSplit) {
   EXPECT_EQ(area_of_room("Area_12_x"), 12);
   EXPECT_EQ(area_of_room("Area_x"), -1);
   EXPECT_EQ(area_of_room("office_1"), -1);
-  const BlockSet blocks =
-      fixtures::synthetic_blocks(10, 4, 13, 1);  // rooms alternate Area_1 / Area_2
+  const BlockSet blocks = fixtures::synthetic_blocks(10, 4, 13, 1);  // rooms alternate Area_1 / Area_2
   EXPECT_EQ(blocks_in_areas(blocks, {2}), (std::vector<int64_t>{1, 3, 5, 7, 9}));
   EXPECT_EQ(blocks_in_areas(blocks, {1, 2}).size(), 10u);
   EXPECT_TRUE(blocks_in_areas(blocks, {6}).empty());

@@ -81,18 +81,11 @@ TEST(SupportLabels, TaskIsTheSuggestedBlocksAndNeverReadsLabels) {
   EXPECT_EQ(t.member, points_in_blocks(s, c, t.chosen));
   EXPECT_EQ(t.fingerprint, task().fingerprint);
   EXPECT_NE(t.fingerprint, task({"a", "b"}).fingerprint);
-  EXPECT_THAT(error_of([] { task({"only"}); }),
-              HasSubstr("label: expected 2..254 classes to paint, got 1"));
-  EXPECT_THAT(error_of([] {
-                task({"a", "a"});
-              }),
-              HasSubstr("expected distinct class names, got 'a' twice"));
+  EXPECT_THAT(error_of([] { task({"only"}); }), HasSubstr("label: expected 2..254 classes to paint, got 1"));
+  EXPECT_THAT(error_of([] { task({"a", "a"}); }), HasSubstr("expected distinct class names, got 'a' twice"));
   LabelTaskOptions o;
   o.shots = 500;
-  EXPECT_THAT(error_of([&] {
-                make_label_task(scan(), {"a", "b"}, o);
-              }),
-              HasSubstr("expected 1 <= --shots <= "));
+  EXPECT_THAT(error_of([&] { make_label_task(scan(), {"a", "b"}, o); }), HasSubstr("expected 1 <= --shots <= "));
   EXPECT_THAT(error_of([&] {
                 make_label_task(Room{}, {"a", "b"}, LabelTaskOptions());
               }),
@@ -105,12 +98,11 @@ TEST(SupportLabels, PaintedEntriesAreChecked) {
   while (t.member[outside] >= 0) ++outside;
   uint32_t inside = 0;
   while (t.member[inside] < 0) ++inside;
-  EXPECT_THAT(
-      error_of([&] {
-        check_painted(t, {{outside}, {0}}, "POST /labels");
-      }),
-      HasSubstr("POST /labels: entry 0: expected a point of the 3 blocks to label, got row " +
-                std::to_string(outside)));
+  EXPECT_THAT(error_of([&] {
+                check_painted(t, {{outside}, {0}}, "POST /labels");
+              }),
+              HasSubstr("POST /labels: entry 0: expected a point of the 3 blocks to label, got row " +
+                        std::to_string(outside)));
   EXPECT_THAT(error_of([&] {
                 check_painted(t, {{inside, inside}, {0, 1}}, "f");
               }),
@@ -181,6 +173,5 @@ TEST(SupportLabels, SupportIsCutIntoItsBlocksAgainAsAdaptCutsIt) {
   const std::vector<int32_t> member = points_in_blocks(s, recut, chosen);
   int64_t in = 0;
   for (const int32_t m : member) in += m >= 0;
-  EXPECT_GE(static_cast<double>(in), 0.9 * static_cast<double>(s.size()))
-      << in << " of " << s.size();
+  EXPECT_GE(static_cast<double>(in), 0.9 * static_cast<double>(s.size())) << in << " of " << s.size();
 }

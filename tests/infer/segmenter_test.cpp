@@ -1,20 +1,20 @@
 // Whole-scan segmentation against a brute-force reference: every block of the grid run on its own,
 // softmax averaged per point over the blocks that hold it.
-#include <gtest/gtest.h>
+#include "pointmaml/infer/segmenter.h"
 
 #include <c10/core/InferenceMode.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <numeric>
 
+#include "model/random_weights.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/data/blocks.h"
-#include "pointmaml/infer/segmenter.h"
 #include "pointmaml/model/folded_pointnet.h"
-#include "model/random_weights.h"
 
 using namespace pointmaml;
 
@@ -38,7 +38,8 @@ Room test_room(int64_t n, uint64_t seed) {
     const bool corner = i < 2;
     r.xyz.push_back(corner ? static_cast<float>(3 * i) : static_cast<float>(rng.uniform(0, 3)));
     r.xyz.push_back(corner ? static_cast<float>(2 * i) : static_cast<float>(rng.uniform(0, 2)));
-    r.xyz.push_back(corner ? static_cast<float>(1.5 * static_cast<double>(i)) : static_cast<float>(rng.uniform(0, 1.5)));
+    r.xyz.push_back(corner ? static_cast<float>(1.5 * static_cast<double>(i))
+                           : static_cast<float>(rng.uniform(0, 1.5)));
     for (int d = 0; d < 3; ++d) r.rgb.push_back(static_cast<uint8_t>(rng.uniform_int(256)));
   }
   return r;
@@ -61,11 +62,13 @@ struct Reference {
 };
 
 // Every block through the network on its own (PointNet features of data/blocks.h), softmax averaged.
-Reference brute_force(const Room& room, const Params& p, const PointNetOptions& o, Params* stats, double size, double stride) {
+Reference brute_force(const Room& room, const Params& p, const PointNetOptions& o, Params* stats, double size,
+                      double stride) {
   c10::InferenceMode guard;
   const int64_t n = room.size();
   const double ex = 3, ey = 2, ez = 1.5;
-  const int64_t gx = blocks_holding(ex, ex, size, stride).back() + 1, gy = blocks_holding(ey, ey, size, stride).back() + 1;
+  const int64_t gx = blocks_holding(ex, ex, size, stride).back() + 1,
+                gy = blocks_holding(ey, ey, size, stride).back() + 1;
   std::vector<std::vector<int64_t>> members(static_cast<size_t>(gx * gy));
   for (int64_t i = 0; i < n; ++i) {
     for (int64_t x : blocks_holding(room.xyz[static_cast<size_t>(i * 3)], ex, size, stride)) {
@@ -85,19 +88,22 @@ Reference brute_force(const Room& room, const Params& p, const PointNetOptions& 
   for (int64_t cell = 0; cell < gx * gy; ++cell) {
     const auto& m = members[static_cast<size_t>(cell)];
     if (m.empty()) continue;
-    const double cx = static_cast<double>(cell / gy) * stride + size / 2, cy = static_cast<double>(cell % gy) * stride + size / 2;
+    const double cx = static_cast<double>(cell / gy) * stride + size / 2,
+                 cy = static_cast<double>(cell % gy) * stride + size / 2;
     at::Tensor x = at::empty({1, static_cast<int64_t>(m.size()), 9});
     auto a = x.accessor<float, 3>();
     for (size_t j = 0; j < m.size(); ++j) {
       const size_t i = static_cast<size_t>(m[j]);
       const double px = room.xyz[i * 3], py = room.xyz[i * 3 + 1], pz = room.xyz[i * 3 + 2];
-      const double v[9] = {px - cx, py - cy, pz, room.rgb[i * 3] / 255.0, room.rgb[i * 3 + 1] / 255.0, room.rgb[i * 3 + 2] / 255.0,
-                           px / ex, py / ey, pz / ez};
+      const double v[9] = {
+          px - cx, py - cy, pz,     room.rgb[i * 3] / 255.0, room.rgb[i * 3 + 1] / 255.0, room.rgb[i * 3 + 2] / 255.0,
+          px / ex, py / ey, pz / ez};
       for (int d = 0; d < 9; ++d) a[0][static_cast<int64_t>(j)][d] = static_cast<float>(v[d]);
     }
     const at::Tensor prob = at::softmax(forward(p, o, x, f).logits[0], 1).contiguous();
     for (size_t j = 0; j < m.size(); ++j) {
-      for (int64_t c = 0; c < o.classes; ++c) ref.prob[static_cast<size_t>(m[j])][static_cast<size_t>(c)] += prob[static_cast<int64_t>(j)][c].item<float>();
+      for (int64_t c = 0; c < o.classes; ++c)
+        ref.prob[static_cast<size_t>(m[j])][static_cast<size_t>(c)] += prob[static_cast<int64_t>(j)][c].item<float>();
       ++votes[static_cast<size_t>(m[j])];
     }
   }
@@ -179,8 +185,10 @@ TEST_P(SegmenterOrder, LabelsFollowTheirPointsWhateverTheInputOrder) {
   Room shuffled = room;
   for (size_t k = 0; k < perm.size(); ++k) {
     for (int d = 0; d < 3; ++d) {
-      shuffled.xyz[k * 3 + static_cast<size_t>(d)] = room.xyz[static_cast<size_t>(perm[k]) * 3 + static_cast<size_t>(d)];
-      shuffled.rgb[k * 3 + static_cast<size_t>(d)] = room.rgb[static_cast<size_t>(perm[k]) * 3 + static_cast<size_t>(d)];
+      shuffled.xyz[k * 3 + static_cast<size_t>(d)] =
+          room.xyz[static_cast<size_t>(perm[k]) * 3 + static_cast<size_t>(d)];
+      shuffled.rgb[k * 3 + static_cast<size_t>(d)] =
+          room.rgb[static_cast<size_t>(perm[k]) * 3 + static_cast<size_t>(d)];
     }
   }
   const Segmentation b = segment_room(shuffled, p, o, running_stats ? &stats : nullptr, s, at::kCPU);
@@ -192,7 +200,9 @@ TEST_P(SegmenterOrder, LabelsFollowTheirPointsWhateverTheInputOrder) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Segmenter, SegmenterOrder, ::testing::Values(true, false),
-                         [](const ::testing::TestParamInfo<bool>& i) { return i.param ? "RunningStats" : "ScanBatchStatsAndChunks"; });
+                         [](const ::testing::TestParamInfo<bool>& i) {
+                           return i.param ? "RunningStats" : "ScanBatchStatsAndChunks";
+                         });
 
 TEST(Segmenter, LargeBlocksAreCutIntoBalancedChunksWithoutRepeats) {
   const Room room = test_room(3000, 5);  // 6 blocks of ~500 points
@@ -241,7 +251,8 @@ TEST(Segmenter, PointsOfTooSmallBlocksTakeTheirNearestNeighboursLabel) {
     int64_t nearest = -1;
     for (int64_t j = 2; j < room.size() - 3; ++j) {
       double d = 0;
-      for (int k = 0; k < 3; ++k) d += std::pow(room.xyz[static_cast<size_t>(i * 3 + k)] - room.xyz[static_cast<size_t>(j * 3 + k)], 2);
+      for (int k = 0; k < 3; ++k)
+        d += std::pow(room.xyz[static_cast<size_t>(i * 3 + k)] - room.xyz[static_cast<size_t>(j * 3 + k)], 2);
       if (d < best) best = d, nearest = j;
     }
     EXPECT_EQ(seg.label[static_cast<size_t>(i)], seg.label[static_cast<size_t>(nearest)]);
@@ -285,7 +296,7 @@ TEST(Segmenter, RefusesAScanBeyondTheMemoryLimit) {
 // blocks (closed spans), the same 9 features in every mode, bit for bit.
 TEST(Segmenter, SeesTheFeaturesTheBlockerComputes) {
   Room room = test_room(900, 11);
-  room.xyz[3 * 5] = 1.0f;  // a point on a block boundary: in both blocks, for both
+  room.xyz[3 * 5] = 1.0f;               // a point on a block boundary: in both blocks, for both
   for (auto& v : room.xyz) v += 7.25f;  // a room not at the origin
   const PointNetOptions o = arch(Norm::kGroup);
   const Params p = fixtures::random_pointnet(o, 12);

@@ -4,9 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include "infer/two_class_room.h"
 #include "pointmaml/data/blocks.h"
 #include "pointmaml/infer/site_adapt.h"
-#include "infer/two_class_room.h"
 
 using namespace pointmaml;
 

@@ -4,10 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include "infer/two_class_room.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/data/blocks.h"
 #include "pointmaml/io/class_map.h"
-#include "infer/two_class_room.h"
 
 using namespace pointmaml;
 

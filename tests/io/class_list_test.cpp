@@ -44,8 +44,7 @@ TEST(ClassList, FromTextAndFiles) {
   write_file_atomic((d / "s.json").string(), R"({"class_names": ["a", "b"]})");
   EXPECT_THAT(read_class_names((d / "s.json").string()), ElementsAre("a", "b"));
   write_file_atomic((d / "map.txt").string(), "classes ground tree building\n");
-  EXPECT_THAT(read_class_names((d / "map.txt").string()),
-              ElementsAre("ground", "tree", "building"));
+  EXPECT_THAT(read_class_names((d / "map.txt").string()), ElementsAre("ground", "tree", "building"));
   EXPECT_THROW(read_class_names((d / "none.txt").string()), Error);
   fs::remove_all(d);
 }

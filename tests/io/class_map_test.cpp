@@ -63,8 +63,9 @@ TEST(ClassMap, DefaultIsS3disThirteenWithUnknownToClutter) {
 }
 
 TEST_F(ClassMapFile, AliasesByNameAndIndexWithCommentsAndBlankLines) {
-  const ClassMap m = ClassMap::load(write("# S3DIS plus aliases\n\nstairs clutter   # PointNet's choice\npillar 4\n"
-                                          "  Pole  pillar\n"));
+  const ClassMap m =
+      ClassMap::load(write("# S3DIS plus aliases\n\nstairs clutter   # PointNet's choice\npillar 4\n"
+                           "  Pole  pillar\n"));
   EXPECT_EQ(m.num_classes(), 13);
   EXPECT_EQ(m.index_of("stairs"), 12);
   EXPECT_EQ(m.index_of("pillar"), 4);
@@ -94,7 +95,8 @@ TEST_F(ClassMapFile, CustomClassListForAnotherDataset) {
 }
 
 TEST_F(ClassMapFile, BadLinesNamePathAndLine) {
-  EXPECT_EQ(error_of("stairs clutter extra\n"), "F:1: expected `name index` or `name othername`, got 3 words: 'stairs clutter extra'");
+  EXPECT_EQ(error_of("stairs clutter extra\n"),
+            "F:1: expected `name index` or `name othername`, got 3 words: 'stairs clutter extra'");
   EXPECT_NE(error_of("\n# c\nstairs 13\n").find("F:3: expected a class index 0..12 or one of the classes [ceiling"),
             std::string::npos);
   EXPECT_NE(error_of("stairs stepladder\n").find("F:1: expected a class index"), std::string::npos);
@@ -103,7 +105,8 @@ TEST_F(ClassMapFile, BadLinesNamePathAndLine) {
   EXPECT_EQ(error_of("classes a b\nclasses c\n"), "F:2: expected one `classes` line, got a second one");
   EXPECT_EQ(error_of("classes\n"), "F:1: expected `classes name1 name2 ...`, got no names");
   EXPECT_EQ(error_of("x wall\nx floor\n"), "F:2: 'x' already maps to wall, got a second mapping to floor");
-  EXPECT_EQ(error_of("\nunknown nothing\n"), "F:2: expected `unknown` to name a class, an index or `error`, got 'nothing'");
+  EXPECT_EQ(error_of("\nunknown nothing\n"),
+            "F:2: expected `unknown` to name a class, an index or `error`, got 'nothing'");
   EXPECT_EQ(error_of("classes 3 b\n"), "F:1: expected class names, got the number '3'");
 }
 

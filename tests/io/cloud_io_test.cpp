@@ -23,8 +23,7 @@ namespace {
 
 fs::path make_temp_dir(const std::string& tag) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name =
-      std::string("pm_cloud_") + std::to_string(::getpid()) + "_" + tag + "_" + info->name();
+  std::string name = std::string("pm_cloud_") + std::to_string(::getpid()) + "_" + tag + "_" + info->name();
   for (char& c : name)
     if (c == '/') c = '_';
   const fs::path dir = fs::temp_directory_path() / name;
@@ -66,12 +65,9 @@ struct Format {
 };
 
 const Format kFormats[] = {
-    {"npy", ".npy", false, 0.0, false, false},
-    {"ply_binary", ".ply", false, 0.0, true, true},
-    {"ply_ascii", ".ply", true, 0.0, true, true},
-    {"pcd_binary", ".pcd", false, 0.0, true, true},
-    {"pcd_ascii", ".pcd", true, 0.0, true, true},
-    {"text", ".txt", false, 6e-4, true, true},  // 3 decimals
+    {"npy", ".npy", false, 0.0, false, false},    {"ply_binary", ".ply", false, 0.0, true, true},
+    {"ply_ascii", ".ply", true, 0.0, true, true}, {"pcd_binary", ".pcd", false, 0.0, true, true},
+    {"pcd_ascii", ".pcd", true, 0.0, true, true}, {"text", ".txt", false, 6e-4, true, true},  // 3 decimals
     {"csv", ".csv", false, 6e-4, true, true},
 };
 
@@ -106,8 +102,7 @@ TEST_P(CloudRoundTrip, WriteThenReadGivesTheSameRoom) {
   if (format.tolerance == 0.0) {
     EXPECT_EQ(back.xyz, room.xyz);
   } else {
-    for (size_t k = 0; k < room.xyz.size(); ++k)
-      ASSERT_NEAR(back.xyz[k], room.xyz[k], format.tolerance) << k;
+    for (size_t k = 0; k < room.xyz.size(); ++k) ASSERT_NEAR(back.xyz[k], room.xyz[k], format.tolerance) << k;
   }
   if (rgb || format.keeps_absent) {
     EXPECT_EQ(back.rgb, room.rgb);
@@ -118,11 +113,10 @@ TEST_P(CloudRoundTrip, WriteThenReadGivesTheSameRoom) {
 }
 
 INSTANTIATE_TEST_SUITE_P(FormatsTimesOptions, CloudRoundTrip,
-                         ::testing::Combine(::testing::ValuesIn(kFormats), ::testing::Bool(),
-                                            ::testing::Bool(), ::testing::Values(0, 1, 3, 7)),
+                         ::testing::Combine(::testing::ValuesIn(kFormats), ::testing::Bool(), ::testing::Bool(),
+                                            ::testing::Values(0, 1, 3, 7)),
                          [](const ::testing::TestParamInfo<RoundTripParam>& info) {
-                           return std::get<0>(info.param).name +
-                                  (std::get<1>(info.param) ? "_rgb" : "_norgb") +
+                           return std::get<0>(info.param).name + (std::get<1>(info.param) ? "_rgb" : "_norgb") +
                                   (std::get<2>(info.param) ? "_label" : "_nolabel") + "_" +
                                   std::to_string(std::get<3>(info.param));
                          });
@@ -133,8 +127,7 @@ class CloudIoTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
   std::string put(const std::string& name, const std::string& bytes) {
     const std::string p = (dir_ / name).string();
-    std::ofstream(p, std::ios::binary)
-        .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    std::ofstream(p, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     return p;
   }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
@@ -151,8 +144,7 @@ TEST_F(CloudIoTest, FormatByExtension) {
   EXPECT_EQ(cloud_format_of("x.laz"), CloudFormat::kLas);  // whose reader refuses it with the fix
   EXPECT_EQ(cloud_format_of("x.e57"), CloudFormat::kE57);
   const std::string msg = error_of([] { read_cloud("scan.obj"); });
-  EXPECT_THAT(
-      msg, HasSubstr("scan.obj: expected a point-cloud file ending in one of .npy .ply .pcd .txt"));
+  EXPECT_THAT(msg, HasSubstr("scan.obj: expected a point-cloud file ending in one of .npy .ply .pcd .txt"));
   EXPECT_THAT(msg, HasSubstr(".las .laz .e57, got \".obj\""));
   EXPECT_THAT(error_of([] { parse_cloud_format("obj"); }),
               HasSubstr("expected one of auto npy ply pcd text bin las e57"));
@@ -216,9 +208,8 @@ TEST_F(CloudIoTest, BinWithLabelsFromASeparateFile) {
   for (int32_t l : a.label) ++hist[static_cast<size_t>(l)];
   EXPECT_EQ(hist, (std::vector<int>{19, 14, 39, 2, 2, 2, 6, 4, 2, 2, 3, 0, 5}));
   o.labels_path = data_dir() + "mmdet3d_fixtures/s3dis/semantic_mask/Area_1_office_2.bin";
-  EXPECT_THAT(
-      error_of([&] { read_cloud(data_dir() + "unlabeled_real/scannet_scene0000_00.bin", o); }),
-      HasSubstr("expected 40684 labels (one per point of the cloud), got 100"));
+  EXPECT_THAT(error_of([&] { read_cloud(data_dir() + "unlabeled_real/scannet_scene0000_00.bin", o); }),
+              HasSubstr("expected 40684 labels (one per point of the cloud), got 100"));
   // Written back as .bin and read again; .bin cannot hold a cloud without colour.
   write_cloud(path("a.bin"), a);
   const Room b = read_cloud(path("a.bin"));
@@ -226,8 +217,7 @@ TEST_F(CloudIoTest, BinWithLabelsFromASeparateFile) {
   EXPECT_EQ(b.rgb, a.rgb);
   Room plain;
   plain.xyz = {1, 2, 3};
-  EXPECT_THAT(error_of([&] { write_cloud(path("p.bin"), plain); }),
-              HasSubstr("stores x y z r g b"));
+  EXPECT_THAT(error_of([&] { write_cloud(path("p.bin"), plain); }), HasSubstr("stores x y z r g b"));
 }
 
 TEST_F(CloudIoTest, DescribeSaysFormatHeaderCountBoundsAndLabels) {
@@ -261,19 +251,15 @@ TEST_F(CloudIoTest, WriteErrors) {
   room.rgb = {1, 2, 3};
   put("file", "x");
   for (const char* ext : {".ply", ".pcd", ".txt", ".csv", ".npy", ".bin"})
-    EXPECT_THAT(error_of([&] { write_cloud(path("file") + "/out" + ext, room); }),
-                HasSubstr("to be a directory"))
+    EXPECT_THAT(error_of([&] { write_cloud(path("file") + "/out" + ext, room); }), HasSubstr("to be a directory"))
         << ext;
   const std::vector<float> conf = {1.f};
   CloudWriteOptions o;
   o.confidence = &conf;
-  EXPECT_THAT(error_of([&] { write_cloud(path("c.pcd"), room, o); }),
-              HasSubstr("confidence is written to .ply only"));
-  EXPECT_THAT(error_of([&] { write_cloud(path("c.obj"), room); }),
-              HasSubstr("expected a point-cloud file ending in"));
+  EXPECT_THAT(error_of([&] { write_cloud(path("c.pcd"), room, o); }), HasSubstr("confidence is written to .ply only"));
+  EXPECT_THAT(error_of([&] { write_cloud(path("c.obj"), room); }), HasSubstr("expected a point-cloud file ending in"));
   fs::create_directories(path("dir.ply"));
-  EXPECT_THAT(error_of([&] { read_cloud(path("dir.ply")); }),
-              HasSubstr("expected a file, got a directory"));
+  EXPECT_THAT(error_of([&] { read_cloud(path("dir.ply")); }), HasSubstr("expected a file, got a directory"));
 }
 
 std::string run(const std::string& cmd, int* rc) {
@@ -307,13 +293,11 @@ TEST_F(CloudIoTest, CliConvertsPcdToPlyAndDescribesIt) {
   EXPECT_THAT(info, HasSubstr("element vertex 170986"));
   // Text with an extra column, through --label-column, and the ascii PLY option.
   const std::string txt = data_dir() + "mmdet3d_fixtures/scannet_scene0000_00_xyzrgb_sem_ins.txt";
-  run(std::string(PM_CLI) + " convert " + txt + " " + path("s.ply") + " --label-column 6 --ascii",
-      &rc);
+  run(std::string(PM_CLI) + " convert " + txt + " " + path("s.ply") + " --label-column 6 --ascii", &rc);
   EXPECT_EQ(rc, 0);
   EXPECT_EQ(read_cloud(path("s.ply")).label.size(), 100u);
   // Failures exit non-zero with the reason.
-  const std::string bad =
-      run(std::string(PM_CLI) + " convert " + path("none.pcd") + " " + path("x.ply"), &rc);
+  const std::string bad = run(std::string(PM_CLI) + " convert " + path("none.pcd") + " " + path("x.ply"), &rc);
   EXPECT_EQ(rc, 1);
   EXPECT_THAT(bad, HasSubstr("error: "));
   EXPECT_THAT(bad, HasSubstr("none.pcd: no such file"));

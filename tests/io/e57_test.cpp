@@ -24,7 +24,9 @@ class E57Test : public pointmaml::testing::TempDirTest {};
 
 // truth.json names extension fields in Clark notation ("{namespace-uri}normalX"); the reader
 // gives the local name.
-std::string local_name(const std::string& s) { return s.substr(s.find('}') == std::string::npos ? 0 : s.find('}') + 1); }
+std::string local_name(const std::string& s) {
+  return s.substr(s.find('}') == std::string::npos ? 0 : s.find('}') + 1);
+}
 const Json& by_local_name(const Json& object, const std::string& name) {
   for (auto it = object.begin(); it != object.end(); ++it)
     if (local_name(it.key()) == name) return it.value();
@@ -39,10 +41,11 @@ const Json& by_local_name(const Json& object, const std::string& name) {
 struct TinyE57 {
   std::vector<double> x, y, z;
   std::vector<int> red, intensity, state;
-  std::string pose = "<pose type=\"Structure\"><rotation type=\"Structure\"><w type=\"Float\">0.7071067811865476</w>"
-                     "<x type=\"Float\">0</x><y type=\"Float\">0</y><z type=\"Float\">0.7071067811865476</z></rotation>"
-                     "<translation type=\"Structure\"><x type=\"Float\">10</x><y type=\"Float\">20</y>"
-                     "<z type=\"Float\">30</z></translation></pose>";
+  std::string pose =
+      "<pose type=\"Structure\"><rotation type=\"Structure\"><w type=\"Float\">0.7071067811865476</w>"
+      "<x type=\"Float\">0</x><y type=\"Float\">0</y><z type=\"Float\">0.7071067811865476</z></rotation>"
+      "<translation type=\"Structure\"><x type=\"Float\">10</x><y type=\"Float\">20</y>"
+      "<z type=\"Float\">30</z></translation></pose>";
   int64_t declared_records = -1;  // recordCount in the XML (-1: the true count)
 
   std::string bytes() const {
@@ -226,15 +229,18 @@ TEST_F(E57Test, EveryRealSampleMatchesTheIndependentDecode) {
         const char* type[] = {"Float", "Integer", "ScaledInteger"};
         EXPECT_EQ(type[static_cast<int>(s.prototype[f].type)], tf["type"].get<std::string>());
         if (tf.contains("precision")) EXPECT_EQ(s.prototype[f].single, tf["precision"] == "single");
-        if (tf["type"] != "Float" && tf.contains("minimum")) EXPECT_EQ(s.prototype[f].int_min, tf["minimum"].get<int64_t>());
+        if (tf["type"] != "Float" && tf.contains("minimum"))
+          EXPECT_EQ(s.prototype[f].int_min, tf["minimum"].get<int64_t>());
         if (tf.contains("scale")) EXPECT_DOUBLE_EQ(s.prototype[f].scale, tf["scale"].get<double>());
       }
       EXPECT_EQ(s.has_pose, !ts["pose"].is_null());
       if (!ts["pose"].is_null()) {
         if (ts["pose"].contains("translation_xyz"))
-          for (size_t a = 0; a < 3; ++a) EXPECT_DOUBLE_EQ(s.translation[a], ts["pose"]["translation_xyz"][a].get<double>());
+          for (size_t a = 0; a < 3; ++a)
+            EXPECT_DOUBLE_EQ(s.translation[a], ts["pose"]["translation_xyz"][a].get<double>());
         if (ts["pose"].contains("rotation_wxyz"))
-          for (size_t a = 0; a < 4; ++a) EXPECT_NEAR(s.rotation[a], ts["pose"]["rotation_wxyz"][a].get<double>(), 1e-12);
+          for (size_t a = 0; a < 4; ++a)
+            EXPECT_NEAR(s.rotation[a], ts["pose"]["rotation_wxyz"][a].get<double>(), 1e-12);
         else
           EXPECT_EQ(s.rotation, (std::array<double, 4>{1, 0, 0, 0}));
       }
@@ -267,14 +273,15 @@ TEST_F(E57Test, EveryRealSampleMatchesTheIndependentDecode) {
         EXPECT_EQ(h, want) << it.key();
       }
       valid_total += b.contains("valid_cartesian_points") ? b["valid_cartesian_points"].get<int64_t>()
-                                                         : b["valid_spherical_points"].get<int64_t>();
+                                                          : b["valid_spherical_points"].get<int64_t>();
     }
     // The Room: valid points of every scan, in one frame.
     const Room room = read_cloud(full);
     EXPECT_EQ(room.size(), valid_total);
     if (t["data3D"].size() == 1) {
       const Json& b = t["data3D"][0]["binary"];
-      const Json bounds = b.contains("valid_cartesian_bounds") ? b["valid_cartesian_bounds"] : b["valid_spherical_as_cartesian_bounds"];
+      const Json bounds =
+          b.contains("valid_cartesian_bounds") ? b["valid_cartesian_bounds"] : b["valid_spherical_as_cartesian_bounds"];
       const Json& pose = t["data3D"][0]["pose"];
       for (size_t a = 0; a < 3; ++a) {
         const double shift = pose.is_null() ? 0.0 : pose["translation_xyz"][a].get<double>();

@@ -23,8 +23,8 @@ inline std::string shared_data(const std::string& rel) {
 }  // namespace pointmaml::testing
 
 /// Skips the test with one line naming the missing real-data path.
-#define PM_SKIP_WITHOUT_SHARED(var, rel)                                                  \
-  const std::string var = ::pointmaml::testing::shared_data(rel);                         \
+#define PM_SKIP_WITHOUT_SHARED(var, rel)                          \
+  const std::string var = ::pointmaml::testing::shared_data(rel); \
   if (var.empty()) GTEST_SKIP() << "needs ../shared/data/" << (rel) << " (not on this machine)"
 
 namespace pointmaml::testing {

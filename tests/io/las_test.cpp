@@ -227,7 +227,8 @@ TEST_F(LasTest, WriteReadRoundTripOverEveryPointFormatAndVersion) {
         p.scan_direction.push_back(static_cast<uint8_t>(rng() & 1));
         p.edge_of_flight_line.push_back(static_cast<uint8_t>(rng() & 1));
         p.scanner_channel.push_back(static_cast<uint8_t>(ext ? rng() % 4 : 0));
-        p.scan_angle.push_back(static_cast<int16_t>(ext ? static_cast<int>(rng() % 60001) - 30000 : static_cast<int>(rng() % 181) - 90));
+        p.scan_angle.push_back(
+            static_cast<int16_t>(ext ? static_cast<int>(rng() % 60001) - 30000 : static_cast<int>(rng() % 181) - 90));
         p.user_data.push_back(static_cast<uint8_t>(rng() & 0xFF));
         p.point_source_id.push_back(static_cast<uint16_t>(rng() & 0xFFFF));
         p.gps_time.push_back(2.0e8 + (rng() % 1000000) * 1e-3);
@@ -331,13 +332,17 @@ TEST_F(LasTest, LabelsWrittenIntoACopyChangeOnlyTheClassification) {
     EXPECT_EQ(r.points.class_flags, c.points.class_flags);
     const LasHeader h = r.header;
     for (size_t i = 0; i < a.size(); ++i) {
-      const bool class_byte = i >= h.offset_to_point_data &&
-                              (i - h.offset_to_point_data) % h.record_length == static_cast<size_t>(format >= 6 ? 16 : 15);
+      const bool class_byte = i >= h.offset_to_point_data && (i - h.offset_to_point_data) % h.record_length ==
+                                                                 static_cast<size_t>(format >= 6 ? 16 : 15);
       if (!class_byte) ASSERT_EQ(a[i], b[i]) << "byte " << i;
     }
     labels[0] = format >= 6 ? 256 : 32;
-    EXPECT_THAT(error_of([&] { write_las_labels(path("in.las"), path("bad.las"), labels); }), HasSubstr("expected a label 0.."));
-    EXPECT_THAT(error_of([&] { write_las_labels(path("in.las"), path("bad.las"), {1, 2}); }), HasSubstr("one label per point"));
+    EXPECT_THAT(error_of([&] { write_las_labels(path("in.las"), path("bad.las"), labels); }),
+                HasSubstr("expected a label 0.."));
+    EXPECT_THAT(error_of([&] {
+                  write_las_labels(path("in.las"), path("bad.las"), {1, 2});
+                }),
+                HasSubstr("one label per point"));
   }
 }
 

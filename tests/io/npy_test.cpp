@@ -96,14 +96,17 @@ TEST_F(NpyFiles, RoundTripsEveryDtypeAndShape) {
 
 TEST_F(NpyFiles, ReadsNumpyHeaderVariants) {
   const std::vector<float> v = {1, 2, 3, 4, 5, 6};
-  const NpyArray a = read_npy(write_raw("v1.npy", npy_bytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", raw(v))));
+  const NpyArray a =
+      read_npy(write_raw("v1.npy", npy_bytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", raw(v))));
   EXPECT_EQ(a.shape, (std::vector<int64_t>{2, 3}));
   float back[6];
   std::memcpy(back, a.bytes.data(), sizeof back);
   EXPECT_EQ(back[5], 6.0f);
-  const NpyArray b = read_npy(write_raw("v2.npy", npy_bytes("{\"shape\": (6,), \"fortran_order\": False, \"descr\": \"<f4\"}", raw(v), 2)));
+  const NpyArray b = read_npy(
+      write_raw("v2.npy", npy_bytes("{\"shape\": (6,), \"fortran_order\": False, \"descr\": \"<f4\"}", raw(v), 2)));
   EXPECT_EQ(b.shape, (std::vector<int64_t>{6}));
-  const NpyArray c = read_npy(write_raw("py2.npy", npy_bytes("{'descr': '<u1', 'fortran_order': False, 'shape': (3L, 2L), }", std::string(6, 'x'))));
+  const NpyArray c = read_npy(write_raw(
+      "py2.npy", npy_bytes("{'descr': '<u1', 'fortran_order': False, 'shape': (3L, 2L), }", std::string(6, 'x'))));
   EXPECT_EQ(c.dtype, "|u1");
   EXPECT_EQ(c.shape, (std::vector<int64_t>{3, 2}));
   // A header past 64 KiB needs format 2.0.
@@ -123,12 +126,14 @@ TEST_F(NpyFiles, BadFilesSayWhatWasExpected) {
   const std::string data = raw(std::vector<float>(6, 1.0f));
   const std::vector<std::pair<std::string, std::string>> cases = {
       {write_raw("empty.npy", ""), "expected a .npy file (starting with \\x93NUMPY), got a file of 0 bytes"},
-      {write_raw("magic.npy", "PK\x03\x04 this is a zip file"), "expected a .npy file (starting with \\x93NUMPY), got other data"},
+      {write_raw("magic.npy", "PK\x03\x04 this is a zip file"),
+       "expected a .npy file (starting with \\x93NUMPY), got other data"},
       {write_raw("short_header.npy", npy_bytes(d, data).substr(0, 40)), "got a file of only 40 bytes (truncated)"},
       {write_raw("truncated.npy", npy_bytes(d, data.substr(0, 20))), "= 24 bytes, but the file holds 20 bytes"},
       {write_raw("lying.npy", npy_bytes("{'descr': '<f4', 'fortran_order': False, 'shape': (10, 3), }", data)),
        "the header says shape (10, 3) of <f4 = 120 bytes, but the file holds 24 bytes"},
-      {write_raw("overflow.npy", npy_bytes("{'descr': '<f8', 'fortran_order': False, 'shape': (4611686018427387904, 8), }", data)),
+      {write_raw("overflow.npy",
+                 npy_bytes("{'descr': '<f8', 'fortran_order': False, 'shape': (4611686018427387904, 8), }", data)),
        "more bytes than 64 bits count"},
       {write_raw("fortran.npy", npy_bytes("{'descr': '<f4', 'fortran_order': True, 'shape': (2, 3), }", data)),
        "expected C order (fortran_order False), got a Fortran-ordered array"},
@@ -136,13 +141,15 @@ TEST_F(NpyFiles, BadFilesSayWhatWasExpected) {
        "expected a little-endian dtype ('<f4'), got '>f4'"},
       {write_raw("complex.npy", npy_bytes("{'descr': '<c8', 'fortran_order': False, 'shape': (3,), }", data)),
        "expected a dtype among <f4 <f8"},
-      {write_raw("structured.npy", npy_bytes("{'descr': [('x', '<f4')], 'fortran_order': False, 'shape': (6,), }", data)),
+      {write_raw("structured.npy",
+                 npy_bytes("{'descr': [('x', '<f4')], 'fortran_order': False, 'shape': (6,), }", data)),
        "got a structured dtype"},
       {write_raw("no_shape.npy", npy_bytes("{'descr': '<f4', 'fortran_order': False, }", data)),
        "expected a .npy header with descr, fortran_order and shape"},
       {write_raw("bad_shape.npy", npy_bytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, -3), }", data)),
        "expected a non-negative dimension at byte"},
-      {write_raw("version.npy", std::string("\x93NUMPY\x09\x00\x10\x00{}", 12)), "expected .npy format version 1, 2 or 3, got 9"},
+      {write_raw("version.npy", std::string("\x93NUMPY\x09\x00\x10\x00{}", 12)),
+       "expected .npy format version 1, 2 or 3, got 9"},
       {path("missing.npy"), "no such file"},
       {dir_.string(), "expected a .npy file, got a directory"},
   };
@@ -209,15 +216,19 @@ TEST_F(NpyFiles, NonFiniteRowsDroppedBadValuesAreErrors) {
             std::string::npos);
   EXPECT_NE(cloud_error_of(write7("rgb01.npy", {0, 0, 0, 0.5f, -0.1f, 0, 1})).find("expected rgb in 0..255"),
             std::string::npos);
-  EXPECT_NE(cloud_error_of(write7("frac.npy", {0, 0, 0, 1, 1, 1, 2.5f})).find("expected a label that is an integer >= 0, got 2.5"),
+  EXPECT_NE(cloud_error_of(write7("frac.npy", {0, 0, 0, 1, 1, 1, 2.5f}))
+                .find("expected a label that is an integer >= 0, got 2.5"),
             std::string::npos);
   EXPECT_NE(cloud_error_of(write7("neg.npy", {0, 0, 0, 1, 1, 1, -1})).find("got -1"), std::string::npos);
-  EXPECT_NE(cloud_error_of(write7("nanlabel.npy", {0, 0, 0, 1, 1, 1, nan})).find("expected a label"), std::string::npos);
-  EXPECT_NE(cloud_error_of(write7("allnan.npy", {nan, 0, 0, 1, 1, 1, 1})).find("got 1 rows all NaN/Inf"), std::string::npos);
+  EXPECT_NE(cloud_error_of(write7("nanlabel.npy", {0, 0, 0, 1, 1, 1, nan})).find("expected a label"),
+            std::string::npos);
+  EXPECT_NE(cloud_error_of(write7("allnan.npy", {nan, 0, 0, 1, 1, 1, 1})).find("got 1 rows all NaN/Inf"),
+            std::string::npos);
   std::vector<float> five(10, 1.0f);
   write_npy(path("five.npy"), "<f4", {2, 5}, five.data());
-  EXPECT_NE(cloud_error_of(path("five.npy")).find("expected a point cloud of shape [N,3] (xyz), [N,6] (xyz rgb) or [N,7]"),
-            std::string::npos);
+  EXPECT_NE(
+      cloud_error_of(path("five.npy")).find("expected a point cloud of shape [N,3] (xyz), [N,6] (xyz rgb) or [N,7]"),
+      std::string::npos);
   std::vector<int32_t> ints(6, 1);
   write_npy(path("ints.npy"), "<i4", {2, 3}, ints.data());
   EXPECT_NE(cloud_error_of(path("ints.npy")).find("expected a float32 or float64 point cloud, got dtype <i4"),

@@ -13,8 +13,8 @@
 #include <fstream>
 #include <numeric>
 
-#include "pointmaml/core/check.h"
 #include "io/io_fixture.h"
+#include "pointmaml/core/check.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -95,8 +95,10 @@ TEST_F(PcdTest, MosdTwoClassOption) {
 // 1..9 the table, 10·k.. object k.
 TEST_F(PcdTest, MosdTwoClassOptionOnAFileMadeHere) {
   const std::string body = "0 0 0 0\n3 1 0 0\n9 2 0 0\n10 3 0 0\n47 4 0 0\n";
-  const std::string f = put("m.pcd", "VERSION 0.7\nFIELDS label x y z\nSIZE 4 4 4 4\nTYPE U F F F\nCOUNT 1 1 1 1\n"
-                                      "WIDTH 5\nHEIGHT 1\nPOINTS 5\nDATA ascii\n" + body);
+  const std::string f = put("m.pcd",
+                            "VERSION 0.7\nFIELDS label x y z\nSIZE 4 4 4 4\nTYPE U F F F\nCOUNT 1 1 1 1\n"
+                            "WIDTH 5\nHEIGHT 1\nPOINTS 5\nDATA ascii\n" +
+                                body);
   PcdReadOptions o;
   o.mosd_two_class = true;
   PcdReadReport report;
@@ -129,8 +131,7 @@ TEST_F(PcdTest, UnlabelledRealScans) {
   EXPECT_FLOAT_EQ(*std::min_element(a.xyz.begin(), a.xyz.end()), -13.79978f);
   EXPECT_EQ(read_pcd(data_dir() + "unlabeled_real/room_scan2.pcd").size(), 112624);
   PcdReadReport report;
-  const Room t =
-      read_pcd(data_dir() + "unlabeled_real/table_scene_mug_stereo_textured.pcd", {}, &report);
+  const Room t = read_pcd(data_dir() + "unlabeled_real/table_scene_mug_stereo_textured.pcd", {}, &report);
   EXPECT_EQ(report.colour_field, "rgb");
   EXPECT_EQ(report.width * report.height, 307200);
   ASSERT_EQ(t.size(), 209280);
@@ -177,12 +178,11 @@ std::string compressed_pcd(const std::vector<float>& xyz, const std::vector<uint
     for (size_t i = 0; i < n; ++i) raw += le(xyz[3 * i + a]);
   for (size_t i = 0; i < n; ++i) raw += le(label[i]);
   std::string out(raw.size() * 2 + 16, '\0');
-  const unsigned c = lzf_compress(raw.data(), static_cast<unsigned>(raw.size()), &out[0],
-                                  static_cast<unsigned>(out.size()));
+  const unsigned c =
+      lzf_compress(raw.data(), static_cast<unsigned>(raw.size()), &out[0], static_cast<unsigned>(out.size()));
   out.resize(c);
-  return "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 2\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH " +
-         std::to_string(n) + "\nHEIGHT 1\nPOINTS " + std::to_string(n) +
-         "\nDATA binary_compressed\n" + le<uint32_t>(c) +
+  return "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 2\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH " + std::to_string(n) +
+         "\nHEIGHT 1\nPOINTS " + std::to_string(n) + "\nDATA binary_compressed\n" + le<uint32_t>(c) +
          le<uint32_t>(static_cast<uint32_t>(raw.size())) + out;
 }
 
@@ -198,16 +198,14 @@ TEST_F(PcdTest, CompressedFieldMajorAndCorruption) {
   EXPECT_EQ(r.xyz, xyz);
   EXPECT_EQ(r.label, std::vector<int32_t>(label.begin(), label.end()));
   // Truncated compressed data.
-  EXPECT_THAT(error_of([&] { read_pcd(put("t.pcd", s.substr(0, s.size() - 10))); }),
-              HasSubstr("truncated"));
+  EXPECT_THAT(error_of([&] { read_pcd(put("t.pcd", s.substr(0, s.size() - 10))); }), HasSubstr("truncated"));
   // Raw size disagreeing with POINTS.
   std::string lie = s;
   const size_t data_at = lie.find("binary_compressed\n") + 18;
   const std::string wrong = le<uint32_t>(1234);
   lie.replace(data_at + 4, 4, wrong);
   EXPECT_THAT(error_of([&] { read_pcd(put("l.pcd", lie)); }),
-              HasSubstr("byte " + std::to_string(data_at + 4) +
-                        ": expected an uncompressed size of 200 points x 14"));
+              HasSubstr("byte " + std::to_string(data_at + 4) + ": expected an uncompressed size of 200 points x 14"));
   // Garbage instead of LZF data.
   std::string bad = s;
   for (size_t k = data_at + 8; k < bad.size(); ++k) bad[k] = static_cast<char>(0xe0);
@@ -248,38 +246,27 @@ TEST_F(PcdTest, BadInputsSayWhatAndWhere) {
     EXPECT_THAT(msg, HasSubstr("byte " + std::to_string(head.size())));
     EXPECT_THAT(msg, HasSubstr("expected 3 points x 12 bytes = 36 bytes of binary data, got 24"));
   }
-  EXPECT_THAT(
-      error_of([&] {
-        read_pcd(put("wh.pcd",
-                     "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 640\nHEIGHT 480\nPOINTS 1000\n"
-                     "DATA ascii\n"));
-      }),
-      HasSubstr("expected POINTS = WIDTH x HEIGHT = 640 x 480 = 307200, got POINTS 1000"));
   EXPECT_THAT(error_of([&] {
-                read_pcd(put("ty.pcd",
-                             "FIELDS x y z\nSIZE 4 4 4\nTYPE F F D\nWIDTH 1\nDATA ascii\n1 2 3\n"));
+                read_pcd(put("wh.pcd",
+                             "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 640\nHEIGHT 480\nPOINTS 1000\n"
+                             "DATA ascii\n"));
               }),
-              HasSubstr("header line 3: field 'z': expected TYPE F, U or I, got \"D\""));
+              HasSubstr("expected POINTS = WIDTH x HEIGHT = 640 x 480 = 307200, got POINTS 1000"));
   EXPECT_THAT(
-      error_of([&] {
-        read_pcd(put("sz.pcd", "FIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 3\n"));
-      }),
+      error_of([&] { read_pcd(put("ty.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F D\nWIDTH 1\nDATA ascii\n1 2 3\n")); }),
+      HasSubstr("header line 3: field 'z': expected TYPE F, U or I, got \"D\""));
+  EXPECT_THAT(
+      error_of([&] { read_pcd(put("sz.pcd", "FIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 3\n")); }),
       HasSubstr("header line 2: expected SIZE with 3 values"));
-  EXPECT_THAT(error_of([&] {
-                read_pcd(put("f2.pcd",
-                             "FIELDS x y z\nSIZE 4 4 2\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 3\n"));
-              }),
-              HasSubstr("expected a float (TYPE F) of SIZE 4 or 8, got SIZE 2"));
   EXPECT_THAT(
-      error_of([&] {
-        read_pcd(put("nx.pcd", "FIELDS y z\nSIZE 4 4\nTYPE F F\nWIDTH 1\nDATA ascii\n2 3\n"));
-      }),
-      HasSubstr("header line 1: expected a field 'x' in FIELDS, got y z"));
+      error_of([&] { read_pcd(put("f2.pcd", "FIELDS x y z\nSIZE 4 4 2\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 3\n")); }),
+      HasSubstr("expected a float (TYPE F) of SIZE 4 or 8, got SIZE 2"));
+  EXPECT_THAT(error_of([&] { read_pcd(put("nx.pcd", "FIELDS y z\nSIZE 4 4\nTYPE F F\nWIDTH 1\nDATA ascii\n2 3\n")); }),
+              HasSubstr("header line 1: expected a field 'x' in FIELDS, got y z"));
   EXPECT_THAT(error_of([&] { read_pcd(put("kw.pcd", "ply\nformat ascii 1.0\n")); }),
               HasSubstr("header line 1: expected a PCD header keyword"));
-  EXPECT_THAT(
-      error_of([&] { read_pcd(put("nd.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\n")); }),
-      HasSubstr("expected a 'DATA ascii|binary|binary_compressed' line"));
+  EXPECT_THAT(error_of([&] { read_pcd(put("nd.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\n")); }),
+              HasSubstr("expected a 'DATA ascii|binary|binary_compressed' line"));
   const std::string ah = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nDATA ascii\n";
   EXPECT_THAT(error_of([&] { read_pcd(put("a1.pcd", ah + "1 2 3\n")); }),
               HasSubstr("expected 2 point lines (POINTS), got the end of the file after 1"));
@@ -290,23 +277,18 @@ TEST_F(PcdTest, BadInputsSayWhatAndWhere) {
   EXPECT_THAT(error_of([&] { read_pcd(put("a4.pcd", ah + "1 2 3\n4 5\n")); }),
               HasSubstr("a4.pcd:7: expected 3 values per point"));
   // A double beyond float32 and a 1 MB line.
-  EXPECT_THAT(
-      error_of([&] {
-        read_pcd(put("big.pcd",
-                     "FIELDS x y z\nSIZE 8 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n1e300 0 0\n"));
-      }),
-      HasSubstr("big.pcd:6: point 0: x = 1e+300 does not fit in float32"));
-  const std::string msg =
-      error_of([&] { read_pcd(put("long.pcd", ah + std::string(1 << 20, '1') + "\n")); });
+  EXPECT_THAT(error_of([&] {
+                read_pcd(put("big.pcd", "FIELDS x y z\nSIZE 8 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n1e300 0 0\n"));
+              }),
+              HasSubstr("big.pcd:6: point 0: x = 1e+300 does not fit in float32"));
+  const std::string msg = error_of([&] { read_pcd(put("long.pcd", ah + std::string(1 << 20, '1') + "\n")); });
   EXPECT_THAT(msg, HasSubstr("long.pcd:6: expected 3 values per point"));
   EXPECT_THAT(error_of([&] { read_pcd(path("none.pcd")); }), HasSubstr("none.pcd: no such file"));
-  EXPECT_THAT(error_of([&] { read_pcd(dir_.string()); }),
-              HasSubstr("expected a file, got a directory"));
+  EXPECT_THAT(error_of([&] { read_pcd(dir_.string()); }), HasSubstr("expected a file, got a directory"));
   put("afile", "x");
   Room room;
   room.xyz = {1, 2, 3};
-  EXPECT_THAT(error_of([&] { write_pcd(path("afile") + "/o.pcd", room); }),
-              HasSubstr("to be a directory"));
+  EXPECT_THAT(error_of([&] { write_pcd(path("afile") + "/o.pcd", room); }), HasSubstr("to be a directory"));
 }
 
 }  // namespace

@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pointmaml/core/check.h"
 #include "io/io_fixture.h"
+#include "pointmaml/core/check.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -95,8 +95,7 @@ TEST_F(PlyTest, ColourTypesAreScaled) {
       "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
       "property float z\nproperty ushort red\nproperty ushort green\nproperty ushort "
       "blue\nend_header\n";
-  u +=
-      le(0.f) + le(0.f) + le(0.f) + le<uint16_t>(65535) + le<uint16_t>(257 * 100) + le<uint16_t>(0);
+  u += le(0.f) + le(0.f) + le(0.f) + le<uint16_t>(65535) + le<uint16_t>(257 * 100) + le<uint16_t>(0);
   EXPECT_EQ(read_ply(put("u.ply", u)).rgb, (std::vector<uint8_t>{255, 100, 0}));
 
   // Floats holding 0..255 are recognised instead of saturating.
@@ -140,15 +139,13 @@ TEST_F(PlyTest, WriteConfidenceAndLabelBinaryAndAscii) {
   const std::vector<float> wrong = {1.f};
   PlyWriteOptions bad;
   bad.confidence = &wrong;
-  EXPECT_THAT(error_of([&] { write_ply(path("x.ply"), room, bad); }),
-              HasSubstr("confidence of size P = 2, got 1"));
+  EXPECT_THAT(error_of([&] { write_ply(path("x.ply"), room, bad); }), HasSubstr("confidence of size P = 2, got 1"));
 }
 
 TEST_F(PlyTest, NanAndHugeValuesAreKeptNotCrashed) {
-  const Room r =
-      read_ply(put("n.ply",
-                   "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                   "property float z\nend_header\nnan 0 0\n1e30 -1e30 0\n0 inf 1\n"));
+  const Room r = read_ply(put("n.ply",
+                              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                              "property float z\nend_header\nnan 0 0\n1e30 -1e30 0\n0 inf 1\n"));
   ASSERT_EQ(r.size(), 3);
   EXPECT_TRUE(std::isnan(r.xyz[0]));
   EXPECT_EQ(r.xyz[3], 1e30f);
@@ -175,8 +172,7 @@ TEST_F(PlyTest, BadInputsSayWhatAndWhere) {
   // Empty file.
   EXPECT_THAT(error_of([&] { read_ply(put("e.ply", "")); }), HasSubstr("empty file"));
   // Not a PLY.
-  EXPECT_THAT(error_of([&] { read_ply(put("m.ply", "plyx\n")); }),
-              HasSubstr("header line 1: expected 'ply'"));
+  EXPECT_THAT(error_of([&] { read_ply(put("m.ply", "plyx\n")); }), HasSubstr("header line 1: expected 'ply'"));
   // Truncated binary body: 2 of 3 vertices; the message names the byte where data runs out.
   {
     const std::string msg = error_of([&] { read_ply(put("t.ply", h3 + v + v)); });
@@ -205,64 +201,51 @@ TEST_F(PlyTest, BadInputsSayWhatAndWhere) {
     const std::string a =
         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
         "property float z\nend_header\n1 2 3\n4 5 6\n";
-    EXPECT_THAT(error_of([&] { read_ply(put("a1.ply", a)); }),
-                HasSubstr("expected 3 vertex lines"));
+    EXPECT_THAT(error_of([&] { read_ply(put("a1.ply", a)); }), HasSubstr("expected 3 vertex lines"));
     EXPECT_THAT(error_of([&] { read_ply(put("a2.ply", a + "7 8 9\n1 1 1\n")); }),
                 HasSubstr("a2.ply:11: expected the end of the file"));
-    EXPECT_THAT(
-        error_of([&] { read_ply(put("a3.ply", a + "7 8\n")); }),
-        HasSubstr(
-            "a3.ply:10: vertex 2: expected a number for property 'z', got the end of the line"));
-    EXPECT_THAT(error_of([&] { read_ply(put("a4.ply", a + "7 8 9 10\n")); }),
-                HasSubstr("a4.ply:10"));
+    EXPECT_THAT(error_of([&] { read_ply(put("a3.ply", a + "7 8\n")); }),
+                HasSubstr("a3.ply:10: vertex 2: expected a number for property 'z', got the end of the line"));
+    EXPECT_THAT(error_of([&] { read_ply(put("a4.ply", a + "7 8 9 10\n")); }), HasSubstr("a4.ply:10"));
     // Non-numeric field.
     const std::string msg = error_of([&] { read_ply(put("a5.ply", a + "7 x8 9\n")); });
-    EXPECT_THAT(msg,
-                HasSubstr("a5.ply:10: vertex 2: expected a number for property 'y', got \"x8\""));
+    EXPECT_THAT(msg, HasSubstr("a5.ply:10: vertex 2: expected a number for property 'y', got \"x8\""));
   }
   // Unknown type, missing x, x as a list, list of floats as count: header line numbers.
+  EXPECT_THAT(error_of([&] {
+                read_ply(put("ty.ply",
+                             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty flaot y\n"
+                             "property float z\nend_header\n1 2 3\n"));
+              }),
+              HasSubstr("header line 5: unknown property type \"flaot\""));
+  EXPECT_THAT(error_of([&] {
+                read_ply(put("nx.ply",
+                             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float y\nproperty float z\n"
+                             "end_header\n1 2\n"));
+              }),
+              HasSubstr("header line 3: expected element 'vertex' to have a property 'x', got properties y z"));
+  EXPECT_THAT(error_of([&] {
+                read_ply(put("lx.ply",
+                             "ply\nformat ascii 1.0\nelement vertex 1\nproperty list uchar float x\n"
+                             "property float y\nproperty float z\nend_header\n1 1 2 3\n"));
+              }),
+              HasSubstr("'x' of element vertex to be a scalar, got a list"));
   EXPECT_THAT(
       error_of([&] {
-        read_ply(put("ty.ply",
-                     "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty flaot y\n"
-                     "property float z\nend_header\n1 2 3\n"));
-      }),
-      HasSubstr("header line 5: unknown property type \"flaot\""));
-  EXPECT_THAT(
-      error_of([&] {
-        read_ply(put("nx.ply",
-                     "ply\nformat ascii 1.0\nelement vertex 1\nproperty float y\nproperty float z\n"
-                     "end_header\n1 2\n"));
-      }),
-      HasSubstr(
-          "header line 3: expected element 'vertex' to have a property 'x', got properties y z"));
-  EXPECT_THAT(
-      error_of([&] {
-        read_ply(put("lx.ply",
-                     "ply\nformat ascii 1.0\nelement vertex 1\nproperty list uchar float x\n"
-                     "property float y\nproperty float z\nend_header\n1 1 2 3\n"));
-      }),
-      HasSubstr("'x' of element vertex to be a scalar, got a list"));
-  EXPECT_THAT(
-      error_of([&] {
-        read_ply(
-            put("lc.ply",
-                "ply\nformat ascii 1.0\nelement face 1\nproperty list float int v\nend_header\n"));
+        read_ply(put("lc.ply", "ply\nformat ascii 1.0\nelement face 1\nproperty list float int v\nend_header\n"));
       }),
       HasSubstr("header line 4: expected an integer list count type"));
   EXPECT_THAT(error_of([&] { read_ply(put("nf.ply", "ply\nelement vertex 0\nend_header\n")); }),
               HasSubstr("expected a 'format' line"));
-  EXPECT_THAT(
-      error_of([&] { read_ply(put("ne.ply", "ply\nformat ascii 1.0\nelement vertex 0\n")); }),
-      HasSubstr("expected 'end_header'"));
+  EXPECT_THAT(error_of([&] { read_ply(put("ne.ply", "ply\nformat ascii 1.0\nelement vertex 0\n")); }),
+              HasSubstr("expected 'end_header'"));
   // A non-integer label.
-  EXPECT_THAT(
-      error_of([&] {
-        read_ply(put("lb.ply",
-                     "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                     "property float z\nproperty float label\nend_header\n1 2 3 0.5\n"));
-      }),
-      HasSubstr("lb.ply:9: vertex 0: label: expected an integer label"));
+  EXPECT_THAT(error_of([&] {
+                read_ply(put("lb.ply",
+                             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                             "property float z\nproperty float label\nend_header\n1 2 3 0.5\n"));
+              }),
+              HasSubstr("lb.ply:9: vertex 0: label: expected an integer label"));
   // A header declaring a billion vertices in a small file fails at once instead of allocating.
   EXPECT_THAT(error_of([&] {
                 read_ply(put("big.ply",
@@ -276,24 +259,19 @@ TEST_F(PlyTest, BadInputsSayWhatAndWhere) {
 TEST_F(PlyTest, OneMegabyteLineAndPathsThatAreNotFiles) {
   const std::string line(1 << 20, '7');
   const std::string msg = error_of([&] {
-    read_ply(
-        put("long.ply", std::string("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n") +
-                            "property float y\nproperty float z\nend_header\n" + line + "\n"));
+    read_ply(put("long.ply", std::string("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n") +
+                                 "property float y\nproperty float z\nend_header\n" + line + "\n"));
   });
   EXPECT_THAT(msg, HasSubstr("long.ply:8"));
   EXPECT_LT(msg.size(), 400u);  // the line is quoted short, not copied whole
   // A 1 MB header line.
-  EXPECT_THAT(error_of([&] { read_ply(put("longh.ply", "ply\n" + line + "\n")); }),
-              HasSubstr("header line 2"));
-  EXPECT_THAT(error_of([&] { read_ply(path("missing.ply")); }),
-              HasSubstr("missing.ply: no such file"));
-  EXPECT_THAT(error_of([&] { read_ply(dir_.string()); }),
-              HasSubstr("expected a file, got a directory"));
+  EXPECT_THAT(error_of([&] { read_ply(put("longh.ply", "ply\n" + line + "\n")); }), HasSubstr("header line 2"));
+  EXPECT_THAT(error_of([&] { read_ply(path("missing.ply")); }), HasSubstr("missing.ply: no such file"));
+  EXPECT_THAT(error_of([&] { read_ply(dir_.string()); }), HasSubstr("expected a file, got a directory"));
   put("afile", "x");
   Room room;
   room.xyz = {1, 2, 3};
-  EXPECT_THAT(error_of([&] { write_ply(path("afile") + "/out.ply", room); }),
-              HasSubstr("to be a directory"));
+  EXPECT_THAT(error_of([&] { write_ply(path("afile") + "/out.ply", room); }), HasSubstr("to be a directory"));
 }
 
 }  // namespace

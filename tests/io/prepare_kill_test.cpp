@@ -1,7 +1,7 @@
 // `pointmaml prepare` killed (SIGKILL) mid-dataset and run again gives the files an uninterrupted
 // run gives; a read-only output folder is refused before anything is written.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -71,8 +71,7 @@ int wait_status(pid_t pid, double timeout_s) {
 }
 
 // Runs PM_CLI to the end; exit code (-1 when killed by a signal), output in *out.
-int run_cli(const std::vector<std::string>& args, const std::string& log, std::string* out = nullptr,
-            uid_t uid = 0) {
+int run_cli(const std::vector<std::string>& args, const std::string& log, std::string* out = nullptr, uid_t uid = 0) {
   const Started s = start_cli(args, log, uid);
   const int status = wait_status(s.pid, 60);
   if (out != nullptr) *out = read_file(log);
@@ -112,8 +111,8 @@ class PrepareKill : public ::testing::Test {
   // The synthetic S3DIS release, as `synth` writes it.
   void synth(const std::string& areas, const std::string& rooms, const std::string& density) {
     std::string out;
-    ASSERT_EQ(run_cli({"synth", "--out", p("raw"), "--areas", areas, "--rooms-per-area", rooms, "--density",
-                       density, "--seed", "5"},
+    ASSERT_EQ(run_cli({"synth", "--out", p("raw"), "--areas", areas, "--rooms-per-area", rooms, "--density", density,
+                       "--seed", "5"},
                       p("synth.log"), &out),
               0)
         << out;
@@ -132,8 +131,8 @@ TEST_F(PrepareKill, KilledMidDatasetResumesToTheSameFiles) {
   const std::set<std::string> ref_files = npy_files(dir_ / "ref");
   ASSERT_EQ(ref_files.size(), 12u);
 
-  const Started s = start_cli({"prepare", "--s3dis", p("raw"), "--out", p("killed"), "--threads", "1"},
-                              p("killed.log"));
+  const Started s =
+      start_cli({"prepare", "--s3dis", p("raw"), "--out", p("killed"), "--threads", "1"}, p("killed.log"));
   ASSERT_GT(s.pid, 0);
   // As soon as the first room file appears (bounded: prepare of the reference took well under 10 s).
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
@@ -155,15 +154,15 @@ TEST_F(PrepareKill, KilledMidDatasetResumesToTheSameFiles) {
   const std::string temp_suffix = ".tmp." + std::to_string(s.pid);
   for (const auto& f : all_files(dir_ / "killed")) {
     if (left.count(f) != 0) continue;
-    EXPECT_TRUE(f.size() > temp_suffix.size() && f.compare(f.size() - temp_suffix.size(), std::string::npos,
-                                                           temp_suffix) == 0)
+    EXPECT_TRUE(f.size() > temp_suffix.size() &&
+                f.compare(f.size() - temp_suffix.size(), std::string::npos, temp_suffix) == 0)
         << "unexpected file after the kill: " << f;
   }
 
   // Where the kill lands inside a write (a window too short to hit on purpose), the half-written
   // room is a temp file of the dead process: one is put there as it would be.
-  const auto next = std::find_if(ref_files.begin(), ref_files.end(),
-                                 [&](const std::string& f) { return left.count(f) == 0; });
+  const auto next =
+      std::find_if(ref_files.begin(), ref_files.end(), [&](const std::string& f) { return left.count(f) == 0; });
   ASSERT_NE(next, ref_files.end());
   const std::string unwritten = *next;
   const std::string ref_bytes = read_file(p("ref/" + unwritten));
@@ -172,8 +171,7 @@ TEST_F(PrepareKill, KilledMidDatasetResumesToTheSameFiles) {
 
   // Run again to the end: the kept rooms are not rewritten, the rest are written now, and the
   // dead run's temp files are cleared away.
-  ASSERT_EQ(run_cli({"prepare", "--s3dis", p("raw"), "--out", p("killed"), "--threads", "1"}, p("resume.log"), &out),
-            0)
+  ASSERT_EQ(run_cli({"prepare", "--s3dis", p("raw"), "--out", p("killed"), "--threads", "1"}, p("resume.log"), &out), 0)
       << out;
   EXPECT_NE(out.find("(" + std::to_string(ref_files.size() - left.size()) + " written now, " +
                      std::to_string(left.size()) + " already there)"),

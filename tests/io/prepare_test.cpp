@@ -29,8 +29,8 @@ std::string points(int n, double x0, double y0, double z0) {
   std::string s;
   char buf[96];
   for (int i = 0; i < n; ++i) {
-    std::snprintf(buf, sizeof buf, "%.3f %.3f %.3f %d %d %d\n", x0 + 0.5 * i, y0 - 0.25 * i, z0 + 0.125 * i, i,
-                  2 * i, 255 - i);
+    std::snprintf(buf, sizeof buf, "%.3f %.3f %.3f %d %d %d\n", x0 + 0.5 * i, y0 - 0.25 * i, z0 + 0.125 * i, i, 2 * i,
+                  255 - i);
     s += buf;
   }
   return s;
@@ -228,8 +228,9 @@ TEST_F(PrepareTree, CommandLineSummaryAndExitStatus) {
   const std::string base = cli + " --quiet prepare --s3dis " + src_.string() + " --out " + out_.string();
   const CommandRun first = run_command(base);
   EXPECT_EQ(first.status, 1) << first.output;
-  EXPECT_NE(first.output.find("prepared 2 of 3 rooms into " + out_.string() + " (2 written now, 0 already there): 14 points"),
-            std::string::npos)
+  EXPECT_NE(
+      first.output.find("prepared 2 of 3 rooms into " + out_.string() + " (2 written now, 0 already there): 14 points"),
+      std::string::npos)
       << first.output;
   EXPECT_NE(first.output.find("repaired_lines 1"), std::string::npos) << first.output;
   EXPECT_NE(first.output.find("unknown_classes 1"), std::string::npos) << first.output;
@@ -242,7 +243,8 @@ TEST_F(PrepareTree, CommandLineSummaryAndExitStatus) {
   EXPECT_NE(second.output.find("(1 written now, 2 already there): 17 points"), std::string::npos) << second.output;
 
   write_bytes(root_ / "a_file", "x");
-  const CommandRun bad = run_command(cli + " prepare --s3dis " + src_.string() + " --out " + (root_ / "a_file").string());
+  const CommandRun bad =
+      run_command(cli + " prepare --s3dis " + src_.string() + " --out " + (root_ / "a_file").string());
   EXPECT_EQ(bad.status, 1);
   EXPECT_NE(bad.output.find("expected an output folder, got an existing file"), std::string::npos) << bad.output;
   EXPECT_NE(run_command(cli + " prepare --out " + out_.string()).status, 0);  // --s3dis is required

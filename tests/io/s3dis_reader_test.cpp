@@ -43,8 +43,10 @@ class S3disTree : public ::testing::Test {
     std::string chair = lines(2, 40);
     chair += "1.000 2.000 3.000 185";
     chair += '\0';
-    chair += "187 100\n";                       // a NUL joins two rgb values
-    chair += "4.000 5.\x01" "500 6.000 1 2 3\n";  // a control character inside y
+    chair += "187 100\n";  // a NUL joins two rgb values
+    chair +=
+        "4.000 5.\x01"
+        "500 6.000 1 2 3\n";  // a control character inside y
     write_bytes(ann / "chair_2.txt", chair);
     write_bytes(ann / "clutter_1.txt", lines(3, 50) + "1 2 3\n");  // one bad line
     write_bytes(ann / "Icon\r", "\x00\x01binary");
@@ -89,9 +91,9 @@ TEST_F(S3disTree, ListsRoomsByAreaThenNaturalOrderFromEitherFolder) {
   const auto rooms = list_s3dis_rooms(data_.string());
   std::vector<std::string> names;
   for (const auto& r : rooms) names.push_back(r.name());
-  const std::vector<std::string> want = {"Area_1_office_1",    "Area_1_office_2",  "Area_1_office_10",
-                                         "Area_2_hallway_1",   "Area_3_empty_1",   "Area_3_no_annotations_1",
-                                         "Area_4_broken_1",    "Area_6_copyRoom_1"};
+  const std::vector<std::string> want = {"Area_1_office_1",  "Area_1_office_2",  "Area_1_office_10",
+                                         "Area_2_hallway_1", "Area_3_empty_1",   "Area_3_no_annotations_1",
+                                         "Area_4_broken_1",  "Area_6_copyRoom_1"};
   EXPECT_EQ(names, want);
   EXPECT_EQ(rooms[0].area, 1);
   EXPECT_EQ(rooms[0].room, "office_1");
@@ -174,9 +176,11 @@ TEST_F(S3disTree, MismatchedRoomFileAndLoneCopyAreFine) {
 }
 
 TEST_F(S3disTree, BrokenRoomsAreErrorsNeverHalfRooms) {
-  EXPECT_NE(error_of(entry("Area_3_empty_1")).find("Annotations: expected <class>_<index>.txt annotation files, got none"),
+  EXPECT_NE(
+      error_of(entry("Area_3_empty_1")).find("Annotations: expected <class>_<index>.txt annotation files, got none"),
+      std::string::npos);
+  EXPECT_NE(error_of(entry("Area_3_no_annotations_1")).find("expected the room's Annotations folder"),
             std::string::npos);
-  EXPECT_NE(error_of(entry("Area_3_no_annotations_1")).find("expected the room's Annotations folder"), std::string::npos);
   const std::string broken = error_of(entry("Area_4_broken_1"));
   EXPECT_NE(broken.find("broken_1/Annotations/wall_1.txt: expected lines of 6 numbers, got no valid line among 2"),
             std::string::npos)

@@ -1,13 +1,13 @@
 #include "pointmaml/io/text_parse.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "io/io_fixture.h"
 #include "pointmaml/core/check.h"
@@ -47,12 +47,24 @@ std::string random_text(uint64_t seed, int rows, std::vector<float>* ref) {
     for (int c = 0; c < 6; ++c) {
       const double v = rng.uniform(-50, 50);
       switch (rng.uniform_int(6)) {
-        case 0: std::snprintf(buf, sizeof buf, "%d", static_cast<int>(rng.uniform_int(256))); break;
-        case 1: std::snprintf(buf, sizeof buf, "%.3f", v); break;
-        case 2: std::snprintf(buf, sizeof buf, "%.6f", v); break;
-        case 3: std::snprintf(buf, sizeof buf, "%.2f", v * 3e5); break;   // 9 digits: two-part path
-        case 4: std::snprintf(buf, sizeof buf, "%.9f", v * 1e-4); break;  // long fraction
-        default: std::snprintf(buf, sizeof buf, "%g", v * 1e4); break;    // exponents: careful path
+        case 0:
+          std::snprintf(buf, sizeof buf, "%d", static_cast<int>(rng.uniform_int(256)));
+          break;
+        case 1:
+          std::snprintf(buf, sizeof buf, "%.3f", v);
+          break;
+        case 2:
+          std::snprintf(buf, sizeof buf, "%.6f", v);
+          break;
+        case 3:
+          std::snprintf(buf, sizeof buf, "%.2f", v * 3e5);
+          break;  // 9 digits: two-part path
+        case 4:
+          std::snprintf(buf, sizeof buf, "%.9f", v * 1e-4);
+          break;  // long fraction
+        default:
+          std::snprintf(buf, sizeof buf, "%g", v * 1e4);
+          break;  // exponents: careful path
       }
       ref->push_back(std::strtof(buf, nullptr));
       text += buf;
@@ -116,7 +128,9 @@ TEST(TextParse, NulJoiningTwoNumbersIsReadAsSeparator) {
 }
 
 TEST(TextParse, ControlCharacterInsideANumberIsDropped) {
-  const std::string text = "1.5 2.\x01" "25 3.5 10 20 30\n1 1 1 1 1 1\n";
+  const std::string text =
+      "1.5 2.\x01"
+      "25 3.5 10 20 30\n1 1 1 1 1 1\n";
   TextParseReport r;
   const NumericTable t = parse(text, quiet(), &r);
   ASSERT_EQ(t.rows, 2);
@@ -134,19 +148,23 @@ TEST(TextParse, UnrepairableAndBadLinesAreSkippedWithPathLine) {
                     huge = "1e39 2 3 4 5 6\n";
   std::string garbage = "\xff\xfe\x80\x81 \x01\x02\x03\n";
   const std::string long_line = std::string(1 << 20, '7') + " 1 2 3 4 5\n";
-  const std::string text = good + nan_line + inf_line + word + short_line + ctl + hex + huge + garbage + long_line + good;
+  const std::string text =
+      good + nan_line + inf_line + word + short_line + ctl + hex + huge + garbage + long_line + good;
   TextParseReport r;
   const NumericTable t = parse(text, quiet(), &r);
   EXPECT_EQ(t.rows, 40);
   EXPECT_EQ(r.skipped, 9);
   EXPECT_EQ(r.lines, 49);
   ASSERT_EQ(r.warnings.size(), 10u);  // 9 lines, then the summary
-  const std::vector<std::pair<int, std::string>> want = {
-      {21, "expected a finite number, got 'nan'"}, {22, "expected a finite number, got '-inf'"},
-      {23, "expected a number, got 'x3'"},         {24, "expected 6 numbers, got 5"},
-      {25, "cannot be repaired"},                  {26, "expected a number, got '0x10'"},
-      {27, "within float range"},                  {28, "expected a number"},
-      {29, "expected a number within float range"}};
+  const std::vector<std::pair<int, std::string>> want = {{21, "expected a finite number, got 'nan'"},
+                                                         {22, "expected a finite number, got '-inf'"},
+                                                         {23, "expected a number, got 'x3'"},
+                                                         {24, "expected 6 numbers, got 5"},
+                                                         {25, "cannot be repaired"},
+                                                         {26, "expected a number, got '0x10'"},
+                                                         {27, "within float range"},
+                                                         {28, "expected a number"},
+                                                         {29, "expected a number within float range"}};
   for (size_t i = 0; i < want.size(); ++i) {
     const std::string& w = r.warnings[i];
     EXPECT_EQ(w.rfind("t.txt:" + std::to_string(want[i].first) + ": skipped", 0), 0u) << w;
@@ -190,7 +208,11 @@ TEST(TextParse, FilesWithoutEnoughValidLinesAreErrors) {
   EXPECT_NE(error_of("\n \n\r\n", quiet()).find("got no non-blank line"), std::string::npos);
   EXPECT_NE(error_of("a b c\nd e f\n", quiet()).find("got no valid line among 2 (line 1: skipped: "),
             std::string::npos);
-  EXPECT_NE(error_of("\x7f" "ELF\x02\x01\x01\n\x00\x00\x10\n", quiet()).find("no valid line"), std::string::npos);
+  EXPECT_NE(error_of("\x7f"
+                     "ELF\x02\x01\x01\n\x00\x00\x10\n",
+                     quiet())
+                .find("no valid line"),
+            std::string::npos);
   const std::string mostly_bad = "1 2 3 4 5 6\n1 2\n1 2\n1 2\n";
   EXPECT_NE(error_of(mostly_bad, quiet()).find("got 3 bad of 4 lines"), std::string::npos);
   TextParseOptions lenient = quiet();
@@ -216,7 +238,8 @@ TEST(TextParse, RangesRejectRowsAndInferredColumns) {
 
 TEST(TextParse, RealS3disFixtureWithExtraColumns) {
   PM_SKIP_WITHOUT_SHARED(shared_, "mmdet3d_fixtures/s3dis_Area_1_office_2_xyzrgb_sem_ins.txt");
-  const std::string path = std::string(PM_SHARED_DIR) + "/data/mmdet3d_fixtures/s3dis_Area_1_office_2_xyzrgb_sem_ins.txt";
+  const std::string path =
+      std::string(PM_SHARED_DIR) + "/data/mmdet3d_fixtures/s3dis_Area_1_office_2_xyzrgb_sem_ins.txt";
   TextParseOptions strict = quiet();
   EXPECT_THROW(parse_numeric_file(path, strict), Error);  // 8 columns where 6 are expected
   TextParseOptions o = quiet();

@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pointmaml/core/check.h"
 #include "io/io_fixture.h"
+#include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 
 namespace fs = std::filesystem;
@@ -77,16 +77,14 @@ TEST_F(TextPointsTest, EightColumnFixtureWithLabelColumn) {
   EXPECT_EQ(r.label[0], 2);
   // Instance ids instead, from column 7.
   o.label_column = 7;
-  EXPECT_EQ(read_text_points(p, o).label,
-            read_label_file(fixtures() + "s3dis/instance_mask/Area_1_office_2.bin", 100));
+  EXPECT_EQ(read_text_points(p, o).label, read_label_file(fixtures() + "s3dis/instance_mask/Area_1_office_2.bin", 100));
 }
 
 TEST_F(TextPointsTest, BinPointsAndLabelFiles) {
   PM_SKIP_WITHOUT_SHARED(shared_, "unlabeled_real/scannet_scene0000_00.bin");
   // 40,684 points: the file is 976,416 bytes = 40,684 x 6 float32 (README and numpy.fromfile
   // agree).
-  const Room s =
-      read_bin_points(std::string(PM_SHARED_DIR) + "/data/unlabeled_real/scannet_scene0000_00.bin");
+  const Room s = read_bin_points(std::string(PM_SHARED_DIR) + "/data/unlabeled_real/scannet_scene0000_00.bin");
   ASSERT_EQ(s.size(), 40684);
   EXPECT_TRUE(s.has_rgb());
   EXPECT_FLOAT_EQ(s.xyz[0], 3.0132768f);
@@ -94,14 +92,11 @@ TEST_F(TextPointsTest, BinPointsAndLabelFiles) {
   // SemanticKITTI: x y z remission, labels in the low 16 bits (present: 0, 50, 52, 70, 71, 80).
   BinReadOptions kitti;
   kitti.columns = 4;
-  const Room k =
-      read_bin_points(fixtures() + "semantickitti/sequences/00/velodyne/000000.bin", kitti);
+  const Room k = read_bin_points(fixtures() + "semantickitti/sequences/00/velodyne/000000.bin", kitti);
   ASSERT_EQ(k.size(), 50);
   EXPECT_FALSE(k.has_rgb());
-  const auto kl =
-      read_label_file(fixtures() + "semantickitti/sequences/00/labels/000000.label", 50);
-  for (int32_t l : kl)
-    EXPECT_TRUE(l == 0 || l == 50 || l == 52 || l == 70 || l == 71 || l == 80) << l;
+  const auto kl = read_label_file(fixtures() + "semantickitti/sequences/00/labels/000000.label", 50);
+  for (int32_t l : kl) EXPECT_TRUE(l == 0 || l == 50 || l == 52 || l == 70 || l == 71 || l == 80) << l;
   // Wrong column counts.
   EXPECT_THAT(error_of([&] { read_bin_points(put("odd.bin", std::string(28, '\0'))); }),
               HasSubstr("multiple of 6 float32 columns = 24 bytes per point, got 28 bytes"));
@@ -116,12 +111,9 @@ TEST_F(TextPointsTest, BinPointsAndLabelFiles) {
   EXPECT_THAT(error_of([&] { read_bin_points(put("w.bin", wrong), four); }),
               HasSubstr("point 1: expected a colour 0..255 in column 5, got 100000"));
   EXPECT_THAT(error_of([&] { read_bin_points(put("e.bin", "")); }), HasSubstr("empty file"));
-  EXPECT_THAT(error_of([&] {
-                read_label_file(fixtures() + "s3dis/semantic_mask/Area_1_office_2.bin", 99);
-              }),
+  EXPECT_THAT(error_of([&] { read_label_file(fixtures() + "s3dis/semantic_mask/Area_1_office_2.bin", 99); }),
               HasSubstr("expected 99 labels (one per point of the cloud), got 100"));
-  EXPECT_THAT(error_of([&] { read_label_file(put("l.npy", "x"), 1); }),
-              HasSubstr("expected a label file ending in"));
+  EXPECT_THAT(error_of([&] { read_label_file(put("l.npy", "x"), 1); }), HasSubstr("expected a label file ending in"));
   EXPECT_EQ(read_label_file(put("l.txt", "3\n# c\n-1\r\n"), 2), (std::vector<int32_t>{3, -1}));
   EXPECT_THAT(error_of([&] { read_label_file(put("m.txt", "3\n1.5\n"), 2); }),
               HasSubstr("m.txt:2: expected one integer label per line, got \"1.5\""));
@@ -179,9 +171,8 @@ TEST_F(TextPointsTest, BadLinesFailWithPathLineOrAreSkipped) {
               HasSubstr("n.txt:2: column 0 (x): expected a number, got \"185\\x00187\""));
   TextReadOptions lc;
   lc.label_column = 9;
-  EXPECT_THAT(
-      error_of([&] { read_text_points(put("k.txt", g), lc); }),
-      HasSubstr("k.txt:1: expected a label in column 9 (0-based), got a line of only 7 columns"));
+  EXPECT_THAT(error_of([&] { read_text_points(put("k.txt", g), lc); }),
+              HasSubstr("k.txt:1: expected a label in column 9 (0-based), got a line of only 7 columns"));
 }
 
 TEST_F(TextPointsTest, NanHugeLongLineEmptyAndPaths) {
@@ -193,25 +184,19 @@ TEST_F(TextPointsTest, NanHugeLongLineEmptyAndPaths) {
   std::string nums;
   for (int i = 0; i < (1 << 19); ++i) nums += "1 ";
   for (const std::string& line : {std::string(1 << 20, '9') + " 1 1", nums}) {
-    const std::string msg =
-        error_of([&] { read_text_points(put("long.txt", "1 2 3\n" + line + "\n")); });
+    const std::string msg = error_of([&] { read_text_points(put("long.txt", "1 2 3\n" + line + "\n")); });
     EXPECT_THAT(msg, HasSubstr("long.txt:2"));
     EXPECT_LT(msg.size(), 400u);
   }
-  EXPECT_THAT(error_of([&] { read_text_points(put("e.txt", "")); }),
-              HasSubstr("e.txt: expected lines of x y z"));
-  EXPECT_THAT(error_of([&] { read_text_points(put("w.txt", " \n\r\n")); }),
-              HasSubstr("empty file"));
+  EXPECT_THAT(error_of([&] { read_text_points(put("e.txt", "")); }), HasSubstr("e.txt: expected lines of x y z"));
+  EXPECT_THAT(error_of([&] { read_text_points(put("w.txt", " \n\r\n")); }), HasSubstr("empty file"));
   EXPECT_EQ(read_text_points(put("h.txt", "# x y z\n")).size(), 0);  // a header alone: zero points
-  EXPECT_THAT(error_of([&] { read_text_points(path("nope.txt")); }),
-              HasSubstr("nope.txt: no such file"));
-  EXPECT_THAT(error_of([&] { read_text_points(dir_.string()); }),
-              HasSubstr("expected a file, got a directory"));
+  EXPECT_THAT(error_of([&] { read_text_points(path("nope.txt")); }), HasSubstr("nope.txt: no such file"));
+  EXPECT_THAT(error_of([&] { read_text_points(dir_.string()); }), HasSubstr("expected a file, got a directory"));
   put("afile", "x");
   Room room;
   room.xyz = {1, 2, 3};
-  EXPECT_THAT(error_of([&] { write_text_points(path("afile") + "/o.txt", room); }),
-              HasSubstr("to be a directory"));
+  EXPECT_THAT(error_of([&] { write_text_points(path("afile") + "/o.txt", room); }), HasSubstr("to be a directory"));
 }
 
 }  // namespace

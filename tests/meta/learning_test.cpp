@@ -10,9 +10,9 @@
 #include "pointmaml/data/blocks.h"
 #include "pointmaml/data/class_index.h"
 #include "pointmaml/data/protocols.h"
-#include "pointmaml/meta/evaluate.h"
 #include "pointmaml/eval/study.h"
 #include "pointmaml/meta/baselines.h"
+#include "pointmaml/meta/evaluate.h"
 #include "pointmaml/meta/meta_trainer.h"
 #include "pointmaml/meta/supervised.h"
 #include "pointmaml/model/device.h"
@@ -93,7 +93,7 @@ TEST(Learning, SupervisedPointNetBeatsChanceOnAnUnseenArea) {
     in.train = &d.train;
     in.class_names = s3dis_class_names();
     const std::string dir = temp_dir("sup" + std::to_string(seed));
-    const TrainResult r = train_supervised(in, arch, t, dir, false);
+    const TrainResult r = train_supervised(in, arch, t, dir, RunStart::kFresh);
     const Checkpoint ck = load_checkpoint(r.last_path);
     const ConfusionMatrix cm = score_blocks(predict_blocks(ck, d.test, at::kCPU), d.test, {}, 13);
     fs::remove_all(dir);
@@ -105,8 +105,9 @@ TEST(Learning, SupervisedPointNetBeatsChanceOnAnUnseenArea) {
     }
     const double const_oacc = static_cast<double>(most) / static_cast<double>(cm.total());
     const double const_miou = const_oacc / present;
-    const std::string all = cat("seed ", seed, ": oAcc ", cm.oacc(), " mIoU ", cm.miou(), "; constant predictor (majority class): oAcc ",
-                                const_oacc, " mIoU ", const_miou, "\n", metrics_table(cm, s3dis_class_names()));
+    const std::string all =
+        cat("seed ", seed, ": oAcc ", cm.oacc(), " mIoU ", cm.miou(), "; constant predictor (majority class): oAcc ",
+            const_oacc, " mIoU ", const_miou, "\n", metrics_table(cm, s3dis_class_names()));
     EXPECT_GT(cm.oacc(), const_oacc + 0.15) << all;
     EXPECT_GT(cm.miou(), const_miou + 0.1) << all;
     RecordProperty("seed_" + std::to_string(seed), all.substr(0, all.find('\n')));
@@ -149,7 +150,7 @@ MetaFixture meta_train_tiny(const Data& d, MetaTrainOptions m, const std::string
   in.label_names = {"background", "way1", "way2"};
   in.class_names = s3dis_class_names();
   const std::string dir = temp_dir(name + std::to_string(seed));
-  const MetaTrainResult r = meta_train(in, arch, m, dir, false);
+  const MetaTrainResult r = meta_train(in, arch, m, dir, RunStart::kFresh);
   MetaFixture f{load_checkpoint(r.last_path), cross_area_test_tasks(d.test, proto, 2, 2, 16, 7 + 100 * seed)};
   fs::remove_all(dir);
   return f;
@@ -247,8 +248,8 @@ TEST(Learning, AnilAdaptationBeatsTheUnadaptedModelAndScratch) {
     const double scratch_sgd = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 0.5}, 3));
     const double scratch_adam = f.score(scratch_predictor(f.ck.arch, AdaptOptions{15, 1e-3, AdaptOptimizer::kAdam}, 3));
     const double constant = f.score(best_constant());
-    const std::string all = cat("seed ", seed, ": adapted ", adapted, " unadapted ", unadapted, " scratch sgd ", scratch_sgd,
-                                " scratch adam ", scratch_adam, " constant ", constant, "; ");
+    const std::string all = cat("seed ", seed, ": adapted ", adapted, " unadapted ", unadapted, " scratch sgd ",
+                                scratch_sgd, " scratch adam ", scratch_adam, " constant ", constant, "; ");
     EXPECT_GT(adapted, unadapted + 0.15) << all;
     EXPECT_GT(adapted, std::max(scratch_sgd, scratch_adam) + 0.06) << all;
     EXPECT_GT(adapted, constant + 0.15) << all << "(constant: the query's most frequent way for every point)";

@@ -1,10 +1,10 @@
-#include <gtest/gtest.h>
+#include "pointmaml/meta/maml.h"
 
+#include <gtest/gtest.h>
 #include <torch/csrc/autograd/autograd.h>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/meta/adapt.h"
-#include "pointmaml/meta/maml.h"
 #include "pointmaml/model/gemm.h"
 
 using namespace pointmaml;
@@ -62,7 +62,8 @@ double meta_objective(const Params& theta, const PointNetOptions& o, const MamlO
   double sum = 0;
   for (const auto& t : ts) {
     const Params leaves = theta.clone_leaves(true);
-    const Params phi = inner_loop(leaves, Params(), o, m, t.support, m.inner_steps, false, false);
+    const Params phi =
+        inner_loop(leaves, Params(), o, m, t.support, m.inner_steps, InnerGraph::kDetach, InnerDropout::kOff);
     sum += segmentation_loss(forward(phi, o, t.query.x), t.query.y).item<double>();
   }
   return sum / static_cast<double>(ts.size());
@@ -85,7 +86,8 @@ TEST(Maml, SecondOrderMetaGradientMatchesFiniteDifferences) {
   const double eps = 1e-6;
   double max_diff_first_second = 0;
   for (const std::string name : {"point.1.weight", "fc2.weight", "seg2.bias", "head.weight"}) {
-    const size_t k = static_cast<size_t>(std::find(theta.names().begin(), theta.names().end(), name) - theta.names().begin());
+    const size_t k =
+        static_cast<size_t>(std::find(theta.names().begin(), theta.names().end(), name) - theta.names().begin());
     for (int64_t j : {int64_t{1}, theta[name].numel() - 2}) {
       auto shifted = [&](double d) {
         std::vector<at::Tensor> t;
@@ -112,8 +114,11 @@ TEST(Maml, FirstOrderEqualsTheQueryGradientAtTheAdaptedWeights) {
   const Params theta = leaves_double(init_pointnet(o, 4));
   const auto ts = tasks(1, at::kDouble);
   const MetaGradient g = meta_gradient(theta, Params(), o, m, ts);
-  const Params phi = inner_loop(theta.clone_leaves(true), Params(), o, m, ts[0].support, 2, false, false).clone_leaves(true);
-  const auto direct = torch::autograd::grad({segmentation_loss(forward(phi, o, ts[0].query.x), ts[0].query.y)}, phi.tensors());
+  const Params phi =
+      inner_loop(theta.clone_leaves(true), Params(), o, m, ts[0].support, 2, InnerGraph::kDetach, InnerDropout::kOff)
+          .clone_leaves(true);
+  const auto direct =
+      torch::autograd::grad({segmentation_loss(forward(phi, o, ts[0].query.x), ts[0].query.y)}, phi.tensors());
   for (size_t k = 0; k < direct.size(); ++k) EXPECT_LT((direct[k] - g.theta[k]).abs().max().item<double>(), 1e-10);
 }
 
@@ -125,7 +130,8 @@ TEST(Maml, ZeroInnerRateGivesThePlainQueryGradient) {
   const Params theta = leaves_double(init_pointnet(o, 5));
   const auto ts = tasks(1, at::kDouble);
   const MetaGradient g = meta_gradient(theta, Params(), o, m, ts);
-  const auto plain = torch::autograd::grad({segmentation_loss(forward(theta, o, ts[0].query.x), ts[0].query.y)}, theta.tensors());
+  const auto plain =
+      torch::autograd::grad({segmentation_loss(forward(theta, o, ts[0].query.x), ts[0].query.y)}, theta.tensors());
   for (size_t k = 0; k < plain.size(); ++k) EXPECT_LT((plain[k] - g.theta[k]).abs().max().item<double>(), 1e-10);
 }
 
@@ -140,7 +146,7 @@ TEST(Maml, AnilAdaptsOnlyTheHeadAndLearnedRatesGetGradients) {
   const Params rates = init_inner_rates(theta, m);
   EXPECT_EQ(rates.size(), 2);
   const auto ts = tasks(2, at::kFloat);
-  const Params phi = inner_loop(theta, rates, o, m, ts[0].support, 2, false, false);
+  const Params phi = inner_loop(theta, rates, o, m, ts[0].support, 2, InnerGraph::kDetach, InnerDropout::kOff);
   EXPECT_TRUE(at::equal(phi["point.0.weight"], theta["point.0.weight"]));
   EXPECT_FALSE(at::equal(phi["head.weight"], theta["head.weight"]));
   const MetaGradient g = meta_gradient(theta, rates, o, m, ts);
@@ -154,8 +160,8 @@ namespace {
 // steps first order (values only: each step's gradient taken at a fresh leaf, no graph), then
 // from that point ψ, itself a fresh leaf, k steps differentiated through. First-order steps are
 // the identity to the meta-gradient (∂φ_{s−k}/∂θ = I), so ∂L_Q(φ')/∂ψ is the truncated one.
-std::vector<at::Tensor> truncated_meta_gradient(const Params& theta, const PointNetOptions& o, double beta, int s, int k,
-                                                const TaskTensors& t) {
+std::vector<at::Tensor> truncated_meta_gradient(const Params& theta, const PointNetOptions& o, double beta, int s,
+                                                int k, const TaskTensors& t) {
   ForwardOptions f;
   f.train = true;  // as meta_gradient runs the inner loop and the query
   auto loss = [&](const std::vector<at::Tensor>& w, const Batch& b) {
@@ -218,12 +224,13 @@ TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
     m.second_order_steps = k;
     got.push_back(meta_gradient(theta, Params(), o, m, ts).theta);
     const auto want = truncated_meta_gradient(theta, o, full.inner_lr, 3, k, ts[0]);
-    EXPECT_LT(max_abs_diff(got.back(), want), 1e-10 * size(want)) << "second_order_steps " << k << ", max |g| " << size(want);
+    EXPECT_LT(max_abs_diff(got.back(), want), 1e-10 * size(want))
+        << "second_order_steps " << k << ", max |g| " << size(want);
   }
   EXPECT_LT(max_abs_diff(got[2], second), 1e-10 * size(second)) << "k = all steps is full second order";
   // Measured: |k1 - first| 247, |k2 - k1| 271, |full - k2| 4.3e3; 1e-3 of the larger is far above rounding.
-  const std::string sizes = cat("|k1 - first| ", max_abs_diff(got[0], first), " |k2 - k1| ", max_abs_diff(got[1], got[0]),
-                                " |second - k2| ", max_abs_diff(second, got[1]));
+  const std::string sizes = cat("|k1 - first| ", max_abs_diff(got[0], first), " |k2 - k1| ",
+                                max_abs_diff(got[1], got[0]), " |second - k2| ", max_abs_diff(second, got[1]));
   EXPECT_GT(max_abs_diff(got[0], first), 1e-3 * size(got[0])) << sizes;
   EXPECT_GT(max_abs_diff(got[1], got[0]), 1e-3 * size(got[1])) << sizes;
   EXPECT_GT(max_abs_diff(second, got[1]), 1e-3 * size(second)) << sizes;

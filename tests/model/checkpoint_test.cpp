@@ -1,11 +1,12 @@
+#include "pointmaml/model/checkpoint.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
-#include "pointmaml/core/check.h"
 #include "pointmaml/core/atomic_file.h"
-#include "pointmaml/model/checkpoint.h"
+#include "pointmaml/core/check.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -83,5 +84,5 @@ TEST(Checkpoint, NpzExportIsAZipOfNpyFiles) {
   EXPECT_EQ(z.substr(0, 4), std::string("PK\x03\x04", 4));
   EXPECT_NE(z.find("point.0.weight.npy"), std::string::npos);
   EXPECT_NE(z.find("'shape': (8, 9, 1)"), std::string::npos);  // Conv1d layout
-  EXPECT_NE(z.find("'shape': (32, 128)"), std::string::npos);   // fc1 stays Linear
+  EXPECT_NE(z.find("'shape': (32, 128)"), std::string::npos);  // fc1 stays Linear
 }

@@ -1,8 +1,7 @@
 // CUDA against the CPU: the same network, meta-gradient and whole-scan labels. Skipped where
 // LibTorch has no CUDA device (bench/gpu.sh runs them on a GPU machine).
-#include <gtest/gtest.h>
-
 #include <c10/core/InferenceMode.h>
+#include <gtest/gtest.h>
 
 #include "pointmaml/core/rng.h"
 #include "pointmaml/infer/segmenter.h"

@@ -1,12 +1,12 @@
 // The folded inference network against forward(): same logits, for fixed statistics and for
 // the statistics of a batch, with and without T-Nets, blocks of any size; bf16 close to fp32.
-#include <gtest/gtest.h>
+#include "pointmaml/model/folded_pointnet.h"
 
 #include <c10/core/InferenceMode.h>
+#include <gtest/gtest.h>
 
-#include "pointmaml/core/check.h"
-#include "pointmaml/model/folded_pointnet.h"
 #include "model/random_weights.h"
+#include "pointmaml/core/check.h"
 
 using namespace pointmaml;
 
@@ -78,7 +78,8 @@ TEST(FoldedPointNet, BatchStatisticsReproduceTheBatchNormalisedForward) {
     const at::Tensor x = at::rand({4, 50, 9}) * 2;
     const at::Tensor want = forward(p, o, x).logits.reshape({-1, o.classes});  // normalised with this batch
     const Params stats = batch_statistics(p, o, x);
-    const at::Tensor got = folded_logits(fold_pointnet(p, o, &stats, Precision::kFloat32), x.reshape({-1, 9}), {50, 50, 50, 50});
+    const at::Tensor got =
+        folded_logits(fold_pointnet(p, o, &stats, Precision::kFloat32), x.reshape({-1, 9}), {50, 50, 50, 50});
     EXPECT_LT(max_rel_diff(got, want), 1e-3) << "tnet " << tnet;
   }
 }
@@ -112,7 +113,8 @@ TEST(FoldedPointNet, Bf16AgreesWithFp32) {
   const std::vector<int64_t> lengths(4, 512);
   const FoldedPointNet bf16 = fold_pointnet(p, o, &stats, Precision::kBFloat16);
   ASSERT_EQ(bf16.dtype, at::kBFloat16);
-  const at::Tensor full = at::softmax(folded_logits(fold_pointnet(p, o, &stats, Precision::kFloat32), rows, lengths), 1);
+  const at::Tensor full =
+      at::softmax(folded_logits(fold_pointnet(p, o, &stats, Precision::kFloat32), rows, lengths), 1);
   const at::Tensor half = at::softmax(folded_logits(bf16, rows, lengths), 1);
   ASSERT_EQ(half.scalar_type(), at::kFloat);
   const double agree = full.argmax(1).eq(half.argmax(1)).to(at::kDouble).mean().item<double>();

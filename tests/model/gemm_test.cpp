@@ -1,13 +1,13 @@
 // The oneDNN product against at::mm: values, gradients and second-order gradients, for rows,
 // transposed views and broadcast operands. A build without libdnnl has no fast path (gemm() is
 // at::mm): the comparisons skip there rather than compare at::mm with itself.
-#include <gtest/gtest.h>
+#include "pointmaml/model/gemm.h"
 
 #include <ATen/Parallel.h>
+#include <gtest/gtest.h>
 #include <torch/csrc/autograd/autograd.h>
 
 #include "pointmaml/core/check.h"
-#include "pointmaml/model/gemm.h"
 
 using namespace pointmaml;
 
@@ -110,8 +110,10 @@ TEST(Gemm, FirstAndSecondOrderGradientsMatchMatmul) {
     (void)a;
   }
   for (int k = 0; k < 2; ++k) {
-    EXPECT_LT(rel(first[1][static_cast<size_t>(k)], first[0][static_cast<size_t>(k)]), 1e-4) << "first order, input " << k;
-    EXPECT_LT(rel(second[1][static_cast<size_t>(k)], second[0][static_cast<size_t>(k)]), 1e-4) << "second order, input " << k;
+    EXPECT_LT(rel(first[1][static_cast<size_t>(k)], first[0][static_cast<size_t>(k)]), 1e-4)
+        << "first order, input " << k;
+    EXPECT_LT(rel(second[1][static_cast<size_t>(k)], second[0][static_cast<size_t>(k)]), 1e-4)
+        << "second order, input " << k;
   }
   EXPECT_GT(second[0][0].abs().max().item<double>(), 1e-3);  // the second-order term is not trivially zero
 }

@@ -1,9 +1,9 @@
-#include <gtest/gtest.h>
+#include "pointmaml/model/pointnet.h"
 
+#include <gtest/gtest.h>
 #include <torch/csrc/autograd/autograd.h>
 
 #include "pointmaml/core/check.h"
-#include "pointmaml/model/pointnet.h"
 
 using namespace pointmaml;
 

@@ -27,8 +27,7 @@ using namespace pointmaml;
 namespace {
 
 fs::path temp_dir(const std::string& tag) {
-  const fs::path d =
-      fs::temp_directory_path() / ("pm_synth_" + tag + "_" + std::to_string(::getpid()));
+  const fs::path d = fs::temp_directory_path() / ("pm_synth_" + tag + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d;
 }
@@ -46,8 +45,7 @@ SynthOptions small(uint64_t seed, int threads) {
 std::map<std::string, std::string> all_files(const fs::path& root) {
   std::map<std::string, std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(root))
-    if (e.is_regular_file())
-      out[fs::relative(e.path(), root).string()] = read_file(e.path().string());
+    if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = read_file(e.path().string());
   return out;
 }
 
@@ -137,8 +135,7 @@ TEST(SynthDataset, FilesFollowTheS3disLayoutAndTextFormat) {
           start = end + 1;
         }
       }
-      for (const auto& [cls, ids] : instances)
-        EXPECT_EQ(*ids.rbegin(), static_cast<int>(ids.size())) << cls;
+      for (const auto& [cls, ids] : instances) EXPECT_EQ(*ids.rbegin(), static_cast<int>(ids.size())) << cls;
       for (const char* c : {"ceiling", "floor", "wall", "door"})
         EXPECT_TRUE(instances.count(c)) << spec.name << " has no " << c;
       // The room file is the in-memory room, to the byte.
@@ -165,11 +162,10 @@ TEST(SynthDataset, TheS3disReaderReadsItWithoutWarnings) {
   for (const S3disRoomEntry& e : entries) {
     S3disReadReport report;
     const Room read = read_s3dis_room(e, ClassMap(), &report);
-    EXPECT_TRUE(report.warnings.empty())
-        << e.name() << ": " << (report.warnings.empty() ? "" : report.warnings[0]);
+    EXPECT_TRUE(report.warnings.empty()) << e.name() << ": " << (report.warnings.empty() ? "" : report.warnings[0]);
     const auto specs = plan_area(e.area, options);
-    const auto spec = std::find_if(specs.begin(), specs.end(),
-                                   [&](const SynthRoomSpec& s) { return s.name == e.room; });
+    const auto spec =
+        std::find_if(specs.begin(), specs.end(), [&](const SynthRoomSpec& s) { return s.name == e.room; });
     ASSERT_NE(spec, specs.end()) << e.room;
     // Annotation files in natural order list the points as the in-memory room does.
     const Room mem = generate_room(*spec, options);
@@ -177,8 +173,7 @@ TEST(SynthDataset, TheS3disReaderReadsItWithoutWarnings) {
     EXPECT_EQ(read.rgb, mem.rgb) << e.name();
     EXPECT_EQ(read.label, mem.label) << e.name();
     float worst = 0;
-    for (size_t i = 0; i < mem.xyz.size(); ++i)
-      worst = std::max(worst, std::abs(read.xyz[i] - mem.xyz[i]));
+    for (size_t i = 0; i < mem.xyz.size(); ++i) worst = std::max(worst, std::abs(read.xyz[i] - mem.xyz[i]));
     EXPECT_LT(worst, 1e-5f) << e.name();
   }
   EXPECT_EQ(log::warning_count(), before);
@@ -194,8 +189,7 @@ TEST(SynthDataset, RerunReplacesItsOwnOutputAndRefusesForeignFolders) {
   generate_dataset(d.string(), o);
   const auto second = plan_area(1, o);
   std::set<std::string> now;
-  for (const auto& e : fs::directory_iterator(d / "Area_1"))
-    now.insert(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(d / "Area_1")) now.insert(e.path().filename().string());
   std::set<std::string> expected;
   for (const auto& s : second) expected.insert(s.name);
   EXPECT_EQ(now, expected);  // rooms only the first run had are gone
@@ -209,8 +203,7 @@ TEST(SynthDataset, RerunReplacesItsOwnOutputAndRefusesForeignFolders) {
     generate_dataset(foreign.string(), o);
     FAIL() << "wrote into a folder with other files";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("expected an empty folder"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("expected an empty folder"), std::string::npos) << e.what();
   }
   EXPECT_EQ(read_file((foreign / "notes.txt").string()), "mine");
   EXPECT_EQ(std::distance(fs::directory_iterator(foreign), fs::directory_iterator()), 1);
@@ -241,8 +234,7 @@ TEST(SynthDataset, CommandLineWritesTheDatasetAndReportsSpeed) {
   const fs::path d = temp_dir("cli");
   int status = 0;
   std::string out =
-      run("-q synth --out " + d.string() + " --areas 1 --rooms-per-area 2 --density 30 --seed 4",
-          &status);
+      run("-q synth --out " + d.string() + " --areas 1 --rooms-per-area 2 --density 30 --seed 4", &status);
   EXPECT_EQ(status, 0) << out;
   EXPECT_NE(out.find("wrote 1 areas, 2 rooms"), std::string::npos) << out;
   EXPECT_TRUE(fs::is_directory(d / "Area_1"));
@@ -251,8 +243,8 @@ TEST(SynthDataset, CommandLineWritesTheDatasetAndReportsSpeed) {
   EXPECT_NE(out.find("density"), std::string::npos) << out;
   out = run("bench synth --areas 1 --rooms-per-area 1 --density 30 --no-write", &status);
   EXPECT_EQ(status, 0) << out;
-  EXPECT_TRUE(std::regex_search(
-      out, std::regex(R"(pointmaml synth points_per_s=[0-9]+ seconds=[0-9.]+ points=[0-9]+)")))
+  EXPECT_TRUE(
+      std::regex_search(out, std::regex(R"(pointmaml synth points_per_s=[0-9]+ seconds=[0-9.]+ points=[0-9]+)")))
       << out;
   fs::remove_all(d);
 }

@@ -48,8 +48,7 @@ TEST(SynthScene, RoomsHavePlausibleSizesNamesAndPlaces) {
       const SynthRoomSpec& s = specs[i];
       ++types[s.type];
       EXPECT_TRUE(names.insert(s.name).second) << s.name;
-      EXPECT_TRUE(std::regex_match(
-          s.name, std::regex(std::string(synth::room_type_name(s.type)) + "_[1-9][0-9]*")))
+      EXPECT_TRUE(std::regex_match(s.name, std::regex(std::string(synth::room_type_name(s.type)) + "_[1-9][0-9]*")))
           << s.name;
       const double w = std::min(s.size.x, s.size.y), l = std::max(s.size.x, s.size.y);
       EXPECT_GE(s.size.z, 2.6) << s.name;
@@ -67,9 +66,8 @@ TEST(SynthScene, RoomsHavePlausibleSizesNamesAndPlaces) {
       // Rooms of an area do not overlap: they are side by side in one floor plan.
       for (size_t j = 0; j < i; ++j) {
         const SynthRoomSpec& o = specs[j];
-        const bool apart =
-            s.origin.x >= o.origin.x + o.size.x || o.origin.x >= s.origin.x + s.size.x ||
-            s.origin.y >= o.origin.y + o.size.y || o.origin.y >= s.origin.y + s.size.y;
+        const bool apart = s.origin.x >= o.origin.x + o.size.x || o.origin.x >= s.origin.x + s.size.x ||
+                           s.origin.y >= o.origin.y + o.size.y || o.origin.y >= s.origin.y + s.size.y;
         EXPECT_TRUE(apart) << s.name << " overlaps " << o.name;
       }
     }
@@ -103,8 +101,7 @@ TEST(SynthScene, PointsStayInsideTheRoomAndOutOfSolids) {
       const int label = spec.objects[static_cast<size_t>(s.object)].label;
       for (size_t i = 0; i < static_cast<size_t>(r.room.size()); ++i) {
         const Vec3 p = point(r.room, i);
-        if (p.x < lo.x || p.y < lo.y || p.z < lo.z || p.x > hi.x || p.y > hi.y || p.z > hi.z)
-          continue;
+        if (p.x < lo.x || p.y < lo.y || p.z < lo.z || p.x > hi.x || p.y > hi.y || p.z > hi.z) continue;
         if (label == kTable) ++checked_table;
         if (label == kBookcase) ++checked_bookcase;
         ASSERT_FALSE(s.contains(p, -0.003))
@@ -119,8 +116,7 @@ TEST(SynthScene, PointsStayInsideTheRoomAndOutOfSolids) {
         if (r.room.label[i] != kFloor) continue;
         const Vec3 p = point(r.room, i);
         ASSERT_FALSE(s.contains({p.x, p.y, s.center.z}, -0.003))
-            << spec.name << ": floor point under "
-            << spec.objects[static_cast<size_t>(s.object)].kind;
+            << spec.name << ": floor point under " << spec.objects[static_cast<size_t>(s.object)].kind;
       }
     }
   }
@@ -140,8 +136,7 @@ TEST(SynthScene, DoorsAndWindowsLieInWallPlanesAndCutTheWalls) {
       for (size_t i = 0; i < static_cast<size_t>(r.room.size()); ++i) {
         const Vec3 p = point(r.room, i);
         const double c = o.axis == 0 ? p.x : p.y, u = o.axis == 0 ? p.y : p.x;
-        const double s =
-            (c - o.plane) * (o.axis == 0 ? o.inward.x : o.inward.y);  // + into the room
+        const double s = (c - o.plane) * (o.axis == 0 ? o.inward.x : o.inward.y);  // + into the room
         if (r.object[i] == o.object) {
           ++own;
           mean_s += s;
@@ -159,10 +154,9 @@ TEST(SynthScene, DoorsAndWindowsLieInWallPlanesAndCutTheWalls) {
           ASSERT_LE(p.z, o.z1 + 0.12) << spec.name;
         }
         // No wall points inside the opening.
-        if (r.room.label[i] == kWall && std::abs(s) < 0.02 && u > o.u0 + 0.02 && u < o.u1 - 0.02 &&
-            p.z > o.z0 + 0.02 && p.z < o.z1 - 0.02)
-          FAIL() << spec.name << ": a wall point inside a " << (o.door ? "door" : "window")
-                 << " opening";
+        if (r.room.label[i] == kWall && std::abs(s) < 0.02 && u > o.u0 + 0.02 && u < o.u1 - 0.02 && p.z > o.z0 + 0.02 &&
+            p.z < o.z1 - 0.02)
+          FAIL() << spec.name << ": a wall point inside a " << (o.door ? "door" : "window") << " opening";
       }
       ASSERT_GT(own, 20) << spec.name;
       mean_s /= static_cast<double>(own);
@@ -184,13 +178,10 @@ TEST(SynthScene, DensityFallsOffWithDistanceToTheScanners) {
   SynthRoomSpec hall;
   for (int a = 1; a <= 6; ++a)
     for (const SynthRoomSpec& s : plan_area(a, SynthOptions{}))
-      if (s.type == RoomType::kHallway &&
-          std::max(s.size.x, s.size.y) > std::max(hall.size.x, hall.size.y))
-        hall = s;
+      if (s.type == RoomType::kHallway && std::max(s.size.x, s.size.y) > std::max(hall.size.x, hall.size.y)) hall = s;
   ASSERT_GT(std::max(hall.size.x, hall.size.y), 7.0);
   const bool along_x = hall.size.x > hall.size.y;
-  const Vec3 scanner =
-      hall.origin + Vec3{along_x ? 0.5 : hall.size.x / 2, along_x ? hall.size.y / 2 : 0.5, 1.5};
+  const Vec3 scanner = hall.origin + Vec3{along_x ? 0.5 : hall.size.x / 2, along_x ? hall.size.y / 2 : 0.5, 1.5};
   hall.scan.scanners = {scanner};
   SynthOptions o;
   o.density = 400;
@@ -223,9 +214,8 @@ TEST(SynthScene, DensityFallsOffWithDistanceToTheScanners) {
 
 TEST(SynthScene, DensitySetsThePointCountAndReachesS3disScale) {
   const auto specs = plan_area(1, SynthOptions{});
-  const auto office = std::find_if(specs.begin(), specs.end(), [](const SynthRoomSpec& s) {
-    return s.type == RoomType::kOffice;
-  });
+  const auto office =
+      std::find_if(specs.begin(), specs.end(), [](const SynthRoomSpec& s) { return s.type == RoomType::kOffice; });
   ASSERT_NE(office, specs.end());
   SynthOptions o;
   o.density = 100;

@@ -43,8 +43,7 @@ const std::vector<AreaStats>& default_dataset() {
           if (l == kCeiling) ceil_z += r.xyz[3 * i + 2], ++nc;
           if (l == kFloor) floor_z += r.xyz[3 * i + 2], ++nf;
           if (l == kWall) {
-            for (int c = 0; c < 3; ++c)
-              s.wall_rgb[static_cast<size_t>(c)] += r.rgb[3 * i + static_cast<size_t>(c)];
+            for (int c = 0; c < 3; ++c) s.wall_rgb[static_cast<size_t>(c)] += r.rgb[3 * i + static_cast<size_t>(c)];
             ++walls;
           }
         }
@@ -89,8 +88,7 @@ TEST(SynthStyles, EveryClassAppearsEvenWithOneRoomPerArea) {
     for (int32_t l : r.label) ++counts[static_cast<size_t>(l)];
     for (int c = 0; c < kSynthClasses; ++c)
       EXPECT_GT(counts[static_cast<size_t>(c)], 0)
-          << "Area_" << a << " " << specs[0].name << " has no "
-          << synth_class_names()[static_cast<size_t>(c)];
+          << "Area_" << a << " " << specs[0].name << " has no " << synth_class_names()[static_cast<size_t>(c)];
   }
 }
 
@@ -122,12 +120,9 @@ TEST(SynthStyles, AreasDifferInTheirDocumentedStyle) {
   for (int a = 1; a <= 6; ++a) {
     const synth::AreaStyle style = synth::area_style(a);
     // Offices' ceilings follow the area's height (± the per-room jitter).
-    EXPECT_NEAR(st[static_cast<size_t>(a - 1)].office_height, style.ceiling_height, 0.17)
-        << "Area_" << a;
+    EXPECT_NEAR(st[static_cast<size_t>(a - 1)].office_height, style.ceiling_height, 0.17) << "Area_" << a;
   }
-  auto luma = [](const AreaStats& s) {
-    return 0.3 * s.wall_rgb[0] + 0.59 * s.wall_rgb[1] + 0.11 * s.wall_rgb[2];
-  };
+  auto luma = [](const AreaStats& s) { return 0.3 * s.wall_rgb[0] + 0.59 * s.wall_rgb[1] + 0.11 * s.wall_rgb[2]; };
   // Area 2 (high ceilings) vs Area 4 (low); Area 5's white walls are the brightest; Area 4's
   // walls are greenish; storage-heavy Area 2 has more clutter than tidy Area 5.
   EXPECT_GT(st[1].office_height, st[3].office_height + 0.4);

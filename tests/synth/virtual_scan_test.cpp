@@ -81,3 +81,28 @@ TEST(VirtualScan, RandomisedRoomsKeepTheirLayoutAndLosePoints) {
   bad.randomize = 1.5;
   EXPECT_THROW(check_synth_options(bad), Error);
 }
+
+TEST(VirtualScan, ImperfectWallsBowByAtMostTheirAmplitude) {
+  WallScene scene;
+  scene.solids.clear();
+  Rng rng(2);
+  double flat = 0;
+  for (const auto& p : synth::sample_surfaces(scene.surfaces, scene.solids, scene.setup, rng))
+    flat = std::max(flat, std::abs(p.p.x - 4));
+  EXPECT_LT(flat, 1e-9) << "no sensor noise, no wave: the wall is a plane";
+  scene.setup.wave = 0.012;
+  scene.setup.wave_length = 2.0;
+  scene.setup.wave_phase = {0.3, 1.1, 0.2};
+  Rng rng2(2);
+  double most = 0, sum = 0;
+  int64_t n = 0;
+  for (const auto& p : synth::sample_surfaces(scene.surfaces, scene.solids, scene.setup, rng2)) {
+    most = std::max(most, std::abs(p.p.x - 4));
+    sum += std::abs(p.p.x - 4);
+    ++n;
+  }
+  ASSERT_GT(n, 1000);
+  EXPECT_LE(most, 0.012 + 1e-9);
+  EXPECT_GT(most, 0.006) << "the bow reaches most of its amplitude somewhere";
+  EXPECT_GT(sum / n, 0.002) << "the wall is bowed, not flat";
+}

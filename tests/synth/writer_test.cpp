@@ -20,9 +20,7 @@ TEST(SynthWriter, FormatsMillimetresAndIntegerColours) {
   r.label = {0, 1, 2};
   std::string s;
   append_s3dis_lines(s, r, 0, 3);
-  EXPECT_EQ(
-      s,
-      "0.000 1.500 -1.500 0 128 255\n12.346 -0.001 0.000 7 8 9\n-123.456 0.100 7.000 10 100 200\n");
+  EXPECT_EQ(s, "0.000 1.500 -1.500 0 128 255\n12.346 -0.001 0.000 7 8 9\n-123.456 0.100 7.000 10 100 200\n");
   std::string part;
   append_s3dis_lines(part, r, 1, 2);
   EXPECT_EQ(part, "12.346 -0.001 0.000 7 8 9\n");
@@ -33,8 +31,7 @@ TEST(SynthWriter, FormatsMillimetresAndIntegerColours) {
 }
 
 TEST(SynthWriter, WritesOneFilePerObjectNumberedPerClass) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("pm_synth_writer_" + std::to_string(::getpid()));
+  const fs::path dir = fs::temp_directory_path() / ("pm_synth_writer_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   Room r;
   r.name = "Area_1_office_1";
@@ -43,8 +40,7 @@ TEST(SynthWriter, WritesOneFilePerObjectNumberedPerClass) {
     r.rgb.insert(r.rgb.end(), {static_cast<uint8_t>(i), 0, 0});
   }
   // Objects: 0 wall, 1 chair, 2 wall, 3 chair (no points).
-  const std::vector<SynthObject> objects = {
-      {kWall, "wall"}, {kChair, "chair"}, {kWall, "wall"}, {kChair, "chair"}};
+  const std::vector<SynthObject> objects = {{kWall, "wall"}, {kChair, "chair"}, {kWall, "wall"}, {kChair, "chair"}};
   const std::vector<int32_t> object = {1, 1, 0, 0, 0, 2, 2};
   r.label = {kChair, kChair, kWall, kWall, kWall, kWall, kWall};
   const WrittenRoom w = write_s3dis_room(dir.string(), "office_1", r, object, objects);

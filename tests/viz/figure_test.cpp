@@ -17,8 +17,7 @@ std::vector<int> box_of(const Image& img, Rgb8 c) {
   for (int y = 0; y < img.height; ++y) {
     for (int x = 0; x < img.width; ++x) {
       if (img.at(x, y) != c) continue;
-      b[0] = std::min(b[0], x), b[1] = std::min(b[1], y), b[2] = std::max(b[2], x),
-      b[3] = std::max(b[3], y);
+      b[0] = std::min(b[0], x), b[1] = std::min(b[1], y), b[2] = std::max(b[2], x), b[3] = std::max(b[3], y);
     }
   }
   if (b[2] < 0) return {-1, -1, -1, -1};
@@ -30,10 +29,9 @@ TEST(VizFigure, CellsKeepTheirPlaceRowsByColumns) {
   // 2 rows x 2 columns; cells of different sizes.
   std::vector<std::vector<Image>> cells = {{Image(40, 30, kA), Image(20, 30, kB)},
                                            {Image(40, 20, kC), Image(30, 25, kD)}};
-  const Image g = make_grid(
-      cells, {"original", "prediction"}, {"room_1", "room_2"}, "Fig. 4",
-      GridOptions{
-          {{"floor", Rgb8{40, 70, 230}}, {"chair", Rgb8{230, 25, 25}}}, 1, 6, kBackgroundColor});
+  const Image g =
+      make_grid(cells, {"original", "prediction"}, {"room_1", "room_2"}, "Fig. 4",
+                GridOptions{{{"floor", Rgb8{40, 70, 230}}, {"chair", Rgb8{230, 25, 25}}}, 1, 6, kBackgroundColor});
   const auto a = box_of(g, kA), b = box_of(g, kB), c = box_of(g, kC), d = box_of(g, kD);
   // Whole cells copied.
   EXPECT_EQ(a[2] - a[0] + 1, 40);
@@ -55,8 +53,7 @@ TEST(VizFigure, CellsKeepTheirPlaceRowsByColumns) {
 }
 
 TEST(VizFigure, RaggedRowsAndBadLabelsCounts) {
-  std::vector<std::vector<Image>> ragged = {{Image(10, 10, kA), Image(10, 10, kB)},
-                                            {Image(10, 10, kC)}};
+  std::vector<std::vector<Image>> ragged = {{Image(10, 10, kA), Image(10, 10, kB)}, {Image(10, 10, kC)}};
   const Image g = make_grid(ragged, {}, {}, "");
   EXPECT_EQ(count_color(g, kC), 100);
   EXPECT_THROW(make_grid(ragged, {"only one"}, {}, ""), Error);

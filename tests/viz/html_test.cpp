@@ -58,8 +58,7 @@ TEST(VizHtml, EscapesTextEverywhere) {
   EXPECT_NE(html.find("<p>second &#39;para&#39;</p>"), std::string::npos);
   EXPECT_NE(html.find("<th>&lt;h&gt;</th>"), std::string::npos);
   EXPECT_NE(html.find("<td class=\"num\">1.5</td>"), std::string::npos);
-  EXPECT_NE(html.find("<pre>{\n  &quot;k&quot;: &quot;&lt;v&gt;&quot;\n}</pre>"),
-            std::string::npos);
+  EXPECT_NE(html.find("<pre>{\n  &quot;k&quot;: &quot;&lt;v&gt;&quot;\n}</pre>"), std::string::npos);
   // Invalid UTF-8 cannot break the document.
   HtmlReport bad("t");
   bad.add_paragraph(std::string("ok \xFF\xFE end"));
@@ -93,9 +92,8 @@ TEST(VizHtml, EmbedsImagesAsDataUris) {
 }
 
 TEST(VizHtml, Base64RoundTripsAndRejectsGarbage) {
-  for (const std::string s :
-       {std::string(), std::string("f"), std::string("fo"), std::string("foo"), std::string("foob"),
-        std::string("\0\xff\x10", 3)}) {
+  for (const std::string s : {std::string(), std::string("f"), std::string("fo"), std::string("foo"),
+                              std::string("foob"), std::string("\0\xff\x10", 3)}) {
     EXPECT_EQ(base64_decode(base64_encode(s)), s);
   }
   EXPECT_EQ(base64_encode("foobar"), "Zm9vYmFy");
@@ -106,9 +104,8 @@ TEST(VizHtml, Base64RoundTripsAndRejectsGarbage) {
 
 TEST(VizHtml, CsvTablesWithQuotesAndErrorsWithLines) {
   TempDir dir("html_csv");
-  write_file_atomic(dir / "t.csv",
-                    std::string("method,mIoU,note\r\nMAML,45.1,\"a, \"\"quoted\"\" note\"\n"
-                                "ProtoNet,40.2,\"two\nlines\"\n\nlast,1\n"));
+  write_file_atomic(dir / "t.csv", std::string("method,mIoU,note\r\nMAML,45.1,\"a, \"\"quoted\"\" note\"\n"
+                                               "ProtoNet,40.2,\"two\nlines\"\n\nlast,1\n"));
   const auto rows = parse_csv(read_file(dir / "t.csv"), "t.csv");
   ASSERT_EQ(rows.size(), 4u);
   EXPECT_EQ(rows[1][2], "a, \"quoted\" note");
@@ -150,11 +147,10 @@ TEST(VizHtml, ChromiumShowsTheEmbeddedImage) {
       "timeout 60 /usr/bin/chromium --headless --no-sandbox --disable-gpu --disable-quic "
       "--no-first-run --disable-background-networking --disable-component-update --disable-sync "
       "--user-data-dir=" +
-      (dir / "profile") + " --screenshot=" + shot + " --window-size=1000,800 file://" +
-      (dir / "report.html") + " > " + (dir / "log.txt") + " 2>&1";
+      (dir / "profile") + " --screenshot=" + shot + " --window-size=1000,800 file://" + (dir / "report.html") + " > " +
+      (dir / "log.txt") + " 2>&1";
   const int rc = std::system(cmd.c_str());
-  ASSERT_EQ(rc, 0) << "chromium failed: "
-                   << (fs::exists(dir / "log.txt") ? read_file(dir / "log.txt") : "");
+  ASSERT_EQ(rc, 0) << "chromium failed: " << (fs::exists(dir / "log.txt") ? read_file(dir / "log.txt") : "");
   ASSERT_TRUE(fs::exists(shot)) << read_file(dir / "log.txt");
   const Image s = load_png(shot);
   EXPECT_EQ(s.width, 1000);
@@ -166,8 +162,7 @@ TEST(VizHtml, ChromiumShowsTheEmbeddedImage) {
   for (int y = 0; y < s.height; ++y) {
     for (int x = 0; x < s.width; ++x) {
       const Rgb8 c = s.at(x, y);
-      marker += std::abs(c.r - kMarker.r) <= 3 && std::abs(c.g - kMarker.g) <= 3 &&
-                std::abs(c.b - kMarker.b) <= 3;
+      marker += std::abs(c.r - kMarker.r) <= 3 && std::abs(c.g - kMarker.g) <= 3 && std::abs(c.b - kMarker.b) <= 3;
     }
   }
   EXPECT_GT(marker, 300 * 160 / 2);

@@ -36,8 +36,7 @@ Image libpng_decode(const std::string& bytes) {
 TEST(VizImage, PngRoundTripKeepsEveryPixel) {
   Image img(7, 3);
   for (int y = 0; y < 3; ++y) {
-    for (int x = 0; x < 7; ++x)
-      img.set(x, y, Rgb8{uint8_t(x * 37), uint8_t(y * 91), uint8_t(x * y * 13 + 5)});
+    for (int x = 0; x < 7; ++x) img.set(x, y, Rgb8{uint8_t(x * 37), uint8_t(y * 91), uint8_t(x * y * 13 + 5)});
   }
   const std::string bytes = encode_png(img);
   ASSERT_GT(bytes.size(), 8u);

@@ -23,8 +23,7 @@ TEST(VizPalette, S3disColoursAreDistinctAndDifferFromSpecialColours) {
   ASSERT_EQ(p.size(), 13u);
   ASSERT_EQ(s3dis_class_names().size(), 13u);
   for (size_t i = 0; i < p.size(); ++i) {
-    for (size_t j = i + 1; j < p.size(); ++j)
-      EXPECT_GT(distance2(p[i], p[j]), 40 * 40) << i << " vs " << j;
+    for (size_t j = i + 1; j < p.size(); ++j) EXPECT_GT(distance2(p[i], p[j]), 40 * 40) << i << " vs " << j;
     EXPECT_GT(distance2(p[i], kBackgroundColor), 40 * 40) << i;  // visible on the white page
     EXPECT_NE(p[i], kUnknownColor);
   }
@@ -63,6 +62,5 @@ TEST(VizPalette, RampIsMonotoneInLightnessAndClamped) {
   EXPECT_EQ(ramp_color(2.0), ramp_color(1.0));
   EXPECT_EQ(ramp_color(std::nan("")), ramp_color(0.0));
   auto luma = [](Rgb8 c) { return 0.3 * c.r + 0.59 * c.g + 0.11 * c.b; };
-  for (int i = 0; i < 10; ++i)
-    EXPECT_LT(luma(ramp_color(i / 10.0)), luma(ramp_color((i + 1) / 10.0)));
+  for (int i = 0; i < 10; ++i) EXPECT_LT(luma(ramp_color(i / 10.0)), luma(ramp_color((i + 1) / 10.0)));
 }

@@ -45,8 +45,7 @@ void write_scene(const std::string& path, int* points) {
     for (int j = 0; j < 30; ++j, ++n) f << i * 0.1 << " " << j * 0.1 << " 0 120 100 80 1\n";
   }
   for (int i = 0; i < 5; ++i) {
-    for (int j = 0; j < 5; ++j, ++n)
-      f << 1 + i * 0.05 << " " << 1 + j * 0.05 << " 0.5 20 20 200 8\n";
+    for (int j = 0; j < 5; ++j, ++n) f << 1 + i * 0.05 << " " << 1 + j * 0.05 << " 0.5 20 20 200 8\n";
   }
   *points = n;
 }
@@ -71,11 +70,10 @@ TEST(VizRenderCli, RendersLabelsPredictionsAndErrors) {
   // Prediction as .npy int64: everything floor, so the chair points are errors.
   std::vector<int64_t> pred(static_cast<size_t>(n), 1);
   write_npy(cli.path("pred.npy"), "<i8", {n}, pred.data());
-  ASSERT_EQ(
-      cli.run("render " + cli.path("room.txt") + " --out " + cli.path("err.png") +
-                  " --color error --pred " + cli.path("pred.npy") + " --view top --no-shading",
-              &out),
-      0)
+  ASSERT_EQ(cli.run("render " + cli.path("room.txt") + " --out " + cli.path("err.png") + " --color error --pred " +
+                        cli.path("pred.npy") + " --view top --no-shading",
+                    &out),
+            0)
       << out;
   const Image err = load_png(cli.path("err.png"));
   EXPECT_EQ(err.width, 800);
@@ -86,8 +84,8 @@ TEST(VizRenderCli, RendersLabelsPredictionsAndErrors) {
     std::ofstream t(cli.path("pred.txt"));
     for (int i = 0; i < n; ++i) t << (i % 2 ? 8 : 1) << "\n";
   }
-  ASSERT_EQ(cli.run("render " + cli.path("room.txt") + " --out " + cli.path("pred.png") +
-                        " --color pred --pred " + cli.path("pred.txt") + " --size 300x200",
+  ASSERT_EQ(cli.run("render " + cli.path("room.txt") + " --out " + cli.path("pred.png") + " --color pred --pred " +
+                        cli.path("pred.txt") + " --size 300x200",
                     &out),
             0)
       << out;

@@ -116,8 +116,7 @@ TEST(VizRender, ZBufferKeepsTheNearestPointWhateverTheOrder) {
 TEST(VizRender, LegendShowsOnlyThePresentClasses) {
   const auto& pal = s3dis_palette();
   Room r;
-  for (int i = 0; i < 30; ++i)
-    add(r, static_cast<float>(i % 6), static_cast<float>(i / 6), 0, kGrey, i % 2 ? 1 : 8);
+  for (int i = 0; i < 30; ++i) add(r, static_cast<float>(i % 6), static_cast<float>(i / 6), 0, kGrey, i % 2 ? 1 : 8);
   RenderOptions o = exact(View::kTop);
   o.width = 400, o.height = 300;
   o.color = ColorMode::kLabel;
@@ -179,8 +178,7 @@ TEST(VizRender, EmptyAndNonFiniteCloudsDoNotCrash) {
   o.color = ColorMode::kLabel;
   EXPECT_NO_THROW(render_cloud(empty, nullptr, names(), o));
 
-  const float nan = std::numeric_limits<float>::quiet_NaN(),
-              inf = std::numeric_limits<float>::infinity();
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
   Room r;
   add(r, nan, 0, 0, kBlue);
   add(r, 0, inf, 0, kBlue);
@@ -252,8 +250,7 @@ TEST(VizRender, BadInputsAreErrorsThatSayWhy) {
     render_cloud(r, &short_pred, names(), o);
     FAIL() << "no throw";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("expected a prediction per point (2)"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("expected a prediction per point (2)"), std::string::npos) << e.what();
   }
   Room unlabelled = r;
   unlabelled.label.clear();
@@ -266,8 +263,7 @@ TEST(VizRender, BadInputsAreErrorsThatSayWhy) {
     parse_view("diagonal");
     FAIL() << "no throw";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("top, oblique, front, side"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("top, oblique, front, side"), std::string::npos) << e.what();
   }
   EXPECT_THROW(parse_color_mode("labels"), Error);
   EXPECT_EQ(parse_color_mode(to_string(ColorMode::kError)), ColorMode::kError);
@@ -286,8 +282,7 @@ TEST(VizRender, AutoPointSizeGrowsForSparseClouds) {
   EXPECT_LE(sparse, 64);
   Rng rng(3);
   Room dense;
-  for (int i = 0; i < 200000; ++i)
-    add(dense, float(rng.uniform(0, 4)), float(rng.uniform(0, 3)), 0, kGrey);
+  for (int i = 0; i < 200000; ++i) add(dense, float(rng.uniform(0, 4)), float(rng.uniform(0, 3)), 0, kGrey);
   add(dense, 1, 2, 0.5f, kRed);
   EXPECT_LE(count_color(render_cloud(dense, nullptr, names(), o), kRed), 4);
 }
@@ -295,8 +290,7 @@ TEST(VizRender, AutoPointSizeGrowsForSparseClouds) {
 TEST(VizRender, StrayPointsDoNotShrinkTheFit) {
   Rng rng(5);
   Room r;
-  for (int i = 0; i < 5000; ++i)
-    add(r, float(rng.uniform(0, 1)), float(rng.uniform(0, 1)), 0, kRed);
+  for (int i = 0; i < 5000; ++i) add(r, float(rng.uniform(0, 1)), float(rng.uniform(0, 1)), 0, kRed);
   add(r, 1000, 1000, 0, kBlue);  // a reflection far away
   RenderOptions o = exact(View::kTop);
   o.width = o.height = 200;

@@ -85,8 +85,7 @@ TEST(Viewer, CloudKeepsTheShownPointsExactly) {
   EXPECT_EQ(v.colors.size(), 3u);
   for (int64_t j = 0; j < 3; ++j) {
     const size_t i = v.index[static_cast<size_t>(j)];
-    for (size_t a = 0; a < 3; ++a)
-      EXPECT_NEAR(v.xyz[3 * j + a] + v.center[a], r.xyz[3 * i + a], 1e-5);
+    for (size_t a = 0; a < 3; ++a) EXPECT_NEAR(v.xyz[3 * j + a] + v.center[a], r.xyz[3 * i + a], 1e-5);
     EXPECT_EQ(v.rgb[3 * j], r.rgb[3 * i]);
     EXPECT_EQ(v.truth[static_cast<size_t>(j)], r.label[i]);
     EXPECT_EQ(v.pred[static_cast<size_t>(j)], pred[i] < 0 ? kViewerNoLabel : pred[i]);
@@ -118,17 +117,15 @@ TEST(Viewer, PayloadRoundTripsThroughJsonText) {
   bare.rgb.clear();
   bare.label.clear();
   const Json q = viewer_payload(make_viewer_cloud(bare, nullptr, nullptr, {}));
-  EXPECT_FALSE(q.contains("rgb") || q.contains("truth") || q.contains("pred") ||
-               q.contains("confidence"));
+  EXPECT_FALSE(q.contains("rgb") || q.contains("truth") || q.contains("pred") || q.contains("confidence"));
   EXPECT_TRUE(parse_viewer_payload(q).rgb.empty());
 }
 
 TEST(Viewer, BadInputSaysWhatWhereAndExpected) {
   const Room r = room7();
   const std::vector<int32_t> short_pred = {0, 1, 2, 0, 1};
-  EXPECT_THAT(
-      error_of([&] { make_viewer_cloud(r, &short_pred, nullptr, {}); }),
-      HasSubstr("viewer: r7: expected a prediction for each of its 7 points, got 5 labels"));
+  EXPECT_THAT(error_of([&] { make_viewer_cloud(r, &short_pred, nullptr, {}); }),
+              HasSubstr("viewer: r7: expected a prediction for each of its 7 points, got 5 labels"));
   const std::vector<int32_t> pred(7, 0);
   std::vector<float> conf(7, 0.5f);
   conf[4] = 1.5f;
@@ -139,10 +136,8 @@ TEST(Viewer, BadInputSaysWhatWhereAndExpected) {
   EXPECT_THAT(error_of([&] { parse_viewer_payload(p); }),
               HasSubstr("field 'xyz': expected 84 bytes (7 points × 3 × 4), got 6"));
   p.erase("index");
-  EXPECT_THAT(error_of([&] { parse_viewer_payload(p); }),
-              HasSubstr("expected field 'index', got none"));
-  EXPECT_THAT(error_of([] { parse_viewer_payload(Json::array()); }),
-              HasSubstr("expected a JSON object, got array"));
+  EXPECT_THAT(error_of([&] { parse_viewer_payload(p); }), HasSubstr("expected field 'index', got none"));
+  EXPECT_THAT(error_of([] { parse_viewer_payload(Json::array()); }), HasSubstr("expected a JSON object, got array"));
 }
 
 TEST(Viewer, ReadsWhatSegmentWritesWithItsConfidence) {

@@ -1,12 +1,11 @@
 // pointmaml bench meta-step / bench infer: the same shapes and flags as ../shared/bench's
 // maml_reference.py and inference_reference.py, one key=value line each.
+#include <ATen/Parallel.h>
 #include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
 #include <vector>
-
-#include <ATen/Parallel.h>
 
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
@@ -55,7 +54,8 @@ void run_meta(const MetaOpts& o) {
   m.inner_steps = o.inner_steps;
   m.first_order = o.order == 1;
   m.second_order_steps = o.second_order_steps;
-  PM_CHECK(o.precision == "fp32" || o.precision == "bf16", "bench meta-step: expected --precision fp32 or bf16, got ", o.precision);
+  PM_CHECK(o.precision == "fp32" || o.precision == "bf16", "bench meta-step: expected --precision fp32 or bf16, got ",
+           o.precision);
   m.bf16 = o.precision == "bf16";
   Params theta = init_pointnet(arch, 0).to(dev).clone_leaves(true);
   Adam adam(theta, AdamOptions{1e-3});
@@ -63,8 +63,10 @@ void run_meta(const MetaOpts& o) {
   std::vector<TaskTensors> tasks;
   for (int t = 0; t < o.tasks; ++t) {
     TaskTensors tt;
-    tt.support = {at::rand({o.blocks, o.points, 9}).to(dev), at::randint(0, o.classes, {o.blocks, o.points}, at::kLong).to(dev)};
-    tt.query = {at::rand({o.blocks, o.points, 9}).to(dev), at::randint(0, o.classes, {o.blocks, o.points}, at::kLong).to(dev)};
+    tt.support = {at::rand({o.blocks, o.points, 9}).to(dev),
+                  at::randint(0, o.classes, {o.blocks, o.points}, at::kLong).to(dev)};
+    tt.query = {at::rand({o.blocks, o.points, 9}).to(dev),
+                at::randint(0, o.classes, {o.blocks, o.points}, at::kLong).to(dev)};
     tt.num_labels = o.classes;
     tasks.push_back(tt);
   }
@@ -88,10 +90,12 @@ void run_meta(const MetaOpts& o) {
   // for a step: forward+backward = 3 forwards, second order doubles the step.
   const double fwd = 2 * forward_macs(arch, o.points) * o.blocks * o.tasks;
   const double flops = (3 * fwd * o.inner_steps + 3 * fwd) * (o.order == 2 ? 2 : 1);
-  std::printf("pointmaml ms_per_step=%.1f min=%.1f max=%.1f gflop_per_step=%.1f gflops=%.1f peak_rss_mb=%.0f threads=%d "
-              "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g precision=%s gemm=%s loss=%.4f\n",
-              med, ms.front(), ms.back(), flops / 1e9, flops / 1e6 / med, peak_rss_mb(), at::get_num_threads(), o.device.c_str(),
-              o.points, o.tasks, o.blocks, o.order, o.inner_steps, o.width, o.precision.c_str(), gemm_name().c_str(), loss);
+  std::printf(
+      "pointmaml ms_per_step=%.1f min=%.1f max=%.1f gflop_per_step=%.1f gflops=%.1f peak_rss_mb=%.0f threads=%d "
+      "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g precision=%s gemm=%s loss=%.4f\n",
+      med, ms.front(), ms.back(), flops / 1e9, flops / 1e6 / med, peak_rss_mb(), at::get_num_threads(),
+      o.device.c_str(), o.points, o.tasks, o.blocks, o.order, o.inner_steps, o.width, o.precision.c_str(),
+      gemm_name().c_str(), loss);
 }
 
 struct InferOpts {
@@ -135,22 +139,28 @@ void run_infer(const InferOpts& o) {
   Params phi = p;
   if (o.adapt_steps > 0) {
     at::manual_seed(0);
-    const Batch support{at::rand({o.shots, o.points, kFeatureDim}).to(dev), at::randint(0, o.classes, {o.shots, o.points}, at::kLong).to(dev)};
+    const Batch support{at::rand({o.shots, o.points, kFeatureDim}).to(dev),
+                        at::randint(0, o.classes, {o.shots, o.points}, at::kLong).to(dev)};
     const auto t0 = std::chrono::steady_clock::now();
     phi = adapt(p, arch, support, AdaptOptions{o.adapt_steps, 0.01});
     adapt_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   const Segmentation seg = segment_room(room, phi, arch, nullptr, s, dev);
   // FLOPs of what went through the network: every forwarded point, and each chunk's global part once.
-  const double gflop = 2 * (forward_macs(arch, static_cast<double>(seg.forwarded)) +
-                            static_cast<double>(std::max<int64_t>(0, seg.chunks - 1)) * forward_macs(arch, 0)) / 1e9;
-  std::printf("pointmaml points_per_s=%.0f seconds=%.2f gflop=%.0f gflops=%.1f points_total=%lld labelled=%lld chunks=%lld points=%d "
-              "batch=%d width=%g threads=%d device=%s precision=%s gemm=%s adapt_steps=%d shots=%d adapt_seconds=%.2f "
-              "adapt_and_segment_seconds=%.2f peak_rss_mb=%.0f\n",
-              static_cast<double>(o.points_total) / seg.seconds, seg.seconds, gflop, gflop / seg.seconds,
-              static_cast<long long>(o.points_total), static_cast<long long>(seg.predicted + seg.filled),
-              static_cast<long long>(seg.chunks), o.points, o.batch, o.width, at::get_num_threads(), o.device.c_str(), seg.precision.c_str(),
-              gemm_name().c_str(), o.adapt_steps, o.shots, adapt_seconds, adapt_seconds + seg.seconds, peak_rss_mb());
+  const double gflop = 2 *
+                       (forward_macs(arch, static_cast<double>(seg.forwarded)) +
+                        static_cast<double>(std::max<int64_t>(0, seg.chunks - 1)) * forward_macs(arch, 0)) /
+                       1e9;
+  std::printf(
+      "pointmaml points_per_s=%.0f seconds=%.2f gflop=%.0f gflops=%.1f points_total=%lld labelled=%lld chunks=%lld "
+      "points=%d "
+      "batch=%d width=%g threads=%d device=%s precision=%s gemm=%s adapt_steps=%d shots=%d adapt_seconds=%.2f "
+      "adapt_and_segment_seconds=%.2f peak_rss_mb=%.0f\n",
+      static_cast<double>(o.points_total) / seg.seconds, seg.seconds, gflop, gflop / seg.seconds,
+      static_cast<long long>(o.points_total), static_cast<long long>(seg.predicted + seg.filled),
+      static_cast<long long>(seg.chunks), o.points, o.batch, o.width, at::get_num_threads(), o.device.c_str(),
+      seg.precision.c_str(), gemm_name().c_str(), o.adapt_steps, o.shots, adapt_seconds, adapt_seconds + seg.seconds,
+      peak_rss_mb());
 }
 
 void setup_meta(CLI::App& app) {
@@ -162,11 +172,14 @@ void setup_meta(CLI::App& app) {
   app.add_option("--width", o->width, "channel width multiplier")->capture_default_str();
   app.add_option("--order", o->order, "1 or 2")->capture_default_str()->check(CLI::IsMember({1, 2}));
   app.add_option("--inner-steps", o->inner_steps, "inner steps")->capture_default_str();
-  app.add_option("--second-order-steps", o->second_order_steps, "differentiate only the last k inner steps (0: all)")->capture_default_str();
+  app.add_option("--second-order-steps", o->second_order_steps, "differentiate only the last k inner steps (0: all)")
+      ->capture_default_str();
   app.add_option("--steps", o->steps, "timed meta-steps after 2 warm-up steps")->capture_default_str();
   app.add_option("--device", o->device, "cpu or cuda")->capture_default_str();
-  app.add_option("--precision", o->precision, "fp32, or bf16 (mixed: the segmentation head's GEMMs in bfloat16)")->capture_default_str();
-  app.add_option("--gemm", o->gemm, "onednn (oneDNN's sgemm where built with it) or torch (at::mm)")->capture_default_str();
+  app.add_option("--precision", o->precision, "fp32, or bf16 (mixed: the segmentation head's GEMMs in bfloat16)")
+      ->capture_default_str();
+  app.add_option("--gemm", o->gemm, "onednn (oneDNN's sgemm where built with it) or torch (at::mm)")
+      ->capture_default_str();
   app.callback([o] { run_meta(*o); });
 }
 
@@ -178,15 +191,23 @@ void setup_infer(CLI::App& app) {
   app.add_option("--classes", o->classes, "classes")->capture_default_str();
   app.add_option("--width", o->width, "channel width multiplier")->capture_default_str();
   app.add_option("--device", o->device, "cpu or cuda")->capture_default_str();
-  app.add_option("--precision", o->precision, "auto, fp32 or bf16 (auto: bf16 on CPUs with AVX-512 BF16)")->capture_default_str();
-  app.add_option("--gemm", o->gemm, "onednn (oneDNN's sgemm where built with it) or torch (at::mm)")->capture_default_str();
-  app.add_option("--adapt-steps", o->adapt_steps, "adapt first on --shots labelled blocks for this many SGD steps (0: no)")
+  app.add_option("--precision", o->precision, "auto, fp32 or bf16 (auto: bf16 on CPUs with AVX-512 BF16)")
       ->capture_default_str();
-  app.add_option("--shots", o->shots, "labelled blocks for --adapt-steps")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--gemm", o->gemm, "onednn (oneDNN's sgemm where built with it) or torch (at::mm)")
+      ->capture_default_str();
+  app.add_option("--adapt-steps", o->adapt_steps,
+                 "adapt first on --shots labelled blocks for this many SGD steps (0: no)")
+      ->capture_default_str();
+  app.add_option("--shots", o->shots, "labelled blocks for --adapt-steps")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app.callback([o] { run_infer(*o); });
 }
 
-const pointmaml::cli::Registrar reg_meta("bench meta-step", "time one MAML meta-step (maml_reference.py's flags)", setup_meta);
-const pointmaml::cli::Registrar reg_infer("bench infer", "whole-scan inference throughput (inference_reference.py's flags)", setup_infer);
+const pointmaml::cli::Registrar reg_meta("bench meta-step", "time one MAML meta-step (maml_reference.py's flags)",
+                                         setup_meta);
+const pointmaml::cli::Registrar reg_infer("bench infer",
+                                          "whole-scan inference throughput (inference_reference.py's flags)",
+                                          setup_infer);
 
 }  // namespace

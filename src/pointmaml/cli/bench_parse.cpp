@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 
@@ -94,16 +94,18 @@ void run(const Opts& o) {
   const double mb = static_cast<double>(text.size()) / 1e6;
   const int threads = o.threads > 0 ? o.threads : (cli::global().threads > 1 ? cli::global().threads : 1);
   const Timing one = time_parser(o.file, text, 1, o.repeat);
-  std::printf("pointmaml reader=text_parse mb_per_s=%.1f points_per_s=%.0f points=%lld seconds=%.3f "
-              "file_mb_per_s=%.1f file_seconds=%.3f cpu_mb_per_s=%.1f threads=1\n",
-              mb / one.parse_s, static_cast<double>(one.points) / one.parse_s, static_cast<long long>(one.points),
-              one.parse_s, mb / one.file_s, one.file_s, mb / one.cpu_s);
+  std::printf(
+      "pointmaml reader=text_parse mb_per_s=%.1f points_per_s=%.0f points=%lld seconds=%.3f "
+      "file_mb_per_s=%.1f file_seconds=%.3f cpu_mb_per_s=%.1f threads=1\n",
+      mb / one.parse_s, static_cast<double>(one.points) / one.parse_s, static_cast<long long>(one.points), one.parse_s,
+      mb / one.file_s, one.file_s, mb / one.cpu_s);
   if (threads > 1) {
     const Timing par = time_parser(o.file, text, threads, o.repeat);
-    std::printf("pointmaml reader=text_parse_parallel mb_per_s=%.1f points_per_s=%.0f points=%lld seconds=%.3f "
-                "file_mb_per_s=%.1f file_seconds=%.3f threads=%d speedup=%.2f\n",
-                mb / par.parse_s, static_cast<double>(par.points) / par.parse_s, static_cast<long long>(par.points),
-                par.parse_s, mb / par.file_s, par.file_s, threads, one.parse_s / par.parse_s);
+    std::printf(
+        "pointmaml reader=text_parse_parallel mb_per_s=%.1f points_per_s=%.0f points=%lld seconds=%.3f "
+        "file_mb_per_s=%.1f file_seconds=%.3f threads=%d speedup=%.2f\n",
+        mb / par.parse_s, static_cast<double>(par.points) / par.parse_s, static_cast<long long>(par.points),
+        par.parse_s, mb / par.file_s, par.file_s, threads, one.parse_s / par.parse_s);
   }
 }
 

@@ -19,7 +19,7 @@ namespace {
 
 struct Opts {
   std::vector<std::string> files;
-  double make_las_mb = 0;  // > 0: write a LAS 1.2 format-3 file of this size first when FILE is missing
+  double make_las_mb = 0;    // > 0: write a LAS 1.2 format-3 file of this size first when FILE is missing
   double min_seconds = 1.0;  // repeat each timing until this much time has passed; the best run counts
   uint64_t seed = 0;
 };
@@ -70,10 +70,11 @@ void run(const Opts& o) {
     const double copy_s = best_seconds([&] { std::memcpy(copy.data(), mapped.data(), mapped.size()); }, o.min_seconds);
     int64_t points = 0;
     const double read_s = best_seconds([&] { points = read_cloud(file).size(); }, o.min_seconds);
-    std::printf("pointmaml reader=%s file=%s mb=%.1f mb_per_s=%.1f points_per_s=%.0f points=%lld seconds=%.4f "
-                "memcpy_mb_per_s=%.1f threads=1\n",
-                cloud_format_name(cloud_format_of(file)).c_str(), std::filesystem::path(file).filename().c_str(), mb,
-                mb / read_s, static_cast<double>(points) / read_s, static_cast<long long>(points), read_s, mb / copy_s);
+    std::printf(
+        "pointmaml reader=%s file=%s mb=%.1f mb_per_s=%.1f points_per_s=%.0f points=%lld seconds=%.4f "
+        "memcpy_mb_per_s=%.1f threads=1\n",
+        cloud_format_name(cloud_format_of(file)).c_str(), std::filesystem::path(file).filename().c_str(), mb,
+        mb / read_s, static_cast<double>(points) / read_s, static_cast<long long>(points), read_s, mb / copy_s);
   }
 }
 

@@ -33,8 +33,7 @@ void run(const Opts& o) {
       for (const Room& r : generate_area(a, options)) points += r.size();
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   } else {
-    const fs::path dir =
-        fs::temp_directory_path() / fmt::format("pointmaml-bench-synth-{}", ::getpid());
+    const fs::path dir = fs::temp_directory_path() / fmt::format("pointmaml-bench-synth-{}", ::getpid());
     std::error_code ec;
     fs::remove_all(dir, ec);
     try {
@@ -54,17 +53,13 @@ void run(const Opts& o) {
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("--areas", o->synth.areas, "number of areas")->capture_default_str();
-  app.add_option("--rooms-per-area", o->synth.rooms_per_area, "rooms in each area")
-      ->capture_default_str();
-  app.add_option("--density", o->synth.density, "mean points per m² of surface")
-      ->capture_default_str();
+  app.add_option("--rooms-per-area", o->synth.rooms_per_area, "rooms in each area")->capture_default_str();
+  app.add_option("--density", o->synth.density, "mean points per m² of surface")->capture_default_str();
   app.add_option("--seed", o->synth.seed, "random seed")->capture_default_str();
   app.add_flag("--no-write", o->no_write, "generate in memory only (no text files)");
   app.callback([o] { run(*o); });
 }
 
-const pointmaml::cli::Registrar reg("bench synth",
-                                    "speed of `pointmaml synth` (points/s, text files included)",
-                                    setup);
+const pointmaml::cli::Registrar reg("bench synth", "speed of `pointmaml synth` (points/s, text files included)", setup);
 
 }  // namespace

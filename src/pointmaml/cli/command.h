@@ -1,7 +1,6 @@
 #pragma once
 // Subcommands register themselves: one file per subcommand, each with a static Registrar.
 #include <CLI/CLI.hpp>
-
 #include <functional>
 #include <string>
 #include <vector>
@@ -10,8 +9,8 @@ namespace pointmaml::cli {
 
 /// Options every subcommand sees (set by main before the subcommand's callback runs).
 struct GlobalOptions {
-  int threads = 0;      // 0: all cores
-  bool quiet = false;   // no progress bars, warnings only
+  int threads = 0;     // 0: all cores
+  bool quiet = false;  // no progress bars, warnings only
 };
 GlobalOptions& global();
 

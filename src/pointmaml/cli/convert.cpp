@@ -51,19 +51,15 @@ void run(Opts o) {
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("IN", o->in, "input cloud (.npy .ply .pcd .txt .xyz .csv .pts .bin .las .e57)")->required();
-  app.add_option("OUT", o->out,
-                 "output cloud, format by extension (.npy .ply .pcd .txt .xyz .csv .pts .bin .las)")
+  app.add_option("OUT", o->out, "output cloud, format by extension (.npy .ply .pcd .txt .xyz .csv .pts .bin .las)")
       ->required();
   app.add_option("--label-column", o->read.label_column,
                  "text input: 0-based column holding the label (-1: 7th of 7 columns, 4th of 4)")
       ->capture_default_str();
-  app.add_option("--labels", o->read.labels_path,
-                 "per-point labels from another file (.bin int64, .label, .txt)");
-  app.add_option("--bin-columns", o->read.bin_columns,
-                 ".bin input: float32 values per point (6: x y z r g b)")
+  app.add_option("--labels", o->read.labels_path, "per-point labels from another file (.bin int64, .label, .txt)");
+  app.add_option("--bin-columns", o->read.bin_columns, ".bin input: float32 values per point (6: x y z r g b)")
       ->capture_default_str();
-  app.add_flag("--skip-bad-lines", o->read.skip_bad_lines,
-               "text input: skip malformed lines with a warning")
+  app.add_flag("--skip-bad-lines", o->read.skip_bad_lines, "text input: skip malformed lines with a warning")
       ->capture_default_str();
   app.add_flag("--mosd-two-class", o->read.mosd_two_class,
                "pcd input: map mOSD labels to 0 table / 1 object (drops points labelled 0)")
@@ -73,8 +69,7 @@ void setup(CLI::App& app) {
                  "las output: point data format 0..10 (6-10 need 1.4; default 3 with colour, 1 without; LAS to LAS: "
                  "the input's)")
       ->capture_default_str();
-  app.add_flag("--ascii", o->write.ascii, "ply/pcd output: text body instead of binary")
-      ->capture_default_str();
+  app.add_flag("--ascii", o->write.ascii, "ply/pcd output: text body instead of binary")->capture_default_str();
   app.callback([o] { run(*o); });
 }
 

@@ -2,10 +2,10 @@
 // few-shot adaptation against the baselines, whole-room segmentation, pictures and a report.
 // Each stage is the same command a user runs (this binary, as a child process); finished
 // stages are reused, so an interrupted demo continues where it stopped.
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <filesystem>
-#include <fmt/format.h>
 
 #include "pointmaml/cli/command.h"
 #include "pointmaml/cli/label_file.h"
@@ -58,7 +58,8 @@ void sh(const std::vector<std::string>& args) {
 }
 
 std::string default_config() {
-  for (const std::string& c : {std::string("configs/demo-cpu.json"), std::string(PM_SOURCE_CONFIGS) + "/demo-cpu.json"}) {
+  for (const std::string& c :
+       {std::string("configs/demo-cpu.json"), std::string(PM_SOURCE_CONFIGS) + "/demo-cpu.json"}) {
     if (fs::exists(c)) return c;
   }
   fail("demo: expected configs/demo-cpu.json (run from the repository root or pass --config)");
@@ -75,7 +76,8 @@ void run(const Opts& o) {
     if (want.block_size > 0) args.insert(args.end(), {"--block-size", fmt::format("{}", want.block_size)});
     if (want.stride > 0) args.insert(args.end(), {"--stride", fmt::format("{}", want.stride)});
   };
-  const int n_way = json_value(preset.at("meta_train"), "n_way", 2), k_shot = json_value(preset.at("meta_train"), "k_shot", 5);
+  const int n_way = json_value(preset.at("meta_train"), "n_way", 2),
+            k_shot = json_value(preset.at("meta_train"), "k_shot", 5);
   ensure_directory(o.out);
   const std::string raw = o.s3dis.empty() ? o.out + "/data/raw" : o.s3dis;
   const std::string prepared = o.out + "/data/prepared", blocks = o.out + "/data/blocks";
@@ -105,7 +107,8 @@ void run(const Opts& o) {
     }
   }
   if (!have_blocks) {
-    std::vector<std::string> args = {"blocks", "--prepared", prepared, "--out-dir", blocks, "--points", std::to_string(points)};
+    std::vector<std::string> args = {"blocks",   "--prepared",          prepared, "--out-dir", blocks,
+                                     "--points", std::to_string(points)};
     add_geometry(args);
     sh(args);
   } else {
@@ -117,11 +120,12 @@ void run(const Opts& o) {
                        n_way, k_shot));
   // The MAML variants (first order, ANIL) are in `pointmaml experiment methods`; the demo keeps
   // to MAML against the baselines so that it fits in minutes.
-  sh({"experiment", "methods", "--data", blocks, "--out", results, "--runs", runs, "--config", config, "--device", o.device,
-      "--methods", "maml,unadapted,scratch,finetune,finetune-head,protonet"});
+  sh({"experiment", "methods", "--data", blocks, "--out", results, "--runs", runs, "--config", config, "--device",
+      o.device, "--methods", "maml,unadapted,scratch,finetune,finetune-head,protonet"});
 
-  stage(4, "site adaptation: meta-train in the full label space on Areas 1-4 (best.ckpt chosen on Area 5, never on the "
-           "test area), adapt on k labelled blocks of an Area 6 room, segment the rest of it");
+  stage(4,
+        "site adaptation: meta-train in the full label space on Areas 1-4 (best.ckpt chosen on Area 5, never on the "
+        "test area), adapt on k labelled blocks of an Area 6 room, segment the rest of it");
   // The site model (the prior for new scans) learns block-local features (attMPTI's xyzrgbXYZ:
   // coordinates from the block's own minimum), which mean the same on a partial real scan as on a
   // whole synthetic room; PointNet's room-normalised ones do not. On synthetic data it learns from
@@ -140,18 +144,20 @@ void run(const Opts& o) {
   const std::string local = o.out + "/data/blocks_local";
   // Blocks cut from other rooms (an earlier demo's plain synthetic ones) are cut again.
   const std::string source_note = local + "/.source";
-  const bool have_local = fs::exists(local + "/Area_5.h5") && fs::exists(source_note) && read_file(source_note) == prior_prepared;
+  const bool have_local =
+      fs::exists(local + "/Area_5.h5") && fs::exists(source_note) && read_file(source_note) == prior_prepared;
   if (!have_local) {
-    std::vector<std::string> args = {"blocks", "--prepared", prior_prepared, "--out-dir", local, "--points", std::to_string(points),
-                                     "--features", "normalized"};
+    std::vector<std::string> args = {"blocks",   "--prepared",           prior_prepared, "--out-dir", local,
+                                     "--points", std::to_string(points), "--features",   "normalized"};
     add_geometry(args);
     sh(args);
     write_file_atomic(source_note, prior_prepared);
   }
   std::vector<std::string> blocks_1_4;
   for (int a = 1; a <= 4; ++a) blocks_1_4.push_back(local + "/Area_" + std::to_string(a) + ".h5");
-  std::vector<std::string> mt = {"meta-train", "--protocol", "site", "--out", runs + "/site_local_A1234", "--config", config,
-                                 "--device", o.device, "--augment", "--val-blocks", local + "/Area_5.h5", "--blocks"};
+  std::vector<std::string> mt = {
+      "meta-train", "--protocol", "site",      "--out",        runs + "/site_local_A1234", "--config", config,
+      "--device",   o.device,     "--augment", "--val-blocks", local + "/Area_5.h5",       "--blocks"};
   mt.insert(mt.end(), blocks_1_4.begin(), blocks_1_4.end());
   sh(mt);
   // The model recommended for a new scan (adapt / segment --support / site-eval start from it).
@@ -160,7 +166,8 @@ void run(const Opts& o) {
   if (room.empty()) {
     for (const auto& e : fs::directory_iterator(prepared)) {
       const std::string name = e.path().filename().string();
-      if (name.rfind("Area_6_office", 0) == 0 && e.path().extension() == ".npy" && (room.empty() || name < fs::path(room).filename().string())) {
+      if (name.rfind("Area_6_office", 0) == 0 && e.path().extension() == ".npy" &&
+          (room.empty() || name < fs::path(room).filename().string())) {
         room = e.path().string();
       }
     }
@@ -168,8 +175,8 @@ void run(const Opts& o) {
   }
   // The adaptation recipe is the checkpoint's (the one its validation used); the support blocks'
   // points are left out of the room's score.
-  sh({"segment", "--model", runs + "/site_local_A1234/best.ckpt", "--input", room, "--support", room, "--shots", std::to_string(k_shot),
-      "--out", seg, "--points", std::to_string(points), "--device", o.device});
+  sh({"segment", "--model", runs + "/site_local_A1234/best.ckpt", "--input", room, "--support", room, "--shots",
+      std::to_string(k_shot), "--out", seg, "--points", std::to_string(points), "--device", o.device});
   // Original / ground truth / prediction, side by side.
   const Room r = read_cloud(room);
   const std::string stem = seg + "/" + fs::path(room).stem().string();
@@ -188,11 +195,14 @@ void run(const Opts& o) {
   std::vector<int32_t> present = r.label;
   present.insert(present.end(), pred.begin(), pred.end());
   go.legend = legend_for_labels(present, s3dis_class_names(), palette_for(s3dis_class_names()));
-  save_png(seg + "/figure.png", make_grid({row}, {fs::path(room).stem().string()}, {"original", "ground truth", "prediction", "errors (red)"},
-                                          "Whole-room segmentation after adapting on " + std::to_string(k_shot) + " labelled blocks", go));
+  save_png(
+      seg + "/figure.png",
+      make_grid({row}, {fs::path(room).stem().string()}, {"original", "ground truth", "prediction", "errors (red)"},
+                "Whole-room segmentation after adapting on " + std::to_string(k_shot) + " labelled blocks", go));
 
   stage(5, "write the report and the summary");
-  sh({"report", results, seg, runs + "/site_local_A1234", "--out", o.out + "/report.html", "--title", "pointmaml demo"});
+  sh({"report", results, seg, runs + "/site_local_A1234", "--out", o.out + "/report.html", "--title",
+      "pointmaml demo"});
   const Json m = load_json(results + "/methods.json")["results"];
   std::printf("\npointmaml demo — Areas 1-5 -> Area 6, %d-way %d-shot (synthetic S3DIS%s)\n", n_way, k_shot,
               o.s3dis.empty() ? "" : ": real S3DIS");
@@ -200,32 +210,41 @@ void run(const Opts& o) {
   for (auto it = m.begin(); it != m.end(); ++it) {
     const Json& mi = it.value()["miou_episode"];
     const Json& oa = it.value()["oacc_episode"];
-    std::printf("%-14s %9.1f ± %4.1f %9.1f ± %4.1f\n", it.key().c_str(), 100 * json_value(mi, "mean", 0.0), 100 * json_value(mi, "ci95", 0.0),
-                100 * json_value(oa, "mean", 0.0), 100 * json_value(oa, "ci95", 0.0));
+    std::printf("%-14s %9.1f ± %4.1f %9.1f ± %4.1f\n", it.key().c_str(), 100 * json_value(mi, "mean", 0.0),
+                100 * json_value(mi, "ci95", 0.0), 100 * json_value(oa, "mean", 0.0),
+                100 * json_value(oa, "ci95", 0.0));
   }
   const Json s = load_json(stem + ".summary.json");
   if (s.contains("metrics")) {
-    std::printf("\nwhole room %s: oAcc %.1f%%, mIoU %.1f%% over the %lld points outside the %d support blocks "
-                "(%lld support points not scored; %.0f points/s)\n",
-                fs::path(room).stem().c_str(), 100 * s["metrics"].value("oacc", 0.0), 100 * s["metrics"].value("miou", 0.0),
-                json_value(s, "scored_points", 0LL), k_shot, json_value(s, "support_points_not_scored", 0LL),
-                json_value(s, "points_per_s", 0.0));
+    std::printf(
+        "\nwhole room %s: oAcc %.1f%%, mIoU %.1f%% over the %lld points outside the %d support blocks "
+        "(%lld support points not scored; %.0f points/s)\n",
+        fs::path(room).stem().c_str(), 100 * s["metrics"].value("oacc", 0.0), 100 * s["metrics"].value("miou", 0.0),
+        json_value(s, "scored_points", 0LL), k_shot, json_value(s, "support_points_not_scored", 0LL),
+        json_value(s, "points_per_s", 0.0));
   }
-  std::printf("\nreport: %s/report.html   tables: %s/methods.md   figure: %s/figure.png\n", o.out.c_str(), results.c_str(), seg.c_str());
-  std::printf("prior for your own scans: %s/prior.ckpt (pointmaml segment --model %s/prior.ckpt --input SCAN --support LABELLED "
-              "--compare --out seg/)\n", o.out.c_str(), o.out.c_str());
+  std::printf("\nreport: %s/report.html   tables: %s/methods.md   figure: %s/figure.png\n", o.out.c_str(),
+              results.c_str(), seg.c_str());
+  std::printf(
+      "prior for your own scans: %s/prior.ckpt (pointmaml segment --model %s/prior.ckpt --input SCAN --support "
+      "LABELLED "
+      "--compare --out seg/)\n",
+      o.out.c_str(), o.out.c_str());
 }
 
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("--out", o->out, "demo folder")->capture_default_str();
-  app.add_option("--s3dis", o->s3dis, "a real Stanford3dDataset_v1.2_Aligned_Version tree instead of the synthetic data");
+  app.add_option("--s3dis", o->s3dis,
+                 "a real Stanford3dDataset_v1.2_Aligned_Version tree instead of the synthetic data");
   app.add_option("--config", o->config, "preset (default: configs/demo-cpu.json)");
   app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();
   app.add_option("--room", o->room, "prepared room (.npy) to segment (default: the first Area_6 office)");
   app.callback([o] { run(*o); });
 }
 
-const pointmaml::cli::Registrar reg("demo", "the whole pipeline on synthetic data: meta-train, adapt, compare, segment, report", setup);
+const pointmaml::cli::Registrar reg("demo",
+                                    "the whole pipeline on synthetic data: meta-train, adapt, compare, segment, report",
+                                    setup);
 
 }  // namespace

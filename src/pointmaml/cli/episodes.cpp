@@ -27,8 +27,7 @@ std::string join(const std::vector<std::string>& v, const char* sep) {
 }
 
 std::string class_label(int c, const std::vector<std::string>& names) {
-  return c >= 0 && c < static_cast<int>(names.size()) ? names[static_cast<size_t>(c)]
-                                                      : "class " + std::to_string(c);
+  return c >= 0 && c < static_cast<int>(names.size()) ? names[static_cast<size_t>(c)] : "class " + std::to_string(c);
 }
 
 template <typename T>
@@ -76,23 +75,21 @@ void run_make(const MakeOpts& o) {
     set.meta["queries_per_class"] = o.test.queries_per_class;
   } else {
     PM_CHECK(o.episodes >= 1, "episodes make: expected --episodes >= 1, got ", o.episodes);
-    const EpisodeSampler sampler(
-        blocks, index,
-        protocol.episode_options(Split::kTest, o.test.n_way, o.test.k_shot, o.t_query));
+    const EpisodeSampler sampler(blocks, index,
+                                 protocol.episode_options(Split::kTest, o.test.n_way, o.test.k_shot, o.t_query));
     Rng rng(o.test.seed);
     for (int i = 0; i < o.episodes; ++i) set.episodes.push_back(sampler.sample_spec(rng));
     set.meta["t_query"] = o.t_query;
     set.meta["classes"] = sampler.pool();
   }
   save_episodes(o.out, set);
-  log::info("wrote {}: {} {} episodes ({}-way {}-shot) over {} blocks", o.out, set.episodes.size(),
-            protocol.name(), o.test.n_way, o.test.k_shot, blocks.size());
+  log::info("wrote {}: {} {} episodes ({}-way {}-shot) over {} blocks", o.out, set.episodes.size(), protocol.name(),
+            o.test.n_way, o.test.k_shot, blocks.size());
 }
 
 void setup_make(CLI::App& app) {
   auto o = std::make_shared<MakeOpts>();
-  app.add_option("--blocks", o->blocks, "block files (.h5), concatenated in this order")
-      ->required();
+  app.add_option("--blocks", o->blocks, "block files (.h5), concatenated in this order")->required();
   app.add_option("--protocol", o->protocol, "cross-class | cross-area")->capture_default_str();
   app.add_option("--fold", o->fold, "cross-class: test fold (0: S0 test, S1 train; 1: the reverse)")
       ->capture_default_str();
@@ -101,19 +98,14 @@ void setup_make(CLI::App& app) {
   app.add_option("--per-combination", o->test.episodes_per_combination,
                  "cross-class: episodes for every combination of n-way test classes")
       ->capture_default_str();
-  app.add_option("--queries", o->test.queries_per_class, "cross-class: query blocks per class")
-      ->capture_default_str();
-  app.add_option("--episodes", o->episodes, "cross-area: number of episodes")
-      ->capture_default_str();
-  app.add_option("--t-query", o->t_query, "cross-area: query blocks per class = t·k")
-      ->capture_default_str();
+  app.add_option("--queries", o->test.queries_per_class, "cross-class: query blocks per class")->capture_default_str();
+  app.add_option("--episodes", o->episodes, "cross-area: number of episodes")->capture_default_str();
+  app.add_option("--t-query", o->t_query, "cross-area: query blocks per class = t·k")->capture_default_str();
   app.add_option("--seed", o->test.seed, "seed of the episode draws")->capture_default_str();
   app.add_option("--class-map", o->class_map, "class-map file (default: S3DIS's 13 classes)");
-  app.add_option("--min-fraction", o->index.min_fraction,
-                 "fraction of a block a class needs to count")
+  app.add_option("--min-fraction", o->index.min_fraction, "fraction of a block a class needs to count")
       ->capture_default_str();
-  app.add_option("--min-class-points", o->index.min_points,
-                 "points of a class a block needs to count")
+  app.add_option("--min-class-points", o->index.min_points, "points of a class a block needs to count")
       ->capture_default_str();
   app.add_option("--out", o->out, "episode file to write (.json)")->required();
   app.callback([o] { run_make(*o); });
@@ -141,8 +133,7 @@ void run_show(const ShowOpts& o) {
   }
   std::printf("%s: %zu episodes\n", o.file.c_str(), set.episodes.size());
   std::printf("blocks: %s (%lld blocks of %d points, labels %s)%s\n", set.blocks.path.c_str(),
-              static_cast<long long>(set.blocks.blocks), set.blocks.points,
-              set.blocks.label_checksum.c_str(),
+              static_cast<long long>(set.blocks.blocks), set.blocks.points, set.blocks.label_checksum.c_str(),
               o.blocks.empty() ? "" : ": match the given block files");
   std::printf("meta: %s\n", set.meta.dump().c_str());
   std::map<int, int64_t> per_class;
@@ -160,8 +151,7 @@ void run_show(const ShowOpts& o) {
     std::printf(" %s %lld,", class_label(c, names).c_str(), static_cast<long long>(n));
   std::printf("\ncombinations: %zu\n", per_combination.size());
   for (const auto& [s, n] : sizes) {
-    std::printf("support %zu / query %zu blocks: %lld episodes\n", s.first, s.second,
-                static_cast<long long>(n));
+    std::printf("support %zu / query %zu blocks: %lld episodes\n", s.first, s.second, static_cast<long long>(n));
   }
   for (size_t i = 0; i < set.episodes.size() && static_cast<int>(i) < o.first; ++i) {
     const auto& e = set.episodes[i];
@@ -181,9 +171,9 @@ void setup_show(CLI::App& app) {
   app.callback([o] { run_show(*o); });
 }
 
-const pointmaml::cli::Registrar reg_make(
-    "episodes make", "make a fixed set of test episodes (block ids) for a protocol", setup_make);
-const pointmaml::cli::Registrar reg_show(
-    "episodes show", "summarise an episode file (counts, classes, first episodes)", setup_show);
+const pointmaml::cli::Registrar reg_make("episodes make",
+                                         "make a fixed set of test episodes (block ids) for a protocol", setup_make);
+const pointmaml::cli::Registrar reg_show("episodes show", "summarise an episode file (counts, classes, first episodes)",
+                                         setup_show);
 
 }  // namespace

@@ -32,8 +32,7 @@ void run(const Opts& o) {
     return;
   }
   if (p.filename() == "manifest.json" || ext == ".json") {
-    std::printf("%s: a JSON file (dataset manifest or config), not a point cloud\n",
-                o.file.c_str());
+    std::printf("%s: a JSON file (dataset manifest or config), not a point cloud\n", o.file.c_str());
     return;
   }
   std::printf("%s", pointmaml::describe_cloud(o.file, o.read).c_str());
@@ -41,21 +40,17 @@ void run(const Opts& o) {
 
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
-  app.add_option("FILE", o->file, "point cloud (.npy .ply .pcd .txt .xyz .csv .pts .bin)")
-      ->required();
+  app.add_option("FILE", o->file, "point cloud (.npy .ply .pcd .txt .xyz .csv .pts .bin)")->required();
   app.add_option("--label-column", o->read.label_column, "text: 0-based column holding the label")
       ->capture_default_str();
-  app.add_option("--labels", o->read.labels_path,
-                 "per-point labels from another file (.bin int64, .label, .txt)");
-  app.add_option("--bin-columns", o->read.bin_columns, ".bin: float32 values per point")
-      ->capture_default_str();
-  app.add_flag("--mosd-two-class", o->read.mosd_two_class,
-               "pcd: map mOSD labels to 0 table / 1 object")
+  app.add_option("--labels", o->read.labels_path, "per-point labels from another file (.bin int64, .label, .txt)");
+  app.add_option("--bin-columns", o->read.bin_columns, ".bin: float32 values per point")->capture_default_str();
+  app.add_flag("--mosd-two-class", o->read.mosd_two_class, "pcd: map mOSD labels to 0 table / 1 object")
       ->capture_default_str();
   app.callback([o] { run(*o); });
 }
 
-const pointmaml::cli::Registrar reg(
-    "info", "describe a point-cloud file: format, header, points, bounds, labels", setup);
+const pointmaml::cli::Registrar reg("info", "describe a point-cloud file: format, header, points, bounds, labels",
+                                    setup);
 
 }  // namespace

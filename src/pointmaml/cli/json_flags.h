@@ -2,7 +2,6 @@
 // Flags that override a JSON config: each flag is declared once with its JSON path, its help and
 // the default taken from the options struct; only flags given on the command line override.
 #include <CLI/CLI.hpp>
-
 #include <functional>
 #include <memory>
 #include <string>

@@ -32,8 +32,7 @@ std::string labels_path_of(const std::string& out) {
 }
 
 std::vector<std::string> class_list(const Opts& o, const Room& scan) {
-  PM_CHECK(o.classes.empty() || o.classes_from.empty(),
-           "label: expected --classes or --classes-from, got both");
+  PM_CHECK(o.classes.empty() || o.classes_from.empty(), "label: expected --classes or --classes-from, got both");
   if (!o.classes.empty()) return parse_class_list(o.classes);
   if (!o.classes_from.empty()) return read_class_names(o.classes_from);
   return !scan.class_names.empty() ? scan.class_names : s3dis_class_names();
@@ -50,8 +49,7 @@ std::string same_flags(const Opts& o) {
   return s;
 }
 
-void print_saved(const LabelTask& t, const PaintedLabels& p, const std::string& out,
-                 const std::string& labels) {
+void print_saved(const LabelTask& t, const PaintedLabels& p, const std::string& out, const std::string& labels) {
   std::printf(
       "label: %zu labelled points of %zu blocks → %s (labels: %s); adapt with: pointmaml adapt "
       "--model M --support %s --shots %zu\n",
@@ -82,24 +80,20 @@ void serve(const Opts& o, const LabelTask& t, LabelPageOptions po) {
       [&](const HttpRequest& r) -> HttpResponse {
         if (r.method == "GET" && (r.path == "/" || r.path == "/index.html"))
           return {200, "text/html; charset=utf-8", page};
-        if (r.method == "GET" && r.path == "/labels")
-          return {200, "application/json", painted_to_json(painted).dump()};
+        if (r.method == "GET" && r.path == "/labels") return {200, "application/json", painted_to_json(painted).dump()};
         if (r.method == "POST" && r.path == "/labels") {
           try {
-            const PaintedLabels p =
-                painted_from_json(t, parse_json(r.body, "POST /labels"), "POST /labels");
+            const PaintedLabels p = painted_from_json(t, parse_json(r.body, "POST /labels"), "POST /labels");
             save_support(t, p, o.out, labels);
             painted = p;
           } catch (const Error& e) {
             return {400, "application/json", Json{{"error", e.what()}}.dump()};
           }
-          return {200, "application/json",
-                  Json{{"saved", painted.rows.size()}, {"file", o.out}}.dump()};
+          return {200, "application/json", Json{{"saved", painted.rows.size()}, {"file", o.out}}.dump()};
         }
         if (r.method == "POST" && r.path == "/quit") {
           quit = true;
-          return {200, "application/json",
-                  Json{{"saved", painted.rows.size()}, {"file", o.out}}.dump()};
+          return {200, "application/json", Json{{"saved", painted.rows.size()}, {"file", o.out}}.dump()};
         }
         return {404, "text/plain; charset=utf-8", "not found: " + r.method + " " + r.path};
       },
@@ -108,8 +102,8 @@ void serve(const Opts& o, const LabelTask& t, LabelPageOptions po) {
 }
 
 void run(Opts o) {
-  PM_CHECK(o.serve >= -1 && o.serve <= 65535,
-           "label --serve: expected a port in 0..65535 (0: any free one), got ", o.serve);
+  PM_CHECK(o.serve >= -1 && o.serve <= 65535, "label --serve: expected a port in 0..65535 (0: any free one), got ",
+           o.serve);
   Room scan = read_cloud(o.scan);
   std::vector<std::string> classes = class_list(o, scan);
   const LabelTask t = make_label_task(std::move(scan), std::move(classes), o.task);
@@ -127,54 +121,40 @@ void run(Opts o) {
   po.apply_command = "pointmaml label " + same_flags(o) + " --apply " + po.labels_name;
   if (o.serve >= 0) return serve(o, t, po);
   const std::string page =
-      o.page.empty()
-          ? (fs::path(o.out).parent_path() / fs::path(o.out).stem()).string() + ".label.html"
-          : o.page;
+      o.page.empty() ? (fs::path(o.out).parent_path() / fs::path(o.out).stem()).string() + ".label.html" : o.page;
   write_file_atomic(page, label_page(t, po));
   std::printf(
       "label: %zu blocks of %s to label (%lld candidates) → %s\n  open it in a browser and paint "
       "(labels are kept in the "
       "browser as you go); press save labels, then:\n  %s\n",
-      t.chosen.size(), o.scan.c_str(), static_cast<long long>(t.candidates), page.c_str(),
-      po.apply_command.c_str());
+      t.chosen.size(), o.scan.c_str(), static_cast<long long>(t.candidates), page.c_str(), po.apply_command.c_str());
 }
 
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("SCAN", o->scan, "the scan to label (any format pointmaml reads)")->required();
-  app.add_option(
-         "--out,-o", o->out,
-         "the support file to write (.ply: the labelled points, class names in its sidecar)")
+  app.add_option("--out,-o", o->out,
+                 "the support file to write (.ply: the labelled points, class names in its sidecar)")
       ->required();
-  app.add_option("--shots", o->task.shots, "k: blocks to label (those suggest-blocks proposes)")
+  app.add_option("--shots", o->task.shots, "k: blocks to label (those suggest-blocks proposes)")->capture_default_str();
+  app.add_option("--block-size", o->task.blocks.block_size, "block size (m): the model's")->capture_default_str();
+  app.add_option("--min-points", o->task.blocks.min_points, "blocks with fewer points are not proposed")
       ->capture_default_str();
-  app.add_option("--block-size", o->task.blocks.block_size, "block size (m): the model's")
-      ->capture_default_str();
-  app.add_option("--min-points", o->task.blocks.min_points,
-                 "blocks with fewer points are not proposed")
-      ->capture_default_str();
-  app.add_option(
-      "--classes", o->classes,
-      "the classes to paint, comma-separated (default: the scan's own, else S3DIS's 13)");
+  app.add_option("--classes", o->classes,
+                 "the classes to paint, comma-separated (default: the scan's own, else S3DIS's 13)");
   app.add_option("--classes-from", o->classes_from,
                  "a file naming the classes: a checkpoint (.ckpt), a class-map file, a sidecar "
                  "(.json) or a cloud with one");
-  app.add_option(
-      "--serve", o->serve,
-      "serve the page on http://127.0.0.1:PORT/ (0: any free port) and save every change to --out");
-  app.add_option("--page", o->page,
-                 "the page to write when not serving (default: --out's stem + .label.html)");
-  app.add_option("--apply", o->apply,
-                 "write --out from a labels file the page saved (its save labels button)");
-  app.add_option("--max-points", o->page_options.max_context_points,
-                 "points outside the blocks shown at most")
+  app.add_option("--serve", o->serve,
+                 "serve the page on http://127.0.0.1:PORT/ (0: any free port) and save every change to --out");
+  app.add_option("--page", o->page, "the page to write when not serving (default: --out's stem + .label.html)");
+  app.add_option("--apply", o->apply, "write --out from a labels file the page saved (its save labels button)");
+  app.add_option("--max-points", o->page_options.max_context_points, "points outside the blocks shown at most")
       ->capture_default_str();
   app.callback([o] { run(*o); });
 }
 
 const pointmaml::cli::Registrar reg(
-    "label",
-    "a page to label the suggested support blocks of a scan (written, or served on localhost)",
-    setup);
+    "label", "a page to label the suggested support blocks of a scan (written, or served on localhost)", setup);
 
 }  // namespace

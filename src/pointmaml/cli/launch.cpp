@@ -106,8 +106,8 @@ void run(const LaunchOptions& o) {
         if (!ok && first_failure == 0) {
           first_failure = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
           failure = cat("worker ", r, " stopped with ", describe_status(status));
-          deadline = std::chrono::steady_clock::now() +
-                     std::chrono::milliseconds(static_cast<int64_t>(o.grace_s * 1000));
+          deadline =
+              std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int64_t>(o.grace_s * 1000));
         }
       }
       continue;
@@ -124,7 +124,8 @@ void run(const LaunchOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));  // polling the children, not timing work
   }
   if (!store_file.empty()) fs::remove(store_file);  // a failed group leaves it behind otherwise
-  PM_CHECK(first_failure == 0, "launch: ", failure, "; the run folder keeps its last good checkpoint (rerun to resume)");
+  PM_CHECK(first_failure == 0, "launch: ", failure,
+           "; the run folder keeps its last good checkpoint (rerun to resume)");
 }
 
 void setup(CLI::App& app) {
@@ -135,8 +136,9 @@ void setup(CLI::App& app) {
   app.add_option("--rendezvous", o->rendezvous, "file:PATH or tcp://HOST:PORT (default: a fresh temp file)");
   app.add_option("--grace", o->grace_s, "seconds the other workers get to stop after one fails")->capture_default_str();
   app.add_option("command", o->command, "-- meta-train ARGS...")->required();
-  app.footer("Example: pointmaml launch -n 2 -- meta-train --blocks data/blocks/Area_1.h5 --out runs/maml2\n"
-             "Every worker runs `pointmaml --threads T meta-train ARGS --world-size W --rank r --rendezvous R`.");
+  app.footer(
+      "Example: pointmaml launch -n 2 -- meta-train --blocks data/blocks/Area_1.h5 --out runs/maml2\n"
+      "Every worker runs `pointmaml --threads T meta-train ARGS --world-size W --rank r --rendezvous R`.");
   app.callback([o] { run(*o); });
 }
 

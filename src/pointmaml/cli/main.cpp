@@ -1,4 +1,6 @@
 // pointmaml: few-shot semantic segmentation of 3D point clouds (PointNet + MAML).
+#include <malloc.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -15,6 +17,12 @@
 
 int main(int argc, char** argv) {
   using namespace pointmaml;
+#ifdef __GLIBC__
+  // Rooms and blocks are buffers of tens of MB allocated and freed per file: glibc would map and
+  // unmap each one and fault every page in again (half of `prepare`'s time); keep them in the heap.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
   // The build asks each program for its commands (the torch-free one lists the tensor ones).
   if (argc == 2 && std::string(argv[1]) == "--commands") {
     for (const auto& c : cli::registry()) std::printf("%s\t%s\n", c.name.c_str(), c.help.c_str());
@@ -26,7 +34,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", g.threads, "worker threads (0: all cores)")->capture_default_str();
   app.add_flag("--quiet,-q", g.quiet, "no progress bars; warnings and errors only");
   app.add_flag_callback(
-      "--version", [] {
+      "--version",
+      [] {
         std::printf("%s\n", cli::version_string().c_str());
         throw CLI::Success();
       },

@@ -40,12 +40,15 @@ void PresetFlags::add(CLI::App& app, unsigned parts) {
     f.add_switch("--lslr", "meta_train.maml.learn_inner_lr", "learn per-layer per-step inner rates (MAML++ LSLR)");
     f.add_switch("--anil", "meta_train.maml.anil", "adapt only the head in the inner loop (ANIL)");
     f.add("--clip-grad", "meta_train.maml.clip_grad", m.maml.clip_grad, "max meta-gradient norm (0: off)");
-    f.add_switch("--bf16", "meta_train.maml.bf16",
-                 "mixed precision: the segmentation head's GEMMs in bfloat16 (1.2-1.3x per meta-step on AVX-512 BF16 CPUs)");
-    f.add_switch("--augment", "meta_train.augment.on",
-                 "augment training tasks: colour (white balance, brightness, contrast, greyscale, drop), rotation about z, "
-                 "scale, jitter, point drop (the preset's meta_train.augment sets each amount)");
-    f.add("--val-episodes", "meta_train.val_episodes", m.val_episodes, "validation tasks per epoch (they choose best.ckpt)");
+    f.add_switch(
+        "--bf16", "meta_train.maml.bf16",
+        "mixed precision: the segmentation head's GEMMs in bfloat16 (1.2-1.3x per meta-step on AVX-512 BF16 CPUs)");
+    f.add_switch(
+        "--augment", "meta_train.augment.on",
+        "augment training tasks: colour (white balance, brightness, contrast, greyscale, drop), rotation about z, "
+        "scale, jitter, point drop (the preset's meta_train.augment sets each amount)");
+    f.add("--val-episodes", "meta_train.val_episodes", m.val_episodes,
+          "validation tasks per epoch (they choose best.ckpt)");
     f.add("--checkpoint-every", "meta_train.checkpoint_every", m.checkpoint_every, "meta-steps between checkpoints");
   }
   if (parts & kTrainPart) {
@@ -54,10 +57,12 @@ void PresetFlags::add(CLI::App& app, unsigned parts) {
     f.add(pre + "epochs", "train.epochs", t.epochs, "supervised epochs");
     f.add(pre + "batch", "train.batch", t.batch, "supervised batch (blocks)");
     f.add(pre + "lr", "train.lr", t.lr, "supervised learning rate (Adam)");
-    f.add(pre + "steps-per-epoch", "train.steps_per_epoch", t.steps_per_epoch, "supervised steps per epoch (0: one pass)");
+    f.add(pre + "steps-per-epoch", "train.steps_per_epoch", t.steps_per_epoch,
+          "supervised steps per epoch (0: one pass)");
     f.add(pre + "decay-epochs", "train.decay_epochs", t.decay_epochs, "epochs between learning-rate decays");
     f.add_switch(pre + "augment", "train.augment.on", "augment training batches (as --augment of meta-training)");
-    f.add(pre + "checkpoint-every", "train.checkpoint_every", t.checkpoint_every, "supervised steps between checkpoints");
+    f.add(pre + "checkpoint-every", "train.checkpoint_every", t.checkpoint_every,
+          "supervised steps between checkpoints");
   }
   if (parts & kEvalTablesPart) {
     f.add("--test-episodes", "eval.test_episodes", e.test_episodes, "fixed test tasks per table cell");
@@ -89,7 +94,8 @@ Preset PresetFlags::resolve() const {
   try {
     return Preset::from_json(j);
   } catch (const Json::exception& e) {
-    fail(cat(config.empty() ? std::string("flags") : config, ": expected a preset with arch, meta_train, train, eval; ", e.what()));
+    fail(cat(config.empty() ? std::string("flags") : config, ": expected a preset with arch, meta_train, train, eval; ",
+             e.what()));
   } catch (const Error& e) {
     fail(cat(config.empty() ? std::string("flags") : config + " (with the flags)", ": ", e.what()));
   }

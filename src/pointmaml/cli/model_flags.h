@@ -13,11 +13,11 @@ namespace pointmaml::cli {
 
 /// Parts of a preset; a command's flags are declared for the parts it reads.
 enum PresetPart : unsigned {
-  kArchPart = 1,        // arch.*
-  kMetaTrainPart = 2,   // meta_train.*
-  kTrainPart = 4,       // train.* (supervised)
-  kEvalAdaptPart = 8,   // eval.maml.* (adaptation of validation and test tasks)
-  kEvalTablesPart = 16, // eval.test_episodes, eval.episodes_per_combination
+  kArchPart = 1,         // arch.*
+  kMetaTrainPart = 2,    // meta_train.*
+  kTrainPart = 4,        // train.* (supervised)
+  kEvalAdaptPart = 8,    // eval.maml.* (adaptation of validation and test tasks)
+  kEvalTablesPart = 16,  // eval.test_episodes, eval.episodes_per_combination
 };
 
 struct PresetFlags {

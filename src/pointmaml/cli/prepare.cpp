@@ -1,10 +1,11 @@
 // pointmaml prepare --s3dis DIR --out DIR: the raw S3DIS release → one [P,7] .npy per room.
+#include "pointmaml/io/prepare.h"
+
 #include <cstdio>
 #include <memory>
 
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
-#include "pointmaml/io/prepare.h"
 
 namespace {
 

@@ -25,8 +25,7 @@ struct Opts {
   std::string in, out, pred_path, class_map, labels_path;
   std::string color = to_string(RenderOptions{}.color);
   std::string view = to_string(RenderOptions{}.view);
-  std::string size =
-      std::to_string(RenderOptions{}.width) + "x" + std::to_string(RenderOptions{}.height);
+  std::string size = std::to_string(RenderOptions{}.width) + "x" + std::to_string(RenderOptions{}.height);
   bool ortho = !RenderOptions{}.perspective;
   bool no_legend = !RenderOptions{}.legend;
   bool no_cutaway = !RenderOptions{}.cutaway;
@@ -52,8 +51,8 @@ int32_t integral_label(double v, const std::string& where) {
 }
 
 template <typename T>
-void copy_column(const NpyArray& a, int64_t rows, int64_t cols, int64_t col,
-                 std::vector<int32_t>& out, const std::string& path) {
+void copy_column(const NpyArray& a, int64_t rows, int64_t cols, int64_t col, std::vector<int32_t>& out,
+                 const std::string& path) {
   out.resize(static_cast<size_t>(rows));
   for (int64_t i = 0; i < rows; ++i) {
     T v;
@@ -76,8 +75,7 @@ std::vector<int32_t> read_labels(const std::string& path) {
     } else {
       std::string shape;
       for (const auto d : a.shape) shape += (shape.empty() ? "" : ",") + std::to_string(d);
-      fail(cat(path, ": expected per-point labels of shape [P], [P,1] or a [P,7] room, got [",
-               shape, "]"));
+      fail(cat(path, ": expected per-point labels of shape [P], [P,1] or a [P,7] room, got [", shape, "]"));
     }
     const std::string& t = a.dtype;
     if (t == "|u1")
@@ -124,8 +122,7 @@ std::vector<int32_t> read_labels(const std::string& path) {
     }
     char* stop = nullptr;
     const double d = std::strtod(s.c_str(), &stop);
-    PM_CHECK(stop == s.c_str() + s.size(), path, ":", line,
-             ": expected one integer label per line, got '", s, "'");
+    PM_CHECK(stop == s.c_str() + s.size(), path, ":", line, ": expected one integer label per line, got '", s, "'");
     out.push_back(integral_label(d, cat(path, ":", line)));
   }
   return out;
@@ -156,47 +153,39 @@ void run(Opts& o) {
   std::vector<int32_t> pred;
   if (needs_pred) {
     pred = read_labels(o.pred_path);
-    PM_CHECK(static_cast<int64_t>(pred.size()) == room.size(), o.pred_path,
-             ": expected one label per point of ", o.in, " (", room.size(), "), got ", pred.size());
+    PM_CHECK(static_cast<int64_t>(pred.size()) == room.size(), o.pred_path, ": expected one label per point of ", o.in,
+             " (", room.size(), "), got ", pred.size());
   }
   const ClassMap classes = ClassMap::load_or_default(o.class_map);
   const Image img = render_cloud(room, needs_pred ? &pred : nullptr, classes.names(), r);
   save_png(o.out, img);
-  log::info("wrote {}: {}x{}, {} points, {} view, {} colours", o.out, img.width, img.height,
-            room.size(), o.view, o.color);
+  log::info("wrote {}: {}x{}, {} points, {} view, {} colours", o.out, img.width, img.height, room.size(), o.view,
+            o.color);
 }
 
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("IN", o->in, "input cloud (.npy .ply .pcd .txt .xyz .csv .pts .bin)")->required();
   app.add_option("--out,-o", o->out, "output picture (.png)")->required();
-  app.add_option("--color", o->color,
-                 "colours: rgb, label (ground truth), pred (--pred), error (pred vs label)")
+  app.add_option("--color", o->color, "colours: rgb, label (ground truth), pred (--pred), error (pred vs label)")
       ->capture_default_str();
-  app.add_option("--pred", o->pred_path,
-                 "per-point predicted labels: .npy [P] (int or float) or text, one per line");
+  app.add_option("--pred", o->pred_path, "per-point predicted labels: .npy [P] (int or float) or text, one per line");
   app.add_option("--labels", o->labels_path,
                  "per-point ground-truth labels from another file (.bin int64, .label, .txt)");
-  app.add_option("--class-map", o->class_map,
-                 "class-map file naming the classes (default: S3DIS's 13)");
+  app.add_option("--class-map", o->class_map, "class-map file naming the classes (default: S3DIS's 13)");
   app.add_option("--view", o->view, "camera: top, oblique, front, side")->capture_default_str();
-  app.add_flag("--ortho", o->ortho, "orthographic projection instead of perspective")
-      ->capture_default_str();
+  app.add_flag("--ortho", o->ortho, "orthographic projection instead of perspective")->capture_default_str();
   app.add_option("--size", o->size, "picture size WIDTHxHEIGHT in pixels")->capture_default_str();
-  app.add_option("--point-size", o->render.point_size,
-                 "splat size in pixels (0: from the point density)")
+  app.add_option("--point-size", o->render.point_size, "splat size in pixels (0: from the point density)")
       ->capture_default_str();
   app.add_option("--caption", o->render.caption, "text under the picture");
   app.add_flag("--no-legend", o->no_legend, "no class legend")->capture_default_str();
   app.add_flag("--no-cutaway", o->no_cutaway, "keep the ceiling and the walls facing the camera")
       ->capture_default_str();
-  app.add_flag("--no-shading", o->no_shading, "flat colours (no darkening at depth edges)")
-      ->capture_default_str();
+  app.add_flag("--no-shading", o->no_shading, "flat colours (no darkening at depth edges)")->capture_default_str();
   app.callback([o] { run(*o); });
 }
 
-const pointmaml::cli::Registrar reg("render",
-                                    "draw a point cloud to PNG (rgb, labels, prediction or errors)",
-                                    setup);
+const pointmaml::cli::Registrar reg("render", "draw a point cloud to PNG (rgb, labels, prediction or errors)", setup);
 
 }  // namespace

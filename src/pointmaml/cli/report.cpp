@@ -3,8 +3,8 @@
 #include <filesystem>
 
 #include "pointmaml/cli/command.h"
-#include "pointmaml/core/check.h"
 #include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
 #include "pointmaml/core/config.h"
 #include "pointmaml/meta/run_log.h"
 #include "pointmaml/viz/html.h"
@@ -36,9 +36,18 @@ void add_curves(HtmlReport& html, const fs::path& dir) {
   Series loss{"training loss", {}, {}}, val{"validation mIoU (%)", {}, {}}, unadapted{"unadapted mIoU (%)", {}, {}};
   for (const Json& e : log) {
     const double step = json_value(e, "step", 0.0);
-    if (e.contains("query_loss")) { loss.x.push_back(step); loss.y.push_back(e["query_loss"].get<double>()); }
-    if (e.contains("loss")) { loss.x.push_back(step); loss.y.push_back(e["loss"].get<double>()); }
-    if (e.contains("val_miou") && !e["val_miou"].is_null()) { val.x.push_back(step); val.y.push_back(100 * e["val_miou"].get<double>()); }
+    if (e.contains("query_loss")) {
+      loss.x.push_back(step);
+      loss.y.push_back(e["query_loss"].get<double>());
+    }
+    if (e.contains("loss")) {
+      loss.x.push_back(step);
+      loss.y.push_back(e["loss"].get<double>());
+    }
+    if (e.contains("val_miou") && !e["val_miou"].is_null()) {
+      val.x.push_back(step);
+      val.y.push_back(100 * e["val_miou"].get<double>());
+    }
     if (e.contains("val_miou_unadapted") && !e["val_miou_unadapted"].is_null()) {
       unadapted.x.push_back(step);
       unadapted.y.push_back(100 * e["val_miou_unadapted"].get<double>());
@@ -63,7 +72,8 @@ void add_curves(HtmlReport& html, const fs::path& dir) {
 }
 
 void add_dir(HtmlReport& html, const fs::path& dir, int depth) {
-  PM_CHECK(fs::is_directory(dir), dir.string(), ": expected a run or results folder, got ", fs::exists(dir) ? "a file" : "nothing");
+  PM_CHECK(fs::is_directory(dir), dir.string(), ": expected a run or results folder, got ",
+           fs::exists(dir) ? "a file" : "nothing");
   html.add_heading(dir.filename().string(), depth == 0 ? 2 : 3);
   for (const auto& md : files_with(dir, ".md")) {
     const fs::path csv = fs::path(md).replace_extension(".csv");
@@ -75,19 +85,22 @@ void add_dir(HtmlReport& html, const fs::path& dir, int depth) {
     if (end != std::string::npos && end + 2 < text.size()) html.add_paragraph(text.substr(end + 2));
   }
   for (const auto& png : files_with(dir, ".png")) html.add_image(png.string(), png.filename().string());
-  for (const auto& ply : files_with(dir, ".ply")) add_segmented_scan_viewer(html, ply.string());  // segment's SCAN.labels.ply
+  for (const auto& ply : files_with(dir, ".ply"))
+    add_segmented_scan_viewer(html, ply.string());  // segment's SCAN.labels.ply
   if (fs::exists(dir / "log.jsonl")) add_curves(html, dir);
   if (fs::exists(dir / "config.json")) html.add_preformatted(load_json((dir / "config.json").string()).dump(2));
   if (depth == 0) {
     for (const auto& e : fs::directory_iterator(dir)) {
-      if (e.is_directory() && (fs::exists(e.path() / "log.jsonl") || !files_with(e.path(), ".md").empty())) add_dir(html, e.path(), 1);
+      if (e.is_directory() && (fs::exists(e.path() / "log.jsonl") || !files_with(e.path(), ".md").empty()))
+        add_dir(html, e.path(), 1);
     }
   }
 }
 
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
-  app.add_option("dirs", o->dirs, "run folders (meta-train/train) or results folders (experiment, segment)")->required();
+  app.add_option("dirs", o->dirs, "run folders (meta-train/train) or results folders (experiment, segment)")
+      ->required();
   app.add_option("--out", o->out, "HTML file to write (images embedded)")->required();
   app.add_option("--title", o->title, "page title")->capture_default_str();
   app.callback([o] {

@@ -21,8 +21,8 @@ struct Opts {
 void run(const Opts& o) {
   const std::vector<int64_t> pred = cli::read_labels(o.pred);
   const std::vector<int64_t> gt = cli::read_labels(o.gt);
-  PM_CHECK(pred.size() == gt.size(), "score: expected as many predictions as ground-truth labels, got ", pred.size(), " in ",
-           o.pred, " and ", gt.size(), " in ", o.gt);
+  PM_CHECK(pred.size() == gt.size(), "score: expected as many predictions as ground-truth labels, got ", pred.size(),
+           " in ", o.pred, " and ", gt.size(), " in ", o.gt);
   std::vector<std::string> names = s3dis_class_names();
   if (!o.classes.empty()) {
     names.clear();
@@ -32,8 +32,9 @@ void run(const Opts& o) {
   }
   int64_t top = 0;
   for (size_t i = 0; i < pred.size(); ++i) top = std::max({top, pred[i], gt[i]});
-  PM_CHECK(top < static_cast<int64_t>(names.size()), "score: expected labels below ", names.size(), " (the classes: ",
-           o.classes.empty() ? "the 13 of S3DIS" : o.classes, "), got ", top, "; pass --classes name1,name2,...");
+  PM_CHECK(top < static_cast<int64_t>(names.size()), "score: expected labels below ", names.size(),
+           " (the classes: ", o.classes.empty() ? "the 13 of S3DIS" : o.classes, "), got ", top,
+           "; pass --classes name1,name2,...");
   ConfusionMatrix cm(static_cast<int>(names.size()));
   cm.add(pred.data(), gt.data(), static_cast<int64_t>(pred.size()));
   std::printf("%s", metrics_table(cm, names).c_str());
@@ -49,6 +50,7 @@ void setup(CLI::App& app) {
   app.callback([o] { run(*o); });
 }
 
-const pointmaml::cli::Registrar reg("score", "score per-point predictions against ground truth (oAcc, mAcc, IoU, mIoU)", setup);
+const pointmaml::cli::Registrar reg("score", "score per-point predictions against ground truth (oAcc, mAcc, IoU, mIoU)",
+                                    setup);
 
 }  // namespace

@@ -3,10 +3,10 @@
 #include <optional>
 
 #include "pointmaml/cli/command.h"
-#include "pointmaml/core/check.h"
 #include "pointmaml/cli/label_file.h"
 #include "pointmaml/cli/support_flags.h"
 #include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/data/metrics.h"
 #include "pointmaml/infer/segmenter.h"
@@ -36,8 +36,8 @@ struct Opts {
 
 // Prior vs scratch, leave-one-block-out on the support, at the recipe's steps: does the prior help here?
 void print_comparison(const Checkpoint& prior, const cli::SupportPlan& plan, const at::Device& device, uint64_t seed) {
-  PM_CHECK(plan.blocks.size() >= 2, "segment --compare: expected at least 2 support blocks (one is held out in turn), got ",
-           plan.blocks.size());
+  PM_CHECK(plan.blocks.size() >= 2,
+           "segment --compare: expected at least 2 support blocks (one is held out in turn), got ", plan.blocks.size());
   const std::vector<int> steps = {plan.adapt.steps};
   const HeldOutScores a = held_out_scores(prior, plan.blocks, plan.adapt, steps, seed, device);
   const HeldOutScores b = held_out_scores(scratch_model(prior, seed), plan.blocks, plan.adapt, steps, seed, device);
@@ -64,13 +64,15 @@ void run(Opts o) {
   const Room room = read_cloud(o.input);
   PM_CHECK(room.size() > 0, o.input, ": expected points to segment, got none");
   if (!room.has_rgb()) {
-    log::warn("{}: the scan has no colour; the model was trained with rgb, which is set to 0 (black): expect lower accuracy",
-              o.input);
+    log::warn(
+        "{}: the scan has no colour; the model was trained with rgb, which is set to 0 (black): expect lower accuracy",
+        o.input);
   }
   BlockSet support;
   const std::string& support_path = o.support.support.path;
   PM_CHECK(!o.compare || !support_path.empty(), "segment --compare: expected --support (the blocks to compare on)");
-  PM_CHECK(!o.support.scratch || !support_path.empty(), "segment --scratch: expected --support (the blocks to train on)");
+  PM_CHECK(!o.support.scratch || !support_path.empty(),
+           "segment --scratch: expected --support (the blocks to train on)");
   std::optional<cli::SupportPlan> plan;
   if (!support_path.empty()) {
     plan = cli::plan_support(o.support, ck, device);
@@ -99,10 +101,11 @@ void run(Opts o) {
       const SelfTrainResult st = self_train(plan->model, adapted, plan->blocks, room, unscored, plan->adapt,
                                             o.support.self_train, o.seg, o.support.support.seed, device);
       ck = st.model;
-      std::printf("self-training: %d round(s), %lld confident points of the scan, %lld pseudo-labelled blocks beside the %lld "
-                  "support blocks\n",
-                  o.support.self_train.rounds, static_cast<long long>(st.pseudo_points), static_cast<long long>(st.pseudo_blocks),
-                  static_cast<long long>(plan->blocks.size()));
+      std::printf(
+          "self-training: %d round(s), %lld confident points of the scan, %lld pseudo-labelled blocks beside the %lld "
+          "support blocks\n",
+          o.support.self_train.rounds, static_cast<long long>(st.pseudo_points),
+          static_cast<long long>(st.pseudo_blocks), static_cast<long long>(plan->blocks.size()));
     }
   }
   const Params params = ck.params().to(device);
@@ -114,7 +117,7 @@ void run(Opts o) {
   const Segmentation s = segment_room(room, params, ck.arch, &running, o.seg, device);
   // The label space of the outputs: the scan's own classes (sidecar, manifest), else the support's,
   // else S3DIS's 13; each head output goes to the class of its name there.
-  const std::vector<std::string> space = !room.class_names.empty() ? room.class_names
+  const std::vector<std::string> space = !room.class_names.empty()      ? room.class_names
                                          : !support.class_names.empty() ? support.class_names
                                                                         : s3dis_class_names();
   const std::vector<int32_t> to_class = head_to_class_ids(ck.class_names, space);
@@ -141,8 +144,13 @@ void run(Opts o) {
   // A survey tool opens the result: the input LAS, every byte kept but each point's classification.
   const bool las = cloud_format_of(o.input) == CloudFormat::kLas;
   if (las) write_las_labels(o.input, stem + ".labels.las", out.label);
-  Json summary = {{"input", o.input}, {"points", room.size()}, {"predicted", s.predicted}, {"filled_from_neighbours", s.filled},
-                  {"seconds", s.seconds}, {"precision", s.precision}, {"points_per_s", static_cast<double>(room.size()) / std::max(s.seconds, 1e-9)},
+  Json summary = {{"input", o.input},
+                  {"points", room.size()},
+                  {"predicted", s.predicted},
+                  {"filled_from_neighbours", s.filled},
+                  {"seconds", s.seconds},
+                  {"precision", s.precision},
+                  {"points_per_s", static_cast<double>(room.size()) / std::max(s.seconds, 1e-9)},
                   {"classes", space},  // the label values written: indices into these
                   {"head_classes", ck.class_names},
                   {"origin", {room.origin[0], room.origin[1], room.origin[2]}}};
@@ -157,10 +165,12 @@ void run(Opts o) {
     log::info("segment: {}'s classification (ASPRS codes) is not scored against the model's classes", o.input);
   } else if (room.has_label()) {
     const int classes = std::max<int>(*std::max_element(to_class.begin(), to_class.end()),
-                                      *std::max_element(room.label.begin(), room.label.end())) + 1;
+                                      *std::max_element(room.label.begin(), room.label.end())) +
+                        1;
     ConfusionMatrix cm(std::max(classes, static_cast<int>(space.size())));
     std::vector<std::string> cm_names = space;
-    for (int c = static_cast<int>(cm_names.size()); c < cm.classes(); ++c) cm_names.push_back("class " + std::to_string(c));
+    for (int c = static_cast<int>(cm_names.size()); c < cm.classes(); ++c)
+      cm_names.push_back("class " + std::to_string(c));
     int64_t left_out = 0;
     for (size_t i = 0; i < out.label.size(); ++i) {
       if (!unscored.empty() && unscored[i]) {
@@ -170,18 +180,20 @@ void run(Opts o) {
       cm.add(out.label[i], room.label[i]);
     }
     if (self_support)
-      std::printf("segment: the %lld points of the %lld support blocks (labelled by you) are not scored; %lld points are\n",
-                  static_cast<long long>(left_out), static_cast<long long>(support.size()),
-                  static_cast<long long>(cm.total()));
+      std::printf(
+          "segment: the %lld points of the %lld support blocks (labelled by you) are not scored; %lld points are\n",
+          static_cast<long long>(left_out), static_cast<long long>(support.size()), static_cast<long long>(cm.total()));
     std::printf("%s", metrics_table(cm, cm_names).c_str());
     summary["metrics"] = metrics_json(cm, cm_names);
     summary["scored_points"] = cm.total();
     summary["support_points_not_scored"] = left_out;
   }
   save_json(stem + ".summary.json", summary);
-  std::printf("segment: %lld points (%lld by the network, %lld from neighbours) in %.2f s, %.0f points/s (%s) → %s.labels.{ply,npy,txt,png%s}\n",
-              static_cast<long long>(room.size()), static_cast<long long>(s.predicted), static_cast<long long>(s.filled), s.seconds,
-              summary["points_per_s"].get<double>(), s.precision.c_str(), stem.c_str(), las ? ",las" : "");
+  std::printf(
+      "segment: %lld points (%lld by the network, %lld from neighbours) in %.2f s, %.0f points/s (%s) → "
+      "%s.labels.{ply,npy,txt,png%s}\n",
+      static_cast<long long>(room.size()), static_cast<long long>(s.predicted), static_cast<long long>(s.filled),
+      s.seconds, summary["points_per_s"].get<double>(), s.precision.c_str(), stem.c_str(), las ? ",las" : "");
 }
 
 void setup(CLI::App& app) {
@@ -196,23 +208,30 @@ void setup(CLI::App& app) {
   o->seg.block_size = o->seg.stride = 0;
   o->seg.points = 0;
   app.add_option("--block-size", o->seg.block_size, "block size (m; default: the checkpoint's blocks)");
-  app.add_option("--stride", o->seg.stride, "block stride (m; default: the block size); smaller: several votes per point");
+  app.add_option("--stride", o->seg.stride,
+                 "block stride (m; default: the block size); smaller: several votes per point");
   app.add_option("--points", o->seg.points, "points per forward chunk (default: the checkpoint's points per block)");
-  app.add_option("--batch", o->seg.batch, "chunks per forward; a batch-norm model is normalised with the statistics of this many blocks")
+  app.add_option("--batch", o->seg.batch,
+                 "chunks per forward; a batch-norm model is normalised with the statistics of this many blocks")
       ->capture_default_str();
-  app.add_option("--precision", o->seg.precision, "auto, fp32 or bf16 (auto: bf16 on CPUs with AVX-512 BF16, else fp32)")
+  app.add_option("--precision", o->seg.precision,
+                 "auto, fp32 or bf16 (auto: bf16 on CPUs with AVX-512 BF16, else fp32)")
       ->capture_default_str();
-  app.add_option("--max-memory-gb", o->seg.max_memory_gb, "refuse a scan needing more memory than this (0: what is available)")
+  app.add_option("--max-memory-gb", o->seg.max_memory_gb,
+                 "refuse a scan needing more memory than this (0: what is available)")
       ->capture_default_str();
-  app.add_option("--features", o->features, "auto (from the checkpoint), pointnet or normalized")->capture_default_str();
-  app.add_option("--norm-stats", o->norm_stats,
-                 "batch-norm statistics: scan (of blocks across the scan itself) or support (of the support it was adapted on)")
+  app.add_option("--features", o->features, "auto (from the checkpoint), pointnet or normalized")
+      ->capture_default_str();
+  app.add_option(
+         "--norm-stats", o->norm_stats,
+         "batch-norm statistics: scan (of blocks across the scan itself) or support (of the support it was adapted on)")
       ->capture_default_str();
   app.add_flag("--no-render", o->no_render, "skip the PNG");
   app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();
   app.callback([o] { run(*o); });
 }
 
-const pointmaml::cli::Registrar reg("segment", "label every point of a scan; optionally adapt on labelled blocks first", setup);
+const pointmaml::cli::Registrar reg("segment", "label every point of a scan; optionally adapt on labelled blocks first",
+                                    setup);
 
 }  // namespace

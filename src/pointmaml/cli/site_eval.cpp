@@ -1,5 +1,7 @@
 // pointmaml site-eval --model M --scan S: on a labelled scan of one's own, does the prior beat
 // training from scratch on the same few blocks, and do suggested blocks beat random ones?
+#include "pointmaml/infer/site_eval.h"
+
 #include <cstdio>
 #include <memory>
 
@@ -7,7 +9,6 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/config.h"
 #include "pointmaml/core/log.h"
-#include "pointmaml/infer/site_eval.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/model/device.h"
@@ -58,9 +59,10 @@ void run(Opts o) {
   if (!o.balance.empty()) o.eval.recipe.balance = o.balance == "on";
   o.eval.norm_stats = parse_norm_stats(o.norm_stats);
   o.eval.segment.progress = false;
-  std::printf("site-eval: %d shots, %d random draws + the suggested blocks, %d steps%s, %d self-training round(s) (%s)\n",
-              o.eval.shots, o.eval.draws, o.eval.recipe.steps, o.eval.recipe.balance ? ", class-balanced" : "",
-              o.eval.self_train.rounds, r.source.c_str());
+  std::printf(
+      "site-eval: %d shots, %d random draws + the suggested blocks, %d steps%s, %d self-training round(s) (%s)\n",
+      o.eval.shots, o.eval.draws, o.eval.recipe.steps, o.eval.recipe.balance ? ", class-balanced" : "",
+      o.eval.self_train.rounds, r.source.c_str());
   const SiteEvalResult res = evaluate_site(prior, scan, o.support.empty() ? nullptr : &support, o.eval, device);
   const std::string title = o.title.empty() ? scan.name : o.title;
   const std::string table = site_eval_table(res, title);
@@ -70,14 +72,25 @@ void run(Opts o) {
     write_file_atomic(o.out + "/" + scan.name + ".site_eval.md", table);
     Json rows = Json::array();
     for (const auto& row : res.rows)
-      rows.push_back({{"model", row.model}, {"pick", row.pick}, {"miou", row.miou}, {"oacc", row.oacc},
-                      {"miou_mean", row.miou_ci.mean}, {"miou_ci95", row.miou_ci.half_width}});
-    save_json(o.out + "/" + scan.name + ".site_eval.json",
-              {{"scan", o.scan}, {"support", o.support}, {"model", o.model}, {"rows", rows},
-               {"prior_minus_scratch", res.prior_minus_scratch}, {"gain_mean", res.gain.mean},
-               {"gain_ci95", res.gain.half_width}, {"steps", o.eval.recipe.steps}, {"lr", o.eval.recipe.lr},
-               {"balance", o.eval.recipe.balance}, {"constant_miou", res.constant_miou}, {"self_train_rounds", o.eval.self_train.rounds},
-               {"norm_stats", o.norm_stats}});
+      rows.push_back({{"model", row.model},
+                      {"pick", row.pick},
+                      {"miou", row.miou},
+                      {"oacc", row.oacc},
+                      {"miou_mean", row.miou_ci.mean},
+                      {"miou_ci95", row.miou_ci.half_width}});
+    save_json(o.out + "/" + scan.name + ".site_eval.json", {{"scan", o.scan},
+                                                            {"support", o.support},
+                                                            {"model", o.model},
+                                                            {"rows", rows},
+                                                            {"prior_minus_scratch", res.prior_minus_scratch},
+                                                            {"gain_mean", res.gain.mean},
+                                                            {"gain_ci95", res.gain.half_width},
+                                                            {"steps", o.eval.recipe.steps},
+                                                            {"lr", o.eval.recipe.lr},
+                                                            {"balance", o.eval.recipe.balance},
+                                                            {"constant_miou", res.constant_miou},
+                                                            {"self_train_rounds", o.eval.self_train.rounds},
+                                                            {"norm_stats", o.norm_stats}});
   }
 }
 
@@ -85,9 +98,11 @@ void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("--model", o->model, "the prior (checkpoint)")->required();
   app.add_option("--scan", o->scan, "a labelled scan to score")->required();
-  app.add_option("--support-scan", o->support, "take the support from this scan (default: the scan's black 2 m squares)");
+  app.add_option("--support-scan", o->support,
+                 "take the support from this scan (default: the scan's black 2 m squares)");
   app.add_option("--class-map", o->class_map, "map the file's label values to classes (e.g. Oakland's codes)");
-  app.add_option("--format", o->format, "input format when the extension does not say (auto npy ply pcd text bin las e57)")
+  app.add_option("--format", o->format,
+                 "input format when the extension does not say (auto npy ply pcd text bin las e57)")
       ->capture_default_str();
   app.add_option("--label-column", o->read.label_column, "text scans: 0-based label column")->capture_default_str();
   app.add_flag("--mosd-two-class", o->read.mosd_two_class, "pcd: mOSD labels to table / object");
@@ -97,7 +112,8 @@ void setup(CLI::App& app) {
   app.add_option("--steps", o->steps, "adaptation steps (default: the checkpoint's recipe)");
   app.add_option("--lr", o->lr, "adaptation learning rate (default: the checkpoint's recipe)");
   o->eval.segment.points = 0;
-  app.add_option("--points", o->eval.segment.points, "points per forward chunk (default: the prior's points per block)");
+  app.add_option("--points", o->eval.segment.points,
+                 "points per forward chunk (default: the prior's points per block)");
   app.add_option("--features", o->features, "block features (default: the prior's): pointnet or normalized");
   app.add_option("--balance", o->balance, "on | off: class-balanced adaptation loss (default: the recipe's)")
       ->check(CLI::IsMember({"on", "off"}));
@@ -106,7 +122,8 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--pseudo-blocks", o->eval.self_train.max_blocks, "self-training: pseudo-labelled blocks per round")
       ->capture_default_str();
-  app.add_option("--norm-stats", o->norm_stats, "batch-norm statistics when scoring: scan or support (as segment --norm-stats)")
+  app.add_option("--norm-stats", o->norm_stats,
+                 "batch-norm statistics when scoring: scan or support (as segment --norm-stats)")
       ->capture_default_str();
   app.add_option("--seed", o->eval.seed, "first draw's seed")->capture_default_str();
   app.add_option("--title", o->title, "table title");
@@ -115,6 +132,8 @@ void setup(CLI::App& app) {
   app.callback([o] { run(*o); });
 }
 
-const pointmaml::cli::Registrar reg("site-eval", "prior vs scratch, suggested vs random blocks, on a labelled scan of your own", setup);
+const pointmaml::cli::Registrar reg("site-eval",
+                                    "prior vs scratch, suggested vs random blocks, on a labelled scan of your own",
+                                    setup);
 
 }  // namespace

@@ -35,9 +35,10 @@ void run(const Opts& o) {
     const double x = room.xyz[3 * i] + room.origin[0], y = room.xyz[3 * i + 1] + room.origin[1];
     box[k] = {std::min(box[k][0], x), std::min(box[k][1], y), std::max(box[k][2], x), std::max(box[k][3], y)};
   }
-  std::printf("suggest-blocks: %d of the %lld blocks of %s (%.1f m, at least %d points), chosen from geometry and colour "
-              "alone (labels are not read)\n",
-              o.shots, static_cast<long long>(candidates.size()), o.scan.c_str(), o.blocks.block_size, o.blocks.min_points);
+  std::printf(
+      "suggest-blocks: %d of the %lld blocks of %s (%.1f m, at least %d points), chosen from geometry and colour "
+      "alone (labels are not read)\n",
+      o.shots, static_cast<long long>(candidates.size()), o.scan.c_str(), o.blocks.block_size, o.blocks.min_points);
   std::printf("%4s %6s %10s  %-40s %9s\n", "pick", "block", "points", "x, y span (scan coordinates, m)", "coverage");
   for (size_t k = 0; k < chosen.size(); ++k)
     std::printf("%4zu %6lld %10lld  %-40s %8.1f%%\n", k + 1, static_cast<long long>(chosen[k]),
@@ -70,7 +71,8 @@ void setup(CLI::App& app) {
   app.add_option("SCAN", o->scan, "the unlabelled scan (any format pointmaml reads)")->required();
   app.add_option("--shots", o->shots, "k: blocks to label")->capture_default_str();
   app.add_option("--block-size", o->blocks.block_size, "block size (m): the model's")->capture_default_str();
-  app.add_option("--min-points", o->blocks.min_points, "blocks with fewer points are not proposed")->capture_default_str();
+  app.add_option("--min-points", o->blocks.min_points, "blocks with fewer points are not proposed")
+      ->capture_default_str();
   app.add_option("--ply", o->ply, "write the scan as a PLY with the suggested blocks coloured");
   app.callback([o] { run(*o); });
 }

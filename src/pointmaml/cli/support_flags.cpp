@@ -9,15 +9,17 @@
 namespace pointmaml::cli {
 
 void SupportFlags::add(CLI::App& app, bool required, bool transductive) {
-  auto* s = app.add_option("--support", support.path,
-                           "labelled support: blocks (.h5) or a labelled scan (npy/ply/pcd/txt/las), cut as the model's "
-                           "blocks");
+  auto* s =
+      app.add_option("--support", support.path,
+                     "labelled support: blocks (.h5) or a labelled scan (npy/ply/pcd/txt/las), cut as the model's "
+                     "blocks");
   if (required) s->required();
   app.add_option("--block-ids", support.block_ids, "the support blocks to use (default: --shots random blocks)")
       ->delimiter(',');
   app.add_option("--shots", support.shots, "k: labelled blocks taken from a labelled scan")->capture_default_str();
-  app.add_option("--pick", pick, "how the k blocks are taken from a labelled scan: suggest (as `suggest-blocks`: "
-                                 "coverage of geometry and colour, labels unread) or random")
+  app.add_option("--pick", pick,
+                 "how the k blocks are taken from a labelled scan: suggest (as `suggest-blocks`: "
+                 "coverage of geometry and colour, labels unread) or random")
       ->capture_default_str();
   app.add_option("--steps", steps,
                  "adaptation steps: a count, `auto` (leave-one-block-out on the support, k >= 2), or empty for the "
@@ -25,8 +27,9 @@ void SupportFlags::add(CLI::App& app, bool required, bool transductive) {
   app.add_option("--lr", lr, "adaptation learning rate (default: the checkpoint's recipe)");
   app.add_option("--optimizer", optimizer, "sgd (MAML's inner loop) or adam (default: the checkpoint's recipe)");
   app.add_flag("--head-only", head_only, "adapt only the classifier head");
-  app.add_option("--balance", balance,
-                 "on: class-balanced loss (each class of the support weighs the same), off: plain; default: the recipe's")
+  app.add_option(
+         "--balance", balance,
+         "on: class-balanced loss (each class of the support weighs the same), off: plain; default: the recipe's")
       ->check(CLI::IsMember({"on", "off"}));
   if (transductive) {
     app.add_option("--self-train", self_train.rounds,
@@ -71,15 +74,14 @@ SupportPlan plan_support(const SupportFlags& f, const Checkpoint& prior, const a
     p.adapt.steps = static_cast<int>(v);
     from += "; steps from --steps";
   }
-  p.recipe_line = fmt::format("{} {} steps, {} lr {:g}{}{} on {} support blocks{} ({}){}", f.scratch ? "scratch:" : "adapt:",
-                              p.adapt.steps, p.adapt.optimizer == AdaptOptimizer::kSgd ? "SGD" : "Adam", p.adapt.lr,
-                              p.adapt.head_only ? ", head only" : "", p.adapt.balance ? ", class-balanced" : "",
-                              p.blocks.size(),
-                              f.support.block_ids.empty() && f.support.path.find(".h5") == std::string::npos
-                                  ? fmt::format(" ({})", f.pick == "suggest" ? "suggested" : "random")
-                                  : "",
-                              from,
-                              f.scratch ? ", from random weights" : "");
+  p.recipe_line = fmt::format(
+      "{} {} steps, {} lr {:g}{}{} on {} support blocks{} ({}){}", f.scratch ? "scratch:" : "adapt:", p.adapt.steps,
+      p.adapt.optimizer == AdaptOptimizer::kSgd ? "SGD" : "Adam", p.adapt.lr, p.adapt.head_only ? ", head only" : "",
+      p.adapt.balance ? ", class-balanced" : "", p.blocks.size(),
+      f.support.block_ids.empty() && f.support.path.find(".h5") == std::string::npos
+          ? fmt::format(" ({})", f.pick == "suggest" ? "suggested" : "random")
+          : "",
+      from, f.scratch ? ", from random weights" : "");
   if (!p.steps_why.empty()) p.recipe_line = p.steps_why + "\n" + p.recipe_line;
   return p;
 }

@@ -15,10 +15,10 @@ struct SupportFlags {
   double lr = 0;           // 0: the recipe's
   std::string optimizer;   // "": the recipe's; sgd | adam
   bool head_only = false;
-  bool scratch = false;    // random weights of the same architecture instead of the prior
+  bool scratch = false;          // random weights of the same architecture instead of the prior
   std::string pick = "suggest";  // suggest | random: how --shots blocks are taken from a labelled scan
-  std::string balance;     // "": the recipe's; on | off: class-balanced loss
-  SelfTrainOptions self_train;  // --self-train rounds on the unlabelled scan (segment only)
+  std::string balance;           // "": the recipe's; on | off: class-balanced loss
+  SelfTrainOptions self_train;   // --self-train rounds on the unlabelled scan (segment only)
 
   /// Declares the flags; --support is required when `required`; --self-train when `transductive`
   /// (segment has the scan to pseudo-label; adapt has none).

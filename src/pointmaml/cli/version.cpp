@@ -22,7 +22,8 @@ std::string version_string() {
 #elif defined(POINTMAML_BUILD_TORCH_VERSION)
   // The torch-free program states the build's facts; pointmaml-torch --version also checks CUDA.
   const std::string dist = POINTMAML_BUILD_DISTRIBUTED;
-  s += std::string(" (torch ") + POINTMAML_BUILD_TORCH_VERSION + ", distributed " + (dist.empty() ? "no" : "c10d " + dist) +
+  s += std::string(" (torch ") + POINTMAML_BUILD_TORCH_VERSION + ", distributed " +
+       (dist.empty() ? "no" : "c10d " + dist) +
        "; tensor commands run in pointmaml-torch, whose --version checks CUDA)";
 #else
   s += " (built without LibTorch: data commands only)";

@@ -16,9 +16,7 @@ namespace fs = std::filesystem;
 namespace pointmaml {
 namespace {
 
-std::string temp_name(const std::string& path) {
-  return path + ".tmp." + std::to_string(::getpid());
-}
+std::string temp_name(const std::string& path) { return path + ".tmp." + std::to_string(::getpid()); }
 
 void fsync_path(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY);
@@ -44,8 +42,8 @@ void check_parent(const std::string& path) {
   if (parent.empty()) return;
   std::error_code ec;
   if (!fs::exists(parent, ec)) fs::create_directories(parent, ec);
-  PM_CHECK(fs::is_directory(parent, ec), path, ": expected the folder ", parent.string(),
-           " to be a directory, got ", fs::exists(parent, ec) ? "a file" : "an error creating it");
+  PM_CHECK(fs::is_directory(parent, ec), path, ": expected the folder ", parent.string(), " to be a directory, got ",
+           fs::exists(parent, ec) ? "a file" : "an error creating it");
 }
 
 }  // namespace
@@ -71,7 +69,8 @@ void write_file_atomic(const std::string& path, const std::function<void(std::os
 }
 
 void write_file_atomic(const std::string& path, const std::string& bytes) {
-  write_file_atomic(path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+  write_file_atomic(path,
+                    [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
 }
 
 void write_path_atomic(const std::string& path, const std::function<void(const std::string&)>& write) {

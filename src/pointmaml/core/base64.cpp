@@ -13,9 +13,7 @@ constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwx
 
 }  // namespace
 
-std::string base64_encode(const std::string& bytes) {
-  return base64_encode(bytes.data(), bytes.size());
-}
+std::string base64_encode(const std::string& bytes) { return base64_encode(bytes.data(), bytes.size()); }
 
 std::string base64_encode(const void* data, size_t size) {
   const std::string_view bytes(static_cast<const char*>(data), size);
@@ -23,27 +21,23 @@ std::string base64_encode(const void* data, size_t size) {
   out.reserve((bytes.size() + 2) / 3 * 4);
   size_t i = 0;
   for (; i + 2 < bytes.size(); i += 3) {
-    const uint32_t v = (static_cast<uint8_t>(bytes[i]) << 16) |
-                       (static_cast<uint8_t>(bytes[i + 1]) << 8) |
+    const uint32_t v = (static_cast<uint8_t>(bytes[i]) << 16) | (static_cast<uint8_t>(bytes[i + 1]) << 8) |
                        static_cast<uint8_t>(bytes[i + 2]);
-    out += kAlphabet[(v >> 18) & 63], out += kAlphabet[(v >> 12) & 63],
-        out += kAlphabet[(v >> 6) & 63], out += kAlphabet[v & 63];
+    out += kAlphabet[(v >> 18) & 63], out += kAlphabet[(v >> 12) & 63], out += kAlphabet[(v >> 6) & 63],
+        out += kAlphabet[v & 63];
   }
   if (i + 1 == bytes.size()) {
     const uint32_t v = static_cast<uint8_t>(bytes[i]) << 16;
     out += kAlphabet[(v >> 18) & 63], out += kAlphabet[(v >> 12) & 63], out += "==";
   } else if (i + 2 == bytes.size()) {
-    const uint32_t v =
-        (static_cast<uint8_t>(bytes[i]) << 16) | (static_cast<uint8_t>(bytes[i + 1]) << 8);
-    out += kAlphabet[(v >> 18) & 63], out += kAlphabet[(v >> 12) & 63],
-        out += kAlphabet[(v >> 6) & 63], out += '=';
+    const uint32_t v = (static_cast<uint8_t>(bytes[i]) << 16) | (static_cast<uint8_t>(bytes[i + 1]) << 8);
+    out += kAlphabet[(v >> 18) & 63], out += kAlphabet[(v >> 12) & 63], out += kAlphabet[(v >> 6) & 63], out += '=';
   }
   return out;
 }
 
 std::string base64_decode(const std::string& text) {
-  PM_CHECK(text.size() % 4 == 0, "base64_decode: expected a length divisible by 4, got ",
-           text.size());
+  PM_CHECK(text.size() % 4 == 0, "base64_decode: expected a length divisible by 4, got ", text.size());
   int8_t value[256];
   std::fill(value, value + 256, int8_t{-1});
   for (int k = 0; k < 64; ++k) value[static_cast<uint8_t>(kAlphabet[k])] = static_cast<int8_t>(k);
@@ -56,8 +50,8 @@ std::string base64_decode(const std::string& text) {
     for (int k = 0; k < 4; ++k) {
       const char c = text[i + k];
       const bool padded = k >= 4 - pad;
-      PM_CHECK(padded ? c == '=' : value[static_cast<uint8_t>(c)] >= 0, "base64_decode: byte ",
-               i + k, ": expected a base64 character, got '", c, "'");
+      PM_CHECK(padded ? c == '=' : value[static_cast<uint8_t>(c)] >= 0, "base64_decode: byte ", i + k,
+               ": expected a base64 character, got '", c, "'");
       v = (v << 6) | static_cast<uint32_t>(padded ? 0 : value[static_cast<uint8_t>(c)]);
     }
     out += static_cast<char>((v >> 16) & 255);

@@ -34,7 +34,7 @@ std::string cat(const Args&... args) {
 }  // namespace pointmaml
 
 /// Throws pointmaml::Error with the concatenated message when cond is false.
-#define PM_CHECK(cond, ...)                               \
-  do {                                                    \
+#define PM_CHECK(cond, ...)                                        \
+  do {                                                             \
     if (!(cond)) ::pointmaml::fail(::pointmaml::cat(__VA_ARGS__)); \
   } while (0)

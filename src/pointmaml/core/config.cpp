@@ -114,7 +114,7 @@ std::string nearest_name(const std::string& word, const std::vector<std::string>
 
 void check_known_keys(const Json& j, const Json& schema, const std::string& where) {
   std::function<void(const Json&, const Json&, const std::string&)> walk = [&](const Json& v, const Json& s,
-                                                                             const std::string& prefix) {
+                                                                               const std::string& prefix) {
     if (!v.is_object() || !s.is_object()) return;
     std::vector<std::string> names;
     for (auto it = s.begin(); it != s.end(); ++it) names.push_back(it.key());
@@ -126,7 +126,8 @@ void check_known_keys(const Json& j, const Json& schema, const std::string& wher
         std::string valid;
         for (const auto& n : names) valid += (valid.empty() ? "" : ", ") + n;
         fail(cat(where, ": unknown key '", key, "'",
-                 near.empty() ? cat("; expected one of ", valid) : cat("; did you mean '", prefix.empty() ? near : prefix + "." + near, "'?")));
+                 near.empty() ? cat("; expected one of ", valid)
+                              : cat("; did you mean '", prefix.empty() ? near : prefix + "." + near, "'?")));
       }
       walk(it.value(), s.at(it.key()), key);
     }

@@ -1,12 +1,11 @@
 #pragma once
 // JSON configuration files: parse with a clear error, merge presets, fetch typed fields.
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <string>
-#include <vector>
 #include <type_traits>
+#include <vector>
 
 #include "pointmaml/core/check.h"
 
@@ -45,12 +44,13 @@ T json_value(const Json& j, const std::string& key, const T& fallback) {
     PM_CHECK(v.is_number(), "'", key, "': expected an integer, got ", v.dump());
     if (v.is_number_integer()) {
       // Compare in the signedness nlohmann holds, so 2^64-1 and -1 are both refused for int.
-      const bool fits = v.is_number_unsigned()
-                            ? v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<T>::max())
-                            : v.get<int64_t>() >= static_cast<int64_t>(std::numeric_limits<T>::min()) &&
-                                  (std::is_unsigned_v<T> || v.get<int64_t>() <= static_cast<int64_t>(std::numeric_limits<T>::max()));
-      PM_CHECK(fits, "'", key, "': expected an integer in [", std::numeric_limits<T>::min(), ", ", std::numeric_limits<T>::max(),
-               "], got ", v.dump());
+      const bool fits =
+          v.is_number_unsigned()
+              ? v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<T>::max())
+              : v.get<int64_t>() >= static_cast<int64_t>(std::numeric_limits<T>::min()) &&
+                    (std::is_unsigned_v<T> || v.get<int64_t>() <= static_cast<int64_t>(std::numeric_limits<T>::max()));
+      PM_CHECK(fits, "'", key, "': expected an integer in [", std::numeric_limits<T>::min(), ", ",
+               std::numeric_limits<T>::max(), "], got ", v.dump());
       return v.get<T>();
     }
     const double d = v.get<double>();

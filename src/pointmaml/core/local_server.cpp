@@ -50,8 +50,7 @@ bool send_all(int fd, const std::string& data) {
 void respond(int fd, const HttpResponse& r) {
   std::string head =
       cat("HTTP/1.1 ", r.status, " ", reason(r.status), "\r\nContent-Type: ", r.content_type,
-          "\r\nContent-Length: ", r.body.size(),
-          "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n");
+          "\r\nContent-Length: ", r.body.size(), "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n");
   send_all(fd, head + r.body);
 }
 
@@ -130,28 +129,23 @@ bool read_request(int fd, int64_t max_body, HttpRequest* req, HttpResponse* erro
 }  // namespace
 
 LocalServer::LocalServer(const LocalServerOptions& options) : options_(options) {
-  PM_CHECK(options.port >= 0 && options.port <= 65535, "serve: expected a port in 0..65535, got ",
-           options.port);
+  PM_CHECK(options.port >= 0 && options.port <= 65535, "serve: expected a port in 0..65535, got ", options.port);
   fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   PM_CHECK(fd_ >= 0, "serve: cannot create a socket: ", std::strerror(errno));
   const int one = 1;
   ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr =
-      htonl(INADDR_LOOPBACK);  // loopback only: the page is the user's, not the network's
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);  // loopback only: the page is the user's, not the network's
   addr.sin_port = htons(static_cast<uint16_t>(options.port));
   if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
     const int err = errno;
     ::close(fd_);
-    fail(cat(
-        "serve: cannot listen on 127.0.0.1:", options.port, ": ", std::strerror(err),
-        err == EADDRINUSE
-            ? "; another program uses that port: pick another (--serve PORT) or 0 for any free one"
-            : ""));
+    fail(cat("serve: cannot listen on 127.0.0.1:", options.port, ": ", std::strerror(err),
+             err == EADDRINUSE ? "; another program uses that port: pick another (--serve PORT) or 0 for any free one"
+                               : ""));
   }
-  PM_CHECK(::listen(fd_, 16) == 0, "serve: cannot listen on 127.0.0.1:", options.port, ": ",
-           std::strerror(errno));
+  PM_CHECK(::listen(fd_, 16) == 0, "serve: cannot listen on 127.0.0.1:", options.port, ": ", std::strerror(errno));
   socklen_t len = sizeof addr;
   ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
   port_ = ntohs(addr.sin_port);

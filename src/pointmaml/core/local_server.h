@@ -39,8 +39,7 @@ class LocalServer {
   /// Answers requests with `handle` until `stop()` returns true after a request (checked after
   /// each one). An exception from `handle` becomes a 500 with its message; a malformed request a
   /// 400.
-  void serve(const std::function<HttpResponse(const HttpRequest&)>& handle,
-             const std::function<bool()>& stop);
+  void serve(const std::function<HttpResponse(const HttpRequest&)>& handle, const std::function<bool()>& stop);
 
  private:
   LocalServerOptions options_;

@@ -78,12 +78,12 @@ void ProgressBar::draw(bool final_line) {
     const int full = static_cast<int>(frac * width);
     std::string bar(full, '#');
     bar.resize(width, '.');
-    line = fmt::format("\r{} [{}] {}/{} {:.1f} {}/s eta {} {}\x1b[K", label_, bar, done_, total_,
-                       rate, unit_, format_seconds(eta), status_);
+    line = fmt::format("\r{} [{}] {}/{} {:.1f} {}/s eta {} {}\x1b[K", label_, bar, done_, total_, rate, unit_,
+                       format_seconds(eta), status_);
     if (final_line) line += "\n";
   } else {
-    line = fmt::format("{}: {}/{} ({:.0f}%) {:.1f} {}/s {}{}\n", label_, done_, total_, 100 * frac,
-                       rate, unit_, final_line ? fmt::format("in {:.1f}s ", s) : "", status_);
+    line = fmt::format("{}: {}/{} ({:.0f}%) {:.1f} {}/s {}{}\n", label_, done_, total_, 100 * frac, rate, unit_,
+                       final_line ? fmt::format("in {:.1f}s ", s) : "", status_);
   }
   std::fputs(line.c_str(), stderr);
   std::fflush(stderr);

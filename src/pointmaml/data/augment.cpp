@@ -170,9 +170,8 @@ void augment_blocks(float* x, int64_t* y, int64_t blocks, int points, FeatureMod
 
 void augment_batch(BlockBatch& batch, FeatureMode mode, const AugmentOptions& o, Rng& rng) {
   const int P = batch.points;
-  PM_CHECK(batch.x.size() == static_cast<size_t>(batch.blocks) * P * kFeatureDim,
-           "augment: expected ", batch.blocks, " blocks of ", P, " points x ", kFeatureDim, " features, got ",
-           batch.x.size(), " values");
+  PM_CHECK(batch.x.size() == static_cast<size_t>(batch.blocks) * P * kFeatureDim, "augment: expected ", batch.blocks,
+           " blocks of ", P, " points x ", kFeatureDim, " features, got ", batch.x.size(), " values");
   const bool labelled = batch.y.size() == static_cast<size_t>(batch.blocks) * P;
   augment_blocks(batch.x.data(), labelled ? batch.y.data() : nullptr, batch.blocks, P, mode, o, rng);
 }

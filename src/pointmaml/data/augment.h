@@ -19,16 +19,16 @@ namespace pointmaml {
 
 struct AugmentOptions {
   bool on = false;
-  double rotate = 3.14159265358979;  // rad: angle about z uniform in ±rotate
-  double scale_lo = 0.85, scale_hi = 1.15;  // isotropic scale
+  double rotate = 3.14159265358979;           // rad: angle about z uniform in ±rotate
+  double scale_lo = 0.85, scale_hi = 1.15;    // isotropic scale
   double jitter = 0.005, jitter_clip = 0.02;  // m: gaussian point jitter, clipped
-  double drop = 0.3;            // dropped fraction uniform in [0, drop]
-  double white_balance = 0.15;  // per-channel gain uniform in 1 ± white_balance
-  double brightness = 0.15;     // added to every channel, uniform in ± brightness
-  double contrast = 0.25;       // around the block's mean colour, factor uniform in 1 ± contrast
-  double colour_noise = 0.02;   // per-point gaussian noise on each channel (0..1 scale)
-  double greyscale = 0.2;       // probability of greyscale
-  double colour_drop = 0.2;     // probability of rgb 0 (as a scan without colour)
+  double drop = 0.3;                          // dropped fraction uniform in [0, drop]
+  double white_balance = 0.15;                // per-channel gain uniform in 1 ± white_balance
+  double brightness = 0.15;                   // added to every channel, uniform in ± brightness
+  double contrast = 0.25;                     // around the block's mean colour, factor uniform in 1 ± contrast
+  double colour_noise = 0.02;                 // per-point gaussian noise on each channel (0..1 scale)
+  double greyscale = 0.2;                     // probability of greyscale
+  double colour_drop = 0.2;                   // probability of rgb 0 (as a scan without colour)
 
   void validate() const;  // Error naming the field unless each is in range
   Json to_json() const;

@@ -41,7 +41,8 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
     for (int64_t q = 0; q < P; ++q) {
       const int64_t r = blocks.point_index[static_cast<size_t>(b * P + q)];
       const double z = (static_cast<double>(room.xyz[static_cast<size_t>(3 * r + 2)]) - frame.lo[2]) / height;
-      v[static_cast<size_t>(std::clamp(static_cast<int>(z * kHeightSlices), 0, kHeightSlices - 1))] += 1.0 / static_cast<double>(P);
+      v[static_cast<size_t>(std::clamp(static_cast<int>(z * kHeightSlices), 0, kHeightSlices - 1))] +=
+          1.0 / static_cast<double>(P);
       for (int c = 0; c < 3; ++c) {
         const double x = room.has_rgb() ? room.rgb[static_cast<size_t>(3 * r + c)] / 255.0 : 0.0;
         sum[c] += x;
@@ -78,13 +79,16 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
 
 std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, int k, std::vector<double>* coverage) {
   const int64_t n = blocks.size();
-  PM_CHECK(k >= 1 && k <= n, room.name, ": expected 1 <= --shots <= ", n, " (its blocks of at least the minimum points), got ", k);
+  PM_CHECK(k >= 1 && k <= n, room.name, ": expected 1 <= --shots <= ", n,
+           " (its blocks of at least the minimum points), got ", k);
   const auto d = block_descriptors(blocks, room);
   std::vector<double> dist2(static_cast<size_t>(n * n), 0.0), pairs;
   for (int64_t a = 0; a < n; ++a)
     for (int64_t b = a + 1; b < n; ++b) {
       double s = 0;
-      for (size_t j = 0; j < d[0].size(); ++j) s += (d[static_cast<size_t>(a)][j] - d[static_cast<size_t>(b)][j]) * (d[static_cast<size_t>(a)][j] - d[static_cast<size_t>(b)][j]);
+      for (size_t j = 0; j < d[0].size(); ++j)
+        s += (d[static_cast<size_t>(a)][j] - d[static_cast<size_t>(b)][j]) *
+             (d[static_cast<size_t>(a)][j] - d[static_cast<size_t>(b)][j]);
       dist2[static_cast<size_t>(a * n + b)] = dist2[static_cast<size_t>(b * n + a)] = s;
       pairs.push_back(s);
     }
@@ -116,7 +120,8 @@ std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, in
     chosen.push_back(arg);
     double covered = 0;
     for (int64_t b = 0; b < n; ++b) {
-      best[static_cast<size_t>(b)] = std::max(best[static_cast<size_t>(b)], std::exp(-dist2[static_cast<size_t>(arg * n + b)] / sigma2));
+      best[static_cast<size_t>(b)] =
+          std::max(best[static_cast<size_t>(b)], std::exp(-dist2[static_cast<size_t>(arg * n + b)] / sigma2));
       covered += w[static_cast<size_t>(b)] * best[static_cast<size_t>(b)];
     }
     if (coverage) coverage->push_back(covered / total);
@@ -124,7 +129,8 @@ std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, in
   return chosen;
 }
 
-std::vector<std::array<int64_t, 2>> block_cells(const Room& room, const BlockSet& blocks, const std::vector<int64_t>& chosen) {
+std::vector<std::array<int64_t, 2>> block_cells(const Room& room, const BlockSet& blocks,
+                                                const std::vector<int64_t>& chosen) {
   std::vector<std::array<int64_t, 2>> cells;
   if (chosen.empty() || room.size() == 0) return cells;
   PM_CHECK(blocks.point_index.size() == blocks.label.size(), "block_cells: expected the blocks' point rows");
@@ -159,8 +165,10 @@ std::vector<int32_t> points_in_blocks(const Room& room, const BlockSet& blocks, 
   for (size_t k = 0; k < chosen.size(); ++k) {
     const int64_t bx = cells[k][0], by = cells[k][1];
     for (int64_t i = 0; i < n; ++i) {
-      const double x = room.xyz[static_cast<size_t>(3 * i)] - frame.lo[0], y = room.xyz[static_cast<size_t>(3 * i + 1)] - frame.lo[1];
-      if (out[static_cast<size_t>(i)] < 0 && x >= bx * size && x <= (bx + 1) * size && y >= by * size && y <= (by + 1) * size)
+      const double x = room.xyz[static_cast<size_t>(3 * i)] - frame.lo[0],
+                   y = room.xyz[static_cast<size_t>(3 * i + 1)] - frame.lo[1];
+      if (out[static_cast<size_t>(i)] < 0 && x >= bx * size && x <= (bx + 1) * size && y >= by * size &&
+          y <= (by + 1) * size)
         out[static_cast<size_t>(i)] = static_cast<int32_t>(k);
     }
   }

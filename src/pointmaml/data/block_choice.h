@@ -5,8 +5,8 @@
 // colour (mean and spread of r, g, b); descriptors are standardised per dimension. The k blocks are
 // picked greedily for coverage (facility location, as in ReDAL/Annotator-style selection at a
 // handful of picks): each next block is the one that most raises Σ_b max_{s∈S} sim(b, s) over
-// every block b of the scan (each counts once: coverage of the scan's area), and sim = exp(−d²/σ²) with σ the median distance
-// between blocks. That favours blocks typical of much of the scan and unlike the ones already taken.
+// every block b of the scan (each counts once: coverage of the scan's area), and sim = exp(−d²/σ²) with σ the median
+// distance between blocks. That favours blocks typical of much of the scan and unlike the ones already taken.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -32,7 +32,8 @@ std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, in
 
 /// The grid cell (bx, by) of each of the `chosen` blocks (of `blocks`, disjoint blocks cut from this
 /// room): the cell whose closed span holds the block's sampled points.
-std::vector<std::array<int64_t, 2>> block_cells(const Room& room, const BlockSet& blocks, const std::vector<int64_t>& chosen);
+std::vector<std::array<int64_t, 2>> block_cells(const Room& room, const BlockSet& blocks,
+                                                const std::vector<int64_t>& chosen);
 
 /// For each point of `room`, the position in `chosen` of the block (of `blocks`, disjoint blocks cut
 /// from this room) whose closed span holds it, or -1: a block is labelled in full, not only in the

@@ -31,8 +31,8 @@ RoomFrame room_frame(const Room& room) {
 }
 
 int64_t block_count(double extent, double block_size, double stride) {
-  PM_CHECK(std::isfinite(extent) && extent >= 0 && extent / stride < 1e15,
-           "blocks: expected a finite extent, got ", extent, " m for stride ", stride);
+  PM_CHECK(std::isfinite(extent) && extent >= 0 && extent / stride < 1e15, "blocks: expected a finite extent, got ",
+           extent, " m for stride ", stride);
   int64_t n = 1;
   if (extent > block_size) n = static_cast<int64_t>(std::ceil((extent - block_size) / stride)) + 1;
   // Rounding in ceil may leave the last block just short of the maximum (or one block too many).

@@ -9,9 +9,7 @@
 
 namespace pointmaml {
 
-const char* feature_mode_name(FeatureMode mode) {
-  return mode == FeatureMode::kPointNet ? "pointnet" : "normalized";
-}
+const char* feature_mode_name(FeatureMode mode) { return mode == FeatureMode::kPointNet ? "pointnet" : "normalized"; }
 
 FeatureMode parse_feature_mode(const std::string& name) {
   if (name == "pointnet") return FeatureMode::kPointNet;
@@ -27,16 +25,13 @@ void append_blocks(BlockSet& all, const BlockSet& more) {
     all.block_size = more.block_size;
     all.stride = more.stride;
   }
-  PM_CHECK(all.points == more.points, "append_blocks: expected blocks of ", all.points,
-           " points, got ", more.points);
-  PM_CHECK(all.features == more.features, "append_blocks: expected blocks with ",
-           feature_mode_name(all.features), " features, got ", feature_mode_name(more.features),
-           "; make all block files with the same --features");
+  PM_CHECK(all.points == more.points, "append_blocks: expected blocks of ", all.points, " points, got ", more.points);
+  PM_CHECK(all.features == more.features, "append_blocks: expected blocks with ", feature_mode_name(all.features),
+           " features, got ", feature_mode_name(more.features), "; make all block files with the same --features");
   if (all.block_size != more.block_size) all.block_size = 0.0;
   if (all.stride != more.stride) all.stride = 0.0;
   std::unordered_map<std::string, int32_t> index;
-  for (size_t i = 0; i < all.room_names.size(); ++i)
-    index[all.room_names[i]] = static_cast<int32_t>(i);
+  for (size_t i = 0; i < all.room_names.size(); ++i) index[all.room_names[i]] = static_cast<int32_t>(i);
   std::vector<int32_t> remap(more.room_names.size());
   for (size_t i = 0; i < more.room_names.size(); ++i) {
     auto it = index.find(more.room_names[i]);
@@ -56,8 +51,7 @@ void append_blocks(BlockSet& all, const BlockSet& more) {
     all.point_index.clear();
   }
   if (more.with_replacement.size() == static_cast<size_t>(more.size())) {
-    all.with_replacement.insert(all.with_replacement.end(), more.with_replacement.begin(),
-                                more.with_replacement.end());
+    all.with_replacement.insert(all.with_replacement.end(), more.with_replacement.begin(), more.with_replacement.end());
   } else {
     all.with_replacement.resize(static_cast<size_t>(all.size()), 0);
   }
@@ -81,16 +75,14 @@ BlockSet subset_blocks(const BlockSet& blocks, const std::vector<int64_t>& ids) 
   for (int64_t b : ids) {
     PM_CHECK(b >= 0 && b < n, "subset_blocks: expected block ids in [0, ", n, "), got ", b);
     const size_t ub = static_cast<size_t>(b);
-    out.data.insert(out.data.end(),
-                    blocks.data.begin() + static_cast<std::ptrdiff_t>(ub * p * kFeatureDim),
+    out.data.insert(out.data.end(), blocks.data.begin() + static_cast<std::ptrdiff_t>(ub * p * kFeatureDim),
                     blocks.data.begin() + static_cast<std::ptrdiff_t>((ub + 1) * p * kFeatureDim));
     out.label.insert(out.label.end(), blocks.label.begin() + static_cast<std::ptrdiff_t>(ub * p),
                      blocks.label.begin() + static_cast<std::ptrdiff_t>((ub + 1) * p));
     out.room.push_back(has_room ? blocks.room[ub] : -1);
     if (has_index) {
-      out.point_index.insert(
-          out.point_index.end(), blocks.point_index.begin() + static_cast<std::ptrdiff_t>(ub * p),
-          blocks.point_index.begin() + static_cast<std::ptrdiff_t>((ub + 1) * p));
+      out.point_index.insert(out.point_index.end(), blocks.point_index.begin() + static_cast<std::ptrdiff_t>(ub * p),
+                             blocks.point_index.begin() + static_cast<std::ptrdiff_t>((ub + 1) * p));
     }
     out.with_replacement.push_back(has_repl ? blocks.with_replacement[ub] : 0);
   }
@@ -99,15 +91,15 @@ BlockSet subset_blocks(const BlockSet& blocks, const std::vector<int64_t>& ids) 
 
 void check_blocks_match(const BlocksPreset& b, const BlockSet& blocks, const std::string& where) {
   PM_CHECK(b.points == 0 || b.points == blocks.points, where, ": the preset is made for blocks of ", b.points,
-           " points (blocks.points), these have ", blocks.points, "; cut them with `pointmaml blocks --points ", b.points,
-           "` or use a preset for ", blocks.points, "-point blocks");
+           " points (blocks.points), these have ", blocks.points, "; cut them with `pointmaml blocks --points ",
+           b.points, "` or use a preset for ", blocks.points, "-point blocks");
   auto same = [](double a, double c) { return std::abs(a - c) <= 1e-6 * std::max(1.0, std::abs(a)); };
   PM_CHECK(b.block_size == 0 || blocks.block_size == 0 || same(b.block_size, blocks.block_size), where,
            ": the preset is made for ", b.block_size, " m blocks (blocks.block_size), these are ", blocks.block_size,
            " m; cut them with `pointmaml blocks --block-size ", b.block_size, "`");
-  PM_CHECK(b.stride == 0 || blocks.stride == 0 || same(b.stride, blocks.stride), where, ": the preset is made for blocks at a ",
-           b.stride, " m stride (blocks.stride), these are at ", blocks.stride, " m; cut them with `pointmaml blocks --stride ",
-           b.stride, "`");
+  PM_CHECK(b.stride == 0 || blocks.stride == 0 || same(b.stride, blocks.stride), where,
+           ": the preset is made for blocks at a ", b.stride, " m stride (blocks.stride), these are at ", blocks.stride,
+           " m; cut them with `pointmaml blocks --stride ", b.stride, "`");
 }
 
 }  // namespace pointmaml

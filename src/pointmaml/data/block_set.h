@@ -21,7 +21,8 @@ struct BlockSet {
   std::vector<uint8_t> label;  // [B, P] class index
   std::vector<int32_t> room;   // [B] index into room_names; -1 when unknown (PointNet h5)
   std::vector<std::string> room_names;
-  std::vector<std::string> class_names;  // names of the label values (from the room); empty: S3DIS's 13 (not stored in h5)
+  std::vector<std::string>
+      class_names;                   // names of the label values (from the room); empty: S3DIS's 13 (not stored in h5)
   std::vector<int64_t> point_index;  // [B, P] row of the point in its room file; empty if unknown
   std::vector<uint8_t> with_replacement;  // [B] 1 when the block had fewer than P points
   // How the blocks were made; block_size/stride 0 when unknown (PointNet's own h5 files).

@@ -60,8 +60,8 @@ void check_h5(herr_t status, const std::string& path, const std::string& what) {
 
 // ---- writing ---------------------------------------------------------------------------------
 
-void write_dataset(hid_t file, const std::string& path, const char* name, hid_t type,
-                   const std::vector<hsize_t>& dims, const void* buf, int gzip_level) {
+void write_dataset(hid_t file, const std::string& path, const char* name, hid_t type, const std::vector<hsize_t>& dims,
+                   const void* buf, int gzip_level) {
   Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   check_h5(space.ok() ? 0 : -1, path, cat("creating the dataspace of ", name));
   Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
@@ -75,28 +75,21 @@ void write_dataset(hid_t file, const std::string& path, const char* name, hid_t 
     for (size_t i = 1; i < dims.size(); ++i) per_block *= dims[i];
     const hsize_t bytes = per_block * H5Tget_size(type);
     chunk[0] = std::clamp<hsize_t>((hsize_t{1} << 20) / std::max<hsize_t>(bytes, 1), 1, dims[0]);
-    check_h5(H5Pset_chunk(plist.get(), static_cast<int>(chunk.size()), chunk.data()), path,
-             "setting chunks");
+    check_h5(H5Pset_chunk(plist.get(), static_cast<int>(chunk.size()), chunk.data()), path, "setting chunks");
     if (gzip_level > 0) {
       check_h5(H5Pset_shuffle(plist.get()), path, "setting the shuffle filter");
-      check_h5(H5Pset_deflate(plist.get(), static_cast<unsigned>(gzip_level)), path,
-               "setting gzip");
+      check_h5(H5Pset_deflate(plist.get(), static_cast<unsigned>(gzip_level)), path, "setting gzip");
     }
     check_h5(H5Pset_fletcher32(plist.get()), path, "setting the checksum filter");
   }
-  Handle ds(H5Dcreate2(file, name, type, space.get(), H5P_DEFAULT, plist.get(), H5P_DEFAULT),
-            H5Dclose);
+  Handle ds(H5Dcreate2(file, name, type, space.get(), H5P_DEFAULT, plist.get(), H5P_DEFAULT), H5Dclose);
   check_h5(ds.ok() ? 0 : -1, path, cat("creating dataset ", name));
-  if (total > 0)
-    check_h5(H5Dwrite(ds.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf), path,
-             cat("writing ", name));
+  if (total > 0) check_h5(H5Dwrite(ds.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf), path, cat("writing ", name));
 }
 
-void write_string_attribute(hid_t file, const std::string& path, const char* name,
-                            const std::string& value) {
+void write_string_attribute(hid_t file, const std::string& path, const char* name, const std::string& value) {
   Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
-  check_h5(H5Tset_size(type.get(), std::max<size_t>(value.size(), 1)), path,
-           "sizing a string type");
+  check_h5(H5Tset_size(type.get(), std::max<size_t>(value.size(), 1)), path, "sizing a string type");
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
   Handle attr(H5Acreate2(file, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   check_h5(attr.ok() ? 0 : -1, path, cat("creating attribute ", name));
@@ -106,22 +99,19 @@ void write_string_attribute(hid_t file, const std::string& path, const char* nam
 }
 
 template <typename T>
-void write_scalar_attribute(hid_t file, const std::string& path, const char* name, hid_t type,
-                            T value) {
+void write_scalar_attribute(hid_t file, const std::string& path, const char* name, hid_t type, T value) {
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
   Handle attr(H5Acreate2(file, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   check_h5(attr.ok() ? 0 : -1, path, cat("creating attribute ", name));
   check_h5(H5Awrite(attr.get(), type, &value), path, cat("writing attribute ", name));
 }
 
-void write_strings(hid_t file, const std::string& path, const char* name,
-                   const std::vector<std::string>& values) {
+void write_strings(hid_t file, const std::string& path, const char* name, const std::vector<std::string>& values) {
   size_t width = 1;
   for (const auto& v : values) width = std::max(width, v.size());
   std::vector<char> buf(values.size() * width, '\0');
   for (size_t i = 0; i < values.size(); ++i)
-    std::copy(values[i].begin(), values[i].end(),
-              buf.begin() + static_cast<std::ptrdiff_t>(i * width));
+    std::copy(values[i].begin(), values[i].end(), buf.begin() + static_cast<std::ptrdiff_t>(i * width));
   Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
   check_h5(H5Tset_size(type.get(), width), path, "sizing a string type");
   write_dataset(file, path, name, type.get(), {values.size()}, buf.data(), 0);
@@ -149,8 +139,8 @@ std::string shape_string(const std::vector<hsize_t>& dims) {
 // read outside its buffers (a crash, found by fuzz/block_store_fuzz), and external storage would
 // read other files. What our writer and h5py write is checked before any read.
 // type_size: bytes per value in the file, 0 for variable-length values.
-void check_storage(hid_t ds, const std::vector<hsize_t>& dims, const std::vector<hsize_t>& max_dims,
-                   size_t type_size, const std::string& path, const char* name) {
+void check_storage(hid_t ds, const std::vector<hsize_t>& dims, const std::vector<hsize_t>& max_dims, size_t type_size,
+                   const std::string& path, const char* name) {
   Handle dcpl(H5Dget_create_plist(ds), H5Pclose);
   check_h5(dcpl.ok() ? 0 : -1, path, cat("reading the storage of ", name));
   PM_CHECK(H5Pget_external_count(dcpl.get()) == 0, path, ": dataset ", name,
@@ -159,13 +149,13 @@ void check_storage(hid_t ds, const std::vector<hsize_t>& dims, const std::vector
   if (layout == H5D_CHUNKED) {
     std::vector<hsize_t> chunk(dims.size(), 0);
     const int rank = H5Pget_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
-    PM_CHECK(rank == static_cast<int>(dims.size()), path, ": dataset ", name, ": expected chunks of rank ",
-             dims.size(), ", got rank ", rank, "; the file is corrupt");
+    PM_CHECK(rank == static_cast<int>(dims.size()), path, ": dataset ", name, ": expected chunks of rank ", dims.size(),
+             ", got rank ", rank, "; the file is corrupt");
     bool empty = dims.empty();
     for (size_t k = 0; k < dims.size(); ++k) {
-      PM_CHECK(chunk[k] >= 1 && (max_dims[k] == H5S_UNLIMITED || chunk[k] <= std::max<hsize_t>(max_dims[k], 1)),
-               path, ": dataset ", name, ": expected chunks within its shape ", shape_string(dims),
-               ", got chunks ", shape_string(chunk), "; the file is corrupt");
+      PM_CHECK(chunk[k] >= 1 && (max_dims[k] == H5S_UNLIMITED || chunk[k] <= std::max<hsize_t>(max_dims[k], 1)), path,
+               ": dataset ", name, ": expected chunks within its shape ", shape_string(dims), ", got chunks ",
+               shape_string(chunk), "; the file is corrupt");
       empty = empty || dims[k] == 0;
     }
     // A chunk missing from the index reads as zeros (the fill value) without an error: an
@@ -210,8 +200,8 @@ void check_storage(hid_t ds, const std::vector<hsize_t>& dims, const std::vector
   for (hsize_t d : dims) bytes = d == 0 || bytes <= UINT64_MAX / d ? bytes * d : UINT64_MAX;
   const hsize_t stored = H5Dget_storage_size(ds);
   // 0: contiguous space never allocated; HDF5 reads the fill value.
-  PM_CHECK(stored == bytes || (stored == 0 && layout == H5D_CONTIGUOUS), path, ": dataset ", name, " stores ",
-           stored, " bytes, expected ", bytes, " for shape ", shape_string(dims), " of ", type_size,
+  PM_CHECK(stored == bytes || (stored == 0 && layout == H5D_CONTIGUOUS), path, ": dataset ", name, " stores ", stored,
+           " bytes, expected ", bytes, " for shape ", shape_string(dims), " of ", type_size,
            "-byte values; the file is corrupt");
 }
 
@@ -249,10 +239,9 @@ std::string class_name(const DatasetInfo& info) {
 
 // Reads a whole dataset converted to `mem_type` into `out` (resized to `count` elements).
 template <typename T>
-void read_all(hid_t ds, hid_t mem_type, uint64_t count, std::vector<T>& out,
-              const std::string& path, const char* name) {
-  PM_CHECK(count <= kMaxElements, path, ": dataset ", name, " claims ", count,
-           " elements; expected a block file");
+void read_all(hid_t ds, hid_t mem_type, uint64_t count, std::vector<T>& out, const std::string& path,
+              const char* name) {
+  PM_CHECK(count <= kMaxElements, path, ": dataset ", name, " claims ", count, " elements; expected a block file");
   // A header can claim any shape, but the data must be in the file: refuse before allocating
   // (gzip expands at most ~1032 times; our features are stored uncompressed).
   Handle type(H5Dget_type(ds), H5Tclose);
@@ -266,12 +255,10 @@ void read_all(hid_t ds, hid_t mem_type, uint64_t count, std::vector<T>& out,
     fail(cat(path, ": not enough memory for dataset ", name, " (", count, " elements)"));
   }
   if (count > 0)
-    check_h5(H5Dread(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), path,
-             cat("reading ", name));
+    check_h5(H5Dread(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), path, cat("reading ", name));
 }
 
-std::vector<std::string> read_strings(hid_t ds, const std::string& path, const char* name,
-                                      hsize_t count) {
+std::vector<std::string> read_strings(hid_t ds, const std::string& path, const char* name, hsize_t count) {
   Handle type(H5Dget_type(ds), H5Tclose);
   PM_CHECK(H5Tget_class(type.get()) == H5T_STRING, path, ": expected ", name, " to hold strings");
   std::vector<std::string> out(static_cast<size_t>(count));
@@ -280,8 +267,7 @@ std::vector<std::string> read_strings(hid_t ds, const std::string& path, const c
     Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mem.get(), H5T_VARIABLE);
     std::vector<char*> ptrs(static_cast<size_t>(count), nullptr);
-    check_h5(H5Dread(ds, mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), path,
-             cat("reading ", name));
+    check_h5(H5Dread(ds, mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), path, cat("reading ", name));
     for (size_t i = 0; i < ptrs.size(); ++i) out[i] = ptrs[i] ? ptrs[i] : "";
     Handle space(H5Dget_space(ds), H5Sclose);
 #if H5_VERSION_GE(1, 12, 0)
@@ -294,8 +280,7 @@ std::vector<std::string> read_strings(hid_t ds, const std::string& path, const c
     Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mem.get(), width);
     std::vector<char> buf(static_cast<size_t>(count) * width);
-    check_h5(H5Dread(ds, mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), path,
-             cat("reading ", name));
+    check_h5(H5Dread(ds, mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), path, cat("reading ", name));
     for (size_t i = 0; i < out.size(); ++i) {
       const char* s = buf.data() + i * width;
       out[i].assign(s, std::find(s, s + width, '\0'));
@@ -310,11 +295,9 @@ std::string read_string_attribute(hid_t file, const std::string& path, const cha
   Handle attr(H5Aopen(file, name, H5P_DEFAULT), H5Aclose);
   check_h5(attr.ok() ? 0 : -1, path, cat("opening attribute ", name));
   Handle type(H5Aget_type(attr.get()), H5Tclose);
-  PM_CHECK(H5Tget_class(type.get()) == H5T_STRING, path, ": expected attribute ", name,
-           " to be a string");
+  PM_CHECK(H5Tget_class(type.get()) == H5T_STRING, path, ": expected attribute ", name, " to be a string");
   Handle space(H5Aget_space(attr.get()), H5Sclose);
-  PM_CHECK(H5Sget_simple_extent_npoints(space.get()) == 1, path, ": expected attribute ", name,
-           " to be one string");
+  PM_CHECK(H5Sget_simple_extent_npoints(space.get()) == 1, path, ": expected attribute ", name, " to be one string");
   if (H5Tis_variable_str(type.get()) > 0) {
     Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mem.get(), H5T_VARIABLE);
@@ -335,21 +318,17 @@ T read_scalar_attribute(hid_t file, const std::string& path, const char* name, h
   Handle attr(H5Aopen(file, name, H5P_DEFAULT), H5Aclose);
   check_h5(attr.ok() ? 0 : -1, path, cat("opening attribute ", name));
   Handle space(H5Aget_space(attr.get()), H5Sclose);
-  PM_CHECK(H5Sget_simple_extent_npoints(space.get()) == 1, path, ": expected attribute ", name,
-           " to be one number");
+  PM_CHECK(H5Sget_simple_extent_npoints(space.get()) == 1, path, ": expected attribute ", name, " to be one number");
   Handle type(H5Aget_type(attr.get()), H5Tclose);
   const H5T_class_t c = H5Tget_class(type.get());
-  PM_CHECK(c == H5T_INTEGER || c == H5T_FLOAT, path, ": expected attribute ", name,
-           " to be a number");
+  PM_CHECK(c == H5T_INTEGER || c == H5T_FLOAT, path, ": expected attribute ", name, " to be a number");
   T value{};
   check_h5(H5Aread(attr.get(), mem_type, &value), path, cat("reading attribute ", name));
   return value;
 }
 
-Handle open_dataset(hid_t file, const std::string& path, const char* name,
-                    const std::string& expected) {
-  PM_CHECK(has_dataset(file, name), path, ": expected a dataset '", name, "' (", expected,
-           "), found none",
+Handle open_dataset(hid_t file, const std::string& path, const char* name, const std::string& expected) {
+  PM_CHECK(has_dataset(file, name), path, ": expected a dataset '", name, "' (", expected, "), found none",
            "; is this a block file (pointmaml blocks or PointNet's ply_data_all_*.h5)?");
   Handle ds(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
   check_h5(ds.ok() ? 0 : -1, path, cat("opening dataset ", name));
@@ -359,32 +338,27 @@ Handle open_dataset(hid_t file, const std::string& path, const char* name,
 }  // namespace
 
 void check_block_set(const BlockSet& b, const std::string& where) {
-  PM_CHECK(b.points >= 1 || b.label.empty(), where, ": expected points per block >= 1, got ",
-           b.points);
+  PM_CHECK(b.points >= 1 || b.label.empty(), where, ": expected points per block >= 1, got ", b.points);
   const size_t n = static_cast<size_t>(b.size());
   const size_t p = static_cast<size_t>(b.points);
-  PM_CHECK(b.points == 0 || b.label.size() % p == 0, where, ": expected label of size B·", p,
-           ", got ", b.label.size());
-  PM_CHECK(b.data.size() == n * p * kFeatureDim, where, ": expected data of ", n * p * kFeatureDim,
-           " values ([", n, ",", p, ",9]), got ", b.data.size());
-  PM_CHECK(b.room.empty() || b.room.size() == n, where, ": expected room of ", n, " values, got ",
-           b.room.size());
-  PM_CHECK(b.point_index.empty() || b.point_index.size() == n * p, where,
-           ": expected point_index of ", n * p, " values, got ", b.point_index.size());
-  PM_CHECK(b.with_replacement.empty() || b.with_replacement.size() == n, where,
-           ": expected with_replacement of ", n, " values, got ", b.with_replacement.size());
+  PM_CHECK(b.points == 0 || b.label.size() % p == 0, where, ": expected label of size B·", p, ", got ", b.label.size());
+  PM_CHECK(b.data.size() == n * p * kFeatureDim, where, ": expected data of ", n * p * kFeatureDim, " values ([", n,
+           ",", p, ",9]), got ", b.data.size());
+  PM_CHECK(b.room.empty() || b.room.size() == n, where, ": expected room of ", n, " values, got ", b.room.size());
+  PM_CHECK(b.point_index.empty() || b.point_index.size() == n * p, where, ": expected point_index of ", n * p,
+           " values, got ", b.point_index.size());
+  PM_CHECK(b.with_replacement.empty() || b.with_replacement.size() == n, where, ": expected with_replacement of ", n,
+           " values, got ", b.with_replacement.size());
   for (size_t i = 0; i < b.room.size(); ++i) {
-    PM_CHECK(b.room[i] >= -1 && b.room[i] < static_cast<int32_t>(b.room_names.size()), where,
-             ": block ", i, ": expected a room index in [-1, ", b.room_names.size(), "), got ",
-             b.room[i]);
+    PM_CHECK(b.room[i] >= -1 && b.room[i] < static_cast<int32_t>(b.room_names.size()), where, ": block ", i,
+             ": expected a room index in [-1, ", b.room_names.size(), "), got ", b.room[i]);
   }
 }
 
-void save_blocks(const std::string& path, const BlockSet& blocks,
-                 const BlockStoreOptions& options) {
+void save_blocks(const std::string& path, const BlockSet& blocks, const BlockStoreOptions& options) {
   check_block_set(blocks, path);
-  PM_CHECK(options.gzip_level >= 0 && options.gzip_level <= 9, path,
-           ": expected gzip level 0..9, got ", options.gzip_level);
+  PM_CHECK(options.gzip_level >= 0 && options.gzip_level <= 9, path, ": expected gzip level 0..9, got ",
+           options.gzip_level);
   silence_hdf5();
   const hsize_t n = static_cast<hsize_t>(blocks.size());
   const hsize_t p = static_cast<hsize_t>(blocks.points);
@@ -394,8 +368,7 @@ void save_blocks(const std::string& path, const BlockSet& blocks,
     // fuzz/block_store_fuzz) and a corrupted index is not read as zeros (1.8's chunk B-tree has
     // no checksum). Readable by HDF5 >= 1.10, h5py included.
     Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-    check_h5(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V110, H5F_LIBVER_LATEST), path,
-             "choosing the file format");
+    check_h5(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V110, H5F_LIBVER_LATEST), path, "choosing the file format");
     Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
     check_h5(file.ok() ? 0 : -1, path, "creating the file (is the folder writable?)");
     const hid_t f = file.get();
@@ -408,8 +381,7 @@ void save_blocks(const std::string& path, const BlockSet& blocks,
     write_dataset(f, path, "room", H5T_NATIVE_INT32, {n}, room.data(), level);
     write_strings(f, path, "room_names", blocks.room_names);
     if (!blocks.point_index.empty()) {
-      write_dataset(f, path, "point_index", H5T_NATIVE_INT64, {n, p}, blocks.point_index.data(),
-                    level);
+      write_dataset(f, path, "point_index", H5T_NATIVE_INT64, {n, p}, blocks.point_index.data(), level);
     }
     std::vector<uint8_t> repl = blocks.with_replacement;
     if (repl.empty()) repl.assign(static_cast<size_t>(n), 0);
@@ -426,52 +398,42 @@ void save_blocks(const std::string& path, const BlockSet& blocks,
 BlockSet load_blocks(const std::string& path) {
   silence_hdf5();
   std::error_code ec;
-  PM_CHECK(
-      std::filesystem::is_regular_file(path, ec), path, ": expected a block file (.h5), got ",
-      std::filesystem::exists(path, ec) ? "something that is not a regular file" : "no such file");
+  PM_CHECK(std::filesystem::is_regular_file(path, ec), path, ": expected a block file (.h5), got ",
+           std::filesystem::exists(path, ec) ? "something that is not a regular file" : "no such file");
   PM_CHECK(H5Fis_hdf5(path.c_str()) > 0, path, ": expected an HDF5 file, got something else (",
            std::filesystem::file_size(path, ec), " bytes without an HDF5 signature)");
   H5Eclear2(H5E_DEFAULT);
   Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.ok())
-    fail(cat(path, ": could not open as HDF5 (", hdf5_reason(), "); truncated or corrupt?"));
+  if (!file.ok()) fail(cat(path, ": could not open as HDF5 (", hdf5_reason(), "); truncated or corrupt?"));
   const hid_t f = file.get();
   BlockSet out;
 
   if (has_attribute(f, "version")) {
     const int version = read_scalar_attribute<int32_t>(f, path, "version", H5T_NATIVE_INT32);
-    PM_CHECK(version >= 1 && version <= kBlockStoreVersion, path,
-             ": expected block file version 1..", kBlockStoreVersion, ", got ", version,
-             "; written by a newer pointmaml?");
+    PM_CHECK(version >= 1 && version <= kBlockStoreVersion, path, ": expected block file version 1..",
+             kBlockStoreVersion, ", got ", version, "; written by a newer pointmaml?");
   }
-  if (has_attribute(f, "features"))
-    out.features = parse_feature_mode(read_string_attribute(f, path, "features"));
+  if (has_attribute(f, "features")) out.features = parse_feature_mode(read_string_attribute(f, path, "features"));
   if (has_attribute(f, "block_size"))
     out.block_size = read_scalar_attribute<double>(f, path, "block_size", H5T_NATIVE_DOUBLE);
-  if (has_attribute(f, "stride"))
-    out.stride = read_scalar_attribute<double>(f, path, "stride", H5T_NATIVE_DOUBLE);
+  if (has_attribute(f, "stride")) out.stride = read_scalar_attribute<double>(f, path, "stride", H5T_NATIVE_DOUBLE);
 
   Handle data = open_dataset(f, path, "data", "float32 [B,P,9]");
   const DatasetInfo di = dataset_info(data.get(), path, "data");
-  PM_CHECK(di.dims.size() == 3 && di.dims[2] == kFeatureDim, path,
-           ": expected dataset 'data' of shape [B,P,9], got ", shape_string(di.dims));
-  PM_CHECK(di.type_class == H5T_FLOAT, path, ": expected dataset 'data' of floats, got ",
-           class_name(di));
-  const hsize_t n = di.dims[0], p = di.dims[1];
-  PM_CHECK(p >= 1 || n == 0, path, ": expected at least one point per block, got shape ",
+  PM_CHECK(di.dims.size() == 3 && di.dims[2] == kFeatureDim, path, ": expected dataset 'data' of shape [B,P,9], got ",
            shape_string(di.dims));
-  PM_CHECK(p <= static_cast<hsize_t>(INT32_MAX), path, ": expected fewer points per block, got ",
-           p);
+  PM_CHECK(di.type_class == H5T_FLOAT, path, ": expected dataset 'data' of floats, got ", class_name(di));
+  const hsize_t n = di.dims[0], p = di.dims[1];
+  PM_CHECK(p >= 1 || n == 0, path, ": expected at least one point per block, got shape ", shape_string(di.dims));
+  PM_CHECK(p <= static_cast<hsize_t>(INT32_MAX), path, ": expected fewer points per block, got ", p);
   out.points = static_cast<int>(p);
   read_all(data.get(), H5T_NATIVE_FLOAT, n * p * kFeatureDim, out.data, path, "data");
 
   Handle label = open_dataset(f, path, "label", "uint8 [B,P]");
   const DatasetInfo li = dataset_info(label.get(), path, "label");
-  PM_CHECK(li.dims.size() == 2 && li.dims[0] == n && li.dims[1] == p, path,
-           ": expected dataset 'label' of shape [", n, ",", p, "] to match 'data' ",
-           shape_string(di.dims), ", got ", shape_string(li.dims));
-  PM_CHECK(li.type_class == H5T_INTEGER, path, ": expected dataset 'label' of integers, got ",
-           class_name(li));
+  PM_CHECK(li.dims.size() == 2 && li.dims[0] == n && li.dims[1] == p, path, ": expected dataset 'label' of shape [", n,
+           ",", p, "] to match 'data' ", shape_string(di.dims), ", got ", shape_string(li.dims));
+  PM_CHECK(li.type_class == H5T_INTEGER, path, ": expected dataset 'label' of integers, got ", class_name(li));
   if (li.type_size == 1 && li.sign == H5T_SGN_NONE) {
     read_all(label.get(), H5T_NATIVE_UINT8, n * p, out.label, path, "label");
   } else {
@@ -489,8 +451,7 @@ BlockSet load_blocks(const std::string& path) {
     Handle ds(H5Dopen2(f, "room_names", H5P_DEFAULT), H5Dclose);
     check_h5(ds.ok() ? 0 : -1, path, "opening dataset room_names");
     const DatasetInfo ri = dataset_info(ds.get(), path, "room_names");
-    PM_CHECK(ri.dims.size() == 1, path, ": expected dataset 'room_names' of shape [R], got ",
-             shape_string(ri.dims));
+    PM_CHECK(ri.dims.size() == 1, path, ": expected dataset 'room_names' of shape [R], got ", shape_string(ri.dims));
     out.room_names = read_strings(ds.get(), path, "room_names", ri.dims[0]);
   }
   if (has_dataset(f, "room")) {
@@ -502,9 +463,8 @@ BlockSet load_blocks(const std::string& path) {
              shape_string(ri.dims));
     read_all(ds.get(), H5T_NATIVE_INT32, n, out.room, path, "room");
     for (size_t i = 0; i < out.room.size(); ++i) {
-      PM_CHECK(out.room[i] >= -1 && out.room[i] < static_cast<int32_t>(out.room_names.size()), path,
-               ": room of block ", i, ": expected -1 or an index into the ", out.room_names.size(),
-               " room_names, got ", out.room[i]);
+      PM_CHECK(out.room[i] >= -1 && out.room[i] < static_cast<int32_t>(out.room_names.size()), path, ": room of block ",
+               i, ": expected -1 or an index into the ", out.room_names.size(), " room_names, got ", out.room[i]);
     }
   } else {
     out.room.assign(static_cast<size_t>(n), -1);
@@ -513,10 +473,9 @@ BlockSet load_blocks(const std::string& path) {
     Handle ds(H5Dopen2(f, "point_index", H5P_DEFAULT), H5Dclose);
     check_h5(ds.ok() ? 0 : -1, path, "opening dataset point_index");
     const DatasetInfo pi = dataset_info(ds.get(), path, "point_index");
-    PM_CHECK(
-        pi.dims.size() == 2 && pi.dims[0] == n && pi.dims[1] == p && pi.type_class == H5T_INTEGER,
-        path, ": expected dataset 'point_index' of integers of shape [", n, ",", p, "], got ",
-        class_name(pi), " ", shape_string(pi.dims));
+    PM_CHECK(pi.dims.size() == 2 && pi.dims[0] == n && pi.dims[1] == p && pi.type_class == H5T_INTEGER, path,
+             ": expected dataset 'point_index' of integers of shape [", n, ",", p, "], got ", class_name(pi), " ",
+             shape_string(pi.dims));
     read_all(ds.get(), H5T_NATIVE_INT64, n * p, out.point_index, path, "point_index");
   }
   if (has_dataset(f, "with_replacement")) {
@@ -524,8 +483,8 @@ BlockSet load_blocks(const std::string& path) {
     check_h5(ds.ok() ? 0 : -1, path, "opening dataset with_replacement");
     const DatasetInfo wi = dataset_info(ds.get(), path, "with_replacement");
     PM_CHECK(wi.dims.size() == 1 && wi.dims[0] == n && wi.type_class == H5T_INTEGER, path,
-             ": expected dataset 'with_replacement' of integers of shape [", n, "], got ",
-             class_name(wi), " ", shape_string(wi.dims));
+             ": expected dataset 'with_replacement' of integers of shape [", n, "], got ", class_name(wi), " ",
+             shape_string(wi.dims));
     read_all(ds.get(), H5T_NATIVE_UINT8, n, out.with_replacement, path, "with_replacement");
   } else {
     out.with_replacement.assign(static_cast<size_t>(n), 0);

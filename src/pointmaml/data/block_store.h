@@ -30,8 +30,7 @@ struct BlockStoreOptions {
 void check_block_set(const BlockSet& blocks, const std::string& where);
 
 /// Writes atomically (the previous file survives any failure).
-void save_blocks(const std::string& path, const BlockSet& blocks,
-                 const BlockStoreOptions& options = {});
+void save_blocks(const std::string& path, const BlockSet& blocks, const BlockStoreOptions& options = {});
 /// Error naming the file and what was expected for a missing dataset, wrong shape or type,
 /// a label outside 0..255, a non-HDF5, truncated or corrupted (checksum) file.
 BlockSet load_blocks(const std::string& path);

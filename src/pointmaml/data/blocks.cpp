@@ -19,33 +19,31 @@ constexpr int64_t kMaxGridCells = 4'000'000;
 constexpr int64_t kMaxMemberships = int64_t{1} << 30;
 
 void check_room(const Room& room) {
-  PM_CHECK(room.xyz.size() % 3 == 0, "make_blocks: room ", room.name,
-           ": expected xyz of size 3·P, got ", room.xyz.size(), " values");
+  PM_CHECK(room.xyz.size() % 3 == 0, "make_blocks: room ", room.name, ": expected xyz of size 3·P, got ",
+           room.xyz.size(), " values");
   const int64_t n = room.size();
-  PM_CHECK(room.rgb.empty() || static_cast<int64_t>(room.rgb.size()) == 3 * n, "make_blocks: room ",
-           room.name, ": expected rgb of ", 3 * n, " values (or none), got ", room.rgb.size());
-  PM_CHECK(room.label.empty() || static_cast<int64_t>(room.label.size()) == n, "make_blocks: room ",
-           room.name, ": expected ", n, " labels (or none), got ", room.label.size());
+  PM_CHECK(room.rgb.empty() || static_cast<int64_t>(room.rgb.size()) == 3 * n, "make_blocks: room ", room.name,
+           ": expected rgb of ", 3 * n, " values (or none), got ", room.rgb.size());
+  PM_CHECK(room.label.empty() || static_cast<int64_t>(room.label.size()) == n, "make_blocks: room ", room.name,
+           ": expected ", n, " labels (or none), got ", room.label.size());
   for (size_t i = 0; i < room.label.size(); ++i) {
-    PM_CHECK(room.label[i] >= 0 && room.label[i] < kUnlabeled, "make_blocks: room ", room.name,
-             " point ", i, ": expected a class index in [0, ", int(kUnlabeled), "), got ",
-             room.label[i]);
+    PM_CHECK(room.label[i] >= 0 && room.label[i] < kUnlabeled, "make_blocks: room ", room.name, " point ", i,
+             ": expected a class index in [0, ", int(kUnlabeled), "), got ", room.label[i]);
   }
-  PM_CHECK(n < static_cast<int64_t>(std::numeric_limits<uint32_t>::max()), "make_blocks: room ",
-           room.name, ": expected fewer than 2^32 points, got ", n);
+  PM_CHECK(n < static_cast<int64_t>(std::numeric_limits<uint32_t>::max()), "make_blocks: room ", room.name,
+           ": expected fewer than 2^32 points, got ", n);
 }
 
 }  // namespace
 
 void validate(const BlockOptions& o) {
-  PM_CHECK(std::isfinite(o.block_size) && o.block_size > 0,
-           "blocks: expected block_size > 0 metres, got ", o.block_size);
+  PM_CHECK(std::isfinite(o.block_size) && o.block_size > 0, "blocks: expected block_size > 0 metres, got ",
+           o.block_size);
   PM_CHECK(std::isfinite(o.stride) && o.stride > 0 && o.stride <= o.block_size,
            "blocks: expected 0 < stride <= block_size (", o.block_size, "), got ", o.stride,
            "; a larger stride would leave gaps between blocks");
-  PM_CHECK(o.block_size / o.stride <= 200, "blocks: expected stride >= block_size / 200 (",
-           o.block_size / 200, "), got ", o.stride,
-           "; every point would be copied into tens of thousands of blocks");
+  PM_CHECK(o.block_size / o.stride <= 200, "blocks: expected stride >= block_size / 200 (", o.block_size / 200,
+           "), got ", o.stride, "; every point would be copied into tens of thousands of blocks");
   PM_CHECK(o.points >= 1, "blocks: expected points per block >= 1, got ", o.points);
   PM_CHECK(o.min_points >= 0, "blocks: expected min_points >= 0, got ", o.min_points);
 }
@@ -79,8 +77,8 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   const double size = options.block_size, stride = options.stride;
   const int64_t nx = block_count(ext[0], size, stride);
   const int64_t ny = block_count(ext[1], size, stride);
-  PM_CHECK(nx <= kMaxGridCells && ny <= kMaxGridCells && nx * ny <= kMaxGridCells,
-           "make_blocks: room ", room.name, " spans ", ext[0], " × ", ext[1], " (", nx, " × ", ny,
+  PM_CHECK(nx <= kMaxGridCells && ny <= kMaxGridCells && nx * ny <= kMaxGridCells, "make_blocks: room ", room.name,
+           " spans ", ext[0], " × ", ext[1], " (", nx, " × ", ny,
            " blocks); expected coordinates in metres and at most ", kMaxGridCells,
            " blocks; check the units or remove far-off points");
 
@@ -89,10 +87,8 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   // of block indices, kept from the counting pass for the filling pass.
   // Scratch buffers are written before being read: left uninitialised (zeroing them costs more
   // than the binning itself).
-  std::unique_ptr<int32_t[]> first_i(new int32_t[static_cast<size_t>(n)]),
-      first_j(new int32_t[static_cast<size_t>(n)]);
-  std::unique_ptr<uint8_t[]> count_i(new uint8_t[static_cast<size_t>(n)]),
-      count_j(new uint8_t[static_cast<size_t>(n)]);
+  std::unique_ptr<int32_t[]> first_i(new int32_t[static_cast<size_t>(n)]), first_j(new int32_t[static_cast<size_t>(n)]);
+  std::unique_ptr<uint8_t[]> count_i(new uint8_t[static_cast<size_t>(n)]), count_j(new uint8_t[static_cast<size_t>(n)]);
   std::vector<int64_t> offset(static_cast<size_t>(nx * ny + 1), 0);
   for (int64_t p = 0; p < n; ++p) {
     int64_t ilo, ihi, jlo, jhi;
@@ -107,9 +103,9 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
       for (int64_t j = jlo; j <= jhi; ++j) ++offset[static_cast<size_t>(i * ny + j) + 1];
   }
   for (size_t b = 1; b < offset.size(); ++b) offset[b] += offset[b - 1];
-  PM_CHECK(offset.back() <= kMaxMemberships, "make_blocks: room ", room.name, ": ", n,
-           " points fall in ", offset.back(), " block slots with block_size ", size, " and stride ",
-           stride, "; expected at most ", kMaxMemberships, "; use a larger stride");
+  PM_CHECK(offset.back() <= kMaxMemberships, "make_blocks: room ", room.name, ": ", n, " points fall in ",
+           offset.back(), " block slots with block_size ", size, " and stride ", stride, "; expected at most ",
+           kMaxMemberships, "; use a larger stride");
   std::unique_ptr<uint32_t[]> members(new uint32_t[static_cast<size_t>(offset.back())]);
   {
     std::vector<int64_t> cursor(offset.begin(), offset.end() - 1);
@@ -117,8 +113,7 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
       const size_t up = static_cast<size_t>(p);
       for (int64_t i = first_i[up], ie = i + count_i[up]; i < ie; ++i) {
         for (int64_t j = first_j[up], je = j + count_j[up]; j < je; ++j) {
-          members[static_cast<size_t>(cursor[static_cast<size_t>(i * ny + j)]++)] =
-              static_cast<uint32_t>(p);
+          members[static_cast<size_t>(cursor[static_cast<size_t>(i * ny + j)]++)] = static_cast<uint32_t>(p);
         }
       }
     }
@@ -127,8 +122,7 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   std::vector<int64_t> kept;
   const int64_t min_points = std::max(options.min_points, 1);
   for (int64_t b = 0; b < nx * ny; ++b) {
-    if (offset[static_cast<size_t>(b) + 1] - offset[static_cast<size_t>(b)] >= min_points)
-      kept.push_back(b);
+    if (offset[static_cast<size_t>(b) + 1] - offset[static_cast<size_t>(b)] >= min_points) kept.push_back(b);
   }
   const int64_t num_blocks = static_cast<int64_t>(kept.size());
   const int64_t P = options.points;

@@ -37,9 +37,9 @@ std::string content_checksum(const Json& j) {
 // A JSON integer in [lo, hi]. nlohmann's get<int> casts whatever number it finds: 4E10 or 1.5
 // would become a wrong id silently (undefined behaviour for 4E10; found by fuzzing).
 int64_t integer(const Json& v, int64_t lo, int64_t hi, const std::string& what) {
-  const bool in_range = v.is_number_unsigned() ? v.get<uint64_t>() <= static_cast<uint64_t>(hi)
-                                               : v.is_number_integer() && v.get<int64_t>() >= lo &&
-                                                     v.get<int64_t>() <= hi;
+  const bool in_range = v.is_number_unsigned()
+                            ? v.get<uint64_t>() <= static_cast<uint64_t>(hi)
+                            : v.is_number_integer() && v.get<int64_t>() >= lo && v.get<int64_t>() <= hi;
   PM_CHECK(in_range, what, ": expected an integer in [", lo, ", ", hi, "], got ",
            v.is_number() ? v.dump() : std::string(v.type_name()));
   return v.is_number_unsigned() ? static_cast<int64_t>(v.get<uint64_t>()) : v.get<int64_t>();
@@ -50,8 +50,7 @@ std::vector<T> integers(const Json& v, int64_t lo, int64_t hi, const std::string
   PM_CHECK(v.is_array(), what, ": expected a list of integers, got ", v.type_name());
   std::vector<T> out;
   out.reserve(v.size());
-  for (size_t i = 0; i < v.size(); ++i)
-    out.push_back(static_cast<T>(integer(v[i], lo, hi, cat(what, "[", i, "]"))));
+  for (size_t i = 0; i < v.size(); ++i) out.push_back(static_cast<T>(integer(v[i], lo, hi, cat(what, "[", i, "]"))));
   return out;
 }
 
@@ -101,8 +100,8 @@ EpisodeSet read_episodes(const std::string& path) {
   constexpr int64_t kMaxId = std::numeric_limits<int64_t>::max();
   try {
     const int64_t version = integer(j.at("version"), 0, kMaxInt, cat(path, ": version"));
-    PM_CHECK(version >= 1 && version <= kVersion, path, ": expected episode file version 1..",
-             kVersion, ", got ", version, "; written by a newer pointmaml?");
+    PM_CHECK(version >= 1 && version <= kVersion, path, ": expected episode file version 1..", kVersion, ", got ",
+             version, "; written by a newer pointmaml?");
     const std::string stored = j.at("checksum").get<std::string>();
     const std::string actual = content_checksum(j);
     PM_CHECK(stored == actual, path, ": expected checksum ", stored, ", got ", actual,
@@ -110,8 +109,7 @@ EpisodeSet read_episodes(const std::string& path) {
     const Json& b = j.at("blocks");
     set.blocks.path = b.at("path").get<std::string>();
     set.blocks.blocks = integer(b.at("blocks"), 0, kMaxId, cat(path, ": blocks.blocks"));
-    set.blocks.points =
-        static_cast<int>(integer(b.at("points"), 0, kMaxInt, cat(path, ": blocks.points")));
+    set.blocks.points = static_cast<int>(integer(b.at("points"), 0, kMaxInt, cat(path, ": blocks.points")));
     set.blocks.label_checksum = b.at("label_checksum").get<std::string>();
     set.meta = j.at("meta");
     const Json& episodes = j.at("episodes");
@@ -129,8 +127,7 @@ EpisodeSet read_episodes(const std::string& path) {
       set.episodes.push_back(std::move(spec));
     }
   } catch (const Json::exception& e) {
-    fail(cat(path, ": expected an episode file with blocks, meta, episodes and checksum; ",
-             e.what()));
+    fail(cat(path, ": expected an episode file with blocks, meta, episodes and checksum; ", e.what()));
   }
   return set;
 }
@@ -140,16 +137,15 @@ EpisodeSet load_episodes(const std::string& path, const BlockSet& blocks) {
   const BlocksIdentity have = blocks_identity(blocks, "");
   PM_CHECK(set.blocks.blocks == have.blocks && set.blocks.points == have.points &&
                set.blocks.label_checksum == have.label_checksum,
-           path, ": the episodes were made from ", set.blocks.blocks, " blocks of ",
-           set.blocks.points, " points (labels ", set.blocks.label_checksum, ", file ",
-           set.blocks.path, "), but the given blocks are ", have.blocks, " blocks of ", have.points,
-           " points (labels ", have.label_checksum,
+           path, ": the episodes were made from ", set.blocks.blocks, " blocks of ", set.blocks.points,
+           " points (labels ", set.blocks.label_checksum, ", file ", set.blocks.path, "), but the given blocks are ",
+           have.blocks, " blocks of ", have.points, " points (labels ", have.label_checksum,
            "); pass the same block files in the same order, or make the episodes again");
   for (size_t i = 0; i < set.episodes.size(); ++i) {
     for (const auto* ids : {&set.episodes[i].support, &set.episodes[i].query}) {
       for (int64_t b : *ids) {
-        PM_CHECK(b >= 0 && b < have.blocks, path, ": episode ", i, ": expected block ids in [0, ",
-                 have.blocks, "), got ", b);
+        PM_CHECK(b >= 0 && b < have.blocks, path, ": episode ", i, ": expected block ids in [0, ", have.blocks,
+                 "), got ", b);
       }
     }
   }

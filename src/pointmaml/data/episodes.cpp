@@ -11,12 +11,8 @@
 namespace pointmaml {
 namespace {
 
-bool contains(const std::vector<int>& v, int x) {
-  return std::find(v.begin(), v.end(), x) != v.end();
-}
-bool contains(const std::vector<int64_t>& v, int64_t x) {
-  return std::find(v.begin(), v.end(), x) != v.end();
-}
+bool contains(const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+bool contains(const std::vector<int64_t>& v, int64_t x) { return std::find(v.begin(), v.end(), x) != v.end(); }
 
 std::string list(const std::vector<int>& v) {
   std::string s = "[";
@@ -25,9 +21,8 @@ std::string list(const std::vector<int>& v) {
 }
 
 // Copies blocks `ids` into `batch` with labels mapped through `lut` (-1: not allowed → Error).
-void fill_batch(const BlockSet& blocks, const std::vector<int64_t>& ids,
-                const std::array<int64_t, 256>& lut, const std::vector<int>& classes,
-                BlockBatch& batch) {
+void fill_batch(const BlockSet& blocks, const std::vector<int64_t>& ids, const std::array<int64_t, 256>& lut,
+                const std::vector<int>& classes, BlockBatch& batch) {
   const int64_t n = blocks.size();
   const size_t p = static_cast<size_t>(blocks.points);
   batch.blocks = static_cast<int64_t>(ids.size());
@@ -44,9 +39,8 @@ void fill_batch(const BlockSet& blocks, const std::vector<int64_t>& ids,
     int64_t* y = batch.y.data() + i * p;
     for (size_t q = 0; q < p; ++q) {
       const int64_t t = lut[l[q]];
-      PM_CHECK(t >= 0, "site task: block ", b, " point ", q,
-               ": expected a label among the task's classes ", list(classes), ", got ", int(l[q]),
-               "; list every class of the site");
+      PM_CHECK(t >= 0, "site task: block ", b, " point ", q, ": expected a label among the task's classes ",
+               list(classes), ", got ", int(l[q]), "; list every class of the site");
       y[q] = t;
     }
   }
@@ -54,22 +48,18 @@ void fill_batch(const BlockSet& blocks, const std::vector<int64_t>& ids,
 
 }  // namespace
 
-EpisodeSampler::EpisodeSampler(const BlockSet& blocks, const ClassIndex& index,
-                               EpisodeOptions options)
+EpisodeSampler::EpisodeSampler(const BlockSet& blocks, const ClassIndex& index, EpisodeOptions options)
     : blocks_(blocks), index_(index), options_(std::move(options)) {
   const EpisodeOptions& o = options_;
   PM_CHECK(o.n_way >= 1, "episodes: expected n_way >= 1, got ", o.n_way);
   PM_CHECK(o.k_shot >= 1, "episodes: expected k_shot >= 1, got ", o.k_shot);
-  PM_CHECK(o.queries_per_class >= 0, "episodes: expected queries_per_class >= 0, got ",
-           o.queries_per_class);
-  PM_CHECK(o.queries_per_class > 0 || o.t_query >= 1, "episodes: expected t_query >= 1, got ",
-           o.t_query);
+  PM_CHECK(o.queries_per_class >= 0, "episodes: expected queries_per_class >= 0, got ", o.queries_per_class);
+  PM_CHECK(o.queries_per_class > 0 || o.t_query >= 1, "episodes: expected t_query >= 1, got ", o.t_query);
   PM_CHECK(o.max_attempts >= 1, "episodes: expected max_attempts >= 1, got ", o.max_attempts);
   for (int c = 0; c < index.num_classes; ++c) {
     const auto& ids = index.blocks[static_cast<size_t>(c)];
-    PM_CHECK(ids.empty() || ids.back() < blocks.size(),
-             "episodes: the class index refers to block ", ids.back(), " but the block set has ",
-             blocks.size(), " blocks; build the index from these blocks");
+    PM_CHECK(ids.empty() || ids.back() < blocks.size(), "episodes: the class index refers to block ", ids.back(),
+             " but the block set has ", blocks.size(), " blocks; build the index from these blocks");
   }
   const int64_t need = o.k_shot + queries_per_class();
   const std::string why = cat(" (k_shot ", o.k_shot, " + ", queries_per_class(), " query)");
@@ -81,18 +71,16 @@ EpisodeSampler::EpisodeSampler(const BlockSet& blocks, const ClassIndex& index,
     }
   }
   for (int c : candidates) {
-    PM_CHECK(c >= 0 && c < index.num_classes, "episodes: expected eligible classes in [0, ",
-             index.num_classes, "), got ", c);
+    PM_CHECK(c >= 0 && c < index.num_classes, "episodes: expected eligible classes in [0, ", index.num_classes,
+             "), got ", c);
     PM_CHECK(!contains(o.background_only, c), "episodes: class ", c,
              " is both eligible and background-only; expected disjoint lists");
-    PM_CHECK(!contains(pool_, c), "episodes: class ", c,
-             " is listed twice among the eligible classes");
+    PM_CHECK(!contains(pool_, c), "episodes: class ", c, " is listed twice among the eligible classes");
     const int64_t have = index.block_count(c);
     if (have >= need) {
       pool_.push_back(c);
     } else if (all_present || o.skip_short_classes) {
-      log::warn("episodes: class {} left out: it has {} blocks, a task needs {}{}", c, have, need,
-                why);
+      log::warn("episodes: class {} left out: it has {} blocks, a task needs {}{}", c, have, need, why);
     } else {
       fail(cat("episodes: class ", c, " has ", have, " blocks with at least ", index.threshold,
                " of its points, expected at least ", need, why,
@@ -101,27 +89,23 @@ EpisodeSampler::EpisodeSampler(const BlockSet& blocks, const ClassIndex& index,
   }
   if (static_cast<int>(pool_.size()) < o.n_way) {
     std::string counts;
-    for (int c : candidates)
-      counts += cat(counts.empty() ? "" : ", ", "class ", c, ": ", index.block_count(c));
-    fail(cat("episodes: expected at least n_way = ", o.n_way, " classes with >= ", need,
-             " blocks each", why, ", got ", pool_.size(), " (blocks per class: ",
-             counts.empty() ? "none" : counts, "); lower n_way or k_shot, or add blocks"));
+    for (int c : candidates) counts += cat(counts.empty() ? "" : ", ", "class ", c, ": ", index.block_count(c));
+    fail(cat("episodes: expected at least n_way = ", o.n_way, " classes with >= ", need, " blocks each", why, ", got ",
+             pool_.size(), " (blocks per class: ", counts.empty() ? "none" : counts,
+             "); lower n_way or k_shot, or add blocks"));
   }
 }
 
 int EpisodeSampler::queries_per_class() const {
-  return options_.queries_per_class > 0 ? options_.queries_per_class
-                                        : options_.t_query * options_.k_shot;
+  return options_.queries_per_class > 0 ? options_.queries_per_class : options_.t_query * options_.k_shot;
 }
 
-bool EpisodeSampler::try_sample(const std::vector<int>& classes, Rng& rng,
-                                EpisodeSpec& spec) const {
+bool EpisodeSampler::try_sample(const std::vector<int>& classes, Rng& rng, EpisodeSpec& spec) const {
   const int k = options_.k_shot, q = queries_per_class();
   spec.classes = classes;
   spec.support.clear();
   spec.query.clear();
-  std::vector<int64_t>
-      used;  // every block of the task so far (at most n·(k+q): linear search is fine)
+  std::vector<int64_t> used;  // every block of the task so far (at most n·(k+q): linear search is fine)
   for (int c : classes) {
     const std::vector<int64_t>& d = index_.blocks_of(c);
     int64_t taken = 0;
@@ -144,35 +128,30 @@ bool EpisodeSampler::try_sample(const std::vector<int>& classes, Rng& rng,
 EpisodeSpec EpisodeSampler::sample_spec(Rng& rng) const {
   EpisodeSpec spec;
   for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
-    const std::vector<int64_t> pick =
-        rng.choose(static_cast<int64_t>(pool_.size()), options_.n_way);
+    const std::vector<int64_t> pick = rng.choose(static_cast<int64_t>(pool_.size()), options_.n_way);
     std::vector<int> classes;
     for (int64_t i : pick) classes.push_back(pool_[static_cast<size_t>(i)]);
     if (try_sample(classes, rng, spec)) return spec;
   }
-  fail(cat("episodes: no task of ", options_.n_way, " classes from ", list(pool_),
-           " without sharing blocks after ", options_.max_attempts,
-           " draws: the classes share too many blocks; lower k_shot or the query count"));
+  fail(cat("episodes: no task of ", options_.n_way, " classes from ", list(pool_), " without sharing blocks after ",
+           options_.max_attempts, " draws: the classes share too many blocks; lower k_shot or the query count"));
 }
 
 EpisodeSpec EpisodeSampler::sample_spec_for(const std::vector<int>& classes, Rng& rng) const {
   PM_CHECK(!classes.empty(), "episodes: expected at least one class for a task");
   for (size_t i = 0; i < classes.size(); ++i) {
-    PM_CHECK(contains(pool_, classes[i]), "episodes: class ", classes[i],
-             " is not among the sampler's classes ", list(pool_));
-    for (size_t j = 0; j < i; ++j)
-      PM_CHECK(classes[j] != classes[i], "episodes: class ", classes[i], " given twice");
+    PM_CHECK(contains(pool_, classes[i]), "episodes: class ", classes[i], " is not among the sampler's classes ",
+             list(pool_));
+    for (size_t j = 0; j < i; ++j) PM_CHECK(classes[j] != classes[i], "episodes: class ", classes[i], " given twice");
   }
   EpisodeSpec spec;
   for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
     if (try_sample(classes, rng, spec)) return spec;
   }
   std::string counts;
-  for (int c : classes)
-    counts += cat(counts.empty() ? "" : ", ", "class ", c, ": ", index_.block_count(c));
-  fail(cat("episodes: classes ", list(classes), " share too many blocks to give each ",
-           options_.k_shot, " + ", queries_per_class(),
-           " distinct blocks (blocks per class: ", counts, ")"));
+  for (int c : classes) counts += cat(counts.empty() ? "" : ", ", "class ", c, ": ", index_.block_count(c));
+  fail(cat("episodes: classes ", list(classes), " share too many blocks to give each ", options_.k_shot, " + ",
+           queries_per_class(), " distinct blocks (blocks per class: ", counts, ")"));
 }
 
 Task EpisodeSampler::sample(Rng& rng) const { return make_task(blocks_, sample_spec(rng)); }
@@ -215,8 +194,7 @@ Task make_site_task(const BlockSet& blocks, const std::vector<int64_t>& support_
     lut[static_cast<size_t>(c)] = static_cast<int64_t>(i);
   }
   std::unordered_set<int64_t> seen;
-  for (int64_t b : support_ids)
-    PM_CHECK(seen.insert(b).second, "site task: support block ", b, " given twice");
+  for (int64_t b : support_ids) PM_CHECK(seen.insert(b).second, "site task: support block ", b, " given twice");
   for (int64_t b : query_ids) {
     PM_CHECK(seen.insert(b).second, "site task: block ", b,
              " is in the query twice or in both support and query; expected disjoint sets");

@@ -19,11 +19,10 @@ namespace pointmaml {
 struct EpisodeOptions {
   int n_way = 2;
   int k_shot = 1;
-  int t_query = 1;            // query blocks per class = t_query · k_shot (the paper's t·k)
-  int queries_per_class = 0;  // > 0: exactly this many query blocks per class instead (attMPTI)
-  std::vector<int>
-      eligible_classes;  // classes a task may use; empty = all present with enough blocks
-  std::vector<int> background_only;  // never a way (clutter, held-out classes): always background
+  int t_query = 1;                    // query blocks per class = t_query · k_shot (the paper's t·k)
+  int queries_per_class = 0;          // > 0: exactly this many query blocks per class instead (attMPTI)
+  std::vector<int> eligible_classes;  // classes a task may use; empty = all present with enough blocks
+  std::vector<int> background_only;   // never a way (clutter, held-out classes): always background
   // An eligible class with fewer blocks than a task needs: Error (false) or left out with a
   // warning (true; e.g. the paper's cross-area test where a small area lacks some classes).
   bool skip_short_classes = false;

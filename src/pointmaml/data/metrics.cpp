@@ -19,7 +19,8 @@ std::vector<int> all_or(const std::vector<int>& selected, int n) {
 }
 }  // namespace
 
-ConfusionMatrix::ConfusionMatrix(int classes) : n_(classes), m_(static_cast<size_t>(classes) * static_cast<size_t>(classes), 0) {
+ConfusionMatrix::ConfusionMatrix(int classes)
+    : n_(classes), m_(static_cast<size_t>(classes) * static_cast<size_t>(classes), 0) {
   PM_CHECK(classes >= 0, "ConfusionMatrix: expected a non-negative class count, got ", classes);
 }
 
@@ -31,8 +32,10 @@ void ConfusionMatrix::add(int64_t pred, int64_t gt, int64_t count) {
 
 void ConfusionMatrix::add(const int64_t* pred, const int64_t* gt, int64_t count) {
   for (int64_t i = 0; i < count; ++i) {
-    PM_CHECK(gt[i] >= 0 && gt[i] < n_, "metrics: point ", i, ": expected a ground-truth label in 0..", n_ - 1, ", got ", gt[i]);
-    PM_CHECK(pred[i] >= 0 && pred[i] < n_, "metrics: point ", i, ": expected a predicted label in 0..", n_ - 1, ", got ", pred[i]);
+    PM_CHECK(gt[i] >= 0 && gt[i] < n_, "metrics: point ", i, ": expected a ground-truth label in 0..", n_ - 1, ", got ",
+             gt[i]);
+    PM_CHECK(pred[i] >= 0 && pred[i] < n_, "metrics: point ", i, ": expected a predicted label in 0..", n_ - 1,
+             ", got ", pred[i]);
     ++m_[static_cast<size_t>(gt[i] * n_ + pred[i])];
   }
 }
@@ -139,8 +142,11 @@ Json metrics_json(const ConfusionMatrix& cm, const std::vector<std::string>& nam
     const std::string name = c < static_cast<int>(names.size()) ? names[static_cast<size_t>(c)] : std::to_string(c);
     iou[name] = num(cm.iou(c));
   }
-  return Json{{"oacc", num(cm.oacc())}, {"macc", num(cm.macc(selected))}, {"miou", num(cm.miou(selected))},
-              {"iou", iou}, {"points", cm.total()}};
+  return Json{{"oacc", num(cm.oacc())},
+              {"macc", num(cm.macc(selected))},
+              {"miou", num(cm.miou(selected))},
+              {"iou", iou},
+              {"points", cm.total()}};
 }
 
 std::string metrics_table(const ConfusionMatrix& cm, const std::vector<std::string>& names) {
@@ -149,10 +155,12 @@ std::string metrics_table(const ConfusionMatrix& cm, const std::vector<std::stri
   for (int c = 0; c < cm.classes(); ++c) {
     const std::string name = c < static_cast<int>(names.size()) ? names[static_cast<size_t>(c)] : std::to_string(c);
     const int64_t n = cm.gt_count(c);
-    const double acc = n == 0 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(cm.at(c, c)) / static_cast<double>(n);
+    const double acc =
+        n == 0 ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(cm.at(c, c)) / static_cast<double>(n);
     s += fmt::format("{:<12} {:>10} {:>10} {} {}\n", name, n, cm.pred_count(c), pct(cm.iou(c)), pct(acc));
   }
-  s += fmt::format("oAcc {}%  mAcc {}%  mIoU {}%  ({} points)\n", pct(cm.oacc()), pct(cm.macc()), pct(cm.miou()), cm.total());
+  s += fmt::format("oAcc {}%  mAcc {}%  mIoU {}%  ({} points)\n", pct(cm.oacc()), pct(cm.macc()), pct(cm.miou()),
+                   cm.total());
   return s;
 }
 

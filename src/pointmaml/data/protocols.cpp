@@ -69,10 +69,8 @@ EpisodeOptions Protocol::episode_options(Split split, int n_way, int k_shot, int
   o.background_only = background_only;
   const std::vector<int>& other = eligible(split == Split::kTrain ? Split::kTest : Split::kTrain);
   for (int c : other) {
-    const bool mine = std::find(o.eligible_classes.begin(), o.eligible_classes.end(), c) !=
-                      o.eligible_classes.end();
-    const bool listed =
-        std::find(o.background_only.begin(), o.background_only.end(), c) != o.background_only.end();
+    const bool mine = std::find(o.eligible_classes.begin(), o.eligible_classes.end(), c) != o.eligible_classes.end();
+    const bool listed = std::find(o.background_only.begin(), o.background_only.end(), c) != o.background_only.end();
     if (!mine && !listed) o.background_only.push_back(c);
   }
   std::sort(o.background_only.begin(), o.background_only.end());
@@ -81,11 +79,9 @@ EpisodeOptions Protocol::episode_options(Split split, int n_way, int k_shot, int
   return o;
 }
 
-Protocol cross_area_protocol(const std::vector<int>& train_areas,
-                             const std::vector<int>& test_areas) {
+Protocol cross_area_protocol(const std::vector<int>& train_areas, const std::vector<int>& test_areas) {
   for (int a : train_areas) {
-    PM_CHECK(std::find(test_areas.begin(), test_areas.end(), a) == test_areas.end(),
-             "cross-area: area ", a,
+    PM_CHECK(std::find(test_areas.begin(), test_areas.end(), a) == test_areas.end(), "cross-area: area ", a,
              " is in both the training and the test areas; expected an unseen test area");
   }
   Protocol p;
@@ -128,8 +124,7 @@ int area_of_room(const std::string& room_name) {
   size_t i = prefix.size();
   int area = 0;
   const size_t start = i;
-  while (i < room_name.size() && std::isdigit(static_cast<unsigned char>(room_name[i])) &&
-         i - start < 6) {
+  while (i < room_name.size() && std::isdigit(static_cast<unsigned char>(room_name[i])) && i - start < 6) {
     area = area * 10 + (room_name[i] - '0');
     ++i;
   }
@@ -145,32 +140,26 @@ std::vector<int64_t> blocks_in_areas(const BlockSet& blocks, const std::vector<i
   }
   std::vector<int64_t> out;
   const int64_t n = blocks.size();
-  PM_CHECK(blocks.room.size() == static_cast<size_t>(n),
-           "blocks_in_areas: expected a room per block, got ", blocks.room.size(), " for ", n,
-           " blocks");
+  PM_CHECK(blocks.room.size() == static_cast<size_t>(n), "blocks_in_areas: expected a room per block, got ",
+           blocks.room.size(), " for ", n, " blocks");
   for (int64_t b = 0; b < n; ++b) {
     const int32_t r = blocks.room[static_cast<size_t>(b)];
-    if (r >= 0 && static_cast<size_t>(r) < room_in.size() && room_in[static_cast<size_t>(r)])
-      out.push_back(b);
+    if (r >= 0 && static_cast<size_t>(r) < room_in.size() && room_in[static_cast<size_t>(r)]) out.push_back(b);
   }
   return out;
 }
 
 std::vector<EpisodeSpec> make_test_episode_specs(const BlockSet& blocks, const ClassIndex& index,
-                                                 const std::vector<int>& classes,
-                                                 const TestEpisodeOptions& options) {
-  PM_CHECK(options.episodes_per_combination >= 1,
-           "test episodes: expected episodes_per_combination >= 1, got ",
+                                                 const std::vector<int>& classes, const TestEpisodeOptions& options) {
+  PM_CHECK(options.episodes_per_combination >= 1, "test episodes: expected episodes_per_combination >= 1, got ",
            options.episodes_per_combination);
   PM_CHECK(options.queries_per_class >= 1, "test episodes: expected queries_per_class >= 1, got ",
            options.queries_per_class);
   std::vector<int> sorted = classes;
   std::sort(sorted.begin(), sorted.end());
-  PM_CHECK(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end(),
-           "test episodes: a class is listed twice");
+  PM_CHECK(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end(), "test episodes: a class is listed twice");
   PM_CHECK(options.n_way >= 1 && options.n_way <= static_cast<int>(sorted.size()),
-           "test episodes: expected 1 <= n_way <= ", sorted.size(), " (the test classes), got ",
-           options.n_way);
+           "test episodes: expected 1 <= n_way <= ", sorted.size(), " (the test classes), got ", options.n_way);
   EpisodeOptions eo;
   eo.n_way = options.n_way;
   eo.k_shot = options.k_shot;
@@ -185,25 +174,23 @@ std::vector<EpisodeSpec> make_test_episode_specs(const BlockSet& blocks, const C
   out.reserve(combos.size() * static_cast<size_t>(options.episodes_per_combination));
   for (size_t c = 0; c < combos.size(); ++c) {
     Rng rng = Rng::derive(options.seed, c);
-    for (int e = 0; e < options.episodes_per_combination; ++e)
-      out.push_back(sampler.sample_spec_for(combos[c], rng));
+    for (int e = 0; e < options.episodes_per_combination; ++e) out.push_back(sampler.sample_spec_for(combos[c], rng));
   }
   return out;
 }
 
-std::vector<Task> make_test_episodes(const BlockSet& blocks, const ClassIndex& index,
-                                     const Protocol& protocol, const TestEpisodeOptions& options) {
+std::vector<Task> make_test_episodes(const BlockSet& blocks, const ClassIndex& index, const Protocol& protocol,
+                                     const TestEpisodeOptions& options) {
   std::vector<Task> tasks;
-  for (const EpisodeSpec& s :
-       make_test_episode_specs(blocks, index, protocol.test_classes, options)) {
+  for (const EpisodeSpec& s : make_test_episode_specs(blocks, index, protocol.test_classes, options)) {
     tasks.push_back(make_task(blocks, s));
   }
   return tasks;
 }
 
 SiteSplit split_site(int64_t num_blocks, int k_shot, Rng& rng) {
-  PM_CHECK(k_shot >= 1 && k_shot < num_blocks, "site adaptation: expected 1 <= k_shot < ",
-           num_blocks, " (the site's blocks), got ", k_shot);
+  PM_CHECK(k_shot >= 1 && k_shot < num_blocks, "site adaptation: expected 1 <= k_shot < ", num_blocks,
+           " (the site's blocks), got ", k_shot);
   SiteSplit s;
   s.support = rng.choose(num_blocks, k_shot);
   std::vector<char> in_support(static_cast<size_t>(num_blocks), 0);

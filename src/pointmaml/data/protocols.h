@@ -42,9 +42,7 @@ struct Protocol {
   std::vector<int> background_only;  // never a way in any split (clutter in cross-class)
 
   std::string name() const;  // "cross-area", "cross-class", "site"
-  const std::vector<int>& eligible(Split split) const {
-    return split == Split::kTrain ? train_classes : test_classes;
-  }
+  const std::vector<int>& eligible(Split split) const { return split == Split::kTrain ? train_classes : test_classes; }
   /// Episode options for a split: eligible classes, background-only classes (the other split's
   /// classes too), and for cross-area skip_short_classes.
   EpisodeOptions episode_options(Split split, int n_way, int k_shot, int t_query = 1) const;
@@ -74,11 +72,9 @@ struct TestEpisodeOptions {
 /// The fixed test set: for every combination of n_way classes of `classes` (lexicographic over
 /// the sorted list), episodes_per_combination episodes. Same inputs and seed → same episodes.
 std::vector<EpisodeSpec> make_test_episode_specs(const BlockSet& blocks, const ClassIndex& index,
-                                                 const std::vector<int>& classes,
-                                                 const TestEpisodeOptions& options);
+                                                 const std::vector<int>& classes, const TestEpisodeOptions& options);
 /// The cross-class test episodes of `protocol` (its test classes), with their data.
-std::vector<Task> make_test_episodes(const BlockSet& blocks, const ClassIndex& index,
-                                     const Protocol& protocol,
+std::vector<Task> make_test_episodes(const BlockSet& blocks, const ClassIndex& index, const Protocol& protocol,
                                      const TestEpisodeOptions& options = {});
 
 /// Site adaptation: k_shot random blocks of `blocks` as support, all the others as query.

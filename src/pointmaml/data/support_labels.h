@@ -36,18 +36,17 @@ struct LabelTask {
   Room scan;
   std::vector<std::string> classes;
   double block_size = 1.0;
-  std::vector<int64_t> chosen;  // [k] ids among the scan's disjoint blocks, in pick order
+  std::vector<int64_t> chosen;                // [k] ids among the scan's disjoint blocks, in pick order
   std::vector<std::array<int64_t, 2>> cells;  // [k] grid cell (bx, by) of each chosen block
-  std::vector<int32_t> member;  // [P] position in `chosen` of the block holding the point, or -1
-  int64_t candidates = 0;       // disjoint blocks of the scan with enough points
-  std::string fingerprint;  // of the scan's points and the task: labels of another scan are refused
+  std::vector<int32_t> member;                // [P] position in `chosen` of the block holding the point, or -1
+  int64_t candidates = 0;                     // disjoint blocks of the scan with enough points
+  std::string fingerprint;                    // of the scan's points and the task: labels of another scan are refused
 };
 
 /// Suggests the blocks (suggest_blocks on support_candidates, labels never read). Error when the
 /// scan is empty, k is out of range, or the classes are fewer than 2, more than kMaxLabelClasses or
 /// repeated.
-LabelTask make_label_task(Room scan, std::vector<std::string> classes,
-                          const LabelTaskOptions& options);
+LabelTask make_label_task(Room scan, std::vector<std::string> classes, const LabelTaskOptions& options);
 
 /// Painted points: rows of the scan and their class indices, in any order, each row once.
 struct PaintedLabels {
@@ -74,7 +73,7 @@ Room support_room(const LabelTask& task, const PaintedLabels& painted);
 
 /// Writes the support file (write_cloud: atomic, class names and origin in its sidecar) and the
 /// labels file beside it (atomic).
-void save_support(const LabelTask& task, const PaintedLabels& painted,
-                  const std::string& support_path, const std::string& labels_path);
+void save_support(const LabelTask& task, const PaintedLabels& painted, const std::string& support_path,
+                  const std::string& labels_path);
 
 }  // namespace pointmaml

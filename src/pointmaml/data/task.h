@@ -8,9 +8,9 @@ namespace pointmaml {
 struct BlockBatch {
   int64_t blocks = 0;
   int points = 0;
-  std::vector<float> x;             // [blocks, points, 9]
-  std::vector<int64_t> y;           // [blocks, points] task labels 0..n
-  std::vector<int64_t> block_ids;   // [blocks] index into the BlockSet they came from
+  std::vector<float> x;            // [blocks, points, 9]
+  std::vector<int64_t> y;          // [blocks, points] task labels 0..n
+  std::vector<int64_t> block_ids;  // [blocks] index into the BlockSet they came from
 };
 
 struct Task {

@@ -21,8 +21,11 @@ namespace {
 
 // The paper's published oAcc (%) — anchors when the data is real S3DIS.
 // Table 2: pre-training on Area 1; rows Area 2..6; columns 2w2s, 2w6s, 6w2s, 6w6s.
-const double kPaperTable2[5][4] = {{79.7, 81.4, 77.5, 80.5}, {71.2, 75.8, 69.8, 73.6}, {73.5, 77.4, 70.6, 75.0},
-                                   {83.7, 86.2, 80.8, 85.5}, {79.9, 81.2, 76.7, 80.9}};
+const double kPaperTable2[5][4] = {{79.7, 81.4, 77.5, 80.5},
+                                   {71.2, 75.8, 69.8, 73.6},
+                                   {73.5, 77.4, 70.6, 75.0},
+                                   {83.7, 86.2, 80.8, 85.5},
+                                   {79.9, 81.2, 76.7, 80.9}};
 // Table 3: rows = pre-training area 1..6, columns = test area 1..6 (2-way 6-shot); NaN on the diagonal.
 const double kNa = std::nan("");
 const double kPaperTable3[6][6] = {{kNa, 81.4, 75.8, 77.4, 86.2, 81.2}, {71.1, kNa, 81.2, 76.4, 86.0, 82.0},
@@ -66,8 +69,8 @@ Preset with_shape(Preset p, int n_way, int k_shot) {
 
 // MAML scores of a checkpoint on fixed tasks of one area.
 Json score_maml(const Checkpoint& ck, const Preset& preset, const std::vector<Task>& tasks, const std::string& label) {
-  const EpisodeScores s = evaluate_episodes("maml", method_predictor("maml", preset, &ck, nullptr), tasks, kS3disNumClasses,
-                                            parse_device(preset.device), {label, true});
+  const EpisodeScores s = evaluate_episodes("maml", method_predictor("maml", preset, &ck, nullptr), tasks,
+                                            kS3disNumClasses, parse_device(preset.device), {label, true});
   return s.to_json(s3dis_class_names());
 }
 
@@ -84,8 +87,11 @@ Json nway_kshot(const Preset& preset, const ExperimentOptions& o) {
   }
   Json out = Json::object();
   std::vector<std::vector<std::string>> rows(5);
-  Json chart = {{"kind", "bars"}, {"title", "mIoU after meta-training on Area 1"}, {"y_label", "mIoU (%)"},
-                {"groups", Json::array()}, {"series", Json::array()}};
+  Json chart = {{"kind", "bars"},
+                {"title", "mIoU after meta-training on Area 1"},
+                {"y_label", "mIoU (%)"},
+                {"groups", Json::array()},
+                {"series", Json::array()}};
   for (int a = 2; a <= 6; ++a) chart["groups"].push_back("Area " + std::to_string(a));
   for (size_t s = 0; s < shapes.size(); ++s) {
     const auto [n, k] = shapes[s];
@@ -95,7 +101,8 @@ Json nway_kshot(const Preset& preset, const ExperimentOptions& o) {
     Json bars = {{"name", fmt::format("{}-way {}-shot", n, k)}, {"value", Json::array()}, {"error", Json::array()}};
     for (int a = 2; a <= 6; ++a) {
       const BlockSet test = area_blocks(preset, o, {a});
-      const auto tasks = cross_area_test_tasks(test, cross_area_protocol({1}, {a}), n, k, p.eval.test_episodes, p.seed + a);
+      const auto tasks =
+          cross_area_test_tasks(test, cross_area_protocol({1}, {a}), n, k, p.eval.test_episodes, p.seed + a);
       const Json j = score_maml(m.ckpt, p, tasks, fmt::format("Area {} {}w{}s", a, n, k));
       out[fmt::format("{}w{}s", n, k)][fmt::format("Area_{}", a)] = j;
       auto& row = rows[static_cast<size_t>(a - 2)];
@@ -119,15 +126,17 @@ Json nway_kshot(const Preset& preset, const ExperimentOptions& o) {
 Json cross_area(const Preset& preset, const ExperimentOptions& o) {
   const Preset p = with_shape(preset, 2, 6);
   Table t;
-  t.title = "Cross-area validation, 2-way 6-shot (the paper's Table 3): rows = pre-training area, columns = test area; oAcc % (paper)";
+  t.title =
+      "Cross-area validation, 2-way 6-shot (the paper's Table 3): rows = pre-training area, columns = test area; oAcc "
+      "% (paper)";
   t.header = {"pre-training"};
   for (int b = 1; b <= 6; ++b) t.header.push_back("Area " + std::to_string(b));
   Json out = Json::object();
   std::vector<BlockSet> areas;
   for (int a = 1; a <= 6; ++a) areas.push_back(area_blocks(preset, o, {a}));
   for (int a = 1; a <= 6; ++a) {
-    const TrainedModel m = meta_train_cached(areas[static_cast<size_t>(a - 1)], cross_area_protocol({a}, {a % 6 + 1}), p,
-                                             fmt::format("{}/maml_A{}_2w6s", runs(o), a), o.stale);
+    const TrainedModel m = meta_train_cached(areas[static_cast<size_t>(a - 1)], cross_area_protocol({a}, {a % 6 + 1}),
+                                             p, fmt::format("{}/maml_A{}_2w6s", runs(o), a), o.stale);
     std::vector<std::string> row = {"Area " + std::to_string(a)};
     for (int b = 1; b <= 6; ++b) {
       if (a == b) {
@@ -152,9 +161,11 @@ Json leave_one_area(const Preset& preset, const ExperimentOptions& o) {
   const Protocol proto = cross_area_protocol({1, 2, 3, 4, 5}, {6});
   const BlockSet train = area_blocks(preset, o, {1, 2, 3, 4, 5});
   const BlockSet test = area_blocks(preset, o, {6});
-  const TrainedModel m = meta_train_cached(train, proto, preset,
-                                           fmt::format("{}/maml_A12345_{}w{}s", runs(o), preset.meta.n_way, preset.meta.k_shot), o.stale);
-  const auto tasks = cross_area_test_tasks(test, proto, preset.meta.n_way, preset.meta.k_shot, preset.eval.test_episodes, preset.seed + 6);
+  const TrainedModel m =
+      meta_train_cached(train, proto, preset,
+                        fmt::format("{}/maml_A12345_{}w{}s", runs(o), preset.meta.n_way, preset.meta.k_shot), o.stale);
+  const auto tasks = cross_area_test_tasks(test, proto, preset.meta.n_way, preset.meta.k_shot,
+                                           preset.eval.test_episodes, preset.seed + 6);
   const Json j = score_maml(m.ckpt, preset, tasks, "Areas 1-5 → 6");
   Table t;
   t.title = fmt::format("Areas 1–5 → Area 6, {}-way {}-shot", preset.meta.n_way, preset.meta.k_shot);
@@ -174,7 +185,8 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
   const int n = preset.meta.n_way, k = preset.meta.k_shot;
   const std::string tag = fmt::format("A12345_{}w{}s", n, k);
   std::vector<std::string> names = o.methods;
-  if (names.empty()) names = {"maml", "fomaml", "anil", "unadapted", "scratch", "finetune", "finetune-head", "protonet"};
+  if (names.empty())
+    names = {"maml", "fomaml", "anil", "unadapted", "scratch", "finetune", "finetune-head", "protonet"};
   std::map<std::string, TrainedModel> models;
   auto meta_model = [&](const std::string& variant) -> TrainedModel& {
     if (models.count(variant) == 0) {
@@ -186,7 +198,8 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
     return models[variant];
   };
   auto pretrained = [&]() -> TrainedModel& {
-    if (models.count("pretrain") == 0) models["pretrain"] = pretrain_cached(train, nullptr, proto, preset, runs(o) + "/pretrain_A12345", o.stale);
+    if (models.count("pretrain") == 0)
+      models["pretrain"] = pretrain_cached(train, nullptr, proto, preset, runs(o) + "/pretrain_A12345", o.stale);
     return models["pretrain"];
   };
   const auto tasks = cross_area_test_tasks(test, proto, n, k, preset.eval.test_episodes, preset.seed + 6);
@@ -196,8 +209,13 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
   std::map<std::string, std::vector<double>> per_episode;  // foreground mIoU of each method on each episode
   Json out = Json::object();
   // The plots' bitmap font is ASCII.
-  Json chart = {{"kind", "bars"}, {"y_label", "%"}, {"width", 1000}, {"groups", Json::array({"mIoU", "oAcc"})}, {"series", Json::array()},
-                {"title", fmt::format("Methods on the same {} test episodes: Areas 1-5 -> Area 6, {}-way {}-shot", tasks.size(), n, k)}};
+  Json chart = {{"kind", "bars"},
+                {"y_label", "%"},
+                {"width", 1000},
+                {"groups", Json::array({"mIoU", "oAcc"})},
+                {"series", Json::array()},
+                {"title", fmt::format("Methods on the same {} test episodes: Areas 1-5 -> Area 6, {}-way {}-shot",
+                                      tasks.size(), n, k)}};
   for (const std::string& name : names) {
     const Checkpoint* meta = nullptr;
     const Checkpoint* pre = nullptr;
@@ -237,17 +255,19 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
     for (size_t i = 0; i < mine.size() && i < maml->second.size(); ++i) diff.push_back(mine[i] - maml->second[i]);
     const Interval d = mean_interval_t(diff);
     const bool apart = d.count >= 2 && std::abs(d.mean) > d.half_width;
-    row.push_back(fmt::format("{:+.1f} ± {:.1f}{}", 100 * d.mean, 100 * d.half_width, apart ? (d.mean > 0 ? " (above)" : " (below)") : ""));
+    row.push_back(fmt::format("{:+.1f} ± {:.1f}{}", 100 * d.mean, 100 * d.half_width,
+                              apart ? (d.mean > 0 ? " (above)" : " (below)") : ""));
     out[row[0]]["paired_vs_maml"] = {{"mean", d.mean}, {"ci95", d.half_width}, {"episodes", d.count}};
   }
-  t.notes = {"maml: second-order MAML adapted with SGD; fomaml: first-order meta-training; anil: inner loop on the head only; "
-             "unadapted: the meta-trained weights with no adaptation step; scratch: PointNet from random weights trained on "
-             "the support only; finetune / finetune-head: supervised pre-training on Areas 1–5 (13 classes), a new head, "
-             "then the support (whole network / head only); protonet: cosine nearest prototype of pre-trained features.",
-             "mIoU over the n foreground classes per episode, mean ± 95% CI over episodes; training s: meta-training or "
-             "pre-training time, summed from the run's log.jsonl (the same when a cached run is reused); mIoU − maml, "
-             "paired: the method's mIoU minus MAML's on each episode, mean ± 95% t interval; (above)/(below) where the "
-             "interval excludes 0, otherwise the table does not show a difference."};
+  t.notes = {
+      "maml: second-order MAML adapted with SGD; fomaml: first-order meta-training; anil: inner loop on the head only; "
+      "unadapted: the meta-trained weights with no adaptation step; scratch: PointNet from random weights trained on "
+      "the support only; finetune / finetune-head: supervised pre-training on Areas 1–5 (13 classes), a new head, "
+      "then the support (whole network / head only); protonet: cosine nearest prototype of pre-trained features.",
+      "mIoU over the n foreground classes per episode, mean ± 95% CI over episodes; training s: meta-training or "
+      "pre-training time, summed from the run's log.jsonl (the same when a cached run is reused); mIoU − maml, "
+      "paired: the method's mIoU minus MAML's on each episode, mean ± 95% t interval; (above)/(below) where the "
+      "interval excludes 0, otherwise the table does not show a difference."};
   write_figure(o.out_dir, "methods", chart);
   write_table(o.out_dir, "methods", t, out);
   return out;
@@ -263,17 +283,23 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
   Json out = Json::object();
   for (int fold = 0; fold < 2; ++fold) {
     const Protocol proto = cross_class_protocol(fold);
-    const TrainedModel pre = pretrain_cached(blocks, nullptr, proto, preset, fmt::format("{}/pretrain_fold{}", runs(o), fold), o.stale);
+    const TrainedModel pre =
+        pretrain_cached(blocks, nullptr, proto, preset, fmt::format("{}/pretrain_fold{}", runs(o), fold), o.stale);
     for (int n : {2, 3}) {
       for (int k : {1, 5}) {
         const std::string col = fmt::format("S{} {}w{}s", fold, n, k);
         t.header.push_back(col);
         const Preset p = with_shape(preset, n, k);
-        const TrainedModel m = meta_train_cached(blocks, proto, p, fmt::format("{}/maml_fold{}_{}w{}s", runs(o), fold, n, k), o.stale);
+        const TrainedModel m =
+            meta_train_cached(blocks, proto, p, fmt::format("{}/maml_fold{}_{}w{}s", runs(o), fold, n, k), o.stale);
         // The fixed test episodes, written once and reused so that every method sees the same tasks.
         const std::string ep_path = fmt::format("{}/episodes_fold{}_{}w{}s.json", runs(o), fold, n, k);
         // Reused only when drawn as asked now (seed, tasks per combination); otherwise set aside.
-        const Json ep_meta = {{"protocol", "cross-class"}, {"fold", fold}, {"n_way", n}, {"k_shot", k}, {"seed", p.seed},
+        const Json ep_meta = {{"protocol", "cross-class"},
+                              {"fold", fold},
+                              {"n_way", n},
+                              {"k_shot", k},
+                              {"seed", p.seed},
                               {"episodes_per_combination", p.eval.episodes_per_combination}};
         std::vector<Task> tasks;
         if (fs::exists(ep_path)) {
@@ -282,7 +308,8 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
           if (diff.empty()) {
             for (const auto& spec : set.episodes) tasks.push_back(make_task(blocks, spec));
           } else {
-            log::warn("{}: drawn with another {}; kept as {} and drawn again", ep_path, diff.front(), set_aside(ep_path));
+            log::warn("{}: drawn with another {}; kept as {} and drawn again", ep_path, diff.front(),
+                      set_aside(ep_path));
           }
         }
         if (tasks.empty()) {
@@ -299,10 +326,12 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
           save_episodes(ep_path, set);
         }
         const auto dev = parse_device(p.device);
-        const Json jm = evaluate_episodes("maml", method_predictor("maml", p, &m.ckpt, nullptr), tasks, kS3disNumClasses, dev,
-                                          {col + " maml", true}).to_json(s3dis_class_names());
+        const Json jm = evaluate_episodes("maml", method_predictor("maml", p, &m.ckpt, nullptr), tasks,
+                                          kS3disNumClasses, dev, {col + " maml", true})
+                            .to_json(s3dis_class_names());
         const Json jp = evaluate_episodes("protonet", method_predictor("protonet", p, nullptr, &pre.ckpt), tasks,
-                                          kS3disNumClasses, dev, {col + " protonet", true}).to_json(s3dis_class_names());
+                                          kS3disNumClasses, dev, {col + " protonet", true})
+                            .to_json(s3dis_class_names());
         out[col] = {{"maml", jm}, {"protonet", jp}, {"episodes", tasks.size()}};
         rows[0].push_back(pct_ci(jm["miou_episode"]));
         rows[1].push_back(pct_ci(jp["miou_episode"]));
@@ -310,11 +339,13 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
     }
   }
   t.rows = rows;
-  t.notes = {"S0 = {beam, board, bookcase, ceiling, chair, column}, S1 = {door, floor, sofa, table, wall, window}; "
-             "clutter is always background. Column S<i>: test on fold i, train on the other fold.",
-             "Fixed test episodes (one query block per way), written to runs/episodes_*.json and reused by every method.",
-             "Published reference on real S3DIS (attMPTI, CVPR 2021, 2-way 1-shot, S0/S1): ProtoNet 48.4/50.0, attMPTI "
-             "53.8/55.9; COSeg (CVPR 2024) re-evaluates with corrected, lower figures. Synthetic-data numbers are not comparable."};
+  t.notes = {
+      "S0 = {beam, board, bookcase, ceiling, chair, column}, S1 = {door, floor, sofa, table, wall, window}; "
+      "clutter is always background. Column S<i>: test on fold i, train on the other fold.",
+      "Fixed test episodes (one query block per way), written to runs/episodes_*.json and reused by every method.",
+      "Published reference on real S3DIS (attMPTI, CVPR 2021, 2-way 1-shot, S0/S1): ProtoNet 48.4/50.0, attMPTI "
+      "53.8/55.9; COSeg (CVPR 2024) re-evaluates with corrected, lower figures. Synthetic-data numbers are not "
+      "comparable."};
   write_table(o.out_dir, "cross-class", t, out);
   return out;
 }
@@ -355,8 +386,8 @@ Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
     for (size_t i = from; i < raw.size(); ++i) tail += raw[i];
     for (double v : raw) mn = std::min(mn, v);
     tail /= static_cast<double>(raw.size() - from);
-    t.rows.push_back({fmt::format("{:g}", lr), fmt::format("{:.3f}", raw.empty() ? kNa : raw.front()), fmt::format("{:.3f}", tail),
-                      fmt::format("{:.3f}", mn)});
+    t.rows.push_back({fmt::format("{:g}", lr), fmt::format("{:.3f}", raw.empty() ? kNa : raw.front()),
+                      fmt::format("{:.3f}", tail), fmt::format("{:.3f}", mn)});
     out[fmt::format("{:g}", lr)] = {{"loss", raw}, {"last", tail}};
     series.push_back({{"name", fmt::format("alpha = {:g}", lr)}, {"x", xs}, {"y", ys}});
   }
@@ -370,8 +401,12 @@ Json lr_sweep(const Preset& preset, const ExperimentOptions& o) {
   }
   write_file_atomic(o.out_dir + "/lr-sweep-curves.csv", csv);
   write_figure(o.out_dir, "lr-sweep",
-               {{"kind", "lines"}, {"title", "Query loss during meta-training (smoothed)"}, {"x_label", "meta-step"},
-                {"y_label", "query loss"}, {"svg", true}, {"series", series}});
+               {{"kind", "lines"},
+                {"title", "Query loss during meta-training (smoothed)"},
+                {"x_label", "meta-step"},
+                {"y_label", "query loss"},
+                {"svg", true},
+                {"series", series}});
   t.notes = {"The paper chose α = 1e-3: too large or too small slows convergence."};
   write_table(o.out_dir, "lr-sweep", t, out);
   return out;
@@ -420,7 +455,8 @@ void write_table(const std::string& out_dir, const std::string& name, const Tabl
 }
 
 const std::vector<std::string>& experiment_names() {
-  static const std::vector<std::string> names = {"nway-kshot", "cross-area", "leave-one-area", "methods", "cross-class", "lr-sweep"};
+  static const std::vector<std::string> names = {"nway-kshot", "cross-area",  "leave-one-area",
+                                                 "methods",    "cross-class", "lr-sweep"};
   return names;
 }
 

@@ -10,11 +10,11 @@
 namespace pointmaml {
 
 struct ExperimentOptions {
-  std::string data_dir;     // Area_1.h5 ... Area_6.h5 (from `pointmaml blocks --out-dir`)
+  std::string data_dir;  // Area_1.h5 ... Area_6.h5 (from `pointmaml blocks --out-dir`)
   std::string out_dir;
-  std::string runs_dir;     // cached training runs (default: out_dir/runs)
-  bool s3dis = false;       // the data is real S3DIS: the paper's numbers are comparable anchors
-  std::vector<std::string> methods;  // `methods` experiment: which (empty: all)
+  std::string runs_dir;                 // cached training runs (default: out_dir/runs)
+  bool s3dis = false;                   // the data is real S3DIS: the paper's numbers are comparable anchors
+  std::vector<std::string> methods;     // `methods` experiment: which (empty: all)
   StaleRun stale = StaleRun::kRetrain;  // cached runs trained with another config
 };
 

@@ -17,19 +17,6 @@ namespace fs = std::filesystem;
 namespace pointmaml {
 namespace {
 
-AdaptOptions adapt_from_json(const Json& j, AdaptOptions d) {
-  d.steps = json_value(j, "steps", d.steps);
-  d.lr = json_value(j, "lr", d.lr);
-  if (j.contains("optimizer")) d.optimizer = parse_adapt_optimizer(j["optimizer"].get<std::string>());
-  d.head_only = json_value(j, "head_only", d.head_only);
-  return d;
-}
-
-Json adapt_to_json(const AdaptOptions& a) {
-  return Json{{"steps", a.steps}, {"lr", a.lr}, {"optimizer", a.optimizer == AdaptOptimizer::kSgd ? "sgd" : "adam"},
-              {"head_only", a.head_only}};
-}
-
 double run_seconds(const std::string& dir) {
   double s = 0;
   for (const Json& e : RunLog::read(dir + "/log.jsonl")) s += json_value(e, "seconds", 0.0);
@@ -86,96 +73,12 @@ bool handle_stale(const std::string& dir, const Json& want, StaleRun policy) {
 
 }  // namespace
 
-namespace {
-
-// meta_train.seed/device/eval_* and train.seed/device are set from the preset's seed, device and
-// eval.maml; the preset file does not carry them twice.
-Json preset_sections(const Preset& p) {
-  Json meta = p.meta.to_json(), train = p.train.to_json();
-  for (const char* k : {"seed", "device", "eval_steps", "eval_lr"}) meta.erase(k);
-  for (const char* k : {"seed", "device"}) train.erase(k);
-  return Json{{"arch", arch_to_json(p.arch)}, {"meta_train", meta}, {"train", train},
-              {"eval", {{"test_episodes", p.eval.test_episodes}, {"episodes_per_combination", p.eval.episodes_per_combination},
-                        {"maml", adapt_to_json(p.eval.maml)}, {"scratch", adapt_to_json(p.eval.scratch)},
-                        {"finetune", adapt_to_json(p.eval.finetune)}}},
-              {"seed", p.seed}, {"device", p.device}};
-}
-
-}  // namespace
-
-Preset Preset::from_json(const Json& j) {
-  Preset p;
-  p.source = j;
-  Json schema = preset_sections(p);
-  schema["blocks"] = {{"points", 0}, {"block_size", 0}, {"stride", 0}};
-  check_known_keys(j, schema, "preset");
-  if (j.contains("blocks")) {
-    const Json& b = j["blocks"];
-    p.blocks.points = json_value(b, "points", 0);
-    p.blocks.block_size = json_value(b, "block_size", 0.0);
-    p.blocks.stride = json_value(b, "stride", 0.0);
-    PM_CHECK(p.blocks.points >= 0 && p.blocks.block_size >= 0 && p.blocks.stride >= 0,
-             "preset: expected blocks.points, block_size and stride >= 0, got ", b.dump());
-  }
-  if (j.contains("arch")) {
-    Json a = arch_to_json(p.arch);
-    merge_json(a, j["arch"]);
-    p.arch = arch_from_json(a);
-  }
-  if (j.contains("meta_train")) p.meta = MetaTrainOptions::from_json(j["meta_train"]);
-  if (j.contains("train")) p.train = TrainOptions::from_json(j["train"]);
-  if (j.contains("eval")) {
-    const Json& e = j["eval"];
-    p.eval.test_episodes = json_value(e, "test_episodes", p.eval.test_episodes);
-    p.eval.episodes_per_combination = json_value(e, "episodes_per_combination", p.eval.episodes_per_combination);
-    if (e.contains("maml")) p.eval.maml = adapt_from_json(e["maml"], p.eval.maml);
-    if (e.contains("scratch")) p.eval.scratch = adapt_from_json(e["scratch"], p.eval.scratch);
-    if (e.contains("finetune")) p.eval.finetune = adapt_from_json(e["finetune"], p.eval.finetune);
-  }
-  PM_CHECK(p.eval.test_episodes >= 1 && p.eval.episodes_per_combination >= 1,
-           "preset: expected eval.test_episodes and eval.episodes_per_combination >= 1, got ", p.eval.test_episodes, " and ",
-           p.eval.episodes_per_combination);
-  p.seed = json_value(j, "seed", p.seed);
-  p.device = json_value(j, "device", p.device);
-  p.meta.seed = p.train.seed = p.seed;
-  p.meta.device = p.train.device = p.device;
-  p.meta.eval = p.eval.maml;
-  p.meta.validate();
-  p.train.validate();
-  return p;
-}
-
-Json Preset::to_json() const {
-  Json j = preset_sections(*this);
-  if (blocks.points > 0 || blocks.block_size > 0 || blocks.stride > 0)
-    j["blocks"] = {{"points", blocks.points}, {"block_size", blocks.block_size}, {"stride", blocks.stride}};
-  return j;
-}
-
-Preset load_preset(const std::string& path) {
-  const Json j = load_json(path);
-  try {
-    return Preset::from_json(j);
-  } catch (const Json::exception& e) {
-    fail(cat(path, ": expected a pointmaml preset (arch, meta_train, train, eval), got a wrong field (", e.what(), ")"));
-  }
-}
-
-ClassIndexOptions class_index_options(int points) {
-  ClassIndexOptions o;
-  o.min_points = std::max(1, std::min(o.min_points, static_cast<int>(std::lround(points * 100.0 / 2048.0))));
-  return o;
-}
-
-ClassIndex class_index_for(const BlockSet& blocks) {
-  return build_class_index(blocks, kS3disNumClasses, class_index_options(blocks.points));
-}
-
 BlockSet load_area_blocks(const std::string& dir, const std::vector<int>& areas) {
   std::vector<std::string> paths;
   for (int a : areas) {
     const std::string p = dir + "/Area_" + std::to_string(a) + ".h5";
-    PM_CHECK(fs::exists(p), p, ": expected the blocks of Area_", a, "; run `pointmaml blocks --prepared DIR --out-dir ", dir, "` first");
+    PM_CHECK(fs::exists(p), p, ": expected the blocks of Area_", a, "; run `pointmaml blocks --prepared DIR --out-dir ",
+             dir, "` first");
     paths.push_back(p);
   }
   return load_blocks_many(paths);
@@ -187,12 +90,13 @@ SelectOn parse_select_on(const std::string& name) {
   fail(cat("--select-on: expected train-classes or test-classes, got \"", name, "\""));
 }
 
-MetaTrainInput meta_train_input(const BlockSet& train, const BlockSet* val, const Protocol& protocol, const Preset& preset,
-                                SelectOn select_on) {
+MetaTrainInput meta_train_input(const BlockSet& train, const BlockSet* val, const Protocol& protocol,
+                                const Preset& preset, SelectOn select_on) {
   const MetaTrainOptions& m = preset.meta;
   MetaTrainInput in;
   in.class_names = s3dis_class_names();
-  in.features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
+  in.features = {
+      {"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
   in.feature_mode = train.features;
   in.protocol = {{"name", protocol.name()}, {"fold", protocol.fold}};
   const BlockSet& vb = val != nullptr ? *val : train;
@@ -208,7 +112,8 @@ MetaTrainInput meta_train_input(const BlockSet& train, const BlockSet* val, cons
     return in;
   }
   const ClassIndex index = class_index_for(train);
-  in.sample_train = episodic_sampler(train, index, protocol.episode_options(Split::kTrain, m.n_way, m.k_shot, m.t_query));
+  in.sample_train =
+      episodic_sampler(train, index, protocol.episode_options(Split::kTrain, m.n_way, m.k_shot, m.t_query));
   in.num_labels = m.n_way + 1;
   in.label_names = {"background"};
   for (int i = 1; i <= m.n_way; ++i) in.label_names.push_back(fmt::format("way{}", i));
@@ -233,11 +138,15 @@ TrainedModel meta_train_cached(const BlockSet& train, const Protocol& protocol, 
   // What meta_train records for this run (meta/meta_trainer.cpp).
   PointNetOptions arch = preset.arch;
   arch.classes = in.num_labels;
-  const bool reuse = handle_stale(run_dir, {{"meta_train", preset.meta.to_json()}, {"arch", arch_to_json(arch)},
-                                            {"features", in.features}, {"protocol", in.protocol}, {"class_names", in.class_names}},
+  const bool reuse = handle_stale(run_dir,
+                                  {{"meta_train", preset.meta.to_json()},
+                                   {"arch", arch_to_json(arch)},
+                                   {"features", in.features},
+                                   {"protocol", in.protocol},
+                                   {"class_names", in.class_names}},
                                   stale);
   if (!reuse && !finished(run_dir, total)) {
-    meta_train(in, preset.arch, preset.meta, run_dir, /*resume=*/true);
+    meta_train(in, preset.arch, preset.meta, run_dir, RunStart::kResume);
   } else {
     log::info("reusing the finished run {}", run_dir);
   }
@@ -263,17 +172,21 @@ TrainedModel pretrain_cached(const BlockSet& train, const BlockSet* val, const P
   } else {
     in.class_names = s3dis_class_names();
   }
-  in.features = {{"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
+  in.features = {
+      {"mode", feature_mode_name(train.features)}, {"block_size", train.block_size}, {"points", train.points}};
   // What train_supervised records for this run (meta/supervised.cpp).
   PointNetOptions arch = preset.arch;
   arch.classes = static_cast<int>(in.class_names.size());
-  const bool reuse = handle_stale(run_dir, {{"train", preset.train.to_json()}, {"arch", arch_to_json(arch)},
-                                            {"features", in.features}, {"label_map", in.label_map}},
+  const bool reuse = handle_stale(run_dir,
+                                  {{"train", preset.train.to_json()},
+                                   {"arch", arch_to_json(arch)},
+                                   {"features", in.features},
+                                   {"label_map", in.label_map}},
                                   stale);
   const int64_t per_epoch = preset.train.steps_per_epoch > 0 ? preset.train.steps_per_epoch
                                                              : std::max<int64_t>(1, train.size() / preset.train.batch);
   if (!reuse && !finished(run_dir, per_epoch * preset.train.epochs)) {
-    train_supervised(in, preset.arch, preset.train, run_dir, true);
+    train_supervised(in, preset.arch, preset.train, run_dir, RunStart::kResume);
   } else {
     log::info("reusing the finished run {}", run_dir);
   }
@@ -316,7 +229,8 @@ Predictor method_predictor(const std::string& method, const Preset& preset, cons
     const Checkpoint* c = need(pretrained, "pre-trained");
     return protonet_predictor(c->params().to(device), c->arch);
   }
-  fail(cat("method: expected one of maml, fomaml, anil, unadapted, scratch, finetune, finetune-head, protonet; got '", method, "'"));
+  fail(cat("method: expected one of maml, fomaml, anil, unadapted, scratch, finetune, finetune-head, protonet; got '",
+           method, "'"));
 }
 
 }  // namespace pointmaml

@@ -2,7 +2,6 @@
 
 #include <c10/core/InferenceMode.h>
 #include <fmt/format.h>
-#include <nanoflann.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -10,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <nanoflann.hpp>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
@@ -27,10 +27,11 @@ struct CloudAdaptor {
   size_t kdtree_get_point_count() const { return ids.size(); }
   float kdtree_get_pt(size_t i, size_t d) const { return xyz[static_cast<size_t>(ids[i]) * 3 + d]; }
   template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
+  bool kdtree_get_bbox(B&) const {
+    return false;
+  }
 };
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>, CloudAdaptor, 3>;
-
 
 }  // namespace
 
@@ -75,9 +76,9 @@ double available_memory_bytes() {
 
 double segment_memory_bytes(int64_t points, int64_t window_points, int64_t classes, const SegmentOptions& o) {
   const double overlap = std::ceil(o.block_size / o.stride) + 1;
-  const double per_point = 4        // sweep order
-                           + 4 + 4 + 1  // label, confidence, predicted
-                           + 16;        // k-d tree of the fill (worst case)
+  const double per_point = 4                                          // sweep order
+                           + 4 + 4 + 1                                // label, confidence, predicted
+                           + 16;                                      // k-d tree of the fill (worst case)
   const double per_window_point = 4.0 * static_cast<double>(classes)  // class sums
                                   + 8.0 * overlap                     // block memberships in the column
                                   + 4.0 * static_cast<double>(classes) / std::max(1.0, overlap);  // outputs of a batch
@@ -162,12 +163,14 @@ Params scan_statistics(const Room& room, const Grid& g, const Params& params, co
   PM_CHECK(!cells.empty(), "segment: no block has points");
   Rng rng = Rng::derive(o.seed, 0x57a7);
   const int64_t b = std::max(2, o.batch);  // batch norm of the per-block layers needs two blocks
-  std::vector<int64_t> chosen = rng.choose(static_cast<int64_t>(cells.size()), std::min<int64_t>(b, static_cast<int64_t>(cells.size())));
+  std::vector<int64_t> chosen =
+      rng.choose(static_cast<int64_t>(cells.size()), std::min<int64_t>(b, static_cast<int64_t>(cells.size())));
   for (size_t k = 0; chosen.size() < static_cast<size_t>(b); ++k) chosen.push_back(chosen[k]);  // few blocks: again
   std::vector<int64_t> slot(count.size(), -1);
   std::vector<std::vector<int64_t>> members(chosen.size());
   for (size_t k = 0; k < chosen.size(); ++k) {
-    if (slot[static_cast<size_t>(cells[static_cast<size_t>(chosen[k])])] < 0) slot[static_cast<size_t>(cells[static_cast<size_t>(chosen[k])])] = static_cast<int64_t>(k);
+    if (slot[static_cast<size_t>(cells[static_cast<size_t>(chosen[k])])] < 0)
+      slot[static_cast<size_t>(cells[static_cast<size_t>(chosen[k])])] = static_cast<int64_t>(k);
   }
   for (int64_t i = 0; i < room.size(); ++i) {
     int64_t ax, bx, ay, by;
@@ -190,9 +193,11 @@ Params scan_statistics(const Room& room, const Grid& g, const Params& params, co
     const int64_t n = static_cast<int64_t>(m.size());
     if (n >= p) {
       const std::vector<int64_t> pick = rng.choose(n, p);
-      for (int64_t j = 0; j < p; ++j) ids[static_cast<size_t>(j)] = m[static_cast<size_t>(pick[static_cast<size_t>(j)])];
+      for (int64_t j = 0; j < p; ++j)
+        ids[static_cast<size_t>(j)] = m[static_cast<size_t>(pick[static_cast<size_t>(j)])];
     } else {
-      for (int64_t j = 0; j < p; ++j) ids[static_cast<size_t>(j)] = m[static_cast<size_t>(j < n ? j : rng.uniform_int(n))];
+      for (int64_t j = 0; j < p; ++j)
+        ids[static_cast<size_t>(j)] = m[static_cast<size_t>(j < n ? j : rng.uniform_int(n))];
     }
     block_features(room, g.frame, o.features, g.size, g.stride, cell / g.gy, cell % g.gy, ids.data(), p,
                    x.data_ptr<float>() + k * p * kFeatureDim);
@@ -213,7 +218,9 @@ class Network {
     }
     const Precision prec = parse_precision(o.precision, device);
     if (prec == Precision::kBFloat16 && device.is_cpu() && !cpu_has_fast_bf16()) {
-      log::warn("segment: bf16 on a CPU without AVX-512 BF16 runs emulated and is slower than fp32; --precision auto picks fp32 here");
+      log::warn(
+          "segment: bf16 on a CPU without AVX-512 BF16 runs emulated and is slower than fp32; --precision auto picks "
+          "fp32 here");
     }
     precision_ = precision_name(prec);
     folded_ = true;
@@ -237,7 +244,8 @@ class Network {
       std::vector<at::Tensor> parts;
       int64_t at_row = 0;
       for (const int64_t n : lengths) {
-        parts.push_back(forward(params_, arch_, in.narrow(0, at_row, n).view({1, n, arch_.in_dim})).logits.view({n, -1}));
+        parts.push_back(
+            forward(params_, arch_, in.narrow(0, at_row, n).view({1, n, arch_.in_dim})).logits.view({n, -1}));
         at_row += n;
       }
       logits = at::cat(parts);
@@ -259,8 +267,8 @@ class Network {
 
 Segmentation segment_room(const Room& room, const Params& params, const PointNetOptions& arch, const Params* running,
                           const SegmentOptions& o, const at::Device& device) {
-  PM_CHECK(o.block_size > 0 && o.stride > 0 && o.stride <= o.block_size, "segment: expected 0 < stride <= block size, got stride ",
-           o.stride, " and block size ", o.block_size);
+  PM_CHECK(o.block_size > 0 && o.stride > 0 && o.stride <= o.block_size,
+           "segment: expected 0 < stride <= block size, got stride ", o.stride, " and block size ", o.block_size);
   PM_CHECK(o.points >= 1 && o.batch >= 1, "segment: expected points and batch >= 1");
   const auto start = std::chrono::steady_clock::now();
   Segmentation seg;
@@ -268,7 +276,8 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
   seg.label.assign(static_cast<size_t>(n), 0);
   seg.confidence.assign(static_cast<size_t>(n), 0.f);
   if (n == 0) return seg;
-  PM_CHECK(n < std::numeric_limits<int32_t>::max(), "segment: ", room.name, " has ", n, " points; expected fewer than 2^31: split the scan");
+  PM_CHECK(n < std::numeric_limits<int32_t>::max(), "segment: ", room.name, " has ", n,
+           " points; expected fewer than 2^31: split the scan");
   const int64_t c = arch.classes;
   const Grid g = make_grid(room, o);
 
@@ -294,7 +303,8 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
   const int64_t span = static_cast<int64_t>(std::ceil(o.block_size / o.stride - 1e-9)) + 1;
   auto window_end = [&](int64_t x) { return col_begin[static_cast<size_t>(std::min(g.gx, x + span))]; };
   int64_t window_max = 0;
-  for (int64_t x = 0; x < g.gx; ++x) window_max = std::max(window_max, window_end(x) - col_begin[static_cast<size_t>(x)]);
+  for (int64_t x = 0; x < g.gx; ++x)
+    window_max = std::max(window_max, window_end(x) - col_begin[static_cast<size_t>(x)]);
   {
     const double need = segment_memory_bytes(n, window_max, c, o);
     const double have = o.max_memory_gb > 0 ? o.max_memory_gb * 1e9 : available_memory_bytes();
@@ -316,7 +326,9 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
   int64_t base = 0;
   std::vector<int64_t> members;  // sweep positions of the points of each block of the column
   std::vector<int64_t> member_begin(static_cast<size_t>(g.gy + 1));
-  struct Chunk { int64_t by, begin, count; };  // points members[begin .. begin+count) of block (x, by)
+  struct Chunk {
+    int64_t by, begin, count;
+  };  // points members[begin .. begin+count) of block (x, by)
   std::vector<Chunk> pending;
   const int64_t row_budget = static_cast<int64_t>(o.batch) * o.points;
   std::vector<int64_t> ids;
@@ -360,7 +372,8 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
       int64_t at_row = 0;
       for (const Chunk& ch : pending) {
         ids.resize(static_cast<size_t>(ch.count));
-        for (int64_t j = 0; j < ch.count; ++j) ids[static_cast<size_t>(j)] = order[static_cast<size_t>(members[static_cast<size_t>(ch.begin + j)])];
+        for (int64_t j = 0; j < ch.count; ++j)
+          ids[static_cast<size_t>(j)] = order[static_cast<size_t>(members[static_cast<size_t>(ch.begin + j)])];
         chunk_features(room, g, o, bx, ch.by, ids.data(), ch.count, x.data_ptr<float>() + at_row * kFeatureDim);
         at_row += ch.count;
       }
@@ -387,7 +400,8 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
       std::stable_sort(members.begin() + b, members.begin() + b + cnt, [&](int64_t qa, int64_t qb) {
         return by_point(order[static_cast<size_t>(qa)], order[static_cast<size_t>(qb)]);
       });
-      for (int64_t i = cnt; i > 1; --i) std::swap(members[static_cast<size_t>(b + i - 1)], members[static_cast<size_t>(b + rng.uniform_int(i))]);
+      for (int64_t i = cnt; i > 1; --i)
+        std::swap(members[static_cast<size_t>(b + i - 1)], members[static_cast<size_t>(b + rng.uniform_int(i))]);
       const int64_t k = (cnt + o.points - 1) / o.points;  // chunks of nearly equal size, none above P
       for (int64_t j = 0; j < k; ++j) {
         const int64_t s = cnt * j / k, e = cnt * (j + 1) / k;

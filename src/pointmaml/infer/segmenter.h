@@ -23,11 +23,11 @@ namespace pointmaml {
 
 struct SegmentOptions {
   double block_size = 1.0;
-  double stride = 1.0;          // < block_size: overlapping blocks, several votes per point
-  int points = 4096;            // P: most points per chunk (the model's training P is best)
-  int batch = 8;                // chunks per forward; also the blocks whose statistics a batch-norm model uses
+  double stride = 1.0;             // < block_size: overlapping blocks, several votes per point
+  int points = 4096;               // P: most points per chunk (the model's training P is best)
+  int batch = 8;                   // chunks per forward; also the blocks whose statistics a batch-norm model uses
   std::string precision = "auto";  // auto | fp32 | bf16 (auto: bf16 on CPUs with AVX-512 BF16)
-  int min_block_points = 16;    // smaller blocks are filled from neighbours
+  int min_block_points = 16;       // smaller blocks are filled from neighbours
   FeatureMode features = FeatureMode::kPointNet;
   uint64_t seed = 0;
   bool use_running_stats = false;  // supervised checkpoints: running statistics

@@ -24,7 +24,8 @@ Room confident_points(const Room& scan, const Segmentation& s, const std::vector
   for (size_t c = 0; c < by_class.size(); ++c) {
     auto& v = by_class[c];
     if (v.empty()) continue;
-    const size_t k = std::min(v.size() - 1, static_cast<size_t>((1.0 - o.top_fraction) * static_cast<double>(v.size())));
+    const size_t k =
+        std::min(v.size() - 1, static_cast<size_t>((1.0 - o.top_fraction) * static_cast<double>(v.size())));
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
     cut[c] = std::min(static_cast<float>(o.confidence), v[k]);
   }
@@ -44,14 +45,16 @@ Room confident_points(const Room& scan, const Segmentation& s, const std::vector
 
 }  // namespace
 
-SelfTrainResult self_train(const Checkpoint& start, const Checkpoint& adapted, const BlockSet& support, const Room& scan,
-                           const std::vector<uint8_t>& skip, const AdaptOptions& recipe, const SelfTrainOptions& o,
-                           const SegmentOptions& segment, uint64_t seed, const at::Device& device) {
+SelfTrainResult self_train(const Checkpoint& start, const Checkpoint& adapted, const BlockSet& support,
+                           const Room& scan, const std::vector<uint8_t>& skip, const AdaptOptions& recipe,
+                           const SelfTrainOptions& o, const SegmentOptions& segment, uint64_t seed,
+                           const at::Device& device) {
   PM_CHECK(o.rounds >= 0 && o.confidence >= 0 && o.confidence <= 1 && o.top_fraction >= 0 && o.top_fraction <= 1 &&
                o.max_blocks >= 1,
-           "self-training: expected rounds >= 0, confidence and top fraction in [0, 1], max blocks >= 1; got ", o.rounds,
-           ", ", o.confidence, ", ", o.top_fraction, ", ", o.max_blocks);
-  PM_CHECK(skip.empty() || static_cast<int64_t>(skip.size()) == scan.size(), "self-training: expected one skip flag per point");
+           "self-training: expected rounds >= 0, confidence and top fraction in [0, 1], max blocks >= 1; got ",
+           o.rounds, ", ", o.confidence, ", ", o.top_fraction, ", ", o.max_blocks);
+  PM_CHECK(skip.empty() || static_cast<int64_t>(skip.size()) == scan.size(),
+           "self-training: expected one skip flag per point");
   SelfTrainResult res;
   res.model = adapted;
   // The support's label values name classes of this list; the pseudo labels use the same values.
@@ -83,8 +86,9 @@ SelfTrainResult self_train(const Checkpoint& start, const Checkpoint& adapted, c
     res.pseudo_blocks = blocks.size();
     BlockSet train = support;
     append_blocks(train, blocks);
-    log::info("self-training round {}: {} confident points of {}, {} pseudo-labelled blocks beside the {} support blocks",
-              round + 1, pseudo.size(), scan.size(), blocks.size(), support.size());
+    log::info(
+        "self-training round {}: {} confident points of {}, {} pseudo-labelled blocks beside the {} support blocks",
+        round + 1, pseudo.size(), scan.size(), blocks.size(), support.size());
     at::manual_seed(static_cast<int64_t>(seed));
     res.model = adapt_to_site(start, train, recipe, seed, device);
   }

@@ -23,16 +23,17 @@ struct SelfTrainOptions {
 };
 
 struct SelfTrainResult {
-  Checkpoint model;          // adapted on the support and the pseudo-labelled blocks
-  int64_t pseudo_points = 0; // confident points of the last round
-  int64_t pseudo_blocks = 0; // blocks of them added to the support
+  Checkpoint model;           // adapted on the support and the pseudo-labelled blocks
+  int64_t pseudo_points = 0;  // confident points of the last round
+  int64_t pseudo_blocks = 0;  // blocks of them added to the support
 };
 
 /// `start`: the model the adaptation starts from (the prior, or scratch weights); `adapted`: it
 /// adapted on `support` with `recipe`. `skip` (empty or one flag per scan point): points never
 /// pseudo-labelled (the support's own points when it was cut from this scan).
-SelfTrainResult self_train(const Checkpoint& start, const Checkpoint& adapted, const BlockSet& support, const Room& scan,
-                           const std::vector<uint8_t>& skip, const AdaptOptions& recipe, const SelfTrainOptions& options,
-                           const SegmentOptions& segment, uint64_t seed, const at::Device& device);
+SelfTrainResult self_train(const Checkpoint& start, const Checkpoint& adapted, const BlockSet& support,
+                           const Room& scan, const std::vector<uint8_t>& skip, const AdaptOptions& recipe,
+                           const SelfTrainOptions& options, const SegmentOptions& segment, uint64_t seed,
+                           const at::Device& device);
 
 }  // namespace pointmaml

@@ -10,8 +10,8 @@
 #include "pointmaml/core/rng.h"
 #include "pointmaml/data/block_choice.h"
 #include "pointmaml/data/block_store.h"
-#include "pointmaml/data/protocols.h"
 #include "pointmaml/data/metrics.h"
+#include "pointmaml/data/protocols.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/model/folded_pointnet.h"
 #include "pointmaml/model/pointnet.h"
@@ -72,7 +72,8 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
   const bool full_head = model.class_names == names;
   // A head that already predicts the support's classes by name (S3DIS's 13 for S3DIS-named support,
   // or an adapted model adapted again) is kept; otherwise a new head over the support's classes.
-  const bool covers = std::all_of(present.begin(), present.end(), [&](int c) { return head_of(model.class_names, c) >= 0; });
+  const bool covers =
+      std::all_of(present.begin(), present.end(), [&](int c) { return head_of(model.class_names, c) >= 0; });
   const bool keep_head = full_head || (json_value(model.state, "kind", std::string()) == "adapted" && covers);
   if (!keep_head) {
     // The support's own class list when it has one (every class of the scan, even one its k blocks
@@ -87,14 +88,17 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
     theta = replace_head(theta, arch, static_cast<int>(head.size()), seed);
     out.class_names.clear();
     for (int c : head) out.class_names.push_back(names[static_cast<size_t>(c)]);
-    log::info("adapt: the model's head ({} outputs) is replaced by one for the {} classes of the support", model.arch.classes,
-              out.class_names.size());
+    log::info("adapt: the model's head ({} outputs) is replaced by one for the {} classes of the support",
+              model.arch.classes, out.class_names.size());
   }
   // Support labels → head outputs (by name).
   std::vector<int> map(256, 0);
   for (int c : present) map[static_cast<size_t>(c)] = head_of(out.class_names, c);
   Batch b;
-  b.x = at::from_blob(const_cast<float*>(support.data.data()), {support.size(), support.points, kFeatureDim}, at::kFloat).clone().to(device);
+  b.x =
+      at::from_blob(const_cast<float*>(support.data.data()), {support.size(), support.points, kFeatureDim}, at::kFloat)
+          .clone()
+          .to(device);
   std::vector<int64_t> y(support.label.size());
   for (size_t i = 0; i < y.size(); ++i) y[i] = map[support.label[i]];
   b.y = at::from_blob(y.data(), {support.size(), support.points}, at::kLong).clone().to(device);
@@ -111,9 +115,13 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
     // The support's own batch-norm statistics under φ', for `--norm-stats support`.
     out.groups["support_stats"] = batch_statistics(phi, arch, b.x).to(at::kCPU);
   }
-  out.state = {{"kind", "adapted"}, {"from", json_value(model.state, "kind", "?")}, {"support_blocks", support.size()},
-               {"steps", opts.steps}, {"lr", opts.lr},
-               {"optimizer", opts.optimizer == AdaptOptimizer::kSgd ? "sgd" : "adam"}, {"balance", opts.balance}};
+  out.state = {{"kind", "adapted"},
+               {"from", json_value(model.state, "kind", "?")},
+               {"support_blocks", support.size()},
+               {"steps", opts.steps},
+               {"lr", opts.lr},
+               {"optimizer", opts.optimizer == AdaptOptimizer::kSgd ? "sgd" : "adam"},
+               {"balance", opts.balance}};
   return out;
 }
 
@@ -198,7 +206,8 @@ std::vector<double> HeldOutScores::mean() const {
 HeldOutScores held_out_scores(const Checkpoint& model, const BlockSet& support, const AdaptOptions& recipe,
                               const std::vector<int>& steps, uint64_t seed, const at::Device& device) {
   PM_CHECK(support.size() >= 2, "leave-one-block-out: expected at least 2 support blocks, got ", support.size());
-  PM_CHECK(!steps.empty() && std::is_sorted(steps.begin(), steps.end()) && steps.front() >= 0, "leave-one-block-out: expected ascending step counts");
+  PM_CHECK(!steps.empty() && std::is_sorted(steps.begin(), steps.end()) && steps.front() >= 0,
+           "leave-one-block-out: expected ascending step counts");
   HeldOutScores out;
   out.steps = steps;
   const std::vector<std::string>& space = support.class_names.empty() ? s3dis_class_names() : support.class_names;
@@ -220,7 +229,9 @@ HeldOutScores held_out_scores(const Checkpoint& model, const BlockSet& support, 
       done = target;
       const std::vector<int32_t> to_class = head_to_class_ids(cur.class_names, space);
       const at::Tensor x =
-          at::from_blob(const_cast<float*>(test.data.data()), {1, test.points, kFeatureDim}, at::kFloat).clone().to(device);
+          at::from_blob(const_cast<float*>(test.data.data()), {1, test.points, kFeatureDim}, at::kFloat)
+              .clone()
+              .to(device);
       const at::Tensor pred = predict_logits(cur.params().to(device), cur.arch, x).argmax(2).to(at::kCPU).contiguous();
       const int64_t* pd = pred.data_ptr<int64_t>();
       ConfusionMatrix cm(std::max(classes, static_cast<int>(cur.class_names.size())));
@@ -246,11 +257,16 @@ StepsChoice choose_steps(const Checkpoint& model, const BlockSet& support, const
     if (m[s] > m[best] + 0.005) best = s;
   c.steps = c.scores.steps[best];
   std::string table;
-  for (size_t s = 0; s < m.size(); ++s) table += fmt::format("{}{} steps {:.1f}", s ? ", " : "", c.scores.steps[s], 100 * m[s]);
+  for (size_t s = 0; s < m.size(); ++s)
+    table += fmt::format("{}{} steps {:.1f}", s ? ", " : "", c.scores.steps[s], 100 * m[s]);
   c.why = fmt::format(
-      "--steps auto: {} steps, the best mean mIoU of each support block held out in turn while adapting on the other {} "
+      "--steps auto: {} steps, the best mean mIoU of each support block held out in turn while adapting on the other "
+      "{} "
       "({}); held-out mIoU %: {}",
-      c.steps, support.size() - 1, recipe.optimizer == AdaptOptimizer::kSgd ? fmt::format("SGD, lr {:g}", recipe.lr) : fmt::format("Adam, lr {:g}", recipe.lr), table);
+      c.steps, support.size() - 1,
+      recipe.optimizer == AdaptOptimizer::kSgd ? fmt::format("SGD, lr {:g}", recipe.lr)
+                                               : fmt::format("Adam, lr {:g}", recipe.lr),
+      table);
   return c;
 }
 

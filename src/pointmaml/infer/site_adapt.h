@@ -17,8 +17,8 @@ namespace pointmaml {
 /// k blocks (non-overlapping grid, at least min_points points) of a labelled room, suggested from
 /// geometry and colour (data/block_choice.h) or drawn at random; or the given block ids of that
 /// grid. Error when the room has no labels or too few blocks.
-BlockSet select_support_blocks(const Room& room, const BlockOptions& blocks, int k_shot, const std::vector<int64_t>& ids,
-                               uint64_t seed, BlockPick pick);
+BlockSet select_support_blocks(const Room& room, const BlockOptions& blocks, int k_shot,
+                               const std::vector<int64_t>& ids, uint64_t seed, BlockPick pick);
 
 /// Adapts `model` on the support blocks. A model whose head covers the 13 S3DIS classes keeps
 /// its head (labels = class index); an episodic model (n-way + background head) gets a new head
@@ -83,8 +83,8 @@ struct StepsChoice {
   HeldOutScores scores;
   std::string why;
 };
-StepsChoice choose_steps(const Checkpoint& model, const BlockSet& support, const AdaptOptions& recipe,
-                         uint64_t seed, const at::Device& device);
+StepsChoice choose_steps(const Checkpoint& model, const BlockSet& support, const AdaptOptions& recipe, uint64_t seed,
+                         const at::Device& device);
 
 /// Points of `room` inside the span of any of the support blocks cut from it (1 = a support
 /// point): a block labelled by the user is labelled in full, not only in the points sampled from it.

@@ -66,8 +66,10 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
     const RoomFrame f = room_frame(target_in);
     std::vector<uint8_t> black(static_cast<size_t>(target_in.size()));
     for (int64_t i = 0; i < target_in.size(); ++i) {
-      const int64_t qx = static_cast<int64_t>(std::floor((target_in.xyz[static_cast<size_t>(3 * i)] - f.lo[0]) / o.square));
-      const int64_t qy = static_cast<int64_t>(std::floor((target_in.xyz[static_cast<size_t>(3 * i + 1)] - f.lo[1]) / o.square));
+      const int64_t qx =
+          static_cast<int64_t>(std::floor((target_in.xyz[static_cast<size_t>(3 * i)] - f.lo[0]) / o.square));
+      const int64_t qy =
+          static_cast<int64_t>(std::floor((target_in.xyz[static_cast<size_t>(3 * i + 1)] - f.lo[1]) / o.square));
       black[static_cast<size_t>(i)] = ((qx + qy) % 2) == 0;
     }
     std::vector<uint8_t> white(black.size());
@@ -80,7 +82,7 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   for (int32_t l : support.label) top = std::max(top, l);
   SiteEvalResult res;
   res.classes = !target.class_names.empty() ? std::max(top + 1, static_cast<int>(target.class_names.size()))
-                                             : std::max(top + 1, static_cast<int>(prior.class_names.size()));
+                                            : std::max(top + 1, static_cast<int>(prior.class_names.size()));
   res.support_points = support.size();
   res.scored_points = target.size();
   {
@@ -101,8 +103,10 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   seg.block_size = seg.stride = bo.block_size;
   seg.features = bo.features;
   seg.progress = false;
-  SiteEvalRow rows[4] = {{"prior", "suggest", {}, {}, {}}, {"prior", "random", {}, {}, {}},
-                         {"scratch", "suggest", {}, {}, {}}, {"scratch", "random", {}, {}, {}}};
+  SiteEvalRow rows[4] = {{"prior", "suggest", {}, {}, {}},
+                         {"prior", "random", {}, {}, {}},
+                         {"scratch", "suggest", {}, {}, {}},
+                         {"scratch", "random", {}, {}, {}}};
   for (int d = 0; d < o.draws; ++d) {
     const uint64_t seed = o.seed + static_cast<uint64_t>(d);
     for (BlockPick pick : {BlockPick::kSuggest, BlockPick::kRandom}) {
@@ -118,7 +122,8 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
         SiteEvalRow& row = rows[m * 2 + (pick == BlockPick::kRandom ? 1 : 0)];
         row.miou.push_back(s.miou);
         row.oacc.push_back(s.oacc);
-        log::info("site evaluation: draw {} {} {}: mIoU {:.1f}%", d, m == 0 ? "prior" : "scratch", block_pick_name(pick), 100 * s.miou);
+        log::info("site evaluation: draw {} {} {}: mIoU {:.1f}%", d, m == 0 ? "prior" : "scratch",
+                  block_pick_name(pick), 100 * s.miou);
       }
     }
   }
@@ -141,7 +146,8 @@ std::string site_eval_table(const SiteEvalResult& r, const std::string& title) {
     s += fmt::format("| {} | {} | {} | {:.1f} ± {:.1f} | {} |\n", row.model, row.pick, row.miou.size(),
                      100 * row.miou_ci.mean, 100 * row.miou_ci.half_width, per);
   }
-  s += fmt::format("\na constant predictor (the scan's majority class everywhere) scores {:.1f} mIoU\n", 100 * r.constant_miou);
+  s += fmt::format("\na constant predictor (the scan's majority class everywhere) scores {:.1f} mIoU\n",
+                   100 * r.constant_miou);
   s += fmt::format("\nprior − scratch on the same random blocks: {:+.1f} ± {:.1f} mIoU points (paired, {} draws)\n",
                    100 * r.gain.mean, 100 * r.gain.half_width, r.prior_minus_scratch.size());
   return s;

@@ -18,17 +18,17 @@ namespace pointmaml {
 
 struct SiteEvalOptions {
   int shots = 5;
-  int draws = 5;          // random support draws (suggested blocks are one deterministic draw)
-  double square = 2.0;    // checkerboard square (m)
-  AdaptOptions recipe;    // the adaptation (default: the checkpoint's recipe, set by the caller)
-  SelfTrainOptions self_train;  // transductive rounds on the scored scan (its labels unread)
+  int draws = 5;                            // random support draws (suggested blocks are one deterministic draw)
+  double square = 2.0;                      // checkerboard square (m)
+  AdaptOptions recipe;                      // the adaptation (default: the checkpoint's recipe, set by the caller)
+  SelfTrainOptions self_train;              // transductive rounds on the scored scan (its labels unread)
   NormStats norm_stats = NormStats::kScan;  // what a batch-norm model is normalised with when scored
-  SegmentOptions segment; // points <= 0: the prior's points per block; block size: the prior's
+  SegmentOptions segment;                   // points <= 0: the prior's points per block; block size: the prior's
   uint64_t seed = 0;
 };
 
 struct SiteEvalRow {
-  std::string model, pick;  // "prior" | "scratch", "suggest" | "random"
+  std::string model, pick;         // "prior" | "scratch", "suggest" | "random"
   std::vector<double> miou, oacc;  // per draw
   Interval miou_ci;                // mean ± t interval over draws
 };

@@ -18,17 +18,14 @@ namespace {
 
 std::string lower_ext(const std::string& path) {
   std::string e = fs::path(path).extension().string();
-  std::transform(e.begin(), e.end(), e.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return e;
 }
 
 std::vector<std::string> names_in(const Json& j, const char* field, const std::string& where) {
   PM_CHECK(j[field].is_array() && !j[field].empty() &&
-               std::all_of(j[field].begin(), j[field].end(),
-                           [](const Json& v) { return v.is_string(); }),
-           where, ": expected \"", field, "\": [\"name\", ...], got ",
-           j[field].dump().substr(0, 80));
+               std::all_of(j[field].begin(), j[field].end(), [](const Json& v) { return v.is_string(); }),
+           where, ": expected \"", field, "\": [\"name\", ...], got ", j[field].dump().substr(0, 80));
   return j[field].get<std::vector<std::string>>();
 }
 
@@ -41,8 +38,8 @@ std::vector<std::string> checkpoint_classes(const std::string& path) {
            bytes.size() < 16 ? "a too short file" : "another kind of file");
   uint64_t hlen = 0;
   std::memcpy(&hlen, bytes.data() + 8, 8);
-  PM_CHECK(hlen <= bytes.size() - 16, path, ": expected a header of at most ", bytes.size() - 16,
-           " bytes, got ", hlen, "; the checkpoint is truncated or corrupt");
+  PM_CHECK(hlen <= bytes.size() - 16, path, ": expected a header of at most ", bytes.size() - 16, " bytes, got ", hlen,
+           "; the checkpoint is truncated or corrupt");
   const Json header = parse_json(bytes.substr(16, hlen), path + " (checkpoint header)");
   PM_CHECK(header.is_object() && header.contains("class_names"), path,
            ": expected class names in the checkpoint header, got none");
@@ -56,8 +53,7 @@ std::vector<std::string> parse_class_list(const std::string& text) {
   size_t start = 0;
   while (true) {
     const size_t end = text.find(',', start);
-    std::string name =
-        text.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    std::string name = text.substr(start, end == std::string::npos ? std::string::npos : end - start);
     name.erase(0, name.find_first_not_of(" \t"));
     name.erase(name.find_last_not_of(" \t") + 1);
     PM_CHECK(!name.empty(), "class list '", text, "': name ", out.size() + 1,
@@ -91,8 +87,8 @@ std::vector<std::string> read_class_names(const std::string& path) {
   }
   if (cloud && ext != ".txt") {
     const Room r = read_cloud(path);
-    PM_CHECK(!r.class_names.empty(), path, ": expected a cloud whose sidecar (",
-             cloud_sidecar_path(path), ") or manifest names its classes, got none");
+    PM_CHECK(!r.class_names.empty(), path, ": expected a cloud whose sidecar (", cloud_sidecar_path(path),
+             ") or manifest names its classes, got none");
     return r.class_names;
   }
   const ClassMap map = ClassMap::load(path);

@@ -40,9 +40,8 @@ bool parse_index(const std::string& s, int* out) {
 }  // namespace
 
 const std::vector<std::string>& s3dis_class_names() {
-  static const std::vector<std::string> names = {"ceiling", "floor",  "wall",  "beam",     "column",
-                                                 "window",  "door",   "table", "chair",    "sofa",
-                                                 "bookcase", "board", "clutter"};
+  static const std::vector<std::string> names = {"ceiling", "floor", "wall", "beam",     "column", "window", "door",
+                                                 "table",   "chair", "sofa", "bookcase", "board",  "clutter"};
   return names;
 }
 
@@ -97,16 +96,16 @@ ClassMap ClassMap::load(const std::string& path) {
       }
       continue;
     }
-    PM_CHECK(w.size() == 2, where(), "expected `name index` or `name othername`, got ", w.size(),
-             " words: '", line, "'");
+    PM_CHECK(w.size() == 2, where(), "expected `name index` or `name othername`, got ", w.size(), " words: '", line,
+             "'");
     if (key == "unknown") {
       unknown_target = w[1];
       unknown_line = line_no;
       continue;
     }
     const int idx = resolve(w[1]);
-    PM_CHECK(idx >= 0, where(), "expected a class index 0..", map.num_classes() - 1,
-             " or one of the classes [", join(map.names_), "], got '", w[1], "'");
+    PM_CHECK(idx >= 0, where(), "expected a class index 0..", map.num_classes() - 1, " or one of the classes [",
+             join(map.names_), "], got '", w[1], "'");
     const auto it = map.index_.find(key);
     PM_CHECK(it == map.index_.end() || it->second == idx, where(), "'", w[0], "' already maps to ",
              map.names_[static_cast<size_t>(it->second)], ", got a second mapping to ",
@@ -135,8 +134,8 @@ int ClassMap::index_of(const std::string& name, bool* was_unknown) const {
   const auto it = index_.find(lower(name));
   if (was_unknown) *was_unknown = it == index_.end();
   if (it != index_.end()) return it->second;
-  PM_CHECK(unknown_ >= 0, "class '", name, "': expected one of [", join(names_), "] (", source_,
-           "); add a line `", lower(name), " <class>` or `unknown <class>` to the class map");
+  PM_CHECK(unknown_ >= 0, "class '", name, "': expected one of [", join(names_), "] (", source_, "); add a line `",
+           lower(name), " <class>` or `unknown <class>` to the class map");
   bool first = false;
   {
     std::lock_guard<std::mutex> lock(warned_->mutex);

@@ -8,10 +8,10 @@
 #include <map>
 #include <mutex>
 
-#include "pointmaml/core/check.h"
-#include "pointmaml/core/log.h"
 #include "pointmaml/core/atomic_file.h"
+#include "pointmaml/core/check.h"
 #include "pointmaml/core/config.h"
+#include "pointmaml/core/log.h"
 #include "pointmaml/io/e57.h"
 #include "pointmaml/io/las.h"
 #include "pointmaml/io/npy.h"
@@ -39,8 +39,7 @@ CloudFormat resolve(const std::string& path, CloudFormat format) {
 }
 
 // Reads the file as is (no NaN filtering, no name); `header` gets a few lines for `info`.
-Room read_raw(const std::string& path, const CloudReadOptions& options, CloudFormat format,
-              std::string* header) {
+Room read_raw(const std::string& path, const CloudReadOptions& options, CloudFormat format, std::string* header) {
   switch (format) {
     case CloudFormat::kNpy: {
       Room room = read_npy_cloud(path);
@@ -69,16 +68,13 @@ Room read_raw(const std::string& path, const CloudReadOptions& options, CloudFor
           for (const auto& x : v) s += (s.empty() ? "" : " ") + x;
           return s;
         };
-        *header = fmt::format(
-            "pcd {}{}\nFIELDS {}\nSIZE {}\nTYPE {}\nCOUNT {}\nWIDTH {} HEIGHT {}{} POINTS {}\n",
-            r.data, r.version.empty() ? " (no VERSION)" : " v" + r.version, join(r.fields),
-            join(r.sizes), join(r.types), join(r.counts), r.width, r.height,
-            r.height > 1 ? " (organised)" : "", r.points);
+        *header =
+            fmt::format("pcd {}{}\nFIELDS {}\nSIZE {}\nTYPE {}\nCOUNT {}\nWIDTH {} HEIGHT {}{} POINTS {}\n", r.data,
+                        r.version.empty() ? " (no VERSION)" : " v" + r.version, join(r.fields), join(r.sizes),
+                        join(r.types), join(r.counts), r.width, r.height, r.height > 1 ? " (organised)" : "", r.points);
         if (r.dropped_non_finite > 0)
-          *header +=
-              fmt::format("{} points with NaN/Inf coordinates dropped\n", r.dropped_non_finite);
-        if (r.dropped_unlabelled > 0)
-          *header += fmt::format("{} points labelled 0 dropped\n", r.dropped_unlabelled);
+          *header += fmt::format("{} points with NaN/Inf coordinates dropped\n", r.dropped_non_finite);
+        if (r.dropped_unlabelled > 0) *header += fmt::format("{} points labelled 0 dropped\n", r.dropped_unlabelled);
       }
       return room;
     }
@@ -142,8 +138,7 @@ std::vector<std::string> manifest_class_names(const std::string& manifest) {
   return names;
 }
 
-Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
-                     std::string* header) {
+Room read_cloud_impl(const std::string& path, const CloudReadOptions& options, std::string* header) {
   const CloudFormat format = resolve(path, options.format);
   if (options.confidence) options.confidence->clear();
   Room room = read_raw(path, options, format, header);
@@ -158,11 +153,14 @@ Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
                    std::all_of(j["origin"].begin(), j["origin"].end(), [](const Json& v) { return v.is_number(); }),
                sidecar, ": expected {\"origin\": [x, y, z]}, got ", j["origin"].dump());
       for (size_t a = 0; a < 3; ++a) room.origin[a] = j["origin"][a].get<double>();
-      if (header) *header += fmt::format("origin from {}: {:.3f} {:.3f} {:.3f}\n", sidecar, room.origin[0], room.origin[1], room.origin[2]);
+      if (header)
+        *header += fmt::format("origin from {}: {:.3f} {:.3f} {:.3f}\n", sidecar, room.origin[0], room.origin[1],
+                               room.origin[2]);
     }
     if (j.contains("class_names")) {
       PM_CHECK(j["class_names"].is_array() && !j["class_names"].empty() &&
-                   std::all_of(j["class_names"].begin(), j["class_names"].end(), [](const Json& v) { return v.is_string(); }),
+                   std::all_of(j["class_names"].begin(), j["class_names"].end(),
+                               [](const Json& v) { return v.is_string(); }),
                sidecar, ": expected {\"class_names\": [\"name\", ...]}, got ", j["class_names"].dump());
       room.class_names = j["class_names"].get<std::vector<std::string>>();
     }
@@ -181,8 +179,7 @@ Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
     }
   }
   if (!options.labels_path.empty()) {
-    if (room.has_label())
-      log::info("{}: labels from {} replace the file's own", path, options.labels_path);
+    if (room.has_label()) log::info("{}: labels from {} replace the file's own", path, options.labels_path);
     room.label = read_label_file(options.labels_path, room.size());
   }
   if (options.drop_non_finite) {
@@ -197,16 +194,14 @@ Room read_cloud_impl(const std::string& path, const CloudReadOptions& options,
       conf->resize(kept);
     }
     const int64_t dropped = drop_non_finite_points(room);
-    if (dropped > 0)
-      log::warn("{}: dropped {} of {} points with NaN/Inf coordinates", path, dropped, before);
+    if (dropped > 0) log::warn("{}: dropped {} of {} points with NaN/Inf coordinates", path, dropped, before);
   }
   float biggest = 0.0f;
   for (float v : room.xyz)
     if (std::isfinite(v)) biggest = std::max(biggest, std::fabs(v));
   if (biggest > kHugeCoordinate)
-    log::warn(
-        "{}: coordinates reach {:g}; expected metres (|x| < {:g}); is the unit or the file right?",
-        path, biggest, kHugeCoordinate);
+    log::warn("{}: coordinates reach {:g}; expected metres (|x| < {:g}); is the unit or the file right?", path, biggest,
+              kHugeCoordinate);
   return room;
 }
 
@@ -235,8 +230,8 @@ std::string cloud_format_name(CloudFormat format) {
 }
 
 CloudFormat parse_cloud_format(const std::string& name) {
-  for (CloudFormat f : {CloudFormat::kAuto, CloudFormat::kNpy, CloudFormat::kPly, CloudFormat::kPcd,
-                        CloudFormat::kText, CloudFormat::kBin, CloudFormat::kLas, CloudFormat::kE57})
+  for (CloudFormat f : {CloudFormat::kAuto, CloudFormat::kNpy, CloudFormat::kPly, CloudFormat::kPcd, CloudFormat::kText,
+                        CloudFormat::kBin, CloudFormat::kLas, CloudFormat::kE57})
     if (name == cloud_format_name(f)) return f;
   fail(cat("cloud format: expected one of auto npy ply pcd text bin las e57, got \"", name, "\""));
 }
@@ -263,9 +258,7 @@ int64_t drop_non_finite_points(Room& room) {
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
     if (kept != i) {
       std::copy(p, p + 3, &room.xyz[static_cast<size_t>(3 * kept)]);
-      if (rgb)
-        std::copy_n(&room.rgb[static_cast<size_t>(3 * i)], 3,
-                    &room.rgb[static_cast<size_t>(3 * kept)]);
+      if (rgb) std::copy_n(&room.rgb[static_cast<size_t>(3 * i)], 3, &room.rgb[static_cast<size_t>(3 * kept)]);
       if (label) room.label[static_cast<size_t>(kept)] = room.label[static_cast<size_t>(i)];
     }
     ++kept;
@@ -297,8 +290,7 @@ void write_cloud(const std::string& path, const Room& room, const CloudWriteOpti
     write_file_atomic(cloud_sidecar_path(path), j.dump(1) + "\n");
   }
   PM_CHECK(options.confidence == nullptr || format == CloudFormat::kPly, path,
-           ": per-point confidence is written to .ply only, got format ",
-           cloud_format_name(format));
+           ": per-point confidence is written to .ply only, got format ", cloud_format_name(format));
   switch (format) {
     case CloudFormat::kNpy:
       write_npy_cloud(path, room);
@@ -330,8 +322,8 @@ void write_cloud(const std::string& path, const Room& room, const CloudWriteOpti
       LasWriteOptions lo;
       lo.version_minor = options.las_version_minor;
       lo.point_format = options.las_point_format >= 0 ? options.las_point_format
-                        : lo.version_minor == 4        ? (room.has_rgb() ? 7 : 6)
-                                                       : (room.has_rgb() ? 3 : 1);
+                        : lo.version_minor == 4       ? (room.has_rgb() ? 7 : 6)
+                                                      : (room.has_rgb() ? 3 : 1);
       write_las_room(path, room, lo);
       return;
     }
@@ -346,13 +338,11 @@ std::string describe_cloud(const std::string& path, const CloudReadOptions& opti
   std::string header;
   const Room room = read_cloud_impl(path, options, &header);
   const int64_t n = room.size();
-  std::string s = fmt::format("file:    {}\nformat:  {}\n", path,
-                              cloud_format_name(resolve(path, options.format)));
+  std::string s = fmt::format("file:    {}\nformat:  {}\n", path, cloud_format_name(resolve(path, options.format)));
   std::string indented;
   for (size_t pos = 0; pos < header.size();) {
     const size_t end = header.find('\n', pos);
-    indented +=
-        (indented.empty() ? "header:  " : "         ") + header.substr(pos, end - pos) + "\n";
+    indented += (indented.empty() ? "header:  " : "         ") + header.substr(pos, end - pos) + "\n";
     pos = end == std::string::npos ? header.size() : end + 1;
   }
   s += indented;
@@ -390,8 +380,9 @@ std::string describe_cloud(const std::string& path, const CloudReadOptions& opti
     s += fmt::format("         {:>6}: {:>10} ({:.1f}%){}\n", label, count,
                      100.0 * static_cast<double>(count) / static_cast<double>(n),
                      asprs ? "  " + asprs_class_name(label)
-                     : label >= 0 && label < static_cast<int32_t>(room.class_names.size()) ? "  " + room.class_names[static_cast<size_t>(label)]
-                                                                                            : "");
+                     : label >= 0 && label < static_cast<int32_t>(room.class_names.size())
+                         ? "  " + room.class_names[static_cast<size_t>(label)]
+                         : "");
   }
   return s;
 }

@@ -18,21 +18,21 @@ CloudFormat parse_cloud_format(const std::string& name);
 CloudFormat cloud_format_of(const std::string& path);
 
 struct CloudReadOptions {
-  CloudFormat format = CloudFormat::kAuto;  // kAuto: by extension
-  int label_column = -1;    // text: 0-based label column; -1: by column count (see TextReadOptions)
-  std::string labels_path;  // per-point labels from another file (.bin int64, .label, .txt)
-  int bin_columns = 6;      // .bin: float32 values per point (6: x y z r g b)
-  bool skip_bad_lines = false;  // text: skip malformed lines with a warning
-  bool mosd_two_class = false;  // pcd: mOSD labels → 0 table, 1 object
-  bool drop_non_finite = true;  // drop points with NaN/Inf coordinates, with a warning
+  CloudFormat format = CloudFormat::kAuto;   // kAuto: by extension
+  int label_column = -1;                     // text: 0-based label column; -1: by column count (see TextReadOptions)
+  std::string labels_path;                   // per-point labels from another file (.bin int64, .label, .txt)
+  int bin_columns = 6;                       // .bin: float32 values per point (6: x y z r g b)
+  bool skip_bad_lines = false;               // text: skip malformed lines with a warning
+  bool mosd_two_class = false;               // pcd: mOSD labels → 0 table, 1 object
+  bool drop_non_finite = true;               // drop points with NaN/Inf coordinates, with a warning
   std::vector<float>* confidence = nullptr;  // ply: receives the per-point `confidence` ([P], kept
                                              // with the points); cleared for files without one
 };
 
 /// Reads any supported cloud; room.name = the file's stem; room.origin from the file (LAS, E57) or
 /// from the sidecar "<path>.pointmaml.json" that write_cloud leaves beside a shifted cloud;
-/// room.class_names from that sidecar, or for a prepared room (.npy) from the manifest beside it. Labels from `labels_path` replace the
-/// file's own. Points with NaN/Inf coordinates are dropped with a warning giving the count;
+/// room.class_names from that sidecar, or for a prepared room (.npy) from the manifest beside it. Labels from
+/// `labels_path` replace the file's own. Points with NaN/Inf coordinates are dropped with a warning giving the count;
 /// coordinates beyond 1e6 (m) are kept but warned about (a wrong unit or a corrupt file).
 // returns xyz: [P,3] float32, rgb: [P,3] uint8 or empty, label: [P] int32 or empty
 Room read_cloud(const std::string& path, const CloudReadOptions& options = {});
@@ -41,8 +41,8 @@ struct CloudWriteOptions {
   CloudFormat format = CloudFormat::kAuto;         // kAuto: by extension
   bool ascii = false;                              // ply/pcd: text body instead of binary
   const std::vector<float>* confidence = nullptr;  // ply only: [P] per-point confidence
-  int las_version_minor = 2;  // las: LAS 1.<minor>
-  int las_point_format = -1;  // las: 0..10; -1: 3 with colour, 1 without (7 / 6 in LAS 1.4)
+  int las_version_minor = 2;                       // las: LAS 1.<minor>
+  int las_point_format = -1;                       // las: 0..10; -1: 3 with colour, 1 without (7 / 6 in LAS 1.4)
 };
 
 /// Writes by extension: .npy ([P,7] float32), .ply, .pcd, .txt/.xyz/.pts (spaces), .csv (commas),

@@ -263,18 +263,17 @@ E57Reader::E57Reader(const std::string& path) : impl_(std::make_unique<Impl>()) 
     const uint32_t got = (uint32_t{pg[page - 4]} << 24) | (uint32_t{pg[page - 3]} << 16) |
                          (uint32_t{pg[page - 2]} << 8) | uint32_t{pg[page - 1]};
     PM_CHECK(want == got, path, ": page ", p, " (bytes ", p * page, "..", (p + 1) * page - 1,
-             "): CRC-32C check failed (stored ", fmt::format("{:08x}", got), ", computed ",
-             fmt::format("{:08x}", want), "): the file is damaged");
+             "): CRC-32C check failed (stored ", fmt::format("{:08x}", got), ", computed ", fmt::format("{:08x}", want),
+             "): the file is damaged");
     std::memcpy(impl_->logical.data() + p * (page - 4), pg, page - 4);
   }
   const uint64_t logical_size = pages * (page - 4);
   const uint64_t xml_at = impl_->to_logical(info_.xml_offset);
   PM_CHECK(info_.xml_offset < size && info_.xml_length <= logical_size - xml_at && info_.xml_length > 0, path,
-           ": expected the XML section (", info_.xml_length, " bytes at byte ", info_.xml_offset,
-           ") within the file");
+           ": expected the XML section (", info_.xml_length, " bytes at byte ", info_.xml_offset, ") within the file");
   xmlDoc* doc = xmlReadMemory(reinterpret_cast<const char*>(impl_->logical.data() + xml_at),
-                              static_cast<int>(std::min<uint64_t>(info_.xml_length, INT32_MAX)), path.c_str(),
-                              nullptr, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+                              static_cast<int>(std::min<uint64_t>(info_.xml_length, INT32_MAX)), path.c_str(), nullptr,
+                              XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
   if (doc == nullptr) {
     const xmlError* e = xmlGetLastError();
     fail(cat(path, ": XML section line ", e ? e->line : 0, ": expected well-formed XML, got ",
@@ -321,8 +320,8 @@ E57ScanData E57Reader::read_scan(size_t index) const {
            sec + kSectionHeader <= logical_size ? "id " + std::to_string(L[sec]) : "the end of the file");
   const uint64_t sec_len = load<uint64_t>(L.data() + sec + 8);
   const uint64_t data_phys = load<uint64_t>(L.data() + sec + 16);
-  PM_CHECK(sec_len <= logical_size - sec && data_phys < info_.physical_length, where,
-           ": the section header (", sec_len, " bytes, data at byte ", data_phys, ") runs past the file");
+  PM_CHECK(sec_len <= logical_size - sec && data_phys < info_.physical_length, where, ": the section header (", sec_len,
+           " bytes, data at byte ", data_phys, ") runs past the file");
   const uint64_t index_phys = load<uint64_t>(L.data() + sec + 24);
   uint64_t sec_end = sec + sec_len;
   // The index packets (at indexPhysicalOffset, after the data) only help seeking: not walked.
@@ -387,9 +386,9 @@ Room read_e57_room(const std::string& path, std::string* summary) {
   std::vector<uint8_t> rgb;
   bool any_colour = false;
   for (const E57Scan& s : info.scans) any_colour |= s.field("colorRed") >= 0;
-  std::string report = fmt::format("E57 {}.{}, {} scan(s), {} image(s), page size {}, every page's CRC-32C checked\n",
-                                 info.version_major, info.version_minor, info.scans.size(), info.images,
-                                 info.page_size);
+  std::string report =
+      fmt::format("E57 {}.{}, {} scan(s), {} image(s), page size {}, every page's CRC-32C checked\n",
+                  info.version_major, info.version_minor, info.scans.size(), info.images, info.page_size);
   if (!info.library_version.empty()) report += "written by " + info.library_version + "\n";
   for (size_t k = 0; k < info.scans.size(); ++k) {
     const E57Scan& s = info.scans[k];
@@ -407,15 +406,20 @@ Room read_e57_room(const std::string& path, std::string* summary) {
       const E57Field* f = colour[c] >= 0 ? &s.prototype[static_cast<size_t>(colour[c])] : nullptr;
       const auto mn = s.color_limits.find(std::string("color") + cname[c] + "Minimum");
       const auto mx = s.color_limits.find(std::string("color") + cname[c] + "Maximum");
-      lo[c] = mn != s.color_limits.end() ? mn->second : f && f->type != E57Field::Type::kFloat ? static_cast<double>(f->int_min) : 0.0;
-      const double hi = mx != s.color_limits.end() ? mx->second : f && f->type != E57Field::Type::kFloat ? static_cast<double>(f->int_max) : 1.0;
+      lo[c] = mn != s.color_limits.end()               ? mn->second
+              : f && f->type != E57Field::Type::kFloat ? static_cast<double>(f->int_min)
+                                                       : 0.0;
+      const double hi = mx != s.color_limits.end()               ? mx->second
+                        : f && f->type != E57Field::Type::kFloat ? static_cast<double>(f->int_max)
+                                                                 : 1.0;
       span[c] = hi > lo[c] ? hi - lo[c] : 1.0;
     }
     const auto& q = s.rotation;
     // Rotation matrix of the unit quaternion (w, x, y, z).
-    const double R[3][3] = {{1 - 2 * (q[2] * q[2] + q[3] * q[3]), 2 * (q[1] * q[2] - q[0] * q[3]), 2 * (q[1] * q[3] + q[0] * q[2])},
-                            {2 * (q[1] * q[2] + q[0] * q[3]), 1 - 2 * (q[1] * q[1] + q[3] * q[3]), 2 * (q[2] * q[3] - q[0] * q[1])},
-                            {2 * (q[1] * q[3] - q[0] * q[2]), 2 * (q[2] * q[3] + q[0] * q[1]), 1 - 2 * (q[1] * q[1] + q[2] * q[2])}};
+    const double R[3][3] = {
+        {1 - 2 * (q[2] * q[2] + q[3] * q[3]), 2 * (q[1] * q[2] - q[0] * q[3]), 2 * (q[1] * q[3] + q[0] * q[2])},
+        {2 * (q[1] * q[2] + q[0] * q[3]), 1 - 2 * (q[1] * q[1] + q[3] * q[3]), 2 * (q[2] * q[3] - q[0] * q[1])},
+        {2 * (q[1] * q[3] - q[0] * q[2]), 2 * (q[2] * q[3] + q[0] * q[1]), 1 - 2 * (q[1] * q[1] + q[2] * q[2])}};
     int64_t kept = 0, invalid = 0;
     for (uint64_t i = 0; i < s.record_count; ++i) {
       if (state >= 0 && d.values[static_cast<size_t>(state)][i] != 0) {
@@ -438,20 +442,21 @@ Room read_e57_room(const std::string& path, std::string* summary) {
         xyz.push_back(R[a][0] * p[0] + R[a][1] * p[1] + R[a][2] * p[2] + s.translation[static_cast<size_t>(a)]);
       if (any_colour)
         for (int c = 0; c < 3; ++c) {
-          const double v = colour[c] >= 0 ? (d.values[static_cast<size_t>(colour[c])][i] - lo[c]) / span[c] * 255.0 : 0.5 * 255.0;
+          const double v =
+              colour[c] >= 0 ? (d.values[static_cast<size_t>(colour[c])][i] - lo[c]) / span[c] * 255.0 : 0.5 * 255.0;
           rgb.push_back(static_cast<uint8_t>(std::clamp(std::lround(v), 0L, 255L)));
         }
       ++kept;
     }
-    report += fmt::format("scan {} \"{}\" {}: {} records, {} kept, {} invalid; {} coordinates; fields", k, s.name, s.guid,
-                        s.record_count, kept, invalid, cartesian ? "cartesian" : "spherical");
+    report += fmt::format("scan {} \"{}\" {}: {} records, {} kept, {} invalid; {} coordinates; fields", k, s.name,
+                          s.guid, s.record_count, kept, invalid, cartesian ? "cartesian" : "spherical");
     for (const auto& f : s.prototype) report += " " + f.name;
     report += s.has_pose ? fmt::format("; pose rotation ({:g} {:g} {:g} {:g}) translation ({:g} {:g} {:g})", q[0], q[1],
-                                     q[2], q[3], s.translation[0], s.translation[1], s.translation[2])
-                       : "; no pose";
+                                       q[2], q[3], s.translation[0], s.translation[1], s.translation[2])
+                         : "; no pose";
     if (s.index_bounds.count("rowMaximum") && s.index_bounds.count("columnMaximum"))
       report += fmt::format("; grid {} rows x {} columns{}", s.index_bounds.at("rowMaximum") + 1,
-                          s.index_bounds.at("columnMaximum") + 1, s.grouped_by_line ? " (grouped by line)" : "");
+                            s.index_bounds.at("columnMaximum") + 1, s.grouped_by_line ? " (grouped by line)" : "");
     report += "\n";
     if (any_colour && colour[0] < 0)
       log::warn("{}: scan {} \"{}\" has no colour while others have: its points are grey", path, k, s.name);
@@ -468,7 +473,7 @@ Room read_e57_room(const std::string& path, std::string* summary) {
   for (size_t i = 0; i < 3 * n; ++i) room.xyz[i] = static_cast<float>(xyz[i] - room.origin[i % 3]);
   room.rgb = std::move(rgb);
   report += fmt::format("origin subtracted (scan coordinates = xyz + origin): {:.3f} {:.3f} {:.3f}\n", room.origin[0],
-                      room.origin[1], room.origin[2]);
+                        room.origin[1], room.origin[2]);
   if (summary) *summary = report;
   return room;
 }

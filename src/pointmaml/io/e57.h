@@ -20,7 +20,7 @@ struct E57Field {
   enum class Type { kFloat, kInteger, kScaledInteger };
   std::string name;  // local name: cartesianX, colorRed, rowIndex, normalX (extensions' prefix dropped)
   Type type = Type::kFloat;
-  bool single = false;  // Float: precision="single"
+  bool single = false;               // Float: precision="single"
   int64_t int_min = 0, int_max = 0;  // Integer, ScaledInteger: the stored range
   double scale = 1.0, offset = 0.0;  // ScaledInteger
   int bits = 0;                      // bits per value in the bytestream

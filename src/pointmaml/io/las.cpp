@@ -43,9 +43,7 @@ std::string fixed_string(const uint8_t* p, size_t n) {
   while (!s.empty() && s.back() == ' ') s.pop_back();
   return s;
 }
-void put_string(uint8_t* p, size_t n, const std::string& s) {
-  std::memcpy(p, s.data(), std::min(n, s.size()));
-}
+void put_string(uint8_t* p, size_t n, const std::string& s) { std::memcpy(p, s.data(), std::min(n, s.size())); }
 
 // Bytes of one value of an Extra Bytes data type (1..10), and how many values it holds (the
 // deprecated 11..30 are 2- and 3-tuples of the same types).
@@ -55,16 +53,26 @@ int extra_type_count(int type) { return type == 0 ? 1 : (type - 1) / 10 + 1; }
 
 double load_extra(const uint8_t* p, int type) {
   switch ((type - 1) % 10 + 1) {
-    case 1: return load<uint8_t>(p);
-    case 2: return load<int8_t>(p);
-    case 3: return load<uint16_t>(p);
-    case 4: return load<int16_t>(p);
-    case 5: return load<uint32_t>(p);
-    case 6: return load<int32_t>(p);
-    case 7: return static_cast<double>(load<uint64_t>(p));
-    case 8: return static_cast<double>(load<int64_t>(p));
-    case 9: return load<float>(p);
-    default: return load<double>(p);
+    case 1:
+      return load<uint8_t>(p);
+    case 2:
+      return load<int8_t>(p);
+    case 3:
+      return load<uint16_t>(p);
+    case 4:
+      return load<int16_t>(p);
+    case 5:
+      return load<uint32_t>(p);
+    case 6:
+      return load<int32_t>(p);
+    case 7:
+      return static_cast<double>(load<uint64_t>(p));
+    case 8:
+      return static_cast<double>(load<int64_t>(p));
+    case 9:
+      return load<float>(p);
+    default:
+      return load<double>(p);
   }
 }
 
@@ -75,17 +83,38 @@ void store_extra(uint8_t* p, int type, double v, const std::string& where) {
     return r;
   };
   switch (type) {
-    case 1: store(p, static_cast<uint8_t>(fit(0, 255))); return;
-    case 2: store(p, static_cast<int8_t>(fit(-128, 127))); return;
-    case 3: store(p, static_cast<uint16_t>(fit(0, 65535))); return;
-    case 4: store(p, static_cast<int16_t>(fit(-32768, 32767))); return;
-    case 5: store(p, static_cast<uint32_t>(fit(0, 4294967295.0))); return;
-    case 6: store(p, static_cast<int32_t>(fit(-2147483648.0, 2147483647.0))); return;
-    case 7: store(p, static_cast<uint64_t>(fit(0, 1.8e19))); return;
-    case 8: store(p, static_cast<int64_t>(fit(-9.2e18, 9.2e18))); return;
-    case 9: store(p, static_cast<float>(v)); return;
-    case 10: store(p, v); return;
-    default: fail(cat(where, ": expected an Extra Bytes data type 1..10 to write, got ", type));
+    case 1:
+      store(p, static_cast<uint8_t>(fit(0, 255)));
+      return;
+    case 2:
+      store(p, static_cast<int8_t>(fit(-128, 127)));
+      return;
+    case 3:
+      store(p, static_cast<uint16_t>(fit(0, 65535)));
+      return;
+    case 4:
+      store(p, static_cast<int16_t>(fit(-32768, 32767)));
+      return;
+    case 5:
+      store(p, static_cast<uint32_t>(fit(0, 4294967295.0)));
+      return;
+    case 6:
+      store(p, static_cast<int32_t>(fit(-2147483648.0, 2147483647.0)));
+      return;
+    case 7:
+      store(p, static_cast<uint64_t>(fit(0, 1.8e19)));
+      return;
+    case 8:
+      store(p, static_cast<int64_t>(fit(-9.2e18, 9.2e18)));
+      return;
+    case 9:
+      store(p, static_cast<float>(v));
+      return;
+    case 10:
+      store(p, v);
+      return;
+    default:
+      fail(cat(where, ": expected an Extra Bytes data type 1..10 to write, got ", type));
   }
 }
 
@@ -121,9 +150,11 @@ std::string laz_refusal(const std::string& path) {
     const fs::path dir = dirs.substr(pos, end - pos);
     std::error_code ec;
     if (!dir.empty() && fs::exists(dir / "laszip", ec))
-      fix = fmt::format("decompress it first: laszip -i {} -o {}", path, fs::path(path).replace_extension(".las").string());
+      fix = fmt::format("decompress it first: laszip -i {} -o {}", path,
+                        fs::path(path).replace_extension(".las").string());
     else if (!dir.empty() && fs::exists(dir / "pdal", ec))
-      fix = fmt::format("decompress it first: pdal translate {} {}", path, fs::path(path).replace_extension(".las").string());
+      fix = fmt::format("decompress it first: pdal translate {} {}", path,
+                        fs::path(path).replace_extension(".las").string());
     pos = end + 1;
   }
   if (fix.empty())
@@ -191,8 +222,8 @@ LasHeader parse_header(const MappedFile& f, bool keep_vlr_data) {
     v.length = load<uint16_t>(b + at + 20);
     v.description = fixed_string(b + at + 22, 32);
     const uint64_t body = at + kVlrHeader;
-    PM_CHECK(body + v.length <= h.offset_to_point_data && body + v.length <= size, path, ": VLR ", i, " (",
-             v.user_id, "/", v.record_id, ") at byte ", at, ": expected its ", v.length,
+    PM_CHECK(body + v.length <= h.offset_to_point_data && body + v.length <= size, path, ": VLR ", i, " (", v.user_id,
+             "/", v.record_id, ") at byte ", at, ": expected its ", v.length,
              " bytes to end before the point data (byte ", h.offset_to_point_data, ")");
     if (v.user_id == "LASF_Spec" && v.record_id == 4) h.extra_dims = parse_extra_bytes(v, b + body, path);
     if (keep_vlr_data) v.data.assign(b + body, b + body + v.length);
@@ -200,7 +231,8 @@ LasHeader parse_header(const MappedFile& f, bool keep_vlr_data) {
     at = body + h.vlrs.back().length;
   }
   std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   const bool laz = ext == ".laz" || (format_byte & 0xC0) != 0 ||
                    std::any_of(h.vlrs.begin(), h.vlrs.end(), [](const LasVlr& v) { return is_laszip_vlr(v); });
   if (laz) fail(laz_refusal(path));
@@ -235,8 +267,8 @@ LasHeader parse_header(const MappedFile& f, bool keep_vlr_data) {
       v.record_id = load<uint16_t>(b + e + 18);
       v.length = load<uint64_t>(b + e + 20);
       v.description = fixed_string(b + e + 28, 32);
-      PM_CHECK(v.length <= size - e - kEvlrHeader, path, ": EVLR ", i, " (", v.user_id, "/", v.record_id,
-               ") at byte ", e, ": expected ", v.length, " bytes within the file, got ", size - e - kEvlrHeader);
+      PM_CHECK(v.length <= size - e - kEvlrHeader, path, ": EVLR ", i, " (", v.user_id, "/", v.record_id, ") at byte ",
+               e, ": expected ", v.length, " bytes within the file, got ", size - e - kEvlrHeader);
       if (keep_vlr_data) v.data.assign(b + e + kEvlrHeader, b + e + kEvlrHeader + v.length);
       e += kEvlrHeader + v.length;
       h.evlrs.push_back(std::move(v));
@@ -258,17 +290,49 @@ Layout layout_of(int format) {
   Layout l;
   l.extended = format >= 6;
   switch (format) {
-    case 1: l.gps = 20; break;
-    case 2: l.rgb = 20; break;
-    case 3: l.gps = 20; l.rgb = 28; break;
-    case 4: l.gps = 20; l.wave = 28; break;
-    case 5: l.gps = 20; l.rgb = 28; l.wave = 34; break;
-    case 6: l.gps = 22; break;
-    case 7: l.gps = 22; l.rgb = 30; break;
-    case 8: l.gps = 22; l.rgb = 30; l.nir = 36; break;
-    case 9: l.gps = 22; l.wave = 30; break;
-    case 10: l.gps = 22; l.rgb = 30; l.nir = 36; l.wave = 38; break;
-    default: break;
+    case 1:
+      l.gps = 20;
+      break;
+    case 2:
+      l.rgb = 20;
+      break;
+    case 3:
+      l.gps = 20;
+      l.rgb = 28;
+      break;
+    case 4:
+      l.gps = 20;
+      l.wave = 28;
+      break;
+    case 5:
+      l.gps = 20;
+      l.rgb = 28;
+      l.wave = 34;
+      break;
+    case 6:
+      l.gps = 22;
+      break;
+    case 7:
+      l.gps = 22;
+      l.rgb = 30;
+      break;
+    case 8:
+      l.gps = 22;
+      l.rgb = 30;
+      l.nir = 36;
+      break;
+    case 9:
+      l.gps = 22;
+      l.wave = 30;
+      break;
+    case 10:
+      l.gps = 22;
+      l.rgb = 30;
+      l.nir = 36;
+      l.wave = 38;
+      break;
+    default:
+      break;
   }
   return l;
 }
@@ -348,9 +412,11 @@ bool las_format_has_rgb(int format) { return layout_of(format).rgb >= 0; }
 bool las_format_has_gps(int format) { return layout_of(format).gps >= 0; }
 
 std::vector<std::string> asprs_class_names() {
-  return {"never classified", "unassigned", "ground", "low vegetation", "medium vegetation", "high vegetation",
-          "building", "low point", "model key-point", "water", "rail", "road surface", "overlap",
-          "wire guard", "wire conductor", "transmission tower", "wire connector", "bridge deck", "high noise"};
+  return {"never classified",  "unassigned",      "ground",         "low vegetation",
+          "medium vegetation", "high vegetation", "building",       "low point",
+          "model key-point",   "water",           "rail",           "road surface",
+          "overlap",           "wire guard",      "wire conductor", "transmission tower",
+          "wire connector",    "bridge deck",     "high noise"};
 }
 
 std::string asprs_class_name(int code) {
@@ -419,11 +485,11 @@ Room read_las_room(const std::string& path, std::string* summary) {
   for (size_t i = 0; i < n; ++i) {
     const uint8_t* r = data + i * rec;
     for (size_t a = 0; a < 3; ++a)
-      room.xyz[3 * i + a] =
-          static_cast<float>((static_cast<int64_t>(load<int32_t>(r + 4 * a)) - base[a]) * h.scale[a]);
+      room.xyz[3 * i + a] = static_cast<float>((static_cast<int64_t>(load<int32_t>(r + 4 * a)) - base[a]) * h.scale[a]);
     room.label[i] = r[class_at] & class_mask;
     if (l.rgb >= 0)
-      for (size_t c = 0; c < 3; ++c) room.rgb[3 * i + c] = static_cast<uint8_t>(load<uint16_t>(r + l.rgb + 2 * c) >> shift);
+      for (size_t c = 0; c < 3; ++c)
+        room.rgb[3 * i + c] = static_cast<uint8_t>(load<uint16_t>(r + l.rgb + 2 * c) >> shift);
   }
   if (summary) {
     std::string s = fmt::format("LAS {}, point format {}, {} bytes per record ({} extra), {} points", h.version(),
@@ -541,7 +607,8 @@ void write_las(const std::string& path, const LasCloud& cloud, const LasWriteOpt
       r[14] = static_cast<uint8_t>(ret | (nret << 3) | (dir << 6) | (edge << 7));
       r[15] = static_cast<uint8_t>(cls | (flags << 5));
       const int16_t angle = at(p.scan_angle, int16_t{0});
-      PM_CHECK(angle >= -128 && angle <= 127, where, ": format ", format, " stores the scan angle as int8, got ", angle);
+      PM_CHECK(angle >= -128 && angle <= 127, where, ": format ", format, " stores the scan angle as int8, got ",
+               angle);
       r[16] = static_cast<uint8_t>(static_cast<int8_t>(angle));
       r[17] = at(p.user_data, uint8_t{0});
       store(r + 18, at(p.point_source_id, uint16_t{0}));
@@ -587,8 +654,8 @@ void write_las(const std::string& path, const LasCloud& cloud, const LasWriteOpt
   b[104] = static_cast<uint8_t>(format);
   store(b + 105, static_cast<uint16_t>(rec));
   const bool legacy_ok = format < 6 && n <= 0xFFFFFFFFull;
-  PM_CHECK(legacy_ok || format >= 6 || o.version_minor == 4, path, ": ", n,
-           " points do not fit LAS 1.", o.version_minor, "'s 32-bit count; write LAS 1.4");
+  PM_CHECK(legacy_ok || format >= 6 || o.version_minor == 4, path, ": ", n, " points do not fit LAS 1.",
+           o.version_minor, "'s 32-bit count; write LAS 1.4");
   store(b + 107, static_cast<uint32_t>(legacy_ok ? n : 0));
   for (size_t r = 0; r < 5; ++r) store(b + 111 + 4 * r, static_cast<uint32_t>(legacy_ok ? by_return[r] : 0));
   for (size_t a = 0; a < 3; ++a) {
@@ -659,8 +726,8 @@ void write_las_room(const std::string& path, const Room& room, const LasWriteOpt
 void write_las_labels(const std::string& input, const std::string& output, const std::vector<int32_t>& labels) {
   const MappedFile f(input);
   const LasHeader h = parse_header(f, false);
-  PM_CHECK(labels.size() == h.point_count, output, ": expected one label per point of ", input, " (",
-           h.point_count, "), got ", labels.size());
+  PM_CHECK(labels.size() == h.point_count, output, ": expected one label per point of ", input, " (", h.point_count,
+           "), got ", labels.size());
   std::string bytes(reinterpret_cast<const char*>(f.data()), f.size());
   uint8_t* data = reinterpret_cast<uint8_t*>(bytes.data()) + h.offset_to_point_data;
   const bool extended = h.point_format >= 6;

@@ -40,7 +40,7 @@ struct LasHeader {
   uint32_t offset_to_point_data = 0;
   int point_format = 0;  // 0..10 (bits 6-7 of the stored byte, LAZ's mark, removed)
   uint16_t record_length = 0;
-  uint64_t point_count = 0;          // the 1.4 64-bit count where there is one, else the legacy one
+  uint64_t point_count = 0;  // the 1.4 64-bit count where there is one, else the legacy one
   uint32_t legacy_point_count = 0;
   std::array<uint64_t, 15> points_by_return{};
   std::array<double, 3> scale{1, 1, 1}, offset{}, min{}, max{};
@@ -63,15 +63,15 @@ std::vector<std::string> asprs_class_names();
 
 /// Every field of every record, as stored (xyz scaled). Empty vectors for fields the format lacks.
 struct LasPoints {
-  std::vector<double> xyz;  // [P,3] raw · scale + offset
+  std::vector<double> xyz;       // [P,3] raw · scale + offset
   std::vector<int32_t> raw_xyz;  // [P,3] the stored integers
   std::vector<uint16_t> intensity, point_source_id;
   std::vector<uint8_t> return_number, number_of_returns, classification, user_data;
-  std::vector<uint8_t> class_flags;      // bit 0 synthetic, 1 key-point, 2 withheld, 3 overlap (6-10)
+  std::vector<uint8_t> class_flags;  // bit 0 synthetic, 1 key-point, 2 withheld, 3 overlap (6-10)
   std::vector<uint8_t> scan_direction, edge_of_flight_line, scanner_channel;
-  std::vector<int16_t> scan_angle;       // int8 degrees (0-5) or int16 in 0.006° (6-10), as stored
+  std::vector<int16_t> scan_angle;  // int8 degrees (0-5) or int16 in 0.006° (6-10), as stored
   std::vector<double> gps_time;
-  std::vector<uint16_t> rgb;             // [P,3] as stored (16-bit)
+  std::vector<uint16_t> rgb;  // [P,3] as stored (16-bit)
   std::vector<uint16_t> nir;
   std::vector<uint8_t> wave_descriptor_index;
   std::vector<std::vector<double>> extra;  // per LasExtraDim: value · scale + offset

@@ -45,7 +45,8 @@ class HeaderParser {
       expect(':');
       skip();
       if (key == "descr") {
-        if (peek() == '[') fail(cat(path_, ": expected a plain numeric dtype, got a structured dtype; save a plain array"));
+        if (peek() == '[')
+          fail(cat(path_, ": expected a plain numeric dtype, got a structured dtype; save a plain array"));
         *descr = string_literal();
         have_descr = true;
       } else if (key == "fortran_order") {
@@ -99,7 +100,8 @@ class HeaderParser {
       if (!std::isdigit(static_cast<unsigned char>(peek()))) bad("a non-negative dimension");
       int64_t v = 0;
       while (std::isdigit(static_cast<unsigned char>(peek()))) {
-        PM_CHECK(v <= (std::numeric_limits<int64_t>::max() - 9) / 10, path_, ": expected a dimension that fits 64 bits");
+        PM_CHECK(v <= (std::numeric_limits<int64_t>::max() - 9) / 10, path_,
+                 ": expected a dimension that fits 64 bits");
         v = v * 10 + (s_[i_++] - '0');
       }
       // Python 2 numpy wrote longs as 3L.
@@ -199,7 +201,8 @@ NpyArray read_npy_impl(const std::string& path, bool with_data) {
            file_size < 10 ? cat("a file of ", file_size, " bytes") : std::string("other data"));
   const int major = static_cast<unsigned char>(pre[6]);
   PM_CHECK(major >= 1 && major <= 3, path, ": expected .npy format version 1, 2 or 3, got ", major);
-  uint64_t header_len = static_cast<unsigned char>(pre[8]) | (static_cast<unsigned>(static_cast<unsigned char>(pre[9])) << 8);
+  uint64_t header_len =
+      static_cast<unsigned char>(pre[8]) | (static_cast<unsigned>(static_cast<unsigned char>(pre[9])) << 8);
   size_t preamble = 10;
   if (major >= 2) {
     in.read(pre + 10, 2);
@@ -234,8 +237,8 @@ NpyArray read_npy_impl(const std::string& path, bool with_data) {
   if (!with_data) return a;
   a.bytes.resize(static_cast<size_t>(data_size));
   if (data_size > 0) in.read(a.bytes.data(), static_cast<std::streamsize>(data_size));
-  PM_CHECK(static_cast<uint64_t>(in.gcount()) == data_size || data_size == 0, path, ": read failed after ",
-           in.gcount(), " of ", data_size, " data bytes");
+  PM_CHECK(static_cast<uint64_t>(in.gcount()) == data_size || data_size == 0, path, ": read failed after ", in.gcount(),
+           " of ", data_size, " data bytes");
   return a;
 }
 
@@ -244,8 +247,7 @@ NpyArray read_npy_impl(const std::string& path, bool with_data) {
 NpyArray read_npy(const std::string& path) { return read_npy_impl(path, true); }
 NpyArray read_npy_header(const std::string& path) { return read_npy_impl(path, false); }
 
-void write_npy(const std::string& path, const std::string& dtype, const std::vector<int64_t>& shape,
-               const void* data) {
+void write_npy(const std::string& path, const std::string& dtype, const std::vector<int64_t>& shape, const void* data) {
   const std::string d = normalise_dtype(dtype, path);
   uint64_t count = 1;
   for (auto s : shape) {
@@ -312,7 +314,8 @@ Room read_npy_cloud(const std::string& path, NpyCloudReport* report) {
            shape_text(a.shape));
   if (a.dtype == "<f4") return cloud_from<float>(a, path, report);
   if (a.dtype == "<f8") return cloud_from<double>(a, path, report);
-  fail(cat(path, ": expected a float32 or float64 point cloud, got dtype ", a.dtype, "; convert with arr.astype('<f4')"));
+  fail(cat(path, ": expected a float32 or float64 point cloud, got dtype ", a.dtype,
+           "; convert with arr.astype('<f4')"));
 }
 
 void write_npy_cloud(const std::string& path, const Room& room) {
@@ -320,8 +323,8 @@ void write_npy_cloud(const std::string& path, const Room& room) {
   PM_CHECK(room.xyz.size() % 3 == 0, path, ": expected xyz of [P,3] floats, got ", room.xyz.size(), " values");
   PM_CHECK(room.rgb.empty() || room.rgb.size() == room.xyz.size(), path, ": expected rgb of [", n, ",3], got ",
            room.rgb.size(), " values");
-  PM_CHECK(room.label.empty() || static_cast<int64_t>(room.label.size()) == n, path, ": expected ", n,
-           " labels, got ", room.label.size());
+  PM_CHECK(room.label.empty() || static_cast<int64_t>(room.label.size()) == n, path, ": expected ", n, " labels, got ",
+           room.label.size());
   const int cols = room.has_label() ? 7 : room.has_rgb() ? 6 : 3;
   if (room.has_label() && !room.has_rgb())
     log::warn("{}: the cloud has labels but no colour; written as [P,7] with rgb 0", path);

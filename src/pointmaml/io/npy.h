@@ -14,7 +14,7 @@ struct NpyArray {
   std::vector<int64_t> shape;  // empty for a scalar
   std::vector<char> bytes;     // C order, product(shape) * itemsize bytes
 
-  int64_t size() const;        // number of elements
+  int64_t size() const;  // number of elements
   int itemsize() const;
 };
 
@@ -30,8 +30,7 @@ NpyArray read_npy_header(const std::string& path);
 
 /// Writes a .npy file atomically (version 1.0 header, or 2.0 when it does not fit).
 /// data: product(shape) elements of dtype in C order.
-void write_npy(const std::string& path, const std::string& dtype, const std::vector<int64_t>& shape,
-               const void* data);
+void write_npy(const std::string& path, const std::string& dtype, const std::vector<int64_t>& shape, const void* data);
 
 struct NpyCloudReport {
   int64_t dropped_non_finite = 0;  // rows whose xyz held NaN or Inf

@@ -13,8 +13,8 @@
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
-#include "pointmaml/io/header_tokens.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/io/header_tokens.h"
 
 namespace pointmaml {
 namespace {
@@ -29,8 +29,7 @@ struct Field {
   int size = 4;
   char type = 'F';  // F, U or I
   int64_t count = 1;
-  size_t offset =
-      0;  // bytes from the start of a point (binary), or of the field's block (compressed)
+  size_t offset = 0;  // bytes from the start of a point (binary), or of the field's block (compressed)
   int64_t token = 0;  // index of its first value on an ascii line
   int64_t bytes() const { return size * count; }
 };
@@ -45,16 +44,15 @@ struct Header {
   size_t body_offset = 0;
   int body_first_line = 0;
   int fields_line = 0;
-  size_t stride = 0;   // bytes per point
-  int64_t tokens = 0;  // values per ascii line
+  size_t stride = 0;                     // bytes per point
+  int64_t tokens = 0;                    // values per ascii line
   std::vector<std::string> class_names;  // from a `# classes ...` comment
 };
 
-
-using header::quote;
-using header::split_ws;
 using header::class_names_comment;
 using header::comment_class_names;
+using header::quote;
+using header::split_ws;
 
 bool parse_int(const std::string& s, int64_t* out) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), *out);
@@ -68,8 +66,7 @@ std::string join(const std::vector<std::string>& v) {
 }
 
 Header parse_header(const std::string& path, const std::string& data) {
-  PM_CHECK(!data.empty(), path,
-           ": expected a PCD header (VERSION, FIELDS, ..., DATA), got an empty file");
+  PM_CHECK(!data.empty(), path, ": expected a PCD header (VERSION, FIELDS, ..., DATA), got an empty file");
   Header h;
   size_t pos = 0;
   int line_no = 0;
@@ -88,14 +85,15 @@ Header parse_header(const std::string& path, const std::string& data) {
     const std::string where = cat(path, ": header line ", line_no);
     const auto tok = split_ws(line);
     if (!tok.empty() && tok[0] == "#" && line.size() > 1) {
-      if (auto names = comment_class_names(line.substr(line.find('#') + 1)); !names.empty()) h.class_names = std::move(names);
+      if (auto names = comment_class_names(line.substr(line.find('#') + 1)); !names.empty())
+        h.class_names = std::move(names);
     }
     if (tok.empty() || tok[0][0] == '#') continue;
     const std::string& key = tok[0];
     const std::vector<std::string> rest(tok.begin() + 1, tok.end());
     auto one_int = [&](int64_t* v, int64_t min) {
-      PM_CHECK(rest.size() == 1 && parse_int(rest[0], v) && *v >= min, where, ": expected '", key,
-               " <integer >= ", min, ">', got ", quote(line));
+      PM_CHECK(rest.size() == 1 && parse_int(rest[0], v) && *v >= min, where, ": expected '", key, " <integer >= ", min,
+               ">', got ", quote(line));
     };
     if (key == "VERSION") {
       PM_CHECK(rest.size() == 1, where, ": expected 'VERSION <v>', got ", quote(line));
@@ -124,23 +122,16 @@ Header parse_header(const std::string& path, const std::string& data) {
     } else if (key == "POINTS") {
       one_int(&h.points, 0);
     } else if (key == "VIEWPOINT") {
-      PM_CHECK(rest.size() == 7, where, ": expected 'VIEWPOINT tx ty tz qw qx qy qz', got ",
-               quote(line));
+      PM_CHECK(rest.size() == 7, where, ": expected 'VIEWPOINT tx ty tz qw qx qy qz', got ", quote(line));
     } else if (key == "DATA") {
-      PM_CHECK(rest.size() == 1 &&
-                   (rest[0] == "ascii" || rest[0] == "binary" || rest[0] == "binary_compressed"),
-               where, ": expected 'DATA ascii', 'DATA binary' or 'DATA binary_compressed', got ",
-               quote(line));
-      h.data = rest[0] == "ascii"    ? Data::kAscii
-               : rest[0] == "binary" ? Data::kBinary
-                                     : Data::kCompressed;
+      PM_CHECK(rest.size() == 1 && (rest[0] == "ascii" || rest[0] == "binary" || rest[0] == "binary_compressed"), where,
+               ": expected 'DATA ascii', 'DATA binary' or 'DATA binary_compressed', got ", quote(line));
+      h.data = rest[0] == "ascii" ? Data::kAscii : rest[0] == "binary" ? Data::kBinary : Data::kCompressed;
       h.data_name = rest[0];
       have_data = true;
     } else {
-      fail(cat(
-          where,
-          ": expected a PCD header keyword (VERSION FIELDS SIZE TYPE COUNT WIDTH HEIGHT VIEWPOINT ",
-          "POINTS DATA), got ", quote(line), "; is this a PCD file?"));
+      fail(cat(where, ": expected a PCD header keyword (VERSION FIELDS SIZE TYPE COUNT WIDTH HEIGHT VIEWPOINT ",
+               "POINTS DATA), got ", quote(line), "; is this a PCD file?"));
     }
   }
   h.body_offset = std::min(pos, data.size());
@@ -149,33 +140,31 @@ Header parse_header(const std::string& path, const std::string& data) {
   const std::string where = cat(path, ": header");
   PM_CHECK(!h.fields.empty(), where, ": expected a FIELDS line, got none");
   const size_t nf = h.fields.size();
-  PM_CHECK(have_size && h.sizes.size() == nf, path, ": header line ", size_line,
-           ": expected SIZE with ", nf, " values (one per field of FIELDS ", join([&] {
+  PM_CHECK(have_size && h.sizes.size() == nf, path, ": header line ", size_line, ": expected SIZE with ", nf,
+           " values (one per field of FIELDS ", join([&] {
              std::vector<std::string> n;
              for (const auto& f : h.fields) n.push_back(f.name);
              return n;
            }()),
            "), got ", h.sizes.size());
-  PM_CHECK(have_type && h.types.size() == nf, path, ": header line ", type_line,
-           ": expected TYPE with ", nf, " values (F, U or I per field), got ", h.types.size());
+  PM_CHECK(have_type && h.types.size() == nf, path, ": header line ", type_line, ": expected TYPE with ", nf,
+           " values (F, U or I per field), got ", h.types.size());
   if (!have_count) h.counts.assign(nf, "1");
-  PM_CHECK(h.counts.size() == nf, path, ": header line ", count_line, ": expected COUNT with ", nf,
-           " values, got ", h.counts.size());
+  PM_CHECK(h.counts.size() == nf, path, ": header line ", count_line, ": expected COUNT with ", nf, " values, got ",
+           h.counts.size());
   for (size_t k = 0; k < nf; ++k) {
     Field& f = h.fields[k];
     int64_t size = 0;
-    PM_CHECK(parse_int(h.sizes[k], &size) && (size == 1 || size == 2 || size == 4 || size == 8),
-             path, ": header line ", size_line, ": field '", f.name,
-             "': expected SIZE 1, 2, 4 or 8, got ", quote(h.sizes[k]));
+    PM_CHECK(parse_int(h.sizes[k], &size) && (size == 1 || size == 2 || size == 4 || size == 8), path, ": header line ",
+             size_line, ": field '", f.name, "': expected SIZE 1, 2, 4 or 8, got ", quote(h.sizes[k]));
     f.size = static_cast<int>(size);
-    PM_CHECK(h.types[k] == "F" || h.types[k] == "U" || h.types[k] == "I", path, ": header line ",
-             type_line, ": field '", f.name, "': expected TYPE F, U or I, got ", quote(h.types[k]));
+    PM_CHECK(h.types[k] == "F" || h.types[k] == "U" || h.types[k] == "I", path, ": header line ", type_line,
+             ": field '", f.name, "': expected TYPE F, U or I, got ", quote(h.types[k]));
     f.type = h.types[k][0];
-    PM_CHECK(f.type != 'F' || f.size == 4 || f.size == 8, path, ": header line ", type_line,
-             ": field '", f.name, "': expected a float (TYPE F) of SIZE 4 or 8, got SIZE ", f.size);
-    PM_CHECK(parse_int(h.counts[k], &f.count) && f.count >= 1 && f.count <= (1 << 20), path,
-             ": header line ", count_line, ": field '", f.name, "': expected a COUNT >= 1, got ",
-             quote(h.counts[k]));
+    PM_CHECK(f.type != 'F' || f.size == 4 || f.size == 8, path, ": header line ", type_line, ": field '", f.name,
+             "': expected a float (TYPE F) of SIZE 4 or 8, got SIZE ", f.size);
+    PM_CHECK(parse_int(h.counts[k], &f.count) && f.count >= 1 && f.count <= (1 << 20), path, ": header line ",
+             count_line, ": field '", f.name, "': expected a COUNT >= 1, got ", quote(h.counts[k]));
     f.offset = h.stride;
     f.token = h.tokens;
     h.stride += static_cast<size_t>(f.bytes());
@@ -187,8 +176,8 @@ Header parse_header(const std::string& path, const std::string& data) {
     h.height = 1;
   }
   if (h.points < 0) h.points = h.width * h.height;
-  PM_CHECK(h.width * h.height == h.points, where, ": expected POINTS = WIDTH x HEIGHT = ", h.width,
-           " x ", h.height, " = ", h.width * h.height, ", got POINTS ", h.points);
+  PM_CHECK(h.width * h.height == h.points, where, ": expected POINTS = WIDTH x HEIGHT = ", h.width, " x ", h.height,
+           " = ", h.width * h.height, ", got POINTS ", h.points);
   return h;
 }
 
@@ -206,17 +195,25 @@ double load(const char* p, const Field& f) {
       return f.size == 4 ? load_as<float>(p) : load_as<double>(p);
     case 'U':
       switch (f.size) {
-        case 1: return load_as<uint8_t>(p);
-        case 2: return load_as<uint16_t>(p);
-        case 4: return load_as<uint32_t>(p);
-        default: return load_as<uint64_t>(p);
+        case 1:
+          return load_as<uint8_t>(p);
+        case 2:
+          return load_as<uint16_t>(p);
+        case 4:
+          return load_as<uint32_t>(p);
+        default:
+          return load_as<uint64_t>(p);
       }
     default:
       switch (f.size) {
-        case 1: return load_as<int8_t>(p);
-        case 2: return load_as<int16_t>(p);
-        case 4: return load_as<int32_t>(p);
-        default: return load_as<int64_t>(p);
+        case 1:
+          return load_as<int8_t>(p);
+        case 2:
+          return load_as<int16_t>(p);
+        case 4:
+          return load_as<int32_t>(p);
+        default:
+          return load_as<int64_t>(p);
       }
   }
 }
@@ -232,32 +229,29 @@ int find_field(const Header& h, std::initializer_list<const char*> names) {
 class PointSink {
  public:
   // max_points: the most the file can hold, so a lying header cannot make us reserve gigabytes.
-  PointSink(const std::string& path, const Header& h, const PcdReadOptions& options,
-            int64_t max_points, Room* room)
+  PointSink(const std::string& path, const Header& h, const PcdReadOptions& options, int64_t max_points, Room* room)
       : path_(path), h_(h), options_(options), room_(room) {
     static const char* const kAxis[] = {"x", "y", "z"};
     for (int a = 0; a < 3; ++a) {
       xyz_[a] = find_field(h, {kAxis[a]});
-      PM_CHECK(xyz_[a] >= 0, path, ": header line ", h.fields_line, ": expected a field '",
-               kAxis[a], "' in FIELDS, got ", field_names());
-      PM_CHECK(h.fields[xyz_[a]].count == 1, path, ": header line ", h.fields_line,
-               ": expected field '", kAxis[a], "' with COUNT 1, got ", h.fields[xyz_[a]].count);
+      PM_CHECK(xyz_[a] >= 0, path, ": header line ", h.fields_line, ": expected a field '", kAxis[a],
+               "' in FIELDS, got ", field_names());
+      PM_CHECK(h.fields[xyz_[a]].count == 1, path, ": header line ", h.fields_line, ": expected field '", kAxis[a],
+               "' with COUNT 1, got ", h.fields[xyz_[a]].count);
     }
     rgb_ = find_field(h, {"rgb", "rgba"});
     if (rgb_ >= 0 && (h.fields[rgb_].size != 4 || h.fields[rgb_].count != 1)) {
-      log::warn(
-          "{}: field '{}' has SIZE {} COUNT {}, expected a packed 4-byte colour; colour ignored",
-          path, h.fields[rgb_].name, h.fields[rgb_].size, h.fields[rgb_].count);
+      log::warn("{}: field '{}' has SIZE {} COUNT {}, expected a packed 4-byte colour; colour ignored", path,
+                h.fields[rgb_].name, h.fields[rgb_].size, h.fields[rgb_].count);
       rgb_ = -1;
     }
     label_ = find_field(h, {"label"});
     if (label_ >= 0 && h.fields[label_].count != 1) {
-      log::warn("{}: field 'label' has COUNT {}, expected 1; labels ignored", path,
-                h.fields[label_].count);
+      log::warn("{}: field 'label' has COUNT {}, expected 1; labels ignored", path, h.fields[label_].count);
       label_ = -1;
     }
-    PM_CHECK(!options.mosd_two_class || label_ >= 0, path,
-             ": mOSD two-class labels asked for, but FIELDS ", field_names(), " has no 'label'");
+    PM_CHECK(!options.mosd_two_class || label_ >= 0, path, ": mOSD two-class labels asked for, but FIELDS ",
+             field_names(), " has no 'label'");
     const int64_t reserve = std::min(h.points, max_points);
     room->xyz.reserve(static_cast<size_t>(3 * reserve));
     if (rgb_ >= 0) room->rgb.reserve(static_cast<size_t>(3 * reserve));
@@ -281,8 +275,7 @@ class PointSink {
                h_.fields[xyz_[a]].name, " = ", xyz[a], " does not fit in float32");
     int32_t lab = 0;
     if (label_ >= 0) {
-      PM_CHECK(std::isfinite(label) && label == std::floor(label) &&
-                   label >= std::numeric_limits<int32_t>::min() &&
+      PM_CHECK(std::isfinite(label) && label == std::floor(label) && label >= std::numeric_limits<int32_t>::min() &&
                    label <= std::numeric_limits<int32_t>::max(),
                where(), ": point ", i, ": expected an integer label (int32), got ", label);
       lab = static_cast<int32_t>(label);
@@ -306,15 +299,13 @@ class PointSink {
   void finish(PcdReadReport* report) const {
     if (dropped_non_finite_ > 0) {
       if (h_.height > 1)
-        log::info("{}: {} of the {}x{} organised cloud's points are invalid (NaN) and were dropped",
-                  path_, dropped_non_finite_, h_.width, h_.height);
+        log::info("{}: {} of the {}x{} organised cloud's points are invalid (NaN) and were dropped", path_,
+                  dropped_non_finite_, h_.width, h_.height);
       else
-        log::warn("{}: dropped {} of {} points with NaN/Inf coordinates", path_,
-                  dropped_non_finite_, h_.points);
+        log::warn("{}: dropped {} of {} points with NaN/Inf coordinates", path_, dropped_non_finite_, h_.points);
     }
     if (dropped_unlabelled_ > 0)
-      log::warn("{}: dropped {} points labelled 0 (invalid) for the two-class mOSD labels", path_,
-                dropped_unlabelled_);
+      log::warn("{}: dropped {} points labelled 0 (invalid) for the two-class mOSD labels", path_, dropped_unlabelled_);
     if (report) {
       report->dropped_non_finite = dropped_non_finite_;
       report->dropped_unlabelled = dropped_unlabelled_;
@@ -352,59 +343,47 @@ void decode_binary(const Header& h, PointSink& sink, const FieldAt& field_at, co
   for (int64_t i = 0; i < h.points; ++i) {
     for (int a = 0; a < 3; ++a) xyz[a] = load(field_at(i, sink.x(a)), h.fields[sink.x(a)]);
     const uint32_t rgb = sink.rgb() >= 0 ? bits_of(field_at(i, sink.rgb())) : 0;
-    const double label =
-        sink.label() >= 0 ? load(field_at(i, sink.label()), h.fields[sink.label()]) : 0.0;
+    const double label = sink.label() >= 0 ? load(field_at(i, sink.label()), h.fields[sink.label()]) : 0.0;
     sink.add(xyz, rgb, label, i, [&] { return where(i); });
   }
 }
 
-void read_binary(const std::string& path, const std::string& data, const Header& h,
-                 PointSink& sink) {
+void read_binary(const std::string& path, const std::string& data, const Header& h, PointSink& sink) {
   const size_t avail = data.size() - h.body_offset;
   const size_t need = h.stride * static_cast<size_t>(h.points);
-  PM_CHECK(h.stride == 0 || static_cast<size_t>(h.points) <= avail / h.stride, path, ": byte ",
-           h.body_offset, ": expected ", h.points, " points x ", h.stride, " bytes = ", need,
-           " bytes of binary data, got ", avail, " (", avail / std::max<size_t>(h.stride, 1),
+  PM_CHECK(h.stride == 0 || static_cast<size_t>(h.points) <= avail / h.stride, path, ": byte ", h.body_offset,
+           ": expected ", h.points, " points x ", h.stride, " bytes = ", need, " bytes of binary data, got ", avail,
+           " (", avail / std::max<size_t>(h.stride, 1),
            " points); the file is truncated or its header over-counts POINTS");
   if (avail - need >= h.stride && h.stride > 0)
-    log::warn("{}: {} bytes follow the {} points the header declares; POINTS may under-count", path,
-              avail - need, h.points);
+    log::warn("{}: {} bytes follow the {} points the header declares; POINTS may under-count", path, avail - need,
+              h.points);
   const char* base = data.data() + h.body_offset;
   decode_binary(
-      h, sink,
-      [&](int64_t i, int f) {
-        return base + static_cast<size_t>(i) * h.stride + h.fields[f].offset;
-      },
-      [&](int64_t i) {
-        return cat(path, ": byte ", h.body_offset + static_cast<size_t>(i) * h.stride);
-      });
+      h, sink, [&](int64_t i, int f) { return base + static_cast<size_t>(i) * h.stride + h.fields[f].offset; },
+      [&](int64_t i) { return cat(path, ": byte ", h.body_offset + static_cast<size_t>(i) * h.stride); });
 }
 
-void read_compressed(const std::string& path, const std::string& data, const Header& h,
-                     PointSink& sink) {
+void read_compressed(const std::string& path, const std::string& data, const Header& h, PointSink& sink) {
   const size_t avail = data.size() - h.body_offset;
-  PM_CHECK(avail >= 8, path, ": byte ", h.body_offset,
-           ": expected the 8-byte binary_compressed size header, got ", avail,
-           " bytes; the file is truncated");
+  PM_CHECK(avail >= 8, path, ": byte ", h.body_offset, ": expected the 8-byte binary_compressed size header, got ",
+           avail, " bytes; the file is truncated");
   const char* p = data.data() + h.body_offset;
   const uint32_t compressed = bits_of(p);
   const uint32_t raw = bits_of(p + 4);
   const size_t need = h.stride * static_cast<size_t>(h.points);
-  PM_CHECK(raw == need, path, ": byte ", h.body_offset + 4, ": expected an uncompressed size of ",
-           h.points, " points x ", h.stride, " bytes = ", need, ", got ", raw,
-           "; the header's POINTS or fields are wrong");
+  PM_CHECK(raw == need, path, ": byte ", h.body_offset + 4, ": expected an uncompressed size of ", h.points,
+           " points x ", h.stride, " bytes = ", need, ", got ", raw, "; the header's POINTS or fields are wrong");
   PM_CHECK(compressed <= avail - 8, path, ": byte ", h.body_offset, ": expected ", compressed,
            " bytes of compressed data, got ", avail - 8, "; the file is truncated");
-  PM_CHECK(need <= static_cast<size_t>(compressed) * kLzfMaxRatio + 64, path, ": byte ",
-           h.body_offset, ": expected at most ", kLzfMaxRatio, " times ", compressed,
-           " compressed bytes after decompression, got an uncompressed size of ", need,
-           "; the header is corrupt");
+  PM_CHECK(need <= static_cast<size_t>(compressed) * kLzfMaxRatio + 64, path, ": byte ", h.body_offset,
+           ": expected at most ", kLzfMaxRatio, " times ", compressed,
+           " compressed bytes after decompression, got an uncompressed size of ", need, "; the header is corrupt");
   std::vector<char> buf(need);
   if (need > 0) {
     const unsigned got = lzf_decompress(p + 8, compressed, buf.data(), static_cast<unsigned>(need));
     PM_CHECK(got == need, path, ": byte ", h.body_offset + 8, ": LZF decompression of ", compressed,
-             " bytes failed (expected ", need, " bytes out, got ", got,
-             "); the data is corrupt or truncated");
+             " bytes failed (expected ", need, " bytes out, got ", got, "); the data is corrupt or truncated");
   }
   // Field-major: all values of field 1, then all of field 2, ...
   std::vector<size_t> block(h.fields.size());
@@ -419,9 +398,7 @@ void read_compressed(const std::string& path, const std::string& data, const Hea
       [&](int64_t i, int f) {
         return base + block[f] + static_cast<size_t>(i) * static_cast<size_t>(h.fields[f].bytes());
       },
-      [&](int64_t i) {
-        return cat(path, ": decompressed point ", i, " (data at byte ", h.body_offset, ")");
-      });
+      [&](int64_t i) { return cat(path, ": decompressed point ", i, " (data at byte ", h.body_offset, ")"); });
 }
 
 // An ascii number; "nan" and "inf" are numbers here (PCL writes "nan" for missing points).
@@ -435,8 +412,7 @@ bool parse_number(const char* b, const char* e, double* v) {
   return r.ec == std::errc() && r.ptr == e;
 }
 
-void read_ascii(const std::string& path, const std::string& data, const Header& h,
-                PointSink& sink) {
+void read_ascii(const std::string& path, const std::string& data, const Header& h, PointSink& sink) {
   size_t pos = h.body_offset;
   int line = h.body_first_line - 1;
   std::vector<const char*> tb(static_cast<size_t>(h.tokens)), te(static_cast<size_t>(h.tokens));
@@ -481,17 +457,16 @@ void read_ascii(const std::string& path, const std::string& data, const Header& 
       if (digits || f.type != 'F') {
         double v = 0;
         number(sink.rgb(), &v);
-        PM_CHECK(
-            v >= std::numeric_limits<int32_t>::min() && v <= std::numeric_limits<uint32_t>::max(),
-            path, ":", line, ": field '", f.name, "': expected a packed colour (32-bit), got ", v);
+        PM_CHECK(v >= std::numeric_limits<int32_t>::min() && v <= std::numeric_limits<uint32_t>::max(), path, ":", line,
+                 ": field '", f.name, "': expected a packed colour (32-bit), got ", v);
         rgb = v < 0 ? static_cast<uint32_t>(static_cast<int32_t>(v)) : static_cast<uint32_t>(v);
       } else {
         // Parsed as a float directly: through a double the last bit of a denormal could round away.
         float fv = 0;
         const char* b = (tb[t] < te[t] && *tb[t] == '+') ? tb[t] + 1 : tb[t];
         const auto r = std::from_chars(b, te[t], fv);
-        PM_CHECK(r.ptr == te[t] && (r.ec == std::errc() || r.ec == std::errc::result_out_of_range),
-                 path, ":", line, ": field '", f.name, "': expected a packed colour, got ",
+        PM_CHECK(r.ptr == te[t] && (r.ec == std::errc() || r.ec == std::errc::result_out_of_range), path, ":", line,
+                 ": field '", f.name, "': expected a packed colour, got ",
                  quote(tb[t], static_cast<size_t>(te[t] - tb[t])));
         std::memcpy(&rgb, &fv, 4);
       }
@@ -529,11 +504,10 @@ Room read_pcd(const std::string& path, const PcdReadOptions& options, PcdReadRep
   // Binary data is checked against the file size before decoding; an ascii point takes at
   // least two bytes per value; LZF expands at most kLzfMaxRatio times.
   const int64_t body = static_cast<int64_t>(data.size() - h.body_offset);
-  const int64_t max_points =
-      h.data == Data::kAscii ? body / (2 * std::max<int64_t>(h.tokens, 1))
-      : h.data == Data::kBinary
-          ? body / static_cast<int64_t>(std::max<size_t>(h.stride, 1))
-          : body * kLzfMaxRatio / static_cast<int64_t>(std::max<size_t>(h.stride, 1));
+  const int64_t max_points = h.data == Data::kAscii ? body / (2 * std::max<int64_t>(h.tokens, 1))
+                             : h.data == Data::kBinary
+                                 ? body / static_cast<int64_t>(std::max<size_t>(h.stride, 1))
+                                 : body * kLzfMaxRatio / static_cast<int64_t>(std::max<size_t>(h.stride, 1));
   PointSink sink(path, h, options, max_points, &room);
   switch (h.data) {
     case Data::kAscii:
@@ -552,8 +526,7 @@ Room read_pcd(const std::string& path, const PcdReadOptions& options, PcdReadRep
 
 void write_pcd(const std::string& path, const Room& room, const PcdWriteOptions& options) {
   const int64_t n = room.size();
-  PM_CHECK(room.xyz.size() % 3 == 0, "write_pcd ", path, ": expected xyz of size 3*P, got ",
-           room.xyz.size());
+  PM_CHECK(room.xyz.size() % 3 == 0, "write_pcd ", path, ": expected xyz of size 3*P, got ", room.xyz.size());
   PM_CHECK(!room.has_rgb() || static_cast<int64_t>(room.rgb.size()) == 3 * n, "write_pcd ", path,
            ": expected rgb of size 3*P = ", 3 * n, ", got ", room.rgb.size());
   PM_CHECK(!room.has_label() || static_cast<int64_t>(room.label.size()) == n, "write_pcd ", path,
@@ -561,8 +534,7 @@ void write_pcd(const std::string& path, const Room& room, const PcdWriteOptions&
   const bool rgb = room.has_rgb();
   const bool label = room.has_label();
   // PCL's PointXYZL stores an unsigned label; negative labels need a signed field.
-  const bool signed_label =
-      label && std::any_of(room.label.begin(), room.label.end(), [](int32_t v) { return v < 0; });
+  const bool signed_label = label && std::any_of(room.label.begin(), room.label.end(), [](int32_t v) { return v < 0; });
 
   std::string out = "# .PCD v0.7 - Point Cloud Data file format\n";
   if (const std::string c = class_names_comment(room.class_names); !c.empty()) out += "# " + c + "\n";
@@ -581,16 +553,14 @@ void write_pcd(const std::string& path, const Room& room, const PcdWriteOptions&
   out += options.ascii ? "DATA ascii\n" : "DATA binary\n";
 
   auto packed = [&](int64_t i) {
-    return (static_cast<uint32_t>(room.rgb[3 * i]) << 16) |
-           (static_cast<uint32_t>(room.rgb[3 * i + 1]) << 8) |
+    return (static_cast<uint32_t>(room.rgb[3 * i]) << 16) | (static_cast<uint32_t>(room.rgb[3 * i + 1]) << 8) |
            static_cast<uint32_t>(room.rgb[3 * i + 2]);
   };
   if (options.ascii) {
     auto it = std::back_inserter(out);
     for (int64_t i = 0; i < n; ++i) {
       fmt::format_to(it, "{} {} {}", room.xyz[3 * i], room.xyz[3 * i + 1], room.xyz[3 * i + 2]);
-      if (rgb)
-        fmt::format_to(it, " {}", packed(i));  // the colour's bits as an integer, as PCL writes it
+      if (rgb) fmt::format_to(it, " {}", packed(i));  // the colour's bits as an integer, as PCL writes it
       if (label) fmt::format_to(it, " {}", room.label[i]);
       out += '\n';
     }

@@ -35,8 +35,7 @@ struct PcdReadReport {
 /// Fields other than x y z rgb/rgba label are skipped, whatever their SIZE and COUNT.
 /// Error names path and header line, body line (ascii) or byte offset (binary) when malformed.
 // returns xyz: [P,3] float32, rgb: [P,3] uint8 or empty, label: [P] int32 or empty
-Room read_pcd(const std::string& path, const PcdReadOptions& options = {},
-              PcdReadReport* report = nullptr);
+Room read_pcd(const std::string& path, const PcdReadOptions& options = {}, PcdReadReport* report = nullptr);
 
 struct PcdWriteOptions {
   bool ascii = false;  // DATA binary unless set

@@ -13,8 +13,8 @@
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
-#include "pointmaml/io/header_tokens.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/io/header_tokens.h"
 
 namespace pointmaml {
 namespace {
@@ -27,12 +27,10 @@ struct TypeName {
 };
 // PLY's original names and the sized aliases later writers use.
 constexpr TypeName kTypeNames[] = {
-    {"char", Type::kInt8},      {"int8", Type::kInt8},       {"uchar", Type::kUInt8},
-    {"uint8", Type::kUInt8},    {"short", Type::kInt16},     {"int16", Type::kInt16},
-    {"ushort", Type::kUInt16},  {"uint16", Type::kUInt16},   {"int", Type::kInt32},
-    {"int32", Type::kInt32},    {"uint", Type::kUInt32},     {"uint32", Type::kUInt32},
-    {"float", Type::kFloat32},  {"float32", Type::kFloat32}, {"double", Type::kFloat64},
-    {"float64", Type::kFloat64}};
+    {"char", Type::kInt8},     {"int8", Type::kInt8},       {"uchar", Type::kUInt8},    {"uint8", Type::kUInt8},
+    {"short", Type::kInt16},   {"int16", Type::kInt16},     {"ushort", Type::kUInt16},  {"uint16", Type::kUInt16},
+    {"int", Type::kInt32},     {"int32", Type::kInt32},     {"uint", Type::kUInt32},    {"uint32", Type::kUInt32},
+    {"float", Type::kFloat32}, {"float32", Type::kFloat32}, {"double", Type::kFloat64}, {"float64", Type::kFloat64}};
 
 int type_size(Type t) {
   switch (t) {
@@ -110,11 +108,10 @@ struct Header {
   int body_first_line = 0;  // 1-based line number of the first body line (ascii)
 };
 
-using header::quote;
-using header::split_ws;
 using header::class_names_comment;
 using header::comment_class_names;
-
+using header::quote;
+using header::split_ws;
 
 bool parse_count(const std::string& s, int64_t* out) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), *out);
@@ -122,8 +119,7 @@ bool parse_count(const std::string& s, int64_t* out) {
 }
 
 Header parse_header(const std::string& path, const std::string& data) {
-  PM_CHECK(!data.empty(), path,
-           ": expected a PLY file starting with the line 'ply', got an empty file");
+  PM_CHECK(!data.empty(), path, ": expected a PLY file starting with the line 'ply', got an empty file");
   Header h;
   size_t pos = 0;
   int line_no = 0;
@@ -139,8 +135,7 @@ Header parse_header(const std::string& path, const std::string& data) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::string where = cat(path, ": header line ", line_no);
     if (line_no == 1) {
-      PM_CHECK(line == "ply", where, ": expected 'ply' (the PLY magic), got ", quote(line),
-               "; is this a PLY file?");
+      PM_CHECK(line == "ply", where, ": expected 'ply' (the PLY magic), got ", quote(line), "; is this a PLY file?");
       continue;
     }
     const auto tok = split_ws(line);
@@ -149,8 +144,7 @@ Header parse_header(const std::string& path, const std::string& data) {
     if (key == "comment" || key == "obj_info") {
       h.comments.push_back(line.size() > key.size() + 1 ? line.substr(key.size() + 1) : "");
     } else if (key == "format") {
-      PM_CHECK(tok.size() == 3, where,
-               ": expected 'format <ascii|binary_little_endian|binary_big_endian> 1.0', got ",
+      PM_CHECK(tok.size() == 3, where, ": expected 'format <ascii|binary_little_endian|binary_big_endian> 1.0', got ",
                quote(line));
       if (tok[1] == "ascii") {
         h.format = Format::kAscii;
@@ -159,8 +153,7 @@ Header parse_header(const std::string& path, const std::string& data) {
       } else if (tok[1] == "binary_big_endian") {
         h.format = Format::kBinaryBE;
       } else {
-        fail(cat(where, ": expected format ascii, binary_little_endian or binary_big_endian, got ",
-                 quote(tok[1])));
+        fail(cat(where, ": expected format ascii, binary_little_endian or binary_big_endian, got ", quote(tok[1])));
       }
       h.format_name = tok[1];
       have_format = true;
@@ -172,24 +165,21 @@ Header parse_header(const std::string& path, const std::string& data) {
       e.header_line = line_no;
       h.elements.push_back(e);
     } else if (key == "property") {
-      PM_CHECK(!h.elements.empty(), where,
-               ": expected an 'element' line before the first property, got ", quote(line));
+      PM_CHECK(!h.elements.empty(), where, ": expected an 'element' line before the first property, got ", quote(line));
       Property p;
       if (tok.size() >= 2 && tok[1] == "list") {
-        PM_CHECK(tok.size() == 5, where,
-                 ": expected 'property list <count type> <item type> <name>', got ", quote(line));
-        PM_CHECK(
-            parse_type(tok[2], &p.count_type) && !is_float(p.count_type), where,
-            ": expected an integer list count type (char uchar short ushort int uint ...), got ",
-            quote(tok[2]));
-        PM_CHECK(parse_type(tok[3], &p.type), where, ": unknown property type ", quote(tok[3]),
-                 "; expected one of ", valid_types());
+        PM_CHECK(tok.size() == 5, where, ": expected 'property list <count type> <item type> <name>', got ",
+                 quote(line));
+        PM_CHECK(parse_type(tok[2], &p.count_type) && !is_float(p.count_type), where,
+                 ": expected an integer list count type (char uchar short ushort int uint ...), got ", quote(tok[2]));
+        PM_CHECK(parse_type(tok[3], &p.type), where, ": unknown property type ", quote(tok[3]), "; expected one of ",
+                 valid_types());
         p.is_list = true;
         p.name = tok[4];
       } else {
         PM_CHECK(tok.size() == 3, where, ": expected 'property <type> <name>', got ", quote(line));
-        PM_CHECK(parse_type(tok[1], &p.type), where, ": unknown property type ", quote(tok[1]),
-                 "; expected one of ", valid_types());
+        PM_CHECK(parse_type(tok[1], &p.type), where, ": unknown property type ", quote(tok[1]), "; expected one of ",
+                 valid_types());
         p.name = tok[2];
       }
       h.elements.back().props.push_back(p);
@@ -260,17 +250,16 @@ class VertexSink {
  public:
   // max_vertices: the most the rest of the file can hold, so a lying header cannot make us
   // reserve gigabytes.
-  VertexSink(const std::string& path, const Element& e, int64_t max_vertices, Room* room,
-             PlyReadReport* report, std::vector<float>* confidence)
+  VertexSink(const std::string& path, const Element& e, int64_t max_vertices, Room* room, PlyReadReport* report,
+             std::vector<float>* confidence)
       : path_(path), e_(e), room_(room), confidence_(confidence) {
     xyz_[0] = find_prop(e, {"x"});
     xyz_[1] = find_prop(e, {"y"});
     xyz_[2] = find_prop(e, {"z"});
     static const char* const kAxis[] = {"x", "y", "z"};
     for (int a = 0; a < 3; ++a) {
-      PM_CHECK(xyz_[a] >= 0, path, ": header line ", e.header_line,
-               ": expected element 'vertex' to have a property '", kAxis[a], "', got properties ",
-               prop_names());
+      PM_CHECK(xyz_[a] >= 0, path, ": header line ", e.header_line, ": expected element 'vertex' to have a property '",
+               kAxis[a], "', got properties ", prop_names());
       check_scalar(xyz_[a]);
     }
     rgb_[0] = find_prop(e, {"red", "r", "diffuse_red"});
@@ -328,17 +317,16 @@ class VertexSink {
   void add(const double* values, int64_t i, const Where& where) {
     for (int a = 0; a < 3; ++a) {
       const double v = values[xyz_[a]];
-      PM_CHECK(!(std::isfinite(v) && std::fabs(v) > FLT_MAX), where(), ": vertex ", i, ": ",
-               e_.props[xyz_[a]].name, " = ", v, " does not fit in float32");
+      PM_CHECK(!(std::isfinite(v) && std::fabs(v) > FLT_MAX), where(), ": vertex ", i, ": ", e_.props[xyz_[a]].name,
+               " = ", v, " does not fit in float32");
       room_->xyz.push_back(static_cast<float>(v));
     }
     if (has_rgb_) {
       for (int c = 0; c < 3; ++c) {
         const double v = values[rgb_[c]];
         if (is_float(colour_type_)) {
-          PM_CHECK(std::isfinite(v) && v >= 0.0 && v <= 255.0, where(), ": vertex ", i, ": ",
-                   e_.props[rgb_[c]].name, ": expected a float colour in 0..1 (or 0..255), got ",
-                   v);
+          PM_CHECK(std::isfinite(v) && v >= 0.0 && v <= 255.0, where(), ": vertex ", i, ": ", e_.props[rgb_[c]].name,
+                   ": expected a float colour in 0..1 (or 0..255), got ", v);
           max_float_colour_ = std::max(max_float_colour_, v);
           colour_raw_.push_back(static_cast<float>(v));
         } else if (colour_type_ == Type::kUInt16) {
@@ -354,8 +342,7 @@ class VertexSink {
       const double v = values[label_];
       PM_CHECK(std::isfinite(v) && v == std::floor(v) && v >= std::numeric_limits<int32_t>::min() &&
                    v <= std::numeric_limits<int32_t>::max(),
-               where(), ": vertex ", i, ": ", e_.props[label_].name,
-               ": expected an integer label (int32), got ", v);
+               where(), ": vertex ", i, ": ", e_.props[label_].name, ": expected an integer label (int32), got ", v);
       room_->label.push_back(static_cast<int32_t>(v));
     }
     if (conf_ >= 0) confidence_->push_back(static_cast<float>(values[conf_]));
@@ -366,8 +353,7 @@ class VertexSink {
     // Some writers store 0..255 in float colours; scaling those by 255 would saturate everything.
     const bool unit_range = max_float_colour_ <= 1.0;
     if (!unit_range)
-      log::warn("{}: float colours reach {} (> 1); read as 0..255 instead of 0..1", path_,
-                max_float_colour_);
+      log::warn("{}: float colours reach {} (> 1); read as 0..255 instead of 0..1", path_, max_float_colour_);
     const double scale = unit_range ? 255.0 : 1.0;
     room_->rgb.resize(colour_raw_.size());
     for (size_t k = 0; k < colour_raw_.size(); ++k)
@@ -383,8 +369,8 @@ class VertexSink {
     return s.empty() ? "(none)" : s;
   }
   void check_scalar(int k) const {
-    PM_CHECK(!e_.props[k].is_list, path_, ": header line ", e_.header_line, ": expected property '",
-             e_.props[k].name, "' of element vertex to be a scalar, got a list");
+    PM_CHECK(!e_.props[k].is_list, path_, ": header line ", e_.header_line, ": expected property '", e_.props[k].name,
+             "' of element vertex to be a scalar, got a list");
   }
 
   const std::string& path_;
@@ -403,26 +389,25 @@ class VertexSink {
 
 // ---- binary body ----
 
-void read_binary(const std::string& path, const std::string& data, const Header& h, Room* room,
-                 PlyReadReport* report, std::vector<float>* confidence) {
+void read_binary(const std::string& path, const std::string& data, const Header& h, Room* room, PlyReadReport* report,
+                 std::vector<float>* confidence) {
   const bool swap = (h.format == Format::kBinaryBE) == host_is_little();
   const char* base = data.data();
   const size_t size = data.size();
   size_t pos = h.body_offset;
   bool seen_vertex = false;
   auto need = [&](size_t n, const Element& e, int64_t i) {
-    PM_CHECK(n <= size - pos, path, ": byte ", pos, ": expected ", n, " more bytes for ", e.name,
-             " ", i, " of ", e.count, " (header line ", e.header_line, "), got ", size - pos,
+    PM_CHECK(n <= size - pos, path, ": byte ", pos, ": expected ", n, " more bytes for ", e.name, " ", i, " of ",
+             e.count, " (header line ", e.header_line, "), got ", size - pos,
              "; the file is truncated or its header over-counts the elements");
   };
   for (const Element& e : h.elements) {
     // A header claiming more instances than bytes left would otherwise make us reserve absurd
     // memory.
     const int64_t min_stride = e.min_stride();
-    if (min_stride > 0 &&
-        e.count > static_cast<int64_t>((size - pos) / static_cast<size_t>(min_stride))) {
-      fail(cat(path, ": byte ", pos, ": header line ", e.header_line, " declares ", e.count, " ",
-               e.name, " of at least ", min_stride, " bytes each, but only ", size - pos,
+    if (min_stride > 0 && e.count > static_cast<int64_t>((size - pos) / static_cast<size_t>(min_stride))) {
+      fail(cat(path, ": byte ", pos, ": header line ", e.header_line, " declares ", e.count, " ", e.name,
+               " of at least ", min_stride, " bytes each, but only ", size - pos,
                " bytes remain; the file is truncated or its header over-counts"));
     }
     const bool is_vertex = e.name == "vertex" && !seen_vertex;
@@ -437,8 +422,8 @@ void read_binary(const std::string& path, const std::string& data, const Header&
           if (p.is_list) {
             need(static_cast<size_t>(type_size(p.count_type)), e, i);
             const double n = load(base + pos, p.count_type, swap);
-            PM_CHECK(n >= 0, path, ": byte ", pos, ": ", e.name, " ", i, ": list '", p.name,
-                     "' has a negative length ", n);
+            PM_CHECK(n >= 0, path, ": byte ", pos, ": ", e.name, " ", i, ": list '", p.name, "' has a negative length ",
+                     n);
             pos += static_cast<size_t>(type_size(p.count_type));
             const size_t bytes = static_cast<size_t>(n) * static_cast<size_t>(type_size(p.type));
             need(bytes, e, i);
@@ -475,8 +460,7 @@ void read_binary(const std::string& path, const std::string& data, const Header&
           if (p.is_list) {
             need(static_cast<size_t>(type_size(p.count_type)), e, i);
             const double n = load(base + pos, p.count_type, swap);
-            PM_CHECK(n >= 0, path, ": byte ", pos, ": vertex ", i, ": list '", p.name,
-                     "' has a negative length ", n);
+            PM_CHECK(n >= 0, path, ": byte ", pos, ": vertex ", i, ": list '", p.name, "' has a negative length ", n);
             pos += static_cast<size_t>(type_size(p.count_type));
             const size_t bytes = static_cast<size_t>(n) * static_cast<size_t>(type_size(p.type));
             need(bytes, e, i);
@@ -497,8 +481,8 @@ void read_binary(const std::string& path, const std::string& data, const Header&
   for (size_t k = pos; k < size; ++k) {
     const char c = base[k];
     PM_CHECK(c == '\n' || c == '\r' || c == ' ' || c == '\t' || c == '\0', path, ": byte ", pos,
-             ": expected the end of the file after the elements the header declares, got ",
-             size - pos, " more bytes; the header's element counts are probably wrong");
+             ": expected the end of the file after the elements the header declares, got ", size - pos,
+             " more bytes; the header's element counts are probably wrong");
   }
 }
 
@@ -506,8 +490,7 @@ void read_binary(const std::string& path, const std::string& data, const Header&
 
 class LineReader {
  public:
-  LineReader(const std::string& data, size_t pos, int first_line)
-      : data_(data), pos_(pos), line_(first_line - 1) {}
+  LineReader(const std::string& data, size_t pos, int first_line) : data_(data), pos_(pos), line_(first_line - 1) {}
   // Next non-empty line (without \r\n); false at the end of the file.
   bool next(const char** b, const char** e) {
     while (pos_ < data_.size()) {
@@ -555,8 +538,8 @@ bool next_number(const char** p, const char* e, double* v, const char** tok_b, c
   return r.ec == std::errc() && r.ptr == t;
 }
 
-void read_ascii(const std::string& path, const std::string& data, const Header& h, Room* room,
-                PlyReadReport* report, std::vector<float>* confidence) {
+void read_ascii(const std::string& path, const std::string& data, const Header& h, Room* room, PlyReadReport* report,
+                std::vector<float>* confidence) {
   LineReader lines(data, h.body_offset, h.body_first_line);
   bool seen_vertex = false;
   const char* b = nullptr;
@@ -584,15 +567,13 @@ void read_ascii(const std::string& path, const std::string& data, const Header& 
         const char* te = p;
         const auto bad = [&](const char* what) {
           if (tb == te)
-            fail(cat(path, ":", lines.line(), ": ", el.name, " ", i, ": expected ", what,
-                     " for property '", prop.name, "', got the end of the line"));
-          fail(cat(path, ":", lines.line(), ": ", el.name, " ", i, ": expected ", what,
-                   " for property '", prop.name, "', got ",
-                   quote(tb, static_cast<size_t>(te - tb))));
+            fail(cat(path, ":", lines.line(), ": ", el.name, " ", i, ": expected ", what, " for property '", prop.name,
+                     "', got the end of the line"));
+          fail(cat(path, ":", lines.line(), ": ", el.name, " ", i, ": expected ", what, " for property '", prop.name,
+                   "', got ", quote(tb, static_cast<size_t>(te - tb))));
         };
         if (prop.is_list) {
-          if (!next_number(&p, e, &v, &tb, &te) || v < 0 || v != std::floor(v))
-            bad("a list length");
+          if (!next_number(&p, e, &v, &tb, &te) || v < 0 || v != std::floor(v)) bad("a list length");
           for (int64_t j = 0; j < static_cast<int64_t>(v); ++j) {
             double item = 0;
             if (!next_number(&p, e, &item, &tb, &te)) bad("a list item");
@@ -603,8 +584,8 @@ void read_ascii(const std::string& path, const std::string& data, const Header& 
         }
       }
       while (p < e && (*p == ' ' || *p == '\t')) ++p;
-      PM_CHECK(p == e, path, ":", lines.line(), ": ", el.name, " ", i, ": expected ",
-               el.props.size(), " values, got more: ", quote(p, static_cast<size_t>(e - p)));
+      PM_CHECK(p == e, path, ":", lines.line(), ": ", el.name, " ", i, ": expected ", el.props.size(),
+               " values, got more: ", quote(p, static_cast<size_t>(e - p)));
       if (sink) sink->add(values.data(), i, [&] { return cat(path, ":", lines.line()); });
     }
     if (sink) sink->finish();
@@ -612,8 +593,7 @@ void read_ascii(const std::string& path, const std::string& data, const Header& 
   PM_CHECK(seen_vertex, path, ": header: expected an element 'vertex', got none");
   PM_CHECK(!lines.next(&b, &e), path, ":", lines.line(),
            ": expected the end of the file after the elements the header declares, got ",
-           quote(b, static_cast<size_t>(e - b)),
-           "; the header's element counts are probably wrong");
+           quote(b, static_cast<size_t>(e - b)), "; the header's element counts are probably wrong");
 }
 
 }  // namespace
@@ -645,8 +625,7 @@ Room read_ply(const std::string& path, PlyReadReport* report, std::vector<float>
 
 void write_ply(const std::string& path, const Room& room, const PlyWriteOptions& options) {
   const int64_t n = room.size();
-  PM_CHECK(room.xyz.size() % 3 == 0, "write_ply ", path, ": expected xyz of size 3*P, got ",
-           room.xyz.size());
+  PM_CHECK(room.xyz.size() % 3 == 0, "write_ply ", path, ": expected xyz of size 3*P, got ", room.xyz.size());
   PM_CHECK(!room.has_rgb() || static_cast<int64_t>(room.rgb.size()) == 3 * n, "write_ply ", path,
            ": expected rgb of size 3*P = ", 3 * n, ", got ", room.rgb.size());
   PM_CHECK(!room.has_label() || static_cast<int64_t>(room.label.size()) == n, "write_ply ", path,
@@ -674,8 +653,7 @@ void write_ply(const std::string& path, const Room& room, const PlyWriteOptions&
     for (int64_t i = 0; i < n; ++i) {
       // fmt's default float format is the shortest text that reads back to the same float.
       fmt::format_to(it, "{} {} {}", room.xyz[3 * i], room.xyz[3 * i + 1], room.xyz[3 * i + 2]);
-      if (rgb)
-        fmt::format_to(it, " {} {} {}", room.rgb[3 * i], room.rgb[3 * i + 1], room.rgb[3 * i + 2]);
+      if (rgb) fmt::format_to(it, " {} {} {}", room.rgb[3 * i], room.rgb[3 * i + 1], room.rgb[3 * i + 2]);
       if (label) fmt::format_to(it, " {}", room.label[i]);
       if (conf) fmt::format_to(it, " {}", (*conf)[i]);
       out += '\n';

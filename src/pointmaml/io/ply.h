@@ -31,8 +31,8 @@ struct PlyReadReport {
 Room read_ply(const std::string& path, PlyReadReport* report = nullptr, std::vector<float>* confidence = nullptr);
 
 struct PlyWriteOptions {
-  bool ascii = false;       // binary_little_endian unless set
-  bool write_label = true;  // an `int label` property when the room has labels
+  bool ascii = false;                              // binary_little_endian unless set
+  bool write_label = true;                         // an `int label` property when the room has labels
   const std::vector<float>* confidence = nullptr;  // [P] written as `float confidence` when set
   std::string comment = "written by pointmaml";
 };

@@ -63,7 +63,8 @@ Json entry_for(const S3disRoomEntry& e, int64_t points, const std::vector<int64_
 // An existing room file, described again: the old manifest's entry when it still matches.
 Json kept_entry(const S3disRoomEntry& e, const std::string& file, const Json* old, int classes) {
   const NpyArray header = read_npy_header(file);
-  PM_CHECK(header.shape.size() == 2 && header.shape[1] == 7, file, ": expected a prepared room [P,7], got another shape");
+  PM_CHECK(header.shape.size() == 2 && header.shape[1] == 7, file,
+           ": expected a prepared room [P,7], got another shape");
   // Only integers are taken from the old manifest (get<int64_t> of 1e300 is undefined behaviour).
   auto is_count = [](const Json& v) { return v.is_number_integer() && v.get<int64_t>() >= 0; };
   if (old && old->is_object() && old->contains("points") && is_count((*old)["points"]) &&
@@ -160,8 +161,8 @@ PrepareReport prepare_s3dis(const std::string& s3dis_root, const std::string& ou
     }
   }
   PM_CHECK(o.overwrite || old_classes.empty() || old_classes == classes.names(), out_dir,
-           ": expected a folder prepared with the classes [", join_words(classes.names()),
-           "], got one prepared with [", join_words(old_classes), "]; use --overwrite or another --out folder");
+           ": expected a folder prepared with the classes [", join_words(classes.names()), "], got one prepared with [",
+           join_words(old_classes), "]; use --overwrite or another --out folder");
 
   std::vector<RoomResult> results(rooms.size());
   {
@@ -215,7 +216,8 @@ PrepareReport prepare_s3dis(const std::string& s3dis_root, const std::string& ou
     room_list.push_back(std::move(r.entry));
   }
   Json area_list = Json::array();
-  for (const auto& [area, rp] : areas) area_list.push_back({{"area", area}, {"rooms", rp.first}, {"points", rp.second}});
+  for (const auto& [area, rp] : areas)
+    area_list.push_back({{"area", area}, {"rooms", rp.first}, {"points", rp.second}});
   m["areas"] = area_list;
   m["rooms"] = room_list;
   m["failed"] = failed;
@@ -234,8 +236,8 @@ Json load_manifest(const std::string& out_dir) {
   PM_CHECK(fs::exists(path, ec), out_dir, ": expected a prepared folder with ", kManifest,
            ", got none; run `pointmaml prepare --s3dis DIR --out ", out_dir, "`");
   Json m = load_json(path);
-  PM_CHECK(m.is_object() && json_value(m, "format", "") == kFormat && m.contains("rooms") && m.contains("classes"), path,
-           ": expected a manifest written by `pointmaml prepare` (format ", kFormat, "), got another JSON file");
+  PM_CHECK(m.is_object() && json_value(m, "format", "") == kFormat && m.contains("rooms") && m.contains("classes"),
+           path, ": expected a manifest written by `pointmaml prepare` (format ", kFormat, "), got another JSON file");
   return m;
 }
 

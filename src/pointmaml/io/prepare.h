@@ -12,16 +12,16 @@
 namespace pointmaml {
 
 struct PrepareOptions {
-  int threads = 0;          // rooms read in parallel (0: all cores)
-  std::string class_map;    // class-map file; empty: S3DIS's 13 classes, unknown names → clutter
-  bool overwrite = false;   // rewrite rooms whose .npy already exists
+  int threads = 0;         // rooms read in parallel (0: all cores)
+  std::string class_map;   // class-map file; empty: S3DIS's 13 classes, unknown names → clutter
+  bool overwrite = false;  // rewrite rooms whose .npy already exists
 };
 
 struct PrepareReport {
-  int64_t rooms = 0;      // rooms found
-  int64_t written = 0;    // rooms read and written now
-  int64_t kept = 0;       // rooms already prepared by an earlier run
-  int64_t points = 0;     // points of all prepared rooms
+  int64_t rooms = 0;                              // rooms found
+  int64_t written = 0;                            // rooms read and written now
+  int64_t kept = 0;                               // rooms already prepared by an earlier run
+  int64_t points = 0;                             // points of all prepared rooms
   std::map<std::string, int64_t> warning_counts;  // kind → count, of the rooms read now
   std::vector<std::string> failed;                // "Area_1_office_1: <error>"
   std::string manifest_path;

@@ -8,10 +8,10 @@
 namespace pointmaml {
 
 struct Room {
-  std::string name;             // e.g. "Area_1_office_1", or the scan's file stem
-  std::vector<float> xyz;       // [P, 3] metres
-  std::vector<uint8_t> rgb;     // [P, 3] 0..255, or empty when the source has no colour
-  std::vector<int32_t> label;   // [P] class index, or empty when the source has no labels
+  std::string name;            // e.g. "Area_1_office_1", or the scan's file stem
+  std::vector<float> xyz;      // [P, 3] metres
+  std::vector<uint8_t> rgb;    // [P, 3] 0..255, or empty when the source has no colour
+  std::vector<int32_t> label;  // [P] class index, or empty when the source has no labels
   // The scan's own coordinates are xyz + origin: georeferenced formats (LAS, E57) hold
   // coordinates that float32 cannot keep to the millimetre, so their readers subtract the minimum
   // corner in double precision and keep it here (and in the sidecar of a written cloud).

@@ -121,8 +121,8 @@ std::vector<S3disRoomEntry> list_s3dis_rooms(const std::string& root) {
       }
       std::string listing;
       for (const auto& s : seen) listing += (listing.empty() ? "" : ", ") + s;
-      fail(cat(root, ": expected Area_1 ... Area_6 folders (S3DIS ", kDatasetFolder, ") here or in ",
-               kDatasetFolder, "/, got ", seen.empty() ? std::string("an empty folder") : "[" + listing + "]"));
+      fail(cat(root, ": expected Area_1 ... Area_6 folders (S3DIS ", kDatasetFolder, ") here or in ", kDatasetFolder,
+               "/, got ", seen.empty() ? std::string("an empty folder") : "[" + listing + "]"));
     }
   }
   std::vector<S3disRoomEntry> rooms;
@@ -147,7 +147,8 @@ Room read_s3dis_room(const S3disRoomEntry& entry, const ClassMap& classes, S3dis
   S3disReadReport r;
   const fs::path ann = fs::path(entry.dir) / "Annotations";
   std::error_code ec;
-  PM_CHECK(fs::is_directory(ann, ec), ann.string(), ": expected the room's Annotations folder of <class>_<i>.txt files, got ",
+  PM_CHECK(fs::is_directory(ann, ec), ann.string(),
+           ": expected the room's Annotations folder of <class>_<i>.txt files, got ",
            fs::exists(ann, ec) ? "a file" : "nothing");
 
   std::vector<AnnotationFile> files;
@@ -198,7 +199,8 @@ Room read_s3dis_room(const S3disRoomEntry& entry, const ClassMap& classes, S3dis
       warn(r, "duplicate_files", cat(shown, ": a copy of ", f.stem, ".txt; skipped"));
       continue;
     }
-    if (f.copy) warn(r, "duplicate_files", cat(shown, ": a copy of ", f.stem, ".txt, which is missing; read in its place"));
+    if (f.copy)
+      warn(r, "duplicate_files", cat(shown, ": a copy of ", f.stem, ".txt, which is missing; read in its place"));
     stems.insert(f.stem);
     chosen.push_back(std::move(f));
   }

@@ -13,9 +13,9 @@
 namespace pointmaml {
 
 struct S3disRoomEntry {
-  int area = 0;          // N of Area_N
-  std::string room;      // folder name, e.g. "office_1"
-  std::string dir;       // path of the room folder
+  int area = 0;      // N of Area_N
+  std::string room;  // folder name, e.g. "office_1"
+  std::string dir;   // path of the room folder
   /// "Area_1_office_1": the name of the prepared file and of the Room.
   std::string name() const;
 };

@@ -51,8 +51,8 @@ namespace {
 // m · 10^-k in double (m < 2^53 exact, one rounding each) then rounded to float: a multiply, not a
 // divide (4x the latency); for the short decimals of point clouds the double error is far below
 // the distance to a float rounding boundary, so the float equals the correctly rounded one.
-constexpr double kNegPow10[] = {1e0,   1e-1,  1e-2,  1e-3,  1e-4,  1e-5,  1e-6,  1e-7,
-                                1e-8,  1e-9,  1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15};
+constexpr double kNegPow10[] = {1e0,  1e-1, 1e-2,  1e-3,  1e-4,  1e-5,  1e-6,  1e-7,
+                                1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15};
 constexpr int kFastDigits = 15;
 
 inline bool is_digit(char c) { return static_cast<unsigned>(c - '0') < 10u; }
@@ -164,7 +164,8 @@ class LineParser {
 
   bool in_ranges(const float* row) const {
     bool ok = true;
-    for (int c = 0; c < columns_; ++c) ok &= row[c] >= lo_[static_cast<size_t>(c)] && row[c] <= hi_[static_cast<size_t>(c)];
+    for (int c = 0; c < columns_; ++c)
+      ok &= row[c] >= lo_[static_cast<size_t>(c)] && row[c] <= hi_[static_cast<size_t>(c)];
     return ok;
   }
 
@@ -211,8 +212,8 @@ class LineParser {
     };
     const bool ok_a = accept(a, drop), ok_s = accept(s, split);
     const int64_t kept = std::min<int64_t>(n, std::max(a.count, s.count));
-    const bool same = ok_a && ok_s && a.count == s.count &&
-                      std::equal(drop.begin(), drop.begin() + kept, split.begin());
+    const bool same =
+        ok_a && ok_s && a.count == s.count && std::equal(drop.begin(), drop.begin() + kept, split.begin());
     const std::string code = excerpt(ctl, ctl + 1);
     if ((ok_a && !ok_s) || same) {
       std::copy(drop.begin(), drop.begin() + std::min<int64_t>(n, a.count), out);
@@ -317,7 +318,8 @@ inline uint64_t swar_value(uint64_t t, int n) {
   uint64_t v = t << (64 - 8 * n);
   v = v * 10 + (v >> 8);
   return (((v & 0x000000FF000000FFULL) * 0x000F424000000064ULL) +
-          (((v >> 16) & 0x000000FF000000FFULL) * 0x0000271000000001ULL)) >> 32;
+          (((v >> 16) & 0x000000FF000000FFULL) * 0x0000271000000001ULL)) >>
+         32;
 }
 
 // Signs are random in point clouds: a branch on them mispredicts half the time.
@@ -411,7 +413,8 @@ struct Window {
       space_v[k] = _mm_cmpeq_epi8(v, _mm_set1_epi8(' '));
       dot_v[k] = _mm_cmpeq_epi8(v, _mm_set1_epi8('.'));
       minus_v[k] = _mm_cmpeq_epi8(v, _mm_set1_epi8('-'));
-      number_v[k] = _mm_or_si128(_mm_cmpeq_epi8(_mm_min_epu8(d, _mm_set1_epi8(9)), d), _mm_or_si128(dot_v[k], minus_v[k]));
+      number_v[k] =
+          _mm_or_si128(_mm_cmpeq_epi8(_mm_min_epu8(d, _mm_set1_epi8(9)), d), _mm_or_si128(dot_v[k], minus_v[k]));
     }
     nl = movemask64(nl_v);
     space = movemask64(space_v);
@@ -595,8 +598,8 @@ constexpr size_t kPadding = 128;  // readable bytes after the data for whole-lin
 NumericTable parse_impl(const char* data, size_t size, const char* readable_end, const std::string& path,
                         const TextParseOptions& o, TextParseReport* report) {
   PM_CHECK(o.columns >= 0, path, ": expected a column count >= 0, got ", o.columns);
-  PM_CHECK(o.max_bad_fraction >= 0 && o.max_bad_fraction <= 1, path,
-           ": expected max_bad_fraction in 0..1, got ", o.max_bad_fraction);
+  PM_CHECK(o.max_bad_fraction >= 0 && o.max_bad_fraction <= 1, path, ": expected max_bad_fraction in 0..1, got ",
+           o.max_bad_fraction);
   PM_CHECK(data != nullptr || size == 0, path, ": no data");
   const char* const end = data + size;
   int columns = o.columns;
@@ -619,7 +622,8 @@ NumericTable parse_impl(const char* data, size_t size, const char* readable_end,
     const int threads = std::max(1, std::min<int>(workers, static_cast<int>(body / (1 << 20)) + 1));
     const char* cut = data;
     for (int k = 0; k < threads; ++k) {
-      const char* next = k + 1 == threads ? body_end : data + body / static_cast<size_t>(threads) * static_cast<size_t>(k + 1);
+      const char* next =
+          k + 1 == threads ? body_end : data + body / static_cast<size_t>(threads) * static_cast<size_t>(k + 1);
       if (next < cut) next = cut;
       if (next < body_end && next > data && next[-1] != '\n') {
         const void* nl = std::memchr(next, '\n', static_cast<size_t>(body_end - next));
@@ -629,8 +633,8 @@ NumericTable parse_impl(const char* data, size_t size, const char* readable_end,
       cut = next;
     }
     if (!tail.empty())
-      chunks.push_back({tail.data(), tail.data() + tail.size() - kPadding, tail.data() + tail.size(), {}, 0, 0, 0,
-                        0, 0, {}});
+      chunks.push_back(
+          {tail.data(), tail.data() + tail.size() - kPadding, tail.data() + tail.size(), {}, 0, 0, 0, 0, 0, {}});
     const LineParser slow(o, columns);
     parallel_for(static_cast<int64_t>(chunks.size()), workers,
                  [&](int64_t i) { parse_chunk(chunks[static_cast<size_t>(i)], columns, o, slow); });
@@ -653,8 +657,8 @@ NumericTable parse_impl(const char* data, size_t size, const char* readable_end,
   const int shown_columns = columns > 0 ? columns : o.columns;
   const std::string expected = cat("lines of ", shown_columns > 0 ? cat(shown_columns) : std::string("numbers"),
                                    shown_columns > 0 ? " numbers" : "");
-  const std::string first = problems.empty() ? std::string()
-                                             : cat(" (line ", problems[0].line, ": ", problems[0].message, ")");
+  const std::string first =
+      problems.empty() ? std::string() : cat(" (line ", problems[0].line, ": ", problems[0].message, ")");
   if (columns == 0) {
     // No line of numbers to take the column count from: show the first line that has content.
     const char* p = std::find_if(data, end, [](char ch) { return !is_blank(ch) && ch != '\n'; });
@@ -666,7 +670,8 @@ NumericTable parse_impl(const char* data, size_t size, const char* readable_end,
       fail(cat(path, ": expected lines of numbers, got none (line ", line, ": '", excerpt(ls, le), "')"));
     }
   }
-  if (r.lines == 0) fail(cat(path, ": expected ", expected, ", got ", size == 0 ? "an empty file" : "no non-blank line"));
+  if (r.lines == 0)
+    fail(cat(path, ": expected ", expected, ", got ", size == 0 ? "an empty file" : "no non-blank line"));
   if (columns == 0 || r.points == 0)
     fail(cat(path, ": expected ", expected, ", got no valid line among ", r.lines, first));
   if (static_cast<double>(r.skipped) > o.max_bad_fraction * static_cast<double>(r.lines))
@@ -677,8 +682,8 @@ NumericTable parse_impl(const char* data, size_t size, const char* readable_end,
   const int64_t defects = r.repaired + r.skipped;
   if (defects > 0) {
     if (defects > static_cast<int64_t>(problems.size()))
-      r.warnings.push_back(cat(path, ": ", defects - static_cast<int64_t>(problems.size()),
-                               " more defective lines not shown"));
+      r.warnings.push_back(
+          cat(path, ": ", defects - static_cast<int64_t>(problems.size()), " more defective lines not shown"));
     r.warnings.push_back(cat(path, ": ", r.repaired, " repaired, ", r.skipped, " skipped of ", r.lines, " lines"));
   }
   if (o.log_warnings)
@@ -693,7 +698,8 @@ NumericTable parse_impl(const char* data, size_t size, const char* readable_end,
   } else {
     t.values.resize(static_cast<size_t>(t.rows * columns));
     std::vector<size_t> offset(chunks.size() + 1, 0);
-    for (size_t i = 0; i < chunks.size(); ++i) offset[i + 1] = offset[i] + static_cast<size_t>(chunks[i].rows * columns);
+    for (size_t i = 0; i < chunks.size(); ++i)
+      offset[i + 1] = offset[i] + static_cast<size_t>(chunks[i].rows * columns);
     parallel_for(static_cast<int64_t>(chunks.size()), resolve_threads(o.threads), [&](int64_t i) {
       const auto& c = chunks[static_cast<size_t>(i)];
       std::copy(c.values.begin(), c.values.begin() + static_cast<std::ptrdiff_t>(c.rows * columns),

@@ -49,9 +49,13 @@ struct UninitializedAllocator {
     ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
   template <typename U>
-  bool operator==(const UninitializedAllocator<U>&) const { return true; }
+  bool operator==(const UninitializedAllocator<U>&) const {
+    return true;
+  }
   template <typename U>
-  bool operator!=(const UninitializedAllocator<U>&) const { return false; }
+  bool operator!=(const UninitializedAllocator<U>&) const {
+    return false;
+  }
 };
 using FloatBuffer = std::vector<float, UninitializedAllocator<float>>;
 
@@ -62,20 +66,20 @@ struct ColumnRange {
 };
 
 struct TextParseOptions {
-  int columns = 6;                    // numbers per line; 0: take the count of the first valid line
-  bool allow_extra_columns = false;   // lines with more numbers keep the first `columns`
-  std::vector<ColumnRange> ranges;    // per-column value ranges (checked after parsing)
-  double max_bad_fraction = 0.5;      // more skipped lines than this fraction of lines → Error
-  int max_warnings = 20;              // warnings printed per file; the rest are only counted
-  int threads = 1;                    // >1: the buffer is cut at line ends and parsed in parallel
-  bool log_warnings = true;           // false: warnings only go into the report
+  int columns = 6;                   // numbers per line; 0: take the count of the first valid line
+  bool allow_extra_columns = false;  // lines with more numbers keep the first `columns`
+  std::vector<ColumnRange> ranges;   // per-column value ranges (checked after parsing)
+  double max_bad_fraction = 0.5;     // more skipped lines than this fraction of lines → Error
+  int max_warnings = 20;             // warnings printed per file; the rest are only counted
+  int threads = 1;                   // >1: the buffer is cut at line ends and parsed in parallel
+  bool log_warnings = true;          // false: warnings only go into the report
 };
 
 struct TextParseReport {
-  int64_t lines = 0;      // non-blank lines
-  int64_t points = 0;     // rows kept
-  int64_t repaired = 0;   // rows kept after removing a control character
-  int64_t skipped = 0;    // rows dropped (each with a warning, printed up to max_warnings)
+  int64_t lines = 0;                  // non-blank lines
+  int64_t points = 0;                 // rows kept
+  int64_t repaired = 0;               // rows kept after removing a control character
+  int64_t skipped = 0;                // rows dropped (each with a warning, printed up to max_warnings)
   std::vector<std::string> warnings;  // the printed warnings, then a summary line when any
 
   /// Adds another file's counts and warnings.

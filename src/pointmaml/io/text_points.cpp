@@ -106,11 +106,10 @@ Layout decide_layout(const std::string& where, int64_t columns, const TextReadOp
     }
     return l;
   }
-  PM_CHECK(options.label_column >= 3, where,
-           ": expected the label column to be 3 or more (0-2 hold x y z), got ",
+  PM_CHECK(options.label_column >= 3, where, ": expected the label column to be 3 or more (0-2 hold x y z), got ",
            options.label_column);
-  PM_CHECK(options.label_column < columns, where, ": expected a label in column ",
-           options.label_column, " (0-based), got a line of only ", columns, " columns");
+  PM_CHECK(options.label_column < columns, where, ": expected a label in column ", options.label_column,
+           " (0-based), got a line of only ", columns, " columns");
   l.label = options.label_column;
   l.rgb = columns >= 6 && (l.label < 3 || l.label > 5);
   return l;
@@ -118,8 +117,7 @@ Layout decide_layout(const std::string& where, int64_t columns, const TextReadOp
 
 }  // namespace
 
-Room read_text_points(const std::string& path, const TextReadOptions& options,
-                      TextReadReport* report) {
+Room read_text_points(const std::string& path, const TextReadOptions& options, TextReadReport* report) {
   const std::string data = read_file(path);
   PM_CHECK(data.find_first_not_of(" \t\r\n") != std::string::npos, path,
            ": expected lines of x y z [r g b] [label], got an empty file");
@@ -156,8 +154,8 @@ Room read_text_points(const std::string& path, const TextReadOptions& options,
         continue;
       }
       int64_t count = 0;
-      if (tok.size() == 1 && declared_count < 0 &&
-          std::from_chars(tok[0].b, tok[0].e, count).ptr == tok[0].e && count >= 0) {
+      if (tok.size() == 1 && declared_count < 0 && std::from_chars(tok[0].b, tok[0].e, count).ptr == tok[0].e &&
+          count >= 0) {
         declared_count = count;
         continue;
       }
@@ -170,24 +168,21 @@ Room read_text_points(const std::string& path, const TextReadOptions& options,
     uint8_t rgb[3] = {0, 0, 0};
     int32_t label = 0;
     if (static_cast<int64_t>(tok.size()) != layout.columns) {
-      error = cat(where(), ": expected ", layout.columns, " columns like line ", layout_line,
-                  ", got ", tok.size());
+      error = cat(where(), ": expected ", layout.columns, " columns like line ", layout_line, ", got ", tok.size());
     } else {
       static const char* const kNames[] = {"x", "y", "z", "r", "g", "b"};
       for (int a = 0; a < 3 && error.empty(); ++a) {
         const Parse p = parse_float(tok[a], &xyz[a]);
         if (p == Parse::kNotNumber)
-          error = cat(where(), ": column ", a, " (", kNames[a], "): expected a number, got ",
-                      tok[a].quoted());
+          error = cat(where(), ": column ", a, " (", kNames[a], "): expected a number, got ", tok[a].quoted());
         else if (p == Parse::kOutOfRange)
-          error = cat(where(), ": column ", a, " (", kNames[a], "): ", tok[a].quoted(),
-                      " does not fit in float32");
+          error = cat(where(), ": column ", a, " (", kNames[a], "): ", tok[a].quoted(), " does not fit in float32");
       }
       for (int c = 0; c < 3 && layout.rgb && error.empty(); ++c) {
         double v = 0;
         if (!parse_double(tok[3 + c], &v) || !(v >= 0.0 && v <= 255.0))
-          error = cat(where(), ": column ", 3 + c, " (", kNames[3 + c],
-                      "): expected a colour 0..255, got ", tok[3 + c].quoted());
+          error = cat(where(), ": column ", 3 + c, " (", kNames[3 + c], "): expected a colour 0..255, got ",
+                      tok[3 + c].quoted());
         else
           rgb[c] = static_cast<uint8_t>(std::lround(v));
       }
@@ -196,8 +191,7 @@ Room read_text_points(const std::string& path, const TextReadOptions& options,
         double v = 0;
         if (!parse_double(t, &v) || v != std::floor(v) || v < std::numeric_limits<int32_t>::min() ||
             v > std::numeric_limits<int32_t>::max())
-          error = cat(where(), ": column ", layout.label,
-                      " (label): expected an integer label, got ", t.quoted());
+          error = cat(where(), ": column ", layout.label, " (label): expected an integer label, got ", t.quoted());
         else
           label = static_cast<int32_t>(v);
       }
@@ -213,8 +207,7 @@ Room read_text_points(const std::string& path, const TextReadOptions& options,
   }
   if (skipped > 0) log::warn("{}: skipped {} bad lines; the first: {}", path, skipped, first_skip);
   if (declared_count >= 0 && declared_count != room.size())
-    log::warn("{}: the first line declares {} points, the file holds {}", path, declared_count,
-              room.size());
+    log::warn("{}: the first line declares {} points, the file holds {}", path, declared_count, room.size());
   room.xyz.shrink_to_fit();
   if (report) {
     report->lines = line;
@@ -228,14 +221,13 @@ Room read_text_points(const std::string& path, const TextReadOptions& options,
 
 void write_text_points(const std::string& path, const Room& room, const TextWriteOptions& options) {
   const int64_t n = room.size();
-  PM_CHECK(room.xyz.size() % 3 == 0, "write_text_points ", path, ": expected xyz of size 3*P, got ",
-           room.xyz.size());
-  PM_CHECK(!room.has_rgb() || static_cast<int64_t>(room.rgb.size()) == 3 * n, "write_text_points ",
-           path, ": expected rgb of size 3*P = ", 3 * n, ", got ", room.rgb.size());
-  PM_CHECK(!room.has_label() || static_cast<int64_t>(room.label.size()) == n, "write_text_points ",
-           path, ": expected label of size P = ", n, ", got ", room.label.size());
-  PM_CHECK(options.decimals >= 0 && options.decimals <= 9,
-           "write_text_points: expected 0..9 decimals, got ", options.decimals);
+  PM_CHECK(room.xyz.size() % 3 == 0, "write_text_points ", path, ": expected xyz of size 3*P, got ", room.xyz.size());
+  PM_CHECK(!room.has_rgb() || static_cast<int64_t>(room.rgb.size()) == 3 * n, "write_text_points ", path,
+           ": expected rgb of size 3*P = ", 3 * n, ", got ", room.rgb.size());
+  PM_CHECK(!room.has_label() || static_cast<int64_t>(room.label.size()) == n, "write_text_points ", path,
+           ": expected label of size P = ", n, ", got ", room.label.size());
+  PM_CHECK(options.decimals >= 0 && options.decimals <= 9, "write_text_points: expected 0..9 decimals, got ",
+           options.decimals);
   const char s = options.separator;
   std::string out;
   out.reserve(static_cast<size_t>(n) * 40 + 64);
@@ -248,8 +240,7 @@ void write_text_points(const std::string& path, const Room& room, const TextWrit
     fmt::format_to(it, "{1:.{0}f}{4}{2:.{0}f}{4}{3:.{0}f}", d, room.xyz[3 * i], room.xyz[3 * i + 1],
                    room.xyz[3 * i + 2], s);
     if (room.has_rgb())
-      fmt::format_to(it, "{3}{0}{3}{1}{3}{2}", room.rgb[3 * i], room.rgb[3 * i + 1],
-                     room.rgb[3 * i + 2], s);
+      fmt::format_to(it, "{3}{0}{3}{1}{3}{2}", room.rgb[3 * i], room.rgb[3 * i + 1], room.rgb[3 * i + 2], s);
     if (room.has_label()) fmt::format_to(it, "{}{}", s, room.label[i]);
     out += '\n';
   }
@@ -262,9 +253,9 @@ Room read_bin_points(const std::string& path, const BinReadOptions& options) {
   const std::string data = read_file(path);
   const size_t row = 4 * static_cast<size_t>(c);
   PM_CHECK(!data.empty(), path, ": expected float32 x ", c, " values per point, got an empty file");
-  PM_CHECK(data.size() % row == 0, path, ": expected a size that is a multiple of ", c,
-           " float32 columns = ", row, " bytes per point, got ", data.size(), " bytes (",
-           data.size() % row, " left over); is the column count right (--bin-columns)?");
+  PM_CHECK(data.size() % row == 0, path, ": expected a size that is a multiple of ", c, " float32 columns = ", row,
+           " bytes per point, got ", data.size(), " bytes (", data.size() % row,
+           " left over); is the column count right (--bin-columns)?");
   const int64_t n = static_cast<int64_t>(data.size() / row);
   Room room;
   room.xyz.resize(static_cast<size_t>(3 * n));
@@ -273,15 +264,13 @@ Room read_bin_points(const std::string& path, const BinReadOptions& options) {
   std::vector<float> v(static_cast<size_t>(c));
   for (int64_t i = 0; i < n; ++i) {
     std::memcpy(v.data(), data.data() + static_cast<size_t>(i) * row, row);
-    for (int a = 0; a < 3; ++a)
-      room.xyz[static_cast<size_t>(3 * i + a)] = v[static_cast<size_t>(a)];
+    for (int a = 0; a < 3; ++a) room.xyz[static_cast<size_t>(3 * i + a)] = v[static_cast<size_t>(a)];
     if (!rgb) continue;
     for (int k = 0; k < 3; ++k) {
       const float x = v[static_cast<size_t>(3 + k)];
-      PM_CHECK(x >= 0.0f && x <= 255.0f, path, ": byte ",
-               static_cast<size_t>(i) * row + 4 * (3 + k), ": point ", i,
-               ": expected a colour 0..255 in column ", 3 + k, ", got ", x,
-               "; is the file really float32 x ", c, " (--bin-columns)?");
+      PM_CHECK(x >= 0.0f && x <= 255.0f, path, ": byte ", static_cast<size_t>(i) * row + 4 * (3 + k), ": point ", i,
+               ": expected a colour 0..255 in column ", 3 + k, ", got ", x, "; is the file really float32 x ", c,
+               " (--bin-columns)?");
       room.rgb[static_cast<size_t>(3 * i + k)] = static_cast<uint8_t>(std::lround(x));
     }
   }
@@ -295,8 +284,7 @@ void write_bin_points(const std::string& path, const Room& room) {
            ".pcd, .npy or .txt");
   PM_CHECK(room.rgb.size() == room.xyz.size() || n == 0, "write_bin_points ", path,
            ": expected rgb of size 3*P = ", 3 * n, ", got ", room.rgb.size());
-  if (room.has_label())
-    log::warn("{}: .bin holds x y z r g b only; the labels are not written", path);
+  if (room.has_label()) log::warn("{}: .bin holds x y z r g b only; the labels are not written", path);
   std::string out(static_cast<size_t>(n) * 24, '\0');
   for (int64_t i = 0; i < n; ++i) {
     float v[6];
@@ -336,8 +324,7 @@ std::vector<int32_t> read_label_file(const std::string& path, int64_t expected_p
       const auto r = std::from_chars(b, e, v);
       PM_CHECK(r.ec == std::errc() && r.ptr == e && v >= std::numeric_limits<int32_t>::min() &&
                    v <= std::numeric_limits<int32_t>::max(),
-               path, ":", line, ": expected one integer label per line, got ",
-               quote(b, static_cast<size_t>(e - b)));
+               path, ":", line, ": expected one integer label per line, got ", quote(b, static_cast<size_t>(e - b)));
       labels.push_back(static_cast<int32_t>(v));
     }
   } else {
@@ -349,9 +336,8 @@ std::vector<int32_t> read_label_file(const std::string& path, int64_t expected_p
       if (w == 8) {
         int64_t v;
         std::memcpy(&v, data.data() + 8 * i, 8);
-        PM_CHECK(
-            v >= std::numeric_limits<int32_t>::min() && v <= std::numeric_limits<int32_t>::max(),
-            path, ": byte ", 8 * i, ": label ", i, " = ", v, " does not fit in int32");
+        PM_CHECK(v >= std::numeric_limits<int32_t>::min() && v <= std::numeric_limits<int32_t>::max(), path, ": byte ",
+                 8 * i, ": label ", i, " = ", v, " does not fit in int32");
         labels[i] = static_cast<int32_t>(v);
       } else {
         uint32_t v;
@@ -360,9 +346,8 @@ std::vector<int32_t> read_label_file(const std::string& path, int64_t expected_p
       }
     }
   }
-  PM_CHECK(expected_points < 0 || static_cast<int64_t>(labels.size()) == expected_points, path,
-           ": expected ", expected_points, " labels (one per point of the cloud), got ",
-           labels.size());
+  PM_CHECK(expected_points < 0 || static_cast<int64_t>(labels.size()) == expected_points, path, ": expected ",
+           expected_points, " labels (one per point of the cloud), got ", labels.size());
   return labels;
 }
 

@@ -31,8 +31,7 @@ struct TextReadReport {
 /// (read_cloud drops them); a value outside float32's range is an error. Error says path:line,
 /// the column and what was expected.
 // returns xyz: [P,3] float32, rgb: [P,3] uint8 or empty, label: [P] int32 or empty
-Room read_text_points(const std::string& path, const TextReadOptions& options = {},
-                      TextReadReport* report = nullptr);
+Room read_text_points(const std::string& path, const TextReadOptions& options = {}, TextReadReport* report = nullptr);
 
 struct TextWriteOptions {
   char separator = ' ';  // ',' for .csv
@@ -40,8 +39,7 @@ struct TextWriteOptions {
 };
 
 /// Writes one line per point: x y z [r g b] [label] (colour and label when the room has them).
-void write_text_points(const std::string& path, const Room& room,
-                       const TextWriteOptions& options = {});
+void write_text_points(const std::string& path, const Room& room, const TextWriteOptions& options = {});
 
 struct BinReadOptions {
   // float32 values per point: 3 x y z; 4 x y z intensity (SemanticKITTI, intensity ignored);

@@ -1,12 +1,11 @@
 #include "pointmaml/meta/adapt.h"
 
 #include <ATen/core/grad_mode.h>
+#include <torch/csrc/autograd/autograd.h>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/meta/maml.h"
 #include "pointmaml/model/optimizer.h"
-
-#include <torch/csrc/autograd/autograd.h>
 
 namespace pointmaml {
 
@@ -20,7 +19,8 @@ at::Tensor balanced_class_weights(const at::Tensor& labels, int classes) {
   const at::Tensor counts = at::bincount(labels.reshape({-1}).cpu(), {}, classes).to(at::kFloat);
   const at::Tensor present = counts > 0;
   // Inverse frequency over the labels present (mean weight 1 per labelled point), 0 for the absent.
-  at::Tensor w = at::where(present, counts.sum() / (present.sum().to(at::kFloat) * counts.clamp_min(1)), at::zeros_like(counts));
+  at::Tensor w =
+      at::where(present, counts.sum() / (present.sum().to(at::kFloat) * counts.clamp_min(1)), at::zeros_like(counts));
   return w.to(labels.device());
 }
 
@@ -34,14 +34,15 @@ Params adapt(const Params& theta, const PointNetOptions& arch, const Batch& supp
   Params leaves = theta.clone_leaves(true);
   if (opts.steps == 0) return leaves.detached();
   Batch s_batch = support;
-  if (opts.balance && !s_batch.class_weight.defined()) s_batch.class_weight = balanced_class_weights(support.y, arch.classes);
+  if (opts.balance && !s_batch.class_weight.defined())
+    s_batch.class_weight = balanced_class_weights(support.y, arch.classes);
   if (opts.optimizer == AdaptOptimizer::kSgd) {
     MamlOptions m;
     m.inner_lr = opts.lr;
     m.anil = opts.head_only;
     const Params none;
     const Params phi = inner_loop(leaves, opts.rates != nullptr ? *opts.rates : none, arch, m, s_batch, opts.steps,
-                                  /*create_graph=*/false, opts.dropout);
+                                  InnerGraph::kDetach, opts.dropout ? InnerDropout::kOn : InnerDropout::kOff);
     return phi.detached();
   }
   MamlOptions sel;
@@ -62,8 +63,8 @@ Params adapt(const Params& theta, const PointNetOptions& arch, const Batch& supp
   return leaves.detached();
 }
 
-at::Tensor predict_logits(const Params& params, const PointNetOptions& arch, const at::Tensor& x,
-                          const Params* running, int64_t batch) {
+at::Tensor predict_logits(const Params& params, const PointNetOptions& arch, const at::Tensor& x, const Params* running,
+                          int64_t batch) {
   at::NoGradGuard no_grad;
   ForwardOptions f;
   Params run;
@@ -75,7 +76,8 @@ at::Tensor predict_logits(const Params& params, const PointNetOptions& arch, con
   const int64_t b = x.size(0);
   if (batch <= 0 || batch >= b) return forward(params, arch, x, f).logits;
   std::vector<at::Tensor> parts;
-  for (int64_t s = 0; s < b; s += batch) parts.push_back(forward(params, arch, x.narrow(0, s, std::min(batch, b - s)), f).logits);
+  for (int64_t s = 0; s < b; s += batch)
+    parts.push_back(forward(params, arch, x.narrow(0, s, std::min(batch, b - s)), f).logits);
   return at::cat(parts, 0);
 }
 

@@ -3,9 +3,9 @@
 // whole-scan segmentation all call.
 #include <string>
 
+#include "pointmaml/meta/task_tensors.h"
 #include "pointmaml/model/params.h"
 #include "pointmaml/model/pointnet.h"
-#include "pointmaml/meta/task_tensors.h"
 
 namespace pointmaml {
 
@@ -13,12 +13,12 @@ enum class AdaptOptimizer { kSgd, kAdam };
 AdaptOptimizer parse_adapt_optimizer(const std::string& name);  // "sgd" | "adam"
 
 struct AdaptOptions {
-  int steps = 10;           // inner steps at test time
-  double lr = 0.01;         // β for SGD; Adam's α for kAdam
+  int steps = 10;    // inner steps at test time
+  double lr = 0.01;  // β for SGD; Adam's α for kAdam
   AdaptOptimizer optimizer = AdaptOptimizer::kSgd;
-  bool head_only = false;   // ANIL / fine-tune-head: only the classifier moves
-  bool dropout = true;      // dropout during the adaptation steps (as in meta-training)
-  bool balance = false;     // class-balanced loss: each label present in the support weighs the same
+  bool head_only = false;         // ANIL / fine-tune-head: only the classifier moves
+  bool dropout = true;            // dropout during the adaptation steps (as in meta-training)
+  bool balance = false;           // class-balanced loss: each label present in the support weighs the same
   const Params* rates = nullptr;  // learned per-layer rates (MAML++ LSLR), used with kSgd
 };
 

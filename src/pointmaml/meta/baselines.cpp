@@ -36,8 +36,8 @@ Predictor finetune_predictor(Params pretrained, PointNetOptions arch, AdaptOptio
 }
 
 at::Tensor prototype_predict(const at::Tensor& sf, const at::Tensor& sl, const at::Tensor& qf, int64_t labels) {
-  PM_CHECK(sf.dim() == 3 && qf.dim() == 3 && sl.sizes() == sf.sizes().slice(0, 2), "prototype_predict: expected features [B,P,D] and labels [B,P], got ",
-           sf.sizes(), " and ", sl.sizes());
+  PM_CHECK(sf.dim() == 3 && qf.dim() == 3 && sl.sizes() == sf.sizes().slice(0, 2),
+           "prototype_predict: expected features [B,P,D] and labels [B,P], got ", sf.sizes(), " and ", sl.sizes());
   const int64_t d = sf.size(2);
   const at::Tensor s = nn_normalize_rows(sf.reshape({-1, d}));
   const at::Tensor y = sl.reshape({-1});

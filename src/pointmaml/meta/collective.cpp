@@ -21,7 +21,8 @@ namespace pointmaml {
 
 void GroupOptions::validate() const {
   PM_CHECK(world_size >= 1, "distributed: expected --world-size >= 1, got ", world_size);
-  PM_CHECK(rank >= 0 && rank < world_size, "distributed: expected 0 <= --rank < --world-size (", world_size, "), got ", rank);
+  PM_CHECK(rank >= 0 && rank < world_size, "distributed: expected 0 <= --rank < --world-size (", world_size, "), got ",
+           rank);
   PM_CHECK(timeout_s > 0, "distributed: expected a positive --dist-timeout, got ", timeout_s);
   if (world_size == 1) return;
   PM_CHECK(rendezvous.rfind("file:", 0) == 0 || rendezvous.rfind("tcp://", 0) == 0,
@@ -159,7 +160,8 @@ std::vector<at::Tensor> Collective::all_gather(const at::Tensor& local) {
   std::vector<std::vector<at::Tensor>> output(1);
   for (int r = 0; r < options_.world_size; ++r) output[0].push_back(at::empty_like(input[0]));
   try {
-    impl_->gloo->allgather(output, input)->wait(std::chrono::milliseconds(static_cast<int64_t>(options_.timeout_s * 1000)));
+    impl_->gloo->allgather(output, input)
+        ->wait(std::chrono::milliseconds(static_cast<int64_t>(options_.timeout_s * 1000)));
   } catch (const std::exception& e) {
     fail(cat("distributed: ", describe(options_), ": gathering the meta-gradients failed (", e.what(),
              "); another worker died or hung for more than ", options_.timeout_s, " s (--dist-timeout)"));

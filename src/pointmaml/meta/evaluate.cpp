@@ -14,7 +14,8 @@ namespace pointmaml {
 ConfusionMatrix task_confusion(const at::Tensor& pred, const at::Tensor& gt, int labels) {
   const at::Tensor p = pred.reshape({-1}).to(at::kCPU, at::kLong).contiguous();
   const at::Tensor g = gt.reshape({-1}).to(at::kCPU, at::kLong).contiguous();
-  PM_CHECK(p.numel() == g.numel(), "task_confusion: expected as many predictions as labels, got ", p.numel(), " and ", g.numel());
+  PM_CHECK(p.numel() == g.numel(), "task_confusion: expected as many predictions as labels, got ", p.numel(), " and ",
+           g.numel());
   ConfusionMatrix cm(labels);
   cm.add(p.data_ptr<int64_t>(), g.data_ptr<int64_t>(), p.numel());
   return cm;
@@ -26,7 +27,9 @@ EpisodeScores evaluate_episodes(const std::string& method, const Predictor& pred
   s.method = method;
   s.by_class = ConfusionMatrix(num_classes + 1);
   std::unique_ptr<ProgressBar> bar;
-  if (opts.progress) bar = std::make_unique<ProgressBar>(static_cast<int64_t>(tasks.size()), opts.label.empty() ? method : opts.label, "task");
+  if (opts.progress)
+    bar = std::make_unique<ProgressBar>(static_cast<int64_t>(tasks.size()), opts.label.empty() ? method : opts.label,
+                                        "task");
   for (const Task& task : tasks) {
     const TaskTensors t = to_tensors(task, device);
     const auto start = std::chrono::steady_clock::now();
@@ -55,7 +58,8 @@ EpisodeScores evaluate_episodes(const std::string& method, const Predictor& pred
 Json EpisodeScores::to_json(const std::vector<std::string>& class_names) const {
   auto iv = [](const std::vector<double>& v) {
     const Interval i = mean_interval(v);
-    return Json{{"mean", std::isnan(i.mean) ? Json(nullptr) : Json(i.mean)}, {"ci95", i.half_width}, {"episodes", i.count}};
+    return Json{
+        {"mean", std::isnan(i.mean) ? Json(nullptr) : Json(i.mean)}, {"ci95", i.half_width}, {"episodes", i.count}};
   };
   std::vector<std::string> names = class_names;
   names.resize(static_cast<size_t>(by_class.classes() - 1));

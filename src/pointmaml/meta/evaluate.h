@@ -3,8 +3,8 @@
 #include <string>
 #include <vector>
 
-#include "pointmaml/data/task.h"
 #include "pointmaml/data/metrics.h"
+#include "pointmaml/data/task.h"
 #include "pointmaml/meta/baselines.h"
 
 namespace pointmaml {
@@ -25,7 +25,7 @@ struct EpisodeScores {
 };
 
 struct EvaluateOptions {
-  std::string label;    // progress bar label
+  std::string label;  // progress bar label
   bool progress = true;
 };
 

@@ -59,15 +59,16 @@ Params init_inner_rates(const Params& theta, const MamlOptions& opts) {
   return rates;
 }
 
-Params inner_loop(const Params& theta, const Params& rates, const PointNetOptions& arch,
-                  const MamlOptions& opts, const Batch& support, int steps, bool create_graph,
-                  bool train_mode, std::vector<Params>* per_step, double* first_loss) {
+Params inner_loop(const Params& theta, const Params& rates, const PointNetOptions& arch, const MamlOptions& opts,
+                  const Batch& support, int steps, InnerGraph graph, InnerDropout dropout,
+                  std::vector<Params>* per_step, double* first_loss) {
+  const bool create_graph = graph == InnerGraph::kKeep;
   const std::vector<int64_t> idx = adapted_indices(theta, opts);
   std::vector<at::Tensor> fast = theta.tensors();
   for (int s = 0; s < steps; ++s) {
     const Params phi = theta.with_tensors(fast);
     ForwardOptions f;
-    f.train = train_mode;
+    f.train = dropout == InnerDropout::kOn;
     f.bf16 = opts.bf16;
     const at::Tensor loss = segmentation_loss(forward(phi, arch, support.x, f), support.y, support.class_weight);
     if (s == 0 && first_loss != nullptr) *first_loss = loss.item<double>();
@@ -105,13 +106,13 @@ MetaGradient meta_gradient(const Params& theta, const Params& rates, const Point
   MetaGradient out;
   const double n = static_cast<double>(tasks.size());
   const std::vector<double> weights =
-      opts.multi_step_loss ? step_weights(opts.inner_steps, epoch, opts.multi_step_epochs)
-                           : std::vector<double>{1.0};
+      opts.multi_step_loss ? step_weights(opts.inner_steps, epoch, opts.multi_step_epochs) : std::vector<double>{1.0};
   for (const auto& task : tasks) {
     std::vector<Params> steps;
     double support_loss = 0;
-    const Params phi = inner_loop(theta, rates, arch, opts, task.support, opts.inner_steps, !first_order,
-                                  /*train_mode=*/true, opts.multi_step_loss ? &steps : nullptr, &support_loss);
+    const Params phi = inner_loop(theta, rates, arch, opts, task.support, opts.inner_steps,
+                                  first_order ? InnerGraph::kDetach : InnerGraph::kKeep, InnerDropout::kOn,
+                                  opts.multi_step_loss ? &steps : nullptr, &support_loss);
     ForwardOptions f;
     f.train = true;
     f.bf16 = opts.bf16;

@@ -5,20 +5,20 @@
 #include <string>
 #include <vector>
 
+#include "pointmaml/meta/task_tensors.h"
 #include "pointmaml/model/params.h"
 #include "pointmaml/model/pointnet.h"
-#include "pointmaml/meta/task_tensors.h"
 
 namespace pointmaml {
 
 struct MamlOptions {
-  int inner_steps = 1;         // s: inner SGD steps per task in meta-training
-  double inner_lr = 0.01;      // β
-  bool first_order = false;    // FOMAML: no gradient through the inner gradients
+  int inner_steps = 1;       // s: inner SGD steps per task in meta-training
+  double inner_lr = 0.01;    // β
+  bool first_order = false;  // FOMAML: no gradient through the inner gradients
   /// Memory budget for many inner steps: only the last k steps are differentiated to second
   /// order (the earlier ones first order), so memory grows with k, not with inner_steps. 0: all.
   int second_order_steps = 0;
-  int first_order_epochs = 0;  // MAML++: first order for the first epochs, then second order
+  int first_order_epochs = 0;    // MAML++: first order for the first epochs, then second order
   bool multi_step_loss = false;  // MAML++: query loss after every inner step, annealed to the last
   int multi_step_epochs = 10;    // epochs over which the multi-step weights anneal to the last step
   bool learn_inner_lr = false;   // Meta-SGD / MAML++ LSLR: a learned β per layer and inner step
@@ -49,9 +49,14 @@ Params init_inner_rates(const Params& theta, const MamlOptions& opts);
 MetaGradient meta_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
                            const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch = 0);
 
-/// φ' after s inner steps on one support set, as in meta-training (graph kept when create_graph).
-Params inner_loop(const Params& theta, const Params& rates, const PointNetOptions& arch,
-                  const MamlOptions& opts, const Batch& support, int steps, bool create_graph,
-                  bool train_mode, std::vector<Params>* per_step = nullptr, double* first_loss = nullptr);
+/// Whether the inner steps stay differentiable (second-order MAML) or are detached (first order, test time).
+enum class InnerGraph { kDetach, kKeep };
+/// Dropout during the inner steps (as in meta-training) or not.
+enum class InnerDropout { kOff, kOn };
+
+/// φ' after s inner steps on one support set, as in meta-training.
+Params inner_loop(const Params& theta, const Params& rates, const PointNetOptions& arch, const MamlOptions& opts,
+                  const Batch& support, int steps, InnerGraph graph, InnerDropout dropout,
+                  std::vector<Params>* per_step = nullptr, double* first_loss = nullptr);
 
 }  // namespace pointmaml

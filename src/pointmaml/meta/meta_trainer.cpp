@@ -3,10 +3,10 @@
 #include <ATen/core/grad_mode.h>
 #include <fmt/format.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <array>
 #include <map>
 #include <optional>
 
@@ -27,10 +27,17 @@ namespace pointmaml {
 namespace {
 
 Json maml_to_json(const MamlOptions& m) {
-  return Json{{"inner_steps", m.inner_steps}, {"inner_lr", m.inner_lr}, {"first_order", m.first_order},
-              {"second_order_steps", m.second_order_steps}, {"first_order_epochs", m.first_order_epochs},
-              {"multi_step_loss", m.multi_step_loss}, {"multi_step_epochs", m.multi_step_epochs},
-              {"learn_inner_lr", m.learn_inner_lr}, {"anil", m.anil}, {"clip_grad", m.clip_grad}, {"bf16", m.bf16}};
+  return Json{{"inner_steps", m.inner_steps},
+              {"inner_lr", m.inner_lr},
+              {"first_order", m.first_order},
+              {"second_order_steps", m.second_order_steps},
+              {"first_order_epochs", m.first_order_epochs},
+              {"multi_step_loss", m.multi_step_loss},
+              {"multi_step_epochs", m.multi_step_epochs},
+              {"learn_inner_lr", m.learn_inner_lr},
+              {"anil", m.anil},
+              {"clip_grad", m.clip_grad},
+              {"bf16", m.bf16}};
 }
 
 MamlOptions maml_from_json(const Json& j) {
@@ -67,7 +74,8 @@ TaskSampler episodic_sampler(const BlockSet& blocks, ClassIndex index, EpisodeOp
 TaskSampler site_sampler(const BlockSet& blocks, int k_shot, int t_query, int num_classes) {
   // Rooms with enough blocks for k support + t query blocks.
   std::map<int32_t, std::vector<int64_t>> by_room;
-  for (int64_t b = 0; b < blocks.size(); ++b) by_room[blocks.room.empty() ? 0 : blocks.room[static_cast<size_t>(b)]].push_back(b);
+  for (int64_t b = 0; b < blocks.size(); ++b)
+    by_room[blocks.room.empty() ? 0 : blocks.room[static_cast<size_t>(b)]].push_back(b);
   auto rooms = std::make_shared<std::vector<std::vector<int64_t>>>();
   for (auto& [r, ids] : by_room) {
     if (static_cast<int>(ids.size()) >= k_shot + t_query) rooms->push_back(std::move(ids));
@@ -80,27 +88,42 @@ TaskSampler site_sampler(const BlockSet& blocks, int k_shot, int t_query, int nu
     const auto& ids = (*rooms)[static_cast<size_t>(rng.uniform_int(static_cast<int64_t>(rooms->size())))];
     const auto pick = rng.choose(static_cast<int64_t>(ids.size()), k_shot + t_query);
     std::vector<int64_t> s, q;
-    for (size_t i = 0; i < pick.size(); ++i) (i < static_cast<size_t>(k_shot) ? s : q).push_back(ids[static_cast<size_t>(pick[i])]);
+    for (size_t i = 0; i < pick.size(); ++i)
+      (i < static_cast<size_t>(k_shot) ? s : q).push_back(ids[static_cast<size_t>(pick[i])]);
     return make_site_task(blocks, s, q, classes);
   };
 }
 
 void MetaTrainOptions::validate() const {
-  PM_CHECK(epochs >= 1 && steps_per_epoch >= 1, "meta-train: expected epochs and steps per epoch >= 1, got ", epochs, " and ", steps_per_epoch);
+  PM_CHECK(epochs >= 1 && steps_per_epoch >= 1, "meta-train: expected epochs and steps per epoch >= 1, got ", epochs,
+           " and ", steps_per_epoch);
   PM_CHECK(meta_batch >= 1, "meta-train: expected a meta-batch of at least 1 task, got ", meta_batch);
   PM_CHECK(meta_lr > 0, "meta-train: expected a positive meta learning rate, got ", meta_lr);
-  PM_CHECK(n_way >= 1 && k_shot >= 1 && t_query >= 1, "meta-train: expected n-way, k-shot, t >= 1, got ", n_way, ", ", k_shot, ", ", t_query);
+  PM_CHECK(n_way >= 1 && k_shot >= 1 && t_query >= 1, "meta-train: expected n-way, k-shot, t >= 1, got ", n_way, ", ",
+           k_shot, ", ", t_query);
   PM_CHECK(checkpoint_every >= 1, "meta-train: expected checkpoint_every >= 1, got ", checkpoint_every);
   maml.validate();
   augment.validate();
 }
 
 Json MetaTrainOptions::to_json() const {
-  return Json{{"epochs", epochs}, {"steps_per_epoch", steps_per_epoch}, {"meta_batch", meta_batch},
-              {"meta_lr", meta_lr}, {"cosine", cosine}, {"min_lr", min_lr}, {"maml", maml_to_json(maml)},
-              {"n_way", n_way}, {"k_shot", k_shot}, {"t_query", t_query}, {"val_episodes", val_episodes},
-              {"eval_steps", eval.steps}, {"eval_lr", eval.lr}, {"checkpoint_every", checkpoint_every},
-              {"explode_ratio", explode_ratio}, {"seed", seed}, {"device", device},
+  return Json{{"epochs", epochs},
+              {"steps_per_epoch", steps_per_epoch},
+              {"meta_batch", meta_batch},
+              {"meta_lr", meta_lr},
+              {"cosine", cosine},
+              {"min_lr", min_lr},
+              {"maml", maml_to_json(maml)},
+              {"n_way", n_way},
+              {"k_shot", k_shot},
+              {"t_query", t_query},
+              {"val_episodes", val_episodes},
+              {"eval_steps", eval.steps},
+              {"eval_lr", eval.lr},
+              {"checkpoint_every", checkpoint_every},
+              {"explode_ratio", explode_ratio},
+              {"seed", seed},
+              {"device", device},
               {"augment", augment.to_json()}};
 }
 
@@ -141,8 +164,10 @@ std::array<double, 3> validate_split(const Params& theta, const PointNetOptions&
   for (int64_t i = group.rank(); i < n; i += group.world_size()) {
     const std::vector<Task> one{tasks[static_cast<size_t>(i)]};
     at::manual_seed(Rng::derive(opts.seed ^ 0x76616cULL, static_cast<uint64_t>(i)).next_u64());
-    const EpisodeScores s = evaluate_episodes("maml", maml_predictor(theta, arch, opts.eval), one, num_classes, device, {"", false});
-    const EpisodeScores u = evaluate_episodes("unadapted", maml_predictor(theta, arch, none), one, num_classes, device, {"", false});
+    const EpisodeScores s =
+        evaluate_episodes("maml", maml_predictor(theta, arch, opts.eval), one, num_classes, device, {"", false});
+    const EpisodeScores u =
+        evaluate_episodes("unadapted", maml_predictor(theta, arch, none), one, num_classes, device, {"", false});
     scores[0][i] = s.miou_fg.at(0);
     scores[1][i] = u.miou_fg.at(0);
     scores[2][i] = s.oacc.at(0);
@@ -156,7 +181,8 @@ std::array<double, 3> validate_split(const Params& theta, const PointNetOptions&
 }  // namespace
 
 MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const MetaTrainOptions& opts,
-                           const std::string& out_dir, bool resume, const GroupOptions& group_options) {
+                           const std::string& out_dir, RunStart start, const GroupOptions& group_options) {
+  const bool resume = start == RunStart::kResume;
   opts.validate();
   PM_CHECK(static_cast<bool>(in.sample_train), "meta_train: expected a task sampler");
   PM_CHECK(group_options.world_size <= opts.meta_batch, "meta-train: expected at most as many workers (",
@@ -176,20 +202,25 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
   double best = -1, first_loss = -1;
 
   const std::string last_path = out_dir + "/last.ckpt", best_path = out_dir + "/best.ckpt";
-  Json config = {{"meta_train", opts.to_json()}, {"arch", arch_to_json(arch)}, {"features", in.features},
-                 {"protocol", in.protocol}, {"class_names", in.class_names}};
+  Json config = {{"meta_train", opts.to_json()},
+                 {"arch", arch_to_json(arch)},
+                 {"features", in.features},
+                 {"protocol", in.protocol},
+                 {"class_names", in.class_names}};
   if (resume && fs::exists(last_path)) {
     const Checkpoint ck = load_checkpoint(last_path);
     // The same run: every key of its config but the length of the run, how often it is saved and
     // where it runs.
-    check_resumable(last_path, config, ck.config, {"meta_train.epochs", "meta_train.checkpoint_every", "meta_train.device"});
+    check_resumable(last_path, config, ck.config,
+                    {"meta_train.epochs", "meta_train.checkpoint_every", "meta_train.device"});
     theta = ck.params().to(device).clone_leaves(true);
     adam = Adam(theta, AdamOptions{opts.meta_lr});
     adam.load_state(ck.groups.at("adam.m").to(device), ck.groups.at("adam.v").to(device), ck.state.at("adam_steps"));
     if (rates.size() > 0) {
       rates = ck.groups.at("lslr").to(device).clone_leaves(true);
       rate_adam = Adam(rates, AdamOptions{opts.meta_lr});
-      rate_adam.load_state(ck.groups.at("lslr.m").to(device), ck.groups.at("lslr.v").to(device), ck.state.at("adam_steps"));
+      rate_adam.load_state(ck.groups.at("lslr.m").to(device), ck.groups.at("lslr.v").to(device),
+                           ck.state.at("adam_steps"));
     }
     step = ck.state.at("step").get<int64_t>();
     best = json_value(ck.state, "best_val_miou", -1.0);
@@ -203,7 +234,8 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
     group.all_reduce_sum(s);
     const double w = group.world_size(), mean = s[0][0].item<double>() / w;
     PM_CHECK(std::abs(s[0][1].item<double>() / w - mean * mean) < 0.5, "meta-train: the ", group.world_size(),
-             " workers start from different meta-steps (this one: ", step, "); they must share the run folder ", out_dir);
+             " workers start from different meta-steps (this one: ", step, "); they must share the run folder ",
+             out_dir);
   }
   std::optional<RunLog> runlog;
   if (root) {
@@ -217,8 +249,11 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
     ck.class_names = in.label_names;
     ck.features = in.features;
     ck.config = config;
-    ck.state = {{"kind", "maml"}, {"step", at_step}, {"best_val_miou", best},
-                {"adam_steps", adam.steps()}, {"first_loss", first_loss}};
+    ck.state = {{"kind", "maml"},
+                {"step", at_step},
+                {"best_val_miou", best},
+                {"adam_steps", adam.steps()},
+                {"first_loss", first_loss}};
     ck.groups["params"] = theta.detached();
     ck.groups["adam.m"] = adam.m();
     ck.groups["adam.v"] = adam.v();
@@ -238,9 +273,10 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
   MetaTrainResult result;
   result.last_path = last_path;
   result.best_path = best_path;
-  const auto start = std::chrono::steady_clock::now();
+  const auto began = std::chrono::steady_clock::now();
   if (!root) ProgressBar::set_enabled(false);
-  ProgressBar bar(total, group.world_size() > 1 ? fmt::format("meta-train ×{}", group.world_size()) : "meta-train", "step");
+  ProgressBar bar(total, group.world_size() > 1 ? fmt::format("meta-train ×{}", group.world_size()) : "meta-train",
+                  "step");
   bar.advance(step);
   double ema = -1;
   while (step < total) {
@@ -276,7 +312,8 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
     const std::vector<at::Tensor> all_rows = group.all_gather(rows), all_stats = group.all_gather(stat_rows);
     at::Tensor flat_sum, stat_sum;
     for (int i = 0; i < T; ++i) {
-      const at::Tensor r = all_rows[static_cast<size_t>(i % W)][i / W], st = all_stats[static_cast<size_t>(i % W)][i / W];
+      const at::Tensor r = all_rows[static_cast<size_t>(i % W)][i / W],
+                       st = all_stats[static_cast<size_t>(i % W)][i / W];
       flat_sum = i == 0 ? r.clone() : flat_sum + r;
       stat_sum = i == 0 ? st.clone() : stat_sum + st;
     }
@@ -297,7 +334,8 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
              query_loss, " at meta-step ", step, " (first: ", first_loss, "); kept ", last_path,
              " from before; lower --meta-lr or set --clip-grad");
     const double gnorm = clip_grad_norm(g_theta, opts.maml.clip_grad);
-    PM_CHECK(std::isfinite(gnorm), "meta-train: the meta-gradient is not finite at meta-step ", step, "; kept ", last_path);
+    PM_CHECK(std::isfinite(gnorm), "meta-train: the meta-gradient is not finite at meta-step ", step, "; kept ",
+             last_path);
     adam.set_lr(lr_at(opts, step));
     adam.step(theta, g_theta);
     if (rates.size() > 0) {
@@ -308,8 +346,14 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ema = ema < 0 ? query_loss : 0.95 * ema + 0.05 * query_loss;
     if (runlog) {
-      runlog->write({{"step", step}, {"epoch", epoch}, {"query_loss", query_loss}, {"support_loss", support_loss},
-                     {"query_acc", query_acc}, {"grad_norm", gnorm}, {"lr", adam.lr()}, {"seconds", secs}});
+      runlog->write({{"step", step},
+                     {"epoch", epoch},
+                     {"query_loss", query_loss},
+                     {"support_loss", support_loss},
+                     {"query_acc", query_acc},
+                     {"grad_norm", gnorm},
+                     {"lr", adam.lr()},
+                     {"seconds", secs}});
     }
     bar.advance(1, fmt::format("loss {:.3f} acc {:.1f}%", ema, 100 * query_acc));
     const bool epoch_end = step % opts.steps_per_epoch == 0;
@@ -317,7 +361,10 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
       const auto v = validate_split(theta.detached(), arch, opts, val_tasks, static_cast<int>(in.class_names.size()),
                                     device, group);
       if (runlog) {
-        runlog->write({{"step", step}, {"epoch", epoch + 1}, {"val_miou", v[0]}, {"val_miou_unadapted", v[1]},
+        runlog->write({{"step", step},
+                       {"epoch", epoch + 1},
+                       {"val_miou", v[0]},
+                       {"val_miou_unadapted", v[1]},
                        {"val_oacc", v[2]}});
       }
       log::debug("epoch {}: val mIoU {:.3f} (unadapted {:.3f})", epoch + 1, v[0], v[1]);
@@ -332,7 +379,7 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
   if (root && !fs::exists(best_path)) save(best_path, step);
   result.steps = step;
   result.best_val_miou = best;
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
   return result;
 }
 

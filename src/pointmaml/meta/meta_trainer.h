@@ -12,26 +12,27 @@
 #include "pointmaml/meta/adapt.h"
 #include "pointmaml/meta/collective.h"
 #include "pointmaml/meta/maml.h"
+#include "pointmaml/meta/run_log.h"
 #include "pointmaml/model/checkpoint.h"
 
 namespace pointmaml {
 
 struct MetaTrainOptions {
-  int epochs = 50;             // the paper: 50 × 500 meta-steps
+  int epochs = 50;  // the paper: 50 × 500 meta-steps
   int steps_per_epoch = 500;
-  int meta_batch = 2;          // tasks per meta-step (the collaborative network's n)
-  double meta_lr = 1e-3;       // α (Adam)
-  bool cosine = false;         // cosine annealing of α to min_lr over the run
+  int meta_batch = 2;     // tasks per meta-step (the collaborative network's n)
+  double meta_lr = 1e-3;  // α (Adam)
+  bool cosine = false;    // cosine annealing of α to min_lr over the run
   double min_lr = 1e-5;
   MamlOptions maml;
   int n_way = 2, k_shot = 2, t_query = 1;  // tasks: n-way k-shot, t·k query blocks per class
-  int val_episodes = 20;       // fixed validation tasks per epoch (0: none)
-  AdaptOptions eval;           // adaptation at validation/test time (steps, β)
-  int checkpoint_every = 25;   // meta-steps between last.ckpt writes
-  double explode_ratio = 50;   // stop when the loss exceeds this × its first value
+  int val_episodes = 20;                   // fixed validation tasks per epoch (0: none)
+  AdaptOptions eval;                       // adaptation at validation/test time (steps, β)
+  int checkpoint_every = 25;               // meta-steps between last.ckpt writes
+  double explode_ratio = 50;               // stop when the loss exceeds this × its first value
   uint64_t seed = 0;
   std::string device = "auto";
-  AugmentOptions augment;      // of the training tasks' support and query blocks (off: none)
+  AugmentOptions augment;  // of the training tasks' support and query blocks (off: none)
 
   void validate() const;
   Json to_json() const;
@@ -50,7 +51,7 @@ struct MetaTrainInput {
   std::vector<std::string> class_names;  // the original label space (for scoring)
   Json features = Json::object();
   FeatureMode feature_mode = FeatureMode::kPointNet;  // of the blocks the sampler draws (augmentation)
-  Json protocol = Json::object();        // saved in the checkpoint's config
+  Json protocol = Json::object();                     // saved in the checkpoint's config
 };
 
 /// An n-way k-shot sampler over a BlockSet (the paper's Algorithm 1); it keeps its own copy of
@@ -66,7 +67,7 @@ struct MetaTrainResult {
   double seconds = 0;
 };
 
-/// Meta-trains into out_dir (config.json, log.jsonl, last.ckpt, best.ckpt). With resume and an
+/// Meta-trains into out_dir (config.json, log.jsonl, last.ckpt, best.ckpt). With kResume and an
 /// existing last.ckpt, continues exactly where it stopped (θ, Adam, step).
 ///
 /// Task i of meta-step s is drawn from its own stream (seed, s·T + i), dropout likewise, so the
@@ -75,6 +76,6 @@ struct MetaTrainResult {
 /// every worker takes the same Adam step; W workers give the θ of one worker to rounding.
 /// Validation tasks are split the same way. Worker 0 alone writes the run folder.
 MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const MetaTrainOptions& opts,
-                           const std::string& out_dir, bool resume, const GroupOptions& group = {});
+                           const std::string& out_dir, RunStart start, const GroupOptions& group = {});
 
 }  // namespace pointmaml

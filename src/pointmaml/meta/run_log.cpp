@@ -43,7 +43,8 @@ void RunLog::write(const Json& entry) {
   out_.flush();
 }
 
-void check_resumable(const std::string& path, const Json& want, const Json& have, const std::vector<std::string>& may_differ) {
+void check_resumable(const std::string& path, const Json& want, const Json& have,
+                     const std::vector<std::string>& may_differ) {
   std::string keys;
   int n = 0;
   for (const std::string& k : json_differences(want, have)) {

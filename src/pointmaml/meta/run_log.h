@@ -9,6 +9,9 @@
 
 namespace pointmaml {
 
+/// A trainer's start in its run folder: afresh, or continuing from last.ckpt when there is one.
+enum class RunStart { kFresh, kResume };
+
 class RunLog {
  public:
   /// Opens <dir>/log.jsonl; keeps only entries with "step" <= keep_until_step (-1: start afresh).
@@ -27,6 +30,7 @@ class RunLog {
 /// Error when a run folder's checkpoint `path` was trained with another config than `want`
 /// (other than the keys in `may_differ`, e.g. "meta_train.epochs" to extend a run): names the
 /// keys that differ and says to use a new --out or --no-resume.
-void check_resumable(const std::string& path, const Json& want, const Json& have, const std::vector<std::string>& may_differ);
+void check_resumable(const std::string& path, const Json& want, const Json& have,
+                     const std::vector<std::string>& may_differ);
 
 }  // namespace pointmaml

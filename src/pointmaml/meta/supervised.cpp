@@ -24,9 +24,9 @@ namespace {
 
 // Blocks [ids] as tensors with mapped labels.
 // The blocks `ids` as tensors on `device`, augmented when `augment` is given.
-std::pair<at::Tensor, at::Tensor> gather(const BlockSet& b, const std::vector<int64_t>& ids, const std::vector<int>& map,
-                                         const at::Device& device, const AugmentOptions* augment = nullptr,
-                                         Rng* rng = nullptr) {
+std::pair<at::Tensor, at::Tensor> gather(const BlockSet& b, const std::vector<int64_t>& ids,
+                                         const std::vector<int>& map, const at::Device& device,
+                                         const AugmentOptions* augment = nullptr, Rng* rng = nullptr) {
   const int64_t p = b.points, n = static_cast<int64_t>(ids.size());
   at::Tensor x = at::empty({n, p, kFeatureDim}, at::kFloat);
   at::Tensor y = at::empty({n, p}, at::kLong);
@@ -52,9 +52,16 @@ void TrainOptions::validate() const {
 }
 
 Json TrainOptions::to_json() const {
-  return Json{{"epochs", epochs}, {"batch", batch}, {"lr", lr}, {"decay_rate", decay_rate},
-              {"decay_epochs", decay_epochs}, {"steps_per_epoch", steps_per_epoch},
-              {"checkpoint_every", checkpoint_every}, {"val_blocks", val_blocks}, {"seed", seed}, {"device", device},
+  return Json{{"epochs", epochs},
+              {"batch", batch},
+              {"lr", lr},
+              {"decay_rate", decay_rate},
+              {"decay_epochs", decay_epochs},
+              {"steps_per_epoch", steps_per_epoch},
+              {"checkpoint_every", checkpoint_every},
+              {"val_blocks", val_blocks},
+              {"seed", seed},
+              {"device", device},
               {"augment", augment.to_json()}};
 }
 
@@ -103,7 +110,8 @@ ConfusionMatrix score_blocks(const at::Tensor& pred, const BlockSet& blocks, con
 }
 
 TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const TrainOptions& opts,
-                             const std::string& out_dir, bool resume) {
+                             const std::string& out_dir, RunStart start) {
+  const bool resume = start == RunStart::kResume;
   opts.validate();
   PM_CHECK(in.train != nullptr && in.train->size() >= 2, "train: expected at least 2 training blocks, got ",
            in.train == nullptr ? 0 : in.train->size());
@@ -118,8 +126,8 @@ TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const T
   double best = -1;
   const int64_t n = in.train->size();
   const int64_t per_epoch = opts.steps_per_epoch > 0 ? opts.steps_per_epoch : std::max<int64_t>(1, n / opts.batch);
-  const Json config = {{"train", opts.to_json()}, {"arch", arch_to_json(arch)}, {"features", in.features},
-                       {"label_map", in.label_map}};
+  const Json config = {
+      {"train", opts.to_json()}, {"arch", arch_to_json(arch)}, {"features", in.features}, {"label_map", in.label_map}};
   if (resume && fs::exists(last_path)) {
     const Checkpoint ck = load_checkpoint(last_path);
     check_resumable(last_path, config, ck.config, {"train.epochs", "train.checkpoint_every", "train.device"});
@@ -147,7 +155,7 @@ TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const T
     return ck;
   };
   const int64_t total = per_epoch * opts.epochs;
-  const auto start = std::chrono::steady_clock::now();
+  const auto began = std::chrono::steady_clock::now();
   ProgressBar bar(total, "train", "step");
   bar.advance(step);
   double ema = -1;
@@ -164,7 +172,8 @@ TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const T
     for (int64_t k = 0; k < opts.batch; ++k) ids.push_back(perm[static_cast<size_t>((in_epoch * opts.batch + k) % n)]);
     at::manual_seed(opts.seed * 1000003ULL + static_cast<uint64_t>(step));
     Rng augment_rng = Rng::derive(opts.seed ^ 0x617567ULL, static_cast<uint64_t>(step));
-    const auto xy = gather(*in.train, ids, in.label_map, device, opts.augment.on ? &opts.augment : nullptr, &augment_rng);
+    const auto xy =
+        gather(*in.train, ids, in.label_map, device, opts.augment.on ? &opts.augment : nullptr, &augment_rng);
     ForwardOptions f;
     f.train = true;
     f.running = &running;
@@ -204,7 +213,7 @@ TrainResult train_supervised(const TrainInput& in, PointNetOptions arch, const T
   r.last_path = last_path;
   r.best_val_miou = best;
   r.steps = step;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
   return r;
 }
 

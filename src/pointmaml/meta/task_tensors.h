@@ -12,8 +12,8 @@ struct Batch {
   Batch() = default;
   Batch(at::Tensor x_, at::Tensor y_, at::Tensor class_weight_ = {})
       : x(std::move(x_)), y(std::move(y_)), class_weight(std::move(class_weight_)) {}
-  at::Tensor x;  // [B, P, 9] float32
-  at::Tensor y;  // [B, P] int64
+  at::Tensor x;             // [B, P, 9] float32
+  at::Tensor y;             // [B, P] int64
   at::Tensor class_weight;  // [C] float32, weights of the cross-entropy per label; undefined: all 1
   int64_t blocks() const { return x.defined() ? x.size(0) : 0; }
 };

@@ -34,9 +34,8 @@ const Params& Checkpoint::params() const {
 }
 
 Json arch_to_json(const PointNetOptions& o) {
-  return Json{{"in_dim", o.in_dim}, {"classes", o.classes}, {"width", o.width},
-              {"dropout", o.dropout}, {"tnet", o.tnet}, {"tnet_reg", o.tnet_reg},
-              {"norm", norm_name(o.norm)}, {"groups", o.groups}};
+  return Json{{"in_dim", o.in_dim}, {"classes", o.classes},   {"width", o.width},          {"dropout", o.dropout},
+              {"tnet", o.tnet},     {"tnet_reg", o.tnet_reg}, {"norm", norm_name(o.norm)}, {"groups", o.groups}};
 }
 
 PointNetOptions arch_from_json(const Json& j) {
@@ -67,8 +66,10 @@ void save_checkpoint(const std::string& path, const Checkpoint& ckpt) {
   for (const auto& [group, params] : ckpt.groups) {
     for (int64_t i = 0; i < params.size(); ++i) {
       const at::Tensor t = params.tensors()[static_cast<size_t>(i)].detach().to(at::kCPU, at::kFloat).contiguous();
-      table.push_back({{"group", group}, {"name", params.names()[static_cast<size_t>(i)]},
-                       {"shape", t.sizes().vec()}, {"offset", offset}});
+      table.push_back({{"group", group},
+                       {"name", params.names()[static_cast<size_t>(i)]},
+                       {"shape", t.sizes().vec()},
+                       {"offset", offset}});
       offset += t.numel();
       flat.push_back(t);
     }
@@ -94,9 +95,10 @@ void save_checkpoint(const std::string& path, const Checkpoint& ckpt) {
 Checkpoint load_checkpoint(const std::string& path) {
   const std::string bytes = read_file(path);
   PM_CHECK(bytes.size() >= 20 && std::memcmp(bytes.data(), kMagic, 6) == 0, path,
-           ": expected a pointmaml checkpoint (starting with PMCKPT), got ", bytes.size() < 20 ? "a too short file" : "another kind of file");
-  PM_CHECK(std::memcmp(bytes.data(), kMagic, 8) == 0, path, ": expected checkpoint format ", kMagic,
-           ", got ", bytes.substr(0, 8), "; this file was written by another pointmaml version");
+           ": expected a pointmaml checkpoint (starting with PMCKPT), got ",
+           bytes.size() < 20 ? "a too short file" : "another kind of file");
+  PM_CHECK(std::memcmp(bytes.data(), kMagic, 8) == 0, path, ": expected checkpoint format ", kMagic, ", got ",
+           bytes.substr(0, 8), "; this file was written by another pointmaml version");
   uint32_t stored;
   std::memcpy(&stored, bytes.data() + bytes.size() - 4, 4);
   PM_CHECK(crc(bytes.data(), bytes.size() - 4) == stored, path,
@@ -106,8 +108,8 @@ Checkpoint load_checkpoint(const std::string& path) {
   PM_CHECK(hlen <= bytes.size() - 20, path, ": expected a header of at most ", bytes.size() - 20, " bytes, got ", hlen);
   const Json header = parse_json(bytes.substr(16, hlen), path + " (checkpoint header)");
   const int version = json_value(header, "version", 0);
-  PM_CHECK(version == kCheckpointVersion, path, ": expected checkpoint version ", kCheckpointVersion,
-           ", got ", version);
+  PM_CHECK(version == kCheckpointVersion, path, ": expected checkpoint version ", kCheckpointVersion, ", got ",
+           version);
   Checkpoint ck;
   try {
     ck.arch = arch_from_json(header.at("arch"));
@@ -136,14 +138,14 @@ Checkpoint load_checkpoint(const std::string& path) {
   const Params& got = ck.params();
   for (int64_t i = 0; i < expect.size(); ++i) {
     const auto& name = expect.names()[static_cast<size_t>(i)];
-    PM_CHECK(got.contains(name), path, ": expected weight '", name, "' for architecture ",
-             arch_to_json(ck.arch).dump(), ", got none");
+    PM_CHECK(got.contains(name), path, ": expected weight '", name, "' for architecture ", arch_to_json(ck.arch).dump(),
+             ", got none");
     PM_CHECK(got[name].sizes() == expect.tensors()[static_cast<size_t>(i)].sizes(), path, ": weight '", name,
              "' has shape ", got[name].sizes(), ", expected ", expect.tensors()[static_cast<size_t>(i)].sizes());
   }
   PM_CHECK(got.size() == expect.size(), path, ": expected ", expect.size(), " weights, got ", got.size());
-  PM_CHECK(static_cast<int>(ck.class_names.size()) == ck.arch.classes || ck.class_names.empty(), path,
-           ": expected ", ck.arch.classes, " class names, got ", ck.class_names.size());
+  PM_CHECK(static_cast<int>(ck.class_names.size()) == ck.arch.classes || ck.class_names.empty(), path, ": expected ",
+           ck.arch.classes, " class names, got ", ck.class_names.size());
   // Reorder to the canonical order of the architecture.
   std::vector<at::Tensor> ordered;
   for (const auto& name : expect.names()) ordered.push_back(got[name]);
@@ -153,7 +155,12 @@ Checkpoint load_checkpoint(const std::string& path) {
 
 void export_npz(const std::string& path, const Checkpoint& ckpt) {
   // A stored (uncompressed) zip of .npy members: numpy.load reads it as an NpzFile.
-  struct Entry { std::string name; std::string data; uint32_t crc; uint32_t offset; };
+  struct Entry {
+    std::string name;
+    std::string data;
+    uint32_t crc;
+    uint32_t offset;
+  };
   std::vector<Entry> entries;
   const Params& p = ckpt.params();
   for (int64_t i = 0; i < p.size(); ++i) {
@@ -182,22 +189,50 @@ void export_npz(const std::string& path, const Checkpoint& ckpt) {
   for (auto& e : entries) {
     PM_CHECK(zip.size() + e.data.size() < 0xFFFFFFF0u, path, ": model too large for a zip32 archive");
     e.offset = static_cast<uint32_t>(zip.size());
-    u32(0x04034b50); u16(20); u16(0); u16(0); u16(0); u16(0);
-    u32(e.crc); u32(static_cast<uint32_t>(e.data.size())); u32(static_cast<uint32_t>(e.data.size()));
-    u16(static_cast<uint16_t>(e.name.size())); u16(0);
+    u32(0x04034b50);
+    u16(20);
+    u16(0);
+    u16(0);
+    u16(0);
+    u16(0);
+    u32(e.crc);
+    u32(static_cast<uint32_t>(e.data.size()));
+    u32(static_cast<uint32_t>(e.data.size()));
+    u16(static_cast<uint16_t>(e.name.size()));
+    u16(0);
     zip += e.name;
     zip += e.data;
   }
   const uint32_t cd = static_cast<uint32_t>(zip.size());
   for (const auto& e : entries) {
-    u32(0x02014b50); u16(20); u16(20); u16(0); u16(0); u16(0); u16(0);
-    u32(e.crc); u32(static_cast<uint32_t>(e.data.size())); u32(static_cast<uint32_t>(e.data.size()));
-    u16(static_cast<uint16_t>(e.name.size())); u16(0); u16(0); u16(0); u16(0); u32(0); u32(e.offset);
+    u32(0x02014b50);
+    u16(20);
+    u16(20);
+    u16(0);
+    u16(0);
+    u16(0);
+    u16(0);
+    u32(e.crc);
+    u32(static_cast<uint32_t>(e.data.size()));
+    u32(static_cast<uint32_t>(e.data.size()));
+    u16(static_cast<uint16_t>(e.name.size()));
+    u16(0);
+    u16(0);
+    u16(0);
+    u16(0);
+    u32(0);
+    u32(e.offset);
     zip += e.name;
   }
   const uint32_t cd_size = static_cast<uint32_t>(zip.size()) - cd;
-  u32(0x06054b50); u16(0); u16(0); u16(static_cast<uint16_t>(entries.size())); u16(static_cast<uint16_t>(entries.size()));
-  u32(cd_size); u32(cd); u16(0);
+  u32(0x06054b50);
+  u16(0);
+  u16(0);
+  u16(static_cast<uint16_t>(entries.size()));
+  u16(static_cast<uint16_t>(entries.size()));
+  u32(cd_size);
+  u32(cd);
+  u16(0);
   write_file_atomic(path, zip);
 }
 

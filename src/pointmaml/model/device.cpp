@@ -1,7 +1,7 @@
 #include "pointmaml/model/device.h"
 
-#include <ATen/Parallel.h>
 #include <ATen/Context.h>
+#include <ATen/Parallel.h>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/thread_pool.h"

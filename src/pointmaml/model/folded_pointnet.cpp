@@ -19,7 +19,8 @@ FoldedLayer fold_layer(const Params& p, const PointNetOptions& o, const Params* 
   at::Tensor w = p[lin + ".weight"].detach().to(at::kFloat);
   at::Tensor b = p[lin + ".bias"].detach().to(at::kFloat);
   if (!norm.empty() && o.norm == Norm::kBatch) {
-    PM_CHECK(stats != nullptr && stats->contains(norm + ".running_mean"), "fold_pointnet: expected statistics for ", norm);
+    PM_CHECK(stats != nullptr && stats->contains(norm + ".running_mean"), "fold_pointnet: expected statistics for ",
+             norm);
     const at::Tensor mean = (*stats)[norm + ".running_mean"].detach().to(at::kFloat);
     const at::Tensor var = (*stats)[norm + ".running_var"].detach().to(at::kFloat);
     const at::Tensor s = p[norm + ".weight"].detach().to(at::kFloat) / at::sqrt(var + kEps);
@@ -44,7 +45,8 @@ bool uniform(const std::vector<int64_t>& lengths) {
 // Max over the points of each block: rows [R, C] → [K, C].
 at::Tensor block_max(const at::Tensor& h, const std::vector<int64_t>& lengths) {
   const int64_t k = static_cast<int64_t>(lengths.size());
-  if (uniform(lengths)) return h.view({k, lengths[0], h.size(1)}).amax(1);  // amax: max(1) also finds indices, 10-25x slower
+  if (uniform(lengths))
+    return h.view({k, lengths[0], h.size(1)}).amax(1);  // amax: max(1) also finds indices, 10-25x slower
   std::vector<at::Tensor> parts;
   int64_t at_row = 0;
   for (const int64_t n : lengths) {
@@ -158,8 +160,8 @@ FoldedPointNet fold_pointnet(const Params& p, const PointNetOptions& o, const Pa
 }
 
 at::Tensor folded_logits(const FoldedPointNet& n, const at::Tensor& rows, const std::vector<int64_t>& lengths) {
-  PM_CHECK(rows.dim() == 2 && rows.size(1) == n.arch.in_dim, "folded_logits: expected rows [R, ", n.arch.in_dim, "], got ",
-           rows.sizes());
+  PM_CHECK(rows.dim() == 2 && rows.size(1) == n.arch.in_dim, "folded_logits: expected rows [R, ", n.arch.in_dim,
+           "], got ", rows.sizes());
   PM_CHECK(!lengths.empty() && std::accumulate(lengths.begin(), lengths.end(), int64_t{0}) == rows.size(0) &&
                *std::min_element(lengths.begin(), lengths.end()) >= 1,
            "folded_logits: expected block lengths >= 1 summing to ", rows.size(0));

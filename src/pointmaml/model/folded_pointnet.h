@@ -53,7 +53,8 @@ struct FoldedPointNet {
 /// Folds `stats` (running statistics of every norm layer; may be null for Norm::kNone) into the
 /// weights. Expected: arch.norm is kBatch (with stats) or kNone; per-block norms (group, layer)
 /// cannot be folded — use forward() for them.
-FoldedPointNet fold_pointnet(const Params& params, const PointNetOptions& arch, const Params* stats, Precision precision);
+FoldedPointNet fold_pointnet(const Params& params, const PointNetOptions& arch, const Params* stats,
+                             Precision precision);
 
 /// True when fold_pointnet can represent this architecture.
 bool can_fold(const PointNetOptions& arch);

@@ -43,10 +43,10 @@ at::Tensor raw_gemm(const at::Tensor& a_in, const at::Tensor& b_in) {
   char ta = 'N', tb = 'N';
   int64_t lda = 0, ldb = 0;
   const at::Tensor a = operand(a_in, ta, lda), b = operand(b_in, tb, ldb);
-  const dnnl_status_t st = dnnl_sgemm(ta, tb, m, n, k, 1.f, a.data_ptr<float>(), lda, b.data_ptr<float>(), ldb, 0.f,
-                                      c.data_ptr<float>(), n);
-  PM_CHECK(st == dnnl_success, "gemm: oneDNN sgemm failed with status ", static_cast<int>(st), " for [", m, ",", k, "]·[", k,
-           ",", n, "]");
+  const dnnl_status_t st =
+      dnnl_sgemm(ta, tb, m, n, k, 1.f, a.data_ptr<float>(), lda, b.data_ptr<float>(), ldb, 0.f, c.data_ptr<float>(), n);
+  PM_CHECK(st == dnnl_success, "gemm: oneDNN sgemm failed with status ", static_cast<int>(st), " for [", m, ",", k,
+           "]·[", k, ",", n, "]");
   return c;
 }
 
@@ -56,7 +56,8 @@ struct DnnlMm : public torch::autograd::Function<DnnlMm> {
     return raw_gemm(a, b);
   }
   // d(a·b) = da·b + a·db: both through DnnlMm again, so a graph is recorded for double backward.
-  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::variable_list grads) {
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads) {
     const auto saved = ctx->get_saved_variables();
     const at::Tensor& a = saved[0];
     const at::Tensor& b = saved[1];
@@ -82,7 +83,8 @@ bool fast_gemm_enabled() {
 void set_fast_gemm(bool on) { g_fast.store(on); }
 
 at::Tensor gemm(const at::Tensor& a, const at::Tensor& b) {
-  PM_CHECK(a.dim() == 2 && b.dim() == 2 && a.size(1) == b.size(0), "gemm: expected [M,K]·[K,N], got ", a.sizes(), "·", b.sizes());
+  PM_CHECK(a.dim() == 2 && b.dim() == 2 && a.size(1) == b.size(0), "gemm: expected [M,K]·[K,N], got ", a.sizes(), "·",
+           b.sizes());
 #ifdef POINTMAML_DNNL
   if (g_fast.load() && a.device().is_cpu() && b.device().is_cpu() && a.scalar_type() == at::kFloat &&
       b.scalar_type() == at::kFloat && !a.is_sparse() && !b.is_sparse()) {

@@ -1,8 +1,8 @@
 #include "pointmaml/model/optimizer.h"
 
-#include <cmath>
-
 #include <ATen/core/grad_mode.h>
+
+#include <cmath>
 
 #include "pointmaml/core/check.h"
 
@@ -43,8 +43,7 @@ void Adam::load_state(const Params& m, const Params& v, int64_t step) {
   PM_CHECK(m.names() == m_.names() && v.names() == v_.names(),
            "Adam::load_state: expected optimizer state for the same ", m_.size(), " tensors");
   for (int64_t i = 0; i < m.size(); ++i) {
-    PM_CHECK(m.tensors()[i].sizes() == m_.tensors()[i].sizes(), "Adam::load_state: shape mismatch for ",
-             m.names()[i]);
+    PM_CHECK(m.tensors()[i].sizes() == m_.tensors()[i].sizes(), "Adam::load_state: shape mismatch for ", m.names()[i]);
     m_.tensors()[i].copy_(m.tensors()[i]);
     v_.tensors()[i].copy_(v.tensors()[i]);
   }

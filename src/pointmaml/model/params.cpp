@@ -13,8 +13,8 @@ void Params::add(const std::string& name, at::Tensor t) {
 
 const at::Tensor& Params::operator[](const std::string& name) const {
   const auto it = index_.find(name);
-  PM_CHECK(it != index_.end(), "Params: expected a tensor named '", name, "', got none among ",
-           names_.size(), " tensors");
+  PM_CHECK(it != index_.end(), "Params: expected a tensor named '", name, "', got none among ", names_.size(),
+           " tensors");
   return tensors_[static_cast<size_t>(it->second)];
 }
 
@@ -31,8 +31,8 @@ int64_t Params::numel() const {
 }
 
 Params Params::with_tensors(std::vector<at::Tensor> tensors) const {
-  PM_CHECK(tensors.size() == tensors_.size(), "Params::with_tensors: expected ", tensors_.size(),
-           " tensors, got ", tensors.size());
+  PM_CHECK(tensors.size() == tensors_.size(), "Params::with_tensors: expected ", tensors_.size(), " tensors, got ",
+           tensors.size());
   Params p = *this;
   p.tensors_ = std::move(tensors);
   return p;

@@ -47,8 +47,8 @@ at::Tensor linear(const at::Tensor& h, const Params& p, const std::string& name,
 }
 
 // h: [N, C] rows; `blocks` = B when the rows are B blocks of N/B points (per-block norms).
-at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions& o,
-                     const std::string& name, const ForwardOptions& f, int64_t blocks) {
+at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& name,
+                     const ForwardOptions& f, int64_t blocks) {
   switch (o.norm) {
     case Norm::kNone:
       return h;
@@ -59,8 +59,8 @@ at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions
         rv = f.running->at(name + ".running_var");
       }
       const bool training = !f.use_running_stats;
-      return at::batch_norm(h, p[name + ".weight"], p[name + ".bias"], rm, rv, training,
-                            f.momentum, 1e-5, /*cudnn_enabled=*/true);
+      return at::batch_norm(h, p[name + ".weight"], p[name + ".bias"], rm, rv, training, f.momentum, 1e-5,
+                            /*cudnn_enabled=*/true);
     }
     case Norm::kGroup:
     case Norm::kLayer: {
@@ -77,8 +77,8 @@ at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions
   return h;
 }
 
-at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o,
-                 const std::string& lin, const std::string& norm, const ForwardOptions& f, int64_t blocks, bool bf16 = false) {
+at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& lin,
+                 const std::string& norm, const ForwardOptions& f, int64_t blocks, bool bf16 = false) {
   return at::relu(normalize(linear(h, p, lin, bf16), p, o, norm, f, blocks));
 }
 
@@ -87,8 +87,8 @@ at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o,
 at::Tensor block_max(const at::Tensor& h, int64_t blocks) { return h.view({blocks, -1, h.size(1)}).amax(1); }
 
 // T-Net: rows [B·P, k] → transform [B, k, k] (identity at initialisation).
-at::Tensor tnet(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& pre,
-                int k, const ForwardOptions& f, int64_t blocks) {
+at::Tensor tnet(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& pre, int k,
+                const ForwardOptions& f, int64_t blocks) {
   at::Tensor t = layer(h, p, o, pre + ".conv.0", pre + ".bn.0", f, blocks);
   t = layer(t, p, o, pre + ".conv.1", pre + ".bn.1", f, blocks);
   t = layer(t, p, o, pre + ".conv.2", pre + ".bn.2", f, blocks);
@@ -134,17 +134,19 @@ Norm parse_norm(const std::string& name) {
 
 std::string norm_name(Norm norm) {
   switch (norm) {
-    case Norm::kBatch: return "batch";
-    case Norm::kGroup: return "group";
-    case Norm::kLayer: return "layer";
-    case Norm::kNone: return "none";
+    case Norm::kBatch:
+      return "batch";
+    case Norm::kGroup:
+      return "group";
+    case Norm::kLayer:
+      return "layer";
+    case Norm::kNone:
+      return "none";
   }
   return "?";
 }
 
-int PointNetOptions::dim(int c) const {
-  return std::max(1, static_cast<int>(std::lround(c * width)));
-}
+int PointNetOptions::dim(int c) const { return std::max(1, static_cast<int>(std::lround(c * width))); }
 
 void PointNetOptions::validate() const {
   PM_CHECK(in_dim >= 3, "PointNetOptions: expected in_dim >= 3, got ", in_dim);
@@ -194,10 +196,9 @@ Params init_running_stats(const Params& params, const PointNetOptions& o) {
 
 std::vector<std::string> head_param_names() { return {"head.weight", "head.bias"}; }
 
-ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tensor& x,
-                      const ForwardOptions& f) {
-  PM_CHECK(x.dim() == 3 && x.size(2) == o.in_dim, "pointnet::forward: expected x [B, P, ", o.in_dim,
-           "], got ", x.sizes());
+ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tensor& x, const ForwardOptions& f) {
+  PM_CHECK(x.dim() == 3 && x.size(2) == o.in_dim, "pointnet::forward: expected x [B, P, ", o.in_dim, "], got ",
+           x.sizes());
   ForwardResult out;
   const int64_t nb = x.size(0), np = x.size(1);
   at::Tensor h = x.reshape({nb * np, o.in_dim});  // rows: every point of every block
@@ -240,8 +241,9 @@ at::Tensor segmentation_loss(const ForwardResult& out, const at::Tensor& labels,
 }
 
 double forward_macs(const PointNetOptions& o, double points) {
-  const double dims[] = {static_cast<double>(o.in_dim), static_cast<double>(o.dim(64)), static_cast<double>(o.dim(64)),
-                         static_cast<double>(o.dim(64)), static_cast<double>(o.dim(128)), static_cast<double>(o.dim(1024))};
+  const double dims[] = {static_cast<double>(o.in_dim),   static_cast<double>(o.dim(64)),
+                         static_cast<double>(o.dim(64)),  static_cast<double>(o.dim(64)),
+                         static_cast<double>(o.dim(128)), static_cast<double>(o.dim(1024))};
   double per_point = 0;
   for (int i = 0; i < 5; ++i) per_point += dims[i] * dims[i + 1];
   per_point += static_cast<double>(o.dim(1024)) * o.dim(512) + static_cast<double>(o.dim(512)) * o.dim(256) +

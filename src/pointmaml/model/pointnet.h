@@ -15,16 +15,16 @@ namespace pointmaml {
 /// batch (a task's support or query blocks); running statistics are kept for plain inference.
 /// kGroup / kLayer: per-block statistics (group norm with `groups` / one group); kNone: none.
 enum class Norm { kBatch, kGroup, kLayer, kNone };
-Norm parse_norm(const std::string& name);       // "batch" | "group" | "layer" | "none"
+Norm parse_norm(const std::string& name);  // "batch" | "group" | "layer" | "none"
 std::string norm_name(Norm norm);
 
 struct PointNetOptions {
-  int in_dim = 9;         // PointNet's 9 block features
-  int classes = 13;       // output classes (n-way + background for a task)
-  double width = 1.0;     // channel multiplier: 0.25 gives a 16x smaller, CPU-friendly model
-  double dropout = 0.3;   // before the last layer (PointNet: keep 0.7)
-  bool tnet = false;      // input 3x3 and feature 64x64 transforms (the paper's T-Net)
-  double tnet_reg = 1e-3; // weight of the orthogonality regulariser |I - A Aᵀ|²
+  int in_dim = 9;          // PointNet's 9 block features
+  int classes = 13;        // output classes (n-way + background for a task)
+  double width = 1.0;      // channel multiplier: 0.25 gives a 16x smaller, CPU-friendly model
+  double dropout = 0.3;    // before the last layer (PointNet: keep 0.7)
+  bool tnet = false;       // input 3x3 and feature 64x64 transforms (the paper's T-Net)
+  double tnet_reg = 1e-3;  // weight of the orthogonality regulariser |I - A Aᵀ|²
   Norm norm = Norm::kBatch;
   int groups = 8;
 
@@ -57,8 +57,8 @@ struct ForwardOptions {
 };
 
 struct ForwardResult {
-  at::Tensor logits;     // [B, P, C]
-  at::Tensor features;   // [B, P, 256] last hidden features (ProtoNet), before dropout
+  at::Tensor logits;          // [B, P, C]
+  at::Tensor features;        // [B, P, 256] last hidden features (ProtoNet), before dropout
   at::Tensor transform_loss;  // scalar regulariser when tnet, else undefined
 };
 

@@ -26,16 +26,14 @@ int add_clutter(RoomBuilder& b, const Pose& pose, ClutterKind kind) {
       break;
     }
     case ClutterKind::kKeyboard:
-      b.add_box(obj, pose, {0, 0, 0.0125}, {0.22, 0.07, 0.0125}, 0,
-                rng.bernoulli(0.7) ? dark : light);
+      b.add_box(obj, pose, {0, 0, 0.0125}, {0.22, 0.07, 0.0125}, 0, rng.bernoulli(0.7) ? dark : light);
       break;
     case ClutterKind::kLaptop:
       b.add_box(obj, pose, {0, 0, 0.01}, {0.165, 0.115, 0.01}, 0, any_m);
       b.add_box(obj, pose, {0, -0.11, 0.13}, {0.165, 0.006, 0.11}, -0.0, any_m, &dark);
       break;
     case ClutterKind::kCup:
-      b.add_cylinder(obj, pose, {0, 0, 0}, rng.uniform(0.035, 0.045), rng.uniform(0.08, 0.12),
-                     any_m);
+      b.add_cylinder(obj, pose, {0, 0, 0}, rng.uniform(0.035, 0.045), rng.uniform(0.08, 0.12), any_m);
       break;
     case ClutterKind::kPapers:
       b.add_box(obj, pose, {0, 0, 0.01}, {0.11, 0.15, 0.01}, rng.uniform(-0.5, 0.5),
@@ -70,8 +68,7 @@ int add_clutter(RoomBuilder& b, const Pose& pose, ClutterKind kind) {
       b.add_cylinder(obj, pose, {0, 0, 0}, rng.uniform(0.13, 0.18), rng.uniform(0.3, 0.45), any_m);
       break;
     case ClutterKind::kBox: {
-      const double w = rng.uniform(0.35, 0.7), d = rng.uniform(0.3, 0.55),
-                   h = rng.uniform(0.25, 0.6);
+      const double w = rng.uniform(0.35, 0.7), d = rng.uniform(0.3, 0.55), h = rng.uniform(0.25, 0.6);
       b.add_box(obj, pose, {0, 0, h / 2}, {w / 2, d / 2, h / 2}, 0, cardboard);
       break;
     }
@@ -80,9 +77,8 @@ int add_clutter(RoomBuilder& b, const Pose& pose, ClutterKind kind) {
       const int n = static_cast<int>(rng.uniform_int(2, 5));
       for (int k = 0; k < n; ++k) {
         const double h = rng.uniform(0.2, 0.4);
-        b.add_box(obj, pose, {rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), z + h / 2},
-                  {w / 2, d / 2, h / 2}, rng.uniform(-0.15, 0.15),
-                  speckled(vary({162, 126, 86}, rng), 0.85, 7.0));
+        b.add_box(obj, pose, {rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), z + h / 2}, {w / 2, d / 2, h / 2},
+                  rng.uniform(-0.15, 0.15), speckled(vary({162, 126, 86}, rng), 0.85, 7.0));
         z += h;
         w *= rng.uniform(0.8, 1.0);
         d *= rng.uniform(0.8, 1.0);
@@ -100,10 +96,8 @@ int add_clutter(RoomBuilder& b, const Pose& pose, ClutterKind kind) {
       const Material leaves = speckled(vary({64, 104, 52}, rng, 0.12), 0.6, 12.0);
       double z = ph;
       for (int k = 0; k < 3; ++k) {
-        const double r = pr * rng.uniform(1.2, 2.0) * (k == 1 ? 1.2 : 0.9),
-                     h = rng.uniform(0.15, 0.3);
-        b.add_cylinder(obj, pose, {rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), z}, r, h,
-                       leaves);
+        const double r = pr * rng.uniform(1.2, 2.0) * (k == 1 ? 1.2 : 0.9), h = rng.uniform(0.15, 0.3);
+        b.add_cylinder(obj, pose, {rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), z}, r, h, leaves);
         z += h;
       }
       break;
@@ -142,8 +136,7 @@ int add_clutter(RoomBuilder& b, const Pose& pose, ClutterKind kind) {
       break;
     case ClutterKind::kPcTower: {
       const double h = rng.uniform(0.36, 0.46);
-      b.add_box(obj, pose, {0, 0, h / 2}, {0.095, 0.22, h / 2}, 0,
-                rng.bernoulli(0.7) ? dark : light);
+      b.add_box(obj, pose, {0, 0, h / 2}, {0.095, 0.22, h / 2}, 0, rng.bernoulli(0.7) ? dark : light);
       break;
     }
     case ClutterKind::kBag: {
@@ -153,14 +146,12 @@ int add_clutter(RoomBuilder& b, const Pose& pose, ClutterKind kind) {
       break;
     }
     case ClutterKind::kPipe:
-      b.add_cylinder(obj, pose, {0, 0, 0}, rng.uniform(0.03, 0.07), b.H,
-                     plain(vary({190, 188, 182}, rng)), false);
+      b.add_cylinder(obj, pose, {0, 0, 0}, rng.uniform(0.03, 0.07), b.H, plain(vary({190, 188, 182}, rng)), false);
       break;
     case ClutterKind::kEquipment: {
       // A machine or a rack: a big box with a vented front.
       const double w = rng.uniform(0.5, 0.9), d = rng.uniform(0.45, 0.7), h = rng.uniform(0.8, 1.5);
-      const Rgb c =
-          vary(pick(rng, {{60, 62, 66}, {190, 190, 186}, {120, 124, 130}, {200, 196, 180}}), rng);
+      const Rgb c = vary(pick(rng, {{60, 62, 66}, {190, 190, 186}, {120, 124, 130}, {200, 196, 180}}), rng);
       Material front = material(c, Texture::kBlinds, c * 0.7, 5.0);
       front.period = rng.uniform(0.04, 0.12);
       front.width = 0.03;
@@ -174,14 +165,12 @@ int add_clutter(RoomBuilder& b, const Pose& pose, ClutterKind kind) {
         b.add_box(obj, pose, {0, 0, 0.15 + k * (h - 0.15) / 2}, {0.38, 0.24, 0.012}, 0, metal);
       for (int sx = -1; sx <= 1; sx += 2)
         for (int sy = -1; sy <= 1; sy += 2)
-          b.add_box(obj, pose, {sx * 0.37, sy * 0.23, (h + 0.02) / 2},
-                    {0.012, 0.012, (h - 0.02) / 2}, 0, metal);
+          b.add_box(obj, pose, {sx * 0.37, sy * 0.23, (h + 0.02) / 2}, {0.012, 0.012, (h - 0.02) / 2}, 0, metal);
       for (int k = 0; k < 2; ++k)
         if (rng.bernoulli(0.7)) {
           const double bh = rng.uniform(0.1, 0.3);
           b.add_box(obj, pose, {rng.uniform(-0.1, 0.1), 0, 0.162 + k * (h - 0.15) / 2 + bh / 2},
-                    {rng.uniform(0.1, 0.25), 0.18, bh / 2}, 0,
-                    speckled(vary({162, 126, 86}, rng), 0.85, 7.0));
+                    {rng.uniform(0.1, 0.25), 0.18, bh / 2}, 0, speckled(vary({162, 126, 86}, rng), 0.85, 7.0));
         }
       break;
     }
@@ -232,13 +221,11 @@ void clutter_footprint(ClutterKind k, double& w, double& d) {
 
 void clutter_on_support(RoomBuilder& b, int support, int count, bool desk) {
   Rng& rng = b.rng;
-  static const ClutterKind desk_kinds[] = {
-      ClutterKind::kKeyboard, ClutterKind::kLaptop, ClutterKind::kCup,
-      ClutterKind::kPapers,   ClutterKind::kBooks,  ClutterKind::kLamp,
-      ClutterKind::kPhone,    ClutterKind::kCup,    ClutterKind::kPapers};
-  static const ClutterKind table_kinds[] = {ClutterKind::kCup,   ClutterKind::kPapers,
-                                            ClutterKind::kBooks, ClutterKind::kLaptop,
-                                            ClutterKind::kCup,   ClutterKind::kPhone};
+  static const ClutterKind desk_kinds[] = {ClutterKind::kKeyboard, ClutterKind::kLaptop, ClutterKind::kCup,
+                                           ClutterKind::kPapers,   ClutterKind::kBooks,  ClutterKind::kLamp,
+                                           ClutterKind::kPhone,    ClutterKind::kCup,    ClutterKind::kPapers};
+  static const ClutterKind table_kinds[] = {ClutterKind::kCup,    ClutterKind::kPapers, ClutterKind::kBooks,
+                                            ClutterKind::kLaptop, ClutterKind::kCup,    ClutterKind::kPhone};
   for (int k = 0; k < count; ++k) {
     ClutterKind kind;
     if (desk && k == 0) {
@@ -253,8 +240,7 @@ void clutter_on_support(RoomBuilder& b, int support, int count, bool desk) {
     const auto spot = b.support_spot(support, w, d);
     if (!spot) continue;
     Pose pose = *spot;
-    if (kind != ClutterKind::kMonitor && kind != ClutterKind::kKeyboard)
-      pose.yaw += rng.uniform(-0.4, 0.4);
+    if (kind != ClutterKind::kMonitor && kind != ClutterKind::kKeyboard) pose.yaw += rng.uniform(-0.4, 0.4);
     add_clutter(b, pose, kind);
   }
 }
@@ -295,36 +281,30 @@ void wall_clutter_size(WallClutter kind, Rng& rng, double& width, double& height
   z0 = 1.5;
 }
 
-int add_wall_clutter(RoomBuilder& b, int wall, double uc, double z0, double width, double height,
-                     WallClutter kind) {
+int add_wall_clutter(RoomBuilder& b, int wall, double uc, double z0, double width, double height, WallClutter kind) {
   Rng& rng = b.rng;
-  const char* names[] = {"picture",         "poster",     "clock",
-                         "air conditioner", "wall shelf", "wall cupboard"};
+  const char* names[] = {"picture", "poster", "clock", "air conditioner", "wall shelf", "wall cupboard"};
   const int obj = b.add_object(kClutter, names[static_cast<int>(kind)]);
   const Pose wp = b.wall_pose(wall, uc);
   const Material edge = plain(vary({60, 50, 40}, rng));
   switch (kind) {
     case WallClutter::kPicture: {
-      const Rgb a = vary(pick(rng, object_colours()), rng, 0.15),
-                c = vary(pick(rng, book_colours()), rng, 0.15);
+      const Rgb a = vary(pick(rng, object_colours()), rng, 0.15), c = vary(pick(rng, book_colours()), rng, 0.15);
       const Material face = material(a, Texture::kSpeckle, c, 14.0);
       const double th = rng.uniform(0.01, 0.03);
-      b.add_box(obj, wp, {0, th / 2, z0 + height / 2}, {width / 2, th / 2, height / 2}, 0, edge,
-                &face);
+      b.add_box(obj, wp, {0, th / 2, z0 + height / 2}, {width / 2, th / 2, height / 2}, 0, edge, &face);
       break;
     }
     case WallClutter::kPoster: {
       const Rgb a = vary(pick(rng, book_colours()), rng, 0.15);
       const Material face = material({226, 224, 216}, Texture::kSpeckle, a, 12.0);
-      b.add_box(obj, wp, {0, 0.002, z0 + height / 2}, {width / 2, 0.002, height / 2}, 0, face,
-                &face);
+      b.add_box(obj, wp, {0, 0.002, z0 + height / 2}, {width / 2, 0.002, height / 2}, 0, face, &face);
       break;
     }
     case WallClutter::kClock: {
       Material face = material(vary({228, 228, 222}, rng), Texture::kFrame, {40, 40, 44}, 6.0);
       face.width = 0.02;
-      b.add_box(obj, wp, {0, 0.025, z0 + height / 2}, {width / 2, 0.025, height / 2}, 0,
-                plain({40, 40, 44}), &face);
+      b.add_box(obj, wp, {0, 0.025, z0 + height / 2}, {width / 2, 0.025, height / 2}, 0, plain({40, 40, 44}), &face);
       break;
     }
     case WallClutter::kAirConditioner: {
@@ -332,8 +312,7 @@ int add_wall_clutter(RoomBuilder& b, int wall, double uc, double z0, double widt
       Material grille = material(c, Texture::kBlinds, c * 0.75, 5.0);
       grille.period = 0.05;
       grille.width = 0.02;
-      b.add_box(obj, wp, {0, 0.11, z0 + height / 2}, {width / 2, 0.11, height / 2}, 0, plain(c),
-                &grille);
+      b.add_box(obj, wp, {0, 0.11, z0 + height / 2}, {width / 2, 0.11, height / 2}, 0, plain(c), &grille);
       break;
     }
     case WallClutter::kShelf: {
@@ -342,11 +321,9 @@ int add_wall_clutter(RoomBuilder& b, int wall, double uc, double z0, double widt
       b.add_box(obj, wp, {0, depth / 2, z0 + 0.01}, {width / 2, depth / 2, 0.01}, 0, wood);
       // A few things on it.
       for (double x = -width / 2 + 0.05; x < width / 2 - 0.15; x += rng.uniform(0.12, 0.3)) {
-        const double w = rng.uniform(0.06, 0.14),
-                     h = std::min(height - 0.03, rng.uniform(0.08, 0.25));
-        b.add_box(obj, wp, {x + w / 2, depth / 2, z0 + 0.02 + h / 2},
-                  {w / 2, std::min(0.09, depth / 2 - 0.01), h / 2}, 0,
-                  plain(vary(pick(rng, book_colours()), rng, 0.1)));
+        const double w = rng.uniform(0.06, 0.14), h = std::min(height - 0.03, rng.uniform(0.08, 0.25));
+        b.add_box(obj, wp, {x + w / 2, depth / 2, z0 + 0.02 + h / 2}, {w / 2, std::min(0.09, depth / 2 - 0.01), h / 2},
+                  0, plain(vary(pick(rng, book_colours()), rng, 0.1)));
       }
       break;
     }
@@ -354,8 +331,7 @@ int add_wall_clutter(RoomBuilder& b, int wall, double uc, double z0, double widt
       const Rgb c = vary(b.style.palette.bookcase, rng);
       Material front = material(c, Texture::kFrame, c * 0.7, 4.0);
       front.width = 0.015;
-      b.add_box(obj, wp, {0, 0.17, z0 + height / 2}, {width / 2, 0.17, height / 2}, 0, plain(c),
-                &front);
+      b.add_box(obj, wp, {0, 0.17, z0 + height / 2}, {width / 2, 0.17, height / 2}, 0, plain(c), &front);
       break;
     }
   }
@@ -376,13 +352,11 @@ int add_radiator(RoomBuilder& b, int wall, double uc, double width) {
   return obj;
 }
 
-int scatter_floor_clutter(RoomBuilder& b, int count, const std::vector<ClutterKind>& kinds,
-                          double by_wall) {
+int scatter_floor_clutter(RoomBuilder& b, int count, const std::vector<ClutterKind>& kinds, double by_wall) {
   Rng& rng = b.rng;
   int placed = 0;
   for (int k = 0; k < count && !kinds.empty(); ++k) {
-    const ClutterKind kind =
-        kinds[static_cast<size_t>(rng.uniform_int(static_cast<int64_t>(kinds.size())))];
+    const ClutterKind kind = kinds[static_cast<size_t>(rng.uniform_int(static_cast<int64_t>(kinds.size())))];
     double w, d;
     clutter_footprint(kind, w, d);
     std::optional<Pose> pose;

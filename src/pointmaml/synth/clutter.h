@@ -46,13 +46,12 @@ enum class WallClutter { kPicture, kPoster, kClock, kAirConditioner, kShelf, kCu
 /// A random size (width, height) and bottom height z0 for a wall item.
 void wall_clutter_size(WallClutter kind, Rng& rng, double& width, double& height, double& z0);
 /// A width × height wall item centred at u_center with its bottom at z0 (reserves the wall).
-int add_wall_clutter(RoomBuilder& b, int wall, double u_center, double z0, double width,
-                     double height, WallClutter kind);
+int add_wall_clutter(RoomBuilder& b, int wall, double u_center, double z0, double width, double height,
+                     WallClutter kind);
 /// A radiator under a window.
 int add_radiator(RoomBuilder& b, int wall, double u_center, double width);
 /// Floor clutter (kinds chosen at random among `kinds`), against a wall with probability
 /// `by_wall`, else anywhere free; returns how many were placed.
-int scatter_floor_clutter(RoomBuilder& b, int count, const std::vector<ClutterKind>& kinds,
-                          double by_wall = 0.65);
+int scatter_floor_clutter(RoomBuilder& b, int count, const std::vector<ClutterKind>& kinds, double by_wall = 0.65);
 
 }  // namespace pointmaml::synth

@@ -46,16 +46,15 @@ int place_windows(RoomBuilder& b, int w, bool low = false) {
   const double z0 = low ? rng.uniform(0.3, 0.8) : rng.uniform(0.6, 0.95);
   const double z1 = std::min(b.H - 0.3, rng.uniform(2.1, 2.5));
   if (z1 - z0 < 0.6) return 0;
-  const int n =
-      rng.bernoulli(0.2)
-          ? 1
-          : static_cast<int>(std::clamp<int64_t>(
-                rng.uniform_int(2, 3), 1, std::max<int64_t>(1, static_cast<int64_t>(len / 1.6))));
+  const int n = rng.bernoulli(0.2)
+                    ? 1
+                    : static_cast<int>(std::clamp<int64_t>(rng.uniform_int(2, 3), 1,
+                                                           std::max<int64_t>(1, static_cast<int64_t>(len / 1.6))));
   const double seg = len / n;
   int placed = 0;
   for (int i = 0; i < n; ++i) {
-    const double width = n == 1 && rng.bernoulli(0.5) ? len * rng.uniform(0.55, 0.85)
-                                                      : std::min(seg - 0.4, rng.uniform(1.2, 2.4));
+    const double width =
+        n == 1 && rng.bernoulli(0.5) ? len * rng.uniform(0.55, 0.85) : std::min(seg - 0.4, rng.uniform(1.2, 2.4));
     if (width < 0.6) continue;
     const double u = (i + 0.5) * seg + rng.uniform(-0.1, 0.1) * (seg - width);
     if (!b.wall_free(w, u - width / 2 - 0.16, u + width / 2 + 0.16, z0 - 0.15, z1 + 0.16)) continue;
@@ -101,8 +100,7 @@ bool place_wall_clutter(RoomBuilder& b) {
     const double len = b.wall(w).length;
     if (len < width + 0.6 || z0 + height > b.H - 0.1) continue;
     const double u = rng.uniform(width / 2 + 0.3, len - width / 2 - 0.3);
-    if (!b.wall_free(w, u - width / 2 - 0.05, u + width / 2 + 0.05, z0 - 0.05, z0 + height + 0.05))
-      continue;
+    if (!b.wall_free(w, u - width / 2 - 0.05, u + width / 2 + 0.05, z0 - 0.05, z0 + height + 0.05)) continue;
     add_wall_clutter(b, w, u, z0, width, height, kind);
     return true;
   }
@@ -133,8 +131,7 @@ bool place_beams(RoomBuilder& b, bool force) {
   const int n = std::max(force ? 1 : 0, static_cast<int>(span / pitch));
   const double width = rng.uniform(0.25, 0.45), depth = rng.uniform(0.18, max_depth);
   for (int i = 0; i < n; ++i) {
-    const double pos =
-        std::clamp((i + 0.5) * span / n + rng.uniform(-0.2, 0.2), width, span - width);
+    const double pos = std::clamp((i + 0.5) * span / n + rng.uniform(-0.2, 0.2), width, span - width);
     add_beam(b, axis, pos, width, depth);
   }
   return n > 0;
@@ -189,13 +186,11 @@ bool place_bookcase(RoomBuilder& b, bool closed_ok, bool tall = false) {
   // Boxes and binders on top of tall shelves.
   if (!closed && h < b.H - 0.6 && rng.bernoulli(0.5 * b.style.clutter)) {
     b.supports.push_back({p->compose({{0, 0, h}, 0}), w - 0.04, d - 0.04, {}, 0});
-    const auto top =
-        b.support_spot(static_cast<int>(b.supports.size()) - 1, std::min(0.6, w - 0.1), d - 0.08);
+    const auto top = b.support_spot(static_cast<int>(b.supports.size()) - 1, std::min(0.6, w - 0.1), d - 0.08);
     if (top) add_clutter(b, *top, ClutterKind::kBox);
   }
   if (closed && h < 1.5 && rng.bernoulli(0.6 * b.style.clutter))
-    clutter_on_support(b, static_cast<int>(b.supports.size()) - 1,
-                       1 + static_cast<int>(rng.uniform_int(2)), false);
+    clutter_on_support(b, static_cast<int>(b.supports.size()) - 1, 1 + static_cast<int>(rng.uniform_int(2)), false);
   return true;
 }
 
@@ -218,54 +213,47 @@ bool place_desk(RoomBuilder& b) {
   const int support = static_cast<int>(b.supports.size()) - 1;
   // The chair faces the desk; sometimes pulled back or turned away.
   const double back = rng.uniform(0.05, 0.45);
-  const Pose cp =
-      p->compose({{rng.uniform(-w / 4, w / 4), d / 2 + back, 0}, kPi + rng.uniform(-0.5, 0.5)});
+  const Pose cp = p->compose({{rng.uniform(-w / 4, w / 4), d / 2 + back, 0}, kPi + rng.uniform(-0.5, 0.5)});
   add_chair(b, cp, rng.bernoulli(0.8) ? ChairKind::kOffice : ChairKind::kFourLeg);
   const double pedestal = b.supports[static_cast<size_t>(support)].pedestal;
   clutter_on_support(b, support, scaled_count(rng.uniform(4.0, 8.0), b.style.clutter, rng), true);
   if (rng.bernoulli(0.65)) {
     // The computer stands under the desk, on the side without drawers.
     const double side = pedestal != 0 ? -pedestal : (rng.bernoulli(0.5) ? 1.0 : -1.0);
-    add_clutter(b, p->compose({{side * (w / 2 - 0.17), rng.uniform(-0.05, 0.05), 0}, 0}),
-                ClutterKind::kPcTower);
+    add_clutter(b, p->compose({{side * (w / 2 - 0.17), rng.uniform(-0.05, 0.05), 0}, 0}), ClutterKind::kPcTower);
   }
   if (rng.bernoulli(0.25 * b.style.clutter)) {
     const Rect2 r = footprint(p->compose({{-w / 2 - 0.25, d / 2 + 0.1, 0}, 0}), 0.4, 0.4);
     if (b.floor_free(r, true)) {
       b.occupy_floor(r);
-      add_clutter(b, p->compose({{-w / 2 - 0.25, d / 2 + 0.1, 0}, rng.uniform(-0.5, 0.5)}),
-                  ClutterKind::kBag);
+      add_clutter(b, p->compose({{-w / 2 - 0.25, d / 2 + 0.1, 0}, rng.uniform(-0.5, 0.5)}), ClutterKind::kBag);
     }
   }
   return true;
 }
 
-bool place_table_with_chairs(RoomBuilder& b, double w, double d, TableKind kind, ChairKind chairs,
-                             double margin) {
+bool place_table_with_chairs(RoomBuilder& b, double w, double d, TableKind kind, ChairKind chairs, double margin) {
   Rng& rng = b.rng;
   const double h = b.style.table_height + rng.uniform(-0.02, 0.02);
   const auto p = b.floor_spot(w, d, margin, false);
   if (!p) return false;
   add_table(b, *p, w, d, h, kind);
   const int support = static_cast<int>(b.supports.size()) - 1;
-  add_chairs_around(b, *p, w, d, chairs, kind == TableKind::kRound || rng.bernoulli(0.4),
-                    rng.uniform(0.6, 1.0));
-  clutter_on_support(b, support, scaled_count(rng.uniform(1.0, 3.0) * w, b.style.clutter, rng),
-                     false);
+  add_chairs_around(b, *p, w, d, chairs, kind == TableKind::kRound || rng.bernoulli(0.4), rng.uniform(0.6, 1.0));
+  clutter_on_support(b, support, scaled_count(rng.uniform(1.0, 3.0) * w, b.style.clutter, rng), false);
   return true;
 }
 
-const std::vector<ClutterKind> kOfficeFloor = {
-    ClutterKind::kBin,      ClutterKind::kBin,       ClutterKind::kBox,      ClutterKind::kBoxStack,
-    ClutterKind::kPlant,    ClutterKind::kPrinter,   ClutterKind::kCoatRack, ClutterKind::kBag,
-    ClutterKind::kBoxStack, ClutterKind::kEquipment, ClutterKind::kCart,     ClutterKind::kFan};
+const std::vector<ClutterKind> kOfficeFloor = {ClutterKind::kBin,       ClutterKind::kBin,   ClutterKind::kBox,
+                                               ClutterKind::kBoxStack,  ClutterKind::kPlant, ClutterKind::kPrinter,
+                                               ClutterKind::kCoatRack,  ClutterKind::kBag,   ClutterKind::kBoxStack,
+                                               ClutterKind::kEquipment, ClutterKind::kCart,  ClutterKind::kFan};
 const std::vector<ClutterKind> kHallFloor = {ClutterKind::kBin,   ClutterKind::kExtinguisher,
                                              ClutterKind::kPlant, ClutterKind::kWaterCooler,
                                              ClutterKind::kBox,   ClutterKind::kBoxStack};
-const std::vector<ClutterKind> kStorageFloor = {ClutterKind::kBox,      ClutterKind::kBoxStack,
-                                                ClutterKind::kBoxStack, ClutterKind::kBin,
-                                                ClutterKind::kPrinter,  ClutterKind::kEquipment,
-                                                ClutterKind::kCart,     ClutterKind::kEquipment};
+const std::vector<ClutterKind> kStorageFloor = {ClutterKind::kBox,  ClutterKind::kBoxStack, ClutterKind::kBoxStack,
+                                                ClutterKind::kBin,  ClutterKind::kPrinter,  ClutterKind::kEquipment,
+                                                ClutterKind::kCart, ClutterKind::kEquipment};
 
 // Doors first (they need free wall), then an exterior wall with windows.
 void shell_openings(RoomBuilder& b, int doors, double double_rate, double window_p) {
@@ -303,20 +291,17 @@ void office(RoomBuilder& b) {
   const AreaStyle& s = b.style;
   shell_openings(b, rng.bernoulli(0.4) ? 2 : 1, 0.05, s.window_rate);
   structure(b);
-  const int desks =
-      std::clamp(static_cast<int>(std::lround(b.W * b.D / 7.0 + rng.uniform(-0.6, 0.6))), 1, 5);
+  const int desks = std::clamp(static_cast<int>(std::lround(b.W * b.D / 7.0 + rng.uniform(-0.6, 0.6))), 1, 5);
   for (int k = 0; k < desks; ++k) place_desk(b);
   if (rng.bernoulli(s.bookcase_rate)) {
     const int n = 2 + static_cast<int>(rng.uniform_int(4));
     for (int k = 0; k < n; ++k) place_bookcase(b, true);
   }
   if (rng.bernoulli(s.board_rate))
-    place_board(b, -1, rng.uniform(1.2, 2.4),
-                rng.bernoulli(0.8) ? BoardKind::kWhiteboard : BoardKind::kCorkboard);
+    place_board(b, -1, rng.uniform(1.2, 2.4), rng.bernoulli(0.8) ? BoardKind::kWhiteboard : BoardKind::kCorkboard);
   if (rng.bernoulli(s.sofa_rate)) place_sofa(b, rng.uniform(1.5, 2.1));
   if (b.W * b.D > 18 && rng.bernoulli(0.35))
-    place_table_with_chairs(b, rng.uniform(0.8, 1.1), 0, TableKind::kRound, ChairKind::kFourLeg,
-                            0.6);
+    place_table_with_chairs(b, rng.uniform(0.8, 1.1), 0, TableKind::kRound, ChairKind::kFourLeg, 0.6);
   const int visitors = rng.bernoulli(0.85) ? static_cast<int>(rng.uniform_int(1, 4)) : 0;
   for (int k = 0; k < visitors; ++k) {
     const auto p = b.floor_spot(0.55, 0.55, 0.4, true);
@@ -335,23 +320,20 @@ void conference_room(RoomBuilder& b) {
   const double L = along_x ? b.W : b.D, S = along_x ? b.D : b.W;
   const double tw = std::clamp(L - rng.uniform(2.4, 3.4), 1.6, 5.5),
                td = std::clamp(rng.uniform(1.0, 1.45) * s.furniture_scale, 0.9, S - 2.2);
-  const Pose tp{{b.W / 2 + rng.uniform(-0.2, 0.2), b.D / 2 + rng.uniform(-0.2, 0.2), 0},
-                along_x ? 0.0 : kPi / 2};
+  const Pose tp{{b.W / 2 + rng.uniform(-0.2, 0.2), b.D / 2 + rng.uniform(-0.2, 0.2), 0}, along_x ? 0.0 : kPi / 2};
   const Rect2 fp = footprint(tp, tw, td);
   if (td > 0.7 && b.floor_free(fp)) {
     add_table(b, tp, tw, td, s.table_height + rng.uniform(-0.01, 0.02), TableKind::kLegs);
     b.occupy_floor(fp);
-    add_chairs_around(b, tp, tw, td, rng.bernoulli(0.7) ? ChairKind::kOffice : ChairKind::kFourLeg,
-                      rng.bernoulli(0.7), rng.uniform(0.9, 1.0));
-    clutter_on_support(b, static_cast<int>(b.supports.size()) - 1,
-                       scaled_count(tw * 1.5, s.clutter, rng), false);
+    add_chairs_around(b, tp, tw, td, rng.bernoulli(0.7) ? ChairKind::kOffice : ChairKind::kFourLeg, rng.bernoulli(0.7),
+                      rng.uniform(0.9, 1.0));
+    clutter_on_support(b, static_cast<int>(b.supports.size()) - 1, scaled_count(tw * 1.5, s.clutter, rng), false);
   }
   // Boards on the end walls.
   const int end_wall = along_x ? (rng.bernoulli(0.5) ? 1 : 3) : (rng.bernoulli(0.5) ? 0 : 2);
   place_board(b, end_wall, rng.uniform(1.6, 3.0),
               rng.bernoulli(0.85) ? BoardKind::kWhiteboard : BoardKind::kBlackboard);
-  if (rng.bernoulli(s.board_rate))
-    place_board(b, -1, rng.uniform(1.2, 2.4), BoardKind::kWhiteboard);
+  if (rng.bernoulli(s.board_rate)) place_board(b, -1, rng.uniform(1.2, 2.4), BoardKind::kWhiteboard);
   const int shelves = static_cast<int>(rng.uniform_int(1, 3));
   for (int k = 0; k < shelves; ++k) place_bookcase(b, true);
   if (rng.bernoulli(s.sofa_rate * 1.5)) place_sofa(b, rng.uniform(1.6, 2.2));
@@ -393,8 +375,7 @@ void hallway(RoomBuilder& b) {
   if (rng.bernoulli(std::min(1.0, s.beam_rate * 1.2))) place_beams(b, false);
   if (rng.bernoulli(s.column_rate)) {
     // Pilasters in pairs at regular intervals along both long walls.
-    const double pitch = rng.uniform(3.5, 6.0), cw = rng.uniform(0.3, 0.5),
-                 cd = rng.uniform(0.15, 0.3);
+    const double pitch = rng.uniform(3.5, 6.0), cw = rng.uniform(0.3, 0.5), cd = rng.uniform(0.15, 0.3);
     for (double u = pitch / 2; u < L - cw; u += pitch)
       for (int side = 0; side < 2; ++side) {
         const int w = lw + 2 * side;
@@ -418,8 +399,7 @@ void hallway(RoomBuilder& b) {
   }
   if (rng.bernoulli(0.15)) place_bookcase(b, true);
   if (rng.bernoulli(0.5)) place_bookcase(b, true);
-  scatter_floor_clutter(b, scaled_count(L / 3.0 + rng.uniform(0, 2.0), s.clutter, rng), kHallFloor,
-                        1.0);
+  scatter_floor_clutter(b, scaled_count(L / 3.0 + rng.uniform(0, 2.0), s.clutter, rng), kHallFloor, 1.0);
   walls_dressing(b, L / 3.0);
 }
 
@@ -427,8 +407,7 @@ void lobby(RoomBuilder& b) {
   Rng& rng = b.rng;
   const AreaStyle& s = b.style;
   const int doors = static_cast<int>(rng.uniform_int(2, 4));
-  for (int k = 0; k < doors; ++k)
-    place_door(b, static_cast<int>(rng.uniform_int(4)), door_width(rng, 0.4));
+  for (int k = 0; k < doors; ++k) place_door(b, static_cast<int>(rng.uniform_int(4)), door_width(rng, 0.4));
   const int ww = static_cast<int>(rng.uniform_int(4));
   place_windows(b, ww, true);
   if (rng.bernoulli(0.4)) place_windows(b, (ww + 1) % 4, true);
@@ -437,14 +416,12 @@ void lobby(RoomBuilder& b) {
   for (int k = 0; k < columns; ++k) place_free_column(b);
   const int sofas = static_cast<int>(rng.uniform_int(2, 4));
   for (int k = 0; k < sofas; ++k) place_sofa(b, rng.uniform(1.4, 2.4));
-  place_table_with_chairs(b, rng.uniform(0.8, 1.2), rng.uniform(0.5, 0.8), TableKind::kLegs,
-                          ChairKind::kFourLeg, 1.0);
+  place_table_with_chairs(b, rng.uniform(0.8, 1.2), rng.uniform(0.5, 0.8), TableKind::kLegs, ChairKind::kFourLeg, 1.0);
   const auto desk = b.floor_spot(2.4, 1.6, 1.0, false);
   if (desk) {
     add_table(b, *desk, rng.uniform(1.8, 2.4), 0.7, 1.0, TableKind::kCounter);
     add_chair(b, desk->compose({{0, -0.7, 0}, rng.uniform(-0.4, 0.4)}), ChairKind::kOffice);
-    clutter_on_support(b, static_cast<int>(b.supports.size()) - 1,
-                       scaled_count(2.0, s.clutter, rng), true);
+    clutter_on_support(b, static_cast<int>(b.supports.size()) - 1, scaled_count(2.0, s.clutter, rng), true);
   }
   if (rng.bernoulli(0.6)) place_bookcase(b, true);
   if (rng.bernoulli(s.board_rate)) place_board(b, -1, rng.uniform(1.0, 2.0), BoardKind::kCorkboard);
@@ -460,18 +437,15 @@ void lounge(RoomBuilder& b) {
   const int sofas = static_cast<int>(rng.uniform_int(2, 3));
   for (int k = 0; k < sofas; ++k) place_sofa(b, rng.uniform(1.5, 2.3));
   if (rng.bernoulli(0.6)) place_sofa(b, rng.uniform(0.85, 1.0));  // an armchair
-  place_table_with_chairs(b, rng.uniform(0.9, 1.3), rng.uniform(0.5, 0.7), TableKind::kLegs,
-                          ChairKind::kFourLeg, 0.9);
+  place_table_with_chairs(b, rng.uniform(0.9, 1.3), rng.uniform(0.5, 0.7), TableKind::kLegs, ChairKind::kFourLeg, 0.9);
   if (rng.bernoulli(0.6))
-    place_table_with_chairs(b, rng.uniform(0.8, 1.0), 0, TableKind::kRound, ChairKind::kFourLeg,
-                            0.7);
+    place_table_with_chairs(b, rng.uniform(0.8, 1.0), 0, TableKind::kRound, ChairKind::kFourLeg, 0.7);
   const int shelves = static_cast<int>(rng.uniform_int(1, 2));
   for (int k = 0; k < shelves; ++k) place_bookcase(b, true);
-  if (rng.bernoulli(s.board_rate * 0.6))
-    place_board(b, -1, rng.uniform(1.0, 1.8), BoardKind::kCorkboard);
+  if (rng.bernoulli(s.board_rate * 0.6)) place_board(b, -1, rng.uniform(1.0, 1.8), BoardKind::kCorkboard);
   scatter_floor_clutter(b, scaled_count(rng.uniform(4.0, 7.0), s.clutter, rng),
-                        {ClutterKind::kPlant, ClutterKind::kBin, ClutterKind::kWaterCooler,
-                         ClutterKind::kCoatRack, ClutterKind::kBoxStack});
+                        {ClutterKind::kPlant, ClutterKind::kBin, ClutterKind::kWaterCooler, ClutterKind::kCoatRack,
+                         ClutterKind::kBoxStack});
   walls_dressing(b, rng.uniform(2.0, 5.0));
 }
 
@@ -486,8 +460,7 @@ void storage(RoomBuilder& b) {
     const auto p = b.wall_spot(1.4, 0.7, 0, s.table_height + 0.05, 0.6);
     if (p) {
       add_table(b, *p, 1.4, 0.7, s.table_height, TableKind::kLegs);
-      clutter_on_support(b, static_cast<int>(b.supports.size()) - 1,
-                         scaled_count(3.0, s.clutter, rng), false);
+      clutter_on_support(b, static_cast<int>(b.supports.size()) - 1, scaled_count(3.0, s.clutter, rng), false);
     }
   }
   scatter_floor_clutter(b, scaled_count(rng.uniform(10.0, 18.0), s.clutter, rng), kStorageFloor);
@@ -554,8 +527,7 @@ void pantry(RoomBuilder& b) {
   const AreaStyle& s = b.style;
   shell_openings(b, 1, 0.0, s.window_rate * 0.6);
   const double cw = std::min(rng.uniform(1.8, 3.0), std::max(b.W, b.D) - 1.2);
-  const auto p =
-      b.wall_spot(cw, 0.62, 0, 2.3, 0.8, long_wall(b) + 2 * static_cast<int>(rng.uniform_int(2)));
+  const auto p = b.wall_spot(cw, 0.62, 0, 2.3, 0.8, long_wall(b) + 2 * static_cast<int>(rng.uniform_int(2)));
   if (p) {
     add_table(b, *p, cw, 0.62, rng.uniform(0.88, 0.92), TableKind::kCounter);
     const int support = static_cast<int>(b.supports.size()) - 1;
@@ -567,17 +539,16 @@ void pantry(RoomBuilder& b) {
     const Rgb c = vary(s.palette.bookcase, rng);
     Material front = material(c, Texture::kFrame, c * 0.7, 4.0);
     front.width = 0.015;
-    b.add_box(obj, *p, {0, -0.31 + 0.17, 1.85}, {cw / 2 - 0.05, 0.17, 0.35}, 0,
-              material(c, Texture::kPlain, {}, 4.0), &front);
+    b.add_box(obj, *p, {0, -0.31 + 0.17, 1.85}, {cw / 2 - 0.05, 0.17, 0.35}, 0, material(c, Texture::kPlain, {}, 4.0),
+              &front);
   }
   const auto f = b.wall_spot(0.7, 0.7, 0, 1.8, 0.6);
   if (f) add_clutter(b, *f, ClutterKind::kFridge);
   if (rng.bernoulli(0.7))
-    place_table_with_chairs(b, rng.uniform(0.8, 1.2), rng.uniform(0.7, 0.9), TableKind::kLegs,
-                            ChairKind::kFourLeg, 0.5);
-  scatter_floor_clutter(
-      b, scaled_count(rng.uniform(3.0, 5.0), s.clutter, rng),
-      {ClutterKind::kBin, ClutterKind::kWaterCooler, ClutterKind::kBox, ClutterKind::kCart});
+    place_table_with_chairs(b, rng.uniform(0.8, 1.2), rng.uniform(0.7, 0.9), TableKind::kLegs, ChairKind::kFourLeg,
+                            0.5);
+  scatter_floor_clutter(b, scaled_count(rng.uniform(3.0, 5.0), s.clutter, rng),
+                        {ClutterKind::kBin, ClutterKind::kWaterCooler, ClutterKind::kBox, ClutterKind::kCart});
 }
 
 void copy_room(RoomBuilder& b) {
@@ -593,13 +564,11 @@ void copy_room(RoomBuilder& b) {
   const auto t = b.wall_spot(1.4, 0.7, 0, s.table_height + 0.05, 0.8);
   if (t) {
     add_table(b, *t, 1.4, 0.7, s.table_height, TableKind::kLegs);
-    clutter_on_support(b, static_cast<int>(b.supports.size()) - 1,
-                       scaled_count(3.0, s.clutter, rng), false);
+    clutter_on_support(b, static_cast<int>(b.supports.size()) - 1, scaled_count(3.0, s.clutter, rng), false);
   }
   const int shelves = static_cast<int>(rng.uniform_int(1, 2));
   for (int k = 0; k < shelves; ++k) place_bookcase(b, true);
-  if (rng.bernoulli(s.board_rate * 0.5))
-    place_board(b, -1, rng.uniform(0.9, 1.5), BoardKind::kCorkboard);
+  if (rng.bernoulli(s.board_rate * 0.5)) place_board(b, -1, rng.uniform(0.9, 1.5), BoardKind::kCorkboard);
   scatter_floor_clutter(b, scaled_count(rng.uniform(4.0, 7.0), s.clutter, rng), kStorageFloor);
 }
 
@@ -624,17 +593,16 @@ void openspace(RoomBuilder& b) {
         add_table(b, dp, dw - 0.01, dd - 0.01, s.table_height, TableKind::kDesk);
         const int support = static_cast<int>(b.supports.size()) - 1;
         if (rng.bernoulli(0.85))
-          add_chair(b,
-                    dp.compose({{rng.uniform(-0.2, 0.2), dd / 2 + rng.uniform(0.1, 0.4), 0},
-                                kPi + rng.uniform(-0.6, 0.6)}),
-                    ChairKind::kOffice);
+          add_chair(
+              b,
+              dp.compose({{rng.uniform(-0.2, 0.2), dd / 2 + rng.uniform(0.1, 0.4), 0}, kPi + rng.uniform(-0.6, 0.6)}),
+              ChairKind::kOffice);
         clutter_on_support(b, support, scaled_count(rng.uniform(2.0, 4.0), s.clutter, rng), true);
       }
   }
   const int shelves = static_cast<int>(rng.uniform_int(1, 3));
   for (int k = 0; k < shelves; ++k) place_bookcase(b, true);
-  if (rng.bernoulli(s.board_rate))
-    place_board(b, -1, rng.uniform(1.5, 2.4), BoardKind::kWhiteboard);
+  if (rng.bernoulli(s.board_rate)) place_board(b, -1, rng.uniform(1.5, 2.4), BoardKind::kWhiteboard);
   if (rng.bernoulli(0.5)) place_sofa(b, rng.uniform(1.6, 2.2));
   scatter_floor_clutter(b, scaled_count(rng.uniform(8.0, 14.0), s.clutter, rng), kOfficeFloor);
   walls_dressing(b, rng.uniform(3.0, 6.0));
@@ -674,18 +642,15 @@ void auditorium(RoomBuilder& b) {
         b.occupy_floor(footprint(cp, 0.56, 0.5));
       }
   }
-  scatter_floor_clutter(b, scaled_count(1.5, s.clutter, rng),
-                        {ClutterKind::kBin, ClutterKind::kExtinguisher});
+  scatter_floor_clutter(b, scaled_count(1.5, s.clutter, rng), {ClutterKind::kBin, ClutterKind::kExtinguisher});
 }
 
 }  // namespace
 
 void furnish_room(RoomBuilder& b, RoomType type, const std::vector<int>& required) {
   // Those needing most free wall first.
-  for (int label :
-       {kBoard, kWindow, kBookcase, kSofa, kColumn, kBeam, kDoor, kTable, kChair, kClutter})
-    if (std::find(required.begin(), required.end(), label) != required.end())
-      add_class_instance(b, label);
+  for (int label : {kBoard, kWindow, kBookcase, kSofa, kColumn, kBeam, kDoor, kTable, kChair, kClutter})
+    if (std::find(required.begin(), required.end(), label) != required.end()) add_class_instance(b, label);
   switch (type) {
     case RoomType::kOffice:
       office(b);

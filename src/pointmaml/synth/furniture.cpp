@@ -28,19 +28,14 @@ int add_door(RoomBuilder& b, int wall, double uc, double width, double height) {
   const double lw = width / leaves;
   for (int k = 0; k < leaves; ++k) {
     const double x = -width / 2 + (k + 0.5) * lw;
-    b.add_box(obj, wp, {x, proud / 2, height / 2}, {lw / 2 - 0.002, proud / 2, height / 2}, 0,
-              leaf);
+    b.add_box(obj, wp, {x, proud / 2, height / 2}, {lw / 2 - 0.002, proud / 2, height / 2}, 0, leaf);
     // Lever handle on the side away from the hinge (the middle for double doors).
-    const double hx =
-        leaves == 2 ? (k == 0 ? x + lw / 2 - 0.09 : x - lw / 2 + 0.09) : x + lw / 2 - 0.09;
+    const double hx = leaves == 2 ? (k == 0 ? x + lw / 2 - 0.09 : x - lw / 2 + 0.09) : x + lw / 2 - 0.09;
     b.add_box(obj, wp, {hx, proud + 0.006, 1.0}, {0.025, 0.006, 0.035}, 0, metal);
-    b.add_box(obj, wp, {hx + (k == 0 ? -0.04 : 0.04), proud + 0.03, 1.0}, {0.06, 0.008, 0.01}, 0,
-              metal);
+    b.add_box(obj, wp, {hx + (k == 0 ? -0.04 : 0.04), proud + 0.03, 1.0}, {0.06, 0.008, 0.01}, 0, metal);
   }
-  b.add_box(obj, wp, {-width / 2 - cw / 2, cp / 2, (height + cw) / 2},
-            {cw / 2, cp / 2, (height + cw) / 2}, 0, casing);
-  b.add_box(obj, wp, {width / 2 + cw / 2, cp / 2, (height + cw) / 2},
-            {cw / 2, cp / 2, (height + cw) / 2}, 0, casing);
+  b.add_box(obj, wp, {-width / 2 - cw / 2, cp / 2, (height + cw) / 2}, {cw / 2, cp / 2, (height + cw) / 2}, 0, casing);
+  b.add_box(obj, wp, {width / 2 + cw / 2, cp / 2, (height + cw) / 2}, {cw / 2, cp / 2, (height + cw) / 2}, 0, casing);
   b.add_box(obj, wp, {0, cp / 2, height + cw / 2}, {width / 2, cp / 2, cw / 2}, 0, casing);
   b.add_opening(wall, true, uc - width / 2, uc + width / 2, 0, height, proud, obj);
   Pose front = wp;
@@ -81,8 +76,7 @@ int add_window(RoomBuilder& b, int wall, double uc, double width, double z0, dou
   return obj;
 }
 
-int add_board(RoomBuilder& b, int wall, double uc, double width, double z0, double height,
-              BoardKind kind) {
+int add_board(RoomBuilder& b, int wall, double uc, double width, double z0, double height, BoardKind kind) {
   Rng& rng = b.rng;
   const Palette& p = b.style.palette;
   const char* names[] = {"whiteboard", "corkboard", "blackboard"};
@@ -104,10 +98,8 @@ int add_board(RoomBuilder& b, int wall, double uc, double width, double z0, doub
   }
   face.width = rng.uniform(0.02, 0.04);
   const Material edge = plain(frame_c);
-  b.add_box(obj, wp, {0, thick / 2, z0 + height / 2}, {width / 2, thick / 2, height / 2}, 0, edge,
-            &face);
-  if (kind != BoardKind::kCorkboard)
-    b.add_box(obj, wp, {0, 0.03, z0 - 0.02}, {width * 0.35, 0.03, 0.012}, 0, edge);
+  b.add_box(obj, wp, {0, thick / 2, z0 + height / 2}, {width / 2, thick / 2, height / 2}, 0, edge, &face);
+  if (kind != BoardKind::kCorkboard) b.add_box(obj, wp, {0, 0.03, z0 - 0.02}, {width * 0.35, 0.03, 0.012}, 0, edge);
   b.occupy_wall(wall, uc - width / 2 - 0.05, uc + width / 2 + 0.05, z0 - 0.1, z0 + height + 0.05);
   return obj;
 }
@@ -118,13 +110,11 @@ int add_beam(RoomBuilder& b, int axis, double pos, double width, double depth) {
   const Rgb c = vary(b.style.palette.beam, b.rng, 0.04);
   const Material m = speckled(c, 0.9, 5.0);
   if (axis == 0) {
-    b.add_box(obj, kIdentity, {b.W / 2, pos, b.H - depth / 2}, {b.W / 2, width / 2, depth / 2}, 0,
-              m);
+    b.add_box(obj, kIdentity, {b.W / 2, pos, b.H - depth / 2}, {b.W / 2, width / 2, depth / 2}, 0, m);
     b.occupy_wall(1, pos - width / 2, pos + width / 2, b.H - depth, b.H);
     b.occupy_wall(3, pos - width / 2, pos + width / 2, b.H - depth, b.H);
   } else {
-    b.add_box(obj, kIdentity, {pos, b.D / 2, b.H - depth / 2}, {width / 2, b.D / 2, depth / 2}, 0,
-              m);
+    b.add_box(obj, kIdentity, {pos, b.D / 2, b.H - depth / 2}, {width / 2, b.D / 2, depth / 2}, 0, m);
     b.occupy_wall(0, pos - width / 2, pos + width / 2, b.H - depth, b.H);
     b.occupy_wall(2, pos - width / 2, pos + width / 2, b.H - depth, b.H);
   }
@@ -151,8 +141,7 @@ int add_table(RoomBuilder& b, const Pose& pose, double w, double d, double h, Ta
   const int obj = b.add_object(kTable, names[static_cast<int>(kind)]);
   const Rgb tc = vary(p.table, rng);
   const Material top = surface_of(tc, vary(p.table_alt, rng), rng);
-  const Material metal =
-      plain(vary(rng.bernoulli(0.5) ? Rgb{96, 96, 100} : Rgb{170, 170, 172}, rng), 5.0);
+  const Material metal = plain(vary(rng.bernoulli(0.5) ? Rgb{96, 96, 100} : Rgb{170, 170, 172}, rng), 5.0);
   const double t = rng.uniform(0.025, 0.045);
   double pedestal = 0;
   switch (kind) {
@@ -165,8 +154,7 @@ int add_table(RoomBuilder& b, const Pose& pose, double w, double d, double h, Ta
           if (round_legs) {
             b.add_cylinder(obj, pose, at, 0.022, h - t, metal, false);
           } else {
-            b.add_box(obj, pose, at + Vec3{0, 0, (h - t) / 2}, {0.022, 0.022, (h - t) / 2}, 0,
-                      metal);
+            b.add_box(obj, pose, at + Vec3{0, 0, (h - t) / 2}, {0.022, 0.022, (h - t) / 2}, 0, metal);
           }
         }
       break;
@@ -184,8 +172,7 @@ int add_table(RoomBuilder& b, const Pose& pose, double w, double d, double h, Ta
         const Rgb pc = tc * 0.95;
         Material front = material(pc, Texture::kFrame, pc * 0.75, 4.0);
         front.width = 0.015;
-        b.add_box(obj, pose, {side * (w / 2 - 0.25), 0.0, 0.3}, {0.2, d / 2 - 0.06, 0.3}, 0, top,
-                  &front);
+        b.add_box(obj, pose, {side * (w / 2 - 0.25), 0.0, 0.3}, {0.2, d / 2 - 0.06, 0.3}, 0, top, &front);
       }
       break;
     }
@@ -200,13 +187,11 @@ int add_table(RoomBuilder& b, const Pose& pose, double w, double d, double h, Ta
       const Rgb cc = vary(p.bookcase, rng);
       Material front = material(cc, Texture::kFrame, cc * 0.7, 4.0);
       front.width = 0.012;
-      b.add_box(obj, pose, {0, -0.03, (h - t) / 2}, {w / 2 - 0.02, d / 2 - 0.03, (h - t) / 2}, 0,
-                plain(cc), &front);
+      b.add_box(obj, pose, {0, -0.03, (h - t) / 2}, {w / 2 - 0.02, d / 2 - 0.03, (h - t) / 2}, 0, plain(cc), &front);
       break;
     }
   }
-  const double sw = kind == TableKind::kRound ? w * 0.7 : w,
-               sd = kind == TableKind::kRound ? w * 0.7 : d;
+  const double sw = kind == TableKind::kRound ? w * 0.7 : w, sd = kind == TableKind::kRound ? w * 0.7 : d;
   b.supports.push_back({pose.compose({{0, 0, h}, 0}), sw, sd, {}, pedestal});
   return obj;
 }
@@ -233,10 +218,8 @@ int add_chair(RoomBuilder& b, const Pose& pose, ChairKind kind) {
       const double th0 = rng.uniform(0, 2 * kPi / 5);
       for (int k = 0; k < 5; ++k) {
         const double th = th0 + 2 * kPi * k / 5;
-        b.add_box(obj, pose, {0.15 * std::cos(th), 0.15 * std::sin(th), 0.075},
-                  {0.14, 0.018, 0.018}, th, frame);
-        b.add_cylinder(obj, pose, {0.28 * std::cos(th), 0.28 * std::sin(th), 0}, 0.022, 0.055,
-                       frame);
+        b.add_box(obj, pose, {0.15 * std::cos(th), 0.15 * std::sin(th), 0.075}, {0.14, 0.018, 0.018}, th, frame);
+        b.add_cylinder(obj, pose, {0.28 * std::cos(th), 0.28 * std::sin(th), 0}, 0.022, 0.055, frame);
       }
       if (rng.bernoulli(0.6))
         for (int sx = -1; sx <= 1; sx += 2) {
@@ -249,19 +232,17 @@ int add_chair(RoomBuilder& b, const Pose& pose, ChairKind kind) {
       b.add_box(obj, pose, {0, 0, sh - 0.025}, {hw, hd, 0.025}, 0, fabric);
       for (int sx = -1; sx <= 1; sx += 2)
         for (int sy = -1; sy <= 1; sy += 2)
-          b.add_box(obj, pose, {sx * (hw - 0.025), sy * (hd - 0.025), (sh - 0.05) / 2},
-                    {0.015, 0.015, (sh - 0.05) / 2}, 0, frame);
+          b.add_box(obj, pose, {sx * (hw - 0.025), sy * (hd - 0.025), (sh - 0.05) / 2}, {0.015, 0.015, (sh - 0.05) / 2},
+                    0, frame);
       for (int sx = -1; sx <= 1; sx += 2)
-        b.add_box(obj, pose, {sx * (hw - 0.025), -(hd - 0.025), sh + 0.225}, {0.015, 0.015, 0.225},
-                  0, frame);
+        b.add_box(obj, pose, {sx * (hw - 0.025), -(hd - 0.025), sh + 0.225}, {0.015, 0.015, 0.225}, 0, frame);
       b.add_box(obj, pose, {0, -(hd - 0.025), sh + 0.3}, {hw - 0.04, 0.012, 0.13}, 0, fabric);
       break;
     }
     case ChairKind::kAuditorium: {
       b.add_box(obj, pose, {0, 0.02, sh - 0.04}, {0.23, 0.21, 0.04}, 0, fabric);
       b.add_box(obj, pose, {0, -0.22, sh + 0.3}, {0.24, 0.04, 0.36}, 0, fabric);
-      for (int sx = -1; sx <= 1; sx += 2)
-        b.add_box(obj, pose, {sx * 0.275, -0.02, 0.33}, {0.02, 0.25, 0.33}, 0, frame);
+      for (int sx = -1; sx <= 1; sx += 2) b.add_box(obj, pose, {sx * 0.275, -0.02, 0.33}, {0.02, 0.25, 0.33}, 0, frame);
       break;
     }
   }
@@ -274,14 +255,13 @@ int add_sofa(RoomBuilder& b, const Pose& pose, double width) {
   const Rgb c = vary(b.style.palette.sofa, rng);
   const Material fab = speckled(c, 0.78, 7.0);
   const double s = b.style.furniture_scale;
-  const double dd = 0.85 * s, a = 0.17 * s, bh = rng.uniform(0.78, 0.9),
-               ah = rng.uniform(0.55, 0.65);
+  const double dd = 0.85 * s, a = 0.17 * s, bh = rng.uniform(0.78, 0.9), ah = rng.uniform(0.55, 0.65);
   const double inner = width / 2 - a;
   b.add_box(obj, pose, {0, 0.1, 0.19}, {inner, dd / 2 - 0.1, 0.19}, 0, fab);
   const int n = width > 1.6 ? 3 : width > 1.1 ? 2 : 1;
   for (int i = 0; i < n; ++i)
-    b.add_box(obj, pose, {-inner + (i + 0.5) * 2 * inner / n, 0.11, 0.43},
-              {inner / n - 0.012, dd / 2 - 0.12, 0.05}, 0, fab);
+    b.add_box(obj, pose, {-inner + (i + 0.5) * 2 * inner / n, 0.11, 0.43}, {inner / n - 0.012, dd / 2 - 0.12, 0.05}, 0,
+              fab);
   b.add_box(obj, pose, {0, -dd / 2 + 0.1, bh / 2}, {inner, 0.1, bh / 2}, 0, fab);
   for (int sx = -1; sx <= 1; sx += 2)
     b.add_box(obj, pose, {sx * (width / 2 - a / 2), 0, ah / 2}, {a / 2, dd / 2, ah / 2}, 0, fab);
@@ -301,10 +281,9 @@ int add_bookcase(RoomBuilder& b, const Pose& pose, double w, double d, double h,
     const int doors = w > 0.7 ? 2 : 1;
     for (int k = 0; k < doors; ++k) {
       const double x = -w / 2 + (k + 0.5) * w / doors;
-      b.add_box(obj, pose, {x, d / 2 - 0.01, h / 2 + 0.02},
-                {w / (2 * doors) - 0.004, 0.01, h / 2 - 0.03}, 0, panel, &front);
-      const double hx =
-          doors == 2 ? (k == 0 ? x + w / 4 - 0.05 : x - w / 4 + 0.05) : x + w / 2 - 0.06;
+      b.add_box(obj, pose, {x, d / 2 - 0.01, h / 2 + 0.02}, {w / (2 * doors) - 0.004, 0.01, h / 2 - 0.03}, 0, panel,
+                &front);
+      const double hx = doors == 2 ? (k == 0 ? x + w / 4 - 0.05 : x - w / 4 + 0.05) : x + w / 2 - 0.06;
       b.add_box(obj, pose, {hx, d / 2 + 0.012, h * 0.55}, {0.008, 0.012, 0.06}, 0, metal);
     }
     if (h < 1.5) b.supports.push_back({pose.compose({{0, 0, h}, 0}), w - 0.04, d - 0.04, {}, 0});
@@ -315,17 +294,14 @@ int add_bookcase(RoomBuilder& b, const Pose& pose, double w, double d, double h,
     b.add_box(obj, pose, {sx * (w / 2 - p / 2), 0, h / 2}, {p / 2, d / 2, h / 2}, 0, panel);
   b.add_box(obj, pose, {0, 0, h - p / 2}, {w / 2 - p, d / 2, p / 2}, 0, panel);
   b.add_box(obj, pose, {0, -0.01, plinth / 2}, {w / 2 - p, d / 2 - 0.01, plinth / 2}, 0, panel);
-  b.add_box(obj, pose, {0, -d / 2 + 0.005, (plinth + h - p) / 2},
-            {w / 2 - p, 0.005, (h - p - plinth) / 2}, 0, panel);
+  b.add_box(obj, pose, {0, -d / 2 + 0.005, (plinth + h - p) / 2}, {w / 2 - p, 0.005, (h - p - plinth) / 2}, 0, panel);
   const int rows = std::max(2, static_cast<int>(std::lround((h - plinth - p) / 0.36)));
   const double pitch = (h - plinth - p) / rows;
   const double back = -d / 2 + 0.01, x_lo = -w / 2 + p + 0.004, x_hi = w / 2 - p - 0.004;
   for (int r = 0; r < rows; ++r) {
     const double z_floor = plinth + r * pitch + (r > 0 ? p / 2 : 0);
     const double z_top = plinth + (r + 1) * pitch - (r + 1 < rows ? p / 2 : 0);
-    if (r > 0)
-      b.add_box(obj, pose, {0, 0.0025, plinth + r * pitch}, {w / 2 - p, (d - 0.015) / 2, p / 2}, 0,
-                panel);
+    if (r > 0) b.add_box(obj, pose, {0, 0.0025, plinth + r * pitch}, {w / 2 - p, (d - 0.015) / 2, p / 2}, 0, panel);
     const double gap = z_top - z_floor;
     if (rng.bernoulli(0.08)) continue;  // an empty shelf
     double x = x_lo + rng.uniform(0, 0.1);
@@ -344,8 +320,7 @@ int add_bookcase(RoomBuilder& b, const Pose& pose, double w, double d, double h,
         for (int k = 0; k < n && z + 0.05 < z_top; ++k) {
           const double th = rng.uniform(0.02, 0.045);
           const Rgb bc = vary(pick(rng, book_colours()), rng, 0.1);
-          b.add_box(obj, pose, {x + sw / 2, back + sd / 2, z + th / 2}, {sw / 2, sd / 2, th / 2}, 0,
-                    plain(bc, 7.0));
+          b.add_box(obj, pose, {x + sw / 2, back + sd / 2, z + th / 2}, {sw / 2, sd / 2, th / 2}, 0, plain(bc, 7.0));
           z += th;
         }
         x += sw + 0.01;
@@ -357,16 +332,14 @@ int add_bookcase(RoomBuilder& b, const Pose& pose, double w, double d, double h,
       const double bh = std::min(gap - 0.01, gap * rng.uniform(0.6, 0.92));
       const double bd = std::min(d - 0.03, binder ? 0.28 : rng.uniform(0.15, 0.24));
       const Rgb bc = vary(pick(rng, book_colours()), rng, 0.1);
-      b.add_box(obj, pose, {x + bw / 2, back + bd / 2, z_floor + bh / 2}, {bw / 2, bd / 2, bh / 2},
-                0, plain(bc, 7.0));
+      b.add_box(obj, pose, {x + bw / 2, back + bd / 2, z_floor + bh / 2}, {bw / 2, bd / 2, bh / 2}, 0, plain(bc, 7.0));
       x += bw;
     }
   }
   return obj;
 }
 
-void add_chairs_around(RoomBuilder& b, const Pose& table, double w, double d, ChairKind kind,
-                       bool ends, double fill) {
+void add_chairs_around(RoomBuilder& b, const Pose& table, double w, double d, ChairKind kind, bool ends, double fill) {
   Rng& rng = b.rng;
   const Rect2 table_fp = footprint(table, w, d);
   auto place = [&](double x, double y, double yaw) {

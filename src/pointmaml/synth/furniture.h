@@ -14,8 +14,7 @@ int add_door(RoomBuilder& b, int wall, double u_center, double width, double hei
 int add_window(RoomBuilder& b, int wall, double u_center, double width, double z0, double z1);
 enum class BoardKind { kWhiteboard, kCorkboard, kBlackboard };
 /// A thin board on the wall with a frame (whiteboards also get a marker tray).
-int add_board(RoomBuilder& b, int wall, double u_center, double width, double z0, double height,
-              BoardKind kind);
+int add_board(RoomBuilder& b, int wall, double u_center, double width, double z0, double height, BoardKind kind);
 
 // --- structure ---------------------------------------------------------------------------
 /// A beam under the ceiling spanning the room: along x (axis 0) at y = pos, or along y.
@@ -35,7 +34,6 @@ int add_sofa(RoomBuilder& b, const Pose& pose, double width);
 int add_bookcase(RoomBuilder& b, const Pose& pose, double w, double d, double h, bool closed);
 /// Chairs facing a table at `table` (w × d), along its long sides (and ends when `ends`);
 /// `fill` is the fraction of places taken. Chairs are turned and pushed in a little at random.
-void add_chairs_around(RoomBuilder& b, const Pose& table, double w, double d, ChairKind kind,
-                       bool ends, double fill);
+void add_chairs_around(RoomBuilder& b, const Pose& table, double w, double d, ChairKind kind, bool ends, double fill);
 
 }  // namespace pointmaml::synth

@@ -67,8 +67,7 @@ std::vector<int> fix_order(const std::vector<SynthRoomSpec>& specs, int label) {
   auto score = [&](int i) {
     const SynthRoomSpec& s = specs[static_cast<size_t>(i)];
     double a = s.size.x * s.size.y;
-    const bool furniture =
-        label == kTable || label == kChair || label == kSofa || label == kBookcase;
+    const bool furniture = label == kTable || label == kChair || label == kSofa || label == kBookcase;
     if (furniture && (s.type == RoomType::kHallway || s.type == RoomType::kWC)) a *= 0.1;
     return a;
   };
@@ -85,8 +84,8 @@ void remove_stale_files(const fs::path& root, const std::set<std::string>& keep)
     const std::string name = top.path().filename().string();
     if (!top.is_directory(ec) || name.rfind("Area_", 0) != 0) continue;
     dirs.push_back(top.path());
-    for (auto it = fs::recursive_directory_iterator(top.path(), ec);
-         it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    for (auto it = fs::recursive_directory_iterator(top.path(), ec); it != fs::recursive_directory_iterator();
+         it.increment(ec)) {
       if (ec) break;
       if (it->is_directory(ec)) {
         dirs.push_back(it->path());
@@ -94,15 +93,14 @@ void remove_stale_files(const fs::path& root, const std::set<std::string>& keep)
       }
       const std::string rel = fs::relative(it->path(), root, ec).generic_string();
       const std::string file = it->path().filename().string();
-      const bool ours = file.size() > 4 && (file.compare(file.size() - 4, 4, ".txt") == 0 ||
-                                            file.find(".tmp.") != std::string::npos);
+      const bool ours =
+          file.size() > 4 && (file.compare(file.size() - 4, 4, ".txt") == 0 || file.find(".tmp.") != std::string::npos);
       if (ours && !keep.count(rel)) fs::remove(it->path(), ec);
     }
   }
   // Deepest first; removing a folder that is not empty fails harmlessly.
-  std::sort(dirs.begin(), dirs.end(), [](const fs::path& a, const fs::path& b) {
-    return a.string().size() > b.string().size();
-  });
+  std::sort(dirs.begin(), dirs.end(),
+            [](const fs::path& a, const fs::path& b) { return a.string().size() > b.string().size(); });
   for (const fs::path& d : dirs) fs::remove(d, ec);
 }
 
@@ -115,6 +113,10 @@ void randomize_scan(synth::ScanSetup& setup, const SynthRoomSpec& spec, double r
                          setup.white_balance.b * (1 + rng.uniform(-0.15, 0.15) * r)};
   setup.colour_noise *= std::exp(rng.uniform(-0.3, 0.8) * r);
   setup.sensor_noise *= std::exp(rng.uniform(-0.2, 1.0) * r);
+  // Walls, floor and ceiling not quite flat: bows of up to 1.5 cm over 1.5-4 m.
+  setup.wave = rng.uniform(0.0, 0.015) * r;
+  setup.wave_length = rng.uniform(1.5, 4.0);
+  setup.wave_phase = {rng.uniform(0, 2 * synth::kPi), rng.uniform(0, 2 * synth::kPi), rng.uniform(0, 2 * synth::kPi)};
   // Virtual scans from 0.45-0.9 of the ceiling height (DODA, ECCV 2022), not only from eye level.
   const double floor_z = spec.origin.z, height = spec.size.z;
   for (synth::Vec3& sc : setup.scanners) {
@@ -129,8 +131,8 @@ void drop_patches(std::vector<synth::SampledPoint>& points, double r, Rng& rng) 
   if (points.empty() || holes == 0) return;
   std::vector<std::pair<synth::Vec3, double>> spheres;
   for (int k = 0; k < holes; ++k)
-    spheres.push_back({points[static_cast<size_t>(rng.uniform_int(static_cast<int64_t>(points.size())))].p,
-                       rng.uniform(0.15, 0.5)});
+    spheres.push_back(
+        {points[static_cast<size_t>(rng.uniform_int(static_cast<int64_t>(points.size())))].p, rng.uniform(0.15, 0.5)});
   auto dropped = [&](const synth::SampledPoint& q) {
     for (const auto& [c, radius] : spheres)
       if (synth::norm(q.p - c) < radius) return true;
@@ -143,11 +145,10 @@ void drop_patches(std::vector<synth::SampledPoint>& points, double r, Rng& rng) 
 
 void check_synth_options(const SynthOptions& o) {
   PM_CHECK(o.areas >= 1 && o.areas <= 99, "synth: expected --areas in 1..99, got ", o.areas);
-  PM_CHECK(o.rooms_per_area >= 1 && o.rooms_per_area <= 999,
-           "synth: expected --rooms-per-area in 1..999, got ", o.rooms_per_area);
+  PM_CHECK(o.rooms_per_area >= 1 && o.rooms_per_area <= 999, "synth: expected --rooms-per-area in 1..999, got ",
+           o.rooms_per_area);
   PM_CHECK(std::isfinite(o.density) && o.density > 0 && o.density <= 100000,
-           "synth: expected --density in (0, 100000] points per m², got ", o.density,
-           " (S3DIS is about 8000)");
+           "synth: expected --density in (0, 100000] points per m², got ", o.density, " (S3DIS is about 8000)");
   PM_CHECK(o.threads >= 0, "synth: expected threads >= 0 (0: all cores), got ", o.threads);
   PM_CHECK(std::isfinite(o.randomize) && o.randomize >= 0 && o.randomize <= 1,
            "synth: expected --randomize in [0, 1], got ", o.randomize);
@@ -201,15 +202,13 @@ std::vector<SynthRoomSpec> plan_area(int area, const SynthOptions& options) {
   };
   std::vector<std::vector<int>> required(static_cast<size_t>(n));
   for (int label = 0; label < kSynthClasses; ++label)
-    if (rooms_with(label).empty())
-      required[static_cast<size_t>(fix_order(specs, label).front())].push_back(label);
+    if (rooms_with(label).empty()) required[static_cast<size_t>(fix_order(specs, label).front())].push_back(label);
   for (int i = 0; i < n; ++i) {
     auto& req = required[static_cast<size_t>(i)];
     if (req.empty()) continue;
     for (int label = 0; label < kSynthClasses; ++label) {
       const auto w = rooms_with(label);
-      if (w.size() == 1 && w[0] == i && std::find(req.begin(), req.end(), label) == req.end())
-        req.push_back(label);
+      if (w.size() == 1 && w[0] == i && std::find(req.begin(), req.end(), label) == req.end()) req.push_back(label);
     }
     plan_room(static_cast<size_t>(i), req, 1);
   }
@@ -222,8 +221,7 @@ std::vector<SynthRoomSpec> plan_area(int area, const SynthOptions& options) {
   // Names as in S3DIS: type_k, numbered per type in room order.
   std::array<int, synth::kRoomTypes> counts{};
   for (SynthRoomSpec& s : specs)
-    s.name = std::string(synth::room_type_name(s.type)) + "_" +
-             std::to_string(++counts[static_cast<size_t>(s.type)]);
+    s.name = std::string(synth::room_type_name(s.type)) + "_" + std::to_string(++counts[static_cast<size_t>(s.type)]);
 
   // Floor plan: rooms side by side in rows with walls between, at an area-specific offset.
   Rng layout = Rng::derive(options.seed ^ kLayoutSalt, static_cast<uint64_t>(area));
@@ -292,14 +290,11 @@ SynthRoom sample_room(const SynthRoomSpec& spec, const SynthOptions& options) {
   return out;
 }
 
-Room generate_room(const SynthRoomSpec& spec, const SynthOptions& options) {
-  return sample_room(spec, options).room;
-}
+Room generate_room(const SynthRoomSpec& spec, const SynthOptions& options) { return sample_room(spec, options).room; }
 
 Room generate_room(int area, int room_index, const SynthOptions& options) {
-  PM_CHECK(room_index >= 0 && room_index < options.rooms_per_area,
-           "generate_room: expected a room index in 0..", options.rooms_per_area - 1, ", got ",
-           room_index);
+  PM_CHECK(room_index >= 0 && room_index < options.rooms_per_area, "generate_room: expected a room index in 0..",
+           options.rooms_per_area - 1, ", got ", room_index);
   const std::vector<SynthRoomSpec> specs = plan_area(area, options);
   return generate_room(specs[static_cast<size_t>(room_index)], options);
 }
@@ -327,8 +322,8 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
              ": expected a folder for the dataset, got a file; choose another --out");
     if (fs::directory_iterator(root, ec) != fs::directory_iterator())
       PM_CHECK(fs::exists(manifest_path, ec), out_dir,
-               ": expected an empty folder or an earlier `pointmaml synth` output (with ",
-               kManifest, "), got a folder with other files; choose another --out or empty it");
+               ": expected an empty folder or an earlier `pointmaml synth` output (with ", kManifest,
+               "), got a folder with other files; choose another --out or empty it");
   }
   ensure_directory(out_dir);
   const Json options_json = {{"areas", options.areas},
@@ -337,8 +332,7 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
                              {"seed", options.seed},
                              {"randomize", options.randomize}};
   // The folder is ours from now on, and incomplete until the final manifest replaces this one.
-  save_json(manifest_path,
-            Json{{"format", kFormat}, {"complete", false}, {"options", options_json}});
+  save_json(manifest_path, Json{{"format", kFormat}, {"complete", false}, {"options", options_json}});
 
   // Areas are planned in batches of at least a few rooms per thread, so that memory holds
   // only the layouts in flight however many areas are asked for.
@@ -366,8 +360,8 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
         const SynthRoomSpec& spec = batch[static_cast<size_t>(i)];
         Done& d = done[first + static_cast<size_t>(i)];
         const SynthRoom r = sample_room(spec, options);
-        d.written = write_s3dis_room(out_dir + "/Area_" + std::to_string(spec.area), spec.name,
-                                     r.room, r.object, spec.objects);
+        d.written =
+            write_s3dis_room(out_dir + "/Area_" + std::to_string(spec.area), spec.name, r.room, r.object, spec.objects);
         for (int32_t l : r.room.label) ++d.class_points[static_cast<size_t>(l)];
         d.points = r.room.size();
         d.area = spec.area;
@@ -388,8 +382,7 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
   Json manifest;
   manifest["format"] = kFormat;
   manifest["complete"] = true;
-  manifest["layout"] =
-      "Stanford3dDataset_v1.2_Aligned_Version (Area_k/<room>/Annotations/<class>_<i>.txt)";
+  manifest["layout"] = "Stanford3dDataset_v1.2_Aligned_Version (Area_k/<room>/Annotations/<class>_<i>.txt)";
   manifest["options"] = options_json;
   manifest["classes"] = Json::array();
   for (const char* c : synth_class_names()) manifest["classes"].push_back(c);
@@ -398,10 +391,8 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
   Json files = Json::array();
   for (int a = 1; a <= options.areas; ++a) {
     const AreaStyle style = synth::area_style(a);
-    Json area = {{"area", a},
-                 {"name", "Area_" + std::to_string(a)},
-                 {"building", style.building},
-                 {"style", style.summary}};
+    Json area = {
+        {"area", a}, {"name", "Area_" + std::to_string(a)}, {"building", style.building}, {"style", style.summary}};
     Json rooms = Json::array();
     for (const Done& d : done) {
       if (d.area != a) continue;
@@ -430,8 +421,7 @@ SynthReport generate_dataset(const std::string& out_dir, const SynthOptions& opt
   }
   Json per_class = Json::object();
   for (int c = 0; c < kSynthClasses; ++c)
-    per_class[synth_class_names()[static_cast<size_t>(c)]] =
-        report.class_points[static_cast<size_t>(c)];
+    per_class[synth_class_names()[static_cast<size_t>(c)]] = report.class_points[static_cast<size_t>(c)];
   manifest["points"] = report.points;
   manifest["class_points"] = per_class;
   manifest["areas"] = areas;

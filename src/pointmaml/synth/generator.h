@@ -24,8 +24,9 @@ struct SynthOptions {
   int threads = 0;  // 0: all cores
   // Domain randomisation, 0..1 (0: each room as its area's style makes it): virtual scanning
   // (only what a scanner sees past the furniture, scanners at 0.45-0.9 of the ceiling height),
-  // per-room exposure, white balance, colour and sensor noise spread wider, and missing patches
-  // (dropouts of 0.15-0.5 m). The layout does not depend on it.
+  // per-room exposure, white balance, colour and sensor noise spread wider, walls, floor and
+  // ceiling bowed by up to 1.5 cm, and missing patches (dropouts of 0.15-0.5 m). The layout does
+  // not depend on it.
   double randomize = 0;
 };
 
@@ -42,9 +43,7 @@ struct SynthReport {
   double seconds = 0;
   std::array<int64_t, kSynthClasses> class_points{};
   std::vector<int64_t> area_points;  // [areas]
-  double points_per_second() const {
-    return seconds > 0 ? static_cast<double>(points) / seconds : 0.0;
-  }
+  double points_per_second() const { return seconds > 0 ? static_cast<double>(points) / seconds : 0.0; }
 };
 
 /// The layout of every room of `area` (1-based): cheap, no points. Every one of the 13
@@ -54,7 +53,7 @@ std::vector<SynthRoomSpec> plan_area(int area, const SynthOptions& options);
 
 /// A sampled room with, per point, the object it belongs to.
 struct SynthRoom {
-  Room room;  // name "Area_<a>_<room>", xyz in area coordinates (mm-rounded), rgb, label
+  Room room;                    // name "Area_<a>_<room>", xyz in area coordinates (mm-rounded), rgb, label
   std::vector<int32_t> object;  // [P] index into the spec's objects; each object one run, runs
                                 // ordered by (class name, object index) as the files' names
 };

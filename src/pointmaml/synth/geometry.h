@@ -15,9 +15,7 @@ inline Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}
 inline Vec3 operator*(Vec3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
 inline Vec3 operator*(double s, Vec3 a) { return a * s; }
 inline double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline Vec3 cross(Vec3 a, Vec3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
+inline Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 inline double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
 inline Vec3 normalized(Vec3 a) {
   const double n = norm(a);
@@ -41,9 +39,7 @@ struct Pose {
   Vec3 axis_x() const { return {std::cos(yaw), std::sin(yaw), 0}; }
   Vec3 axis_y() const { return {-std::sin(yaw), std::cos(yaw), 0}; }
   /// Local coordinates → room coordinates.
-  Vec3 apply(Vec3 local) const {
-    return origin + axis_x() * local.x + axis_y() * local.y + Vec3{0, 0, local.z};
-  }
+  Vec3 apply(Vec3 local) const { return origin + axis_x() * local.x + axis_y() * local.y + Vec3{0, 0, local.z}; }
   /// A pose in this pose's frame → room frame.
   Pose compose(const Pose& child) const { return {apply(child.origin), yaw + child.yaw}; }
 };

@@ -8,9 +8,9 @@
 namespace pointmaml {
 
 const std::array<const char*, kSynthClasses>& synth_class_names() {
-  static const std::array<const char*, kSynthClasses> names = {
-      "ceiling", "floor", "wall", "beam",     "column", "window", "door",
-      "table",   "chair", "sofa", "bookcase", "board",  "clutter"};
+  static const std::array<const char*, kSynthClasses> names = {"ceiling",  "floor", "wall",   "beam",  "column",
+                                                               "window",   "door",  "table",  "chair", "sofa",
+                                                               "bookcase", "board", "clutter"};
   return names;
 }
 
@@ -59,8 +59,8 @@ Material ceiling_material(const AreaStyle& s) {
 
 RoomBuilder::RoomBuilder(SynthRoomSpec& spec_, const AreaStyle& style_, Rng& rng_)
     : spec(spec_), style(style_), rng(rng_), W(spec_.size.x), D(spec_.size.y), H(spec_.size.z) {
-  PM_CHECK(W > 0.5 && D > 0.5 && H > 1.8,
-           "RoomBuilder: expected a room of at least 0.5×0.5×1.8 m, got ", W, "×", D, "×", H);
+  PM_CHECK(W > 0.5 && D > 0.5 && H > 1.8, "RoomBuilder: expected a room of at least 0.5×0.5×1.8 m, got ", W, "×", D,
+           "×", H);
   // The shell first, so that ceiling, floor and walls are the first annotations as in S3DIS.
   ceiling_object = add_object(kCeiling, "ceiling");
   floor_object = add_object(kFloor, "floor");
@@ -72,8 +72,8 @@ int RoomBuilder::add_object(int label, std::string kind) {
   return static_cast<int>(spec.objects.size()) - 1;
 }
 
-int RoomBuilder::add_box(int object, const Pose& pose, Vec3 c, Vec3 h, double yaw,
-                         const Material& m, const Material* front, unsigned skip) {
+int RoomBuilder::add_box(int object, const Pose& pose, Vec3 c, Vec3 h, double yaw, const Material& m,
+                         const Material* front, unsigned skip) {
   Solid s;
   s.shape = Solid::Shape::kBox;
   s.center = pose.apply(c);
@@ -90,12 +90,9 @@ int RoomBuilder::add_box(int object, const Pose& pose, Vec3 c, Vec3 h, double ya
     double offset;
   };
   const FaceDef faces[6] = {
-      {kFront, ey, ex * (2 * h.x), ez * (2 * h.z), h.y},
-      {kBack, ey * -1.0, ex * (2 * h.x), ez * (2 * h.z), h.y},
-      {kRight, ex, ey * (2 * h.y), ez * (2 * h.z), h.x},
-      {kLeft, ex * -1.0, ey * (2 * h.y), ez * (2 * h.z), h.x},
-      {kTop, ez, ex * (2 * h.x), ey * (2 * h.y), h.z},
-      {kBottom, ez * -1.0, ex * (2 * h.x), ey * (2 * h.y), h.z},
+      {kFront, ey, ex * (2 * h.x), ez * (2 * h.z), h.y}, {kBack, ey * -1.0, ex * (2 * h.x), ez * (2 * h.z), h.y},
+      {kRight, ex, ey * (2 * h.y), ez * (2 * h.z), h.x}, {kLeft, ex * -1.0, ey * (2 * h.y), ez * (2 * h.z), h.x},
+      {kTop, ez, ex * (2 * h.x), ey * (2 * h.y), h.z},   {kBottom, ez * -1.0, ex * (2 * h.x), ey * (2 * h.y), h.z},
   };
   for (const FaceDef& f : faces) {
     if (skip & f.bit) continue;
@@ -121,8 +118,8 @@ int RoomBuilder::add_box(int object, const Pose& pose, Vec3 c, Vec3 h, double ya
   return sid;
 }
 
-int RoomBuilder::add_cylinder(int object, const Pose& pose, Vec3 base, double r, double h,
-                              const Material& m, bool with_top) {
+int RoomBuilder::add_cylinder(int object, const Pose& pose, Vec3 base, double r, double h, const Material& m,
+                              bool with_top) {
   Solid s;
   s.shape = Solid::Shape::kCylinder;
   const Vec3 b = pose.apply(base);
@@ -168,8 +165,7 @@ int RoomBuilder::add_cylinder(int object, const Pose& pose, Vec3 base, double r,
   return sid;
 }
 
-void RoomBuilder::add_rect(int object, Vec3 origin, Vec3 u, Vec3 v, Vec3 normal,
-                           const Material& m) {
+void RoomBuilder::add_rect(int object, Vec3 origin, Vec3 u, Vec3 v, Vec3 normal, const Material& m) {
   Surface sf;
   sf.shape = Surface::Shape::kRect;
   sf.origin = origin;
@@ -211,8 +207,7 @@ void RoomBuilder::occupy_wall(int w, double u0, double u1, double z0, double z1)
   wall_used_[static_cast<size_t>(w)].push_back({u0, u1, z0, z1});
 }
 
-void RoomBuilder::add_opening(int w, bool door, double u0, double u1, double z0, double z1,
-                              double depth, int object) {
+void RoomBuilder::add_opening(int w, bool door, double u0, double u1, double z0, double z1, double depth, int object) {
   wall_holes_[static_cast<size_t>(w)].push_back({u0, u1, z0, z1});
   // Casings and reveals take a little wall around the hole; nothing else may go there.
   occupy_wall(w, u0 - 0.15, u1 + 0.15, door ? 0.0 : z0 - 0.1, std::min(H, z1 + 0.15));
@@ -244,8 +239,8 @@ bool RoomBuilder::floor_free(const Rect2& r, bool ignore_clearance) const {
 void RoomBuilder::occupy_floor(const Rect2& r) { floor_used_.push_back(r); }
 void RoomBuilder::keep_clear(const Rect2& r) { floor_clear_.push_back(r); }
 
-std::optional<Pose> RoomBuilder::wall_spot(double width, double depth, double z0, double z1,
-                                           double clear, int only_wall, int tries) {
+std::optional<Pose> RoomBuilder::wall_spot(double width, double depth, double z0, double z1, double clear,
+                                           int only_wall, int tries) {
   for (int k = 0; k < tries; ++k) {
     int w = only_wall;
     if (w < 0) {
@@ -274,17 +269,14 @@ std::optional<Pose> RoomBuilder::wall_spot(double width, double depth, double z0
   return std::nullopt;
 }
 
-std::optional<Pose> RoomBuilder::floor_spot(double width, double depth, double margin, bool any_yaw,
-                                            int tries) {
+std::optional<Pose> RoomBuilder::floor_spot(double width, double depth, double margin, bool any_yaw, int tries) {
   for (int k = 0; k < tries; ++k) {
-    const double yaw =
-        any_yaw ? rng.uniform(-kPi, kPi) : 0.5 * kPi * static_cast<double>(rng.uniform_int(4));
+    const double yaw = any_yaw ? rng.uniform(-kPi, kPi) : 0.5 * kPi * static_cast<double>(rng.uniform_int(4));
     Pose p{{0, 0, 0}, yaw};
     const Rect2 probe = footprint(p, width, depth);
     const double hx = probe.x1, hy = probe.y1;
     if (W - 2 * (hx + margin) <= 0 || D - 2 * (hy + margin) <= 0) continue;
-    p.origin = {rng.uniform(hx + margin, W - hx - margin),
-                rng.uniform(hy + margin, D - hy - margin), 0};
+    p.origin = {rng.uniform(hx + margin, W - hx - margin), rng.uniform(hy + margin, D - hy - margin), 0};
     const Rect2 fp = footprint(p, width, depth);
     if (!floor_free(fp)) continue;
     occupy_floor(fp);
@@ -333,11 +325,9 @@ void RoomBuilder::finish(Vec3 origin) {
     for (int j = 0; j < ny; ++j) {
       const double cx = (i + 0.5) * W / nx, cy = (j + 0.5) * D / ny;
       spec.scan.lights.push_back({cx, cy, H - 0.3});
-      if (cx - lw / 2 < 0.1 || cx + lw / 2 > W - 0.1 || cy - ld / 2 < 0.1 || cy + ld / 2 > D - 0.1)
-        continue;
+      if (cx - lw / 2 < 0.1 || cx + lw / 2 > W - 0.1 || cy - ld / 2 < 0.1 || cy + ld / 2 > D - 0.1) continue;
       ceiling.holes.push_back({cx - lw / 2, cx + lw / 2, cy - ld / 2, cy + ld / 2});
-      add_rect(ceiling_object, {cx - lw / 2, cy - ld / 2, H - 0.008}, {lw, 0, 0}, {0, ld, 0},
-               {0, 0, -1}, lamp);
+      add_rect(ceiling_object, {cx - lw / 2, cy - ld / 2, H - 0.008}, {lw, 0, 0}, {0, ld, 0}, {0, 0, -1}, lamp);
     }
   spec.surfaces.push_back(ceiling);
   // Walls with their openings and a baseboard.
@@ -407,8 +397,7 @@ void RoomBuilder::finish(Vec3 origin) {
 }
 
 Vec3 room_size(RoomType type, const AreaStyle& style, Rng& rng) {
-  double a = 4, b = 5,
-         h = style.ceiling_height + rng.uniform(-style.ceiling_jitter, style.ceiling_jitter);
+  double a = 4, b = 5, h = style.ceiling_height + rng.uniform(-style.ceiling_jitter, style.ceiling_jitter);
   switch (type) {
     case RoomType::kOffice:
       a = rng.uniform(3.0, 4.8);

@@ -112,8 +112,7 @@ class RoomBuilder {
   void occupy_wall(int w, double u0, double u1, double z0, double z1);
   /// Records a door or window in wall w: cuts the hole [u0,u1]×[z0,z1] into the wall surface
   /// and reserves the band around it. depth: door proud / window recess (m).
-  void add_opening(int w, bool door, double u0, double u1, double z0, double z1, double depth,
-                   int object);
+  void add_opening(int w, bool door, double u0, double u1, double z0, double z1, double depth, int object);
 
   // --- floor -----------------------------------------------------------------------------
   /// True when r is inside the room and overlaps no furniture (nor, unless `ignore_clearance`,
@@ -123,11 +122,10 @@ class RoomBuilder {
   void keep_clear(const Rect2& r);
   /// A spot for a width × depth item standing with its back against a wall, its wall band
   /// [z0, z1] free; `clear` metres in front of it must be free too. Reserves what it takes.
-  std::optional<Pose> wall_spot(double width, double depth, double z0, double z1, double clear,
-                                int only_wall = -1, int tries = 40);
+  std::optional<Pose> wall_spot(double width, double depth, double z0, double z1, double clear, int only_wall = -1,
+                                int tries = 40);
   /// A free spot anywhere on the floor, margin from walls, yaw a multiple of 90° (or any).
-  std::optional<Pose> floor_spot(double width, double depth, double margin, bool any_yaw,
-                                 int tries = 40);
+  std::optional<Pose> floor_spot(double width, double depth, double margin, bool any_yaw, int tries = 40);
 
   // --- supports for small objects (table tops, shelves, cabinet tops) -------------------
   struct Support {

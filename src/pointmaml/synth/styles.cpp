@@ -223,8 +223,7 @@ AreaStyle area5() {
 AreaStyle area6() {
   AreaStyle s;
   s.building = "building A, open-plan wing";
-  s.summary =
-      "taupe walls, dark carpet, light wood desks, grey chairs, tiled 3.1 m ceilings, open spaces";
+  s.summary = "taupe walls, dark carpet, light wood desks, grey chairs, tiled 3.1 m ceilings, open spaces";
   Palette& p = s.palette;
   p.wall = {160, 154, 140};
   p.wall_trim = {80, 74, 66};
@@ -339,16 +338,14 @@ AreaStyle area_style(int area) {
                  &p.ceiling_grid, &p.beam,         &p.column,   &p.door,      &p.door_frame,
                  &p.window_glass, &p.window_frame, &p.table,    &p.table_alt, &p.chair,
                  &p.chair_frame,  &p.sofa,         &p.bookcase, &p.board,     &p.board_frame};
-  const Rgb* theirs[] = {&q.wall,    &q.wall_trim,    &q.floor,        &q.floor_alt,
-                         &q.ceiling, &q.ceiling_grid, &q.beam,         &q.column,
-                         &q.door,    &q.door_frame,   &q.window_glass, &q.window_frame,
-                         &q.table,   &q.table_alt,    &q.chair,        &q.chair_frame,
-                         &q.sofa,    &q.bookcase,     &q.board,        &q.board_frame};
+  const Rgb* theirs[] = {&q.wall,         &q.wall_trim,    &q.floor,    &q.floor_alt, &q.ceiling,
+                         &q.ceiling_grid, &q.beam,         &q.column,   &q.door,      &q.door_frame,
+                         &q.window_glass, &q.window_frame, &q.table,    &q.table_alt, &q.chair,
+                         &q.chair_frame,  &q.sofa,         &q.bookcase, &q.board,     &q.board_frame};
   for (size_t i = 0; i < sizeof(mine) / sizeof(mine[0]); ++i)
     *mine[i] = jitter(blend(*mine[i], *theirs[i], t), rng, 0.08);
   auto lerp = [t](double x, double y) { return x + (y - x) * t; };
-  s.ceiling_height =
-      std::clamp(lerp(s.ceiling_height, o.ceiling_height) + rng.uniform(-0.1, 0.1), 2.7, 3.5);
+  s.ceiling_height = std::clamp(lerp(s.ceiling_height, o.ceiling_height) + rng.uniform(-0.1, 0.1), 2.7, 3.5);
   s.room_scale = lerp(s.room_scale, o.room_scale) * rng.uniform(0.92, 1.08);
   s.furniture_scale = lerp(s.furniture_scale, o.furniture_scale) * rng.uniform(0.95, 1.05);
   s.table_height = lerp(s.table_height, o.table_height);

@@ -92,12 +92,10 @@ class SolidGrid {
  private:
   void cell_range(Vec3 p, int out[3]) const {
     const double v[3] = {p.x - lo_.x, p.y - lo_.y, p.z - lo_.z};
-    for (int k = 0; k < 3; ++k)
-      out[k] = std::clamp(static_cast<int>(std::floor(v[k] / kGridCell)), 0, n_[k] - 1);
+    for (int k = 0; k < 3; ++k) out[k] = std::clamp(static_cast<int>(std::floor(v[k] / kGridCell)), 0, n_[k] - 1);
   }
   size_t index(int x, int y, int z) const {
-    return (static_cast<size_t>(z) * n_[1] + static_cast<size_t>(y)) * n_[0] +
-           static_cast<size_t>(x);
+    return (static_cast<size_t>(z) * n_[1] + static_cast<size_t>(y)) * n_[0] + static_cast<size_t>(x);
   }
 
   const std::vector<Solid>& solids_;
@@ -239,13 +237,11 @@ Rgb texture_colour(const Surface& f, const SurfacePoint& q, Rng& rng) {
       return mix(m.base, m.alt, u * u);
     }
     case Texture::kGrain: {
-      const double w =
-          0.5 + 0.5 * std::sin(2.0 * kPi * q.s / m.period + 2.5 * std::sin(q.t * 4.1 + q.s * 0.7));
+      const double w = 0.5 + 0.5 * std::sin(2.0 * kPi * q.s / m.period + 2.5 * std::sin(q.t * 4.1 + q.s * 0.7));
       return mix(m.base, m.alt, w * w);
     }
     case Texture::kTiles: {
-      const bool line = fract(q.p.x / m.period) * m.period < m.width ||
-                        fract(q.p.y / m.period) * m.period < m.width;
+      const bool line = fract(q.p.x / m.period) * m.period < m.width || fract(q.p.y / m.period) * m.period < m.width;
       return line ? m.alt : m.base;
     }
     case Texture::kFrame: {
@@ -318,9 +314,8 @@ double Surface::area() const {
 
 void Surface::translate(Vec3 d) { origin = origin + d; }
 
-std::vector<SampledPoint> sample_surfaces(const std::vector<Surface>& surfaces,
-                                          const std::vector<Solid>& solids, const ScanSetup& setup,
-                                          Rng& rng) {
+std::vector<SampledPoint> sample_surfaces(const std::vector<Surface>& surfaces, const std::vector<Solid>& solids,
+                                          const ScanSetup& setup, Rng& rng) {
   std::vector<SampledPoint> out;
   if (surfaces.empty() || setup.density <= 0) return out;
   const SolidGrid grid(solids);
@@ -337,8 +332,8 @@ std::vector<SampledPoint> sample_surfaces(const std::vector<Surface>& surfaces,
     double sum = 0;
     for (int k = 0; k < kProbes; ++k) {
       const double pick = rng.uniform(0, total_area);
-      const size_t i = static_cast<size_t>(
-          std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin());
+      const size_t i =
+          static_cast<size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin());
       const Surface& f = surfaces[std::min(i, surfaces.size() - 1)];
       const double a = rng.uniform(), b = rng.uniform();
       const SurfacePoint q = point_on(f, a, b);
@@ -389,6 +384,12 @@ std::vector<SampledPoint> sample_surfaces(const std::vector<Surface>& surfaces,
       const double chroma = 0.3 * colour_noise;
       SampledPoint sp;
       sp.p = q.p + Vec3{n4, n5, n6} * setup.sensor_noise;
+      if (setup.wave > 0 && f.solid < 0) {
+        const double k = 2 * kPi / setup.wave_length;
+        const Vec3& ph = setup.wave_phase;
+        sp.p = sp.p + q.n * (setup.wave / 3 *
+                             (std::sin(k * q.p.x + ph.x) + std::sin(k * q.p.y + ph.y) + std::sin(k * q.p.z + ph.z)));
+      }
       sp.r = to_byte(c.r * setup.white_balance.r + luma + n2 * chroma);
       sp.g = to_byte(c.g * setup.white_balance.g + luma + n3 * chroma);
       double n7, n8;

@@ -75,6 +75,10 @@ struct ScanSetup {
   Rgb white_balance{1, 1, 1};
   double colour_noise = 1.0;  // multiplies each material's noise
   bool occlusion = false;     // keep only what some scanner sees past the solids (virtual scanning)
+  // Imperfect shells: walls, floor and ceiling bow along their normal by up to `wave` metres,
+  // wave·(sin(k·x + φx) + sin(k·y + φy) + sin(k·z + φz))/3 with k = 2π / wave_length.
+  double wave = 0, wave_length = 3.0;
+  Vec3 wave_phase;
 };
 
 /// One sampled point (room or area coordinates, whichever the surfaces are in).
@@ -87,8 +91,7 @@ struct SampledPoint {
 /// Samples every surface: candidate points at the density the closest scanners would give,
 /// dropping points that fall inside any solid other than the patch's own (hidden by contact),
 /// then noise and shaded colour. Deterministic for a given rng state.
-std::vector<SampledPoint> sample_surfaces(const std::vector<Surface>& surfaces,
-                                          const std::vector<Solid>& solids, const ScanSetup& setup,
-                                          Rng& rng);
+std::vector<SampledPoint> sample_surfaces(const std::vector<Surface>& surfaces, const std::vector<Solid>& solids,
+                                          const ScanSetup& setup, Rng& rng);
 
 }  // namespace pointmaml::synth

@@ -66,8 +66,7 @@ void write_text_file(const std::string& path, const std::string& bytes) {
   if (error == 0 && std::rename(tmp.c_str(), path.c_str()) != 0) error = errno;
   if (error != 0) {
     std::remove(tmp.c_str());
-    fail(cat(path, ": write failed (", std::strerror(error),
-             "); disk full or folder not writable?"));
+    fail(cat(path, ": write failed (", std::strerror(error), "); disk full or folder not writable?"));
   }
 }
 
@@ -81,11 +80,9 @@ void sync_filesystem(const std::string& dir) {
 }
 
 void append_s3dis_lines(std::string& out, const Room& room, int64_t begin, int64_t end) {
-  PM_CHECK(room.has_rgb(), "append_s3dis_lines: expected a room with colours, got ", room.name,
-           " without");
+  PM_CHECK(room.has_rgb(), "append_s3dis_lines: expected a room with colours, got ", room.name, " without");
   PM_CHECK(begin >= 0 && begin <= end && end <= room.size(),
-           "append_s3dis_lines: expected 0 <= begin <= end <= ", room.size(), ", got [", begin,
-           ", ", end, ")");
+           "append_s3dis_lines: expected 0 <= begin <= end <= ", room.size(), ", got [", begin, ", ", end, ")");
   // A line is at most 3 × 14 + 3 × 3 + 6 characters for coordinates under 10^9 m.
   constexpr size_t kMaxLine = 64;
   const size_t start = out.size();
@@ -94,10 +91,9 @@ void append_s3dis_lines(std::string& out, const Room& room, int64_t begin, int64
   for (int64_t i = begin; i < end; ++i) {
     const float* x = &room.xyz[static_cast<size_t>(i) * 3];
     const uint8_t* c = &room.rgb[static_cast<size_t>(i) * 3];
-    PM_CHECK(std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]) &&
-                 std::abs(x[0]) < 1e8f && std::abs(x[1]) < 1e8f && std::abs(x[2]) < 1e8f,
-             "append_s3dis_lines: expected finite coordinates under 1e8 m, got point ", i, " of ",
-             room.name);
+    PM_CHECK(std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]) && std::abs(x[0]) < 1e8f &&
+                 std::abs(x[1]) < 1e8f && std::abs(x[2]) < 1e8f,
+             "append_s3dis_lines: expected finite coordinates under 1e8 m, got point ", i, " of ", room.name);
     p = put_mm(p, x[0]);
     *p++ = ' ';
     p = put_mm(p, x[1]);
@@ -114,12 +110,10 @@ void append_s3dis_lines(std::string& out, const Room& room, int64_t begin, int64
   out.resize(static_cast<size_t>(p - out.data()));
 }
 
-WrittenRoom write_s3dis_room(const std::string& area_dir, const std::string& room_name,
-                             const Room& room, const std::vector<int32_t>& object,
-                             const std::vector<SynthObject>& objects) {
-  PM_CHECK(static_cast<int64_t>(object.size()) == room.size(),
-           "write_s3dis_room: expected one object id per point (", room.size(), "), got ",
-           object.size());
+WrittenRoom write_s3dis_room(const std::string& area_dir, const std::string& room_name, const Room& room,
+                             const std::vector<int32_t>& object, const std::vector<SynthObject>& objects) {
+  PM_CHECK(static_cast<int64_t>(object.size()) == room.size(), "write_s3dis_room: expected one object id per point (",
+           room.size(), "), got ", object.size());
   PM_CHECK(!room_name.empty() && room_name.find('/') == std::string::npos,
            "write_s3dis_room: expected a room name without '/', got '", room_name, "'");
   WrittenRoom written;
@@ -136,19 +130,16 @@ WrittenRoom write_s3dis_room(const std::string& area_dir, const std::string& roo
   std::vector<uint8_t> seen(objects.size(), 0);
   for (int64_t i = 0; i < n;) {
     const int32_t obj = object[static_cast<size_t>(i)];
-    PM_CHECK(obj >= 0 && obj < static_cast<int32_t>(objects.size()), "write_s3dis_room: point ", i,
-             " of ", room_name, " has object ", obj, ", expected 0..", objects.size() - 1);
+    PM_CHECK(obj >= 0 && obj < static_cast<int32_t>(objects.size()), "write_s3dis_room: point ", i, " of ", room_name,
+             " has object ", obj, ", expected 0..", objects.size() - 1);
     PM_CHECK(!seen[static_cast<size_t>(obj)], "write_s3dis_room: point ", i, " of ", room_name,
-             " starts a second run of object ", obj,
-             "; expected the points of each object together");
+             " starts a second run of object ", obj, "; expected the points of each object together");
     seen[static_cast<size_t>(obj)] = 1;
     int64_t j = i;
     while (j < n && object[static_cast<size_t>(j)] == obj) ++j;
     const int label = objects[static_cast<size_t>(obj)].label;
-    PM_CHECK(label >= 0 && label < kSynthClasses,
-             "write_s3dis_room: expected a class index 0..12, got ", label);
-    const std::string rel = room_name + "/Annotations/" +
-                            synth_class_names()[static_cast<size_t>(label)] + "_" +
+    PM_CHECK(label >= 0 && label < kSynthClasses, "write_s3dis_room: expected a class index 0..12, got ", label);
+    const std::string rel = room_name + "/Annotations/" + synth_class_names()[static_cast<size_t>(label)] + "_" +
                             std::to_string(++per_class[static_cast<size_t>(label)]) + ".txt";
     text.clear();
     append_s3dis_lines(text, room, i, j);

@@ -33,8 +33,7 @@ struct WrittenRoom {
 /// file with all points in the same order. object: [P] index into `objects`, the points of each
 /// object together. Each file is written with write_text_file (complete or absent); call
 /// sync_filesystem afterwards to make them durable.
-WrittenRoom write_s3dis_room(const std::string& area_dir, const std::string& room_name,
-                             const Room& room, const std::vector<int32_t>& object,
-                             const std::vector<SynthObject>& objects);
+WrittenRoom write_s3dis_room(const std::string& area_dir, const std::string& room_name, const Room& room,
+                             const std::vector<int32_t>& object, const std::vector<SynthObject>& objects);
 
 }  // namespace pointmaml

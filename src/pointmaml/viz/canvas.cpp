@@ -87,26 +87,19 @@ void ImageCanvas::line(double x0, double y0, double x1, double y1, Rgb8 c, doubl
 
 void ImageCanvas::rect(double x, double y, double w, double h, Rgb8 fill) {
   const int x0 = static_cast<int>(std::lround(x)), y0 = static_cast<int>(std::lround(y));
-  fill_rect(img_, x0, y0, static_cast<int>(std::lround(x + w)) - x0,
-            static_cast<int>(std::lround(y + h)) - y0, fill);
+  fill_rect(img_, x0, y0, static_cast<int>(std::lround(x + w)) - x0, static_cast<int>(std::lround(y + h)) - y0, fill);
 }
 
-void ImageCanvas::circle(double cx, double cy, double r, Rgb8 fill) {
-  fill_circle(img_, cx, cy, r, fill);
-}
+void ImageCanvas::circle(double cx, double cy, double r, Rgb8 fill) { fill_circle(img_, cx, cy, r, fill); }
 
-void ImageCanvas::text(double x, double y, const std::string& s, Rgb8 c, int scale,
-                       TextAnchor anchor, bool vertical) {
+void ImageCanvas::text(double x, double y, const std::string& s, Rgb8 c, int scale, TextAnchor anchor, bool vertical) {
   const int w = text_width(s, scale);
-  const double shift = anchor == TextAnchor::kStart    ? 0
-                       : anchor == TextAnchor::kMiddle ? w / 2.0
-                                                       : w;
+  const double shift = anchor == TextAnchor::kStart ? 0 : anchor == TextAnchor::kMiddle ? w / 2.0 : w;
   if (vertical) {
-    draw_text_vertical(img_, static_cast<int>(std::lround(x)),
-                       static_cast<int>(std::lround(y - w + shift)), s, c, scale);
+    draw_text_vertical(img_, static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y - w + shift)), s, c,
+                       scale);
   } else {
-    draw_text(img_, static_cast<int>(std::lround(x - shift)), static_cast<int>(std::lround(y)), s,
-              c, scale);
+    draw_text(img_, static_cast<int>(std::lround(x - shift)), static_cast<int>(std::lround(y)), s, c, scale);
   }
 }
 
@@ -115,30 +108,25 @@ SvgCanvas::SvgCanvas(int w, int h, Rgb8 background) : w_(w), h_(h) {
 }
 
 void SvgCanvas::line(double x0, double y0, double x1, double y1, Rgb8 c, double width) {
-  body_ << "<line x1=\"" << num(x0) << "\" y1=\"" << num(y0) << "\" x2=\"" << num(x1) << "\" y2=\""
-        << num(y1) << "\" stroke=\"" << hex(c) << "\" stroke-width=\"" << num(width)
-        << "\" stroke-linecap=\"round\"/>\n";
+  body_ << "<line x1=\"" << num(x0) << "\" y1=\"" << num(y0) << "\" x2=\"" << num(x1) << "\" y2=\"" << num(y1)
+        << "\" stroke=\"" << hex(c) << "\" stroke-width=\"" << num(width) << "\" stroke-linecap=\"round\"/>\n";
 }
 
 void SvgCanvas::rect(double x, double y, double w, double h, Rgb8 fill) {
-  body_ << "<rect x=\"" << num(x) << "\" y=\"" << num(y) << "\" width=\"" << num(w)
-        << "\" height=\"" << num(h) << "\" fill=\"" << hex(fill) << "\"/>\n";
-}
-
-void SvgCanvas::circle(double cx, double cy, double r, Rgb8 fill) {
-  body_ << "<circle cx=\"" << num(cx) << "\" cy=\"" << num(cy) << "\" r=\"" << num(r)
+  body_ << "<rect x=\"" << num(x) << "\" y=\"" << num(y) << "\" width=\"" << num(w) << "\" height=\"" << num(h)
         << "\" fill=\"" << hex(fill) << "\"/>\n";
 }
 
-void SvgCanvas::text(double x, double y, const std::string& s, Rgb8 c, int scale, TextAnchor anchor,
-                     bool vertical) {
-  const char* a = anchor == TextAnchor::kStart    ? "start"
-                  : anchor == TextAnchor::kMiddle ? "middle"
-                                                  : "end";
+void SvgCanvas::circle(double cx, double cy, double r, Rgb8 fill) {
+  body_ << "<circle cx=\"" << num(cx) << "\" cy=\"" << num(cy) << "\" r=\"" << num(r) << "\" fill=\"" << hex(fill)
+        << "\"/>\n";
+}
+
+void SvgCanvas::text(double x, double y, const std::string& s, Rgb8 c, int scale, TextAnchor anchor, bool vertical) {
+  const char* a = anchor == TextAnchor::kStart ? "start" : anchor == TextAnchor::kMiddle ? "middle" : "end";
   // A monospace face at 10 px per scale advances ~6 px per character, as the bitmap font does.
   const double size = 10.0 * scale, baseline = kCapHeight * scale;
-  body_ << "<text font-size=\"" << num(size) << "\" fill=\"" << hex(c) << "\" text-anchor=\"" << a
-        << "\"";
+  body_ << "<text font-size=\"" << num(size) << "\" fill=\"" << hex(c) << "\" text-anchor=\"" << a << "\"";
   if (vertical) {
     body_ << " transform=\"translate(" << num(x + baseline) << "," << num(y) << ") rotate(-90)\"";
   } else {
@@ -149,9 +137,8 @@ void SvgCanvas::text(double x, double y, const std::string& s, Rgb8 c, int scale
 
 std::string SvgCanvas::str() const {
   std::ostringstream out;
-  out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w_ << "\" height=\"" << h_
-      << "\" viewBox=\"0 0 " << w_ << " " << h_
-      << "\" font-family=\"DejaVu Sans Mono, Menlo, Consolas, monospace\">\n"
+  out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w_ << "\" height=\"" << h_ << "\" viewBox=\"0 0 " << w_
+      << " " << h_ << "\" font-family=\"DejaVu Sans Mono, Menlo, Consolas, monospace\">\n"
       << body_.str() << "</svg>\n";
   return out.str();
 }

@@ -28,8 +28,7 @@ class ImageCanvas : public Canvas {
   void line(double x0, double y0, double x1, double y1, Rgb8 c, double width) override;
   void rect(double x, double y, double w, double h, Rgb8 fill) override;
   void circle(double cx, double cy, double r, Rgb8 fill) override;
-  void text(double x, double y, const std::string& s, Rgb8 c, int scale, TextAnchor anchor,
-            bool vertical) override;
+  void text(double x, double y, const std::string& s, Rgb8 c, int scale, TextAnchor anchor, bool vertical) override;
   Image& image() { return img_; }
 
  private:
@@ -42,8 +41,7 @@ class SvgCanvas : public Canvas {
   void line(double x0, double y0, double x1, double y1, Rgb8 c, double width) override;
   void rect(double x, double y, double w, double h, Rgb8 fill) override;
   void circle(double cx, double cy, double r, Rgb8 fill) override;
-  void text(double x, double y, const std::string& s, Rgb8 c, int scale, TextAnchor anchor,
-            bool vertical) override;
+  void text(double x, double y, const std::string& s, Rgb8 c, int scale, TextAnchor anchor, bool vertical) override;
   /// The finished document.
   std::string str() const;
 

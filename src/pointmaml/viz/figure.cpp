@@ -10,21 +10,17 @@ namespace {
 constexpr Rgb8 kCellBorder{215, 215, 215};
 }  // namespace
 
-Image make_grid(const std::vector<std::vector<Image>>& cells,
-                const std::vector<std::string>& row_labels,
-                const std::vector<std::string>& col_labels, const std::string& title,
-                const GridOptions& o) {
+Image make_grid(const std::vector<std::vector<Image>>& cells, const std::vector<std::string>& row_labels,
+                const std::vector<std::string>& col_labels, const std::string& title, const GridOptions& o) {
   const size_t rows = cells.size();
   size_t cols = 0;
   for (const auto& r : cells) cols = std::max(cols, r.size());
-  PM_CHECK(rows > 0 && cols > 0, "make_grid: expected at least one cell, got ", rows, " rows and ",
-           cols, " columns");
-  PM_CHECK(row_labels.empty() || row_labels.size() == rows, "make_grid: expected ", rows,
-           " row labels (or none), got ", row_labels.size());
+  PM_CHECK(rows > 0 && cols > 0, "make_grid: expected at least one cell, got ", rows, " rows and ", cols, " columns");
+  PM_CHECK(row_labels.empty() || row_labels.size() == rows, "make_grid: expected ", rows, " row labels (or none), got ",
+           row_labels.size());
   PM_CHECK(col_labels.empty() || col_labels.size() == cols, "make_grid: expected ", cols,
            " column labels (or none), got ", col_labels.size());
-  PM_CHECK(o.gap >= 0 && o.gap <= 1000, "make_grid: expected a gap in [0, 1000] pixels, got ",
-           o.gap);
+  PM_CHECK(o.gap >= 0 && o.gap <= 1000, "make_grid: expected a gap in [0, 1000] pixels, got ", o.gap);
 
   std::vector<int> col_w(cols, 0), row_h(rows, 0);
   for (size_t r = 0; r < rows; ++r) {
@@ -62,16 +58,14 @@ Image make_grid(const std::vector<std::vector<Image>>& cells,
     legend = draw_legend(o.legend, lo);
   }
   const int64_t width = std::max<int64_t>(width0, legend.width + 2 * gap);
-  const int64_t height =
-      title_h + col_label_h + grid_h + (legend.empty() ? 0 : legend.height + gap);
+  const int64_t height = title_h + col_label_h + grid_h + (legend.empty() ? 0 : legend.height + gap);
   PM_CHECK(width * height <= (int64_t{1} << 28) && width <= 65535 && height <= 65535,
-           "make_grid: expected a figure of at most 2^28 pixels, got ", width, "x", height,
-           "; render smaller cells");
+           "make_grid: expected a figure of at most 2^28 pixels, got ", width, "x", height, "; render smaller cells");
 
   Image img(static_cast<int>(width), static_cast<int>(height), o.background);
   if (!title.empty()) {
-    draw_text(img, static_cast<int>((width - text_width(title, title_scale)) / 2), 2 * gap, title,
-              kTextColor, title_scale);
+    draw_text(img, static_cast<int>((width - text_width(title, title_scale)) / 2), 2 * gap, title, kTextColor,
+              title_scale);
   }
   const int top = title_h + col_label_h;
   int x = label_w + gap;
@@ -96,13 +90,12 @@ Image make_grid(const std::vector<std::vector<Image>>& cells,
     int y = top + gap;
     for (size_t r = 0; r < rows; ++r) {
       const int th = text_height(row_labels[r], fs);
-      draw_text(img, label_w - 2 * gap - text_width(row_labels[r], fs) + gap,
-                y + (row_h[r] - th) / 2, row_labels[r], kTextColor, fs);
+      draw_text(img, label_w - 2 * gap - text_width(row_labels[r], fs) + gap, y + (row_h[r] - th) / 2, row_labels[r],
+                kTextColor, fs);
       y += row_h[r] + gap;
     }
   }
-  if (!legend.empty())
-    blit(img, legend, static_cast<int>((width - legend.width) / 2), static_cast<int>(top + grid_h));
+  if (!legend.empty()) blit(img, legend, static_cast<int>((width - legend.width) / 2), static_cast<int>(top + grid_h));
   return img;
 }
 

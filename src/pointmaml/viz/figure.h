@@ -20,9 +20,7 @@ struct GridOptions {
 /// (each column is as wide as its widest cell, each row as tall as its tallest; cells centred).
 /// row_labels: empty or one per row; col_labels: empty or one per column. Error otherwise, or when
 /// the grid is empty or larger than 2^28 pixels.
-Image make_grid(const std::vector<std::vector<Image>>& cells,
-                const std::vector<std::string>& row_labels,
-                const std::vector<std::string>& col_labels, const std::string& title,
-                const GridOptions& options = {});
+Image make_grid(const std::vector<std::vector<Image>>& cells, const std::vector<std::string>& row_labels,
+                const std::vector<std::string>& col_labels, const std::string& title, const GridOptions& options = {});
 
 }  // namespace pointmaml

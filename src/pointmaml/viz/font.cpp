@@ -135,9 +135,7 @@ void for_glyphs(const std::string& line, Fn fn) {
     const size_t len = (u >> 5) == 0x6 ? 2 : (u >> 4) == 0xE ? 3 : (u >> 3) == 0x1E ? 4 : 1;
     uint32_t cp = len == 2 ? (u & 0x1Fu) : len == 3 ? (u & 0x0Fu) : (u & 0x07u);
     size_t k = 1;
-    for (;
-         k < len && i + k < line.size() && (static_cast<unsigned char>(line[i + k]) & 0xC0) == 0x80;
-         ++k) {
+    for (; k < len && i + k < line.size() && (static_cast<unsigned char>(line[i + k]) & 0xC0) == 0x80; ++k) {
       cp = (cp << 6) | (static_cast<unsigned char>(line[i + k]) & 0x3Fu);
     }
     if (len == 1 || k < len) cp = 0;  // stray or truncated sequence

@@ -23,8 +23,7 @@ int text_height(const std::string& text, int scale = 1);
 void draw_text(Image& img, int x, int y, const std::string& text, Rgb8 color, int scale = 1);
 /// Draws `text` rotated 90° counter-clockwise (reading bottom to top, as a y-axis label);
 /// (x, y) is the top-left of the rotated box, which is text_height wide and text_width tall.
-void draw_text_vertical(Image& img, int x, int y, const std::string& text, Rgb8 color,
-                        int scale = 1);
+void draw_text_vertical(Image& img, int x, int y, const std::string& text, Rgb8 color, int scale = 1);
 /// Keeps at most max_width pixels of text at scale, ending in ".." when cut.
 std::string fit_text(const std::string& text, int max_width, int scale = 1);
 

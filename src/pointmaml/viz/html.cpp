@@ -37,8 +37,7 @@ bool looks_numeric(const std::string& s) {
     const auto u = static_cast<unsigned char>(c);
     if (std::isdigit(u)) {
       ++digits;
-    } else if (!(c == '.' || c == '-' || c == '+' || c == 'e' || c == 'E' || c == '%' || c == ' ' ||
-                 u >= 0x80)) {
+    } else if (!(c == '.' || c == '-' || c == '+' || c == 'e' || c == 'E' || c == '%' || c == ' ' || u >= 0x80)) {
       return false;
     }
   }
@@ -64,11 +63,9 @@ std::string json_for_script(const Json& value) {
 std::string sniff_image_mime(const std::string& b) {
   if (b.size() >= 8 && b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0) return "image/png";
   if (b.size() >= 3 && b.compare(0, 3, "\xFF\xD8\xFF") == 0) return "image/jpeg";
-  if (b.size() >= 6 && (b.compare(0, 6, "GIF87a") == 0 || b.compare(0, 6, "GIF89a") == 0))
-    return "image/gif";
+  if (b.size() >= 6 && (b.compare(0, 6, "GIF87a") == 0 || b.compare(0, 6, "GIF89a") == 0)) return "image/gif";
   const size_t start = b.find_first_not_of(" \t\r\n");
-  if (start != std::string::npos &&
-      (b.compare(start, 4, "<svg") == 0 || b.compare(start, 5, "<?xml") == 0) &&
+  if (start != std::string::npos && (b.compare(start, 4, "<svg") == 0 || b.compare(start, 5, "<?xml") == 0) &&
       b.find("<svg", start) != std::string::npos) {
     return "image/svg+xml";
   }
@@ -139,8 +136,7 @@ HtmlReport::HtmlReport(std::string title) : title_(std::move(title)) {}
 
 void HtmlReport::add_heading(const std::string& text, int level) {
   level = std::clamp(level, 1, 4);
-  body_ +=
-      "<h" + std::to_string(level) + ">" + xml_escape(text) + "</h" + std::to_string(level) + ">\n";
+  body_ += "<h" + std::to_string(level) + ">" + xml_escape(text) + "</h" + std::to_string(level) + ">\n";
 }
 
 void HtmlReport::add_paragraph(const std::string& text) {
@@ -149,14 +145,12 @@ void HtmlReport::add_paragraph(const std::string& text) {
     size_t end = text.find("\n\n", start);
     if (end == std::string::npos) end = text.size();
     const std::string part = text.substr(start, end - start);
-    if (part.find_first_not_of(" \t\r\n") != std::string::npos)
-      body_ += "<p>" + xml_escape(part) + "</p>\n";
+    if (part.find_first_not_of(" \t\r\n") != std::string::npos) body_ += "<p>" + xml_escape(part) + "</p>\n";
     start = end + 2;
   }
 }
 
-void HtmlReport::add_table(const std::vector<std::string>& header,
-                           const std::vector<std::vector<std::string>>& rows,
+void HtmlReport::add_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows,
                            const std::string& caption) {
   const size_t cols = header.size();
   for (size_t r = 0; r < rows.size(); ++r) {
@@ -192,16 +186,15 @@ void HtmlReport::add_table_csv(const std::string& csv_path, const std::string& c
   const std::vector<std::string> header = rows.front();
   rows.erase(rows.begin());
   for (size_t r = 0; r < rows.size(); ++r) {
-    PM_CHECK(rows[r].size() <= header.size(), csv_path, ":", lines[r + 1], ": expected at most ",
-             header.size(), " fields (as the header), got ", rows[r].size());
+    PM_CHECK(rows[r].size() <= header.size(), csv_path, ":", lines[r + 1], ": expected at most ", header.size(),
+             " fields (as the header), got ", rows[r].size());
   }
   add_table(header, rows, caption);
 }
 
 void HtmlReport::add_image(const std::string& image_path, const std::string& caption) {
   const std::string bytes = read_file(image_path);
-  PM_CHECK(!sniff_image_mime(bytes).empty(), image_path,
-           ": expected a PNG, JPEG, GIF or SVG image, got ", bytes.size(),
+  PM_CHECK(!sniff_image_mime(bytes).empty(), image_path, ": expected a PNG, JPEG, GIF or SVG image, got ", bytes.size(),
            " bytes of something else");
   add_image_bytes(bytes, caption);
 }
@@ -212,25 +205,24 @@ void HtmlReport::add_image(const Image& image, const std::string& caption) {
 
 void HtmlReport::add_image_bytes(const std::string& bytes, const std::string& caption) {
   const std::string mime = sniff_image_mime(bytes);
-  PM_CHECK(!mime.empty(),
-           "add_image_bytes: expected the bytes of a PNG, JPEG, GIF or SVG image, got ",
-           bytes.size(), " bytes of something else");
+  PM_CHECK(!mime.empty(), "add_image_bytes: expected the bytes of a PNG, JPEG, GIF or SVG image, got ", bytes.size(),
+           " bytes of something else");
   body_ += "<figure><img src=\"data:" + mime + ";base64," + base64_encode(bytes) + "\" alt=\"" +
            xml_escape(caption.empty() ? "figure" : caption) + "\">";
   if (!caption.empty()) body_ += "<figcaption>" + xml_escape(caption) + "</figcaption>";
   body_ += "</figure>\n";
 }
 
-void HtmlReport::add_preformatted(const std::string& text) {
-  body_ += "<pre>" + xml_escape(text) + "</pre>\n";
-}
+void HtmlReport::add_preformatted(const std::string& text) { body_ += "<pre>" + xml_escape(text) + "</pre>\n"; }
 
 void HtmlReport::add_widget(const Json& payload, const std::string& caption) {
-  PM_CHECK(payload.is_object() && payload.contains("kind"), "add_widget: expected a widget payload (an object with a \"kind\"), got ",
+  PM_CHECK(payload.is_object() && payload.contains("kind"),
+           "add_widget: expected a widget payload (an object with a \"kind\"), got ",
            payload.is_object() ? "an object without one" : payload.type_name());
   const std::string id = "pm-widget-" + std::to_string(widgets_++);
   body_ += "<figure class=\"pm-figure\"><div id=\"" + id + "\" class=\"pm-host\"></div>";
-  body_ += "<script type=\"application/json\" class=\"pm-data\" data-for=\"" + id + "\">" + json_for_script(payload) + "</script>";
+  body_ += "<script type=\"application/json\" class=\"pm-data\" data-for=\"" + id + "\">" + json_for_script(payload) +
+           "</script>";
   if (!caption.empty()) body_ += "<figcaption>" + xml_escape(caption) + "</figcaption>";
   body_ += "</figure>\n";
 }
@@ -240,8 +232,7 @@ std::string HtmlReport::str() const {
   out += "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n";
   // A page with widgets may be served: no icon request (it would be the page's only other one).
   if (widgets_ > 0) out += "<link rel=\"icon\" href=\"data:,\">\n";
-  out +=
-      "<title>" + xml_escape(title_) + "</title>\n<style>\n" + kCss + "</style>\n</head>\n<body>\n";
+  out += "<title>" + xml_escape(title_) + "</title>\n<style>\n" + kCss + "</style>\n</head>\n<body>\n";
   if (!title_.empty()) out += "<h1>" + xml_escape(title_) + "</h1>\n";
   out += body_;
   if (widgets_ > 0) out += "<script>\n" + web_bundle_js() + "\n</script>\n";

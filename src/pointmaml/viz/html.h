@@ -20,8 +20,7 @@ class HtmlReport {
   void add_paragraph(const std::string& text);
   /// Cells are escaped; numeric cells are right-aligned. Rows shorter than the header are padded,
   /// longer ones are an Error.
-  void add_table(const std::vector<std::string>& header,
-                 const std::vector<std::vector<std::string>>& rows,
+  void add_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows,
                  const std::string& caption = "");
   /// The first row of the CSV file (RFC 4180 quoting) is the header. Error with path:line for an
   /// unterminated quote or a row with more fields than the header.

@@ -93,11 +93,10 @@ int64_t count_color(const Image& img, Rgb8 c) {
 }
 
 std::string encode_png(const Image& img) {
-  PM_CHECK(!img.empty(), "encode_png: expected a non-empty image, got ", img.width, "x",
-           img.height);
-  PM_CHECK(img.pixels.size() == static_cast<size_t>(img.width) * img.height * 3,
-           "encode_png: expected ", static_cast<size_t>(img.width) * img.height * 3,
-           " bytes of pixels for ", img.width, "x", img.height, ", got ", img.pixels.size());
+  PM_CHECK(!img.empty(), "encode_png: expected a non-empty image, got ", img.width, "x", img.height);
+  PM_CHECK(img.pixels.size() == static_cast<size_t>(img.width) * img.height * 3, "encode_png: expected ",
+           static_cast<size_t>(img.width) * img.height * 3, " bytes of pixels for ", img.width, "x", img.height,
+           ", got ", img.pixels.size());
   png_image png;
   std::memset(&png, 0, sizeof(png));
   png.version = PNG_IMAGE_VERSION;
@@ -106,21 +105,17 @@ std::string encode_png(const Image& img) {
   png.format = PNG_FORMAT_RGB;
   png_alloc_size_t size = 0;
   // First call measures, second writes.
-  const bool measured =
-      png_image_write_to_memory(&png, nullptr, &size, 0, img.pixels.data(), 0, nullptr) != 0;
+  const bool measured = png_image_write_to_memory(&png, nullptr, &size, 0, img.pixels.data(), 0, nullptr) != 0;
   PM_CHECK(measured, "encode_png: libpng failed: ", png.message);
   std::string out(size, '\0');
-  const bool ok =
-      png_image_write_to_memory(&png, out.data(), &size, 0, img.pixels.data(), 0, nullptr) != 0;
+  const bool ok = png_image_write_to_memory(&png, out.data(), &size, 0, img.pixels.data(), 0, nullptr) != 0;
   PM_CHECK(ok, "encode_png: libpng failed: ", png.message);
   out.resize(size);
   png_image_free(&png);
   return out;
 }
 
-void save_png(const std::string& path, const Image& img) {
-  write_file_atomic(path, encode_png(img));
-}
+void save_png(const std::string& path, const Image& img) { write_file_atomic(path, encode_png(img)); }
 
 Image decode_png(const std::string& bytes, const std::string& where) {
   png_image png;

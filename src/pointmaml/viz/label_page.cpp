@@ -17,8 +17,7 @@ Json label_payload(const LabelTask& t, const LabelPageOptions& o) {
   std::vector<int64_t> others;
   for (int64_t i = 0; i < n; ++i)
     if (t.member[static_cast<size_t>(i)] < 0) others.push_back(i);
-  const std::vector<int64_t> pick =
-      display_subset(static_cast<int64_t>(others.size()), o.max_context_points, o.seed);
+  const std::vector<int64_t> pick = display_subset(static_cast<int64_t>(others.size()), o.max_context_points, o.seed);
   std::vector<uint8_t> keep(static_cast<size_t>(n), 0);
   for (int64_t i = 0; i < n; ++i)
     if (t.member[static_cast<size_t>(i)] >= 0) keep[static_cast<size_t>(i)] = 1;
@@ -39,8 +38,7 @@ Json label_payload(const LabelTask& t, const LabelPageOptions& o) {
     const int32_t m = t.member[static_cast<size_t>(i)];
     block.push_back(m < 0 ? 255 : static_cast<uint8_t>(m));
   }
-  PM_CHECK(t.chosen.size() < 255, "label: expected fewer than 255 blocks to label, got ",
-           t.chosen.size());
+  PM_CHECK(t.chosen.size() < 255, "label: expected fewer than 255 blocks to label, got ", t.chosen.size());
   ViewerOptions vo;
   vo.max_points = std::max<int64_t>(1, static_cast<int64_t>(rows.size()));
   ViewerCloud v = make_viewer_cloud(shown, nullptr, nullptr, t.classes, vo);
@@ -58,8 +56,7 @@ Json label_payload(const LabelTask& t, const LabelPageOptions& o) {
   for (const int32_t m : t.member)
     if (m >= 0) ++count[static_cast<size_t>(m)];
   for (size_t k = 0; k < t.chosen.size(); ++k)
-    chosen.push_back(
-        {{"id", t.chosen[k]}, {"bx", t.cells[k][0]}, {"by", t.cells[k][1]}, {"points", count[k]}});
+    chosen.push_back({{"id", t.chosen[k]}, {"bx", t.cells[k][0]}, {"by", t.cells[k][1]}, {"points", count[k]}});
   p["blocks"] = {{"size", t.block_size},
                  {"origin", {frame.lo[0] - v.center[0], frame.lo[1] - v.center[1]}},
                  {"nx", nx},
@@ -82,16 +79,16 @@ std::string label_page(const LabelTask& t, const LabelPageOptions& o) {
   HtmlReport page("label the support blocks of " + t.scan.name);
   int64_t block_points = 0;
   for (const int32_t m : t.member) block_points += m >= 0;
-  page.add_paragraph(fmt::format(
-      "Paint a class on the points of the {} outlined blocks ({} points, {} m blocks, chosen from "
-      "geometry and colour by "
-      "suggest-blocks among the scan's {}). Pick a class, then brush (left-drag) or box-select; "
-      "the eraser unpaints, undo takes "
-      "the last stroke back. Points you leave unpainted are not in the support. {}",
-      t.chosen.size(), block_points, t.block_size, t.candidates,
-      o.serve ? "Every change is saved to " + o.out + " at once; press done when finished."
-              : "Your labels are kept in this browser as you go; press save labels to download "
-                "them, then run the command shown."));
+  page.add_paragraph(
+      fmt::format("Paint a class on the points of the {} outlined blocks ({} points, {} m blocks, chosen from "
+                  "geometry and colour by "
+                  "suggest-blocks among the scan's {}). Pick a class, then brush (left-drag) or box-select; "
+                  "the eraser unpaints, undo takes "
+                  "the last stroke back. Points you leave unpainted are not in the support. {}",
+                  t.chosen.size(), block_points, t.block_size, t.candidates,
+                  o.serve ? "Every change is saved to " + o.out + " at once; press done when finished."
+                          : "Your labels are kept in this browser as you go; press save labels to download "
+                            "them, then run the command shown."));
   page.add_widget(label_payload(t, o));
   return page.str();
 }

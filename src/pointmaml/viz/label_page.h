@@ -14,11 +14,10 @@
 namespace pointmaml {
 
 struct LabelPageOptions {
-  bool serve =
-      false;        // served by `label --serve` (changes POSTed to ./labels), else a written page
-  std::string out;  // the support file, as the page names it
-  std::string labels_name;    // the labels file's name (downloaded by a written page)
-  std::string apply_command;  // what a written page tells the user to run with the downloaded file
+  bool serve = false;                    // served by `label --serve` (changes POSTed to ./labels), else a written page
+  std::string out;                       // the support file, as the page names it
+  std::string labels_name;               // the labels file's name (downloaded by a written page)
+  std::string apply_command;             // what a written page tells the user to run with the downloaded file
   int64_t max_context_points = 1000000;  // points outside the blocks shown at most
   uint64_t seed = 0;
 };

@@ -14,8 +14,7 @@ struct Layout {
 };
 
 Layout layout_for(int scale) {
-  return {4 * scale, kLegendSwatch * scale, 5 * scale,
-          std::max(kLegendSwatch, kLineHeight + 3) * scale, 14 * scale};
+  return {4 * scale, kLegendSwatch * scale, 5 * scale, std::max(kLegendSwatch, kLineHeight + 3) * scale, 14 * scale};
 }
 
 int entry_width(const LegendEntry& e, const Layout& l, int scale) {
@@ -50,8 +49,7 @@ std::vector<LegendEntry> legend_for_labels(const std::vector<int32_t>& labels,
                                            const std::vector<Rgb8>& palette) {
   const size_t c = class_names.size();
   std::vector<uint8_t> present(c + 1, 0);
-  for (const int32_t l : labels)
-    present[l >= 0 && static_cast<size_t>(l) < c ? static_cast<size_t>(l) : c] = 1;
+  for (const int32_t l : labels) present[l >= 0 && static_cast<size_t>(l) < c ? static_cast<size_t>(l) : c] = 1;
   return legend_for_present(present, class_names, palette);
 }
 
@@ -62,8 +60,7 @@ Image draw_legend(const std::vector<LegendEntry>& entries, const LegendOptions& 
   if (options.layout == LegendLayout::kColumn) {
     int w = 0;
     for (const auto& e : entries) w = std::max(w, entry_width(e, l, scale));
-    Image img(w + 2 * l.pad, static_cast<int>(entries.size()) * l.row_h + 2 * l.pad,
-              options.background);
+    Image img(w + 2 * l.pad, static_cast<int>(entries.size()) * l.row_h + 2 * l.pad, options.background);
     for (size_t i = 0; i < entries.size(); ++i)
       draw_entry(img, l.pad, l.pad + static_cast<int>(i) * l.row_h, entries[i], l, scale);
     return img;

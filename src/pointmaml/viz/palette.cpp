@@ -26,17 +26,14 @@ Rgb8 hsv_to_rgb(double h, double s, double v) {
   } else {
     r = c, b = x;
   }
-  auto to8 = [&](double t) {
-    return static_cast<uint8_t>(std::lround(std::clamp((t + m) * 255.0, 0.0, 255.0)));
-  };
+  auto to8 = [&](double t) { return static_cast<uint8_t>(std::lround(std::clamp((t + m) * 255.0, 0.0, 255.0))); };
   return {to8(r), to8(g), to8(b)};
 }
 
 // S3DIS's canonical order, kept here so the palette stays usable without the io module.
 const std::vector<std::string>& s3dis_names() {
-  static const std::vector<std::string> names = {"ceiling",  "floor", "wall",   "beam",  "column",
-                                                 "window",   "door",  "table",  "chair", "sofa",
-                                                 "bookcase", "board", "clutter"};
+  static const std::vector<std::string> names = {"ceiling", "floor", "wall", "beam",     "column", "window", "door",
+                                                 "table",   "chair", "sofa", "bookcase", "board",  "clutter"};
   return names;
 }
 
@@ -44,19 +41,17 @@ const std::vector<std::string>& s3dis_names() {
 
 const std::vector<Rgb8>& s3dis_palette() {
   static const std::vector<Rgb8> colors = {
-      {0, 200, 0},     {40, 70, 230},  {0, 190, 215},   {235, 200, 0}, {220, 0, 220},
-      {120, 150, 255}, {175, 140, 60}, {160, 100, 210}, {230, 25, 25}, {240, 130, 140},
-      {20, 140, 80},   {255, 140, 0},  {90, 90, 90}};
+      {0, 200, 0},     {40, 70, 230}, {0, 190, 215},   {235, 200, 0}, {220, 0, 220}, {120, 150, 255}, {175, 140, 60},
+      {160, 100, 210}, {230, 25, 25}, {240, 130, 140}, {20, 140, 80}, {255, 140, 0}, {90, 90, 90}};
   return colors;
 }
 
 std::vector<Rgb8> generated_palette(int n) {
   // Hand-picked first so small label sets (ground/tree/building ...) get clearly different colours.
-  static const Rgb8 kFirst[] = {{31, 119, 180},  {255, 127, 14}, {44, 160, 44},   {214, 39, 40},
-                                {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127},
-                                {188, 189, 34},  {23, 190, 207}, {0, 0, 128},     {128, 128, 0},
-                                {0, 128, 128},   {128, 0, 0},    {255, 215, 0},   {0, 255, 127},
-                                {70, 130, 255},  {255, 0, 255},  {160, 82, 45},   {0, 0, 0}};
+  static const Rgb8 kFirst[] = {{31, 119, 180}, {255, 127, 14},  {44, 160, 44},   {214, 39, 40},  {148, 103, 189},
+                                {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207},
+                                {0, 0, 128},    {128, 128, 0},   {0, 128, 128},   {128, 0, 0},    {255, 215, 0},
+                                {0, 255, 127},  {70, 130, 255},  {255, 0, 255},   {160, 82, 45},  {0, 0, 0}};
   constexpr int kFirstCount = static_cast<int>(sizeof(kFirst) / sizeof(kFirst[0]));
   std::vector<Rgb8> out;
   out.reserve(static_cast<size_t>(std::max(n, 0)));
@@ -76,8 +71,7 @@ std::vector<Rgb8> generated_palette(int n) {
 
 Rgb8 ramp_color(double t) {
   // Viridis at 5 stops, linearly interpolated.
-  static const double kStops[5][3] = {
-      {68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+  static const double kStops[5][3] = {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
   if (!(t > 0)) t = 0;  // also NaN
   if (t > 1) t = 1;
   const double f = t * 4.0;

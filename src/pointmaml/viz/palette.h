@@ -30,9 +30,7 @@ namespace pointmaml {
 
 struct Rgb8 {
   uint8_t r = 0, g = 0, b = 0;
-  friend bool operator==(const Rgb8& a, const Rgb8& b) {
-    return a.r == b.r && a.g == b.g && a.b == b.b;
-  }
+  friend bool operator==(const Rgb8& a, const Rgb8& b) { return a.r == b.r && a.g == b.g && a.b == b.b; }
   friend bool operator!=(const Rgb8& a, const Rgb8& b) { return !(a == b); }
 };
 
@@ -60,9 +58,8 @@ Rgb8 ramp_color(double t);
 
 /// Colour of class `label` in `palette`; kUnknownColor when label is outside [0, size).
 inline Rgb8 class_color(const std::vector<Rgb8>& palette, int64_t label) {
-  return label >= 0 && label < static_cast<int64_t>(palette.size())
-             ? palette[static_cast<size_t>(label)]
-             : kUnknownColor;
+  return label >= 0 && label < static_cast<int64_t>(palette.size()) ? palette[static_cast<size_t>(label)]
+                                                                    : kUnknownColor;
 }
 
 }  // namespace pointmaml

@@ -22,8 +22,7 @@ int font_scale_for(const PlotOptions& o) {
 
 void check_size(const PlotOptions& o, const char* where) {
   PM_CHECK(o.width >= 64 && o.width <= 8192 && o.height >= 64 && o.height <= 8192, where,
-           ": expected a plot size between 64 and 8192 pixels per side, got ", o.width, "x",
-           o.height);
+           ": expected a plot size between 64 and 8192 pixels per side, got ", o.width, "x", o.height);
   PM_CHECK(std::isfinite(o.line_width) && o.line_width > 0 && o.line_width <= 50, where,
            ": expected a line width in (0, 50], got ", o.line_width);
 }
@@ -84,8 +83,8 @@ double legend_height(const std::vector<LegendItem>& items, double width, int fs)
   return rows * (kLineHeight + 4.0) * fs + 4.0 * fs;
 }
 
-void draw_legend_rows(Canvas& cv, const std::vector<LegendItem>& items, double left, double top,
-                      double width, int fs, bool line_samples) {
+void draw_legend_rows(Canvas& cv, const std::vector<LegendItem>& items, double left, double top, double width, int fs,
+                      bool line_samples) {
   double x = 0, y = top;
   for (const auto& it : items) {
     const double w = 22.0 * fs + text_width(it.name, fs);
@@ -113,8 +112,7 @@ Frame layout(const PlotOptions& o, int fs, const std::vector<std::string>& y_tic
   const double pad = 10.0 * fs;
   double max_tick = 0;
   for (const auto& s : y_tick_labels) max_tick = std::max<double>(max_tick, text_width(s, fs));
-  f.plot.left =
-      pad + (o.y_label.empty() ? 0 : text_height(o.y_label, fs) + 8.0 * fs) + max_tick + 6.0 * fs;
+  f.plot.left = pad + (o.y_label.empty() ? 0 : text_height(o.y_label, fs) + 8.0 * fs) + max_tick + 6.0 * fs;
   f.plot.right = o.width - pad - 8.0 * fs;
   double top = pad;
   if (!o.title.empty()) top += text_height(o.title, fs + 1) + 6.0 * fs;
@@ -129,32 +127,27 @@ Frame layout(const PlotOptions& o, int fs, const std::vector<std::string>& y_tic
   return f;
 }
 
-void draw_frame_text(Canvas& cv, const PlotOptions& o, const Frame& f, int fs,
-                     const std::vector<LegendItem>& legend, bool line_samples) {
+void draw_frame_text(Canvas& cv, const PlotOptions& o, const Frame& f, int fs, const std::vector<LegendItem>& legend,
+                     bool line_samples) {
   const double pad = 10.0 * fs;
-  if (!o.title.empty())
-    cv.text(o.width / 2.0, pad, o.title, kTextColor, fs + 1, TextAnchor::kMiddle);
-  if (o.legend)
-    draw_legend_rows(cv, legend, f.plot.left, f.legend_top, f.plot.right - f.plot.left, fs,
-                     line_samples);
+  if (!o.title.empty()) cv.text(o.width / 2.0, pad, o.title, kTextColor, fs + 1, TextAnchor::kMiddle);
+  if (o.legend) draw_legend_rows(cv, legend, f.plot.left, f.legend_top, f.plot.right - f.plot.left, fs, line_samples);
   if (!o.x_label.empty()) {
-    cv.text((f.plot.left + f.plot.right) / 2.0, o.height - pad - text_height(o.x_label, fs),
-            o.x_label, kTextColor, fs, TextAnchor::kMiddle);
+    cv.text((f.plot.left + f.plot.right) / 2.0, o.height - pad - text_height(o.x_label, fs), o.x_label, kTextColor, fs,
+            TextAnchor::kMiddle);
   }
   if (!o.y_label.empty()) {
-    cv.text(pad, (f.plot.top + f.plot.bottom) / 2.0, o.y_label, kTextColor, fs, TextAnchor::kMiddle,
-            true);
+    cv.text(pad, (f.plot.top + f.plot.bottom) / 2.0, o.y_label, kTextColor, fs, TextAnchor::kMiddle, true);
   }
 }
 
-void draw_y_ticks(Canvas& cv, const Axis& y, const std::vector<double>& ticks,
-                  const std::vector<std::string>& labels, const Rect& r, int fs) {
+void draw_y_ticks(Canvas& cv, const Axis& y, const std::vector<double>& ticks, const std::vector<std::string>& labels,
+                  const Rect& r, int fs) {
   for (size_t i = 0; i < ticks.size(); ++i) {
     const double py = y.map(ticks[i]);
     cv.line(r.left, py, r.right, py, kGridColor, 1.0);
     cv.line(r.left - 4.0 * fs, py, r.left, py, kAxisColor, 1.0);
-    cv.text(r.left - 6.0 * fs, py - kCapHeight * fs / 2.0, labels[i], kTextColor, fs,
-            TextAnchor::kEnd);
+    cv.text(r.left - 6.0 * fs, py - kCapHeight * fs / 2.0, labels[i], kTextColor, fs, TextAnchor::kEnd);
   }
 }
 
@@ -165,14 +158,12 @@ void draw_box(Canvas& cv, const Rect& r) {
 
 std::vector<double> ticks_in(const Axis& a, int target) {
   std::vector<double> t = nice_ticks(a.lo, a.hi, target, a.log);
-  t.erase(std::remove_if(t.begin(), t.end(), [&](double v) { return v < a.lo || v > a.hi; }),
-          t.end());
+  t.erase(std::remove_if(t.begin(), t.end(), [&](double v) { return v < a.lo || v > a.hi; }), t.end());
   return t;
 }
 
 std::vector<std::string> labels_for(const std::vector<double>& ticks, bool log) {
-  const double step =
-      ticks.size() > 1 ? ticks[1] - ticks[0] : (ticks.empty() ? 1.0 : std::fabs(ticks[0]));
+  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : (ticks.empty() ? 1.0 : std::fabs(ticks[0]));
   std::vector<std::string> out;
   char b[32];
   for (const double v : ticks) {
@@ -209,25 +200,19 @@ bool clip(double& x0, double& y0, double& x1, double& y1, const Rect& r) {
 void lines_on(Canvas& cv, const std::vector<Series>& series, const PlotOptions& o) {
   const int fs = font_scale_for(o);
   double xlo = INFINITY, xhi = -INFINITY, ylo = INFINITY, yhi = -INFINITY;
-  auto x_of = [](const Series& s, size_t i) {
-    return s.x.empty() ? static_cast<double>(i) : s.x[i];
-  };
-  auto usable = [&](double x, double y) {
-    return std::isfinite(x) && std::isfinite(y) && (!o.log_y || y > 0);
-  };
+  auto x_of = [](const Series& s, size_t i) { return s.x.empty() ? static_cast<double>(i) : s.x[i]; };
+  auto usable = [&](double x, double y) { return std::isfinite(x) && std::isfinite(y) && (!o.log_y || y > 0); };
   for (const auto& s : series) {
-    PM_CHECK(s.x.empty() || s.x.size() == s.y.size(), "plot_lines: series '", s.name, "' has ",
-             s.x.size(), " x values but ", s.y.size(),
-             " y values; expected equal lengths (or no x: 0, 1, 2, ...)");
+    PM_CHECK(s.x.empty() || s.x.size() == s.y.size(), "plot_lines: series '", s.name, "' has ", s.x.size(),
+             " x values but ", s.y.size(), " y values; expected equal lengths (or no x: 0, 1, 2, ...)");
     for (size_t i = 0; i < s.y.size(); ++i) {
       const double x = x_of(s, i), y = s.y[i];
       if (!usable(x, y)) continue;
-      xlo = std::min(xlo, x), xhi = std::max(xhi, x), ylo = std::min(ylo, y),
-      yhi = std::max(yhi, y);
+      xlo = std::min(xlo, x), xhi = std::max(xhi, x), ylo = std::min(ylo, y), yhi = std::max(yhi, y);
     }
   }
-  PM_CHECK(xlo <= xhi, "plot_lines: expected at least one finite point",
-           o.log_y ? " with y > 0 (log axis)" : "", ", got none in ", series.size(), " series");
+  PM_CHECK(xlo <= xhi, "plot_lines: expected at least one finite point", o.log_y ? " with y > 0 (log axis)" : "",
+           ", got none in ", series.size(), " series");
   const bool fix_lo = std::isfinite(o.y_min), fix_hi = std::isfinite(o.y_max);
   if (fix_lo) ylo = o.y_min;
   if (fix_hi) yhi = o.y_max;
@@ -248,8 +233,7 @@ void lines_on(Canvas& cv, const std::vector<Series>& series, const PlotOptions& 
 
   draw_y_ticks(cv, y, yt, yl, r, fs);
   // x ticks: about one label per 90 px so numbers never collide.
-  const std::vector<double> xt =
-      ticks_in(x, std::max(2, static_cast<int>((r.right - r.left) / (90.0 * fs))));
+  const std::vector<double> xt = ticks_in(x, std::max(2, static_cast<int>((r.right - r.left) / (90.0 * fs))));
   const std::vector<std::string> xl = labels_for(xt, false);
   for (size_t i = 0; i < xt.size(); ++i) {
     const double px = x.map(xt[i]);
@@ -289,15 +273,14 @@ void bars_on(Canvas& cv, const BarChart& chart, const PlotOptions& o) {
   const int fs = font_scale_for(o);
   const size_t g = chart.groups.size(), ns = chart.series.size();
   PM_CHECK(!o.log_y, "plot_bars: a log axis misrepresents bar lengths; expected log_y = false");
-  PM_CHECK(g > 0 && ns > 0, "plot_bars: expected at least one group and one series, got ", g,
-           " and ", ns);
+  PM_CHECK(g > 0 && ns > 0, "plot_bars: expected at least one group and one series, got ", g, " and ", ns);
   double lo = 0, hi = 0;
   bool any = false;
   for (const auto& s : chart.series) {
-    PM_CHECK(s.value.size() == g, "plot_bars: series '", s.name, "' has ", s.value.size(),
-             " values; expected ", g, " (one per group)");
-    PM_CHECK(s.error.empty() || s.error.size() == g, "plot_bars: series '", s.name, "' has ",
-             s.error.size(), " error values; expected ", g, " or none");
+    PM_CHECK(s.value.size() == g, "plot_bars: series '", s.name, "' has ", s.value.size(), " values; expected ", g,
+             " (one per group)");
+    PM_CHECK(s.error.empty() || s.error.size() == g, "plot_bars: series '", s.name, "' has ", s.error.size(),
+             " error values; expected ", g, " or none");
     for (size_t i = 0; i < g; ++i) {
       const double v = s.value[i];
       if (!std::isfinite(v)) continue;
@@ -343,8 +326,7 @@ void bars_on(Canvas& cv, const BarChart& chart, const PlotOptions& o) {
   for (size_t gi = 0; gi < g; ++gi) {
     const double x0 = r.left + slot * gi + slot * 0.1;
     const std::string label = fit_text(chart.groups[gi], static_cast<int>(slot) - 4, fs);
-    cv.text(r.left + slot * (gi + 0.5), r.bottom + 6.0 * fs, label, kTextColor, fs,
-            TextAnchor::kMiddle);
+    cv.text(r.left + slot * (gi + 0.5), r.bottom + 6.0 * fs, label, kTextColor, fs, TextAnchor::kMiddle);
     for (size_t si = 0; si < ns; ++si) {
       const BarSeries& s = chart.series[si];
       const double v = s.value[gi];
@@ -352,13 +334,11 @@ void bars_on(Canvas& cv, const BarChart& chart, const PlotOptions& o) {
       const double bx = x0 + bar * si;
       const double top = y.map(std::clamp(v, y.lo, y.hi));
       // A one-pixel gap between neighbouring bars keeps same-coloured edges apart.
-      cv.rect(bx + 0.5, std::min(top, base), std::max(bar - 1.0, 1.0), std::fabs(base - top),
-              colors[si]);
+      cv.rect(bx + 0.5, std::min(top, base), std::max(bar - 1.0, 1.0), std::fabs(base - top), colors[si]);
       double label_y = std::min(top, base);
       if (!s.error.empty() && std::isfinite(s.error[gi]) && s.error[gi] > 0) {
         const double e = s.error[gi];
-        const double ya = y.map(std::clamp(v - e, y.lo, y.hi)),
-                     yb = y.map(std::clamp(v + e, y.lo, y.hi));
+        const double ya = y.map(std::clamp(v - e, y.lo, y.hi)), yb = y.map(std::clamp(v + e, y.lo, y.hi));
         const double cx = bx + bar / 2.0, cap = std::max(bar * 0.2, 2.0);
         cv.line(cx, ya, cx, yb, kErrorBarColor, 1.5);
         cv.line(cx - cap, ya, cx + cap, ya, kErrorBarColor, 1.5);
@@ -368,10 +348,8 @@ void bars_on(Canvas& cv, const BarChart& chart, const PlotOptions& o) {
       if (o.value_labels) {
         char b[32];
         std::snprintf(b, sizeof(b), "%.*f", decimals, v);
-        if (text_width(b, fs) <= bar + 8.0 * fs &&
-            label_y - (kCapHeight + 3.0) * fs >= r.top - 2.0) {
-          cv.text(bx + bar / 2.0, label_y - (kCapHeight + 4.0) * fs, b, kTextColor, fs,
-                  TextAnchor::kMiddle);
+        if (text_width(b, fs) <= bar + 8.0 * fs && label_y - (kCapHeight + 3.0) * fs >= r.top - 2.0) {
+          cv.text(bx + bar / 2.0, label_y - (kCapHeight + 4.0) * fs, b, kTextColor, fs, TextAnchor::kMiddle);
         }
       }
     }
@@ -388,8 +366,7 @@ std::vector<double> nice_ticks(double lo, double hi, int target, bool log_axis) 
   if (!std::isfinite(lo) || !std::isfinite(hi) || hi < lo) return out;
   target = std::max(target, 2);
   if (log_axis && lo > 0) {
-    const int a = static_cast<int>(std::floor(std::log10(lo))),
-              b = static_cast<int>(std::ceil(std::log10(hi)));
+    const int a = static_cast<int>(std::floor(std::log10(lo))), b = static_cast<int>(std::ceil(std::log10(hi)));
     const bool fine = std::log10(hi / lo) < 2.0;  // under two decades: 1, 2, 5 per decade
     const int every = std::max(1, (b - a + 7) / 8);
     for (int k = a; k <= b; k += every) {
@@ -430,9 +407,7 @@ std::string tick_label(double v, double step) {
     return b;
   }
   step = std::fabs(step);
-  const int decimals = step >= 1 || step == 0
-                           ? 0
-                           : std::min(8, static_cast<int>(std::ceil(-std::log10(step) - 1e-9)));
+  const int decimals = step >= 1 || step == 0 ? 0 : std::min(8, static_cast<int>(std::ceil(-std::log10(step) - 1e-9)));
   std::snprintf(b, sizeof(b), "%.*f", decimals, v);
   return b;
 }

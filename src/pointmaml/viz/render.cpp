@@ -28,9 +28,7 @@ Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
 Vec3 operator*(Vec3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
 double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3 cross(Vec3 a, Vec3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
+Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 Vec3 normalized(Vec3 a) {
   const double n = std::sqrt(dot(a, a));
   return n > 0 ? a * (1.0 / n) : a;
@@ -89,14 +87,12 @@ struct Projector {
 struct Bounds {
   double lo[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
                   std::numeric_limits<double>::infinity()};
-  double hi[3] = {-std::numeric_limits<double>::infinity(),
-                  -std::numeric_limits<double>::infinity(),
+  double hi[3] = {-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
                   -std::numeric_limits<double>::infinity()};
   int64_t count = 0;
   void add(const float* p) {
     for (int k = 0; k < 3; ++k)
-      lo[k] = std::min(lo[k], static_cast<double>(p[k])),
-      hi[k] = std::max(hi[k], static_cast<double>(p[k]));
+      lo[k] = std::min(lo[k], static_cast<double>(p[k])), hi[k] = std::max(hi[k], static_cast<double>(p[k]));
     ++count;
   }
   void merge(const Bounds& b) {
@@ -125,11 +121,9 @@ Bounds trim_bounds(const Bounds& exact, const float* xyz, int64_t n, Keep keep) 
   const size_t lo_rank = static_cast<size_t>(0.005 * static_cast<double>(m - 1));
   const size_t hi_rank = m - 1 - lo_rank;
   for (int k = 0; k < 3; ++k) {
-    std::nth_element(axis[k].begin(), axis[k].begin() + static_cast<std::ptrdiff_t>(lo_rank),
-                     axis[k].end());
+    std::nth_element(axis[k].begin(), axis[k].begin() + static_cast<std::ptrdiff_t>(lo_rank), axis[k].end());
     b.lo[k] = std::max(exact.lo[k], static_cast<double>(axis[k][lo_rank]));
-    std::nth_element(axis[k].begin(), axis[k].begin() + static_cast<std::ptrdiff_t>(hi_rank),
-                     axis[k].end());
+    std::nth_element(axis[k].begin(), axis[k].begin() + static_cast<std::ptrdiff_t>(hi_rank), axis[k].end());
     b.hi[k] = std::min(exact.hi[k], static_cast<double>(axis[k][hi_rank]));
   }
   return b;
@@ -149,8 +143,7 @@ Projector fit_camera(const RenderOptions& o, const Bounds& b, int aw, int ah) {
   for (int c = 0; c < 8; ++c) {
     double u = 0, v = 0, d = 0;
     p.camera(c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z, u, v, d);
-    umin = std::min(umin, u), umax = std::max(umax, u), vmin = std::min(vmin, v),
-    vmax = std::max(vmax, v);
+    umin = std::min(umin, u), umax = std::max(umax, u), vmin = std::min(vmin, v), vmax = std::max(vmax, v);
   }
   const double eu = umax - umin, ev = vmax - vmin;
   const double aw_in = std::max(1, aw - 2 * o.margin), ah_in = std::max(1, ah - 2 * o.margin);
@@ -174,22 +167,18 @@ Projector fit_camera(const RenderOptions& o, const Bounds& b, int aw, int ah) {
 struct Cutaway {
   const int32_t* by = nullptr;  // [P] class per point, or null: nothing hidden
   int num_classes = 0;
-  std::vector<uint8_t> ceiling, wall;  // [C] flags
-  double limit[4] = {-HUGE_VAL, HUGE_VAL, -HUGE_VAL,
-                     HUGE_VAL};  // wall points beyond: x<, x>, y<, y>
+  std::vector<uint8_t> ceiling, wall;                            // [C] flags
+  double limit[4] = {-HUGE_VAL, HUGE_VAL, -HUGE_VAL, HUGE_VAL};  // wall points beyond: x<, x>, y<, y>
   bool hidden(const float* p, int64_t i) const {
     if (!by) return false;
     const int32_t l = by[i];
     if (l < 0 || l >= num_classes) return false;
     if (ceiling[static_cast<size_t>(l)]) return true;
-    return wall[static_cast<size_t>(l)] &&
-           (p[0] < limit[0] || p[0] > limit[1] || p[1] < limit[2] || p[1] > limit[3]);
+    return wall[static_cast<size_t>(l)] && (p[0] < limit[0] || p[0] > limit[1] || p[1] < limit[2] || p[1] > limit[3]);
   }
 };
 
-bool finite3(const float* p) {
-  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
-}
+bool finite3(const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
 
 struct ZBuffer {
   std::vector<float> depth;    // [ah, aw]
@@ -222,8 +211,7 @@ void fill_holes(ZBuffer& z, int aw, int ah, const Projector& cam) {
       if (nearer >= 5) fills.emplace_back(k, best);
     }
   }
-  for (const auto& f : fills)
-    z.depth[f.first] = z.depth[f.second], z.index[f.first] = z.index[f.second];
+  for (const auto& f : fills) z.depth[f.first] = z.depth[f.second], z.index[f.first] = z.index[f.second];
 }
 
 // Chunk c covers points [begin(c), begin(c+1)).
@@ -241,57 +229,50 @@ int auto_font_scale(const RenderOptions& o) {
   return o.font_scale > 0 ? o.font_scale : std::max(1, std::min(o.width, o.height) / 550);
 }
 
-void validate(const Room& room, const std::vector<int32_t>* pred,
-              const std::vector<std::string>& class_names, const RenderOptions& o) {
-  PM_CHECK(
-      o.width >= kMinSide && o.width <= kMaxSide && o.height >= kMinSide && o.height <= kMaxSide,
-      "render: expected a picture size between ", kMinSide, " and ", kMaxSide,
-      " pixels per side, got ", o.width, "x", o.height);
-  PM_CHECK(o.point_size >= 0 && o.point_size <= 64,
-           "render: expected a point size in [0, 64] pixels (0: auto), got ", o.point_size);
-  PM_CHECK(o.margin >= 0 && 2 * o.margin < std::min(o.width, o.height),
-           "render: expected a margin in [0, ", std::min(o.width, o.height) / 2, "), got ",
-           o.margin);
+void validate(const Room& room, const std::vector<int32_t>* pred, const std::vector<std::string>& class_names,
+              const RenderOptions& o) {
+  PM_CHECK(o.width >= kMinSide && o.width <= kMaxSide && o.height >= kMinSide && o.height <= kMaxSide,
+           "render: expected a picture size between ", kMinSide, " and ", kMaxSide, " pixels per side, got ", o.width,
+           "x", o.height);
+  PM_CHECK(o.point_size >= 0 && o.point_size <= 64, "render: expected a point size in [0, 64] pixels (0: auto), got ",
+           o.point_size);
+  PM_CHECK(o.margin >= 0 && 2 * o.margin < std::min(o.width, o.height), "render: expected a margin in [0, ",
+           std::min(o.width, o.height) / 2, "), got ", o.margin);
   PM_CHECK(std::isfinite(o.fov_deg) && o.fov_deg > 1 && o.fov_deg < 170,
            "render: expected a field of view in (1, 170) degrees, got ", o.fov_deg);
-  PM_CHECK(std::isfinite(o.elevation_deg) && std::fabs(o.elevation_deg) <= 90 &&
-               std::isfinite(o.azimuth_deg),
-           "render: expected an elevation in [-90, 90] degrees and a finite azimuth, got ",
-           o.elevation_deg, " and ", o.azimuth_deg);
+  PM_CHECK(std::isfinite(o.elevation_deg) && std::fabs(o.elevation_deg) <= 90 && std::isfinite(o.azimuth_deg),
+           "render: expected an elevation in [-90, 90] degrees and a finite azimuth, got ", o.elevation_deg, " and ",
+           o.azimuth_deg);
   const int64_t n = room.size();
-  PM_CHECK(n < std::numeric_limits<int32_t>::max(), "render: expected fewer than 2^31 points, got ",
-           n, "; subsample the cloud first");
-  PM_CHECK(room.xyz.size() % 3 == 0, "render: expected xyz of [P,3] floats, got ", room.xyz.size(),
-           " values");
-  PM_CHECK(room.rgb.empty() || static_cast<int64_t>(room.rgb.size()) == 3 * n,
-           "render: expected rgb of [", n, ",3], got ", room.rgb.size(), " values");
-  PM_CHECK(room.label.empty() || static_cast<int64_t>(room.label.size()) == n, "render: expected ",
-           n, " labels, got ", room.label.size());
+  PM_CHECK(n < std::numeric_limits<int32_t>::max(), "render: expected fewer than 2^31 points, got ", n,
+           "; subsample the cloud first");
+  PM_CHECK(room.xyz.size() % 3 == 0, "render: expected xyz of [P,3] floats, got ", room.xyz.size(), " values");
+  PM_CHECK(room.rgb.empty() || static_cast<int64_t>(room.rgb.size()) == 3 * n, "render: expected rgb of [", n,
+           ",3], got ", room.rgb.size(), " values");
+  PM_CHECK(room.label.empty() || static_cast<int64_t>(room.label.size()) == n, "render: expected ", n, " labels, got ",
+           room.label.size());
   const bool needs_label = o.color == ColorMode::kLabel || o.color == ColorMode::kError;
   const bool needs_pred = o.color == ColorMode::kPred || o.color == ColorMode::kError;
   PM_CHECK(!needs_label || room.has_label() || n == 0, "render: colour mode ", to_string(o.color),
-           " needs ground-truth labels, but ",
-           room.name.empty() ? std::string("the cloud") : room.name,
+           " needs ground-truth labels, but ", room.name.empty() ? std::string("the cloud") : room.name,
            " has none; use --color rgb or pred");
   PM_CHECK(!needs_pred || pred != nullptr, "render: colour mode ", to_string(o.color),
            " needs a prediction per point; pass one (--pred FILE)");
-  PM_CHECK(!needs_pred || static_cast<int64_t>(pred->size()) == n,
-           "render: expected a prediction per point (", n, "), got ", pred->size());
+  PM_CHECK(!needs_pred || static_cast<int64_t>(pred->size()) == n, "render: expected a prediction per point (", n,
+           "), got ", pred->size());
   PM_CHECK(!(o.color == ColorMode::kLabel || o.color == ColorMode::kPred) || !class_names.empty(),
-           "render: colour mode ", to_string(o.color),
-           " needs the class names for its palette and legend");
+           "render: colour mode ", to_string(o.color), " needs the class names for its palette and legend");
 }
 
 void draw_centred(Image& img, int x0, int y0, int w, int h, const std::string& text, int scale) {
   const std::string t = fit_text(text, w - 4, scale);
-  draw_text(img, x0 + (w - text_width(t, scale)) / 2, y0 + (h - kCapHeight * scale) / 2, t,
-            kTextColor, scale);
+  draw_text(img, x0 + (w - text_width(t, scale)) / 2, y0 + (h - kCapHeight * scale) / 2, t, kTextColor, scale);
 }
 
 }  // namespace
 
-Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
-                   const std::vector<std::string>& class_names, const RenderOptions& o) {
+Image render_cloud(const Room& room, const std::vector<int32_t>* pred, const std::vector<std::string>& class_names,
+                   const RenderOptions& o) {
   validate(room, pred, class_names, o);
   const int64_t n = room.size();
   const int num_classes = static_cast<int>(class_names.size());
@@ -308,13 +289,11 @@ Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
     for (int c = 0; c < num_classes; ++c) {
       const std::string& nm = class_names[static_cast<size_t>(c)];
       cut.ceiling[c] = nm == "ceiling" && (o.view == View::kTop || o.view == View::kOblique);
-      cut.wall[c] =
-          o.view != View::kTop && (nm == "wall" || nm == "window" || nm == "door" || nm == "board");
+      cut.wall[c] = o.view != View::kTop && (nm == "wall" || nm == "window" || nm == "door" || nm == "board");
     }
     const Frame f = view_frame(o);
     // A side faces the camera when the camera looks through it towards the room's inside.
-    const bool faces[4] = {f.forward.x > 0.3, f.forward.x<-0.3, f.forward.y> 0.3,
-                           f.forward.y < -0.3};
+    const bool faces[4] = {f.forward.x > 0.3, f.forward.x<-0.3, f.forward.y> 0.3, f.forward.y < -0.3};
     bool any_wall = false;
     for (int c = 0; c < num_classes; ++c) any_wall |= cut.wall[c] != 0;
     if (cut.by && any_wall && (faces[0] || faces[1] || faces[2] || faces[3])) {
@@ -322,8 +301,7 @@ Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
       for (int64_t i = 0; i < n; ++i) {
         if (finite3(xyz + 3 * i)) exact.add(xyz + 3 * i);
       }
-      const Bounds all =
-          trim_bounds(exact, xyz, n, [&](int64_t i) { return finite3(xyz + 3 * i); });
+      const Bounds all = trim_bounds(exact, xyz, n, [&](int64_t i) { return finite3(xyz + 3 * i); });
       if (all.count > 0) {
         const double bx = 0.08 * (all.hi[0] - all.lo[0]), by = 0.08 * (all.hi[1] - all.lo[1]);
         cut.limit[0] = faces[0] ? all.lo[0] + bx : -HUGE_VAL;
@@ -337,17 +315,14 @@ Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
 
   // Pass 1: bounds of the drawn points and the classes they show.
   const int threads = resolve_threads(o.threads);
-  const int64_t chunks =
-      std::clamp<int64_t>(n / kPointsPerChunk, 1, std::min(kMaxChunks, std::max(threads, 1)));
-  const int32_t* shown = o.color == ColorMode::kPred
-                             ? (pred ? pred->data() : nullptr)
-                             : (o.color == ColorMode::kLabel ? room.label.data() : nullptr);
+  const int64_t chunks = std::clamp<int64_t>(n / kPointsPerChunk, 1, std::min(kMaxChunks, std::max(threads, 1)));
+  const int32_t* shown = o.color == ColorMode::kPred ? (pred ? pred->data() : nullptr)
+                                                     : (o.color == ColorMode::kLabel ? room.label.data() : nullptr);
   std::vector<Bounds> chunk_bounds(static_cast<size_t>(chunks));
   std::vector<std::vector<uint8_t>> chunk_present(static_cast<size_t>(chunks),
                                                   std::vector<uint8_t>(num_classes + 1, 0));
   int64_t error_total = 0, error_correct = 0;
-  std::vector<int64_t> chunk_correct(static_cast<size_t>(chunks), 0),
-      chunk_total(static_cast<size_t>(chunks), 0);
+  std::vector<int64_t> chunk_correct(static_cast<size_t>(chunks), 0), chunk_total(static_cast<size_t>(chunks), 0);
   parallel_for(chunks, threads, [&](int64_t c) {
     Bounds& b = chunk_bounds[static_cast<size_t>(c)];
     auto& present = chunk_present[static_cast<size_t>(c)];
@@ -363,8 +338,7 @@ Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
       b.add(xyz + 3 * i);
       if (shown) {
         const int32_t l = shown[i];
-        present[l >= 0 && l < num_classes ? static_cast<size_t>(l)
-                                          : static_cast<size_t>(num_classes)] = 1;
+        present[l >= 0 && l < num_classes ? static_cast<size_t>(l) : static_cast<size_t>(num_classes)] = 1;
       }
     }
   });
@@ -387,9 +361,8 @@ Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
     if (o.color == ColorMode::kLabel || o.color == ColorMode::kPred) {
       entries = legend_for_present(present, class_names, palette);
     } else if (o.color == ColorMode::kError) {
-      const double acc = error_total > 0 ? 100.0 * static_cast<double>(error_correct) /
-                                               static_cast<double>(error_total)
-                                         : 0.0;
+      const double acc =
+          error_total > 0 ? 100.0 * static_cast<double>(error_correct) / static_cast<double>(error_total) : 0.0;
       char a[32], b[32];
       std::snprintf(a, sizeof(a), "correct %.1f%%", acc);
       std::snprintf(b, sizeof(b), "wrong %.1f%%", error_total > 0 ? 100.0 - acc : 0.0);
@@ -400,8 +373,8 @@ Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
     lo.background = o.background;
     legend = draw_legend(entries, lo);
     if (legend.width > o.width / 2) {  // a legend wider than the cloud helps nobody
-      log::warn("render: legend left out: {} px wide in a {} px picture; make the picture wider",
-                legend.width, o.width);
+      log::warn("render: legend left out: {} px wide in a {} px picture; make the picture wider", legend.width,
+                o.width);
       legend = Image();
     }
   }
@@ -411,21 +384,18 @@ Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
 
   Image img(o.width, o.height, o.background);
   if (bounds.count == 0) {
-    draw_centred(
-        img, 0, 0, aw, ah,
-        n == 0 ? "empty cloud: no points" : "no drawable points (all non-finite or hidden)", fs);
+    draw_centred(img, 0, 0, aw, ah, n == 0 ? "empty cloud: no points" : "no drawable points (all non-finite or hidden)",
+                 fs);
   } else {
     const Projector cam = fit_camera(o, bounds, aw, ah);
     // Splat footprint: a square of side point_size, or the disc inside it.
     std::vector<std::pair<int, int>> offsets;
-    const int ps = o.point_size > 0 ? o.point_size : auto_point_size(cam, bounds.count),
-              lo_off = -(ps - 1) / 2;
+    const int ps = o.point_size > 0 ? o.point_size : auto_point_size(cam, bounds.count), lo_off = -(ps - 1) / 2;
     const double centre = lo_off + (ps - 1) / 2.0, r2 = (ps / 2.0) * (ps / 2.0) + 0.25;
     for (int dy = lo_off; dy < lo_off + ps; ++dy) {
       for (int dx = lo_off; dx < lo_off + ps; ++dx) {
         const double ex = dx - centre, ey = dy - centre;
-        if (o.splat == SplatShape::kSquare || ps <= 2 || ex * ex + ey * ey <= r2)
-          offsets.emplace_back(dx, dy);
+        if (o.splat == SplatShape::kSquare || ps <= 2 || ex * ex + ey * ey <= r2) offsets.emplace_back(dx, dy);
       }
     }
 
@@ -443,8 +413,7 @@ Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
         double u = 0, v = 0, d = 0;
         if (!cam.camera(p[0], p[1], p[2], u, v, d)) continue;
         const double sx = cam.ox + cam.s * u, sy = cam.oy - cam.s * v;
-        if (!(sx > -ps - 1.0 && sx < aw + ps + 1.0 && sy > -ps - 1.0 && sy < ah + ps + 1.0))
-          continue;
+        if (!(sx > -ps - 1.0 && sx < aw + ps + 1.0 && sy > -ps - 1.0 && sy < ah + ps + 1.0)) continue;
         const int ix = static_cast<int>(std::floor(sx)), iy = static_cast<int>(std::floor(sy));
         const float df = static_cast<float>(d);
         for (const auto& off : offsets) {
@@ -511,8 +480,7 @@ Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
           if (step > 0) {
             const double px_steps = step / cam.pixel_world(d) / rad;
             const double f = std::max(0.3, std::exp(-0.08 * px_steps));
-            col = {static_cast<uint8_t>(col.r * f), static_cast<uint8_t>(col.g * f),
-                   static_cast<uint8_t>(col.b * f)};
+            col = {static_cast<uint8_t>(col.r * f), static_cast<uint8_t>(col.g * f), static_cast<uint8_t>(col.b * f)};
           }
         }
         img.set(x, y, col);

@@ -49,8 +49,8 @@ struct RenderOptions {
 /// non-finite coordinate are skipped; an empty cloud gives a blank picture saying so. class_names
 /// give the palette (palette_for) and the legend. Error on a missing or mis-sized input for the
 /// colour mode, or a picture size outside [16, 16384].
-Image render_cloud(const Room& room, const std::vector<int32_t>* pred,
-                   const std::vector<std::string>& class_names, const RenderOptions& options = {});
+Image render_cloud(const Room& room, const std::vector<int32_t>* pred, const std::vector<std::string>& class_names,
+                   const RenderOptions& options = {});
 
 /// Parsing for the CLI and configs; Error lists the valid choices.
 View parse_view(const std::string& s);

@@ -36,8 +36,7 @@ Rgb8 rgb_from_json(const Json& j, const std::string& field) {
   PM_CHECK(j.is_array() && j.size() == 3 &&
                std::all_of(j.begin(), j.end(),
                            [](const Json& v) {
-                             return v.is_number_integer() && v.get<int64_t>() >= 0 &&
-                                    v.get<int64_t>() <= 255;
+                             return v.is_number_integer() && v.get<int64_t>() >= 0 && v.get<int64_t>() <= 255;
                            }),
            "viewer payload: field '", field, "': expected [r, g, b] in 0..255, got ", j.dump());
   return {j[0].get<uint8_t>(), j[1].get<uint8_t>(), j[2].get<uint8_t>()};
@@ -50,12 +49,12 @@ std::vector<T> typed_field(const Json& p, const char* name, int64_t n, int per, 
     PM_CHECK(!required, "viewer payload: expected field '", name, "', got none");
     return {};
   }
-  PM_CHECK(p[name].is_string(), "viewer payload: field '", name,
-           "': expected a base64 string, got ", p[name].type_name());
+  PM_CHECK(p[name].is_string(), "viewer payload: field '", name, "': expected a base64 string, got ",
+           p[name].type_name());
   const std::string bytes = base64_decode(p[name].get<std::string>());
   const size_t want = static_cast<size_t>(n) * static_cast<size_t>(per) * sizeof(T);
-  PM_CHECK(bytes.size() == want, "viewer payload: field '", name, "': expected ", want, " bytes (",
-           n, " points × ", per, " × ", sizeof(T), "), got ", bytes.size());
+  PM_CHECK(bytes.size() == want, "viewer payload: field '", name, "': expected ", want, " bytes (", n, " points × ",
+           per, " × ", sizeof(T), "), got ", bytes.size());
   std::vector<T> out(static_cast<size_t>(n) * static_cast<size_t>(per));
   if (!out.empty()) std::memcpy(out.data(), bytes.data(), want);
   return out;
@@ -84,8 +83,7 @@ bool is_label_list(const std::string& path) {
 }  // namespace
 
 std::vector<int64_t> display_subset(int64_t n, int64_t max_points, uint64_t seed) {
-  PM_CHECK(max_points >= 1, "viewer: expected at least 1 point to show (--max-points), got ",
-           max_points);
+  PM_CHECK(max_points >= 1, "viewer: expected at least 1 point to show (--max-points), got ", max_points);
   std::vector<int64_t> rows;
   if (n <= max_points) {
     rows.resize(static_cast<size_t>(n));
@@ -99,19 +97,15 @@ std::vector<int64_t> display_subset(int64_t n, int64_t max_points, uint64_t seed
   return rows;
 }
 
-ViewerCloud make_viewer_cloud(const Room& cloud, const std::vector<int32_t>* pred,
-                              const std::vector<float>* confidence,
-                              const std::vector<std::string>& class_names,
-                              const ViewerOptions& options) {
+ViewerCloud make_viewer_cloud(const Room& cloud, const std::vector<int32_t>* pred, const std::vector<float>* confidence,
+                              const std::vector<std::string>& class_names, const ViewerOptions& options) {
   const int64_t n = cloud.size();
-  PM_CHECK(n <= static_cast<int64_t>(UINT32_MAX), "viewer: ", cloud.name, ": expected at most ",
-           UINT32_MAX, " points, got ", n);
+  PM_CHECK(n <= static_cast<int64_t>(UINT32_MAX), "viewer: ", cloud.name, ": expected at most ", UINT32_MAX,
+           " points, got ", n);
   PM_CHECK(pred == nullptr || static_cast<int64_t>(pred->size()) == n, "viewer: ", cloud.name,
-           ": expected a prediction for each of its ", n, " points, got ", pred ? pred->size() : 0,
-           " labels");
-  PM_CHECK(confidence == nullptr || static_cast<int64_t>(confidence->size()) == n,
-           "viewer: ", cloud.name, ": expected a confidence for each of its ", n, " points, got ",
-           confidence ? confidence->size() : 0);
+           ": expected a prediction for each of its ", n, " points, got ", pred ? pred->size() : 0, " labels");
+  PM_CHECK(confidence == nullptr || static_cast<int64_t>(confidence->size()) == n, "viewer: ", cloud.name,
+           ": expected a confidence for each of its ", n, " points, got ", confidence ? confidence->size() : 0);
   ViewerCloud v;
   v.name = cloud.name;
   v.total_points = n;
@@ -119,8 +113,8 @@ ViewerCloud make_viewer_cloud(const Room& cloud, const std::vector<int32_t>* pre
   v.class_names = !class_names.empty()         ? class_names
                   : !cloud.class_names.empty() ? cloud.class_names
                                                : s3dis_class_names();
-  PM_CHECK(v.class_names.size() < kViewerNoLabel, "viewer: expected fewer than ", kViewerNoLabel,
-           " classes, got ", v.class_names.size());
+  PM_CHECK(v.class_names.size() < kViewerNoLabel, "viewer: expected fewer than ", kViewerNoLabel, " classes, got ",
+           v.class_names.size());
   v.colors = palette_for(v.class_names);
   const std::vector<int64_t> rows = display_subset(n, options.max_points, options.seed);
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
@@ -135,8 +129,7 @@ ViewerCloud make_viewer_cloud(const Room& cloud, const std::vector<int32_t>* pre
       hi[a] = std::max(hi[a], x);
     }
   }
-  for (int a = 0; a < 3; ++a)
-    v.center[static_cast<size_t>(a)] = rows.empty() ? 0.0 : 0.5 * (lo[a] + hi[a]);
+  for (int a = 0; a < 3; ++a) v.center[static_cast<size_t>(a)] = rows.empty() ? 0.0 : 0.5 * (lo[a] + hi[a]);
   const size_t m = rows.size();
   v.index.resize(m);
   v.xyz.resize(3 * m);
@@ -145,14 +138,12 @@ ViewerCloud make_viewer_cloud(const Room& cloud, const std::vector<int32_t>* pre
   if (pred) v.pred.resize(m);
   if (confidence) v.confidence.resize(m);
   const auto label16 = [&](int64_t l) {
-    return l >= 0 && l < static_cast<int64_t>(kViewerNoLabel) ? static_cast<uint16_t>(l)
-                                                              : kViewerNoLabel;
+    return l >= 0 && l < static_cast<int64_t>(kViewerNoLabel) ? static_cast<uint16_t>(l) : kViewerNoLabel;
   };
   for (size_t j = 0; j < m; ++j) {
     const size_t r = static_cast<size_t>(rows[j]);
     v.index[j] = static_cast<uint32_t>(r);
-    for (size_t a = 0; a < 3; ++a)
-      v.xyz[3 * j + a] = static_cast<float>(cloud.xyz[3 * r + a] - v.center[a]);
+    for (size_t a = 0; a < 3; ++a) v.xyz[3 * j + a] = static_cast<float>(cloud.xyz[3 * r + a] - v.center[a]);
     if (cloud.has_rgb()) std::copy_n(&cloud.rgb[3 * r], 3, &v.rgb[3 * j]);
     if (cloud.has_label()) v.truth[j] = label16(cloud.label[r]);
     if (pred) v.pred[j] = label16((*pred)[r]);
@@ -178,8 +169,7 @@ ViewerCloud load_viewer_cloud(const std::string& cloud_path, const std::string& 
     // A label file ([N] integers), as `segment` writes beside its PLY.
     const NpyArray a = read_npy(pred_path);
     pred_points = a.shape[0];
-    PM_CHECK(a.dtype == "<i4" || a.dtype == "<i8", pred_path,
-             ": expected int32 or int64 labels, got dtype ", a.dtype);
+    PM_CHECK(a.dtype == "<i4" || a.dtype == "<i8", pred_path, ": expected int32 or int64 labels, got dtype ", a.dtype);
     pred.resize(static_cast<size_t>(pred_points));
     for (int64_t i = 0; i < pred_points; ++i) {
       int64_t l = 0;
@@ -203,8 +193,8 @@ ViewerCloud load_viewer_cloud(const std::string& cloud_path, const std::string& 
       if (s.empty()) continue;
       char* end = nullptr;
       const long v = std::strtol(s.c_str(), &end, 10);
-      PM_CHECK(end != s.c_str() && *end == '\0', pred_path, ":", line,
-               ": expected one integer label per line, got '", s.substr(0, 40), "'");
+      PM_CHECK(end != s.c_str() && *end == '\0', pred_path, ":", line, ": expected one integer label per line, got '",
+               s.substr(0, 40), "'");
       pred.push_back(static_cast<int32_t>(v));
     }
     pred_points = static_cast<int64_t>(pred.size());
@@ -220,21 +210,17 @@ ViewerCloud load_viewer_cloud(const std::string& cloud_path, const std::string& 
     pred = p.label;
     classes = prediction_classes(p, cloud);
   }
-  PM_CHECK(pred_points == cloud.size(), pred_path, ": expected a prediction for each of the ",
-           cloud.size(), " points of ", cloud_path, ", got ", pred_points,
-           "; is it the prediction of another scan?");
+  PM_CHECK(pred_points == cloud.size(), pred_path, ": expected a prediction for each of the ", cloud.size(),
+           " points of ", cloud_path, ", got ", pred_points, "; is it the prediction of another scan?");
   for (size_t i = 0; i < pred.size(); ++i) {
-    PM_CHECK(pred[i] >= -1 && pred[i] < static_cast<int32_t>(classes.size()), pred_path, ": point ",
-             i, ": expected a label in -1..", classes.size() - 1, " (", classes.size(),
-             " classes), got ", pred[i]);
+    PM_CHECK(pred[i] >= -1 && pred[i] < static_cast<int32_t>(classes.size()), pred_path, ": point ", i,
+             ": expected a label in -1..", classes.size() - 1, " (", classes.size(), " classes), got ", pred[i]);
   }
-  return make_viewer_cloud(cloud, &pred, confidence.empty() ? nullptr : &confidence, classes,
-                           options);
+  return make_viewer_cloud(cloud, &pred, confidence.empty() ? nullptr : &confidence, classes, options);
 }
 
 ViewerCloud load_segmented_scan(const std::string& labels_ply, const ViewerOptions& options) {
-  const std::string stem =
-      labels_ply.substr(0, labels_ply.size() - std::string(".labels.ply").size());
+  const std::string stem = labels_ply.substr(0, labels_ply.size() - std::string(".labels.ply").size());
   std::string input;
   const std::string summary = stem + ".summary.json";
   std::error_code ec;
@@ -258,24 +244,22 @@ ViewerCloud load_segmented_scan(const std::string& labels_ply, const ViewerOptio
   std::vector<float> confidence;
   ro.confidence = &confidence;
   Room pred = read_cloud(labels_ply, ro);
-  PM_CHECK(pred.has_label(), labels_ply,
-           ": expected predicted labels (a label field), got a cloud without labels");
+  PM_CHECK(pred.has_label(), labels_ply, ": expected predicted labels (a label field), got a cloud without labels");
   const std::vector<int32_t> labels = pred.label;
   pred.label.clear();
-  return make_viewer_cloud(pred, &labels, confidence.empty() ? nullptr : &confidence,
-                           prediction_classes(pred, pred), options);
+  return make_viewer_cloud(pred, &labels, confidence.empty() ? nullptr : &confidence, prediction_classes(pred, pred),
+                           options);
 }
 
 Json viewer_payload(const ViewerCloud& v) {
   const int64_t m = v.shown();
-  PM_CHECK(static_cast<int64_t>(v.xyz.size()) == 3 * m, "viewer_payload: expected xyz of 3 × ", m,
-           " values, got ", v.xyz.size());
+  PM_CHECK(static_cast<int64_t>(v.xyz.size()) == 3 * m, "viewer_payload: expected xyz of 3 × ", m, " values, got ",
+           v.xyz.size());
   Json colors = Json::array();
   for (const Rgb8& c : v.colors) colors.push_back(rgb_json(c));
   Json ramp = Json::array();
   for (int k = 0; k <= 4; ++k)
-    ramp.push_back(
-        rgb_json(ramp_color(k / 4.0)));  // its stops: the page interpolates as ramp_color
+    ramp.push_back(rgb_json(ramp_color(k / 4.0)));  // its stops: the page interpolates as ramp_color
   Json p = {{"kind", "viewer"},
             {"name", v.name},
             {"total_points", v.total_points},
@@ -300,9 +284,8 @@ Json viewer_payload(const ViewerCloud& v) {
 ViewerCloud parse_viewer_payload(const Json& p) {
   PM_CHECK(p.is_object(), "viewer payload: expected a JSON object, got ", p.type_name());
   for (const char* f : {"shown_points", "total_points"})
-    PM_CHECK(p.contains(f) && p[f].is_number_integer() && p[f].get<int64_t>() >= 0,
-             "viewer payload: field '", f, "': expected a non-negative integer, got ",
-             p.contains(f) ? p[f].dump() : "none");
+    PM_CHECK(p.contains(f) && p[f].is_number_integer() && p[f].get<int64_t>() >= 0, "viewer payload: field '", f,
+             "': expected a non-negative integer, got ", p.contains(f) ? p[f].dump() : "none");
   ViewerCloud v;
   const int64_t m = p["shown_points"].get<int64_t>();
   v.total_points = p["total_points"].get<int64_t>();
@@ -318,10 +301,8 @@ ViewerCloud parse_viewer_payload(const Json& p) {
   PM_CHECK(p.contains("classes") && p["classes"].is_array(),
            "viewer payload: expected field 'classes' (a list of names)");
   v.class_names = p["classes"].get<std::vector<std::string>>();
-  PM_CHECK(
-      p.contains("colors") && p["colors"].is_array() && p["colors"].size() == v.class_names.size(),
-      "viewer payload: field 'colors': expected one [r, g, b] per class (", v.class_names.size(),
-      ")");
+  PM_CHECK(p.contains("colors") && p["colors"].is_array() && p["colors"].size() == v.class_names.size(),
+           "viewer payload: field 'colors': expected one [r, g, b] per class (", v.class_names.size(), ")");
   for (const Json& c : p["colors"]) v.colors.push_back(rgb_from_json(c, "colors"));
   v.index = typed_field<uint32_t>(p, "index", m, 1, true);
   v.xyz = typed_field<float>(p, "xyz", m, 3, true);
@@ -336,16 +317,14 @@ std::string viewer_page(const ViewerCloud& cloud, const std::string& title) {
   HtmlReport page(title);
   std::string what = fmt::format("{} points", cloud.total_points);
   if (cloud.shown() < cloud.total_points)
-    what =
-        fmt::format("{} of its {} points (a uniform subsample)", cloud.shown(), cloud.total_points);
+    what = fmt::format("{} of its {} points (a uniform subsample)", cloud.shown(), cloud.total_points);
   std::vector<std::string> has;
   if (!cloud.rgb.empty()) has.push_back("colour");
   if (!cloud.truth.empty()) has.push_back("truth");
   if (!cloud.pred.empty()) has.push_back("prediction");
   if (!cloud.confidence.empty()) has.push_back("confidence");
   std::string with;
-  for (size_t i = 0; i < has.size(); ++i)
-    with += (i == 0 ? "" : i + 1 == has.size() ? " and " : ", ") + has[i];
+  for (size_t i = 0; i < has.size(); ++i) with += (i == 0 ? "" : i + 1 == has.size() ? " and " : ", ") + has[i];
   page.add_paragraph(cloud.name + ": " + what + (with.empty() ? "" : ", with " + with) + ".");
   page.add_widget(viewer_payload(cloud));
   return page.str();
@@ -356,8 +335,8 @@ bool add_segmented_scan_viewer(HtmlReport& report, const std::string& path, int6
   ViewerOptions o;
   o.max_points = max_points;
   const ViewerCloud v = load_segmented_scan(path, o);
-  report.add_widget(viewer_payload(v), fs::path(path).filename().string() +
-                                           ": interactive (drag to orbit, click a point)");
+  report.add_widget(viewer_payload(v),
+                    fs::path(path).filename().string() + ": interactive (drag to orbit, click a point)");
   return true;
 }
 

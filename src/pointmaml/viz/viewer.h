@@ -25,9 +25,8 @@ class HtmlReport;
 constexpr uint16_t kViewerNoLabel = 65535;
 
 struct ViewerOptions {
-  int64_t max_points =
-      1000000;  // points shown at most (WebGL draws a few million, pages grow 27 bytes a point)
-  uint64_t seed = 0;  // of the subset drawn beyond max_points
+  int64_t max_points = 1000000;  // points shown at most (WebGL draws a few million, pages grow 27 bytes a point)
+  uint64_t seed = 0;             // of the subset drawn beyond max_points
 };
 
 /// What the page shows. index: [M] row of each shown point in the cloud; xyz: [M, 3] float32 minus
@@ -37,8 +36,7 @@ struct ViewerCloud {
   std::string name;
   int64_t total_points = 0;        // points of the cloud, shown or not
   std::array<double, 3> center{};  // box centre (cloud coordinates), subtracted from xyz
-  std::array<double, 3>
-      origin{};  // the cloud's origin (room.origin): scan coordinates = xyz + center + origin
+  std::array<double, 3> origin{};  // the cloud's origin (room.origin): scan coordinates = xyz + center + origin
   std::vector<uint32_t> index;
   std::vector<float> xyz;
   std::vector<uint8_t> rgb;
@@ -58,10 +56,8 @@ std::vector<int64_t> display_subset(int64_t n, int64_t max_points, uint64_t seed
 /// `pred` ([P] or null) and their `confidence` ([P] in [0, 1] or null). class_names: the names of
 /// the label values (empty: the cloud's own, else S3DIS's 13). Error naming the array whose size
 /// differs from the cloud's point count, or a confidence outside [0, 1].
-ViewerCloud make_viewer_cloud(const Room& cloud, const std::vector<int32_t>* pred,
-                              const std::vector<float>* confidence,
-                              const std::vector<std::string>& class_names,
-                              const ViewerOptions& options = {});
+ViewerCloud make_viewer_cloud(const Room& cloud, const std::vector<int32_t>* pred, const std::vector<float>* confidence,
+                              const std::vector<std::string>& class_names, const ViewerOptions& options = {});
 
 /// Reads a cloud (any format read_cloud reads) and optionally a prediction: what `pointmaml
 /// segment` writes (SCAN.labels.ply: label and confidence per point, class names in its sidecar) or
@@ -87,7 +83,6 @@ constexpr int64_t kReportViewerPoints = 300000;
 
 /// The report's viewer of one segmented scan (a `segment` output SCAN.labels.ply), added beside the
 /// scan's PNGs; other files are left alone (false).
-bool add_segmented_scan_viewer(HtmlReport& report, const std::string& path,
-                               int64_t max_points = kReportViewerPoints);
+bool add_segmented_scan_viewer(HtmlReport& report, const std::string& path, int64_t max_points = kReportViewerPoints);
 
 }  // namespace pointmaml

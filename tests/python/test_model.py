@@ -1,0 +1,126 @@
+"""Checkpoints, adaptation and segmentation from Python, each against the CLI on the same input
+and checkpoint: the same labels, the same adapted weights, the same messages."""
+import json
+import os
+import threading
+import time
+import unittest
+
+import numpy as np
+
+import fixture
+import pointmaml
+
+
+class Segment(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.ckpt = fixture.checkpoint()
+        cls.model = pointmaml.load_checkpoint(cls.ckpt)
+        cls.room = fixture.room()
+        cls.stem = os.path.splitext(os.path.basename(cls.room))[0]
+
+    def cli_labels(self, out, *flags):
+        fixture.cli("segment", "--model", self.ckpt, "--input", self.room, "--out", out, "--no-render", *flags)
+        with open(fixture.path(f"{out}/{self.stem}.summary.json")) as f:
+            summary = json.load(f)
+        return np.load(fixture.path(f"{out}/{self.stem}.labels.npy")), summary
+
+    def test_checkpoint_fields(self):
+        m = self.model
+        self.assertEqual(m.kind, "maml")
+        self.assertEqual(len(m.class_names), 3)  # background + 2 ways (tiny-test: 2-way)
+        self.assertEqual(m.features["points"], 128)
+        self.assertEqual(m.arch["classes"], 3)
+        params = m.params
+        self.assertTrue(all(a.dtype == np.float32 for a in params.values()))
+        self.assertEqual(params[list(params)[-1]].shape[0], 3)  # the head's bias: one per class
+        recipe = pointmaml.adaptation_recipe(m)
+        self.assertEqual(recipe["optimizer"], "sgd")
+        self.assertIn("validated", recipe["source"])
+
+    def test_segment_equals_the_cli(self):
+        want, summary = self.cli_labels("seg_plain")
+        got = pointmaml.segment(self.room, self.model)
+        self.assertEqual(got.label.dtype, np.int32)
+        np.testing.assert_array_equal(got.label, want)
+        self.assertEqual(got.predicted + got.filled, len(want))
+        self.assertEqual(got.predicted, summary["predicted"])
+        self.assertEqual(got.classes, summary["classes"])
+        self.assertAlmostEqual(got.metrics["miou"], summary["metrics"]["miou"], places=9)
+        # The same from an in-memory cloud, and from the segmenter alone (head outputs).
+        cloud = pointmaml.read_cloud(self.room)
+        np.testing.assert_array_equal(pointmaml.segment(cloud, self.model).label, want)
+        alone = pointmaml.segment_room(cloud, self.model)
+        np.testing.assert_array_equal(alone.head_label, got.head_label)
+        self.assertTrue(np.all((alone.confidence > 0) & (alone.confidence <= 1)))
+
+    def test_segment_with_support_equals_the_cli(self):
+        want, summary = self.cli_labels("seg_support", "--support", self.room, "--shots", "2", "--steps", "2")
+        got = pointmaml.segment(self.room, self.model, support=self.room, shots=2, steps=2)
+        np.testing.assert_array_equal(got.label, want)
+        self.assertGreater(got.support_points_not_scored, 0)
+        self.assertEqual(got.support_points_not_scored, summary["support_points_not_scored"])
+        self.assertEqual(got.scored_points, summary["scored_points"])
+        self.assertEqual(got.head_classes, summary["head_classes"])
+
+    def test_adapt_equals_the_cli(self):
+        out = fixture.path("adapted_cli.ckpt")
+        fixture.cli("adapt", "--model", self.ckpt, "--support", self.room, "--shots", "2", "--steps", "2", "--out", out)
+        want = pointmaml.load_checkpoint(out)
+        got = pointmaml.adapt(self.model, self.room, shots=2, steps=2)
+        self.assertEqual(got.kind, "adapted")
+        self.assertEqual(got.class_names, want.class_names)
+        for name, w in want.params.items():
+            np.testing.assert_array_equal(got.params[name], w, err_msg=name)
+        # The same through the parts: load_support, then adapt_to_site with the recipe's 2 steps.
+        support = pointmaml.load_support(self.room, self.model, shots=2)
+        self.assertEqual(support.data.shape, (2, 128, 9))
+        recipe = pointmaml.adaptation_recipe(self.model)
+        recipe["steps"] = 2
+        parts = pointmaml.adapt_to_site(self.model, support, recipe)
+        for name, w in want.params.items():
+            np.testing.assert_array_equal(parts.params[name], w, err_msg=name)
+        p = fixture.path("adapted_py.ckpt")
+        got.save(p)
+        self.assertEqual(pointmaml.load_checkpoint(p).class_names, want.class_names)
+
+    def test_errors_carry_the_clis_message(self):
+        bad = fixture.path("bad.ckpt")
+        with open(bad, "wb") as f:
+            f.write(b"PMCKPT01 truncated")
+        with self.assertRaises(pointmaml.Error) as e:
+            pointmaml.load_checkpoint(bad)
+        rc, out = fixture.cli("segment", "--model", bad, "--input", self.room, "--out", "seg_bad", check=False)
+        self.assertNotEqual(rc, 0)
+        self.assertIn(str(e.exception), out)
+        with self.assertRaises(pointmaml.Error) as e:
+            pointmaml.segment(self.room, self.model, support=self.room, steps="many")
+        self.assertIn("expected a count", str(e.exception))
+        with self.assertRaises(pointmaml.Error) as e:
+            pointmaml.segment(self.room, self.model, scratch=True)
+        self.assertIn("expected --support", str(e.exception))
+
+    def test_long_calls_release_the_gil(self):
+        done = threading.Event()
+        result = {}
+
+        def work():
+            result["s"] = pointmaml.segment(self.room, self.model, stride=0.25)
+            done.set()
+
+        th = threading.Thread(target=work)
+        spins = 0
+        start = time.perf_counter()
+        th.start()
+        while not done.is_set():
+            spins += 1  # runs only while the segmenter does not hold the GIL
+        th.join()
+        elapsed = time.perf_counter() - start
+        self.assertGreater(elapsed, 0.05)
+        self.assertGreater(spins, 10000, f"{spins} spins in {elapsed:.2f} s: the GIL was held")
+        self.assertEqual(len(result["s"].label), len(pointmaml.read_cloud(self.room)))
+
+
+if __name__ == "__main__":
+    unittest.main()
