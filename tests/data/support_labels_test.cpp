@@ -14,6 +14,7 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/io/cloud_io.h"
+#include "temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -21,18 +22,9 @@ using ::testing::HasSubstr;
 
 namespace {
 
-struct Dir {
-  fs::path path;
-  explicit Dir(const std::string& tag)
-      : path(fs::temp_directory_path() / ("pm_support_" + tag + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~Dir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& n) const { return (path / n).string(); }
+// A test folder (tests/temp_dir.h), named for this file's tests.
+struct Dir : pointmaml::testing::TempDir {
+  explicit Dir(const std::string& tag) : TempDir("support_" + tag) {}
 };
 
 Room scan() {

@@ -15,6 +15,7 @@
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/viz/html.h"
 #include "pointmaml/viz/web_bundle.h"
+#include "temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -22,18 +23,9 @@ using ::testing::HasSubstr;
 
 namespace {
 
-struct Dir {
-  fs::path path;
-  explicit Dir(const std::string& tag)
-      : path(fs::temp_directory_path() / ("pm_viewer_" + tag + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~Dir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& n) const { return (path / n).string(); }
+// A test folder (tests/temp_dir.h), named for this file's tests.
+struct Dir : pointmaml::testing::TempDir {
+  explicit Dir(const std::string& tag) : TempDir("viewer_" + tag) {}
 };
 
 Room room7() {
