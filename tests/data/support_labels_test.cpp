@@ -18,14 +18,10 @@
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
+using pointmaml::testing::TempDir;
 using ::testing::HasSubstr;
 
 namespace {
-
-// A test folder (tests/temp_dir.h), named for this file's tests.
-struct Dir : pointmaml::testing::TempDir {
-  explicit Dir(const std::string& tag) : TempDir("support_" + tag) {}
-};
 
 Room scan() {
   const double extent[3] = {4.3, 3.2, 2.5}, origin[3] = {100.0, 200.0, 0.0};
@@ -118,7 +114,7 @@ TEST(SupportLabels, PaintedEntriesAreChecked) {
 }
 
 TEST(SupportLabels, SupportFileHoldsExactlyThePaintedPoints) {
-  Dir dir("file");
+  TempDir dir("support_file");
   const LabelTask t = task();
   PaintedLabels p = paint_all(t);
   // Leave a few unpainted: they must not be in the file.

@@ -19,14 +19,10 @@
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
+using pointmaml::testing::TempDir;
 using ::testing::HasSubstr;
 
 namespace {
-
-// A test folder (tests/temp_dir.h), named for this file's tests.
-struct Dir : pointmaml::testing::TempDir {
-  explicit Dir(const std::string& tag) : TempDir("viewer_" + tag) {}
-};
 
 Room room7() {
   const double extent[3] = {2.0, 1.5, 1.0}, origin[3] = {10.0, -3.0, 0.5};
@@ -133,7 +129,7 @@ TEST(Viewer, BadInputSaysWhatWhereAndExpected) {
 }
 
 TEST(Viewer, ReadsWhatSegmentWritesWithItsConfidence) {
-  Dir dir("seg");
+  TempDir dir("viewer_seg");
   Room scan = room7();
   scan.class_names = {"ground", "tree", "building"};
   write_cloud(dir / "scan.ply", scan);
@@ -184,7 +180,7 @@ TEST(Viewer, PagesInlineTheBundleOnceAndNoScriptEnd) {
             2u);  // the data element's and the bundle's own, nothing from the names
   EXPECT_THAT(page, HasSubstr("a\\u003c/script>\\u003cb>"));
   // A report with two scans: two widgets, one bundle.
-  Dir dir("report");
+  TempDir dir("viewer_report");
   Room out = r;
   out.label = {0, 1, 2, 0, 1, 2, 0};
   write_cloud(dir / "a.labels.ply", out);
