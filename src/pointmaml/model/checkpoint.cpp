@@ -186,41 +186,31 @@ void export_npz(const std::string& path, const Checkpoint& ckpt) {
   std::string zip;
   auto u16 = [&](uint16_t v) { zip.append(reinterpret_cast<const char*>(&v), 2); };
   auto u32 = [&](uint32_t v) { zip.append(reinterpret_cast<const char*>(&v), 4); };
-  for (auto& e : entries) {
-    PM_CHECK(zip.size() + e.data.size() < 0xFFFFFFF0u, path, ": model too large for a zip32 archive");
-    e.offset = static_cast<uint32_t>(zip.size());
-    u32(0x04034b50);
-    u16(20);
-    u16(0);
-    u16(0);
-    u16(0);
-    u16(0);
+  // The fields a local header and its central-directory entry share: version needed 2.0, no flags,
+  // stored (no compression), no time or date, CRC, sizes, name length, no extra field.
+  auto shared_fields = [&](const auto& e) {
+    for (uint16_t v : {20, 0, 0, 0, 0}) u16(v);
     u32(e.crc);
     u32(static_cast<uint32_t>(e.data.size()));
     u32(static_cast<uint32_t>(e.data.size()));
     u16(static_cast<uint16_t>(e.name.size()));
     u16(0);
+  };
+  for (auto& e : entries) {
+    PM_CHECK(zip.size() + e.data.size() < 0xFFFFFFF0u, path, ": model too large for a zip32 archive");
+    e.offset = static_cast<uint32_t>(zip.size());
+    u32(0x04034b50);
+    shared_fields(e);
     zip += e.name;
     zip += e.data;
   }
   const uint32_t cd = static_cast<uint32_t>(zip.size());
   for (const auto& e : entries) {
     u32(0x02014b50);
-    u16(20);
-    u16(20);
-    u16(0);
-    u16(0);
-    u16(0);
-    u16(0);
-    u32(e.crc);
-    u32(static_cast<uint32_t>(e.data.size()));
-    u32(static_cast<uint32_t>(e.data.size()));
-    u16(static_cast<uint16_t>(e.name.size()));
-    u16(0);
-    u16(0);
-    u16(0);
-    u16(0);
-    u32(0);
+    u16(20);  // made by 2.0
+    shared_fields(e);
+    for (uint16_t v : {0, 0, 0}) u16(v);  // no comment, disk 0, no internal attributes
+    u32(0);                               // no external attributes
     u32(e.offset);
     zip += e.name;
   }
