@@ -327,18 +327,16 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   for (int fold = 0; fold < 2; ++fold) {
     for (const char* shape : {"2w1s", "2w5s", "3w1s", "3w5s"}) cc_header.push_back(cat("S", fold, " ", shape));
   }
-  expect_table(
-      "cross-class",
-      {{"maml per episode", "maml accumulated", "protonet per episode", "protonet accumulated",
-        "published ProtoNet (attMPTI's protocol; real S3DIS)", "published attMPTI (attMPTI's protocol; real S3DIS)",
-        "published attMPTI (COSeg's protocol; real S3DIS)", "published COSeg (COSeg's protocol; real S3DIS)"},
-       cc_header,
-       {},
-       {},
-       "—"});
+  expect_table("cross-class", {{"maml per episode", "maml accumulated", "protonet per episode", "protonet accumulated",
+                                "published ProtoNet (attMPTI's protocol; real S3DIS)",
+                                "published attMPTI (attMPTI's protocol; real S3DIS)"},
+                               cc_header,
+                               {},
+                               {},
+                               "—"});
   // The anchors stand in their own columns only (2-way 1-shot, S0 and S1).
   const auto cc = read_csv(path("exp/cross-class.csv"));
-  ASSERT_GE(cc.size(), 9u);
+  ASSERT_GE(cc.size(), 7u);
   const auto col = [&](const std::string& name) {
     return static_cast<size_t>(std::find(cc[0].begin(), cc[0].end(), name) - cc[0].begin());
   };
@@ -370,6 +368,52 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
           << "lr-sweep " << a << ": " << v;
     EXPECT_TRUE(run.value("last", Json()).is_number()) << "lr-sweep.json " << a;
   }
+}
+
+// COSeg's protocol end to end: blocks voxelised and padded with ignored points, a 6-d model, the
+// 1- and 2-way columns with COSeg's anchors, and a preset that refuses blocks cut otherwise.
+TEST(Pipeline, CrossClassUnderCosegsProtocol) {
+  std::string out;
+  ASSERT_EQ(sh("blocks --prepared prepared --out-dir blocks_coseg --points 128 --voxel 0.02 --padding ignored "
+               "--features xyzrgb",
+               &out),
+            0)
+      << out;
+  Json preset = load_json(kTiny);
+  preset["blocks"] = {{"points", 128}, {"voxel", 0.02}, {"features", "xyzrgb"}, {"padding", "ignored"}};
+  preset["arch"]["in_dim"] = 6;
+  preset["eval"]["protocol"] = "coseg";
+  preset["eval"]["episodes_one_way"] = 2;
+  const std::string config = path("coseg-tiny.json");
+  write_file_atomic(config, preset.dump(2));
+  ASSERT_EQ(
+      sh("experiment cross-class --data blocks_coseg --out exp_coseg --runs exp_coseg_runs --config " + config, &out),
+      0)
+      << out;
+  const std::string md = read_file(path("exp_coseg/cross-class.md"));
+  EXPECT_NE(md.find("COSeg's protocol"), std::string::npos) << md;
+  const auto cc = read_csv(path("exp_coseg/cross-class.csv"));
+  ASSERT_GE(cc.size(), 8u);
+  std::vector<std::string> header = {"method"};
+  for (int fold = 0; fold < 2; ++fold)
+    for (const char* shape : {"1w1s", "1w5s", "2w1s", "2w5s"}) header.push_back(cat("S", fold, " ", shape));
+  EXPECT_EQ(cc[0], header);
+  EXPECT_EQ(cc[7][0], "published COSeg (COSeg's protocol; real S3DIS)");
+  EXPECT_EQ(cc[7][1], "46.3");
+  EXPECT_EQ(cc[7][3], "37.4");
+  EXPECT_EQ(cc[7][2], "—");
+  const Json jx = load_json(path("exp_coseg/cross-class.json"))["results"];
+  EXPECT_EQ(jx.value("protocol", ""), "coseg");
+  // 1-way: episodes_one_way per test class (6 per fold); 2-way: one per pair (15).
+  EXPECT_EQ(jx["S0 1w1s"].value("episodes", 0), 12);
+  EXPECT_EQ(jx["S0 2w1s"].value("episodes", 0), 15);
+  for (size_t c = 1; c < header.size(); ++c)
+    for (const char* m : {"maml", "protonet"})
+      expect_scores(jx[header[c]].value(m, Json()), cat("cross-class.json ", header[c], " ", m));
+  // The COSeg preset on blocks cut for PointNet: refused with the flag that cuts them right.
+  EXPECT_NE(sh("experiment cross-class --data blocks --out exp_coseg2 --runs exp_coseg_runs2 --config " + config, &out),
+            0);
+  EXPECT_NE(out.find("--voxel 0.02"), std::string::npos) << out;
 }
 
 TEST(Pipeline, KilledMetaTrainingResumesWithTheSameEpisodeStream) {

@@ -32,6 +32,7 @@ struct Opts {
   std::string out_dir;
   std::string area;
   std::string features = pointmaml::feature_mode_name(pointmaml::BlockOptions{}.features);
+  std::string padding = pointmaml::padding_name(pointmaml::BlockOptions{}.padding);
   std::string class_map;
   pointmaml::BlockOptions blocks;
   pointmaml::ClassIndexOptions index;
@@ -142,6 +143,7 @@ void run(const Opts& o) {
   using namespace pointmaml;
   BlockOptions options = o.blocks;
   options.features = parse_feature_mode(o.features);
+  options.padding = parse_padding(o.padding);
   validate(options);
   const ClassMap classes = ClassMap::load_or_default(o.class_map);
   const bool single = !o.rooms.empty();
@@ -193,7 +195,13 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--points", o->blocks.points, "points per block")->capture_default_str();
   app.add_option("--min-points", o->blocks.min_points, "drop blocks with fewer points")->capture_default_str();
-  app.add_option("--features", o->features, "pointnet | normalized (attMPTI's block-normalised xyz)")
+  app.add_option("--features", o->features,
+                 "pointnet | normalized (attMPTI's block-normalised xyz) | xyzrgb (COSeg's 6-d input)")
+      ->capture_default_str();
+  app.add_option("--voxel", o->blocks.voxel, "metres: keep one random point per voxel first (COSeg: 0.02; 0: none)")
+      ->capture_default_str();
+  app.add_option("--padding", o->padding,
+                 "blocks with fewer points: repeat (PointNet) | ignored (COSeg: repeats are not points)")
       ->capture_default_str();
   app.add_option("--seed", o->blocks.seed, "seed of the point sampling")->capture_default_str();
   app.add_option("--class-map", o->class_map, "class-map file (default: S3DIS's 13 classes)");

@@ -89,7 +89,12 @@ Plan make_plan(const Opts& o) {
   p.config = o.config.empty() ? default_config() : o.config;
   const Json preset = load_json(p.config);
   const Json bj = json_value(preset, "blocks", Json::object());
-  p.blocks = {json_value(bj, "points", 1024), json_value(bj, "block_size", 0.0), json_value(bj, "stride", 0.0)};
+  p.blocks = {json_value(bj, "points", 1024),
+              json_value(bj, "block_size", 0.0),
+              json_value(bj, "stride", 0.0),
+              json_value(bj, "voxel", 0.0),
+              json_value(bj, "features", std::string()),
+              json_value(bj, "padding", std::string())};
   p.n_way = json_value(preset.at("meta_train"), "n_way", 2);
   p.k_shot = json_value(preset.at("meta_train"), "k_shot", 5);
   p.raw = o.s3dis.empty() ? o.out + "/data/raw" : o.s3dis;

@@ -42,12 +42,13 @@ namespace {
 float clamp01(double v) { return static_cast<float>(std::clamp(v, 0.0, 1.0)); }
 
 // Rotation about z (around the block's xy centre), isotropic scale and clipped jitter of the
-// xyz channels; kBlockNormalized then re-derives its block-local and normalised channels.
+// xyz channels; kBlockNormalized / kXyzRgb then re-derive their block-local (and normalised) channels.
 void move_points(float* x, int points, FeatureMode mode, const AugmentOptions& o, Rng& rng) {
+  const bool local = mode != FeatureMode::kPointNet;
   const double angle = rng.uniform(-o.rotate, o.rotate), scale = rng.uniform(o.scale_lo, o.scale_hi);
   const double c = std::cos(angle) * scale, s = std::sin(angle) * scale;
   double cx = 0, cy = 0;
-  if (mode == FeatureMode::kBlockNormalized) {
+  if (local) {
     // Block-local xy start at the block's minimum: turn about the middle of its points' span.
     double lo[2] = {1e30, 1e30}, hi[2] = {-1e30, -1e30};
     for (int p = 0; p < points; ++p)
@@ -65,9 +66,9 @@ void move_points(float* x, int points, FeatureMode mode, const AugmentOptions& o
     q[0] = static_cast<float>(cx + c * dx - s * dy + jit());
     q[1] = static_cast<float>(cy + s * dx + c * dy + jit());
     // kPointNet's z is the height above the room's floor: jitter only, no scale.
-    q[2] = static_cast<float>((mode == FeatureMode::kBlockNormalized ? scale * q[2] : q[2]) + jit());
+    q[2] = static_cast<float>((local ? scale * q[2] : q[2]) + jit());
   }
-  if (mode != FeatureMode::kBlockNormalized || points == 0) return;
+  if (!local || points == 0) return;
   double lo[3] = {1e30, 1e30, 1e30}, hi[3] = {-1e30, -1e30, -1e30};
   for (int p = 0; p < points; ++p)
     for (int a = 0; a < 3; ++a) {
@@ -79,7 +80,7 @@ void move_points(float* x, int points, FeatureMode mode, const AugmentOptions& o
     for (int a = 0; a < 3; ++a) {
       const double d = q[a] - lo[a], ext = hi[a] - lo[a];
       q[a] = static_cast<float>(d);
-      q[6 + a] = ext > 0 ? static_cast<float>(d / ext) : 0.0f;
+      q[6 + a] = mode == FeatureMode::kBlockNormalized && ext > 0 ? static_cast<float>(d / ext) : 0.0f;
     }
   }
 }

@@ -58,7 +58,7 @@ void block_features(const Room& room, const RoomFrame& frame, FeatureMode mode, 
   const float* xyz = room.xyz.data();
   const double x0 = static_cast<double>(bx) * stride, y0 = static_cast<double>(by) * stride;
   double bmin[3] = {0, 0, 0}, bext[3] = {0, 0, 0};
-  if (mode == FeatureMode::kBlockNormalized && count > 0) {
+  if (mode != FeatureMode::kPointNet && count > 0) {
     double bmax[3];
     for (int a = 0; a < 3; ++a) {
       bmin[a] = std::numeric_limits<double>::infinity();
@@ -86,7 +86,7 @@ void block_features(const Room& room, const RoomFrame& frame, FeatureMode mode, 
       for (int a = 0; a < 3; ++a) {
         const double d = s[a] - bmin[a];
         out[a] = static_cast<float>(d);
-        out[6 + a] = bext[a] > 0 ? static_cast<float>(d / bext[a]) : 0.0f;
+        out[6 + a] = mode == FeatureMode::kBlockNormalized && bext[a] > 0 ? static_cast<float>(d / bext[a]) : 0.0f;
       }
     }
     for (int a = 0; a < 3; ++a)

@@ -12,6 +12,8 @@
 //                     r/255, g/255, b/255, s.x/extent.x, s.y/extent.y, s.z/extent.z.
 //   kBlockNormalized: attMPTI's xyzrgbXYZ: with m/M the per-axis min/max over the block's sampled
 //                     points (those passed in): s − m, rgb/255, (s − m)/(M − m).
+//   kXyzRgb:          COSeg's 6-d input: s − m, rgb/255, and 0, 0, 0 (a model with in_dim 6 reads
+//                     the first six).
 // A zero extent gives 0 for that normalised feature; a room without colour gives rgb 0.
 #include <cstdint>
 

@@ -9,12 +9,30 @@
 
 namespace pointmaml {
 
-const char* feature_mode_name(FeatureMode mode) { return mode == FeatureMode::kPointNet ? "pointnet" : "normalized"; }
+const char* feature_mode_name(FeatureMode mode) {
+  switch (mode) {
+    case FeatureMode::kPointNet:
+      return "pointnet";
+    case FeatureMode::kBlockNormalized:
+      return "normalized";
+    case FeatureMode::kXyzRgb:
+      return "xyzrgb";
+  }
+  return "?";
+}
 
 FeatureMode parse_feature_mode(const std::string& name) {
-  if (name == "pointnet") return FeatureMode::kPointNet;
-  if (name == "normalized") return FeatureMode::kBlockNormalized;
-  fail(cat("features: expected one of pointnet, normalized; got '", name, "'"));
+  for (FeatureMode m : {FeatureMode::kPointNet, FeatureMode::kBlockNormalized, FeatureMode::kXyzRgb})
+    if (name == feature_mode_name(m)) return m;
+  fail(cat("features: expected one of pointnet, normalized, xyzrgb; got '", name, "'"));
+}
+
+const char* padding_name(Padding padding) { return padding == Padding::kRepeat ? "repeat" : "ignored"; }
+
+Padding parse_padding(const std::string& name) {
+  if (name == "repeat") return Padding::kRepeat;
+  if (name == "ignored") return Padding::kIgnored;
+  fail(cat("padding: expected one of repeat, ignored; got '", name, "'"));
 }
 
 void append_blocks(BlockSet& all, const BlockSet& more) {
@@ -24,10 +42,16 @@ void append_blocks(BlockSet& all, const BlockSet& more) {
     all.features = more.features;
     all.block_size = more.block_size;
     all.stride = more.stride;
+    all.voxel = more.voxel;
+    all.padding = more.padding;
   }
   PM_CHECK(all.points == more.points, "append_blocks: expected blocks of ", all.points, " points, got ", more.points);
   PM_CHECK(all.features == more.features, "append_blocks: expected blocks with ", feature_mode_name(all.features),
            " features, got ", feature_mode_name(more.features), "; make all block files with the same --features");
+  PM_CHECK(all.padding == more.padding, "append_blocks: expected blocks padded by ", padding_name(all.padding),
+           ", got ", padding_name(more.padding), "; make all block files with the same --padding");
+  PM_CHECK(all.voxel == more.voxel, "append_blocks: expected blocks voxelised at ", all.voxel, " m, got ", more.voxel,
+           "; make all block files with the same --voxel");
   if (all.block_size != more.block_size) all.block_size = 0.0;
   if (all.stride != more.stride) all.stride = 0.0;
   std::unordered_map<std::string, int32_t> index;
@@ -100,6 +124,14 @@ void check_blocks_match(const BlocksPreset& b, const BlockSet& blocks, const std
   PM_CHECK(b.stride == 0 || blocks.stride == 0 || same(b.stride, blocks.stride), where,
            ": the preset is made for blocks at a ", b.stride, " m stride (blocks.stride), these are at ", blocks.stride,
            " m; cut them with `pointmaml blocks --stride ", b.stride, "`");
+  PM_CHECK(same(b.voxel, blocks.voxel), where, ": the preset is made for blocks voxelised at ", b.voxel,
+           " m (blocks.voxel), these at ", blocks.voxel, " m; cut them with `pointmaml blocks --voxel ", b.voxel, "`");
+  PM_CHECK(b.features.empty() || b.features == feature_mode_name(blocks.features), where,
+           ": the preset is made for blocks with ", b.features, " features (blocks.features), these have ",
+           feature_mode_name(blocks.features), "; cut them with `pointmaml blocks --features ", b.features, "`");
+  PM_CHECK(b.padding.empty() || b.padding == padding_name(blocks.padding), where,
+           ": the preset is made for blocks padded by ", b.padding, " (blocks.padding), these by ",
+           padding_name(blocks.padding), "; cut them with `pointmaml blocks --padding ", b.padding, "`");
 }
 
 }  // namespace pointmaml

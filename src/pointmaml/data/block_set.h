@@ -8,12 +8,27 @@ namespace pointmaml {
 
 constexpr int kFeatureDim = 9;
 
-/// How the 9 per-point features of a block are computed (see data/blocks.h for the formulas).
-enum class FeatureMode { kPointNet, kBlockNormalized };
-/// "pointnet" / "normalized" (the CLI's and the h5 attribute's spelling).
+/// Label of points whose room had no labels (never a class: the class index ignores it).
+constexpr uint8_t kUnlabeled = 255;
+/// Label of a repeated point that stands for no point (Padding::kIgnored): never counted, trained
+/// on or scored; its features are those of a real point of the block, so the max-pool is unchanged.
+constexpr uint8_t kPadLabel = 254;
+
+/// How the 9 per-point features of a block are computed (see data/block_features.h for the formulas).
+enum class FeatureMode { kPointNet, kBlockNormalized, kXyzRgb };
+/// "pointnet" / "normalized" / "xyzrgb" (the CLI's and the h5 attribute's spelling).
 const char* feature_mode_name(FeatureMode mode);
-/// Parses "pointnet" or "normalized"; Error listing the choices otherwise.
+/// Parses "pointnet", "normalized" or "xyzrgb"; Error listing the choices otherwise.
 FeatureMode parse_feature_mode(const std::string& name);
+
+/// How a block with fewer points than P is filled: PointNet repeats random points of the block
+/// (the repeats keep their labels and count); COSeg has no padding, which fixed-size blocks
+/// express as repeats labelled kPadLabel.
+enum class Padding { kRepeat, kIgnored };
+/// "repeat" / "ignored".
+const char* padding_name(Padding padding);
+/// Parses "repeat" or "ignored"; Error listing the choices otherwise.
+Padding parse_padding(const std::string& name);
 
 struct BlockSet {
   int points = 0;              // P, points per block
@@ -29,6 +44,8 @@ struct BlockSet {
   FeatureMode features = FeatureMode::kPointNet;
   double block_size = 0.0;
   double stride = 0.0;
+  double voxel = 0.0;  // m: one point per voxel of this side was kept before sampling (0: none)
+  Padding padding = Padding::kRepeat;
 
   int64_t size() const { return points == 0 ? 0 : static_cast<int64_t>(label.size()) / points; }
   const float* block_data(int64_t b) const { return data.data() + b * points * kFeatureDim; }
@@ -43,6 +60,9 @@ void append_blocks(BlockSet& all, const BlockSet& more);
 struct BlocksPreset {
   int points = 0;
   double block_size = 0, stride = 0;
+  double voxel = 0;      // m (0: none)
+  std::string features;  // "" : any
+  std::string padding;   // "" : any
 };
 /// Error when `blocks` were cut otherwise than `want` says (points, block size or stride), with
 /// the `pointmaml blocks` flags that cut them as wanted.

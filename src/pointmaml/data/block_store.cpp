@@ -359,6 +359,8 @@ void read_header(hid_t f, const std::string& path, BlockSet& out) {
   if (has_attribute(f, "block_size"))
     out.block_size = read_scalar_attribute<double>(f, path, "block_size", H5T_NATIVE_DOUBLE);
   if (has_attribute(f, "stride")) out.stride = read_scalar_attribute<double>(f, path, "stride", H5T_NATIVE_DOUBLE);
+  if (has_attribute(f, "voxel")) out.voxel = read_scalar_attribute<double>(f, path, "voxel", H5T_NATIVE_DOUBLE);
+  if (has_attribute(f, "padding")) out.padding = parse_padding(read_string_attribute(f, path, "padding"));
 }
 
 // 'data' [B,P,9]; returns its shape, which the other datasets must match.
@@ -505,6 +507,8 @@ void save_blocks(const std::string& path, const BlockSet& blocks, const BlockSto
     write_string_attribute(f, path, "features", feature_mode_name(blocks.features));
     write_scalar_attribute<double>(f, path, "block_size", H5T_NATIVE_DOUBLE, blocks.block_size);
     write_scalar_attribute<double>(f, path, "stride", H5T_NATIVE_DOUBLE, blocks.stride);
+    write_scalar_attribute<double>(f, path, "voxel", H5T_NATIVE_DOUBLE, blocks.voxel);
+    write_string_attribute(f, path, "padding", padding_name(blocks.padding));
     check_h5(H5Fflush(f, H5F_SCOPE_LOCAL), path, "flushing");
   });
 }

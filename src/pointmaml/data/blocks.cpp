@@ -27,8 +27,8 @@ void check_room(const Room& room) {
   PM_CHECK(room.label.empty() || static_cast<int64_t>(room.label.size()) == n, "make_blocks: room ", room.name,
            ": expected ", n, " labels (or none), got ", room.label.size());
   for (size_t i = 0; i < room.label.size(); ++i) {
-    PM_CHECK(room.label[i] >= 0 && room.label[i] < kUnlabeled, "make_blocks: room ", room.name, " point ", i,
-             ": expected a class index in [0, ", int(kUnlabeled), "), got ", room.label[i]);
+    PM_CHECK(room.label[i] >= 0 && room.label[i] < kPadLabel, "make_blocks: room ", room.name, " point ", i,
+             ": expected a class index in [0, ", int(kPadLabel), "), got ", room.label[i]);
   }
   PM_CHECK(n < static_cast<int64_t>(std::numeric_limits<uint32_t>::max()), "make_blocks: room ", room.name,
            ": expected fewer than 2^32 points, got ", n);
@@ -84,6 +84,36 @@ Membership bin_points(const Room& room, const RoomFrame& frame, double size, dou
   return out;
 }
 
+// COSeg's voxel filter: one random point of each `voxel`-sided cube (cubes counted from the
+// block's minimum corner); the kept rows in ascending order of (cube, random tie).
+std::vector<uint32_t> voxel_filter(const Room& room, const uint32_t* m, int64_t count, double voxel, Rng& rng) {
+  const float* xyz = room.xyz.data();
+  double lo[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                  std::numeric_limits<double>::infinity()};
+  for (int64_t q = 0; q < count; ++q)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], static_cast<double>(xyz[3 * int64_t{m[q]} + a]));
+  struct Key {
+    uint64_t cube, tie;
+    uint32_t row;
+  };
+  std::vector<Key> keys(static_cast<size_t>(count));
+  constexpr uint64_t kAxis = (uint64_t{1} << 21) - 1;  // 2^21 cubes per axis: 42 km at 2 cm
+  for (int64_t q = 0; q < count; ++q) {
+    uint64_t cube = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double c = std::floor((static_cast<double>(xyz[3 * int64_t{m[q]} + a]) - lo[a]) / voxel);
+      cube |= std::min(static_cast<uint64_t>(c), kAxis) << (21 * a);
+    }
+    keys[static_cast<size_t>(q)] = {cube, rng.next_u64(), m[q]};
+  }
+  std::sort(keys.begin(), keys.end(),
+            [](const Key& a, const Key& b) { return a.cube != b.cube ? a.cube < b.cube : a.tie < b.tie; });
+  std::vector<uint32_t> kept;
+  for (size_t i = 0; i < keys.size(); ++i)
+    if (i == 0 || keys[i].cube != keys[i - 1].cube) kept.push_back(keys[i].row);
+  return kept;
+}
+
 // The P rows of one block: drawn without replacement when it has enough points; returns whether
 // points repeat.
 bool sample_rows(const uint32_t* m, int64_t count, int64_t P, Rng& rng, int64_t* rows) {
@@ -105,6 +135,8 @@ BlockSet empty_blocks(const Room& room, const BlockOptions& options, int64_t num
   out.features = options.features;
   out.block_size = options.block_size;
   out.stride = options.stride;
+  out.voxel = options.voxel;
+  out.padding = options.padding;
   out.room_names = {room.name};
   out.class_names = room.class_names;
   const int64_t P = options.points;
@@ -128,6 +160,8 @@ void validate(const BlockOptions& o) {
            "), got ", o.stride, "; every point would be copied into tens of thousands of blocks");
   PM_CHECK(o.points >= 1, "blocks: expected points per block >= 1, got ", o.points);
   PM_CHECK(o.min_points >= 0, "blocks: expected min_points >= 0, got ", o.min_points);
+  PM_CHECK(std::isfinite(o.voxel) && o.voxel >= 0 && o.voxel < o.block_size,
+           "blocks: expected 0 <= voxel < block_size (", o.block_size, ") metres, got ", o.voxel);
 }
 
 uint64_t room_stream(const std::string& room_name) {
@@ -168,13 +202,24 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   for (int64_t k = 0; k < num_blocks; ++k) {
     const int64_t b = kept[static_cast<size_t>(k)];
     int64_t* rows = out.point_index.data() + k * P;
-    out.with_replacement[static_cast<size_t>(k)] = sample_rows(blocks.of(b), blocks.count(b), P, rng, rows);
+    const uint32_t* members = blocks.of(b);
+    int64_t count = blocks.count(b);
+    std::vector<uint32_t> voxelised;
+    if (options.voxel > 0) {
+      voxelised = voxel_filter(room, members, count, options.voxel, rng);
+      members = voxelised.data();
+      count = static_cast<int64_t>(voxelised.size());
+    }
+    const bool repeats = sample_rows(members, count, P, rng, rows);
+    out.with_replacement[static_cast<size_t>(k)] = repeats;
     block_features(room, frame, options.features, size, stride, b / ny, b % ny, rows, P,
                    out.data.data() + k * P * kFeatureDim);
+    uint8_t* l = out.label.data() + k * P;
     if (room.has_label()) {
-      uint8_t* l = out.label.data() + k * P;
       for (int64_t q = 0; q < P; ++q) l[q] = static_cast<uint8_t>(room.label[static_cast<size_t>(rows[q])]);
     }
+    // sample_rows puts every point first and the repeats after them.
+    if (repeats && options.padding == Padding::kIgnored) std::fill(l + count, l + P, kPadLabel);
   }
   return out;
 }

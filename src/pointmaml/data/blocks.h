@@ -12,24 +12,25 @@
 
 namespace pointmaml {
 
-/// Label of points whose room had no labels (never a class: the class index ignores it).
-constexpr uint8_t kUnlabeled = 255;
-
 struct BlockOptions {
   double block_size = 1.0;  // metres in x and y (PointNet: 1.0)
   double stride = 0.5;      // metres between block origins (PointNet: 0.5 train, 1.0 test)
   int points = 4096;        // P, points per block
   int min_points = 100;     // blocks with fewer points are dropped
   FeatureMode features = FeatureMode::kPointNet;
-  uint64_t seed = 0;  // sampling stream per room: Rng::derive(seed, room_stream(room.name))
+  double voxel = 0.0;                  // m > 0: keep one random point per voxel of the block first (COSeg: 0.02)
+  Padding padding = Padding::kRepeat;  // how blocks with fewer than P points are filled
+  uint64_t seed = 0;                   // sampling stream per room: Rng::derive(seed, room_stream(room.name))
 };
 
 /// Error naming the field when an option is out of range (stride must be ≤ block_size).
 void validate(const BlockOptions& options);
 
 /// Blocks of one room: data [B,P,9] float32, label [B,P] uint8, point_index [B,P] = row in `room`.
-/// Exactly P points per block: drawn without replacement when the block has ≥ P points, else all
-/// of them plus uniform random repeats (with_replacement = 1). O(N·overlap + B·P) time and memory.
+/// Exactly P points per block: drawn without replacement when the block has ≥ P points (after the
+/// voxel filter), else all of them plus uniform random repeats (with_replacement = 1; labelled
+/// kPadLabel with Padding::kIgnored). min_points counts the block's points before the voxel filter.
+/// O(N·overlap + B·P) time and memory.
 BlockSet make_blocks(const Room& room, const BlockOptions& options);
 
 /// Stable 64-bit hash of a room name (FNV-1a): the room's random stream index.

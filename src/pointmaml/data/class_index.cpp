@@ -24,8 +24,8 @@ std::vector<int> ClassIndex::classes_with(int64_t min_blocks) const {
 }
 
 ClassIndex build_class_index(const BlockSet& blocks, int num_classes, const ClassIndexOptions& options) {
-  PM_CHECK(num_classes >= 1 && num_classes < kUnlabeled, "build_class_index: expected 1 <= num_classes < ",
-           int(kUnlabeled), ", got ", num_classes);
+  PM_CHECK(num_classes >= 1 && num_classes < kPadLabel, "build_class_index: expected 1 <= num_classes < ",
+           int(kPadLabel), ", got ", num_classes);
   PM_CHECK(options.min_fraction >= 0 && options.min_fraction <= 1,
            "build_class_index: expected 0 <= min_fraction <= 1, got ", options.min_fraction);
   PM_CHECK(options.min_points >= 0, "build_class_index: expected min_points >= 0, got ", options.min_points);
@@ -45,15 +45,20 @@ ClassIndex build_class_index(const BlockSet& blocks, int num_classes, const Clas
     const uint8_t* l = blocks.block_label(b);
     for (int p = 0; p < blocks.points; ++p) ++hist[l[p]];
     for (int v = num_classes; v < 256; ++v) {
-      if (v == kUnlabeled || hist[static_cast<size_t>(v)] == 0) continue;
+      if (v == kUnlabeled || v == kPadLabel || hist[static_cast<size_t>(v)] == 0) continue;
       const uint8_t* first = std::find(l, l + blocks.points, static_cast<uint8_t>(v));
       fail(cat("build_class_index: block ", b, " point ", first - l, ": expected a label in [0, ", num_classes,
                "), got ", v, "; wrong class count or a foreign label set (use a class map)"));
     }
+    // Padded blocks (Padding::kIgnored) hold fewer real points: the fraction is of those.
+    const int64_t real = blocks.points - hist[kPadLabel];
+    const double threshold =
+        hist[kPadLabel] == 0 ? index.threshold
+                             : std::max(options.min_fraction * static_cast<double>(real), double(options.min_points));
     for (int c = 0; c < num_classes; ++c) {
       const int64_t h = hist[static_cast<size_t>(c)];
       index.point_counts[static_cast<size_t>(c)] += h;
-      if (h > 0 && static_cast<double>(h) >= index.threshold) index.blocks[static_cast<size_t>(c)].push_back(b);
+      if (h > 0 && static_cast<double>(h) >= threshold) index.blocks[static_cast<size_t>(c)].push_back(b);
     }
   }
   return index;

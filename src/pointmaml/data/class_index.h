@@ -1,6 +1,7 @@
 #pragma once
 // Which blocks contain which class, with attMPTI's rule against blocks holding only a few points
-// of a class: block b counts for class c when it has ≥ max(min_fraction·P, min_points) points of c.
+// of a class: block b counts for class c when it has ≥ max(min_fraction·P, min_points) points of c
+// (P: the block's points; those labelled kPadLabel are not points and do not count).
 // (attMPTI: count > max(int(N·min_ratio), min_pts) over a block's N points; same for fractional
 // thresholds.)
 #include <cstdint>
@@ -27,7 +28,7 @@ struct ClassIndex {
   std::vector<int> classes_with(int64_t min_blocks = 1) const;
 };
 
-/// labels must be < num_classes (kUnlabeled points are ignored); Error naming the block otherwise,
+/// labels must be < num_classes (kUnlabeled and kPadLabel points are ignored); Error naming the block otherwise,
 /// and when the threshold exceeds P (no block could ever qualify).
 ClassIndex build_class_index(const BlockSet& blocks, int num_classes, const ClassIndexOptions& options = {});
 

@@ -69,7 +69,7 @@ BlocksIdentity blocks_identity(const BlockSet& blocks, const std::string& path) 
 std::vector<EpisodeSpec> specs_of(const std::vector<Task>& tasks) {
   std::vector<EpisodeSpec> out;
   out.reserve(tasks.size());
-  for (const Task& t : tasks) out.push_back({t.classes, t.support.block_ids, t.query.block_ids});
+  for (const Task& t : tasks) out.push_back({t.classes, t.support.block_ids, t.query.block_ids, {}});
   return out;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <string>
 #include <unordered_set>
 
@@ -20,27 +21,89 @@ std::string list(const std::vector<int>& v) {
   return s + "]";
 }
 
-// Copies blocks `ids` into `batch` with labels mapped through `lut` (-1: not allowed → Error).
+// Label map value of a class a site task does not list (an Error when met).
+constexpr int64_t kRefused = std::numeric_limits<int64_t>::min();
+
+// attMPTI's sampler (PointSampling) on block b drawn for class `cls` (-1: uniform): rows of the block.
+std::vector<int> sampled_rows(const BlockSet& blocks, int64_t b, int cls, const PointSampling& s, Rng& rng) {
+  const uint8_t* l = blocks.block_label(b);
+  std::vector<int> real;
+  real.reserve(static_cast<size_t>(blocks.points));
+  for (int q = 0; q < blocks.points; ++q)
+    if (l[q] != kPadLabel) real.push_back(q);
+  const int64_t n = static_cast<int64_t>(real.size()), m = s.points;
+  std::vector<int> out;
+  out.reserve(static_cast<size_t>(m));
+  if (s.class_biased && cls >= 0) {
+    std::vector<int> of_class;
+    for (int q : real)
+      if (l[q] == cls) of_class.push_back(q);
+    const int64_t take = n < m ? static_cast<int64_t>(of_class.size())
+                               : static_cast<int64_t>(of_class.size()) * m / std::max<int64_t>(n, 1);
+    for (int64_t i : rng.choose(static_cast<int64_t>(of_class.size()), take))
+      out.push_back(of_class[static_cast<size_t>(i)]);
+  }
+  const int64_t rest = m - static_cast<int64_t>(out.size());
+  if (n >= rest) {
+    for (int64_t i : rng.choose(n, rest)) out.push_back(real[static_cast<size_t>(i)]);
+  } else {
+    for (int64_t i = 0; i < rest; ++i) out.push_back(real[static_cast<size_t>(rng.uniform_int(n))]);
+  }
+  return out;
+}
+
+// Features of the sampled rows, re-derived where they depend on the block's points (data/block_features.h).
+void copy_features(const BlockSet& blocks, int64_t b, const std::vector<int>& rows, bool rederive, float* out) {
+  const float* x = blocks.block_data(b);
+  for (size_t q = 0; q < rows.size(); ++q)
+    std::copy_n(x + static_cast<int64_t>(rows[q]) * kFeatureDim, kFeatureDim, out + q * kFeatureDim);
+  if (!rederive || blocks.features == FeatureMode::kPointNet || rows.empty()) return;
+  for (int a = 0; a < 3; ++a) {
+    float lo = out[a], hi = out[a];
+    for (size_t q = 1; q < rows.size(); ++q) {
+      lo = std::min(lo, out[q * kFeatureDim + a]);
+      hi = std::max(hi, out[q * kFeatureDim + a]);
+    }
+    for (size_t q = 0; q < rows.size(); ++q) {
+      float* f = out + q * kFeatureDim;
+      f[a] -= lo;
+      if (blocks.features == FeatureMode::kBlockNormalized) f[6 + a] = hi > lo ? f[a] / (hi - lo) : 0.0f;
+    }
+  }
+}
+
+// Copies blocks `ids` into `batch` with labels mapped through `lut` (kRefused: an Error). With
+// sampling.points > 0 each block is sampled down; block i was drawn for class classes[i / per_class].
 void fill_batch(const BlockSet& blocks, const std::vector<int64_t>& ids, const std::array<int64_t, 256>& lut,
-                const std::vector<int>& classes, BlockBatch& batch) {
+                const std::vector<int>& classes, const PointSampling& sampling, Rng* rng, BlockBatch& batch) {
   const int64_t n = blocks.size();
-  const size_t p = static_cast<size_t>(blocks.points);
+  const bool resample = sampling.points > 0;
+  PM_CHECK(!resample || rng != nullptr, "task: sampling blocks down needs a random stream");
+  const size_t p = static_cast<size_t>(resample ? sampling.points : blocks.points);
+  const size_t per_class = classes.empty() ? ids.size() : std::max<size_t>(1, ids.size() / classes.size());
   batch.blocks = static_cast<int64_t>(ids.size());
-  batch.points = blocks.points;
+  batch.points = static_cast<int>(p);
   batch.block_ids = ids;
   batch.x.resize(ids.size() * p * kFeatureDim);
   batch.y.resize(ids.size() * p);
+  std::vector<int> rows(static_cast<size_t>(blocks.points));
   for (size_t i = 0; i < ids.size(); ++i) {
     const int64_t b = ids[i];
     PM_CHECK(b >= 0 && b < n, "task: expected block ids in [0, ", n, "), got ", b);
-    std::copy(blocks.block_data(b), blocks.block_data(b) + p * kFeatureDim,
-              batch.x.begin() + static_cast<std::ptrdiff_t>(i * p * kFeatureDim));
+    if (resample) {
+      const size_t way = i / per_class;
+      rows = sampled_rows(blocks, b, way < classes.size() ? classes[way] : -1, sampling, *rng);
+    } else {
+      for (int q = 0; q < blocks.points; ++q) rows[static_cast<size_t>(q)] = q;
+    }
+    copy_features(blocks, b, rows, resample, batch.x.data() + i * p * kFeatureDim);
     const uint8_t* l = blocks.block_label(b);
     int64_t* y = batch.y.data() + i * p;
     for (size_t q = 0; q < p; ++q) {
-      const int64_t t = lut[l[q]];
-      PM_CHECK(t >= 0, "site task: block ", b, " point ", q, ": expected a label among the task's classes ",
-               list(classes), ", got ", int(l[q]), "; list every class of the site");
+      const int64_t t = lut[l[rows[q]]];
+      PM_CHECK(t != kRefused, "site task: block ", b, " point ", rows[q],
+               ": expected a label among the task's classes ", list(classes), ", got ", int(l[rows[q]]),
+               "; list every class of the site");
       y[q] = t;
     }
   }
@@ -56,6 +119,9 @@ EpisodeSampler::EpisodeSampler(const BlockSet& blocks, const ClassIndex& index, 
   PM_CHECK(o.queries_per_class >= 0, "episodes: expected queries_per_class >= 0, got ", o.queries_per_class);
   PM_CHECK(o.queries_per_class > 0 || o.t_query >= 1, "episodes: expected t_query >= 1, got ", o.t_query);
   PM_CHECK(o.max_attempts >= 1, "episodes: expected max_attempts >= 1, got ", o.max_attempts);
+  PM_CHECK(o.sampling.points >= 0 && o.sampling.points <= blocks.points,
+           "episodes: expected 0 <= sampling.points <= ", blocks.points, " (the blocks' points), got ",
+           o.sampling.points, "; cut the blocks with more points");
   for (int c = 0; c < index.num_classes; ++c) {
     const auto& ids = index.blocks[static_cast<size_t>(c)];
     PM_CHECK(ids.empty() || ids.back() < blocks.size(), "episodes: the class index refers to block ", ids.back(),
@@ -67,7 +133,8 @@ EpisodeSampler::EpisodeSampler(const BlockSet& blocks, const ClassIndex& index, 
   const bool all_present = candidates.empty();
   if (all_present) {
     for (int c = 0; c < index.num_classes; ++c) {
-      if (index.block_count(c) > 0 && !contains(o.background_only, c)) candidates.push_back(c);
+      if (index.block_count(c) > 0 && !contains(o.background_only, c) && !contains(o.query_ignored, c))
+        candidates.push_back(c);
     }
   }
   for (int c : candidates) {
@@ -75,6 +142,8 @@ EpisodeSampler::EpisodeSampler(const BlockSet& blocks, const ClassIndex& index, 
              "), got ", c);
     PM_CHECK(!contains(o.background_only, c), "episodes: class ", c,
              " is both eligible and background-only; expected disjoint lists");
+    PM_CHECK(!contains(o.query_ignored, c), "episodes: class ", c,
+             " is both eligible and ignored in queries; expected disjoint lists");
     PM_CHECK(!contains(pool_, c), "episodes: class ", c, " is listed twice among the eligible classes");
     const int64_t have = index.block_count(c);
     if (have >= need) {
@@ -103,6 +172,7 @@ int EpisodeSampler::queries_per_class() const {
 bool EpisodeSampler::try_sample(const std::vector<int>& classes, Rng& rng, EpisodeSpec& spec) const {
   const int k = options_.k_shot, q = queries_per_class();
   spec.classes = classes;
+  spec.query_ignored = options_.query_ignored;
   spec.support.clear();
   spec.query.clear();
   std::vector<int64_t> used;  // every block of the task so far (at most n·(k+q): linear search is fine)
@@ -154,7 +224,10 @@ EpisodeSpec EpisodeSampler::sample_spec_for(const std::vector<int>& classes, Rng
            queries_per_class(), " distinct blocks (blocks per class: ", counts, ")"));
 }
 
-Task EpisodeSampler::sample(Rng& rng) const { return make_task(blocks_, sample_spec(rng)); }
+Task EpisodeSampler::sample(Rng& rng) const {
+  const EpisodeSpec spec = sample_spec(rng);
+  return make_task(blocks_, spec, options_.sampling, &rng);
+}
 
 std::vector<Task> EpisodeSampler::sample_batch(int n_tasks, Rng& rng) const {
   PM_CHECK(n_tasks >= 0, "episodes: expected n_tasks >= 0, got ", n_tasks);
@@ -164,20 +237,26 @@ std::vector<Task> EpisodeSampler::sample_batch(int n_tasks, Rng& rng) const {
   return tasks;
 }
 
-Task make_task(const BlockSet& blocks, const EpisodeSpec& spec) {
+Task make_task(const BlockSet& blocks, const EpisodeSpec& spec, const PointSampling& sampling, Rng* rng) {
   std::array<int64_t, 256> lut;
   lut.fill(0);
+  lut[kPadLabel] = kIgnoreLabel;
   for (size_t i = 0; i < spec.classes.size(); ++i) {
     const int c = spec.classes[i];
-    PM_CHECK(c >= 0 && c < 255, "task: expected classes in [0, 255), got ", c);
+    PM_CHECK(c >= 0 && c < kPadLabel, "task: expected classes in [0, ", int(kPadLabel), "), got ", c);
     PM_CHECK(lut[static_cast<size_t>(c)] == 0, "task: class ", c, " given twice");
     lut[static_cast<size_t>(c)] = static_cast<int64_t>(i) + 1;
   }
   Task task;
   task.classes = spec.classes;
   task.background = true;
-  fill_batch(blocks, spec.support, lut, spec.classes, task.support);
-  fill_batch(blocks, spec.query, lut, spec.classes, task.query);
+  fill_batch(blocks, spec.support, lut, spec.classes, sampling, rng, task.support);
+  for (int c : spec.query_ignored) {
+    PM_CHECK(c >= 0 && c < 255 && lut[static_cast<size_t>(c)] == 0, "task: class ", c,
+             " is ignored in the query, expected a class in [0, 255) that is not a way");
+    lut[static_cast<size_t>(c)] = kIgnoreLabel;
+  }
+  fill_batch(blocks, spec.query, lut, spec.classes, sampling, rng, task.query);
   return task;
 }
 
@@ -186,11 +265,12 @@ Task make_site_task(const BlockSet& blocks, const std::vector<int64_t>& support_
   PM_CHECK(!classes.empty(), "site task: expected at least one class");
   PM_CHECK(!support_ids.empty(), "site task: expected at least one support block");
   std::array<int64_t, 256> lut;
-  lut.fill(-1);
+  lut.fill(kRefused);
+  lut[kPadLabel] = kIgnoreLabel;
   for (size_t i = 0; i < classes.size(); ++i) {
     const int c = classes[i];
-    PM_CHECK(c >= 0 && c < 255, "site task: expected classes in [0, 255), got ", c);
-    PM_CHECK(lut[static_cast<size_t>(c)] < 0, "site task: class ", c, " given twice");
+    PM_CHECK(c >= 0 && c < kPadLabel, "site task: expected classes in [0, ", int(kPadLabel), "), got ", c);
+    PM_CHECK(lut[static_cast<size_t>(c)] == kRefused, "site task: class ", c, " given twice");
     lut[static_cast<size_t>(c)] = static_cast<int64_t>(i);
   }
   std::unordered_set<int64_t> seen;
@@ -202,8 +282,8 @@ Task make_site_task(const BlockSet& blocks, const std::vector<int64_t>& support_
   Task task;
   task.classes = classes;
   task.background = false;
-  fill_batch(blocks, support_ids, lut, classes, task.support);
-  fill_batch(blocks, query_ids, lut, classes, task.query);
+  fill_batch(blocks, support_ids, lut, classes, {}, nullptr, task.support);
+  fill_batch(blocks, query_ids, lut, classes, {}, nullptr, task.query);
   return task;
 }
 

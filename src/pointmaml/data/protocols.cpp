@@ -67,13 +67,18 @@ EpisodeOptions Protocol::episode_options(Split split, int n_way, int k_shot, int
   o.t_query = t_query;
   o.eligible_classes = eligible(split);
   o.background_only = background_only;
+  o.sampling = sampling;
   const std::vector<int>& other = eligible(split == Split::kTrain ? Split::kTest : Split::kTrain);
+  // COSeg: the test classes' points in training queries are ignored, not background.
+  const bool ignore_other =
+      kind == ProtocolKind::kCrossClass && benchmark == Benchmark::kCoSeg && split == Split::kTrain;
   for (int c : other) {
     const bool mine = std::find(o.eligible_classes.begin(), o.eligible_classes.end(), c) != o.eligible_classes.end();
     const bool listed = std::find(o.background_only.begin(), o.background_only.end(), c) != o.background_only.end();
-    if (!mine && !listed) o.background_only.push_back(c);
+    if (!mine && !listed) (ignore_other ? o.query_ignored : o.background_only).push_back(c);
   }
   std::sort(o.background_only.begin(), o.background_only.end());
+  std::sort(o.query_ignored.begin(), o.query_ignored.end());
   // A single area need not hold every class often enough; the class-split protocols must.
   o.skip_short_classes = kind != ProtocolKind::kCrossClass;
   return o;
@@ -93,9 +98,19 @@ Protocol cross_area_protocol(const std::vector<int>& train_areas, const std::vec
   return p;
 }
 
-Protocol cross_class_protocol(int fold) {
+const char* benchmark_name(Benchmark b) { return b == Benchmark::kAttMpti ? "attmpti" : "coseg"; }
+
+Benchmark parse_benchmark(const std::string& name) {
+  if (name == "attmpti") return Benchmark::kAttMpti;
+  if (name == "coseg") return Benchmark::kCoSeg;
+  fail(cat("benchmark protocol: expected one of attmpti, coseg; got '", name, "'"));
+}
+
+Protocol cross_class_protocol(int fold, Benchmark benchmark, PointSampling sampling) {
   Protocol p;
   p.kind = ProtocolKind::kCrossClass;
+  p.benchmark = benchmark;
+  p.sampling = sampling;
   p.fold = fold;
   p.test_classes = cross_class_fold(fold);
   p.train_classes = cross_class_fold(1 - fold);
@@ -182,10 +197,17 @@ std::vector<EpisodeSpec> make_test_episode_specs(const BlockSet& blocks, const C
 std::vector<Task> make_test_episodes(const BlockSet& blocks, const ClassIndex& index, const Protocol& protocol,
                                      const TestEpisodeOptions& options) {
   std::vector<Task> tasks;
-  for (const EpisodeSpec& s : make_test_episode_specs(blocks, index, protocol.test_classes, options)) {
-    tasks.push_back(make_task(blocks, s));
-  }
+  const std::vector<EpisodeSpec> specs = make_test_episode_specs(blocks, index, protocol.test_classes, options);
+  for (size_t e = 0; e < specs.size(); ++e)
+    tasks.push_back(make_test_task(blocks, specs[e], protocol, options.seed, e));
   return tasks;
+}
+
+Task make_test_task(const BlockSet& blocks, const EpisodeSpec& spec, const Protocol& protocol, uint64_t seed,
+                    size_t episode) {
+  if (protocol.sampling.points == 0) return make_task(blocks, spec);
+  Rng rng = Rng::derive(seed ^ 0x7e57'5a3b'1e00ULL, episode);  // the points of test episode e: fixed too
+  return make_task(blocks, spec, protocol.sampling, &rng);
 }
 
 SiteSplit split_site(int64_t num_blocks, int k_shot, Rng& rng) {

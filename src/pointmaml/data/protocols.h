@@ -30,6 +30,16 @@ int s3dis_class_id(const std::string& name);
 std::vector<int> cross_class_fold(int fold);
 
 enum class ProtocolKind { kCrossArea, kCrossClass, kSiteAdaptation };
+/// The cross-class benchmark as each paper's code runs it:
+///   kAttMpti (CVPR 2021): blocks of M = 2048 points drawn by its class-biased sampler
+///     (PointSampling::class_biased), 9-d input, training queries' test-class points background;
+///   kCoSeg (CVPR 2024): 2 cm voxels, up to 20,480 points per block drawn uniformly, no padding
+///     (Padding::kIgnored), 6-d input, test-class points in training queries ignored.
+/// Blocks, features and points per episode come from the preset; the protocol sets the labels.
+enum class Benchmark { kAttMpti, kCoSeg };
+const char* benchmark_name(Benchmark benchmark);  // "attmpti" | "coseg"
+/// Error listing the names otherwise.
+Benchmark parse_benchmark(const std::string& name);
 enum class Split { kTrain, kTest };
 
 struct Protocol {
@@ -39,19 +49,22 @@ struct Protocol {
   std::vector<int> test_areas;
   std::vector<int> train_classes;  // eligible classes per split (ascending)
   std::vector<int> test_classes;
-  std::vector<int> background_only;  // never a way in any split (clutter in cross-class)
+  std::vector<int> background_only;           // never a way in any split (clutter in cross-class)
+  Benchmark benchmark = Benchmark::kAttMpti;  // cross-class: whose protocol
+  PointSampling sampling;                     // how episodes sample their blocks' points
 
   std::string name() const;  // "cross-area", "cross-class", "site"
   const std::vector<int>& eligible(Split split) const { return split == Split::kTrain ? train_classes : test_classes; }
   /// Episode options for a split: eligible classes, background-only classes (the other split's
-  /// classes too), and for cross-area skip_short_classes.
+  /// classes too; in COSeg's training, ignored in queries instead), sampling, and for cross-area
+  /// skip_short_classes.
   EpisodeOptions episode_options(Split split, int n_way, int k_shot, int t_query = 1) const;
 };
 
 Protocol cross_area_protocol(const std::vector<int>& train_areas = {1, 2, 3, 4, 5},
                              const std::vector<int>& test_areas = {6});
 /// fold 0: test S0, train S1; fold 1: test S1, train S0 (attMPTI's cvfold).
-Protocol cross_class_protocol(int fold);
+Protocol cross_class_protocol(int fold, Benchmark benchmark = Benchmark::kAttMpti, PointSampling sampling = {});
 Protocol site_adaptation_protocol();
 /// "cross-area" | "cross-class" | "site"; Error listing them otherwise.
 Protocol make_protocol(const std::string& name, int fold = 0);
@@ -73,6 +86,10 @@ struct TestEpisodeOptions {
 /// the sorted list), episodes_per_combination episodes. Same inputs and seed → same episodes.
 std::vector<EpisodeSpec> make_test_episode_specs(const BlockSet& blocks, const ClassIndex& index,
                                                  const std::vector<int>& classes, const TestEpisodeOptions& options);
+/// Test episode `episode` of a fixed set with its data: blocks sampled by protocol.sampling from a
+/// stream fixed by (seed, episode), so a saved set of specs gives the same tasks again.
+Task make_test_task(const BlockSet& blocks, const EpisodeSpec& spec, const Protocol& protocol, uint64_t seed,
+                    size_t episode);
 /// The cross-class test episodes of `protocol` (its test classes), with their data.
 std::vector<Task> make_test_episodes(const BlockSet& blocks, const ClassIndex& index, const Protocol& protocol,
                                      const TestEpisodeOptions& options = {});

@@ -5,11 +5,15 @@
 
 namespace pointmaml {
 
+/// Task label of a point that is neither trained on nor scored (padding, COSeg's held-out classes
+/// in training queries): cross-entropy's ignore_index.
+constexpr int64_t kIgnoreLabel = -100;
+
 struct BlockBatch {
   int64_t blocks = 0;
   int points = 0;
   std::vector<float> x;            // [blocks, points, 9]
-  std::vector<int64_t> y;          // [blocks, points] task labels 0..n
+  std::vector<int64_t> y;          // [blocks, points] task labels 0..n, or kIgnoreLabel
   std::vector<int64_t> block_ids;  // [blocks] index into the BlockSet they came from
 };
 

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -304,63 +305,117 @@ Json methods(const Preset& preset, const ExperimentOptions& o) {
   return out;
 }
 
+// The published accumulated mIoU on real S3DIS under each protocol: per method, (column, S0, S1).
+struct Anchor {
+  const char* method;
+  std::vector<std::array<const char*, 3>> cells;  // {"2w1s", S0, S1}
+};
+const std::vector<Anchor>& published(Benchmark b) {
+  // attMPTI (CVPR 2021) Table 1; COSeg (CVPR 2024) Table 1, the field re-evaluated without the leak.
+  static const std::vector<Anchor> attmpti = {{"ProtoNet", {{"2w1s", "48.4", "50.0"}}},
+                                              {"attMPTI", {{"2w1s", "53.8", "55.9"}}}};
+  static const std::vector<Anchor> coseg = {{"attMPTI", {{"2w1s", "31.1", "29.6"}}},
+                                            {"QGPA", {{"2w1s", "25.5", "26.3"}}},
+                                            {"COSeg", {{"1w1s", "46.3", "48.1"}, {"2w1s", "37.4", "36.5"}}}};
+  return b == Benchmark::kAttMpti ? attmpti : coseg;
+}
+
+// The table's note on what the protocol did.
+std::string protocol_note(const Preset& p) {
+  if (p.eval.protocol == Benchmark::kCoSeg)
+    return fmt::format(
+        "Protocol: COSeg's (CVPR 2024): attMPTI's 1 m blocks, one random point per {} m voxel, then up to {} points "
+        "uniformly, never looking at labels, no padding (a block with fewer points repeats some, labelled as no "
+        "point: never trained on or scored); {}-d input; test-class points in training queries (and in "
+        "pre-training) ignored; fixed test episodes, {} per combination for 1-way and {} for 2-way.",
+        p.blocks.voxel, p.blocks.points, p.arch.in_dim,
+        p.eval.episodes_one_way > 0 ? p.eval.episodes_one_way : p.eval.episodes_per_combination,
+        p.eval.episodes_per_combination);
+  return p.eval.sample_points > 0
+             ? fmt::format(
+                   "Protocol: attMPTI's (CVPR 2021): 1 m blocks stored with up to {} points, each episode "
+                   "drawing {} per block with attMPTI's sampler (⌊π_c·M⌋ of the episode class's points first, "
+                   "then uniformly: the target is denser than in the scan, which COSeg showed leaks it); "
+                   "{}-d input; {} fixed test episodes per combination.",
+                   p.blocks.points, p.eval.sample_points, p.arch.in_dim, p.eval.episodes_per_combination)
+             : fmt::format(
+                   "Protocol: attMPTI's blocks (1 m, stride 1) sampled uniformly to {} points when cut (not "
+                   "attMPTI's class-biased sampler: set eval.sample_points for it); {}-d input; {} fixed test "
+                   "episodes per combination.",
+                   p.blocks.points, p.arch.in_dim, p.eval.episodes_per_combination);
+}
+
+// The fixed test episodes of one table cell, written once and reused so that every method sees the same tasks.
+std::vector<Task> cell_episodes(const BlockSet& blocks, const ClassIndex& index, const Protocol& proto, const Preset& p,
+                                const std::string& ep_path, const ExperimentOptions& o) {
+  const int n = p.meta.n_way, k = p.meta.k_shot;
+  const int per_combination =
+      n == 1 && p.eval.episodes_one_way > 0 ? p.eval.episodes_one_way : p.eval.episodes_per_combination;
+  // Reused only when drawn as asked now (protocol, seed, tasks per combination); otherwise set aside.
+  const Json ep_meta = {{"protocol", "cross-class"},
+                        {"benchmark", benchmark_name(proto.benchmark)},
+                        {"sample_points", proto.sampling.points},
+                        {"fold", proto.fold},
+                        {"n_way", n},
+                        {"k_shot", k},
+                        {"seed", p.seed},
+                        {"episodes_per_combination", per_combination}};
+  std::vector<Task> tasks;
+  if (fs::exists(ep_path)) {
+    const EpisodeSet set = load_episodes(ep_path, blocks);
+    const std::vector<std::string> diff = json_differences(ep_meta, set.meta);
+    if (diff.empty()) {
+      for (size_t e = 0; e < set.episodes.size(); ++e)
+        tasks.push_back(make_test_task(blocks, set.episodes[e], proto, p.seed, e));
+      return tasks;
+    }
+    log::warn("{}: drawn with another {}; kept as {} and drawn again", ep_path, diff.front(), set_aside(ep_path));
+  }
+  TestEpisodeOptions te;
+  te.n_way = n;
+  te.k_shot = k;
+  te.episodes_per_combination = per_combination;
+  te.seed = p.seed;
+  tasks = make_test_episodes(blocks, index, proto, te);
+  EpisodeSet set;
+  set.episodes = specs_of(tasks);
+  set.blocks = blocks_identity(blocks, o.data_dir);
+  set.meta = ep_meta;
+  save_episodes(ep_path, set);
+  return tasks;
+}
+
 Json cross_class(const Preset& preset, const ExperimentOptions& o) {
   const BlockSet blocks = area_blocks(preset, o, {1, 2, 3, 4, 5, 6});
   const ClassIndex index = class_index_for(blocks);
+  const Benchmark bench = preset.eval.protocol;
+  const bool coseg = bench == Benchmark::kCoSeg;
   Table t;
   t.title =
-      "Cross-class benchmark, attMPTI's protocol (1 m blocks of 2048 points, S0/S1 folds): mIoU % over the test "
-      "fold's classes";
+      fmt::format("Cross-class benchmark, {} protocol (1 m blocks, S0/S1 folds): mIoU % over the test fold's classes",
+                  coseg ? "COSeg's" : "attMPTI's");
   t.header = {"method"};
   // Per-episode mean ± 95% CI (ours) and the accumulated figure the field reports (IoU of each test
   // class over all test episodes, mean over the classes).
   std::vector<std::vector<std::string>> rows = {
       {"maml per episode"}, {"maml accumulated"}, {"protonet per episode"}, {"protonet accumulated"}};
   Json out = Json::object();
+  out["protocol"] = benchmark_name(bench);
+  // The shapes each paper reports: attMPTI 2/3-way, COSeg 1/2-way; 1 and 5 shots.
+  const std::vector<int> ways = coseg ? std::vector<int>{1, 2} : std::vector<int>{2, 3};
   for (int fold = 0; fold < 2; ++fold) {
-    const Protocol proto = cross_class_protocol(fold);
+    const Protocol proto = cross_class_protocol(fold, bench, PointSampling{preset.eval.sample_points, true});
     const TrainedModel pre =
         pretrain_cached(blocks, nullptr, proto, preset, fmt::format("{}/pretrain_fold{}", runs(o), fold), o.stale);
-    for (int n : {2, 3}) {
+    for (int n : ways) {
       for (int k : {1, 5}) {
-        const std::string col = fmt::format("S{} {}w{}s", fold, n, k);
+        const std::string shape = fmt::format("{}w{}s", n, k), col = fmt::format("S{} {}", fold, shape);
         t.header.push_back(col);
         const Preset p = with_shape(preset, n, k);
         const TrainedModel m =
-            meta_train_cached(blocks, proto, p, fmt::format("{}/maml_fold{}_{}w{}s", runs(o), fold, n, k), o.stale);
-        // The fixed test episodes, written once and reused so that every method sees the same tasks.
-        const std::string ep_path = fmt::format("{}/episodes_fold{}_{}w{}s.json", runs(o), fold, n, k);
-        // Reused only when drawn as asked now (seed, tasks per combination); otherwise set aside.
-        const Json ep_meta = {{"protocol", "cross-class"},
-                              {"fold", fold},
-                              {"n_way", n},
-                              {"k_shot", k},
-                              {"seed", p.seed},
-                              {"episodes_per_combination", p.eval.episodes_per_combination}};
-        std::vector<Task> tasks;
-        if (fs::exists(ep_path)) {
-          const EpisodeSet set = load_episodes(ep_path, blocks);
-          const std::vector<std::string> diff = json_differences(ep_meta, set.meta);
-          if (diff.empty()) {
-            for (const auto& spec : set.episodes) tasks.push_back(make_task(blocks, spec));
-          } else {
-            log::warn("{}: drawn with another {}; kept as {} and drawn again", ep_path, diff.front(),
-                      set_aside(ep_path));
-          }
-        }
-        if (tasks.empty()) {
-          TestEpisodeOptions te;
-          te.n_way = n;
-          te.k_shot = k;
-          te.episodes_per_combination = p.eval.episodes_per_combination;
-          te.seed = p.seed;
-          tasks = make_test_episodes(blocks, index, proto, te);
-          EpisodeSet set;
-          set.episodes = specs_of(tasks);
-          set.blocks = blocks_identity(blocks, o.data_dir);
-          set.meta = ep_meta;
-          save_episodes(ep_path, set);
-        }
+            meta_train_cached(blocks, proto, p, fmt::format("{}/maml_fold{}_{}", runs(o), fold, shape), o.stale);
+        const std::vector<Task> tasks =
+            cell_episodes(blocks, index, proto, p, fmt::format("{}/episodes_fold{}_{}.json", runs(o), fold, shape), o);
         const auto dev = parse_device(p.device);
         const Json jm = evaluate_episodes("maml", method_predictor("maml", p, &m.ckpt, nullptr), tasks,
                                           kS3disNumClasses, dev, {col + " maml", true, p.seed})
@@ -376,17 +431,20 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
       }
     }
   }
-  // The anchors: published accumulated mIoU on real S3DIS, under the protocol that produced them.
-  auto anchor = [&t](const std::string& name, const std::string& s0, const std::string& s1) {
-    std::vector<std::string> row = {name};
-    for (size_t c = 1; c < t.header.size(); ++c)
-      row.push_back(t.header[c] == "S0 2w1s" ? s0 : t.header[c] == "S1 2w1s" ? s1 : "—");
-    return row;
-  };
-  rows.push_back(anchor("published ProtoNet (attMPTI's protocol; real S3DIS)", "48.4", "50.0"));
-  rows.push_back(anchor("published attMPTI (attMPTI's protocol; real S3DIS)", "53.8", "55.9"));
-  rows.push_back(anchor("published attMPTI (COSeg's protocol; real S3DIS)", "31.1", "29.6"));
-  rows.push_back(anchor("published COSeg (COSeg's protocol; real S3DIS)", "37.4", "36.5"));
+  // The anchors: published accumulated mIoU on real S3DIS, under this protocol.
+  for (const Anchor& a : published(bench)) {
+    std::vector<std::string> row = {
+        fmt::format("published {} ({} protocol; real S3DIS)", a.method, coseg ? "COSeg's" : "attMPTI's")};
+    for (size_t c = 1; c < t.header.size(); ++c) {
+      std::string v = "—";
+      for (const auto& [column, s0, s1] : a.cells) {
+        if (t.header[c] == fmt::format("S0 {}", column)) v = s0;
+        if (t.header[c] == fmt::format("S1 {}", column)) v = s1;
+      }
+      row.push_back(v);
+    }
+    rows.push_back(row);
+  }
   t.rows = rows;
   t.notes = {
       "S0 = {beam, board, bookcase, ceiling, chair, column}, S1 = {door, floor, sofa, table, wall, window}; "
@@ -394,10 +452,8 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
       "Fixed test episodes (one query block per way), written to runs/episodes_*.json and reused by every method. "
       "'per episode': mean ± 95% CI over episodes of the foreground mIoU (ours); 'accumulated': each test class's "
       "IoU over all test episodes, mean over the classes (the figure the field reports).",
-      "Protocol: attMPTI's blocks (1 m, stride 1) sampled uniformly to the preset's points when they were cut, and "
-      "9-d input; attMPTI's own sampler favours the episode's class (⌊π_c·M⌋ of its points first), which COSeg "
-      "(CVPR 2024) showed leaks the target; COSeg's corrected protocol (2 cm voxels, up to 20,480 points, 6-d "
-      "input) is not implemented here yet. The published rows are real S3DIS under the protocol named; rows from "
+      protocol_note(preset),
+      "The published rows are real S3DIS under the protocol named (attMPTI's and COSeg's tables); rows from "
       "synthetic data are not comparable with them."};
   write_table(o.out_dir, "cross-class", t, out);
   return out;

@@ -7,10 +7,18 @@ namespace {
 
 const Fields<BlocksPreset>& blocks_fields() {
   using B = BlocksPreset;
-  static const Fields<B> f = Fields<B>("blocks")
-                                 .add("points", &B::points, "points per block (0: any)", Range::at_least(0))
-                                 .add("block_size", &B::block_size, "m: block side (0: any)", Range::at_least(0))
-                                 .add("stride", &B::stride, "m: block stride (0: any)", Range::at_least(0));
+  static const Fields<B> f =
+      Fields<B>("blocks")
+          .add("points", &B::points, "points per block (0: any)", Range::at_least(0))
+          .add("block_size", &B::block_size, "m: block side (0: any)", Range::at_least(0))
+          .add("stride", &B::stride, "m: block stride (0: any)", Range::at_least(0))
+          .add("voxel", &B::voxel, "m: voxel filter before sampling (0: none)", Range::at_least(0))
+          .add("features", &B::features, "pointnet, normalized or xyzrgb (empty: any)")
+          .add("padding", &B::padding, "repeat or ignored (empty: any)")
+          .rule([](const B& b, const std::string&) {
+            if (!b.features.empty()) parse_feature_mode(b.features);
+            if (!b.padding.empty()) parse_padding(b.padding);
+          });
   return f;
 }
 
@@ -21,6 +29,19 @@ const Fields<EvalPreset>& eval_fields() {
           .add("test_episodes", &E::test_episodes, "fixed test tasks per table cell", Range::at_least(1))
           .add("episodes_per_combination", &E::episodes_per_combination,
                "cross-class: fixed test tasks per combination of test classes", Range::at_least(1))
+          .add("episodes_one_way", &E::episodes_one_way,
+               "cross-class: the same for 1-way tasks (0: episodes_per_combination)", Range::at_least(0))
+          .choice("protocol", &E::protocol, {{"attmpti", Benchmark::kAttMpti}, {"coseg", Benchmark::kCoSeg}},
+                  "cross-class benchmark protocol")
+          .add("sample_points", &E::sample_points,
+               "cross-class, attmpti: points per block drawn by its class-biased sampler each episode (0: as cut)",
+               Range::at_least(0))
+          .rule([](const E& e, const std::string& where) {
+            PM_CHECK(e.protocol != Benchmark::kCoSeg || e.sample_points == 0, where,
+                     ": sample_points is attMPTI's class-biased sampler; COSeg samples uniformly when the blocks are "
+                     "cut (blocks.points, blocks.voxel): expected 0, got ",
+                     e.sample_points);
+          })
           .group("maml", &E::maml, AdaptOptions::fields(), "eval-")  // --eval-steps, --eval-lr, ...
           .group("scratch", &E::scratch, AdaptOptions::fields(), "scratch-")
           .no_flag()

@@ -6,6 +6,7 @@
 
 #include "pointmaml/core/config.h"
 #include "pointmaml/data/block_set.h"
+#include "pointmaml/data/protocols.h"
 #include "pointmaml/meta/adapt.h"
 #include "pointmaml/meta/meta_trainer.h"
 #include "pointmaml/meta/supervised.h"
@@ -14,9 +15,12 @@
 namespace pointmaml {
 
 struct EvalPreset {
-  int test_episodes = 20;             // fixed test tasks per cell (cross-area)
-  int episodes_per_combination = 10;  // cross-class: tasks per combination of test classes
-  AdaptOptions maml{10, 0.01};        // test-time adaptation of meta-trained models (--eval-steps, ...)
+  int test_episodes = 20;                    // fixed test tasks per cell (cross-area)
+  int episodes_per_combination = 10;         // cross-class: tasks per combination of test classes
+  int episodes_one_way = 0;                  // cross-class, 1-way: the same (0: episodes_per_combination; COSeg: 1000)
+  Benchmark protocol = Benchmark::kAttMpti;  // cross-class: whose protocol (data/protocols.h)
+  int sample_points = 0;        // cross-class: points per block drawn by attMPTI's sampler per episode (0: as cut)
+  AdaptOptions maml{10, 0.01};  // test-time adaptation of meta-trained models (--eval-steps, ...)
   AdaptOptions scratch{100, 1e-3, AdaptOptimizer::kAdam};
   AdaptOptions finetune{50, 1e-3, AdaptOptimizer::kAdam};
 };

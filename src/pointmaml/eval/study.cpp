@@ -161,9 +161,12 @@ TrainedModel pretrain_cached(const BlockSet& train, const BlockSet* val, const P
   TrainInput in;
   in.train = &train;
   in.val = val;
-  // Cross-class: only the training fold's classes are labelled; the rest is background.
+  // Cross-class: only the training fold's classes are labelled; the rest is background, but for
+  // COSeg's protocol the test fold's points, which are ignored.
   if (protocol.kind == ProtocolKind::kCrossClass) {
     in.label_map.assign(kS3disNumClasses, 0);
+    if (protocol.benchmark == Benchmark::kCoSeg)
+      for (int c : protocol.test_classes) in.label_map[static_cast<size_t>(c)] = static_cast<int>(kIgnoreLabel);
     in.class_names = {"background"};
     for (int c : protocol.train_classes) {
       in.label_map[static_cast<size_t>(c)] = static_cast<int>(in.class_names.size());

@@ -30,7 +30,9 @@ const Fields<AdaptOptions>& AdaptOptions::fields() {
 }
 
 at::Tensor balanced_class_weights(const at::Tensor& labels, int classes) {
-  const at::Tensor counts = at::bincount(labels.reshape({-1}).cpu(), {}, classes).to(at::kFloat);
+  const at::Tensor flat = labels.reshape({-1}).cpu();
+  const at::Tensor counts =
+      at::bincount(flat.masked_select(flat.ge(0)), {}, classes).to(at::kFloat);  // not kIgnoreLabel
   const at::Tensor present = counts > 0;
   // Inverse frequency over the labels present (mean weight 1 per labelled point), 0 for the absent.
   at::Tensor w =

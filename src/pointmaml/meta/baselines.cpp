@@ -39,8 +39,10 @@ at::Tensor prototype_predict(const at::Tensor& sf, const at::Tensor& sl, const a
   PM_CHECK(sf.dim() == 3 && qf.dim() == 3 && sl.sizes() == sf.sizes().slice(0, 2),
            "prototype_predict: expected features [B,P,D] and labels [B,P], got ", sf.sizes(), " and ", sl.sizes());
   const int64_t d = sf.size(2);
-  const at::Tensor s = nn_normalize_rows(sf.reshape({-1, d}));
-  const at::Tensor y = sl.reshape({-1});
+  const at::Tensor all_y = sl.reshape({-1});
+  const at::Tensor known = all_y.ge(0);  // kIgnoreLabel points make no prototype
+  const at::Tensor s = nn_normalize_rows(sf.reshape({-1, d}).index_select(0, known.nonzero().squeeze(1)));
+  const at::Tensor y = all_y.masked_select(known);
   // Prototypes: mean of the normalised support features of each label.
   at::Tensor proto = at::zeros({labels, d}, s.options()).index_add_(0, y, s);
   const at::Tensor count = at::zeros({labels}, s.options()).index_add_(0, y, at::ones_like(y, s.options()));

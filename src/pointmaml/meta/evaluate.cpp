@@ -13,10 +13,13 @@
 namespace pointmaml {
 
 ConfusionMatrix task_confusion(const at::Tensor& pred, const at::Tensor& gt, int labels) {
-  const at::Tensor p = pred.reshape({-1}).to(at::kCPU, at::kLong).contiguous();
-  const at::Tensor g = gt.reshape({-1}).to(at::kCPU, at::kLong).contiguous();
+  at::Tensor p = pred.reshape({-1}).to(at::kCPU, at::kLong).contiguous();
+  at::Tensor g = gt.reshape({-1}).to(at::kCPU, at::kLong).contiguous();
   PM_CHECK(p.numel() == g.numel(), "task_confusion: expected as many predictions as labels, got ", p.numel(), " and ",
            g.numel());
+  const at::Tensor known = g.ne(kIgnoreLabel);  // padding, ignored classes: not scored
+  p = p.masked_select(known).contiguous();
+  g = g.masked_select(known).contiguous();
   ConfusionMatrix cm(labels);
   cm.add(p.data_ptr<int64_t>(), g.data_ptr<int64_t>(), p.numel());
   return cm;

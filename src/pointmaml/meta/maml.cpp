@@ -11,7 +11,9 @@ namespace pointmaml {
 namespace {
 
 double accuracy(const at::Tensor& logits, const at::Tensor& y) {
-  return logits.detach().argmax(-1).eq(y).to(at::kFloat).mean().item<double>();
+  const at::Tensor known = y.ge(0);  // kIgnoreLabel points are not scored
+  const double n = known.sum().item<double>();
+  return n > 0 ? logits.detach().argmax(-1).eq(y).logical_and(known).sum().item<double>() / n : 0.0;
 }
 
 // MAML++'s per-step loss weights: uniform at first, annealed towards the last step.

@@ -13,6 +13,7 @@
 #include "pointmaml/core/log.h"
 #include "pointmaml/core/progress.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/data/task.h"
 #include "pointmaml/meta/run_log.h"
 #include "pointmaml/model/device.h"
 #include "pointmaml/model/optimizer.h"
@@ -22,8 +23,16 @@ namespace fs = std::filesystem;
 namespace pointmaml {
 namespace {
 
-// Blocks [ids] as tensors with mapped labels.
-// The blocks `ids` as tensors on `device`, augmented when `augment` is given.
+// A block label through the label map: padding and unlabelled points (and classes the map
+// ignores) → kIgnoreLabel.
+int64_t mapped_label(uint8_t l, const std::vector<int>& map) {
+  if (l == kPadLabel || l == kUnlabeled) return kIgnoreLabel;
+  if (map.empty()) return l;
+  PM_CHECK(l < map.size(), "train: expected block labels below ", map.size(), " (the label map), got ", int(l));
+  return map[l];
+}
+
+// The blocks `ids` as tensors on `device` with mapped labels, augmented when `augment` is given.
 std::pair<at::Tensor, at::Tensor> gather(const BlockSet& b, const std::vector<int64_t>& ids,
                                          const std::vector<int>& map, const at::Device& device,
                                          const AugmentOptions* augment = nullptr, Rng* rng = nullptr) {
@@ -35,7 +44,7 @@ std::pair<at::Tensor, at::Tensor> gather(const BlockSet& b, const std::vector<in
   for (int64_t i = 0; i < n; ++i) {
     std::copy_n(b.block_data(ids[static_cast<size_t>(i)]), p * kFeatureDim, xd + i * p * kFeatureDim);
     const uint8_t* l = b.block_label(ids[static_cast<size_t>(i)]);
-    for (int64_t j = 0; j < p; ++j) yd[i * p + j] = map.empty() ? l[j] : map[l[j]];
+    for (int64_t j = 0; j < p; ++j) yd[i * p + j] = mapped_label(l[j], map);
   }
   if (augment != nullptr) augment_blocks(xd, yd, n, static_cast<int>(p), b.features, *augment, *rng);
   return {x.to(device), y.to(device)};
@@ -88,7 +97,10 @@ ConfusionMatrix score_blocks(const at::Tensor& pred, const BlockSet& blocks, con
   ConfusionMatrix cm(classes);
   const at::Tensor p = pred.contiguous();
   const int64_t* pd = p.data_ptr<int64_t>();
-  for (size_t i = 0; i < blocks.label.size(); ++i) cm.add(pd[i], map.empty() ? blocks.label[i] : map[blocks.label[i]]);
+  for (size_t i = 0; i < blocks.label.size(); ++i) {
+    const int64_t gt = mapped_label(blocks.label[i], map);
+    if (gt != kIgnoreLabel) cm.add(pd[i], gt);
+  }
   return cm;
 }
 

@@ -159,9 +159,10 @@ FoldedPointNet fold_pointnet(const Params& p, const PointNetOptions& o, const Pa
   return n;
 }
 
-at::Tensor folded_logits(const FoldedPointNet& n, const at::Tensor& rows, const std::vector<int64_t>& lengths) {
-  PM_CHECK(rows.dim() == 2 && rows.size(1) == n.arch.in_dim, "folded_logits: expected rows [R, ", n.arch.in_dim,
-           "], got ", rows.sizes());
+at::Tensor folded_logits(const FoldedPointNet& n, const at::Tensor& rows_in, const std::vector<int64_t>& lengths) {
+  PM_CHECK(rows_in.dim() == 2 && rows_in.size(1) >= n.arch.in_dim,
+           "folded_logits: expected rows [R, >= ", n.arch.in_dim, "], got ", rows_in.sizes());
+  const at::Tensor rows = rows_in.size(1) == n.arch.in_dim ? rows_in : rows_in.narrow(1, 0, n.arch.in_dim);
   PM_CHECK(!lengths.empty() && std::accumulate(lengths.begin(), lengths.end(), int64_t{0}) == rows.size(0) &&
                *std::min_element(lengths.begin(), lengths.end()) >= 1,
            "folded_logits: expected block lengths >= 1 summing to ", rows.size(0));

@@ -191,9 +191,11 @@ Params init_running_stats(const Params& params, const PointNetOptions& o) {
 
 std::vector<std::string> head_param_names() { return {"head.weight", "head.bias"}; }
 
-ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tensor& x, const ForwardOptions& f) {
-  PM_CHECK(x.dim() == 3 && x.size(2) == o.in_dim, "pointnet::forward: expected x [B, P, ", o.in_dim, "], got ",
-           x.sizes());
+ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tensor& x_in, const ForwardOptions& f) {
+  PM_CHECK(x_in.dim() == 3 && x_in.size(2) >= o.in_dim, "pointnet::forward: expected x [B, P, >= ", o.in_dim, "], got ",
+           x_in.sizes());
+  // A 6-d model (COSeg's xyz rgb) reads the first six of the 9 block features.
+  const at::Tensor x = x_in.size(2) == o.in_dim ? x_in : x_in.narrow(2, 0, o.in_dim).contiguous();
   ForwardResult out;
   const int64_t nb = x.size(0), np = x.size(1);
   at::Tensor h = x.reshape({nb * np, o.in_dim});  // rows: every point of every block

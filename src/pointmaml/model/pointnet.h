@@ -19,7 +19,7 @@ Norm parse_norm(const std::string& name);  // "batch" | "group" | "layer" | "non
 std::string norm_name(Norm norm);
 
 struct PointNetOptions {
-  int in_dim = 9;          // PointNet's 9 block features
+  int in_dim = 9;          // PointNet's 9 block features (6: COSeg's xyz rgb, the first six)
   int classes = 13;        // output classes (n-way + background for a task)
   double width = 1.0;      // channel multiplier: 0.25 gives a 16x smaller, CPU-friendly model
   double dropout = 0.3;    // before the last layer (PointNet: keep 0.7)
@@ -62,7 +62,7 @@ struct ForwardResult {
   at::Tensor transform_loss;  // scalar regulariser when tnet, else undefined
 };
 
-/// x: [B, P, in_dim] float → logits [B, P, C].
+/// x: [B, P, F ≥ in_dim] float (the first in_dim features are read) → logits [B, P, C].
 ForwardResult forward(const Params& params, const PointNetOptions& opts, const at::Tensor& x,
                       const ForwardOptions& fwd = {});
 
