@@ -118,6 +118,11 @@ if(POINTMAML_TORCH)
   endif()
 endif()
 
+# The command files are glue (flags, files, calls into the libraries, which do the computing):
+# -O1 builds them in half the time of -O3 with no measurable difference at run time, and
+# `make demo` waits for them.
+set(PM_GLUE_OPT $<$<CONFIG:Release>:-O1>)
+
 # The CLI: one file per subcommand. Files that include the tensor modules need LibTorch. With
 # LibTorch, pointmaml-torch has every command and the torch-free `pointmaml` the data commands,
 # handing the tensor ones to pointmaml-torch (cli/tensor_forward.h): data commands start at once.
@@ -138,7 +143,7 @@ set(PM_CLI_OWN ${CMAKE_SOURCE_DIR}/src/pointmaml/cli/main.cpp ${CMAKE_SOURCE_DIR
 set(PM_CLI_SHARED ${PM_CLI_FREE})
 list(REMOVE_ITEM PM_CLI_SHARED ${PM_CLI_OWN})
 add_library(pointmaml_cli_free OBJECT ${PM_CLI_SHARED})
-target_compile_options(pointmaml_cli_free PRIVATE ${PM_WARNINGS})
+target_compile_options(pointmaml_cli_free PRIVATE ${PM_WARNINGS} ${PM_GLUE_OPT})
 target_compile_definitions(pointmaml_cli_free PRIVATE PM_SOURCE_CONFIGS="${CMAKE_SOURCE_DIR}/configs")
 target_link_libraries(pointmaml_cli_free PRIVATE pointmaml_base CLI11::CLI11)
 target_precompile_headers(pointmaml_cli_free PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)
@@ -147,10 +152,11 @@ list(REMOVE_ITEM PM_CLI_TORCH ${PM_CLI_SHARED})
 if(POINTMAML_TORCH)
   add_executable(pointmaml_cli ${PM_CLI_TORCH} $<TARGET_OBJECTS:pointmaml_cli_free>)
   set_target_properties(pointmaml_cli PROPERTIES OUTPUT_NAME pointmaml-torch)
-  target_compile_options(pointmaml_cli PRIVATE ${PM_WARNINGS})
+  target_compile_options(pointmaml_cli PRIVATE ${PM_WARNINGS} ${PM_GLUE_OPT})
   target_compile_definitions(pointmaml_cli PRIVATE PM_SOURCE_CONFIGS="${CMAKE_SOURCE_DIR}/configs")
   target_link_libraries(pointmaml_cli PRIVATE pointmaml CLI11::CLI11)
-  target_precompile_headers(pointmaml_cli PRIVATE <ATen/ATen.h>)
+  # CLI11, json and fmt too: each command file parses them otherwise (≈ 3 s a file).
+  target_precompile_headers(pointmaml_cli PRIVATE <ATen/ATen.h> <CLI/CLI.hpp> <nlohmann/json.hpp> <fmt/format.h>)
   # tcmalloc keeps the large activation buffers instead of returning them to the OS each step.
   find_library(TCMALLOC_LIBRARY NAMES tcmalloc_minimal tcmalloc)
   if(TCMALLOC_LIBRARY AND NOT POINTMAML_SANITIZE)

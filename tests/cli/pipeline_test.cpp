@@ -370,6 +370,19 @@ TEST(Pipeline, EveryExperimentRunsEndToEnd) {
   }
 }
 
+// Validation every second epoch and after the last: epochs 2 and 3 of 3 (best.ckpt among them).
+TEST(Pipeline, MetaTrainValidatesEveryNthEpochAndTheLast) {
+  std::string out;
+  ASSERT_EQ(sh("meta-train --blocks blocks/Area_1.h5 --out run_val --epochs 3 --val-every 2 --config " + kTiny, &out),
+            0)
+      << out;
+  std::vector<int> validated;
+  for (const Json& e : RunLog::read(path("run_val/log.jsonl")))
+    if (e.contains("val_miou")) validated.push_back(e.at("epoch").get<int>());
+  EXPECT_EQ(validated, (std::vector<int>{2, 3}));
+  EXPECT_TRUE(fs::exists(path("run_val/best.ckpt")));
+}
+
 // COSeg's protocol end to end: blocks voxelised and padded with ignored points, a 6-d model, the
 // 1- and 2-way columns with COSeg's anchors, and a preset that refuses blocks cut otherwise.
 TEST(Pipeline, CrossClassUnderCosegsProtocol) {

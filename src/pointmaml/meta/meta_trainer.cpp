@@ -80,6 +80,7 @@ const Fields<MetaTrainOptions>& MetaTrainOptions::fields() {
           .add("t_query", &M::t_query, "query blocks per class = t * k", Range::at_least(1))
           .add("val_episodes", &M::val_episodes, "validation tasks per epoch (they choose best.ckpt)",
                Range::at_least(0))
+          .add("val_every", &M::val_every, "validate every this many epochs, and after the last", Range::at_least(1))
           .add_at(
               "eval_steps", +[](M& m) -> int& { return m.eval.steps; }, "adaptation steps of validation tasks",
               Range::at_least(0))
@@ -116,7 +117,7 @@ const Fields<MetaTrainOptions>& MetaTrainOptions::fields() {
 Json as_recorded_now(Json config) {
   if (!config.contains("meta_train") || !config["meta_train"].is_object()) return config;
   const Json defaults = MetaTrainOptions{}.to_json();
-  for (const char* k : {"eval_optimizer", "eval_head_only", "eval_dropout", "eval_balance"})
+  for (const char* k : {"eval_optimizer", "eval_head_only", "eval_dropout", "eval_balance", "val_every"})
     if (!config["meta_train"].contains(k)) config["meta_train"][k] = defaults[k];
   return config;
 }
@@ -168,7 +169,7 @@ struct MetaState {
               const at::Device& device) {
     const Checkpoint ck = load_checkpoint(last_path);
     check_resumable(last_path, config, as_recorded_now(ck.config),
-                    {"meta_train.epochs", "meta_train.checkpoint_every", "meta_train.device"});
+                    {"meta_train.epochs", "meta_train.checkpoint_every", "meta_train.device", "meta_train.val_every"});
     theta = ck.params().to(device).clone_leaves();
     adam = Adam(theta, AdamOptions{opts.meta_lr});
     adam.load_state(ck.groups.at("adam.m").to(device), ck.groups.at("adam.v").to(device), ck.state.at("adam_steps"));
@@ -377,7 +378,9 @@ MetaTrainResult meta_train(const MetaTrainInput& in, PointNetOptions arch, const
     if (runlog) runlog->write(g.record(st.step, epoch, gnorm, st.adam.lr(), secs));
     bar.advance(1, fmt::format("loss {:.3f} acc {:.1f}%", ema, 100 * g.query_acc));
     const bool epoch_end = st.step % opts.steps_per_epoch == 0;
-    if (epoch_end && !in.val_tasks.empty()) {
+    // Every val_every-th epoch and the last one (training never reads the validation's streams).
+    const bool validate = epoch_end && ((epoch + 1) % opts.val_every == 0 || st.step == total);
+    if (validate && !in.val_tasks.empty()) {
       const double v = validate_epoch(st, in, arch, opts, device, group, epoch, runlog ? &*runlog : nullptr);
       if (v > st.best) {
         st.best = v;

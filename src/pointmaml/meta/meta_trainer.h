@@ -27,6 +27,7 @@ struct MetaTrainOptions {
   MamlOptions maml;
   int n_way = 2, k_shot = 2, t_query = 1;  // tasks: n-way k-shot, t·k query blocks per class
   int val_episodes = 20;                   // fixed validation tasks per epoch (0: none)
+  int val_every = 1;                       // validate after every val_every-th epoch and the last
   AdaptOptions eval;                       // adaptation at validation/test time (steps, β)
   int checkpoint_every = 25;               // meta-steps between last.ckpt writes
   double explode_ratio = 50;               // stop when the loss exceeds this × its first value
