@@ -120,13 +120,15 @@ void bind_data(py::module_& m) {
   m.def(
       "make_blocks",
       [](const Cloud& cloud, double block_size, double stride, int points, int min_points, const std::string& features,
-         uint64_t seed) {
+         double voxel, const std::string& padding, uint64_t seed) {
         BlockOptions o;
         o.block_size = block_size;
         o.stride = stride;
         o.points = points;
         o.min_points = min_points;
         o.features = parse_feature_mode(features);
+        o.voxel = voxel;
+        o.padding = parse_padding(padding);
         o.seed = seed;
         validate(o);
         py::gil_scoped_release free;
@@ -135,7 +137,9 @@ void bind_data(py::module_& m) {
       py::arg("cloud"), py::kw_only(), py::arg("block_size") = BlockOptions{}.block_size,
       py::arg("stride") = BlockOptions{}.stride, py::arg("points") = BlockOptions{}.points,
       py::arg("min_points") = BlockOptions{}.min_points, py::arg("features") = "pointnet",
-      py::arg("seed") = BlockOptions{}.seed, "`pointmaml blocks` for one cloud: 1 m blocks of `points` points each.");
+      py::arg("voxel") = BlockOptions{}.voxel, py::arg("padding") = "repeat", py::arg("seed") = BlockOptions{}.seed,
+      "`pointmaml blocks` for one cloud: 1 m blocks of `points` points each (features pointnet | normalized | "
+      "xyzrgb; voxel > 0 keeps one point per cube first; padding repeat | ignored, COSeg's: repeats labelled 254).");
   m.def(
       "save_blocks",
       [](const std::string& path, const BlockSet& blocks, int gzip_level) {

@@ -46,6 +46,19 @@ class PrepareAndBlocks(unittest.TestCase):
                 # features[:, :, 6:9]: xyz over the room's extent; labels are the room's at point_index
                 np.testing.assert_array_equal(mine.label, cloud.label[mine.point_index])
 
+    def test_coseg_blocks_pad_with_ignored_points(self):
+        cloud = pointmaml.read_cloud(fixture.path("prepared/Area_1_office_1.npy"))
+        b = pointmaml.make_blocks(cloud, points=512, voxel=0.02, padding="ignored", features="xyzrgb", stride=1.0)
+        self.assertGreater(len(b), 0)
+        self.assertEqual(b.features, "xyzrgb")
+        pads = b.label == 254
+        self.assertTrue(pads.any())  # 1 m blocks of this sparse room hold fewer than 512 points
+        np.testing.assert_array_equal(b.data[:, :, 6:9], 0)
+        plain = pointmaml.make_blocks(cloud, points=512, stride=1.0)
+        self.assertFalse((plain.label == 254).any())
+        with self.assertRaisesRegex(Exception, "repeat, ignored"):
+            pointmaml.make_blocks(cloud, padding="none")
+
     def test_block_store_round_trip_and_views(self):
         b = pointmaml.load_blocks(fixture.blocks_file())
         self.assertEqual(b.data.shape, (len(b), 128, 9))
