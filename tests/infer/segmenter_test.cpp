@@ -20,14 +20,7 @@ using namespace pointmaml;
 
 namespace {
 
-PointNetOptions arch(Norm norm) {
-  PointNetOptions o;
-  o.width = 0.125;
-  o.classes = 4;
-  o.dropout = 0.0;
-  o.norm = norm;
-  return o;
-}
+PointNetOptions arch(Norm norm) { return fixtures::small_pointnet(0.125, 4, norm); }
 
 // A 3 m × 2 m × 1.5 m room, corners included so the grid is exactly 0..3 × 0..2.
 Room test_room(int64_t n, uint64_t seed) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <torch/csrc/autograd/autograd.h>
 
+#include "model/random_weights.h"
 #include "pointmaml/data/task.h"
 #include "pointmaml/meta/adapt.h"
 #include "pointmaml/meta/baselines.h"
@@ -13,14 +14,7 @@ using namespace pointmaml;
 
 namespace {
 
-PointNetOptions tiny(Norm norm = Norm::kNone) {
-  PointNetOptions o;
-  o.width = 0.0625;
-  o.classes = 3;
-  o.dropout = 0.0;
-  o.norm = norm;
-  return o;
-}
+PointNetOptions tiny(Norm norm = Norm::kNone) { return fixtures::small_pointnet(0.0625, 3, norm); }
 
 at::Tensor longs(const std::vector<int64_t>& v) { return at::tensor(at::ArrayRef<int64_t>(v)); }
 

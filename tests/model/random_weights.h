@@ -5,6 +5,16 @@
 
 namespace pointmaml::fixtures {
 
+/// A small PointNet for tests: `width` of the paper's channels, no dropout.
+inline PointNetOptions small_pointnet(double width, int classes, Norm norm = Norm::kBatch) {
+  PointNetOptions o;
+  o.width = width;
+  o.classes = classes;
+  o.dropout = 0.0;
+  o.norm = norm;
+  return o;
+}
+
 /// γ ~ U(0.5, 1.5), β ~ N(0, 0.2²), T-Net output layers ~ N(0, 0.05²); the rest as init_pointnet.
 inline Params random_pointnet(const PointNetOptions& o, uint64_t seed) {
   Params p = init_pointnet(o, seed);
