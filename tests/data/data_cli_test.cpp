@@ -84,6 +84,9 @@ TEST_F(DataCli, BlocksPerAreaAndEpisodes) {
       run_cli("--quiet --threads 2 blocks --prepared " + path("rooms") + " --out-dir " + path("blocks") + opts);
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("chair"));
+  // The table counts episode-able blocks by the experiments' rule for 128-point blocks:
+  // max(5% of 128, 100·128/2048) = 6.4 points, not 100.
+  EXPECT_THAT(r.output, HasSubstr("(episode-able: at least 6 points of the class in the block)"));
   BlockOptions o;
   o.points = 128;
   o.min_points = 50;

@@ -35,7 +35,7 @@ struct Opts {
   std::string padding = pointmaml::padding_name(pointmaml::BlockOptions{}.padding);
   std::string class_map;
   pointmaml::BlockOptions blocks;
-  pointmaml::ClassIndexOptions index;
+  pointmaml::ClassIndexOptions index{pointmaml::ClassIndexOptions{}.min_fraction, -1};  // -1: as the experiments
 };
 
 // "Area_6" or "6" → 6.
@@ -124,8 +124,10 @@ void print_class_table(const pointmaml::BlockSet& blocks, const std::vector<std:
   // Blocks holding any point of a class, beside those that count for episodes.
   const ClassIndex any = build_class_index(blocks, c, {0.0, 0});
   ClassIndexOptions counted = options;
-  if (std::max(options.min_fraction * blocks.points, double(options.min_points)) > blocks.points) {
-    log::warn("blocks: --min-class-points {} exceeds the {} points per block; the table uses {}", options.min_points,
+  // By default the rule the experiments apply to these blocks (class_index_options: 100 points scaled to P).
+  if (options.min_points < 0) counted.min_points = class_index_options(blocks.points).min_points;
+  if (std::max(counted.min_fraction * blocks.points, double(counted.min_points)) > blocks.points) {
+    log::warn("blocks: --min-class-points {} exceeds the {} points per block; the table uses {}", counted.min_points,
               blocks.points, blocks.points);
     counted.min_points = blocks.points;
   }
@@ -207,8 +209,9 @@ void setup(CLI::App& app) {
   app.add_option("--class-map", o->class_map, "class-map file (default: S3DIS's 13 classes)");
   app.add_option("--min-fraction", o->index.min_fraction, "table: fraction of a block a class needs to count")
       ->capture_default_str();
-  app.add_option("--min-class-points", o->index.min_points, "table: points of a class a block needs to count")
-      ->capture_default_str();
+  app.add_option("--min-class-points", o->index.min_points,
+                 "table: points of a class a block needs to count (default: as the experiments, 100 scaled by "
+                 "points/2048)");
   app.callback([o] { run(*o); });
 }
 
