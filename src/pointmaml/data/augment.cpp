@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "pointmaml/core/check.h"
+#include "pointmaml/data/block_features.h"
 
 namespace pointmaml {
 
@@ -68,21 +69,7 @@ void move_points(float* x, int points, FeatureMode mode, const AugmentOptions& o
     // kPointNet's z is the height above the room's floor: jitter only, no scale.
     q[2] = static_cast<float>((local ? scale * q[2] : q[2]) + jit());
   }
-  if (!local || points == 0) return;
-  double lo[3] = {1e30, 1e30, 1e30}, hi[3] = {-1e30, -1e30, -1e30};
-  for (int p = 0; p < points; ++p)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], static_cast<double>(x[p * kFeatureDim + a]));
-      hi[a] = std::max(hi[a], static_cast<double>(x[p * kFeatureDim + a]));
-    }
-  for (int p = 0; p < points; ++p) {
-    float* q = x + p * kFeatureDim;
-    for (int a = 0; a < 3; ++a) {
-      const double d = q[a] - lo[a], ext = hi[a] - lo[a];
-      q[a] = static_cast<float>(d);
-      q[6 + a] = mode == FeatureMode::kBlockNormalized && ext > 0 ? static_cast<float>(d / ext) : 0.0f;
-    }
-  }
+  rederive_block_local(x, points, mode);
 }
 
 // Each dropped point becomes a copy of a kept one (labels travel with the caller's copy map).

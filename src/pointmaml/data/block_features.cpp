@@ -53,6 +53,24 @@ void blocks_holding(double s, double block_size, double stride, int64_t n, int64
   while (hi >= lo && !inside(hi)) --hi;
 }
 
+void rederive_block_local(float* x, int64_t points, FeatureMode mode) {
+  if (mode == FeatureMode::kPointNet || points == 0) return;
+  double lo[3] = {1e30, 1e30, 1e30}, hi[3] = {-1e30, -1e30, -1e30};
+  for (int64_t p = 0; p < points; ++p)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], static_cast<double>(x[p * kFeatureDim + a]));
+      hi[a] = std::max(hi[a], static_cast<double>(x[p * kFeatureDim + a]));
+    }
+  for (int64_t p = 0; p < points; ++p) {
+    float* q = x + p * kFeatureDim;
+    for (int a = 0; a < 3; ++a) {
+      const double d = q[a] - lo[a], ext = hi[a] - lo[a];
+      q[a] = static_cast<float>(d);
+      q[6 + a] = mode == FeatureMode::kBlockNormalized && ext > 0 ? static_cast<float>(d / ext) : 0.0f;
+    }
+  }
+}
+
 void block_features(const Room& room, const RoomFrame& frame, FeatureMode mode, double block_size, double stride,
                     int64_t bx, int64_t by, const int64_t* rows, int64_t count, float* out) {
   const float* xyz = room.xyz.data();

@@ -37,6 +37,11 @@ int64_t block_count(double extent, double block_size, double stride);
 /// none; never the case for 0 ≤ s ≤ extent on a grid from block_count).
 void blocks_holding(double s, double block_size, double stride, int64_t n, int64_t& lo, int64_t& hi);
 
+/// After the points of a block changed (moved, or a subset taken): re-derives the features that
+/// depend on the block's points, from its xyz channels: block-local xyz from their minimum and, for
+/// kBlockNormalized, xyz normalised by their extent. kPointNet's features do not depend on them.
+void rederive_block_local(float* x, int64_t points, FeatureMode mode);
+
 /// Features of the `count` points `rows` of `room` in block (bx, by): out [count, 9] float32.
 void block_features(const Room& room, const RoomFrame& frame, FeatureMode mode, double block_size, double stride,
                     int64_t bx, int64_t by, const int64_t* rows, int64_t count, float* out);

@@ -8,6 +8,7 @@
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/data/block_features.h"
 
 namespace pointmaml {
 namespace {
@@ -57,19 +58,7 @@ void copy_features(const BlockSet& blocks, int64_t b, const std::vector<int>& ro
   const float* x = blocks.block_data(b);
   for (size_t q = 0; q < rows.size(); ++q)
     std::copy_n(x + static_cast<int64_t>(rows[q]) * kFeatureDim, kFeatureDim, out + q * kFeatureDim);
-  if (!rederive || blocks.features == FeatureMode::kPointNet || rows.empty()) return;
-  for (int a = 0; a < 3; ++a) {
-    float lo = out[a], hi = out[a];
-    for (size_t q = 1; q < rows.size(); ++q) {
-      lo = std::min(lo, out[q * kFeatureDim + a]);
-      hi = std::max(hi, out[q * kFeatureDim + a]);
-    }
-    for (size_t q = 0; q < rows.size(); ++q) {
-      float* f = out + q * kFeatureDim;
-      f[a] -= lo;
-      if (blocks.features == FeatureMode::kBlockNormalized) f[6 + a] = hi > lo ? f[a] / (hi - lo) : 0.0f;
-    }
-  }
+  if (rederive) rederive_block_local(out, static_cast<int64_t>(rows.size()), blocks.features);
 }
 
 // Copies blocks `ids` into `batch` with labels mapped through `lut` (kRefused: an Error). With
