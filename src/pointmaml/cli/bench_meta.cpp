@@ -13,6 +13,7 @@
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/meta/adapt.h"
 #include "pointmaml/meta/maml.h"
+#include "pointmaml/model/batch_norm_relu.h"
 #include "pointmaml/model/device.h"
 #include "pointmaml/model/gemm.h"
 #include "pointmaml/model/optimizer.h"
@@ -29,6 +30,7 @@ double peak_rss_mb() {
 
 struct MetaOpts {
   int points = 4096, tasks = 2, blocks = 2, classes = 3, order = 2, inner_steps = 1, steps = 5, second_order_steps = 0;
+  std::string kernels = "fused";
   double width = 1.0;
   std::string device = "cpu";
   std::string precision = "fp32";
@@ -46,6 +48,9 @@ std::string gemm_name() { return fast_gemm_enabled() ? "onednn" : "torch"; }
 void run_meta(const MetaOpts& o) {
   set_torch_threads(cli::global().threads);
   select_gemm(o.gemm);
+  // --kernels torch: LibTorch's batch norm, ReLU, amax and dropout, to measure what the fused ones bring.
+  PM_CHECK(o.kernels == "fused" || o.kernels == "torch", "bench: expected --kernels fused or torch, got ", o.kernels);
+  set_fused_kernels(o.kernels == "fused");
   const at::Device dev = parse_device(o.device);
   PointNetOptions arch;
   arch.classes = o.classes;
@@ -92,10 +97,11 @@ void run_meta(const MetaOpts& o) {
   const double flops = (3 * fwd * o.inner_steps + 3 * fwd) * (o.order == 2 ? 2 : 1);
   std::printf(
       "pointmaml ms_per_step=%.1f min=%.1f max=%.1f gflop_per_step=%.1f gflops=%.1f peak_rss_mb=%.0f threads=%d "
-      "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g precision=%s gemm=%s loss=%.4f\n",
+      "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g precision=%s gemm=%s kernels=%s "
+      "loss=%.4f\n",
       med, ms.front(), ms.back(), flops / 1e9, flops / 1e6 / med, peak_rss_mb(), at::get_num_threads(),
       o.device.c_str(), o.points, o.tasks, o.blocks, o.order, o.inner_steps, o.width, o.precision.c_str(),
-      gemm_name().c_str(), loss);
+      gemm_name().c_str(), fused_kernels_enabled() ? "fused" : "torch", loss);
 }
 
 struct InferOpts {
@@ -179,6 +185,9 @@ void setup_meta(CLI::App& app) {
   app.add_option("--precision", o->precision, "fp32, or bf16 (mixed: the segmentation head's GEMMs in bfloat16)")
       ->capture_default_str();
   app.add_option("--gemm", o->gemm, "onednn (oneDNN's sgemm where built with it) or torch (at::mm)")
+      ->capture_default_str();
+  app.add_option("--kernels", o->kernels,
+                 "fused (batch norm + ReLU, block max and dropout as one pass each) or torch (LibTorch's own)")
       ->capture_default_str();
   app.callback([o] { run_meta(*o); });
 }

@@ -1,9 +1,12 @@
 #include "pointmaml/model/pointnet.h"
 
 #include <cmath>
+#include <tuple>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/model/batch_norm_relu.h"
+#include "pointmaml/model/block_ops.h"
 #include "pointmaml/model/checkpoint.h"
 #include "pointmaml/model/gemm.h"
 
@@ -78,14 +81,23 @@ at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions
   return h;
 }
 
-at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& lin,
-                 const std::string& norm, const ForwardOptions& f, int64_t blocks, bool bf16 = false) {
-  return at::relu(normalize(linear(h, p, lin, bf16), p, o, norm, f, blocks));
+// relu(normalize(h)): batch norm over the batch's statistics as one fused operation
+// (model/batch_norm_relu.h), any other norm as normalize then relu.
+at::Tensor normalize_relu(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& name,
+                          const ForwardOptions& f, int64_t blocks) {
+  if (o.norm != Norm::kBatch || f.use_running_stats) return at::relu(normalize(h, p, o, name, f, blocks));
+  at::Tensor rm, rv;
+  if (f.running != nullptr && f.update_running) {
+    rm = f.running->at(name + ".running_mean");
+    rv = f.running->at(name + ".running_var");
+  }
+  return batch_norm_relu(h, p[name + ".weight"], p[name + ".bias"], rm, rv, f.momentum, 1e-5);
 }
 
-// Max over the points of each block: rows [B·P, C] → [B, C]. amax, not max: max also finds the
-// indices and is 10-25x slower here.
-at::Tensor block_max(const at::Tensor& h, int64_t blocks) { return h.view({blocks, -1, h.size(1)}).amax(1); }
+at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& lin,
+                 const std::string& norm, const ForwardOptions& f, int64_t blocks, bool bf16 = false) {
+  return normalize_relu(linear(h, p, lin, bf16), p, o, norm, f, blocks);
+}
 
 // T-Net: rows [B·P, k] → transform [B, k, k] (identity at initialisation).
 at::Tensor tnet(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& pre, int k,
@@ -213,7 +225,8 @@ ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tenso
       out.transform_loss = orthogonality(a) * o.tnet_reg;
     }
   }
-  at::Tensor g = block_max(h, nb);  // [B, 1024]
+  at::Tensor g;  // [B, 1024]
+  std::tie(h, g) = rows_and_block_max(h, nb);
   g = layer(g, p, o, "fc1", "fc1_bn", f, nb);
   g = layer(g, p, o, "fc2", "fc2_bn", f, nb);
   const at::Tensor& w1 = p["seg1.weight"];
@@ -222,10 +235,10 @@ ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tenso
   // W·[h; g] + b = W_h·h + (W_g·g + b): the global part once per block, broadcast over points.
   const at::Tensor gpart = at::addmm(p["seg1.bias"], g, wg.t());  // [B, 512]
   at::Tensor s = (mm(h, w1.narrow(1, 0, ch), f.bf16).view({nb, np, -1}) + gpart.unsqueeze(1)).view({nb * np, -1});
-  s = at::relu(normalize(s, p, o, "seg1_bn", f, nb));
+  s = normalize_relu(s, p, o, "seg1_bn", f, nb);
   s = layer(s, p, o, "seg2", "seg2_bn", f, nb, f.bf16);
   out.features = s.view({nb, np, -1});
-  if (f.train && o.dropout > 0) s = at::dropout(s, o.dropout, true);
+  if (f.train && o.dropout > 0) s = dropout(s, o.dropout);
   out.logits = linear(s, p, "head", f.bf16).view({nb, np, -1});  // [B, P, C]
   return out;
 }
