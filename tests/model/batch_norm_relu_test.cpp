@@ -124,3 +124,22 @@ TEST(BatchNormRelu, RefusesWhatItCannotDo) {
   EXPECT_THROW(torch::autograd::grad({(g[0] * g[0]).sum()}, {big.x}, {}, true, true), Error);
   EXPECT_NO_THROW(torch::autograd::grad({(g[0] * g[0]).sum()}, {big.x}));
 }
+
+TEST(BatchNormRelu, ASecondOrderGraphIsFreedWithItsTensors) {
+  // Every meta-step builds such a graph; a reference cycle through a node's saved outputs would
+  // keep each one alive (memory growing step after step).
+  const Switch sw(true);
+  c10::weak_intrusive_ptr<c10::TensorImpl> gx_alive{c10::intrusive_ptr<c10::TensorImpl>()},
+      gw_alive{c10::intrusive_ptr<c10::TensorImpl>()};
+  {
+    const Inputs in = inputs(64, 8, 9);
+    const at::Tensor y = batch_norm_relu(in.x, in.weight, in.bias, {}, {}, 0.1, 1e-5);
+    const auto g = torch::autograd::grad({(at::mm(y, in.upstream).tanh()).sum()}, {in.x, in.weight}, {}, true, true);
+    gx_alive = c10::weak_intrusive_ptr<c10::TensorImpl>(g[0].getIntrusivePtr());
+    gw_alive = c10::weak_intrusive_ptr<c10::TensorImpl>(g[1].getIntrusivePtr());
+    (g[0].sum() + g[1].sum()).backward();
+    EXPECT_FALSE(gw_alive.expired());
+  }
+  EXPECT_TRUE(gx_alive.expired());
+  EXPECT_TRUE(gw_alive.expired());
+}

@@ -207,8 +207,10 @@ struct BnReluBackward : public torch::autograd::Function<BnReluBackward> {
     ctx->saved_data["y"] = y;
     ctx->saved_data["mean"] = mean;
     ctx->saved_data["rstd"] = rstd;
-    ctx->saved_data["sum_gz"] = sum_gz;
-    ctx->saved_data["sum_gzx"] = sum_gzx;
+    // Detached: the returned tensors become this node's outputs (their grad_fn is this node), and
+    // holding them here would make a cycle that keeps every meta-step's graph alive.
+    ctx->saved_data["sum_gz"] = sum_gz.detach();
+    ctx->saved_data["sum_gzx"] = sum_gzx.detach();
     return {gx, sum_gzx, sum_gz};
   }
 
