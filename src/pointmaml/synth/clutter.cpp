@@ -219,6 +219,87 @@ void add_fan(RoomBuilder& b, int obj, const Pose& pose, const SharedMaterials& m
   b.add_box(obj, pose, {0, 0, 1.05}, {0.22, 0.08, 0.22}, 0, m.any);
 }
 
+// ---- a building site's clutter
+// ------------------------------------------------------------------
+
+// Two rails and rungs, upright (boxes have no tilt), and a platform on top.
+void add_step_ladder(RoomBuilder& b, int obj, const Pose& pose, const SharedMaterials&) {
+  Rng& rng = b.rng;
+  const Material metal = plain(vary(rng.bernoulli(0.5) ? Rgb{176, 176, 180} : Rgb{200, 160, 40}, rng), 5.0);
+  const double h = rng.uniform(1.2, 2.0), w = rng.uniform(0.22, 0.3);
+  for (int s = -1; s <= 1; s += 2)
+    for (int f = -1; f <= 1; f += 2) b.add_box(obj, pose, {s * w, f * 0.25, h / 2}, {0.02, 0.012, h / 2}, 0, metal);
+  const int rungs = static_cast<int>(h / 0.28);
+  for (int k = 1; k <= rungs; ++k) b.add_box(obj, pose, {0, -0.25, k * h / (rungs + 1)}, {w, 0.04, 0.01}, 0, metal);
+  b.add_box(obj, pose, {0, 0, h + 0.015}, {w + 0.02, 0.28, 0.015}, 0, metal);
+}
+
+void add_toolbox(RoomBuilder& b, int obj, const Pose& pose, const SharedMaterials& m) {
+  Rng& rng = b.rng;
+  const Rgb colours[] = {{190, 30, 30}, {30, 60, 150}, {40, 40, 40}, {220, 170, 20}};
+  const Material body = plain(vary(colours[rng.uniform_int(4)], rng), 6.0);
+  const double w = rng.uniform(0.22, 0.32), d = rng.uniform(0.1, 0.14), h = rng.uniform(0.12, 0.2);
+  b.add_box(obj, pose, {0, 0, h / 2}, {w, d, h / 2}, 0, body);
+  b.add_box(obj, pose, {0, 0, h + 0.04}, {w * 0.5, 0.015, 0.012}, 0, m.dark);  // the handle
+}
+
+// An open pail: its wall as a ring of thin boxes, so the inside shows.
+void add_bucket(RoomBuilder& b, int obj, const Pose& pose, const SharedMaterials& m) {
+  Rng& rng = b.rng;
+  const double r = rng.uniform(0.13, 0.17), h = rng.uniform(0.28, 0.38);
+  const int staves = 14;
+  for (int k = 0; k < staves; ++k) {
+    const double a = 2 * kPi * k / staves;
+    b.add_box(obj, pose, {r * std::cos(a), r * std::sin(a), h / 2}, {0.006, r * kPi / staves + 0.004, h / 2}, a, m.any);
+  }
+  b.add_cylinder(obj, pose, {0, 0, 0}, r, 0.01, m.any);
+}
+
+void add_cable_reel(RoomBuilder& b, int obj, const Pose& pose, const SharedMaterials& m) {
+  Rng& rng = b.rng;
+  const double r = rng.uniform(0.15, 0.25);
+  const Material cable = plain(vary(rng.bernoulli(0.5) ? Rgb{230, 120, 20} : Rgb{30, 30, 30}, rng), 4.0);
+  b.add_cylinder(obj, pose, {0, 0, 0}, r, 0.03, m.dark);
+  const double core = rng.uniform(0.15, 0.3);
+  b.add_cylinder(obj, pose, {0, 0, 0.03}, r * 0.8, core, cable);
+  b.add_cylinder(obj, pose, {0, 0, 0.03 + core}, r, 0.03, m.dark);
+}
+
+// A heap of sacks or cloth: boxes of random sizes and turns piled unevenly.
+void add_sacks(RoomBuilder& b, int obj, const Pose& pose, const SharedMaterials&) {
+  Rng& rng = b.rng;
+  const Material cloth = speckled(vary(rng.bernoulli(0.5) ? Rgb{196, 184, 150} : Rgb{110, 116, 96}, rng), 0.8, 10.0);
+  const int n = 3 + static_cast<int>(rng.uniform_int(4));
+  for (int k = 0; k < n; ++k) {
+    const double hz = rng.uniform(0.06, 0.12);
+    b.add_box(obj, pose, {rng.uniform(-0.2, 0.2), rng.uniform(-0.15, 0.15), hz + (k >= 3 ? 0.16 : 0.0)},
+              {rng.uniform(0.12, 0.25), rng.uniform(0.1, 0.18), hz}, rng.uniform(-1.5, 1.5), cloth);
+  }
+}
+
+// Loose cables on the floor: a random walk of thin segments.
+void add_cables(RoomBuilder& b, int obj, const Pose& pose, const SharedMaterials&) {
+  Rng& rng = b.rng;
+  const Material cable = plain(vary(rng.bernoulli(0.6) ? Rgb{28, 28, 30} : Rgb{220, 100, 20}, rng), 4.0);
+  double x = 0, y = 0, heading = rng.uniform(0, 2 * kPi);
+  const int n = 4 + static_cast<int>(rng.uniform_int(5));
+  for (int k = 0; k < n; ++k) {
+    const double len = rng.uniform(0.1, 0.3);
+    const double cx = x + std::cos(heading) * len / 2, cy = y + std::sin(heading) * len / 2;
+    b.add_box(obj, pose, {cx, cy, 0.008}, {len / 2, 0.008, 0.008}, heading, cable);
+    x += std::cos(heading) * len;
+    y += std::sin(heading) * len;
+    heading += rng.uniform(-0.9, 0.9);
+  }
+}
+
+void add_bottle(RoomBuilder& b, int obj, const Pose& pose, const SharedMaterials& m) {
+  Rng& rng = b.rng;
+  const double r = rng.uniform(0.03, 0.045), h = rng.uniform(0.15, 0.24);
+  b.add_cylinder(obj, pose, {0, 0, 0}, r, h * 0.7, m.any);
+  b.add_cylinder(obj, pose, {0, 0, h * 0.7}, r * 0.4, h * 0.3, m.any);
+}
+
 using ClutterBuilder = void (*)(RoomBuilder&, int, const Pose&, const SharedMaterials&);
 
 // A switch, not a table indexed by the enum: the compiler then flags a kind
@@ -277,6 +358,20 @@ ClutterBuilder builder_for(ClutterKind kind) {
       return add_cart;
     case ClutterKind::kFan:
       return add_fan;
+    case ClutterKind::kStepLadder:
+      return add_step_ladder;
+    case ClutterKind::kToolbox:
+      return add_toolbox;
+    case ClutterKind::kBucket:
+      return add_bucket;
+    case ClutterKind::kCableReel:
+      return add_cable_reel;
+    case ClutterKind::kSacks:
+      return add_sacks;
+    case ClutterKind::kCables:
+      return add_cables;
+    case ClutterKind::kBottle:
+      return add_bottle;
   }
   return nullptr;
 }
@@ -311,6 +406,10 @@ constexpr Footprint kFootprints[] = {
     {ClutterKind::kPcTower, 0.2, 0.46},     {ClutterKind::kBag, 0.4, 0.4},
     {ClutterKind::kPipe, 0.15, 0.15},       {ClutterKind::kEquipment, 0.9, 0.7},
     {ClutterKind::kCart, 0.8, 0.5},         {ClutterKind::kFan, 0.44, 0.44},
+    {ClutterKind::kStepLadder, 0.66, 0.6},  {ClutterKind::kToolbox, 0.64, 0.28},
+    {ClutterKind::kBucket, 0.36, 0.36},     {ClutterKind::kCableReel, 0.5, 0.5},
+    {ClutterKind::kSacks, 0.9, 0.7},        {ClutterKind::kCables, 1.2, 1.2},
+    {ClutterKind::kBottle, 0.1, 0.1},
 };
 
 void clutter_footprint(ClutterKind k, double& w, double& d) {
@@ -331,7 +430,8 @@ void clutter_on_support(RoomBuilder& b, int support, int count, SupportItems ite
                                            ClutterKind::kPapers,   ClutterKind::kBooks,  ClutterKind::kLamp,
                                            ClutterKind::kPhone,    ClutterKind::kCup,    ClutterKind::kPapers};
   static const ClutterKind table_kinds[] = {ClutterKind::kCup,    ClutterKind::kPapers, ClutterKind::kBooks,
-                                            ClutterKind::kLaptop, ClutterKind::kCup,    ClutterKind::kPhone};
+                                            ClutterKind::kLaptop, ClutterKind::kCup,    ClutterKind::kPhone,
+                                            ClutterKind::kBottle};
   for (int k = 0; k < count; ++k) {
     ClutterKind kind;
     if (desk && k == 0) {
@@ -339,7 +439,7 @@ void clutter_on_support(RoomBuilder& b, int support, int count, SupportItems ite
     } else if (desk) {
       kind = desk_kinds[rng.uniform_int(9)];
     } else {
-      kind = table_kinds[rng.uniform_int(6)];
+      kind = table_kinds[rng.uniform_int(7)];
     }
     double w, d;
     clutter_footprint(kind, w, d);

@@ -36,6 +36,15 @@ enum class ClutterKind {
   kEquipment,
   kCart,
   kFan,
+  // what a construction robot meets besides the office's: irregular, thin or open shapes
+  kStepLadder,
+  kToolbox,
+  kBucket,
+  kCableReel,
+  kSacks,
+  kCables,
+  // on tables, again
+  kBottle,
 };
 /// One clutter object at `pose` (floor or a support's top).
 int add_clutter(RoomBuilder& b, const Pose& pose, ClutterKind kind);
