@@ -1,6 +1,6 @@
 // The clutter builders of a building site (ladders, toolboxes, buckets, cable reels, sacks,
-// cables) and the table's bottles: each adds one clutter object of its own surfaces, standing
-// within its placement footprint on the floor, and different draws give different shapes.
+// cables) and the table's bottles, which randomised rooms add after the furniture: each adds one clutter object of its
+// own surfaces, standing within its placement footprint on the floor, and different draws give different shapes.
 #include "pointmaml/synth/clutter.h"
 
 #include <gtest/gtest.h>
@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pointmaml/synth/generator.h"
 #include "pointmaml/synth/styles.h"
 
 using namespace pointmaml;
@@ -60,4 +61,27 @@ TEST(SynthClutter, BuildingSiteKindsAreClutterWithinTheirFootprints) {
     EXPECT_NE(kind == ClutterKind::kCables ? a.reach : a.top, kind == ClutterKind::kCables ? b.reach : b.top)
         << static_cast<int>(kind);
   }
+}
+
+TEST(SynthClutter, RandomisedRoomsAddSiteClutterAndKeepTheRest) {
+  SynthOptions plain;
+  SynthOptions random = plain;
+  random.randomize = 1;
+  const std::vector<SynthRoomSpec> a = plan_area(2, plain), b = plan_area(2, random);
+  ASSERT_EQ(a.size(), b.size());
+  size_t added = 0;
+  for (size_t r = 0; r < a.size(); ++r) {
+    // Every object of the plain room is there, in the same place; the site clutter comes after.
+    ASSERT_GE(b[r].objects.size(), a[r].objects.size()) << a[r].name;
+    ASSERT_GE(b[r].solids.size(), a[r].solids.size()) << a[r].name;
+    for (size_t o = 0; o < a[r].objects.size(); ++o) EXPECT_EQ(a[r].objects[o].kind, b[r].objects[o].kind);
+    for (size_t k = 0; k < a[r].solids.size(); ++k) {
+      EXPECT_EQ(a[r].solids[k].center.x, b[r].solids[k].center.x) << a[r].name;
+      EXPECT_EQ(a[r].solids[k].center.y, b[r].solids[k].center.y) << a[r].name;
+    }
+    for (size_t o = a[r].objects.size(); o < b[r].objects.size(); ++o) EXPECT_EQ(b[r].objects[o].label, kClutter);
+    added += b[r].objects.size() - a[r].objects.size();
+    EXPECT_EQ(a[r].scan.scanners.size(), b[r].scan.scanners.size()) << a[r].name;
+  }
+  EXPECT_GT(added, a.size()) << "more than one site item per room on average";
 }

@@ -115,7 +115,9 @@ async function main() {
     await p2.page.goto('file://' + path.join(dir, 'small.html'));
     await p2.page.waitForFunction(() => window.pointmaml && window.pointmaml.ready, { timeout: 20000 });
     const text = await p2.page.$eval('.pm-count', (e) => e.textContent);
-    t.check('a subsampled cloud shows how many of its points are drawn', text.includes('showing 3,000 of 8,099'), text);
+    const total = ref.truth.length.toLocaleString('en-US');
+    t.check('a subsampled cloud shows how many of its points are drawn', text.includes(`showing 3,000 of ${total}`),
+      `${text} (the room has ${total} points)`);
   } finally {
     await browser.close();
   }

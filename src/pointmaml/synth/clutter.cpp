@@ -430,8 +430,7 @@ void clutter_on_support(RoomBuilder& b, int support, int count, SupportItems ite
                                            ClutterKind::kPapers,   ClutterKind::kBooks,  ClutterKind::kLamp,
                                            ClutterKind::kPhone,    ClutterKind::kCup,    ClutterKind::kPapers};
   static const ClutterKind table_kinds[] = {ClutterKind::kCup,    ClutterKind::kPapers, ClutterKind::kBooks,
-                                            ClutterKind::kLaptop, ClutterKind::kCup,    ClutterKind::kPhone,
-                                            ClutterKind::kBottle};
+                                            ClutterKind::kLaptop, ClutterKind::kCup,    ClutterKind::kPhone};
   for (int k = 0; k < count; ++k) {
     ClutterKind kind;
     if (desk && k == 0) {
@@ -439,7 +438,7 @@ void clutter_on_support(RoomBuilder& b, int support, int count, SupportItems ite
     } else if (desk) {
       kind = desk_kinds[rng.uniform_int(9)];
     } else {
-      kind = table_kinds[rng.uniform_int(7)];
+      kind = table_kinds[rng.uniform_int(6)];
     }
     double w, d;
     clutter_footprint(kind, w, d);
@@ -575,6 +574,25 @@ int scatter_floor_clutter(RoomBuilder& b, int count, const std::vector<ClutterKi
     if (!pose) continue;
     add_clutter(b, *pose, kind);
     ++placed;
+  }
+  return placed;
+}
+
+int add_site_clutter(RoomBuilder& b, double amount) {
+  static const std::vector<ClutterKind> floor_kinds = {ClutterKind::kStepLadder, ClutterKind::kToolbox,
+                                                       ClutterKind::kBucket,     ClutterKind::kCableReel,
+                                                       ClutterKind::kSacks,      ClutterKind::kCables};
+  Rng& rng = b.rng;
+  const int on_floor = static_cast<int>(std::lround(amount * rng.uniform(0.0, 4.0)));
+  int placed = scatter_floor_clutter(b, on_floor, floor_kinds, 0.5);
+  // A bottle or two on the room's tables and shelves.
+  const int bottles = static_cast<int>(std::lround(amount * rng.uniform(0.0, 2.0)));
+  for (int k = 0; k < bottles && !b.supports.empty(); ++k) {
+    const int s = static_cast<int>(rng.uniform_int(static_cast<int64_t>(b.supports.size())));
+    if (const auto pose = b.support_spot(s, 0.1, 0.1)) {
+      add_clutter(b, *pose, ClutterKind::kBottle);
+      ++placed;
+    }
   }
   return placed;
 }

@@ -64,4 +64,9 @@ int add_radiator(RoomBuilder& b, int wall, double u_center, double width);
 /// `by_wall`, else anywhere free; returns how many were placed.
 int scatter_floor_clutter(RoomBuilder& b, int count, const std::vector<ClutterKind>& kinds, double by_wall = 0.65);
 
+/// Domain randomisation's extra clutter: up to 4·amount building-site items (ladders, toolboxes,
+/// buckets, cable reels, sacks, cables) on free floor and up to 2·amount bottles on supports;
+/// returns how many were placed.
+int add_site_clutter(RoomBuilder& b, double amount);
+
 }  // namespace pointmaml::synth

@@ -247,19 +247,16 @@ bool place_table_with_chairs(RoomBuilder& b, double w, double d, TableKind kind,
   return true;
 }
 
-const std::vector<ClutterKind> kOfficeFloor = {ClutterKind::kBin,        ClutterKind::kBin,     ClutterKind::kBox,
-                                               ClutterKind::kBoxStack,   ClutterKind::kPlant,   ClutterKind::kPrinter,
-                                               ClutterKind::kCoatRack,   ClutterKind::kBag,     ClutterKind::kBoxStack,
-                                               ClutterKind::kEquipment,  ClutterKind::kCart,    ClutterKind::kFan,
-                                               ClutterKind::kStepLadder, ClutterKind::kToolbox, ClutterKind::kCables};
+const std::vector<ClutterKind> kOfficeFloor = {ClutterKind::kBin,       ClutterKind::kBin,   ClutterKind::kBox,
+                                               ClutterKind::kBoxStack,  ClutterKind::kPlant, ClutterKind::kPrinter,
+                                               ClutterKind::kCoatRack,  ClutterKind::kBag,   ClutterKind::kBoxStack,
+                                               ClutterKind::kEquipment, ClutterKind::kCart,  ClutterKind::kFan};
 const std::vector<ClutterKind> kHallFloor = {ClutterKind::kBin,   ClutterKind::kExtinguisher,
                                              ClutterKind::kPlant, ClutterKind::kWaterCooler,
                                              ClutterKind::kBox,   ClutterKind::kBoxStack};
-const std::vector<ClutterKind> kStorageFloor = {
-    ClutterKind::kBox,        ClutterKind::kBoxStack,  ClutterKind::kBoxStack, ClutterKind::kBin,
-    ClutterKind::kPrinter,    ClutterKind::kEquipment, ClutterKind::kCart,     ClutterKind::kEquipment,
-    ClutterKind::kStepLadder, ClutterKind::kToolbox,   ClutterKind::kBucket,   ClutterKind::kCableReel,
-    ClutterKind::kSacks,      ClutterKind::kCables};
+const std::vector<ClutterKind> kStorageFloor = {ClutterKind::kBox,  ClutterKind::kBoxStack, ClutterKind::kBoxStack,
+                                                ClutterKind::kBin,  ClutterKind::kPrinter,  ClutterKind::kEquipment,
+                                                ClutterKind::kCart, ClutterKind::kEquipment};
 
 // Doors first (they need free wall), then an exterior wall with windows.
 void shell_openings(RoomBuilder& b, int doors, double double_rate, double window_p) {

@@ -15,6 +15,7 @@
 #include "pointmaml/core/progress.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/core/thread_pool.h"
+#include "pointmaml/synth/clutter.h"
 #include "pointmaml/synth/furnish.h"
 #include "pointmaml/synth/styles.h"
 #include "pointmaml/synth/writer.h"
@@ -165,6 +166,14 @@ struct AreaPlan {
     rngs[i] = Rng::derive(room_seed(options.seed, s.global_index), 2 + stream);
     builders[i] = std::make_unique<RoomBuilder>(s, style, rngs[i]);
     synth::furnish_room(*builders[i], s.type, required);
+    if (options.randomize > 0) {
+      // Building-site clutter on what floor is left, from a stream of its own: the room's shell,
+      // scanners and lights (drawn later from rngs[i]) stay those of the plain room.
+      const Rng after_furniture = rngs[i];
+      rngs[i] = Rng::derive(room_seed(options.seed, s.global_index), 0x517e + stream);
+      synth::add_site_clutter(*builders[i], options.randomize);
+      rngs[i] = after_furniture;
+    }
   }
 
   std::vector<int> rooms_with(int label) const {

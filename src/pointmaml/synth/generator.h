@@ -25,8 +25,9 @@ struct SynthOptions {
   // Domain randomisation, 0..1 (0: each room as its area's style makes it): virtual scanning
   // (only what a scanner sees past the furniture, scanners at 0.45-0.9 of the ceiling height),
   // per-room exposure, white balance, colour and sensor noise spread wider, walls, floor and
-  // ceiling bowed by up to 1.5 cm, and missing patches (dropouts of 0.15-0.5 m). The layout does
-  // not depend on it.
+  // ceiling bowed by up to 1.5 cm, missing patches (dropouts of 0.15-0.5 m), and building-site
+  // clutter (ladders, toolboxes, buckets, cable reels, sacks, cables; bottles on tables) added on
+  // free floor after the furniture. The rest of the layout does not depend on it.
   double randomize = 0;
 };
 
