@@ -51,75 +51,39 @@ void over_blocks_and_channels(int64_t blocks, int64_t c, const F& f) {
   });
 }
 
-// g [B, C] → rows [B·P, C], zero except g at each block's winning rows; its backward gathers.
-struct BlockMaxBackward : public torch::autograd::Function<BlockMaxBackward> {
-  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& g_in, const at::Tensor& winner, int64_t points) {
-    const at::Tensor g = g_in.contiguous();
-    const int64_t blocks = g.size(0), c = g.size(1);
-    at::Tensor out = at::zeros({blocks * points, c}, g.options());
-    const float* pg = g.data_ptr<float>();
-    const int32_t* pw = winner.data_ptr<int32_t>();
-    float* po = out.data_ptr<float>();
-    for (int64_t b = 0; b < blocks; ++b)
-      for (int64_t j = 0; j < c; ++j) po[(b * points + pw[b * c + j]) * c + j] = pg[b * c + j];
-    ctx->saved_data["winner"] = winner;
-    ctx->saved_data["points"] = points;
-    return out;
-  }
-  static variable_list backward(AutogradContext* ctx, variable_list grads) {
-    PM_CHECK(!at::GradMode::is_enabled(), "block_max: a third derivative was asked for; it has two");
-    const at::Tensor winner = ctx->saved_data["winner"].toTensor();
-    const int64_t points = ctx->saved_data["points"].toInt();
-    const at::Tensor gg = grads[0].contiguous();
-    const int64_t blocks = winner.size(0), c = winner.size(1);
-    at::Tensor out = at::empty({blocks, c}, gg.options());
-    const float* pg = gg.data_ptr<float>();
-    const int32_t* pw = winner.data_ptr<int32_t>();
-    float* po = out.data_ptr<float>();
-    for (int64_t b = 0; b < blocks; ++b)
-      for (int64_t j = 0; j < c; ++j) po[b * c + j] = pg[(b * points + pw[b * c + j]) * c + j];
-    return {out, at::Tensor(), at::Tensor()};
-  }
-};
+// rows[b·P + winner[b, j], j] += g[b, j].
+void scatter_add_winners(at::Tensor& rows, const at::Tensor& g_in, const at::Tensor& winner, int64_t points) {
+  const at::Tensor g = g_in.contiguous();
+  const int64_t blocks = winner.size(0), c = winner.size(1);
+  const float* pg = g.data_ptr<float>();
+  const int32_t* pw = winner.data_ptr<int32_t>();
+  float* po = rows.data_ptr<float>();
+  for (int64_t b = 0; b < blocks; ++b)
+    for (int64_t j = 0; j < c; ++j) po[(b * points + pw[b * c + j]) * c + j] += pg[b * c + j];
+}
 
-struct BlockMax : public torch::autograd::Function<BlockMax> {
-  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& h_in, int64_t blocks) {
-    const at::Tensor h = h_in.contiguous();
-    const int64_t c = h.size(1), points = h.size(0) / blocks;
-    at::Tensor out = at::empty({blocks, c}, h.options());
-    at::Tensor winner = at::empty({blocks, c}, h.options().dtype(at::kInt));
-    const float* ph = h.data_ptr<float>();
-    float* po = out.data_ptr<float>();
-    int32_t* pw = winner.data_ptr<int32_t>();
-    over_blocks_and_channels(blocks, c, [&](int64_t b, int64_t c0, int64_t w) {
-      column_argmax(ph + b * points * c + c0, c, points, w, po + b * c + c0, pw + b * c + c0);
-    });
-    ctx->saved_data["winner"] = winner;
-    ctx->saved_data["points"] = points;
-    return out;
-  }
-  static variable_list backward(AutogradContext* ctx, variable_list grads) {
-    const at::Tensor winner = ctx->saved_data["winner"].toTensor();
-    return {BlockMaxBackward::apply(grads[0], winner, ctx->saved_data["points"].toInt()), at::Tensor()};
-  }
-};
+// out[b, j] = rows[b·P + winner[b, j], j].
+at::Tensor gather_winners(const at::Tensor& rows_in, const at::Tensor& winner, int64_t points) {
+  const at::Tensor rows = rows_in.contiguous();
+  const int64_t blocks = winner.size(0), c = winner.size(1);
+  at::Tensor out = at::empty({blocks, c}, rows.options());
+  const float* pr = rows.data_ptr<float>();
+  const int32_t* pw = winner.data_ptr<int32_t>();
+  float* po = out.data_ptr<float>();
+  for (int64_t b = 0; b < blocks; ++b)
+    for (int64_t j = 0; j < c; ++j) po[b * c + j] = pr[(b * points + pw[b * c + j]) * c + j];
+  return out;
+}
 
 // (g_rows [B·P, C] or undefined, g_pooled [B, C]) → g_rows + g_pooled at each block's winning rows;
 // its backward: (gg, gg gathered at the winners).
 struct RowsAndMaxBackward : public torch::autograd::Function<RowsAndMaxBackward> {
-  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& g_rows, const at::Tensor& g_pooled_in,
+  static at::Tensor forward(AutogradContext* ctx, const at::Tensor& g_rows, const at::Tensor& g_pooled,
                             const at::Tensor& winner, int64_t points) {
     const int64_t blocks = winner.size(0), c = winner.size(1);
     at::Tensor out = g_rows.defined() ? g_rows.contiguous().clone()
                                       : at::zeros({blocks * points, c}, winner.options().dtype(at::kFloat));
-    if (g_pooled_in.defined()) {
-      const at::Tensor g = g_pooled_in.contiguous();
-      const float* pg = g.data_ptr<float>();
-      const int32_t* pw = winner.data_ptr<int32_t>();
-      float* po = out.data_ptr<float>();
-      for (int64_t b = 0; b < blocks; ++b)
-        for (int64_t j = 0; j < c; ++j) po[(b * points + pw[b * c + j]) * c + j] += pg[b * c + j];
-    }
+    if (g_pooled.defined()) scatter_add_winners(out, g_pooled, winner, points);
     ctx->saved_data["winner"] = winner;
     ctx->saved_data["points"] = points;
     return out;
@@ -127,21 +91,14 @@ struct RowsAndMaxBackward : public torch::autograd::Function<RowsAndMaxBackward>
   static variable_list backward(AutogradContext* ctx, variable_list grads) {
     PM_CHECK(!at::GradMode::is_enabled(), "block_max: a third derivative was asked for; it has two");
     const at::Tensor winner = ctx->saved_data["winner"].toTensor();
-    const int64_t points = ctx->saved_data["points"].toInt();
-    const at::Tensor gg = grads[0].contiguous();
-    const int64_t blocks = winner.size(0), c = winner.size(1);
-    at::Tensor pooled = at::empty({blocks, c}, gg.options());
-    const float* pg = gg.data_ptr<float>();
-    const int32_t* pw = winner.data_ptr<int32_t>();
-    float* po = pooled.data_ptr<float>();
-    for (int64_t b = 0; b < blocks; ++b)
-      for (int64_t j = 0; j < c; ++j) po[b * c + j] = pg[(b * points + pw[b * c + j]) * c + j];
-    return {gg, pooled, at::Tensor(), at::Tensor()};
+    const at::Tensor pooled = gather_winners(grads[0], winner, ctx->saved_data["points"].toInt());
+    return {grads[0], pooled, at::Tensor(), at::Tensor()};
   }
 };
 
-// h → (h, block max of h): the rows' own gradient and the pooled one meet here, added in one pass
-// instead of the engine adding a dense scatter of the pooled gradient to the rows' gradient.
+// h → (h, block max of h), the max's winning rows found once: the rows' own gradient and the
+// pooled one meet in one pass here, instead of the engine adding a dense scatter of the pooled
+// gradient to the rows' gradient. block_max alone leaves the rows' output unused.
 struct RowsAndMax : public torch::autograd::Function<RowsAndMax> {
   static variable_list forward(AutogradContext* ctx, const at::Tensor& h_in, int64_t blocks) {
     const at::Tensor h = h_in.contiguous();
@@ -188,23 +145,16 @@ PM_SIMD_CLONES void dropout_mask(uint64_t seed, int64_t i0, int64_t n, float dro
 
 }  // namespace
 
-at::Tensor block_max(const at::Tensor& h, int64_t blocks) {
-  PM_CHECK(h.dim() == 2 && blocks > 0 && h.size(0) % blocks == 0, "block_max: expected rows [B·P, C] of ", blocks,
-           " blocks, got ", h.sizes());
-  if (!fused_kernels_enabled() || !fits(h) || h.size(0) == 0 || h.size(1) == 0 || h.size(0) / blocks > INT32_MAX)
-    return h.view({blocks, -1, h.size(1)}).amax(1);  // amax, not max: max also finds indices, 10-25x slower
-  return BlockMax::apply(h, blocks);
-}
-
 std::pair<at::Tensor, at::Tensor> rows_and_block_max(const at::Tensor& h, int64_t blocks) {
   PM_CHECK(h.dim() == 2 && blocks > 0 && h.size(0) % blocks == 0, "block_max: expected rows [B·P, C] of ", blocks,
            " blocks, got ", h.sizes());
-  if (!fused_kernels_enabled() || !fits(h) || h.size(0) == 0 || h.size(1) == 0 || h.size(0) / blocks > INT32_MAX ||
-      !h.requires_grad())
-    return {h, block_max(h, blocks)};
+  if (!fused_kernels_enabled() || !fits(h) || h.size(0) == 0 || h.size(1) == 0 || h.size(0) / blocks > INT32_MAX)
+    return {h, h.view({blocks, -1, h.size(1)}).amax(1)};  // amax, not max: max also finds indices, 10-25x slower
   const variable_list out = RowsAndMax::apply(h, blocks);
   return {out[0], out[1]};
 }
+
+at::Tensor block_max(const at::Tensor& h, int64_t blocks) { return rows_and_block_max(h, blocks).second; }
 
 at::Tensor dropout(const at::Tensor& x, double p) {
   PM_CHECK(p >= 0 && p < 1, "dropout: expected 0 ≤ p < 1, got ", p);
