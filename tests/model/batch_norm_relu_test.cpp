@@ -114,6 +114,18 @@ TEST(BatchNormRelu, FirstAndSecondOrderGradientsMatch) {
   }
 }
 
+TEST(BatchNormRelu, AViewAsInputGetsTheSameSecondOrderGradients) {
+  // x a transposed view: the kernels read a contiguous copy, the gradients still reach x.
+  Inputs in = inputs(200, 24, 8);
+  const at::Tensor base = in.x.detach().t().contiguous().requires_grad_(true);  // [24, 200]
+  in.x = base.t();                                                              // [200, 24], not contiguous
+  ASSERT_FALSE(in.x.is_contiguous());
+  const auto fused = second_order(in, true);
+  const auto plain = second_order(in, false);
+  for (size_t i = 0; i < fused.size(); ++i) EXPECT_LT(rel(fused[i], plain[i]), 2e-3) << "output " << i;
+  EXPECT_GT(plain[4].abs().max().item<double>(), 0);
+}
+
 TEST(BatchNormRelu, RefusesWhatItCannotDo) {
   const Switch sw(true);
   EXPECT_THROW(batch_norm_relu(at::zeros({4, 3}), at::ones({2}), at::zeros({2}), {}, {}, 0.1, 1e-5), Error);

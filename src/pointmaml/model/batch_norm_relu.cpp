@@ -179,10 +179,10 @@ float* fp_mut(at::Tensor& t) { return t.data_ptr<float>(); }
 
 // (gy, x, γ, y, μ, r) → (gx, gγ, gβ); differentiable once more (its backward is the double backward).
 struct BnReluBackward : public torch::autograd::Function<BnReluBackward> {
-  static variable_list forward(AutogradContext* ctx, const at::Tensor& gy_in, const at::Tensor& x,
+  static variable_list forward(AutogradContext* ctx, const at::Tensor& gy_in, const at::Tensor& x_in,
                                const at::Tensor& weight, const at::Tensor& y, const at::Tensor& mean,
                                const at::Tensor& rstd) {
-    const at::Tensor gy = gy_in.contiguous();
+    const at::Tensor gy = gy_in.contiguous(), x = x_in.contiguous();
     const int64_t n = x.size(0), c = x.size(1);
     at::Tensor sum_gz = at::empty({c}, x.options()), sum_gzx = at::empty({c}, x.options());
     channel_sums(fp(gy), fp(y), nullptr, fp(x), fp(mean), fp(rstd), n, c, fp_mut(sum_gz), fp_mut(sum_gzx), nullptr);
@@ -219,7 +219,7 @@ struct BnReluBackward : public torch::autograd::Function<BnReluBackward> {
              "batch_norm_relu: a third derivative was asked for; its double backward is the last one it has");
     const auto saved = ctx->get_saved_variables();
     const at::Tensor& gy = saved[0];
-    const at::Tensor& x = saved[1];
+    const at::Tensor x = saved[1].contiguous();
     const at::Tensor w = saved[2].contiguous();
     const at::Tensor y = ctx->saved_data["y"].toTensor();
     const at::Tensor mean = ctx->saved_data["mean"].toTensor();
@@ -286,7 +286,9 @@ struct BnRelu : public torch::autograd::Function<BnRelu> {
     // The running statistics come as pointers: apply() takes no undefined tensor argument.
     if (running_mean->defined()) running_mean->mul_(1 - momentum).add_(mean, momentum);
     if (running_var->defined()) running_var->mul_(1 - momentum).add_(var, momentum);
-    ctx->save_for_backward({x, weight, y});
+    // x_in, not its contiguous copy: the backward passes it on as an input of BnReluBackward,
+    // whose double backward reaches x through it (a copy has no history).
+    ctx->save_for_backward({x_in, weight, y});
     ctx->saved_data["mean"] = mean;
     ctx->saved_data["rstd"] = rstd;
     return y;
