@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <tuple>
+#include <utility>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
@@ -50,6 +51,13 @@ at::Tensor linear(const at::Tensor& h, const Params& p, const std::string& name,
   return mm(h, p[name + ".weight"], bf16) + p[name + ".bias"];
 }
 
+// The running statistics batch norm `name` reads (eval) or updates (training with update_running);
+// undefined tensors otherwise.
+std::pair<at::Tensor, at::Tensor> running_stats(const ForwardOptions& f, const std::string& name) {
+  if (f.running == nullptr || !(f.use_running_stats || f.update_running)) return {};
+  return {f.running->at(name + ".running_mean"), f.running->at(name + ".running_var")};
+}
+
 // h: [N, C] rows; `blocks` = B when the rows are B blocks of N/B points (per-block norms).
 at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& name,
                      const ForwardOptions& f, int64_t blocks) {
@@ -57,11 +65,7 @@ at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions
     case Norm::kNone:
       return h;
     case Norm::kBatch: {
-      at::Tensor rm, rv;
-      if (f.running != nullptr && (f.use_running_stats || f.update_running)) {
-        rm = f.running->at(name + ".running_mean");
-        rv = f.running->at(name + ".running_var");
-      }
+      const auto [rm, rv] = running_stats(f, name);
       const bool training = !f.use_running_stats;
       return at::batch_norm(h, p[name + ".weight"], p[name + ".bias"], rm, rv, training, f.momentum, 1e-5,
                             /*cudnn_enabled=*/true);
@@ -86,11 +90,7 @@ at::Tensor normalize(const at::Tensor& h, const Params& p, const PointNetOptions
 at::Tensor normalize_relu(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& name,
                           const ForwardOptions& f, int64_t blocks) {
   if (o.norm != Norm::kBatch || f.use_running_stats) return at::relu(normalize(h, p, o, name, f, blocks));
-  at::Tensor rm, rv;
-  if (f.running != nullptr && f.update_running) {
-    rm = f.running->at(name + ".running_mean");
-    rv = f.running->at(name + ".running_var");
-  }
+  const auto [rm, rv] = running_stats(f, name);
   return batch_norm_relu(h, p[name + ".weight"], p[name + ".bias"], rm, rv, f.momentum, 1e-5);
 }
 
