@@ -28,6 +28,8 @@ find_package(LibXml2 REQUIRED)
 find_path(LZF_INCLUDE_DIR lzf.h PATH_SUFFIXES liblzf REQUIRED)
 find_library(LZF_LIBRARY lzf REQUIRED)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+# Local geometry (data/local_geometry): Eigen's closed-form 3×3 symmetric eigensolver, header-only.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 set(PM_WARNINGS -Wall -Wextra -Wpedantic)
 if(POINTMAML_WERROR)
@@ -53,6 +55,7 @@ add_library(pointmaml_base STATIC ${PM_BASE_SOURCES})
 target_include_directories(pointmaml_base PUBLIC ${CMAKE_SOURCE_DIR}/src ${LZF_INCLUDE_DIR} ${NANOFLANN_INCLUDE_DIR})
 target_include_directories(pointmaml_base SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(pointmaml_base PUBLIC fmt::fmt nlohmann_json::nlohmann_json PNG::PNG ZLIB::ZLIB ${HDF5_C_LIBRARIES} ${LZF_LIBRARY} LibXml2::LibXml2 Threads::Threads)
+target_link_libraries(pointmaml_base PRIVATE Eigen3::Eigen)
 target_compile_options(pointmaml_base PRIVATE ${PM_WARNINGS})
 target_compile_definitions(pointmaml_base PUBLIC POINTMAML_VERSION="${PROJECT_VERSION}")
 

@@ -7,7 +7,7 @@ build_pkgs=(
   build-essential cmake ninja-build pkg-config
   libtorch-dev libopenblas0-openmp
   libhdf5-dev libcli11-dev nlohmann-json3-dev libfmt-dev
-  libpng-dev liblzf-dev libnanoflann-dev libxml2-dev
+  libpng-dev liblzf-dev libnanoflann-dev libeigen3-dev libxml2-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libgoogle-perftools-dev libgloo-dev libdnnl-dev
   # import pointmaml (python/, cmake/python.cmake) for Debian's /usr/bin/python3

@@ -142,9 +142,10 @@ void prepare_blocks(const Plan& p) {
   sh(p.blocks_args(p.prepared, p.blocks_dir, {}));
 }
 
-// Stage 4, first half: the site model (the prior for new scans) learns block-local features
-// (attMPTI's xyzrgbXYZ: coordinates from the block's own minimum), which mean the same on a
-// partial real scan as on a whole synthetic room; PointNet's room-normalised ones do not. On
+// Stage 4, first half: the site model (the prior for new scans) learns block-local geometry
+// features (xyz from the block's own minimum, rgb, and each point's linearity, planarity and
+// normal direction in the scan: data/local_geometry.h), which mean the same on a partial real scan
+// as on a whole synthetic room; PointNet's room-normalised ones do not (README "Real scans"). On
 // synthetic data it learns from domain-randomised rooms (virtual scans with occlusion, wider
 // colour and noise, dropouts) with augmented tasks (README "Real scans": level or slightly ahead
 // of the plain prior there). Best.ckpt is chosen on Area 5, never on the test area.
@@ -156,13 +157,14 @@ void train_site_prior(const Opts& o, const Plan& p) {
     synth_once(raw_dr, {"--randomize", "1"});
     sh({"prepare", "--s3dis", raw_dr, "--out", prior_prepared});
   }
-  // Blocks cut from other rooms (an earlier demo's plain synthetic ones) are cut again.
-  const std::string source_note = p.local + "/.source";
+  // Blocks cut from other rooms (an earlier demo's plain synthetic ones) or with other features
+  // (an earlier demo's normalised ones) are cut again.
+  const std::string source_note = p.local + "/.source", source = prior_prepared + "\nfeatures geometry";
   const bool have_local =
-      fs::exists(p.local + "/Area_5.h5") && fs::exists(source_note) && read_file(source_note) == prior_prepared;
+      fs::exists(p.local + "/Area_5.h5") && fs::exists(source_note) && read_file(source_note) == source;
   if (!have_local) {
-    sh(p.blocks_args(prior_prepared, p.local, {"--features", "normalized"}));
-    write_file_atomic(source_note, prior_prepared);
+    sh(p.blocks_args(prior_prepared, p.local, {"--features", "geometry"}));
+    write_file_atomic(source_note, source);
   }
   std::vector<std::string> mt = {
       "meta-train", "--protocol", "site",      "--out",        p.site_run(),           "--config", p.config,

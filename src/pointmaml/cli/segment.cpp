@@ -243,7 +243,7 @@ void setup(CLI::App& app) {
   app.add_option("--max-memory-gb", o->seg.max_memory_gb,
                  "refuse a scan needing more memory than this (0: what is available)")
       ->capture_default_str();
-  app.add_option("--features", o->features, "auto (from the checkpoint), pointnet or normalized")
+  app.add_option("--features", o->features, "auto (from the checkpoint), pointnet, normalized, xyzrgb or geometry")
       ->capture_default_str();
   app.add_option(
          "--norm-stats", o->norm_stats,

@@ -5,7 +5,8 @@
 //
 // Works on a block's 9 features as data/block_features makes them. Geometry (rotation about z,
 // scaling, jitter) moves the block's xyz channels; in kBlockNormalized mode the block-local and
-// normalised channels are then recomputed from the moved points (min/max over the block), in
+// normalised channels are then recomputed from the moved points (min/max over the block; kXyzRgb
+// and kGeometry: the block-local xyz only, kGeometry's local geometry stays: it does not move), in
 // kPointNet mode the room-normalised channels stay (they place the block in its room). Dropped
 // points are replaced by copies of kept ones (blocks keep their point count).
 #include <cstdint>

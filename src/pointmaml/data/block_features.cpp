@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "pointmaml/core/check.h"
+#include "pointmaml/data/local_geometry.h"
 
 namespace pointmaml {
 
@@ -66,13 +67,16 @@ void rederive_block_local(float* x, int64_t points, FeatureMode mode) {
     for (int a = 0; a < 3; ++a) {
       const double d = q[a] - lo[a], ext = hi[a] - lo[a];
       q[a] = static_cast<float>(d);
-      q[6 + a] = mode == FeatureMode::kBlockNormalized && ext > 0 ? static_cast<float>(d / ext) : 0.0f;
+      if (mode != FeatureMode::kGeometry)
+        q[6 + a] = mode == FeatureMode::kBlockNormalized && ext > 0 ? static_cast<float>(d / ext) : 0.0f;
     }
   }
 }
 
 void block_features(const Room& room, const RoomFrame& frame, FeatureMode mode, double block_size, double stride,
-                    int64_t bx, int64_t by, const int64_t* rows, int64_t count, float* out) {
+                    int64_t bx, int64_t by, const int64_t* rows, int64_t count, const float* geometry, float* out) {
+  PM_CHECK(mode != FeatureMode::kGeometry || geometry != nullptr,
+           "block features: geometry features need the room's local geometry (room ", room.name, ")");
   const float* xyz = room.xyz.data();
   const double x0 = static_cast<double>(bx) * stride, y0 = static_cast<double>(by) * stride;
   double bmin[3] = {0, 0, 0}, bext[3] = {0, 0, 0};
@@ -104,12 +108,19 @@ void block_features(const Room& room, const RoomFrame& frame, FeatureMode mode, 
       for (int a = 0; a < 3; ++a) {
         const double d = s[a] - bmin[a];
         out[a] = static_cast<float>(d);
-        out[6 + a] = mode == FeatureMode::kBlockNormalized && bext[a] > 0 ? static_cast<float>(d / bext[a]) : 0.0f;
+        if (mode == FeatureMode::kGeometry)
+          out[6 + a] = geometry[kGeometryDim * r + a];
+        else
+          out[6 + a] = mode == FeatureMode::kBlockNormalized && bext[a] > 0 ? static_cast<float>(d / bext[a]) : 0.0f;
       }
     }
     for (int a = 0; a < 3; ++a)
       out[3 + a] = has_rgb ? static_cast<float>(room.rgb[static_cast<size_t>(3 * r + a)] / 255.0) : 0.0f;
   }
+}
+
+std::vector<float> geometry_for(const Room& room, FeatureMode mode) {
+  return mode == FeatureMode::kGeometry ? local_geometry(room) : std::vector<float>{};
 }
 
 }  // namespace pointmaml

@@ -14,8 +14,11 @@
 //                     points (those passed in): s − m, rgb/255, (s − m)/(M − m).
 //   kXyzRgb:          COSeg's 6-d input: s − m, rgb/255, and 0, 0, 0 (a model with in_dim 6 reads
 //                     the first six).
+//   kGeometry:        s − m, rgb/255, and the point's local geometry in the room (linearity,
+//                     planarity, |n_z|: data/local_geometry.h), which no block-local change moves.
 // A zero extent gives 0 for that normalised feature; a room without colour gives rgb 0.
 #include <cstdint>
+#include <vector>
 
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/io/room.h"
@@ -39,11 +42,16 @@ void blocks_holding(double s, double block_size, double stride, int64_t n, int64
 
 /// After the points of a block changed (moved, or a subset taken): re-derives the features that
 /// depend on the block's points, from its xyz channels: block-local xyz from their minimum and, for
-/// kBlockNormalized, xyz normalised by their extent. kPointNet's features do not depend on them.
+/// kBlockNormalized, xyz normalised by their extent (kXyzRgb: 0; kGeometry: kept). kPointNet's
+/// features do not depend on them.
 void rederive_block_local(float* x, int64_t points, FeatureMode mode);
 
 /// Features of the `count` points `rows` of `room` in block (bx, by): out [count, 9] float32.
+/// `geometry`: the room's local_geometry() for kGeometry (Error when null), unread otherwise.
 void block_features(const Room& room, const RoomFrame& frame, FeatureMode mode, double block_size, double stride,
-                    int64_t bx, int64_t by, const int64_t* rows, int64_t count, float* out);
+                    int64_t bx, int64_t by, const int64_t* rows, int64_t count, const float* geometry, float* out);
+
+/// The room's local_geometry() when `mode` reads it (kGeometry), else empty.
+std::vector<float> geometry_for(const Room& room, FeatureMode mode);
 
 }  // namespace pointmaml

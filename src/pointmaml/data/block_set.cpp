@@ -17,14 +17,17 @@ const char* feature_mode_name(FeatureMode mode) {
       return "normalized";
     case FeatureMode::kXyzRgb:
       return "xyzrgb";
+    case FeatureMode::kGeometry:
+      return "geometry";
   }
   return "?";
 }
 
 FeatureMode parse_feature_mode(const std::string& name) {
-  for (FeatureMode m : {FeatureMode::kPointNet, FeatureMode::kBlockNormalized, FeatureMode::kXyzRgb})
+  for (FeatureMode m :
+       {FeatureMode::kPointNet, FeatureMode::kBlockNormalized, FeatureMode::kXyzRgb, FeatureMode::kGeometry})
     if (name == feature_mode_name(m)) return m;
-  fail(cat("features: expected one of pointnet, normalized, xyzrgb; got '", name, "'"));
+  fail(cat("features: expected one of pointnet, normalized, xyzrgb, geometry; got '", name, "'"));
 }
 
 const char* padding_name(Padding padding) { return padding == Padding::kRepeat ? "repeat" : "ignored"; }

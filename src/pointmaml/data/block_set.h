@@ -15,10 +15,10 @@ constexpr uint8_t kUnlabeled = 255;
 constexpr uint8_t kPadLabel = 254;
 
 /// How the 9 per-point features of a block are computed (see data/block_features.h for the formulas).
-enum class FeatureMode { kPointNet, kBlockNormalized, kXyzRgb };
-/// "pointnet" / "normalized" / "xyzrgb" (the CLI's and the h5 attribute's spelling).
+enum class FeatureMode { kPointNet, kBlockNormalized, kXyzRgb, kGeometry };
+/// "pointnet" / "normalized" / "xyzrgb" / "geometry" (the CLI's and the h5 attribute's spelling).
 const char* feature_mode_name(FeatureMode mode);
-/// Parses "pointnet", "normalized" or "xyzrgb"; Error listing the choices otherwise.
+/// Parses "pointnet", "normalized", "xyzrgb" or "geometry"; Error listing the choices otherwise.
 FeatureMode parse_feature_mode(const std::string& name);
 
 /// How a block with fewer points than P is filled: PointNet repeats random points of the block

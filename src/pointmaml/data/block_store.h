@@ -6,7 +6,7 @@
 //   room_names        strings [R]                                              (optional)
 //   point_index       int64   [B,P]     row of the point in its room file      (optional)
 //   with_replacement  uint8   [B]                                              (optional)
-//   attributes on /: format "pointmaml-blocks", version, features ("pointnet"|"normalized"|"xyzrgb"),
+//   attributes on /: format "pointmaml-blocks", version, features ("pointnet"|"normalized"|"xyzrgb"|"geometry"),
 //                    block_size, stride, voxel (metres), padding ("repeat"|"ignored"; label 254 = pad).
 // Datasets are chunked by whole blocks with a Fletcher-32 checksum (corruption fails to read);
 // all but `data` are gzipped (float features barely shrink). Written in HDF5 1.10's format, whose

@@ -92,6 +92,7 @@ struct Grid {
   double size = 1, stride = 1;
   int64_t gx = 1, gy = 1;
   RoomFrame frame;
+  std::vector<float> geometry;  // the room's local geometry when the features read it
 
   // Block indices [a, b] along one axis (g blocks) whose closed span holds room coordinate v.
   void range(double v, int64_t g, int64_t& a, int64_t& b) const {
@@ -113,6 +114,7 @@ Grid make_grid(const Room& room, const SegmentOptions& o) {
   g.frame = room_frame(room);
   g.gx = block_count(g.frame.extent[0], o.block_size, o.stride);
   g.gy = block_count(g.frame.extent[1], o.block_size, o.stride);
+  g.geometry = geometry_for(room, o.features);
   return g;
 }
 
@@ -139,7 +141,7 @@ struct SpatialOrder {
 // The 9 features of points `ids` of block (bx, by): data/block_features.h. out: [count, 9].
 void chunk_features(const Room& room, const Grid& g, const SegmentOptions& o, int64_t bx, int64_t by,
                     const int64_t* ids, int64_t count, float* out) {
-  block_features(room, g.frame, o.features, g.size, g.stride, bx, by, ids, count, out);
+  block_features(room, g.frame, o.features, g.size, g.stride, bx, by, ids, count, g.geometry.data(), out);
   if (o.on_chunk) o.on_chunk(bx, by, ids, count, out);
 }
 
@@ -200,6 +202,7 @@ Params scan_statistics(const Room& room, const Grid& g, const Params& params, co
         ids[static_cast<size_t>(j)] = m[static_cast<size_t>(j < n ? j : rng.uniform_int(n))];
     }
     block_features(room, g.frame, o.features, g.size, g.stride, cell / g.gy, cell % g.gy, ids.data(), p,
+                   g.geometry.data(),
                    x.data_ptr<float>() + k * p * kFeatureDim);
   }
   return batch_statistics(params, arch, x.to(device));
