@@ -197,9 +197,10 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--points", o->blocks.points, "points per block")->capture_default_str();
   app.add_option("--min-points", o->blocks.min_points, "drop blocks with fewer points")->capture_default_str();
-  app.add_option("--features", o->features,
-                 "pointnet | normalized (attMPTI's block-normalised xyz) | xyzrgb (COSeg's 6-d input) | geometry (block-local "
-                 "xyz, rgb, local linearity, planarity and |n_z|)")
+  app.add_option(
+         "--features", o->features,
+         "pointnet | normalized (attMPTI's block-normalised xyz) | xyzrgb (COSeg's 6-d input) | geometry (block-local "
+         "xyz, rgb, local linearity, planarity and |n_z|)")
       ->capture_default_str();
   app.add_option("--voxel", o->blocks.voxel, "metres: keep one random point per voxel first (COSeg: 0.02; 0: none)")
       ->capture_default_str();

@@ -120,7 +120,8 @@ void setup(CLI::App& app) {
   app.add_option("--points", o->eval.segment.points,
                  "points per forward chunk (default: the prior's points per block)");
   app.add_option("--block-size", o->block_size, "block side (m) of support and scoring (default: the prior's)");
-  app.add_option("--features", o->features, "block features (default: the prior's): pointnet, normalized, xyzrgb or geometry");
+  app.add_option("--features", o->features,
+                 "block features (default: the prior's): pointnet, normalized, xyzrgb or geometry");
   app.add_option("--balance", o->balance, "on | off: class-balanced adaptation loss (default: the recipe's)")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--self-train", o->eval.self_train.rounds,

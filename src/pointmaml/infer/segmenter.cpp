@@ -202,8 +202,7 @@ Params scan_statistics(const Room& room, const Grid& g, const Params& params, co
         ids[static_cast<size_t>(j)] = m[static_cast<size_t>(j < n ? j : rng.uniform_int(n))];
     }
     block_features(room, g.frame, o.features, g.size, g.stride, cell / g.gy, cell % g.gy, ids.data(), p,
-                   g.geometry.data(),
-                   x.data_ptr<float>() + k * p * kFeatureDim);
+                   g.geometry.data(), x.data_ptr<float>() + k * p * kFeatureDim);
   }
   return batch_statistics(params, arch, x.to(device));
 }
