@@ -2,7 +2,8 @@
 # The real-scan check of the recommended prior (demo/prior.ckpt): on each labelled real scan of
 # ../shared/data, the prior against a model trained from scratch on the same blocks with the same
 # recipe, suggested against random blocks, over support draws (pointmaml site-eval); each scan
-# with the adaptation variants VARIANTS (default: plain, balanced, balanced+self-train; also support-stats).
+# with the adaptation variants VARIANTS (default: plain, balanced, balanced+self-train; also support-stats,
+# no-label-shift).
 #   bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]
 set -euo pipefail
 BUILD=${1:?usage: bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]}
@@ -23,7 +24,8 @@ for variant in $VARIANTS; do
     balanced) flags="--balance on --self-train 0" ;;
     balanced+self-train) flags="--balance on --self-train 1" ;;
     support-stats) flags="--balance off --self-train 0 --norm-stats support" ;;
-    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train, support-stats)" >&2; exit 2 ;;
+    no-label-shift) flags="--balance off --self-train 0 --label-shift off" ;;
+    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train, support-stats, no-label-shift)" >&2; exit 2 ;;
   esac
   dir="$OUT/$variant"
   mkdir -p "$dir"

@@ -293,7 +293,7 @@ TEST(Segmenter, SeesTheFeaturesTheBlockerComputes) {
   for (auto& v : room.xyz) v += 7.25f;  // a room not at the origin
   const PointNetOptions o = arch(Norm::kGroup);
   const Params p = fixtures::random_pointnet(o, 12);
-  for (FeatureMode mode : {FeatureMode::kPointNet, FeatureMode::kBlockNormalized}) {
+  for (FeatureMode mode : {FeatureMode::kPointNet, FeatureMode::kBlockNormalized, FeatureMode::kGeometry}) {
     SCOPED_TRACE(feature_mode_name(mode));
     BlockOptions bo;
     bo.block_size = bo.stride = 1.0;
@@ -332,4 +332,34 @@ TEST(Segmenter, SeesTheFeaturesTheBlockerComputes) {
     EXPECT_EQ(chunks, blocks.size());
     EXPECT_EQ(boundary, 2);  // the boundary point was seen in both blocks that hold it
   }
+}
+
+TEST(Segmenter, ClassWeightsChooseTheLabelAndEveryPointsProbabilitiesAreReported) {
+  const Room room = test_room(1200, 9);
+  const PointNetOptions o = arch(Norm::kGroup);
+  const Params p = fixtures::random_pointnet(o, 12);
+  SegmentOptions s = options(1.0, 1.0);
+  std::vector<std::vector<float>> seen(static_cast<size_t>(room.size()));
+  s.on_point = [&](int64_t row, const float* pr) { seen[static_cast<size_t>(row)].assign(pr, pr + o.classes); };
+  const Segmentation plain = segment_room(room, p, o, nullptr, s, at::kCPU);
+  for (int64_t i = 0; i < room.size(); ++i) {
+    const std::vector<float>& pr = seen[static_cast<size_t>(i)];
+    ASSERT_EQ(pr.size(), static_cast<size_t>(o.classes)) << "point " << i << " not reported";
+    EXPECT_NEAR(std::accumulate(pr.begin(), pr.end(), 0.0), 1.0, 1e-5);
+    EXPECT_EQ(std::max_element(pr.begin(), pr.end()) - pr.begin(), plain.label[static_cast<size_t>(i)]);
+  }
+  // Weights move each point's label to the argmax of its weighted probabilities.
+  s.on_point = nullptr;
+  s.class_weights = {1.0f, 3.0f, 0.5f, 1.0f};
+  const Segmentation weighted = segment_room(room, p, o, nullptr, s, at::kCPU);
+  int64_t changed = 0;
+  for (int64_t i = 0; i < room.size(); ++i) {
+    std::vector<float> q = seen[static_cast<size_t>(i)];
+    for (int k = 0; k < o.classes; ++k) q[static_cast<size_t>(k)] *= s.class_weights[static_cast<size_t>(k)];
+    EXPECT_EQ(std::max_element(q.begin(), q.end()) - q.begin(), weighted.label[static_cast<size_t>(i)]) << i;
+    changed += weighted.label[static_cast<size_t>(i)] != plain.label[static_cast<size_t>(i)];
+  }
+  EXPECT_GT(changed, 0) << "the weights must change some labels";
+  s.class_weights = {1.0f, 2.0f};
+  EXPECT_THROW(segment_room(room, p, o, nullptr, s, at::kCPU), Error);
 }

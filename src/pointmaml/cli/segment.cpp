@@ -1,4 +1,6 @@
 // pointmaml segment: label every point of a whole scan (optionally adapting first on labelled blocks).
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <optional>
 
@@ -9,6 +11,7 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/data/metrics.h"
+#include "pointmaml/infer/label_shift.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/site_adapt.h"
 #include "pointmaml/io/class_map.h"
@@ -30,7 +33,7 @@ struct Opts {
   bool compare = false;
   SegmentOptions seg;
   std::string features = "auto";
-  std::string norm_stats = "scan";
+  std::string norm_stats = "scan", label_shift;
   bool no_render = false;
 };
 
@@ -180,7 +183,19 @@ void run(Opts o) {
     running = running.to(device);
     o.seg.use_running_stats = true;
   }
-  const Segmentation s = segment_room(room, params, ck.arch, &running, o.seg, device);
+  const bool shift = plan && (o.label_shift.empty() ? kLabelShiftByDefault : o.label_shift == "on");
+  PM_CHECK(o.label_shift != "on" || plan, "segment --label-shift on: expected --support (the shares it starts from)");
+  LabelShift ls;
+  const Segmentation s = shift ? segment_with_label_shift(room, params, ck.arch, &running, o.seg,
+                                                          support_class_shares(support, ck.class_names), device, &ls)
+                               : segment_room(room, params, ck.arch, &running, o.seg, device);
+  if (shift) {
+    std::string shares;
+    for (size_t k = 0; k < ls.source.size(); ++k)
+      shares += fmt::format("{}{} {:.1f}% → {:.1f}%", k ? ", " : "", ck.class_names[k], 100 * ls.source[k],
+                            100 * ls.target[k]);
+    std::printf("label shift (%d EM iterations): %s\n", ls.iterations, shares.c_str());
+  }
   // The label space of the outputs: the scan's own classes (sidecar, manifest), else the support's,
   // else S3DIS's 13; each head output goes to the class of its name there.
   const std::vector<std::string> space = !room.class_names.empty()      ? room.class_names
@@ -243,6 +258,10 @@ void setup(CLI::App& app) {
   app.add_option("--max-memory-gb", o->seg.max_memory_gb,
                  "refuse a scan needing more memory than this (0: what is available)")
       ->capture_default_str();
+  app.add_option("--label-shift", o->label_shift,
+                 "on | off: with --support, re-weigh the classes from the support's shares to the scan's, estimated "
+                 "on the scan by EM (Saerens et al. 2002); default: on")
+      ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--features", o->features, "auto (from the checkpoint), pointnet, normalized, xyzrgb or geometry")
       ->capture_default_str();
   app.add_option(

@@ -19,7 +19,7 @@ using namespace pointmaml;
 
 struct Opts {
   std::string model, scan, support, class_map, out, device = "auto", steps, title, format = "auto", balance, features;
-  std::string norm_stats = "scan";
+  std::string norm_stats = "scan", label_shift;
   double lr = 0, block_size = 0;
   CloudReadOptions read;
   SiteEvalOptions eval;
@@ -63,6 +63,7 @@ void run(Opts o) {
   if (o.lr > 0) o.eval.recipe.lr = o.lr;
   if (!o.balance.empty()) o.eval.recipe.balance = o.balance == "on";
   o.eval.norm_stats = parse_norm_stats(o.norm_stats);
+  if (!o.label_shift.empty()) o.eval.label_shift = o.label_shift == "on";
   o.eval.segment.progress = false;
   std::printf(
       "site-eval: %d shots, %d random draws + the suggested blocks, %d steps%s, %d self-training round(s) (%s)\n",
@@ -95,7 +96,8 @@ void run(Opts o) {
                                                             {"balance", o.eval.recipe.balance},
                                                             {"constant_miou", res.constant_miou},
                                                             {"self_train_rounds", o.eval.self_train.rounds},
-                                                            {"norm_stats", o.norm_stats}});
+                                                            {"norm_stats", o.norm_stats},
+                                                            {"label_shift", o.eval.label_shift}});
   }
 }
 
@@ -132,6 +134,10 @@ void setup(CLI::App& app) {
   app.add_option("--norm-stats", o->norm_stats,
                  "batch-norm statistics when scoring: scan or support (as segment --norm-stats)")
       ->capture_default_str();
+  app.add_option("--label-shift", o->label_shift,
+                 "on | off: re-weigh the classes from the support's shares to the scan's (EM; as segment "
+                 "--label-shift; default: on)")
+      ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--seed", o->eval.seed, "first draw's seed")->capture_default_str();
   app.add_option("--title", o->title, "table title");
   app.add_option("--out", o->out, "folder for NAME.site_eval.{md,json}");

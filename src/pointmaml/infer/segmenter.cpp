@@ -438,12 +438,22 @@ class ColumnSweep {
   int64_t finalise(int64_t bx, int64_t wb) {
     const int64_t fe = sw_.col_begin[static_cast<size_t>(bx + 1)];
     for (int64_t q = wb; q < fe; ++q) {
-      const float* pr = sums_.data() + (q - base_) * c_;
+      float* pr = sums_.data() + (q - base_) * c_;
       float sum = 0;
       for (int64_t k = 0; k < c_; ++k) sum += pr[k];
       if (sum <= 0) continue;
-      const int64_t best = std::max_element(pr, pr + c_) - pr;
       const size_t i = static_cast<size_t>(sw_.order[static_cast<size_t>(q)]);
+      if (o_.on_point) {
+        for (int64_t k = 0; k < c_; ++k) pr[k] /= sum;
+        o_.on_point(static_cast<int64_t>(i), pr);
+        sum = 1;
+      }
+      if (!o_.class_weights.empty()) {
+        sum = 0;
+        for (int64_t k = 0; k < c_; ++k) sum += pr[k] *= o_.class_weights[static_cast<size_t>(k)];
+        if (sum <= 0) continue;
+      }
+      const int64_t best = std::max_element(pr, pr + c_) - pr;
       seg_.label[i] = static_cast<int32_t>(best);
       seg_.confidence[i] = pr[best] / sum;
       have_[i] = 1;
@@ -477,6 +487,8 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
   PM_CHECK(o.block_size > 0 && o.stride > 0 && o.stride <= o.block_size,
            "segment: expected 0 < stride <= block size, got stride ", o.stride, " and block size ", o.block_size);
   PM_CHECK(o.points >= 1 && o.batch >= 1, "segment: expected points and batch >= 1");
+  PM_CHECK(o.class_weights.empty() || static_cast<int64_t>(o.class_weights.size()) == arch.classes,
+           "segment: expected one class weight per head class (", arch.classes, "), got ", o.class_weights.size());
   const auto start = std::chrono::steady_clock::now();
   Segmentation seg;
   const int64_t n = room.size();

@@ -38,6 +38,12 @@ struct SegmentOptions {
   /// Called with every chunk's points (rows of the room) and the features the network gets
   /// ([count, 9]): for tests and debugging; empty by default.
   std::function<void(int64_t bx, int64_t by, const int64_t* rows, int64_t count, const float* features)> on_chunk;
+  /// Per head class, a factor on a point's mean softmax probabilities before its label is chosen
+  /// (infer/label_shift.h); empty: none.
+  std::vector<float> class_weights;
+  /// Called with each point the network labelled (row of the room) and its mean softmax
+  /// probabilities over the head's classes (before class_weights); empty by default.
+  std::function<void(int64_t row, const float* probabilities)> on_point;
 };
 
 /// Bytes segment_room needs beyond the scan itself: per point the sweep order, the outputs and the

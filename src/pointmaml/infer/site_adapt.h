@@ -44,6 +44,10 @@ bool normalisation_stats(const Checkpoint& model, NormStats choice, Params& runn
 /// Whether adaptation to a site weighs every class of the support the same (AdaptOptions::balance)
 /// unless --balance says otherwise: measured on the real scans (README "Real scans").
 constexpr bool kBalanceByDefault = false;
+/// Whether segmenting after adaptation to a site re-weighs the classes from the support's shares
+/// to the scan's (EM, infer/label_shift.h) unless --label-shift says otherwise: measured on the
+/// real scans (README "Real scans").
+constexpr bool kLabelShiftByDefault = true;
 
 struct AdaptRecipe {
   AdaptOptions options;

@@ -23,6 +23,7 @@ struct SiteEvalOptions {
   AdaptOptions recipe;                      // the adaptation (default: the checkpoint's recipe, set by the caller)
   SelfTrainOptions self_train;              // transductive rounds on the scored scan (its labels unread)
   NormStats norm_stats = NormStats::kScan;  // what a batch-norm model is normalised with when scored
+  bool label_shift = kLabelShiftByDefault;  // re-weigh the classes to the scan's shares (infer/label_shift.h)
   SegmentOptions segment;                   // points <= 0: the prior's points per block; block size: the prior's
   uint64_t seed = 0;
 };

@@ -1,0 +1,46 @@
+#pragma once
+// Label shift between the support and the scan (transductive): the support's class shares are
+// not the scan's (5 blocks of a forest plot that is 43% ground, a plot that is 6% ground), and a
+// model adapted on them predicts the support's shares. Saerens, Latinne & Decaestecker (2002): with
+// p(c|x) the adapted model's probabilities and π_s its support's class shares, the scan's shares π_t
+// are the fixed point of π_t(c) = mean over the scan's points of q(c|x), q(c|x) ∝ p(c|x)·π_t(c)/π_s(c)
+// (EM); each point then takes the argmax of q. Classes the support lacks, or holds less than
+// kMinShare of (a few points the model barely learned, whose weight EM would inflate without end:
+// 0.1% of a forest support became 65% of the plot), keep weight 1; weights stay within
+// [1/kMaxWeight, kMaxWeight].
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pointmaml/data/block_set.h"
+#include "pointmaml/infer/segmenter.h"
+
+namespace pointmaml {
+
+constexpr double kMinShare = 0.01;
+constexpr double kMaxWeight = 20.0;
+
+/// Share of each head class (by name) among the support's labelled points (padding and unlabelled
+/// points not counted); 0 for a head class the support lacks.
+std::vector<double> support_class_shares(const BlockSet& support, const std::vector<std::string>& head_classes);
+
+struct LabelShift {
+  std::vector<double> source;  // π_s per head class
+  std::vector<double> target;  // π_t estimated on the scan (π_s for a class below kMinShare)
+  std::vector<float> weights;  // π_t / π_s (1 for a class below kMinShare)
+  int iterations = 0;
+};
+
+/// EM on `probabilities` ([M, C] rows, each summing to 1) from the shares `source` (C entries).
+LabelShift estimate_label_shift(const std::vector<float>& probabilities, const std::vector<double>& source,
+                                int max_iterations = 200);
+
+/// segment_room twice: once to sample at most `sample_points` points' probabilities across the
+/// scan and estimate the shift from `source`, once with its weights. `shift` (when not null)
+/// receives the estimate.
+Segmentation segment_with_label_shift(const Room& room, const Params& params, const PointNetOptions& arch,
+                                      const Params* running, const SegmentOptions& options,
+                                      const std::vector<double>& source, const at::Device& device,
+                                      LabelShift* shift = nullptr, int64_t sample_points = 500000);
+
+}  // namespace pointmaml
