@@ -11,6 +11,7 @@
 
 #include "bindings.h"
 #include "pointmaml/data/metrics.h"
+#include "pointmaml/infer/label_shift.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/self_train.h"
 #include "pointmaml/infer/site_adapt.h"
@@ -145,14 +146,18 @@ SegmentOptions segment_options(const Checkpoint& ck, const py::object& block_siz
   return o;
 }
 
+// `shift_from`: the support whose class shares the scan's are estimated from (label shift), or null.
 Segmentation run_segmenter(const Checkpoint& ck, const Room& room, SegmentOptions o, const std::string& norm_stats,
-                           const at::Device& device) {
+                           const at::Device& device, const BlockSet* shift_from = nullptr) {
   const Params params = ck.params().to(device);
   Params running;
   if (normalisation_stats(ck, parse_norm_stats(norm_stats), running)) {
     running = running.to(device);
     o.use_running_stats = true;
   }
+  if (shift_from)
+    return segment_with_label_shift(room, params, ck.arch, &running, o, support_class_shares(*shift_from, ck.class_names),
+                                    device);
   return segment_room(room, params, ck.arch, &running, o, device);
 }
 
@@ -349,7 +354,8 @@ void bind_model(py::module_& m) {
          const std::string& optimizer, bool head_only, const py::object& balance, bool scratch, int self_train_rounds,
          int pseudo_blocks, uint64_t seed, const py::object& block_size, const py::object& stride,
          const py::object& points, int batch, const std::string& precision, double max_memory_gb,
-         const std::string& features, const std::string& norm_stats, bool progress, const std::string& device) {
+         const std::string& features, const std::string& norm_stats, const py::object& label_shift, bool progress,
+         const std::string& device) {
         const at::Device dev = parse_device(device);
         Cloud storage;
         const Room& room = room_of(cloud, storage);
@@ -387,7 +393,8 @@ void bind_model(py::module_& m) {
               ck = self_train(plan->model, adapted, plan->blocks, room, unscored, plan->adapt, st, o, seed, dev).model;
             }
           }
-          r.s = run_segmenter(ck, room, o, norm_stats, dev);
+          const bool shift = plan && (label_shift.is_none() ? kLabelShiftByDefault : label_shift.cast<bool>());
+          r.s = run_segmenter(ck, room, o, norm_stats, dev, shift ? &plan->blocks : nullptr);
           // The label space of the outputs: the scan's own classes, else the support's, else S3DIS's 13.
           r.classes = !room.class_names.empty()                   ? room.class_names
                       : plan && !plan->blocks.class_names.empty() ? plan->blocks.class_names
@@ -425,7 +432,7 @@ void bind_model(py::module_& m) {
       py::arg("seed") = 0, py::arg("block_size") = py::none(), py::arg("stride") = py::none(),
       py::arg("points") = py::none(), py::arg("batch") = SegmentOptions{}.batch, py::arg("precision") = "auto",
       py::arg("max_memory_gb") = 0.0, py::arg("features") = "auto", py::arg("norm_stats") = "scan",
-      py::arg("progress") = false, py::arg("device") = "auto",
+      py::arg("label_shift") = py::none(), py::arg("progress") = false, py::arg("device") = "auto",
       "`pointmaml segment`: optionally adapt on a support (as `adapt`), then label every point of the cloud (a Cloud "
       "or a path). Labels index `classes` (the scan's, else the support's, else S3DIS's 13), as NAME.labels.npy; "
       "`metrics` when the cloud has labels (support points of the scan itself left out).");

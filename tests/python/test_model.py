@@ -63,6 +63,11 @@ class Segment(unittest.TestCase):
         self.assertEqual(got.support_points_not_scored, summary["support_points_not_scored"])
         self.assertEqual(got.scored_points, summary["scored_points"])
         self.assertEqual(got.head_classes, summary["head_classes"])
+        # Without the label-shift correction (on by default in both), the same again.
+        want_off, _ = self.cli_labels("seg_support_off", "--support", self.room, "--shots", "2", "--steps", "2",
+                                      "--label-shift", "off")
+        got_off = pointmaml.segment(self.room, self.model, support=self.room, shots=2, steps=2, label_shift=False)
+        np.testing.assert_array_equal(got_off.label, want_off)
 
     def test_adapt_equals_the_cli(self):
         out = fixture.path("adapted_cli.ckpt")
