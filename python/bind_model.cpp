@@ -49,6 +49,7 @@ struct SupportArgs {
   py::object balance;  // None: the recipe's; True / False
   bool scratch = false;
   uint64_t seed = 0;
+  double block_size = 0;  // m, of blocks cut from a scan; 0: the checkpoint's, grown for a sparse scan
 };
 
 struct Plan {
@@ -83,6 +84,7 @@ Plan plan_support(const SupportArgs& a, const Checkpoint& prior, const at::Devic
     so.shots = a.shots;
     so.seed = a.seed;
     so.pick = parse_block_pick(a.pick);
+    so.block_size = a.block_size;
   }
   py::gil_scoped_release free;
   p.blocks = given ? std::move(*given) : load_support(so, prior);
@@ -156,8 +158,8 @@ Segmentation run_segmenter(const Checkpoint& ck, const Room& room, SegmentOption
     o.use_running_stats = true;
   }
   if (shift_from)
-    return segment_with_label_shift(room, params, ck.arch, &running, o, support_class_shares(*shift_from, ck.class_names),
-                                    device);
+    return segment_with_label_shift(room, params, ck.arch, &running, o,
+                                    support_class_shares(*shift_from, ck.class_names), device);
   return segment_room(room, params, ck.arch, &running, o, device);
 }
 
@@ -363,12 +365,18 @@ void bind_model(py::module_& m) {
         PM_CHECK(!scratch || !support.is_none(), "segment --scratch: expected --support (the blocks to train on)");
         std::optional<Plan> plan;
         if (!support.is_none()) {
-          plan = plan_support(
-              support_args(support, shots, block_ids, pick, steps, lr, optimizer, head_only, balance, scratch, seed),
-              prior, dev);
+          SupportArgs a =
+              support_args(support, shots, block_ids, pick, steps, lr, optimizer, head_only, balance, scratch, seed);
+          if (!block_size.is_none()) a.block_size = block_size.cast<double>();
+          plan = plan_support(a, prior, dev);
         }
         SegmentOptions o = segment_options(prior, block_size, stride, points, batch, precision, max_memory_gb, features,
                                            SegmentOptions{}.min_block_points, seed, progress);
+        // Blocks as the support's (as `segment`): a sparse scan's support is cut larger than the model's.
+        if (plan && block_size.is_none() && plan->blocks.block_size > 0) {
+          o.block_size = plan->blocks.block_size;
+          if (stride.is_none()) o.stride = o.block_size;
+        }
         // Support cut from the scan itself: the user labelled those blocks, so they are not scored.
         std::error_code ec;
         const bool self_support =

@@ -289,3 +289,22 @@ TEST(Blocks, MillionPointRoomIsFast) {
   EXPECT_EQ(b.size(), 11 * 9);
   EXPECT_LT(s, 5.0) << "far slower than O(N + B·P): per-block scans of all points?";
 }
+
+TEST(Blocks, SparseScansGetLargerBlocksDenseOnesTheModels) {
+  // 40 m × 40 m: 12,000 points (7.5 per m²: a street scan's density) and 40,000 (25 per m²)...
+  const double extent[3] = {40, 40, 5}, origin[3] = {100, 200, 0};
+  const Room sparse = fixtures::random_room("sparse", 12000, extent, origin, 3, 1);
+  std::string why;
+  // 1 m cells hold ~7.5 points, 2 m ~30, 4 m ~120 ≥ 32.
+  EXPECT_EQ(block_size_for_density(sparse, 1.0, &why), 4.0);
+  EXPECT_THAT(why, ::testing::HasSubstr("4 m blocks instead of the model's 1 m"));
+  const Room denser = fixtures::random_room("denser", 80000, extent, origin, 3, 2);  // 50 per m²
+  EXPECT_EQ(block_size_for_density(denser, 1.0, &why), 1.0);
+  EXPECT_TRUE(why.empty());
+  EXPECT_EQ(block_size_for_density(denser, 0.5, &why), 1.0) << "0.5 m cells hold ~12 points";
+  // Never more than 8× the model's, and an empty room keeps it.
+  const Room few = fixtures::random_room("few", 50, extent, origin, 3, 3);
+  EXPECT_EQ(block_size_for_density(few, 1.0), 8.0);
+  EXPECT_EQ(block_size_for_density(Room{}, 1.0), 1.0);
+  EXPECT_THROW(block_size_for_density(few, 0.0), Error);
+}

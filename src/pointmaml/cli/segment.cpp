@@ -61,8 +61,11 @@ void print_comparison(const Checkpoint& prior, const cli::SupportPlan& plan, con
 }
 
 // Blocks as the model's: block size, points per chunk and features from the checkpoint unless given.
-void blocks_from_checkpoint(Opts& o, const Checkpoint& ck) {
-  if (o.seg.block_size <= 0) o.seg.block_size = json_value(ck.features, "block_size", 1.0);
+// Blocks as the support's (cut from a scan: the checkpoint's size, grown for a sparse scan), else
+// as the checkpoint's, unless --block-size says otherwise.
+void blocks_from_checkpoint(Opts& o, const Checkpoint& ck, const BlockSet& support) {
+  if (o.seg.block_size <= 0)
+    o.seg.block_size = support.block_size > 0 ? support.block_size : json_value(ck.features, "block_size", 1.0);
   if (o.seg.stride <= 0) o.seg.stride = o.seg.block_size;
   if (o.seg.points <= 0) o.seg.points = json_value(ck.features, "points", 4096);
   o.seg.features =
@@ -166,12 +169,13 @@ void run(Opts o) {
            "segment --scratch: expected --support (the blocks to train on)");
   std::optional<cli::SupportPlan> plan;
   if (!support_path.empty()) {
+    if (o.seg.block_size > 0) o.support.support.block_size = o.seg.block_size;
     plan = cli::plan_support(o.support, ck, device);
     std::printf("%s\n", plan->recipe_line.c_str());
     if (o.compare) print_comparison(ck, *plan, device, o.support.support.seed);
   }
   const BlockSet support = plan ? plan->blocks : BlockSet();
-  blocks_from_checkpoint(o, ck);
+  blocks_from_checkpoint(o, ck, support);
   // Support cut from the scan itself: the user labelled those blocks, so they are not scored.
   std::error_code ec;
   const bool self_support = !support_path.empty() && fs::equivalent(support_path, o.input, ec);

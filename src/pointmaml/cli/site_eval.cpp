@@ -47,7 +47,7 @@ void run(Opts o) {
   if (o.block_size > 0) {
     log::warn("site-eval: the prior learned {} m blocks; with --block-size {} only its scratch rows are a fair measure",
               json_value(prior.features, "block_size", 1.0), o.block_size);
-    prior.features["block_size"] = o.block_size;
+    o.eval.block_size = o.block_size;
   }
   o.read.format = parse_cloud_format(o.format);
   Room scan = read_cloud(o.scan, o.read);
@@ -121,7 +121,10 @@ void setup(CLI::App& app) {
   o->eval.segment.points = 0;
   app.add_option("--points", o->eval.segment.points,
                  "points per forward chunk (default: the prior's points per block)");
-  app.add_option("--block-size", o->block_size, "block side (m) of support and scoring (default: the prior's)");
+  app.add_option(
+      "--block-size", o->block_size,
+      "block side (m) of support and scoring (default: the prior's, doubled up to 8x while the support scan's "
+      "median block holds fewer than 32 points)");
   app.add_option("--features", o->features,
                  "block features (default: the prior's): pointnet, normalized, xyzrgb or geometry");
   app.add_option("--balance", o->balance, "on | off: class-balanced adaptation loss (default: the recipe's)")

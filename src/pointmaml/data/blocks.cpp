@@ -225,4 +225,50 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   return out;
 }
 
+namespace {
+
+// Median point count over the occupied side × side cells of the room's x–y grid.
+int64_t median_cell_points(const Room& room, const RoomFrame& frame, double side) {
+  const int64_t ny = static_cast<int64_t>(std::floor(frame.extent[1] / side)) + 1;
+  std::vector<int64_t> cells(static_cast<size_t>(room.size()));
+  for (int64_t i = 0; i < room.size(); ++i) {
+    const int64_t cx = static_cast<int64_t>(std::floor((room.xyz[static_cast<size_t>(3 * i)] - frame.lo[0]) / side));
+    const int64_t cy =
+        static_cast<int64_t>(std::floor((room.xyz[static_cast<size_t>(3 * i + 1)] - frame.lo[1]) / side));
+    cells[static_cast<size_t>(i)] = cx * ny + cy;
+  }
+  std::sort(cells.begin(), cells.end());
+  std::vector<int64_t> counts;
+  for (size_t i = 0; i < cells.size();) {
+    size_t j = i;
+    while (j < cells.size() && cells[j] == cells[i]) ++j;
+    counts.push_back(static_cast<int64_t>(j - i));
+    i = j;
+  }
+  if (counts.empty()) return 0;
+  std::nth_element(counts.begin(), counts.begin() + static_cast<std::ptrdiff_t>(counts.size() / 2), counts.end());
+  return counts[counts.size() / 2];
+}
+
+}  // namespace
+
+double block_size_for_density(const Room& room, double base, std::string* why) {
+  PM_CHECK(std::isfinite(base) && base > 0, "blocks: expected a block size > 0 m, got ", base);
+  if (why) why->clear();
+  if (room.size() == 0) return base;
+  const RoomFrame frame = room_frame(room);
+  const int64_t at_base = median_cell_points(room, frame, base);
+  double side = base;
+  int64_t median = at_base;
+  while (median < kMinMedianBlockPoints && side < 8 * base) {
+    side *= 2;
+    median = median_cell_points(room, frame, side);
+  }
+  if (why && side != base)
+    *why = cat(room.name, ": ", side, " m blocks instead of the model's ", base, " m: its ", base,
+               " m blocks hold a median of ", at_base, " points (expected >= ", kMinMedianBlockPoints, "), its ", side,
+               " m blocks ", median);
+  return side;
+}
+
 }  // namespace pointmaml

@@ -36,4 +36,13 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options);
 /// Stable 64-bit hash of a room name (FNV-1a): the room's random stream index.
 uint64_t room_stream(const std::string& room_name);
 
+/// A block with fewer points than this has no shape for PointNet to read.
+constexpr int64_t kMinMedianBlockPoints = 32;
+
+/// The block side for `room`: `base` (the model's), doubled (up to 8×) while the median occupied
+/// base-grid cell (stride = side, from the room's minimum corner) holds fewer than
+/// kMinMedianBlockPoints points: a sparse street scan's 1 m cells hold a dozen points, a dense
+/// room's thousands. `why` (when not null) says what was measured when the side grew, else is cleared.
+double block_size_for_density(const Room& room, double base, std::string* why = nullptr);
+
 }  // namespace pointmaml

@@ -119,6 +119,7 @@ Checkpoint adapt_on_current_stream(const Checkpoint& model, const BlockSet& supp
     // The support's own batch-norm statistics under φ', for `--norm-stats support`.
     out.groups["support_stats"] = batch_statistics(phi, arch, b.x).to(at::kCPU);
   }
+  if (support.block_size > 0) out.features["block_size"] = support.block_size;
   out.state = {{"kind", "adapted"},
                {"from", json_value(model.state, "kind", "?")},
                {"support_blocks", support.size()},
@@ -199,7 +200,12 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
   const Room room = read_cloud(p);
   BlockOptions bo;
   bo.points = json_value(model.features, "points", bo.points);
-  bo.block_size = json_value(model.features, "block_size", bo.block_size);
+  bo.block_size = o.block_size;
+  if (bo.block_size <= 0) {
+    std::string why;
+    bo.block_size = block_size_for_density(room, json_value(model.features, "block_size", 1.0), &why);
+    if (!why.empty()) log::info("{}", why);
+  }
   bo.features = parse_feature_mode(json_value(model.features, "mode", std::string("pointnet")));
   return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick);
 }

@@ -22,7 +22,8 @@ BlockSet select_support_blocks(const Room& room, const BlockOptions& blocks, int
 
 /// Adapts `model` on the support blocks. A model whose head covers the 13 S3DIS classes keeps
 /// its head (labels = class index); an episodic model (n-way + background head) gets a new head
-/// over the classes present in the support. The result has kind "adapted"; a batch-norm model
+/// over the classes present in the support. The result has kind "adapted" and the support's block
+/// size (when known) as its features' block_size; a batch-norm model
 /// also keeps the support's statistics under φ' (group "support_stats", see NormStats). `seed`
 /// seeds the new head and the adaptation's dropout: the same inputs give the same model.
 Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts, uint64_t seed,
@@ -56,14 +57,16 @@ struct AdaptRecipe {
 AdaptRecipe adaptation_recipe(const Checkpoint& model);
 
 /// The labelled support of `adapt` and `segment --support`: blocks of an .h5 file (all, or
-/// `block_ids`), or `shots` disjoint blocks of a labelled scan cut as the model's blocks (block
-/// size and points per block from the checkpoint's features).
+/// `block_ids`), or `shots` disjoint blocks of a labelled scan cut as the model's blocks (points
+/// per block from the checkpoint's features; block size `block_size`, or with 0 the checkpoint's,
+/// grown for a sparse scan by block_size_for_density, which is logged).
 struct SupportOptions {
   std::string path;
   std::vector<int64_t> block_ids;
   int shots = 5;
   uint64_t seed = 0;
   BlockPick pick = BlockPick::kSuggest;  // how the shots are chosen from a labelled scan
+  double block_size = 0;                 // m; 0: the checkpoint's, grown for a sparse scan
 };
 BlockSet load_support(const SupportOptions& options, const Checkpoint& model);
 

@@ -104,7 +104,12 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   res.constant_miou = constant_miou(target, res.classes);
   BlockOptions bo;
   bo.points = json_value(prior.features, "points", bo.points);
-  bo.block_size = json_value(prior.features, "block_size", bo.block_size);
+  bo.block_size = o.block_size;
+  if (bo.block_size <= 0) {
+    std::string why;
+    bo.block_size = block_size_for_density(support, json_value(prior.features, "block_size", 1.0), &why);
+    if (!why.empty()) log::info("site evaluation: {}", why);
+  }
   bo.features = parse_feature_mode(json_value(prior.features, "mode", std::string("pointnet")));
   bo.min_points = std::min(bo.min_points, std::max(10, bo.points / 8));
   SegmentOptions seg = o.segment;

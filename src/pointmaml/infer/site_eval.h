@@ -24,7 +24,8 @@ struct SiteEvalOptions {
   SelfTrainOptions self_train;              // transductive rounds on the scored scan (its labels unread)
   NormStats norm_stats = NormStats::kScan;  // what a batch-norm model is normalised with when scored
   bool label_shift = kLabelShiftByDefault;  // re-weigh the classes to the scan's shares (infer/label_shift.h)
-  SegmentOptions segment;                   // points <= 0: the prior's points per block; block size: the prior's
+  SegmentOptions segment;                   // points <= 0: the prior's points per block
+  double block_size = 0;                    // m; 0: the prior's, grown for a sparse support (block_size_for_density)
   uint64_t seed = 0;
 };
 
