@@ -13,6 +13,7 @@
 #include <string>
 
 #include "io/io_fixture.h"
+#include "pointmaml/infer/label_shift.h"
 #include "pointmaml/infer/site_eval.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/s3dis_reader.h"
@@ -68,9 +69,11 @@ TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) 
   o.recipe.steps = 40;
   o.recipe.lr = 0.1;
   o.segment.batch = 8;
+  o.label_shift = false;  // the features alone
+  o.block_size = 1.0;     // as the prior's (every 6th point would otherwise make them 2 m)
   // Measured with the demo's prior and recipe (README "Real scans"): scratch on the suggested
   // blocks 45.3 (block-local) vs 17.9 (PointNet's), random draws 36.2 vs 23.7 on average.
-  // This fast configuration, this machine: 0.374 vs 0.253 suggested, 0.264 vs 0.172 random.
+  // This fast configuration, this machine: 0.382 vs 0.282 suggested, 0.246 vs 0.183 random.
   std::map<std::string, double> suggested, random_mean;
   for (const std::string mode : {"normalized", "pointnet"}) {
     const SiteEvalResult r = evaluate_site(tiny_prior(mode), target, &support, o, at::Device(at::kCPU));
@@ -88,4 +91,49 @@ TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) 
       << " (a constant 'tree' predictor: 0.47)";
   EXPECT_GT(random_mean["normalized"], random_mean["pointnet"])
       << "random blocks: block-local " << random_mean["normalized"] << ", PointNet's " << random_mean["pointnet"];
+}
+
+// The label-shift correction on the same pair of plots: the support plot (Park_1) is 43% ground,
+// the scored one (linchang_2) 6%, so a model adapted on the support over-predicts ground there;
+// EM estimates linchang_2's shares from the model's own probabilities. Measured with the demo's
+// prior (README "Real scans"): 48.5 → 51.6 mIoU on the suggested blocks, 41.2 → 44.1 on random
+// ones. Here the fast configuration (a tiny PointNet from random weights adapted on 5 suggested
+// blocks): the estimated share of ground moves from the support's towards linchang_2's.
+TEST(RealScan, LabelShiftEstimatesTheScoredPlotsShareOfGround) {
+  PM_SKIP_WITHOUT_SHARED(root, "forest_tls");
+  const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/forest.classes");
+  std::vector<Room> plots;
+  for (const auto& entry : list_s3dis_rooms(root)) {
+    Room r = read_s3dis_room(entry, classes);
+    r.class_names = classes.names();
+    plots.push_back(every_nth(r, 6));
+  }
+  ASSERT_EQ(plots.size(), 2u);
+  const Room& target = plots[1];
+  double truth = 0;
+  for (int32_t l : target.label) truth += l == 0;
+  truth /= static_cast<double>(target.size());
+  const Checkpoint prior = tiny_prior("geometry");
+  BlockOptions bo;
+  bo.points = 256;
+  bo.features = FeatureMode::kGeometry;
+  const BlockSet support = select_support_blocks(plots[0], bo, 5, {}, 0, BlockPick::kSuggest);
+  AdaptOptions a;
+  a.steps = 40;
+  a.lr = 0.1;
+  const Checkpoint adapted = adapt_to_site(scratch_model(prior, 0), support, a, 0, at::Device(at::kCPU));
+  SegmentOptions so;
+  so.points = 256;
+  so.features = FeatureMode::kGeometry;
+  so.progress = false;
+  LabelShift ls;
+  const std::vector<double> source = support_class_shares(support, adapted.class_names);
+  segment_with_label_shift(target, adapted.params(), adapted.arch, nullptr, so, source, at::Device(at::kCPU), &ls);
+  const size_t g = static_cast<size_t>(std::find(adapted.class_names.begin(), adapted.class_names.end(), "ground") -
+                                       adapted.class_names.begin());
+  ASSERT_LT(g, ls.target.size());
+  std::printf("ground: support %.3f, estimated %.3f, linchang_2 %.3f\n", ls.source[g], ls.target[g], truth);
+  // This configuration, this machine: 0.492 → 0.354 (linchang_2: 0.060).
+  EXPECT_LT(std::abs(ls.target[g] - truth), std::abs(ls.source[g] - truth) - 0.08)
+      << "the estimate must move towards the scored plot's share";
 }
