@@ -47,10 +47,8 @@ Checkpoint tiny_prior(const std::string& features) {
   return c;
 }
 
-}  // namespace
-
-TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) {
-  PM_SKIP_WITHOUT_SHARED(root, "forest_tls");
+// The two forest plots (Park_1, linchang_2) of `root`, classes ground / tree / clutter, every 6th point.
+std::vector<Room> forest_plots(const std::string& root) {
   const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/forest.classes");
   std::vector<Room> plots;
   for (const auto& entry : list_s3dis_rooms(root)) {
@@ -58,6 +56,14 @@ TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) 
     r.class_names = classes.names();
     plots.push_back(every_nth(r, 6));
   }
+  return plots;
+}
+
+}  // namespace
+
+TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) {
+  PM_SKIP_WITHOUT_SHARED(root, "forest_tls");
+  const std::vector<Room> plots = forest_plots(root);
   ASSERT_EQ(plots.size(), 2u);
   const Room& support = plots[0];  // Park_1: support
   const Room& target = plots[1];   // linchang_2: scored
@@ -101,13 +107,7 @@ TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) 
 // blocks): the estimated share of ground moves from the support's towards linchang_2's.
 TEST(RealScan, LabelShiftEstimatesTheScoredPlotsShareOfGround) {
   PM_SKIP_WITHOUT_SHARED(root, "forest_tls");
-  const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/forest.classes");
-  std::vector<Room> plots;
-  for (const auto& entry : list_s3dis_rooms(root)) {
-    Room r = read_s3dis_room(entry, classes);
-    r.class_names = classes.names();
-    plots.push_back(every_nth(r, 6));
-  }
+  const std::vector<Room> plots = forest_plots(root);
   ASSERT_EQ(plots.size(), 2u);
   const Room& target = plots[1];
   double truth = 0;
