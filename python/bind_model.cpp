@@ -148,18 +148,17 @@ SegmentOptions segment_options(const Checkpoint& ck, const py::object& block_siz
   return o;
 }
 
-// `shift_from`: the support whose class shares the scan's are estimated from (label shift), or null.
+// `label_shift`: from the class shares an adapted checkpoint was adapted on to the scan's (when it has them).
 Segmentation run_segmenter(const Checkpoint& ck, const Room& room, SegmentOptions o, const std::string& norm_stats,
-                           const at::Device& device, const BlockSet* shift_from = nullptr) {
+                           const at::Device& device, bool label_shift = false) {
   const Params params = ck.params().to(device);
   Params running;
   if (normalisation_stats(ck, parse_norm_stats(norm_stats), running)) {
     running = running.to(device);
     o.use_running_stats = true;
   }
-  if (shift_from)
-    return segment_with_label_shift(room, params, ck.arch, &running, o,
-                                    support_class_shares(*shift_from, ck.class_names), device);
+  const std::vector<double> shares = label_shift ? adapted_class_shares(ck) : std::vector<double>();
+  if (!shares.empty()) return segment_with_label_shift(room, params, ck.arch, &running, o, shares, device);
   return segment_room(room, params, ck.arch, &running, o, device);
 }
 
@@ -384,6 +383,7 @@ void bind_model(py::module_& m) {
             fs::equivalent(py::str(support).cast<std::string>(), py::str(cloud).cast<std::string>(), ec);
         const bool las =
             !py::isinstance<Cloud>(cloud) && cloud_format_of(py::str(cloud).cast<std::string>()) == CloudFormat::kLas;
+        const bool shift = label_shift.is_none() ? kLabelShiftByDefault : label_shift.cast<bool>();
         PySegmentation r;
         Json metrics;
         {
@@ -401,8 +401,7 @@ void bind_model(py::module_& m) {
               ck = self_train(plan->model, adapted, plan->blocks, room, unscored, plan->adapt, st, o, seed, dev).model;
             }
           }
-          const bool shift = plan && (label_shift.is_none() ? kLabelShiftByDefault : label_shift.cast<bool>());
-          r.s = run_segmenter(ck, room, o, norm_stats, dev, shift ? &plan->blocks : nullptr);
+          r.s = run_segmenter(ck, room, o, norm_stats, dev, shift);
           // The label space of the outputs: the scan's own classes, else the support's, else S3DIS's 13.
           r.classes = !room.class_names.empty()                   ? room.class_names
                       : plan && !plan->blocks.class_names.empty() ? plan->blocks.class_names

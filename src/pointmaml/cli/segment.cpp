@@ -187,11 +187,13 @@ void run(Opts o) {
     running = running.to(device);
     o.seg.use_running_stats = true;
   }
-  const bool shift = plan && (o.label_shift.empty() ? kLabelShiftByDefault : o.label_shift == "on");
-  PM_CHECK(o.label_shift != "on" || plan, "segment --label-shift on: expected --support (the shares it starts from)");
+  // An adapted model (here or by `adapt`) knows the class shares of its support.
+  const std::vector<double> shares = adapted_class_shares(ck);
+  const bool shift = !shares.empty() && (o.label_shift.empty() ? kLabelShiftByDefault : o.label_shift == "on");
+  PM_CHECK(o.label_shift != "on" || !shares.empty(),
+           "segment --label-shift on: expected --support or an adapted model (the class shares it starts from)");
   LabelShift ls;
-  const Segmentation s = shift ? segment_with_label_shift(room, params, ck.arch, &running, o.seg,
-                                                          support_class_shares(support, ck.class_names), device, &ls)
+  const Segmentation s = shift ? segment_with_label_shift(room, params, ck.arch, &running, o.seg, shares, device, &ls)
                                : segment_room(room, params, ck.arch, &running, o.seg, device);
   if (shift) {
     std::string shares;
@@ -263,7 +265,8 @@ void setup(CLI::App& app) {
                  "refuse a scan needing more memory than this (0: what is available)")
       ->capture_default_str();
   app.add_option("--label-shift", o->label_shift,
-                 "on | off: with --support, re-weigh the classes from the support's shares to the scan's, estimated "
+                 "on | off: with --support or an adapted model, re-weigh the classes from the support's shares to the "
+                 "scan's, estimated "
                  "on the scan by EM (Saerens et al. 2002); default: on")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--features", o->features, "auto (from the checkpoint), pointnet, normalized, xyzrgb or geometry")

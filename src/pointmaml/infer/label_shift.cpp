@@ -27,6 +27,13 @@ std::vector<double> support_class_shares(const BlockSet& support, const std::vec
   return share;
 }
 
+std::vector<double> adapted_class_shares(const Checkpoint& model) {
+  std::vector<double> shares = json_value(model.state, "support_shares", std::vector<double>());
+  PM_CHECK(shares.empty() || static_cast<int64_t>(shares.size()) == model.arch.classes,
+           "checkpoint: expected one support share per head class (", model.arch.classes, "), got ", shares.size());
+  return shares;
+}
+
 LabelShift estimate_label_shift(const std::vector<float>& probabilities, const std::vector<double>& source,
                                 int max_iterations) {
   const size_t c = source.size();

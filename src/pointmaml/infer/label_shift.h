@@ -14,6 +14,7 @@
 
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/infer/segmenter.h"
+#include "pointmaml/model/checkpoint.h"
 
 namespace pointmaml {
 
@@ -23,6 +24,10 @@ constexpr double kMaxWeight = 20.0;
 /// Share of each head class (by name) among the support's labelled points (padding and unlabelled
 /// points not counted); 0 for a head class the support lacks.
 std::vector<double> support_class_shares(const BlockSet& support, const std::vector<std::string>& head_classes);
+
+/// The shares an adapted checkpoint was adapted on (adapt_to_site keeps them in its state as
+/// "support_shares", one per head class); empty for any other checkpoint.
+std::vector<double> adapted_class_shares(const Checkpoint& model);
 
 struct LabelShift {
   std::vector<double> source;  // π_s per head class

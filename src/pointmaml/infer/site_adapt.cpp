@@ -12,6 +12,7 @@
 #include "pointmaml/data/block_store.h"
 #include "pointmaml/data/metrics.h"
 #include "pointmaml/data/protocols.h"
+#include "pointmaml/infer/label_shift.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/meta/meta_trainer.h"
 #include "pointmaml/model/folded_pointnet.h"
@@ -126,7 +127,8 @@ Checkpoint adapt_on_current_stream(const Checkpoint& model, const BlockSet& supp
                {"steps", opts.steps},
                {"lr", opts.lr},
                {"optimizer", opts.optimizer == AdaptOptimizer::kSgd ? "sgd" : "adam"},
-               {"balance", opts.balance}};
+               {"balance", opts.balance},
+               {"support_shares", support_class_shares(support, out.class_names)}};
   return out;
 }
 

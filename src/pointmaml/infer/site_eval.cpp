@@ -31,8 +31,8 @@ struct Score {
   double miou = 0, oacc = 0;
 };
 
-Score score(const Checkpoint& adapted, const BlockSet& support, const Room& target, const SegmentOptions& so,
-            NormStats norm_stats, bool label_shift, int classes, const at::Device& device) {
+Score score(const Checkpoint& adapted, const Room& target, const SegmentOptions& so, NormStats norm_stats,
+            bool label_shift, int classes, const at::Device& device) {
   SegmentOptions o = so;
   o.features = parse_feature_mode(json_value(adapted.features, "mode", std::string("pointnet")));
   o.progress = false;
@@ -42,10 +42,9 @@ Score score(const Checkpoint& adapted, const BlockSet& support, const Room& targ
     running = running.to(device);
     o.use_running_stats = true;
   }
-  const Segmentation s = label_shift
-                             ? segment_with_label_shift(target, params, adapted.arch, &running, o,
-                                                        support_class_shares(support, adapted.class_names), device)
-                             : segment_room(target, params, adapted.arch, &running, o, device);
+  const Segmentation s = label_shift ? segment_with_label_shift(target, params, adapted.arch, &running, o,
+                                                                adapted_class_shares(adapted), device)
+                                     : segment_room(target, params, adapted.arch, &running, o, device);
   const std::vector<int32_t> to_class =
       head_to_class_ids(adapted.class_names, target.class_names.empty() ? s3dis_class_names() : target.class_names);
   ConfusionMatrix cm(classes);
@@ -131,7 +130,7 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
         Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
         if (o.self_train.rounds > 0)
           adapted = self_train(start, adapted, blocks, target, {}, o.recipe, o.self_train, seg, seed, device).model;
-        const Score s = score(adapted, blocks, target, seg, o.norm_stats, o.label_shift, res.classes, device);
+        const Score s = score(adapted, target, seg, o.norm_stats, o.label_shift, res.classes, device);
         SiteEvalRow& row = rows[m * 2 + (pick == BlockPick::kRandom ? 1 : 0)];
         row.miou.push_back(s.miou);
         row.oacc.push_back(s.oacc);
