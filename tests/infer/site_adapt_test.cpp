@@ -7,6 +7,7 @@
 #include "infer/two_class_room.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/data/blocks.h"
+#include "pointmaml/infer/label_shift.h"
 #include "pointmaml/io/class_map.h"
 
 using namespace pointmaml;
@@ -134,3 +135,29 @@ TEST(SiteAdapt, SupportMaskCoversTheWholeOfEachSupportBlock) {
 }
 
 }  // namespace
+
+// An adapted model keeps what segmenting with it needs: the support's block size and its class
+// shares (the start of the label-shift correction, infer/label_shift.h), one per head class.
+TEST(SiteAdapt, TheAdaptedModelKeepsItsSupportsBlockSizeAndClassShares) {
+  const Room room = two_class_room(3);
+  BlockOptions bo;
+  bo.points = 64;
+  bo.min_points = 10;
+  bo.block_size = 1.5;
+  const BlockSet support = select_support_blocks(room, bo, 2, {}, 0, BlockPick::kRandom);
+  AdaptOptions a;
+  a.steps = 1;
+  const Checkpoint adapted = adapt_to_site(tiny_model(4), support, a, 0, at::kCPU);
+  EXPECT_DOUBLE_EQ(json_value(adapted.features, "block_size", 0.0), 1.5);
+  const std::vector<double> shares = adapted_class_shares(adapted);
+  ASSERT_EQ(static_cast<int64_t>(shares.size()), adapted.arch.classes);
+  std::vector<double> want(shares.size(), 0.0);
+  double total = 0;
+  for (uint8_t l : support.label) {
+    if (l >= s3dis_class_names().size()) continue;
+    want[l] += 1;  // the tiny model keeps S3DIS's 13-class head: head index = class index
+    total += 1;
+  }
+  for (size_t k = 0; k < want.size(); ++k) EXPECT_NEAR(shares[k], want[k] / total, 1e-12) << "class " << k;
+  EXPECT_TRUE(adapted_class_shares(tiny_model(4)).empty()) << "a model not adapted has no support shares";
+}
