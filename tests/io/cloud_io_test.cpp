@@ -338,3 +338,26 @@ TEST_F(CloudIoTest, ClassNamesInPlyAndPcdHeadersTravelWithoutASidecar) {
   fs::remove(cloud_sidecar_path(path("spaced.ply")));
   EXPECT_TRUE(read_cloud(path("spaced.ply")).class_names.empty());
 }
+
+TEST_F(CloudIoTest, CliConvertMapsRawLabelCodesThroughAClassMap) {
+  // Oakland's layout: x y z code confidence, in a file whose extension says nothing.
+  const std::string in = put("tile.xyz_label_conf", "0 0 0 1200 2\n1 0 0 1400 2\n0 1 0 1004 2\n1 1 1 1200 2\n");
+  const std::string map =
+      put("codes.classes", "classes ground facade other\n1200 ground\n1400 facade\nunknown other\n");
+  int rc = -1;
+  const std::string log = run(std::string(PM_CLI) + " convert " + in + " " + path("tile.ply") +
+                                  " --format text --label-column 3 --class-map " + map,
+                              &rc);
+  ASSERT_EQ(rc, 0) << log;
+  EXPECT_THAT(log, HasSubstr("labels (3 classes)"));
+  const Room r = read_cloud(path("tile.ply"));
+  EXPECT_EQ(r.class_names, (std::vector<std::string>{"ground", "facade", "other"}));
+  EXPECT_EQ(r.label, (std::vector<int32_t>{0, 1, 2, 0}));
+  // Without labels there is nothing to map: said, and nothing written.
+  const std::string bad = run(std::string(PM_CLI) + " convert " + put("xyz.txt", "0 0 0\n1 1 1\n") + " " +
+                                  path("none.ply") + " --class-map " + map,
+                              &rc);
+  EXPECT_NE(rc, 0);
+  EXPECT_THAT(bad, HasSubstr("has no labels to map"));
+  EXPECT_FALSE(fs::exists(path("none.ply")));
+}

@@ -5,6 +5,7 @@
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/io/las.h"
 
@@ -15,6 +16,7 @@ struct Opts {
   pointmaml::CloudReadOptions read;
   pointmaml::CloudWriteOptions write;
   std::string las_version;  // "1.0".."1.4"; empty: 1.2, or the input's for LAS to LAS
+  std::string format = "auto", class_map;
 };
 
 void run(Opts o) {
@@ -25,8 +27,10 @@ void run(Opts o) {
              "convert --las-version: expected 1.0, 1.1, 1.2, 1.3 or 1.4, got \"", o.las_version, "\"");
     o.write.las_version_minor = o.las_version[2] - '0';
   }
-  const bool las_to_las = cloud_format_of(o.in) == CloudFormat::kLas && cloud_format_of(o.out) == CloudFormat::kLas &&
-                          o.read.labels_path.empty();
+  o.read.format = parse_cloud_format(o.format);
+  const CloudFormat in_format = o.read.format == CloudFormat::kAuto ? cloud_format_of(o.in) : o.read.format;
+  const bool las_to_las = in_format == CloudFormat::kLas && cloud_format_of(o.out) == CloudFormat::kLas &&
+                          o.read.labels_path.empty() && o.class_map.empty();
   if (las_to_las) {
     // Every field, VLR and EVLR kept (a Room holds only xyz, colour and class).
     LasReadOptions r;
@@ -42,10 +46,17 @@ void run(Opts o) {
               w.version_minor, w.point_format);
     return;
   }
-  const Room room = read_cloud(o.in, o.read);
+  Room room = read_cloud(o.in, o.read);
+  if (!o.class_map.empty()) {
+    PM_CHECK(room.has_label(), "convert --class-map: ", o.in, " has no labels to map (text input: --label-column)");
+    apply_class_map(room, ClassMap::load(o.class_map));
+  }
   write_cloud(o.out, room, o.write);
   log::info("wrote {}: {} points{}{}", o.out, room.size(), room.has_rgb() ? ", colour" : "",
-            room.has_label() ? ", labels" : "");
+            room.has_label()
+                ? (room.class_names.empty() ? ", labels"
+                                            : ", labels (" + std::to_string(room.class_names.size()) + " classes)")
+                : "");
 }
 
 void setup(CLI::App& app) {
@@ -56,6 +67,12 @@ void setup(CLI::App& app) {
   app.add_option("--label-column", o->read.label_column,
                  "text input: 0-based column holding the label (-1: 7th of 7 columns, 4th of 4)")
       ->capture_default_str();
+  app.add_option("--format", o->format,
+                 "input format when the extension does not say (auto npy ply pcd text bin las e57)")
+      ->capture_default_str();
+  app.add_option("--class-map", o->class_map,
+                 "map the label values to classes by name (e.g. configs/classes/oakland.classes for Oakland's codes); "
+                 "the class names travel in the output's header and sidecar");
   app.add_option("--labels", o->read.labels_path, "per-point labels from another file (.bin int64, .label, .txt)");
   app.add_option("--bin-columns", o->read.bin_columns, ".bin input: float32 values per point (6: x y z r g b)")
       ->capture_default_str();

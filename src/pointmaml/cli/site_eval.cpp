@@ -27,10 +27,7 @@ struct Opts {
 
 // Labels as written in the file, mapped through a class map (Oakland's codes → dense classes).
 void remap(Room& room, const std::string& class_map) {
-  if (class_map.empty()) return;
-  const ClassMap m = ClassMap::load(class_map);
-  for (int32_t& l : room.label) l = m.index_of(std::to_string(l));
-  room.class_names = m.names();
+  if (!class_map.empty()) apply_class_map(room, ClassMap::load(class_map));
 }
 
 void run(Opts o) {

@@ -10,6 +10,7 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/io/room.h"
 
 namespace pointmaml {
 
@@ -145,6 +146,11 @@ int ClassMap::index_of(const std::string& name, bool* was_unknown) const {
     log::warn("class '{}' is not one of the {} classes of {}; mapped to {}", name, names_.size(), source_,
               names_[static_cast<size_t>(unknown_)]);
   return unknown_;
+}
+
+void apply_class_map(Room& room, const ClassMap& map) {
+  for (int32_t& l : room.label) l = map.index_of(std::to_string(l));
+  room.class_names = map.names();
 }
 
 }  // namespace pointmaml

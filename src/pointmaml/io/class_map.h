@@ -54,4 +54,9 @@ class ClassMap {
   std::shared_ptr<Warned> warned_;
 };
 
+struct Room;
+/// A cloud's label values, as written in its file (Oakland's codes 1004, 1200, …), mapped by
+/// name through `map` to its dense classes; the room then carries the map's class names.
+void apply_class_map(Room& room, const ClassMap& map);
+
 }  // namespace pointmaml
