@@ -14,6 +14,7 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/data/blocks.h"
+#include "pointmaml/data/local_geometry.h"
 #include "pointmaml/model/folded_pointnet.h"
 
 using namespace pointmaml;
@@ -283,6 +284,11 @@ TEST(Segmenter, RefusesAScanBeyondTheMemoryLimit) {
   }
   s.stride = 2.0;
   EXPECT_THROW(segment_room(room, p, o, nullptr, s, at::kCPU), Error);  // stride > block size
+  // The geometry features' per-point descriptors count too.
+  s.stride = 1.0;
+  const double plain = segment_memory_bytes(1000000, 10000, o.classes, s);
+  s.features = FeatureMode::kGeometry;
+  EXPECT_GE(segment_memory_bytes(1000000, 10000, o.classes, s), plain + 1000000 * kLocalGeometryBytesPerPoint);
 }
 
 // The network sees at inference exactly the inputs the blocker gives it in training: the same

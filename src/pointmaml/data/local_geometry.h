@@ -22,6 +22,10 @@
 namespace pointmaml {
 
 constexpr int kGeometryDim = 3;
+/// Most bytes local_geometry needs per point of the room (every point its own voxel): the
+/// result (12), the point's voxel (4), and per voxel its centroid (24), count (4), values (12),
+/// hash-map entry (~48) and k-d tree index (4).
+constexpr double kLocalGeometryBytesPerPoint = 108;
 
 struct LocalGeometryOptions {
   double voxel = 0.02;      // m, kVoxel

@@ -16,6 +16,7 @@
 #include "pointmaml/core/progress.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/data/block_features.h"
+#include "pointmaml/data/local_geometry.h"
 #include "pointmaml/model/folded_pointnet.h"
 
 namespace pointmaml {
@@ -76,9 +77,10 @@ double available_memory_bytes() {
 
 double segment_memory_bytes(int64_t points, int64_t window_points, int64_t classes, const SegmentOptions& o) {
   const double overlap = std::ceil(o.block_size / o.stride) + 1;
-  const double per_point = 4                                          // sweep order
-                           + 4 + 4 + 1                                // label, confidence, predicted
-                           + 16;                                      // k-d tree of the fill (worst case)
+  const double per_point = 4            // sweep order
+                           + 4 + 4 + 1  // label, confidence, predicted
+                           + 16         // k-d tree of the fill (worst case)
+                           + (o.features == FeatureMode::kGeometry ? kLocalGeometryBytesPerPoint : 0.0);
   const double per_window_point = 4.0 * static_cast<double>(classes)  // class sums
                                   + 8.0 * overlap                     // block memberships in the column
                                   + 4.0 * static_cast<double>(classes) / std::max(1.0, overlap);  // outputs of a batch
@@ -114,7 +116,6 @@ Grid make_grid(const Room& room, const SegmentOptions& o) {
   g.frame = room_frame(room);
   g.gx = block_count(g.frame.extent[0], o.block_size, o.stride);
   g.gy = block_count(g.frame.extent[1], o.block_size, o.stride);
-  g.geometry = geometry_for(room, o.features);
   return g;
 }
 
@@ -497,9 +498,10 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
   if (n == 0) return seg;
   PM_CHECK(n < std::numeric_limits<int32_t>::max(), "segment: ", room.name, " has ", n,
            " points; expected fewer than 2^31: split the scan");
-  const Grid g = make_grid(room, o);
+  Grid g = make_grid(room, o);
   const SweepOrder sw = sweep_order(room, g, o);
   check_memory(room, g, sw, o, arch.classes);
+  g.geometry = geometry_for(room, o.features);  // after the memory check: it counts this too
 
   const Network net(room, g, params, arch, running, o, device);
   seg.precision = net.precision();
