@@ -119,8 +119,13 @@ void block_features(const Room& room, const RoomFrame& frame, FeatureMode mode, 
   }
 }
 
-std::vector<float> geometry_for(const Room& room, FeatureMode mode) {
-  return mode == FeatureMode::kGeometry ? local_geometry(room) : std::vector<float>{};
+const float* geometry_for(const Room& room, FeatureMode mode, std::vector<float>* cache, std::vector<float>& storage) {
+  if (mode != FeatureMode::kGeometry) return nullptr;
+  std::vector<float>& g = cache ? *cache : storage;
+  if (g.empty()) g = local_geometry(room);
+  PM_CHECK(g.size() == static_cast<size_t>(kGeometryDim * room.size()), "block features: room ", room.name, " has ",
+           room.size(), " points; the cached local geometry has ", g.size() / kGeometryDim);
+  return g.data();
 }
 
 }  // namespace pointmaml

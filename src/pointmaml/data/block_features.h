@@ -51,7 +51,9 @@ void rederive_block_local(float* x, int64_t points, FeatureMode mode);
 void block_features(const Room& room, const RoomFrame& frame, FeatureMode mode, double block_size, double stride,
                     int64_t bx, int64_t by, const int64_t* rows, int64_t count, const float* geometry, float* out);
 
-/// The room's local_geometry() when `mode` reads it (kGeometry), else empty.
-std::vector<float> geometry_for(const Room& room, FeatureMode mode);
+/// The room's local geometry as block_features reads it when `mode` does (kGeometry), else null.
+/// `cache`: kept by a caller that cuts or segments the same room several times: computed into it
+/// when empty, reused when not (its size is checked); null: computed into `storage`.
+const float* geometry_for(const Room& room, FeatureMode mode, std::vector<float>* cache, std::vector<float>& storage);
 
 }  // namespace pointmaml

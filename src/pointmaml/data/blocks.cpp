@@ -190,7 +190,8 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
            " blocks; check the units or remove far-off points");
   const Membership blocks = bin_points(room, frame, size, stride, nx, ny);
 
-  const std::vector<float> geometry = geometry_for(room, options.features);
+  std::vector<float> own_geometry;
+  const float* geometry = geometry_for(room, options.features, options.geometry_cache, own_geometry);
   std::vector<int64_t> kept;
   const int64_t min_points = std::max(options.min_points, 1);
   for (int64_t b = 0; b < nx * ny; ++b) {
@@ -213,7 +214,7 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
     }
     const bool repeats = sample_rows(members, count, P, rng, rows);
     out.with_replacement[static_cast<size_t>(k)] = repeats;
-    block_features(room, frame, options.features, size, stride, b / ny, b % ny, rows, P, geometry.data(),
+    block_features(room, frame, options.features, size, stride, b / ny, b % ny, rows, P, geometry,
                    out.data.data() + k * P * kFeatureDim);
     uint8_t* l = out.label.data() + k * P;
     if (room.has_label()) {

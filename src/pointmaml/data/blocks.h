@@ -21,6 +21,9 @@ struct BlockOptions {
   double voxel = 0.0;                  // m > 0: keep one random point per voxel of the block first (COSeg: 0.02)
   Padding padding = Padding::kRepeat;  // how blocks with fewer than P points are filled
   uint64_t seed = 0;                   // sampling stream per room: Rng::derive(seed, room_stream(room.name))
+  /// kGeometry: the room's local geometry, kept by a caller that cuts the same room several times
+  /// (filled by the first call, reused by the next); null: computed by each call.
+  std::vector<float>* geometry_cache = nullptr;
 };
 
 /// Error naming the field when an option is out of range (stride must be ≤ block_size).

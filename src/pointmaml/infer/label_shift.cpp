@@ -77,8 +77,9 @@ Segmentation segment_with_label_shift(const Room& room, const Params& params, co
   PM_CHECK(static_cast<int64_t>(source.size()) == arch.classes, "label shift: expected one share per head class (",
            arch.classes, "), got ", source.size());
   const int64_t c = arch.classes, every = std::max<int64_t>(1, (room.size() + sample_points - 1) / sample_points);
-  std::vector<float> sample;
+  std::vector<float> sample, geometry;
   SegmentOptions first = options;
+  if (first.geometry_cache == nullptr) first.geometry_cache = &geometry;  // computed once for both sweeps
   first.class_weights.clear();
   first.on_point = [&](int64_t row, const float* p) {
     if (row % every == 0) sample.insert(sample.end(), p, p + c);
@@ -86,7 +87,8 @@ Segmentation segment_with_label_shift(const Room& room, const Params& params, co
   segment_room(room, params, arch, running, first, device);
   const LabelShift est = estimate_label_shift(sample, source);
   if (shift) *shift = est;
-  SegmentOptions second = options;
+  SegmentOptions second = first;
+  second.on_point = nullptr;
   second.class_weights = est.weights;
   second.progress = false;
   return segment_room(room, params, arch, running, second, device);

@@ -94,7 +94,8 @@ struct Grid {
   double size = 1, stride = 1;
   int64_t gx = 1, gy = 1;
   RoomFrame frame;
-  std::vector<float> geometry;  // the room's local geometry when the features read it
+  const float* geometry = nullptr;  // the room's local geometry when the features read it
+  std::vector<float> own_geometry;  // its storage when segment_room computed it
 
   // Block indices [a, b] along one axis (g blocks) whose closed span holds room coordinate v.
   void range(double v, int64_t g, int64_t& a, int64_t& b) const {
@@ -142,7 +143,7 @@ struct SpatialOrder {
 // The 9 features of points `ids` of block (bx, by): data/block_features.h. out: [count, 9].
 void chunk_features(const Room& room, const Grid& g, const SegmentOptions& o, int64_t bx, int64_t by,
                     const int64_t* ids, int64_t count, float* out) {
-  block_features(room, g.frame, o.features, g.size, g.stride, bx, by, ids, count, g.geometry.data(), out);
+  block_features(room, g.frame, o.features, g.size, g.stride, bx, by, ids, count, g.geometry, out);
   if (o.on_chunk) o.on_chunk(bx, by, ids, count, out);
 }
 
@@ -202,8 +203,8 @@ Params scan_statistics(const Room& room, const Grid& g, const Params& params, co
       for (int64_t j = 0; j < p; ++j)
         ids[static_cast<size_t>(j)] = m[static_cast<size_t>(j < n ? j : rng.uniform_int(n))];
     }
-    block_features(room, g.frame, o.features, g.size, g.stride, cell / g.gy, cell % g.gy, ids.data(), p,
-                   g.geometry.data(), x.data_ptr<float>() + k * p * kFeatureDim);
+    block_features(room, g.frame, o.features, g.size, g.stride, cell / g.gy, cell % g.gy, ids.data(), p, g.geometry,
+                   x.data_ptr<float>() + k * p * kFeatureDim);
   }
   return batch_statistics(params, arch, x.to(device));
 }
@@ -501,7 +502,8 @@ Segmentation segment_room(const Room& room, const Params& params, const PointNet
   Grid g = make_grid(room, o);
   const SweepOrder sw = sweep_order(room, g, o);
   check_memory(room, g, sw, o, arch.classes);
-  g.geometry = geometry_for(room, o.features);  // after the memory check: it counts this too
+  g.geometry =
+      geometry_for(room, o.features, o.geometry_cache, g.own_geometry);  // after the memory check: it counts this
 
   const Network net(room, g, params, arch, running, o, device);
   seg.precision = net.precision();

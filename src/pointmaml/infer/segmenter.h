@@ -44,6 +44,10 @@ struct SegmentOptions {
   /// Called with each point the network labelled (row of the room) and its mean softmax
   /// probabilities over the head's classes (before class_weights); empty by default.
   std::function<void(int64_t row, const float* probabilities)> on_point;
+  /// kGeometry: the scan's local geometry, kept by a caller that segments the same scan several
+  /// times (filled by the first call after its memory check, reused by the next); null: computed
+  /// by each call.
+  std::vector<float>* geometry_cache = nullptr;
 };
 
 /// Bytes segment_room needs beyond the scan itself: per point the sweep order, the outputs and the

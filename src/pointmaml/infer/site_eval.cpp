@@ -111,7 +111,12 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   }
   bo.features = parse_feature_mode(json_value(prior.features, "mode", std::string("pointnet")));
   bo.min_points = std::min(bo.min_points, std::max(10, bo.points / 8));
+  // Each draw cuts the same support scan and segments the same target: their local geometry
+  // (geometry features) is computed once.
+  std::vector<float> support_geometry, target_geometry;
+  bo.geometry_cache = &support_geometry;
   SegmentOptions seg = o.segment;
+  seg.geometry_cache = &target_geometry;
   if (seg.points <= 0) seg.points = bo.points;
   seg.block_size = seg.stride = bo.block_size;
   seg.features = bo.features;
