@@ -41,11 +41,22 @@ for variant in $VARIANTS; do
   "$CLI" -q site-eval --model "$PRIOR" --scan "$data/oakland3d/oakland_part2_1.xyz_label_conf" --format text --label-column 3 \
     --class-map "$here/../configs/classes/oakland.classes" --draws "$DRAWS" $flags \
     --title "[$variant] Oakland tile 1: 2 m checkerboard, support from black squares, white squares scored" --out "$dir"
+  # The same tile as a user labels it: the support blocks cut from the whole tile, their points not scored.
+  # shellcheck disable=SC2086
+  "$CLI" -q site-eval --model "$PRIOR" --scan "$data/oakland3d/oakland_part2_1.xyz_label_conf" --square 0 --format text \
+    --label-column 3 --class-map "$here/../configs/classes/oakland.classes" --draws "$DRAWS" $flags \
+    --title "[$variant] Oakland tile 1: support blocks from the whole tile, their points not scored" --out "$dir/oakland_self"
+  # Another tile of the same street as the support (tile 2), tile 1 scored.
+  # shellcheck disable=SC2086
+  "$CLI" -q site-eval --model "$PRIOR" --scan "$data/oakland3d/oakland_part2_1.xyz_label_conf" \
+    --support-scan "$data/oakland3d/oakland_part2_2.xyz_label_conf" --format text --label-column 3 \
+    --class-map "$here/../configs/classes/oakland.classes" --draws "$DRAWS" $flags \
+    --title "[$variant] Oakland: support tile 2, scored tile 1" --out "$dir/oakland_tiles"
   # mOSD Kinect tabletop scenes (table / object): a scene is ~1.4 x 0.5 m, two 1 m blocks: the support is 2 blocks of
   # another scene, the whole scene is scored.
   # shellcheck disable=SC2086
   "$CLI" -q site-eval --model "$PRIOR" --scan "$data/mosd_learn/learn1.pcd" --support-scan "$data/mosd_learn/learn0.pcd" \
     --mosd-two-class --shots 2 --draws "$DRAWS" $flags --title "[$variant] mOSD learn1, support 2 blocks of learn0" --out "$dir"
-  cat "$dir"/*.site_eval.md >> "$OUT/real_scans.md"
+  cat "$dir"/*.site_eval.md "$dir"/oakland_self/*.site_eval.md "$dir"/oakland_tiles/*.site_eval.md >> "$OUT/real_scans.md"
 done
 echo "tables: $OUT/real_scans.md"

@@ -70,6 +70,46 @@ TEST(BlockChoice, TwoPicksCoverFloorAndTable) {
   EXPECT_THROW(suggest_blocks(c, room, 0), Error);
 }
 
+// A colourless 12 m × 1 m strip of ground: blocks 2..5 hold a wall (the plane y = 0.5, 0..1 m high),
+// blocks 7..10 a bush (points scattered through 1 × 0.5 × 1 m). Wall and bush have the same height
+// profile, density and (no) colour: only the shape of the surface tells them apart.
+Room wall_and_bush(uint64_t seed) {
+  Room r;
+  r.name = "wall_and_bush";
+  Rng rng(seed);
+  for (int b = 0; b < 12; ++b) {
+    for (int i = 0; i < 400; ++i)
+      r.xyz.insert(r.xyz.end(), {static_cast<float>(b + rng.uniform(0.02, 0.98)), static_cast<float>(rng.uniform(0, 1)),
+                                 static_cast<float>(rng.uniform(0, 0.01))});
+    const bool wall = b >= 2 && b <= 5, bush = b >= 7 && b <= 10;
+    if (!wall && !bush) continue;
+    for (int i = 0; i < 800; ++i) {
+      const double x = b + rng.uniform(0.02, 0.98), z = rng.uniform(0.05, 1.0);
+      const double y = wall ? 0.5 : rng.uniform(0.25, 0.75);
+      r.xyz.insert(r.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});
+    }
+  }
+  r.xyz.insert(r.xyz.end(), {0.5f, 0.5f, 2.5f});  // the scan's height
+  return r;
+}
+
+TEST(BlockChoice, ThreePicksTellAWallFromABushByItsSurface) {
+  const Room room = wall_and_bush(4);
+  BlockOptions o = opts();
+  o.points = 256;
+  const BlockSet c = support_candidates(room, o);
+  ASSERT_EQ(c.size(), 12);
+  std::set<int> kinds;  // 0 ground, 1 wall, 2 bush
+  for (int64_t k : suggest_blocks(c, room, 3)) {
+    double x = 0;
+    for (int64_t q = 0; q < c.points; ++q)
+      x += room.xyz[static_cast<size_t>(3 * c.point_index[static_cast<size_t>(k * c.points + q)])];
+    const int b = static_cast<int>(x / static_cast<double>(c.points));
+    kinds.insert(b >= 2 && b <= 5 ? 1 : b >= 7 && b <= 10 ? 2 : 0);
+  }
+  EXPECT_EQ(kinds.size(), 3u) << "expected one ground, one wall and one bush block";
+}
+
 TEST(BlockChoice, NeverReadsLabels) {
   Room a = strip(2), b = a;
   for (auto& l : b.label) l = (l * 7 + 3) % 13;

@@ -15,6 +15,7 @@
 #include "pointmaml/core/rng.h"
 #include "pointmaml/data/blocks.h"
 #include "pointmaml/data/local_geometry.h"
+#include "pointmaml/infer/label_shift.h"
 #include "pointmaml/model/folded_pointnet.h"
 
 using namespace pointmaml;
@@ -368,4 +369,30 @@ TEST(Segmenter, ClassWeightsChooseTheLabelAndEveryPointsProbabilitiesAreReported
   EXPECT_GT(changed, 0) << "the weights must change some labels";
   s.class_weights = {1.0f, 2.0f};
   EXPECT_THROW(segment_room(room, p, o, nullptr, s, at::kCPU), Error);
+}
+
+// The label-shift correction keeps the first sweep's probabilities instead of running the network
+// again: its labels are those of a second sweep with the estimated weights, filled points included.
+TEST(Segmenter, LabelShiftInOneSweepLabelsAsASecondSweepWould) {
+  const Room room = test_room(1200, 10);
+  const PointNetOptions o = arch(Norm::kGroup);
+  const Params p = fixtures::random_pointnet(o, 13);
+  SegmentOptions s = options(1.0, 1.0);
+  s.min_block_points = 200;  // about half the 1 m blocks are too small: their points are filled
+  LabelShift ls;
+  const Segmentation one = segment_with_label_shift(room, p, o, nullptr, s, {0.1, 0.1, 0.1, 0.7}, at::kCPU, &ls);
+  s.class_weights = ls.weights;
+  const Segmentation two = segment_room(room, p, o, nullptr, s, at::kCPU);
+  EXPECT_GT(two.filled, 0);
+  EXPECT_EQ(one.predicted, two.predicted);
+  EXPECT_EQ(one.filled, two.filled);
+  int64_t moved = 0;
+  s.class_weights.clear();
+  const Segmentation plain = segment_room(room, p, o, nullptr, s, at::kCPU);
+  for (int64_t i = 0; i < room.size(); ++i) {
+    ASSERT_EQ(one.label[static_cast<size_t>(i)], two.label[static_cast<size_t>(i)]) << "point " << i;
+    EXPECT_NEAR(one.confidence[static_cast<size_t>(i)], two.confidence[static_cast<size_t>(i)], 1e-5);
+    moved += plain.label[static_cast<size_t>(i)] != one.label[static_cast<size_t>(i)];
+  }
+  EXPECT_GT(moved, 0) << "the estimated weights must move some labels";
 }

@@ -2,7 +2,9 @@
 // training from scratch on the same few blocks, and do suggested blocks beat random ones?
 #include "pointmaml/infer/site_eval.h"
 
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include "pointmaml/cli/command.h"
@@ -50,6 +52,12 @@ void run(Opts o) {
   Room scan = read_cloud(o.scan, o.read);
   remap(scan, o.class_map);
   Room support;
+  std::error_code ec;
+  if (!o.support.empty() && std::filesystem::equivalent(o.support, o.scan, ec)) {
+    // The support from the scored scan itself: as segment --support does, its blocks are not scored.
+    o.support.clear();
+    o.eval.square = 0;
+  }
   if (!o.support.empty()) {
     support = read_cloud(o.support, o.read);
     remap(support, o.class_map);
@@ -74,17 +82,32 @@ void run(Opts o) {
     ensure_directory(o.out);
     write_file_atomic(o.out + "/" + scan.name + ".site_eval.md", table);
     Json rows = Json::array();
-    for (const auto& row : res.rows)
+    // NaN (a class neither in the scan nor predicted) is written as null.
+    auto or_null = [](double v) { return std::isnan(v) ? Json() : Json(v); };
+    for (const auto& row : res.rows) {
+      Json per_draw = Json::array(), mean = Json::array();
+      for (const auto& draw : row.class_iou) {
+        Json d = Json::array();
+        for (double v : draw) d.push_back(or_null(v));
+        per_draw.push_back(d);
+      }
+      for (double v : mean_class_iou(row)) mean.push_back(or_null(v));
       rows.push_back({{"model", row.model},
                       {"pick", row.pick},
                       {"miou", row.miou},
                       {"oacc", row.oacc},
                       {"miou_mean", row.miou_ci.mean},
-                      {"miou_ci95", row.miou_ci.half_width}});
+                      {"miou_ci95", row.miou_ci.half_width},
+                      {"class_iou", per_draw},
+                      {"class_iou_mean", mean},
+                      {"support_classes", row.support_classes}});
+    }
     save_json(o.out + "/" + scan.name + ".site_eval.json", {{"scan", o.scan},
                                                             {"support", o.support},
                                                             {"model", o.model},
                                                             {"rows", rows},
+                                                            {"class_names", res.class_names},
+                                                            {"class_share", res.class_share},
                                                             {"prior_minus_scratch", res.prior_minus_scratch},
                                                             {"gain_mean", res.gain.mean},
                                                             {"gain_ci95", res.gain.half_width},
@@ -92,6 +115,8 @@ void run(Opts o) {
                                                             {"lr", o.eval.recipe.lr},
                                                             {"balance", o.eval.recipe.balance},
                                                             {"constant_miou", res.constant_miou},
+                                                            {"square", o.eval.square},
+                                                            {"support_points_not_scored", res.unscored_points},
                                                             {"self_train_rounds", o.eval.self_train.rounds},
                                                             {"norm_stats", o.norm_stats},
                                                             {"label_shift", o.eval.label_shift}});
@@ -112,7 +137,10 @@ void setup(CLI::App& app) {
   app.add_flag("--mosd-two-class", o->read.mosd_two_class, "pcd: mOSD labels to table / object");
   app.add_option("--shots", o->eval.shots, "support blocks per draw")->capture_default_str();
   app.add_option("--draws", o->eval.draws, "random support draws")->capture_default_str();
-  app.add_option("--square", o->eval.square, "checkerboard square (m)")->capture_default_str();
+  app.add_option("--square", o->eval.square,
+                 "checkerboard square (m); 0: the support from the whole scan, its blocks' points not scored (as "
+                 "--support-scan SCAN)")
+      ->capture_default_str();
   app.add_option("--steps", o->steps, "adaptation steps (default: the checkpoint's recipe)");
   app.add_option("--lr", o->lr, "adaptation learning rate (default: the checkpoint's recipe)");
   o->eval.segment.points = 0;

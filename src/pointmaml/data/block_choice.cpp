@@ -6,11 +6,35 @@
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/data/block_features.h"
+#include "pointmaml/data/local_geometry.h"
 
 namespace pointmaml {
 namespace {
 
 constexpr int kHeightSlices = 8;
+// Height above the block's own ground (its 5th-percentile z), in metres: the same on a floor, a
+// street and a forest plot, where the scan's height slices are not (a facade or a tree sets them).
+constexpr double kLocalHeightEdges[] = {0.2, 0.5, 1.0, 2.0, 4.0};
+constexpr int kLocalHeightBins = 6;
+constexpr double kMinSpread = 0.02;
+constexpr int kDescriptorDim = kHeightSlices + 1 + 6 + 2 * kGeometryDim + kLocalHeightBins;
+
+// linearity, planarity, |n_z| of each sampled point of `blocks`: [B·P, 3]. Geometry-feature blocks
+// carry them in channels 6..8; otherwise they are computed from the room.
+std::vector<float> sampled_geometry(const BlockSet& blocks, const Room& room) {
+  const size_t rows = blocks.point_index.size();
+  std::vector<float> out(rows * kGeometryDim);
+  if (blocks.features == FeatureMode::kGeometry && blocks.data.size() == rows * kFeatureDim) {
+    for (size_t r = 0; r < rows; ++r)
+      for (int c = 0; c < kGeometryDim; ++c) out[r * kGeometryDim + c] = blocks.data[r * kFeatureDim + 6 + c];
+    return out;
+  }
+  const std::vector<float> g = local_geometry(room);
+  for (size_t r = 0; r < rows; ++r)
+    for (int c = 0; c < kGeometryDim; ++c)
+      out[r * kGeometryDim + c] = g[static_cast<size_t>(blocks.point_index[r]) * kGeometryDim + c];
+  return out;
+}
 
 }  // namespace
 
@@ -33,14 +57,17 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
   const double height = std::max(frame.extent[2], 1e-6);
   const int64_t P = blocks.points;
   PM_CHECK(blocks.point_index.size() == blocks.label.size(), "block_descriptors: expected the blocks' point rows");
+  const std::vector<float> geometry = sampled_geometry(blocks, room);
   std::vector<std::vector<double>> d(static_cast<size_t>(blocks.size()));
+  std::vector<double> zs(static_cast<size_t>(P));
   for (int64_t b = 0; b < blocks.size(); ++b) {
     std::vector<double>& v = d[static_cast<size_t>(b)];
-    v.assign(kHeightSlices + 1 + 6, 0.0);
-    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
+    v.assign(kDescriptorDim, 0.0);
+    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, gsum[kGeometryDim] = {}, gsq[kGeometryDim] = {};
     for (int64_t q = 0; q < P; ++q) {
       const int64_t r = blocks.point_index[static_cast<size_t>(b * P + q)];
-      const double z = (static_cast<double>(room.xyz[static_cast<size_t>(3 * r + 2)]) - frame.lo[2]) / height;
+      zs[static_cast<size_t>(q)] = room.xyz[static_cast<size_t>(3 * r + 2)];
+      const double z = (zs[static_cast<size_t>(q)] - frame.lo[2]) / height;
       v[static_cast<size_t>(std::clamp(static_cast<int>(z * kHeightSlices), 0, kHeightSlices - 1))] +=
           1.0 / static_cast<double>(P);
       for (int c = 0; c < 3; ++c) {
@@ -48,6 +75,26 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
         sum[c] += x;
         sq[c] += x * x;
       }
+      for (int c = 0; c < kGeometryDim; ++c) {
+        const double g = geometry[static_cast<size_t>((b * P + q) * kGeometryDim + c)];
+        gsum[c] += g;
+        gsq[c] += g * g;
+      }
+    }
+    for (int c = 0; c < kGeometryDim; ++c) {
+      const double m = gsum[c] / static_cast<double>(P);
+      v[static_cast<size_t>(kHeightSlices + 7 + c)] = m;
+      v[static_cast<size_t>(kHeightSlices + 7 + kGeometryDim + c)] =
+          std::sqrt(std::max(0.0, gsq[c] / static_cast<double>(P) - m * m));
+    }
+    std::nth_element(zs.begin(), zs.begin() + P / 20, zs.end());
+    const double ground = zs[static_cast<size_t>(P / 20)];
+    for (int64_t q = 0; q < P; ++q) {
+      const double above =
+          room.xyz[static_cast<size_t>(3 * blocks.point_index[static_cast<size_t>(b * P + q)] + 2)] - ground;
+      int bin = 0;
+      while (bin < kLocalHeightBins - 1 && above >= kLocalHeightEdges[bin]) ++bin;
+      v[static_cast<size_t>(kHeightSlices + 7 + 2 * kGeometryDim + bin)] += 1.0 / static_cast<double>(P);
     }
     // Density: blocks with fewer points than P were filled with repeats (with_replacement).
     const bool repeats = !blocks.with_replacement.empty() && blocks.with_replacement[static_cast<size_t>(b)] != 0;
@@ -64,13 +111,17 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
       v[static_cast<size_t>(kHeightSlices + 4 + c)] = std::sqrt(std::max(0.0, sq[c] / static_cast<double>(P) - m * m));
     }
   }
-  // Standardise each dimension over the blocks (constant dimensions drop out).
+  // Standardise each dimension over the blocks (constant dimensions drop out). The surface and
+  // above-ground dimensions (values in 0..1) are divided by at least kMinSpread: a spread below
+  // it is the noise of one kind of block (a floor's |n_z| from 0.97 to 0.99), which standardising
+  // would blow up to the weight of a real difference.
   if (!d.empty()) {
     for (size_t j = 0; j < d[0].size(); ++j) {
       double m = 0, s = 0;
       for (const auto& v : d) m += v[j] / static_cast<double>(d.size());
       for (const auto& v : d) s += (v[j] - m) * (v[j] - m) / static_cast<double>(d.size());
       s = std::sqrt(s);
+      if (s > 1e-12 && j >= static_cast<size_t>(kHeightSlices + 7)) s = std::max(s, kMinSpread);
       for (auto& v : d) v[j] = s > 1e-12 ? (v[j] - m) / s : 0.0;
     }
   }

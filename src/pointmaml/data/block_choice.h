@@ -1,8 +1,12 @@
 #pragma once
 // Which blocks of an unlabelled scan to label: the k disjoint blocks that best cover the scan,
 // chosen from geometry and colour alone (labels are never read). Each block is described by its
-// height profile (the share of its points in 8 slices of the scan's height), its density and its
-// colour (mean and spread of r, g, b); descriptors are standardised per dimension. The k blocks are
+// height profile (the share of its points in 8 slices of the scan's height), its density, its
+// colour (mean and spread of r, g, b), the shape of its surfaces (mean and spread of the local
+// geometry of data/local_geometry.h: linearity, planarity, |n_z|) and its profile above its own
+// ground (the share of its points 0–0.2, 0.2–0.5, 0.5–1, 1–2, 2–4 and over 4 m above its
+// 5th-percentile z: a wall and a bush of one height differ in shape, where the scan's height
+// slices and the colour see no difference); descriptors are standardised per dimension. The k blocks are
 // picked greedily for coverage (facility location, as in ReDAL/Annotator-style selection at a
 // handful of picks): each next block is the one that most raises Σ_b max_{s∈S} sim(b, s) over
 // every block b of the scan (each counts once: coverage of the scan's area), and sim = exp(−d²/σ²) with σ the median

@@ -1,6 +1,7 @@
 #include "pointmaml/infer/label_shift.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 
@@ -76,17 +77,53 @@ Segmentation segment_with_label_shift(const Room& room, const Params& params, co
                                       int64_t sample_points) {
   PM_CHECK(static_cast<int64_t>(source.size()) == arch.classes, "label shift: expected one share per head class (",
            arch.classes, "), got ", source.size());
-  const int64_t c = arch.classes, every = std::max<int64_t>(1, (room.size() + sample_points - 1) / sample_points);
-  std::vector<float> sample, geometry;
+  const auto start = std::chrono::steady_clock::now();
+  const int64_t n = room.size(), c = arch.classes,
+                every = std::max<int64_t>(1, (n + sample_points - 1) / sample_points);
+  // Every point's probabilities are kept when they fit, so that one sweep serves both the estimate
+  // and the weighted labels; otherwise the network runs over the scan a second time.
+  const bool keep = static_cast<double>(n) * static_cast<double>(c) * sizeof(float) <= kKeptProbabilityBytes;
+  std::vector<float> sample, geometry, all;
+  std::vector<uint8_t> seen;
+  if (keep) {
+    all.resize(static_cast<size_t>(n * c));
+    seen.assign(static_cast<size_t>(n), 0);
+  }
   SegmentOptions first = options;
   if (first.geometry_cache == nullptr) first.geometry_cache = &geometry;  // computed once for both sweeps
   first.class_weights.clear();
   first.on_point = [&](int64_t row, const float* p) {
     if (row % every == 0) sample.insert(sample.end(), p, p + c);
+    if (keep) {
+      std::copy(p, p + c, all.begin() + row * c);
+      seen[static_cast<size_t>(row)] = 1;
+    }
   };
-  segment_room(room, params, arch, running, first, device);
+  Segmentation seg = segment_room(room, params, arch, running, first, device);
   const LabelShift est = estimate_label_shift(sample, source);
   if (shift) *shift = est;
+  if (keep) {
+    // As segment_room labels with class_weights: the argmax of the weighted probabilities, the
+    // points no block predicted from their nearest predicted neighbour.
+    for (int64_t i = 0; i < n; ++i) {
+      if (!seen[static_cast<size_t>(i)]) continue;
+      float* q = all.data() + i * c;
+      float sum = 0;
+      for (int64_t k = 0; k < c; ++k) sum += q[k] *= est.weights[static_cast<size_t>(k)];
+      if (!(sum > 0)) {
+        seen[static_cast<size_t>(i)] = 0;
+        continue;
+      }
+      const int64_t best = std::max_element(q, q + c) - q;
+      seg.label[static_cast<size_t>(i)] = static_cast<int32_t>(best);
+      seg.confidence[static_cast<size_t>(i)] = q[best] / sum;
+    }
+    seg.predicted = std::count(seen.begin(), seen.end(), uint8_t{1});
+    seg.filled = n - seg.predicted;
+    if (seg.filled > 0) fill_from_neighbours(room.xyz, seen, seg.label, seg.confidence);
+    seg.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return seg;
+  }
   SegmentOptions second = first;
   second.on_point = nullptr;
   second.class_weights = est.weights;

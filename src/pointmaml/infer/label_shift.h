@@ -40,9 +40,14 @@ struct LabelShift {
 LabelShift estimate_label_shift(const std::vector<float>& probabilities, const std::vector<double>& source,
                                 int max_iterations = 200);
 
-/// segment_room twice: once to sample at most `sample_points` points' probabilities across the
-/// scan and estimate the shift from `source`, once with its weights. `shift` (when not null)
-/// receives the estimate.
+/// Most bytes of per-point probabilities segment_with_label_shift keeps to label in one sweep.
+constexpr double kKeptProbabilityBytes = 512.0 * (1 << 20);
+
+/// segment_room with the shift's weights: one sweep samples at most `sample_points` points'
+/// probabilities across the scan to estimate the shift from `source` and keeps every point's
+/// (when N × classes floats fit in kKeptProbabilityBytes: 10M points of 13 classes) to label them
+/// as a second sweep with the weights would; larger scans get that second sweep. `shift` (when
+/// not null) receives the estimate.
 Segmentation segment_with_label_shift(const Room& room, const Params& params, const PointNetOptions& arch,
                                       const Params* running, const SegmentOptions& options,
                                       const std::vector<double>& source, const at::Device& device,

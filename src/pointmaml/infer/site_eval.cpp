@@ -29,10 +29,12 @@ Room subset(const Room& room, const std::vector<uint8_t>& keep) {
 
 struct Score {
   double miou = 0, oacc = 0;
+  std::vector<double> iou;  // per class
 };
 
-Score score(const Checkpoint& adapted, const Room& target, const SegmentOptions& so, NormStats norm_stats,
-            bool label_shift, int classes, const at::Device& device) {
+// `unscored` (empty: none): points segmented but not scored (the support's own blocks).
+Score score(const Checkpoint& adapted, const Room& target, const std::vector<uint8_t>& unscored,
+            const SegmentOptions& so, NormStats norm_stats, bool label_shift, int classes, const at::Device& device) {
   SegmentOptions o = so;
   o.features = parse_feature_mode(json_value(adapted.features, "mode", std::string("pointnet")));
   o.progress = false;
@@ -49,10 +51,21 @@ Score score(const Checkpoint& adapted, const Room& target, const SegmentOptions&
       head_to_class_ids(adapted.class_names, target.class_names.empty() ? s3dis_class_names() : target.class_names);
   ConfusionMatrix cm(classes);
   for (size_t i = 0; i < s.label.size(); ++i) {
+    if (!unscored.empty() && unscored[i]) continue;
     const int32_t p = to_class[static_cast<size_t>(s.label[i])];
     cm.add(p < classes ? p : classes - 1, target.label[i]);
   }
-  return {cm.miou(), cm.oacc()};
+  Score out{cm.miou(), cm.oacc(), {}};
+  for (int c = 0; c < classes; ++c) out.iou.push_back(cm.iou(c));
+  return out;
+}
+
+// How many classes the support blocks hold (the scan's labels are read for this report only).
+int classes_in(const BlockSet& blocks, int classes) {
+  std::vector<uint8_t> seen(static_cast<size_t>(classes), 0);
+  for (uint8_t l : blocks.label)
+    if (l < classes) seen[l] = 1;
+  return static_cast<int>(std::count(seen.begin(), seen.end(), 1));
 }
 
 // Checkerboard of `square` m squares over the scan: black squares give the support, white ones are scored.
@@ -86,9 +99,13 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
                              const SiteEvalOptions& o, const at::Device& device) {
   PM_CHECK(target_in.has_label(), target_in.name, ": expected a labelled scan to score, got one without labels");
   PM_CHECK(o.draws >= 2, "site evaluation: expected at least 2 support draws, got ", o.draws);
+  PM_CHECK(o.square >= 0, "site evaluation: expected a checkerboard square >= 0 m, got ", o.square);
   Room target = target_in, support;
+  const bool self_support = support_in == nullptr && o.square == 0;
   if (support_in != nullptr) {
     support = *support_in;
+  } else if (self_support) {
+    support = target_in;
   } else {
     checkerboard(target_in, o.square, support, target);
   }
@@ -101,6 +118,11 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   res.support_points = support.size();
   res.scored_points = target.size();
   res.constant_miou = constant_miou(target, res.classes);
+  const std::vector<std::string>& names = !target.class_names.empty() ? target.class_names : prior.class_names;
+  res.class_share.assign(static_cast<size_t>(res.classes), 0.0);
+  for (int32_t l : target.label) res.class_share[static_cast<size_t>(l)] += 1.0 / static_cast<double>(target.size());
+  for (int c = 0; c < res.classes; ++c)
+    res.class_names.push_back(c < static_cast<int>(names.size()) ? names[static_cast<size_t>(c)] : cat("class ", c));
   BlockOptions bo;
   bo.points = json_value(prior.features, "points", bo.points);
   bo.block_size = o.block_size;
@@ -121,24 +143,31 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   seg.block_size = seg.stride = bo.block_size;
   seg.features = bo.features;
   seg.progress = false;
-  SiteEvalRow rows[4] = {{"prior", "suggest", {}, {}, {}},
-                         {"prior", "random", {}, {}, {}},
-                         {"scratch", "suggest", {}, {}, {}},
-                         {"scratch", "random", {}, {}, {}}};
+  SiteEvalRow rows[4];
+  const char* const kinds[4][2] = {
+      {"prior", "suggest"}, {"prior", "random"}, {"scratch", "suggest"}, {"scratch", "random"}};
+  for (int k = 0; k < 4; ++k) rows[k].model = kinds[k][0], rows[k].pick = kinds[k][1];
   for (int d = 0; d < o.draws; ++d) {
     const uint64_t seed = o.seed + static_cast<uint64_t>(d);
     for (BlockPick pick : {BlockPick::kSuggest, BlockPick::kRandom}) {
       if (pick == BlockPick::kSuggest && d > 0) continue;  // deterministic: one draw
       const BlockSet blocks = select_support_blocks(support, bo, o.shots, {}, seed, pick);
+      std::vector<uint8_t> unscored;
+      if (self_support) {
+        unscored = support_point_mask(target, blocks);
+        res.unscored_points += std::count(unscored.begin(), unscored.end(), uint8_t{1});
+      }
       for (int m = 0; m < 2; ++m) {
         const Checkpoint start = m == 0 ? prior : scratch_model(prior, seed);
         Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
         if (o.self_train.rounds > 0)
           adapted = self_train(start, adapted, blocks, target, {}, o.recipe, o.self_train, seg, seed, device).model;
-        const Score s = score(adapted, target, seg, o.norm_stats, o.label_shift, res.classes, device);
+        const Score s = score(adapted, target, unscored, seg, o.norm_stats, o.label_shift, res.classes, device);
         SiteEvalRow& row = rows[m * 2 + (pick == BlockPick::kRandom ? 1 : 0)];
         row.miou.push_back(s.miou);
         row.oacc.push_back(s.oacc);
+        row.class_iou.push_back(s.iou);
+        row.support_classes.push_back(classes_in(blocks, res.classes));
         log::info("site evaluation: draw {} {} {}: mIoU {:.1f}%", d, m == 0 ? "prior" : "scratch",
                   block_pick_name(pick), 100 * s.miou);
       }
@@ -153,15 +182,49 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   return res;
 }
 
+std::vector<double> mean_class_iou(const SiteEvalRow& row) {
+  const size_t classes = row.class_iou.empty() ? 0 : row.class_iou[0].size();
+  std::vector<double> mean(classes, std::nan(""));
+  for (size_t c = 0; c < classes; ++c) {
+    double sum = 0;
+    int n = 0;
+    for (const auto& draw : row.class_iou)
+      if (c < draw.size() && !std::isnan(draw[c])) sum += draw[c], ++n;
+    if (n > 0) mean[c] = sum / n;
+  }
+  return mean;
+}
+
 std::string site_eval_table(const SiteEvalResult& r, const std::string& title) {
-  std::string s = fmt::format("### {}\n\n{} support points, {} scored points, {} classes\n\n", title, r.support_points,
-                              r.scored_points, r.classes);
+  std::string s =
+      fmt::format("### {}\n\n{} support points, {} scored points, {} classes{}\n\n", title, r.support_points,
+                  r.scored_points, r.classes,
+                  r.unscored_points > 0 ? fmt::format(" (the support is cut from the scored scan: its blocks' points, "
+                                                      "{} over all draws, are segmented but not scored)",
+                                                      r.unscored_points)
+                                        : std::string());
   s += "| model | blocks | draws | mIoU % (mean ± 95% t CI) | per draw |\n|---|---|---|---|---|\n";
   for (const auto& row : r.rows) {
     std::string per;
     for (double v : row.miou) per += fmt::format("{}{:.1f}", per.empty() ? "" : " / ", 100 * v);
     s += fmt::format("| {} | {} | {} | {:.1f} ± {:.1f} | {} |\n", row.model, row.pick, row.miou.size(),
                      100 * row.miou_ci.mean, 100 * row.miou_ci.half_width, per);
+  }
+  // Per class: where the mIoU is lost, and whether the support blocks held the classes at all.
+  s += "\n| model | blocks | classes in the support (of " + fmt::format("{}", r.classes) + ")";
+  std::string rule = "|---|---|---";
+  for (int c = 0; c < r.classes; ++c) {
+    s += fmt::format(" | {} IoU % ({:.1f}% of points)", r.class_names[static_cast<size_t>(c)],
+                     100 * r.class_share[static_cast<size_t>(c)]);
+    rule += "|---";
+  }
+  s += " |\n" + rule + "|\n";
+  for (const auto& row : r.rows) {
+    double held = 0;
+    for (int k : row.support_classes) held += static_cast<double>(k) / static_cast<double>(row.support_classes.size());
+    s += fmt::format("| {} | {} | {:.1f}", row.model, row.pick, held);
+    for (double v : mean_class_iou(row)) s += std::isnan(v) ? std::string(" | —") : fmt::format(" | {:.1f}", 100 * v);
+    s += " |\n";
   }
   s += fmt::format("\na constant predictor (the scan's majority class everywhere) scores {:.1f} mIoU\n",
                    100 * r.constant_miou);

@@ -19,7 +19,7 @@ namespace pointmaml {
 struct SiteEvalOptions {
   int shots = 5;
   int draws = 5;                            // random support draws (suggested blocks are one deterministic draw)
-  double square = 2.0;                      // checkerboard square (m)
+  double square = 2.0;                      // checkerboard square (m); 0: no checkerboard (below)
   AdaptOptions recipe;                      // the adaptation (default: the checkpoint's recipe, set by the caller)
   SelfTrainOptions self_train;              // transductive rounds on the scored scan (its labels unread)
   NormStats norm_stats = NormStats::kScan;  // what a batch-norm model is normalised with when scored
@@ -30,9 +30,11 @@ struct SiteEvalOptions {
 };
 
 struct SiteEvalRow {
-  std::string model, pick;         // "prior" | "scratch", "suggest" | "random"
-  std::vector<double> miou, oacc;  // per draw
-  Interval miou_ci;                // mean ± t interval over draws
+  std::string model, pick;                     // "prior" | "scratch", "suggest" | "random"
+  std::vector<double> miou, oacc;              // per draw
+  Interval miou_ci;                            // mean ± t interval over draws
+  std::vector<std::vector<double>> class_iou;  // per draw, per class (NaN: neither in the scan nor predicted)
+  std::vector<int> support_classes;            // per draw: the classes present in the support blocks
 };
 
 struct SiteEvalResult {
@@ -40,14 +42,22 @@ struct SiteEvalResult {
   std::vector<double> prior_minus_scratch;  // paired, per random draw (mIoU)
   Interval gain;                            // its mean ± t interval
   int64_t support_points = 0, scored_points = 0;
+  int64_t unscored_points = 0;  // square 0: the support blocks' points left out of the scores, summed over draws
   int classes = 0;
-  double constant_miou = 0;  // the scan's majority class for every point: the floor a model must clear
+  std::vector<std::string> class_names;  // [classes]
+  std::vector<double> class_share;       // [classes]: each class's share of the scored points
+  double constant_miou = 0;              // the scan's majority class for every point: the floor a model must clear
 };
 
 /// `target` scored; support from `support` (a second scan) or, when it is null, from the black
-/// squares of `target` (then only its white squares are scored). Labels: class indices.
+/// squares of `target` (then only its white squares are scored), or with square 0 from the whole
+/// of `target`, as `segment --support` takes it from the scan itself: every point is segmented,
+/// the chosen blocks' points are not scored. Labels: class indices.
 SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target, const Room* support,
                              const SiteEvalOptions& options, const at::Device& device);
+
+/// Mean over draws of each class's IoU in `row` (NaN draws left out; NaN when none has the class).
+std::vector<double> mean_class_iou(const SiteEvalRow& row);
 
 /// The result as a Markdown table.
 std::string site_eval_table(const SiteEvalResult& result, const std::string& title);
