@@ -19,18 +19,7 @@ Room named_room(uint64_t seed) {
   return r;
 }
 
-Checkpoint tiny_prior() {
-  Checkpoint c;
-  c.arch.width = 0.125;
-  c.arch.classes = 3;
-  c.arch.dropout = 0.0;
-  c.arch.norm = Norm::kGroup;
-  c.class_names = {"background", "way1", "way2"};
-  c.groups["params"] = init_pointnet(c.arch, 3);
-  c.features = {{"mode", "normalized"}, {"points", 64}, {"block_size", 1.0}};
-  c.state = {{"kind", "maml"}};
-  return c;
-}
+Checkpoint tiny_prior() { return pointmaml::testing::tiny_prior({"background", "way1", "way2"}); }
 
 }  // namespace
 

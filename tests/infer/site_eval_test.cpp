@@ -15,18 +15,7 @@ using namespace pointmaml;
 
 namespace {
 
-Checkpoint tiny_prior() {
-  Checkpoint c;
-  c.arch.width = 0.125;
-  c.arch.classes = 2;
-  c.arch.dropout = 0.0;
-  c.arch.norm = Norm::kGroup;
-  c.class_names = {"ceiling", "floor"};
-  c.groups["params"] = init_pointnet(c.arch, 3);
-  c.features = {{"mode", "normalized"}, {"points", 64}, {"block_size", 1.0}};
-  c.state = {{"kind", "maml"}};
-  return c;
-}
+Checkpoint tiny_prior() { return pointmaml::testing::tiny_prior({"ceiling", "floor"}); }
 
 SiteEvalOptions options() {
   SiteEvalOptions o;
