@@ -3,10 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <cstdio>
 #include <set>
+#include <sstream>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/io/cloud_io.h"
+#include "temp_dir.h"
 
 using namespace pointmaml;
 
@@ -108,6 +113,44 @@ TEST(BlockChoice, ThreePicksTellAWallFromABushByItsSurface) {
     kinds.insert(b >= 2 && b <= 5 ? 1 : b >= 7 && b <= 10 ? 2 : 0);
   }
   EXPECT_EQ(kinds.size(), 3u) << "expected one ground, one wall and one bush block";
+}
+
+// The command picks what `segment --support` picks with the demo's prior (1024 points per block,
+// 1 m grown on a sparse scan: infer/site_adapt.cpp load_support): a 12 m × 4 m scan of sparse
+// ground (28 points per m²: under 32 per 1 m block) with a thin wall and a bush gets 2 m blocks.
+TEST(BlockChoice, TheCommandSuggestsTheBlocksSegmentPicksOnASparseScan) {
+  Room room;
+  room.name = "sparse";
+  Rng rng(8);
+  auto put = [&](double x, double y, double z) {
+    room.xyz.insert(room.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});
+  };
+  for (int i = 0; i < 28 * 48; ++i) put(rng.uniform(0, 12), rng.uniform(0, 4), rng.uniform(0, 0.01));
+  for (int i = 0; i < 150; ++i) put(rng.uniform(2, 6), 1.5, rng.uniform(0.05, 1));
+  for (int i = 0; i < 150; ++i) put(rng.uniform(7, 11), rng.uniform(1, 2), rng.uniform(0.05, 1));
+  const pointmaml::testing::TempDir dir("suggest_cli");
+  write_cloud(dir / "sparse.ply", room);
+  const Room read = read_cloud(dir / "sparse.ply");
+  BlockOptions bo;
+  bo.points = 1024;
+  bo.block_size = block_size_for_density(read, 1.0);
+  ASSERT_EQ(bo.block_size, 2.0);
+  const std::vector<int64_t> want = suggest_blocks(support_candidates(read, bo), read, 2);
+  std::string out;
+  FILE* p = popen((std::string(PM_CLI) + " suggest-blocks " + (dir / "sparse.ply") + " --shots 2 2>&1").c_str(), "r");
+  std::array<char, 4096> buf{};
+  for (size_t n; (n = fread(buf.data(), 1, buf.size(), p)) > 0;) out.append(buf.data(), n);
+  ASSERT_EQ(pclose(p), 0) << out;
+  EXPECT_NE(out.find("2 m blocks"), std::string::npos) << out;
+  std::vector<int64_t> got;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    int pick = 0;
+    long long block = -1;
+    if (std::sscanf(line.c_str(), "%d %lld", &pick, &block) == 2 && pick == static_cast<int>(got.size()) + 1)
+      got.push_back(block);
+  }
+  EXPECT_EQ(got, want) << out;
 }
 
 TEST(BlockChoice, NeverReadsLabels) {

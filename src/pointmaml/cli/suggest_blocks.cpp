@@ -22,7 +22,14 @@ struct Opts {
 
 void run(const Opts& o) {
   Room room = read_cloud(o.scan);
-  const BlockSet candidates = support_candidates(room, o.blocks);
+  BlockOptions bo = o.blocks;
+  if (bo.block_size <= 0) {
+    // As segment --support cuts a support: 1 m, grown on a sparse scan (data/blocks.h).
+    std::string why;
+    bo.block_size = block_size_for_density(room, 1.0, &why);
+    if (!why.empty()) std::printf("suggest-blocks: %s\n", why.c_str());
+  }
+  const BlockSet candidates = support_candidates(room, bo);
   std::vector<double> coverage;
   const std::vector<int64_t> chosen = suggest_blocks(candidates, room, o.shots, &coverage);
   const std::vector<int32_t> member = points_in_blocks(room, candidates, chosen);
@@ -38,7 +45,7 @@ void run(const Opts& o) {
   std::printf(
       "suggest-blocks: %d of the %lld blocks of %s (%.1f m, at least %d points), chosen from geometry and colour "
       "alone (labels are not read)\n",
-      o.shots, static_cast<long long>(candidates.size()), o.scan.c_str(), o.blocks.block_size, o.blocks.min_points);
+      o.shots, static_cast<long long>(candidates.size()), o.scan.c_str(), bo.block_size, bo.min_points);
   std::printf("%4s %6s %10s  %-40s %9s\n", "pick", "block", "points", "x, y span (scan coordinates, m)", "coverage");
   for (size_t k = 0; k < chosen.size(); ++k)
     std::printf("%4zu %6lld %10lld  %-40s %8.1f%%\n", k + 1, static_cast<long long>(chosen[k]),
@@ -67,10 +74,15 @@ void run(const Opts& o) {
 
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
-  o->blocks.points = 512;  // enough points to describe a block's geometry and colour
+  o->blocks.points = 1024;   // the demo prior's points per block: segment --support then picks the same blocks
+  o->blocks.block_size = 0;  // 0: 1 m, grown for a sparse scan as segment --support does
   app.add_option("SCAN", o->scan, "the unlabelled scan (any format pointmaml reads)")->required();
   app.add_option("--shots", o->shots, "k: blocks to label")->capture_default_str();
-  app.add_option("--block-size", o->blocks.block_size, "block size (m): the model's")->capture_default_str();
+  app.add_option("--block-size", o->blocks.block_size,
+                 "block size (m): the model's (default 1 m, doubled up to 8x while the scan's median block holds "
+                 "fewer than 32 points, as segment --support cuts it)");
+  app.add_option("--points", o->blocks.points, "points sampled per block to describe it: the model's")
+      ->capture_default_str();
   app.add_option("--min-points", o->blocks.min_points, "blocks with fewer points are not proposed")
       ->capture_default_str();
   app.add_option("--ply", o->ply, "write the scan as a PLY with the suggested blocks coloured");
