@@ -105,19 +105,11 @@ Segmentation segment_with_label_shift(const Room& room, const Params& params, co
   if (keep) {
     // As segment_room labels with class_weights: the argmax of the weighted probabilities, the
     // points no block predicted from their nearest predicted neighbour.
-    for (int64_t i = 0; i < n; ++i) {
-      if (!seen[static_cast<size_t>(i)]) continue;
-      float* q = all.data() + i * c;
-      float sum = 0;
-      for (int64_t k = 0; k < c; ++k) sum += q[k] *= est.weights[static_cast<size_t>(k)];
-      if (!(sum > 0)) {
+    for (int64_t i = 0; i < n; ++i)
+      if (seen[static_cast<size_t>(i)] &&
+          !label_point(all.data() + i * c, c, 1.0f, est.weights, seg.label[static_cast<size_t>(i)],
+                       seg.confidence[static_cast<size_t>(i)]))
         seen[static_cast<size_t>(i)] = 0;
-        continue;
-      }
-      const int64_t best = std::max_element(q, q + c) - q;
-      seg.label[static_cast<size_t>(i)] = static_cast<int32_t>(best);
-      seg.confidence[static_cast<size_t>(i)] = q[best] / sum;
-    }
     seg.predicted = std::count(seen.begin(), seen.end(), uint8_t{1});
     seg.filled = n - seg.predicted;
     if (seg.filled > 0) fill_from_neighbours(room.xyz, seen, seg.label, seg.confidence);

@@ -450,14 +450,7 @@ class ColumnSweep {
         o_.on_point(static_cast<int64_t>(i), pr);
         sum = 1;
       }
-      if (!o_.class_weights.empty()) {
-        sum = 0;
-        for (int64_t k = 0; k < c_; ++k) sum += pr[k] *= o_.class_weights[static_cast<size_t>(k)];
-        if (sum <= 0) continue;
-      }
-      const int64_t best = std::max_element(pr, pr + c_) - pr;
-      seg_.label[i] = static_cast<int32_t>(best);
-      seg_.confidence[i] = pr[best] / sum;
+      if (!label_point(pr, c_, sum, o_.class_weights, seg_.label[i], seg_.confidence[i])) continue;
       have_[i] = 1;
       ++seg_.predicted;
     }
@@ -483,6 +476,19 @@ class ColumnSweep {
 };
 
 }  // namespace
+
+bool label_point(float* pr, int64_t classes, float sum, const std::vector<float>& class_weights, int32_t& label,
+                 float& confidence) {
+  if (!class_weights.empty()) {
+    sum = 0;
+    for (int64_t k = 0; k < classes; ++k) sum += pr[k] *= class_weights[static_cast<size_t>(k)];
+  }
+  if (!(sum > 0)) return false;
+  const int64_t best = std::max_element(pr, pr + classes) - pr;
+  label = static_cast<int32_t>(best);
+  confidence = pr[best] / sum;
+  return true;
+}
 
 Segmentation segment_room(const Room& room, const Params& params, const PointNetOptions& arch, const Params* running,
                           const SegmentOptions& o, const at::Device& device) {

@@ -68,6 +68,12 @@ struct Segmentation {
 Segmentation segment_room(const Room& room, const Params& params, const PointNetOptions& arch, const Params* running,
                           const SegmentOptions& opts, const at::Device& device);
 
+/// A point's label and confidence from its probabilities `pr` (`classes` values summing to `sum`),
+/// weighed by `class_weights` when not empty (pr is scaled in place): the argmax and its share.
+/// False, with nothing written, when the weighted probabilities sum to no positive value.
+bool label_point(float* pr, int64_t classes, float sum, const std::vector<float>& class_weights, int32_t& label,
+                 float& confidence);
+
 /// Nearest-neighbour fill: points with have[i] == 0 take the label of the nearest point with have[j] != 0.
 void fill_from_neighbours(const std::vector<float>& xyz, const std::vector<uint8_t>& have, std::vector<int32_t>& label,
                           std::vector<float>& confidence);
