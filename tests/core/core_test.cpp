@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -76,6 +77,46 @@ TEST(AtomicFile, FailedWriteKeepsPreviousContent) {
   // A folder that is a file.
   EXPECT_THROW(write_file_atomic((dir / "a.txt" / "b").string(), "x"), Error);
   EXPECT_THROW(ensure_directory(path), Error);
+  fs::remove_all(dir);
+}
+
+TEST(AtomicFile, BackgroundCommitsPutEveryFileInPlaceAndReportAFailedMove) {
+  const fs::path dir = fs::temp_directory_path() / ("pm_commits_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "taken" / "inside");  // a non-empty folder: a file cannot be moved over it
+  {
+    BackgroundCommits commits;
+    for (int i = 0; i < 20; ++i)
+      commits.write((dir / ("f" + std::to_string(i) + ".txt")).string(), [&](std::ostream& o) { o << "file " << i; });
+    commits.write((dir / "taken").string(), [](std::ostream& o) { o << "lost"; });
+    // A writer that fails leaves nothing and does not stop the others.
+    EXPECT_THROW(commits.write((dir / "half.txt").string(),
+                               [](std::ostream& o) {
+                                 o << "half";
+                                 fail("interrupted");
+                               }),
+                 Error);
+    commits.write((dir / "last.txt").string(), [](std::ostream& o) { o << "last"; });
+    try {
+      commits.finish();
+      ADD_FAILURE() << "moving a file over a non-empty folder succeeded";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find((dir / "taken").string()), std::string::npos) << e.what();
+    }
+    commits.finish();  // the failure was reported once
+  }
+  for (int i = 0; i < 20; ++i)
+    EXPECT_EQ(read_file((dir / ("f" + std::to_string(i) + ".txt")).string()), "file " + std::to_string(i));
+  EXPECT_EQ(read_file((dir / "last.txt").string()), "last");
+  EXPECT_TRUE(fs::is_directory(dir / "taken" / "inside"));
+  size_t files = 0;
+  for (auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.find(".tmp."), std::string::npos) << "temp file left: " << name;
+    EXPECT_NE(name, "half.txt");
+    ++files;
+  }
+  EXPECT_EQ(files, 22u);  // f0..f19, last.txt, taken/
   fs::remove_all(dir);
 }
 

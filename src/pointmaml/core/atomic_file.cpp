@@ -3,13 +3,16 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
 
 namespace fs = std::filesystem;
 
@@ -25,16 +28,25 @@ void fsync_path(const std::string& path) {
   ::close(fd);
 }
 
-void commit(const std::string& tmp, const std::string& path) {
-  fsync_path(tmp);
+std::string parent_of(const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  return parent.empty() ? "." : parent.string();
+}
+
+// The flushed temp file moved over path (removed when that fails).
+void move_into_place(const std::string& tmp, const std::string& path) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string reason = std::strerror(errno);
     std::error_code ec;
     fs::remove(tmp, ec);
     fail(cat(path, ": could not move the finished file into place: ", reason));
   }
-  const fs::path parent = fs::path(path).parent_path();
-  fsync_path(parent.empty() ? "." : parent.string());
+}
+
+void commit(const std::string& tmp, const std::string& path) {
+  fsync_path(tmp);
+  move_into_place(tmp, path);
+  fsync_path(parent_of(path));
 }
 
 void check_parent(const std::string& path) {
@@ -46,9 +58,8 @@ void check_parent(const std::string& path) {
            fs::exists(parent, ec) ? "a file" : "an error creating it");
 }
 
-}  // namespace
-
-void write_file_atomic(const std::string& path, const std::function<void(std::ostream&)>& write) {
+// Fills the temp file of path with `write`; removed again on any failure.
+std::string write_temp(const std::string& path, const std::function<void(std::ostream&)>& write) {
   check_parent(path);
   const std::string tmp = temp_name(path);
   try {
@@ -65,7 +76,13 @@ void write_file_atomic(const std::string& path, const std::function<void(std::os
     fs::remove(tmp, ec);
     throw;
   }
-  commit(tmp, path);
+  return tmp;
+}
+
+}  // namespace
+
+void write_file_atomic(const std::string& path, const std::function<void(std::ostream&)>& write) {
+  commit(write_temp(path, write), path);
 }
 
 void write_file_atomic(const std::string& path, const std::string& bytes) {
@@ -86,6 +103,66 @@ void write_path_atomic(const std::string& path, const std::function<void(const s
   std::error_code ec;
   PM_CHECK(fs::exists(tmp, ec), path, ": the writer produced no file");
   commit(tmp, path);
+}
+
+BackgroundCommits::BackgroundCommits() : committer_([this] { run(); }) {}
+
+BackgroundCommits::~BackgroundCommits() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  committer_.join();  // the queued files are committed first
+  if (!error_.empty()) log::warn("{}", error_);
+}
+
+void BackgroundCommits::write(const std::string& path, const std::function<void(std::ostream&)>& write) {
+  std::string tmp = write_temp(path, write);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back({std::move(tmp), path});
+  }
+  wake_.notify_one();
+}
+
+void BackgroundCommits::finish() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  idle_.wait(lock, [&] { return queue_.empty() && !busy_; });
+  if (!error_.empty()) {
+    std::string e;
+    e.swap(error_);
+    fail(e);
+  }
+}
+
+void BackgroundCommits::run() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    wake_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+    if (queue_.empty()) return;  // stopped, nothing left
+    std::deque<Pending> batch;
+    batch.swap(queue_);
+    busy_ = true;
+    lock.unlock();
+    // Every file of the batch on disk, then each moved into place, then each folder flushed once.
+    for (const auto& p : batch) fsync_path(p.tmp);
+    std::vector<std::string> folders, failures;
+    for (const auto& p : batch) {
+      try {
+        move_into_place(p.tmp, p.path);
+        const std::string f = parent_of(p.path);
+        if (std::find(folders.begin(), folders.end(), f) == folders.end()) folders.push_back(f);
+      } catch (const std::exception& e) {
+        failures.push_back(e.what());
+      }
+    }
+    for (const auto& f : folders) fsync_path(f);
+    lock.lock();
+    if (error_.empty() && !failures.empty()) error_ = failures.front();
+    busy_ = false;
+    idle_.notify_all();
+  }
 }
 
 std::string read_file(const std::string& path) {

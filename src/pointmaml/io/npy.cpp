@@ -318,7 +318,7 @@ Room read_npy_cloud(const std::string& path, NpyCloudReport* report) {
            "; convert with arr.astype('<f4')"));
 }
 
-void write_npy_cloud(const std::string& path, const Room& room) {
+void write_npy_cloud(const std::string& path, const Room& room, BackgroundCommits* commits) {
   const int64_t n = room.size();
   PM_CHECK(room.xyz.size() % 3 == 0, path, ": expected xyz of [P,3] floats, got ", room.xyz.size(), " values");
   PM_CHECK(room.rgb.empty() || room.rgb.size() == room.xyz.size(), path, ": expected rgb of [", n, ",3], got ",
@@ -329,7 +329,7 @@ void write_npy_cloud(const std::string& path, const Room& room) {
   if (room.has_label() && !room.has_rgb())
     log::warn("{}: the cloud has labels but no colour; written as [P,7] with rgb 0", path);
   const std::string header = make_header("<f4", {n, cols});
-  write_file_atomic(path, [&](std::ostream& out) {
+  const auto write = [&](std::ostream& out) {
     out.write(header.data(), static_cast<std::streamsize>(header.size()));
     // Interleaved in slices, so that a 10^7-point room needs no second copy in memory.
     const int64_t kSlice = 1 << 16;
@@ -349,7 +349,11 @@ void write_npy_cloud(const std::string& path, const Room& room) {
       }
       out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
     }
-  });
+  };
+  if (commits != nullptr)
+    commits->write(path, write);
+  else
+    write_file_atomic(path, write);
 }
 
 }  // namespace pointmaml

@@ -9,6 +9,8 @@
 
 namespace pointmaml {
 
+class BackgroundCommits;
+
 struct NpyArray {
   std::string dtype;           // numpy's descr, normalised: "<f4", "<f8", "|u1", "|i1", "<u2", "<i4", "<i8", "|b1", ...
   std::vector<int64_t> shape;  // empty for a scalar
@@ -42,7 +44,8 @@ struct NpyCloudReport {
 Room read_npy_cloud(const std::string& path, NpyCloudReport* report = nullptr);
 
 /// Writes float32 [P,7] (x y z r g b label), or [P,6] without labels, [P,3] without colour
-/// (a labelled room without colour is written [P,7] with rgb 0, and a warning). Atomic.
-void write_npy_cloud(const std::string& path, const Room& room);
+/// (a labelled room without colour is written [P,7] with rgb 0, and a warning). Atomic; with
+/// `commits`, flushed to disk and moved into place by its committer thread.
+void write_npy_cloud(const std::string& path, const Room& room, BackgroundCommits* commits = nullptr);
 
 }  // namespace pointmaml

@@ -81,7 +81,7 @@ Json kept_entry(const S3disRoomEntry& e, const std::string& file, const Json* ol
 }
 
 RoomResult prepare_room(const S3disRoomEntry& e, const std::string& out_dir, const ClassMap& classes,
-                        const PrepareOptions& o, const Json* old) {
+                        const PrepareOptions& o, const Json* old, BackgroundCommits& commits) {
   RoomResult res;
   const std::string file = (fs::path(out_dir) / (e.name() + ".npy")).string();
   std::error_code ec;
@@ -104,7 +104,7 @@ RoomResult prepare_room(const S3disRoomEntry& e, const std::string& out_dir, con
     for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], room.xyz[static_cast<size_t>(3 * i + c)]);
   for (int64_t i = 0; i < n; ++i)
     for (int c = 0; c < 3; ++c) room.xyz[static_cast<size_t>(3 * i + c)] -= lo[c];
-  write_npy_cloud(file, room);
+  write_npy_cloud(file, room, &commits);
   res.entry = entry_for(e, n, histogram(room.label, classes.num_classes(), file));
   res.entry["offset"] = {lo[0], lo[1], lo[2]};
   res.entry["warnings"] = report.warnings;
@@ -159,24 +159,27 @@ OldManifest read_old_manifest(const std::string& manifest_path) {
   return old;
 }
 
-// Every room prepared in parallel; a room that fails says why in its result.
+// Every room prepared in parallel; a room that fails says why in its result. The rooms' waits for
+// the disk run on a committer thread while the next rooms are parsed; all are on disk on return.
 std::vector<RoomResult> prepare_rooms(const std::vector<S3disRoomEntry>& rooms, const std::string& out_dir,
                                       const ClassMap& classes, const PrepareOptions& o,
                                       const std::map<std::string, Json>& old_entries) {
   std::vector<RoomResult> results(rooms.size());
+  BackgroundCommits commits;
   ProgressBar bar(static_cast<int64_t>(rooms.size()), "prepare", "rooms");
   parallel_for(static_cast<int64_t>(rooms.size()), o.threads, [&](int64_t i) {
     const auto& e = rooms[static_cast<size_t>(i)];
     auto& res = results[static_cast<size_t>(i)];
     const auto it = old_entries.find(e.name());
     try {
-      res = prepare_room(e, out_dir, classes, o, it == old_entries.end() ? nullptr : &it->second);
+      res = prepare_room(e, out_dir, classes, o, it == old_entries.end() ? nullptr : &it->second, commits);
     } catch (const std::exception& err) {
       res.error = err.what();
       log::warn("{}: failed: {}", e.name(), err.what());
     }
     bar.advance(1, e.name());
   });
+  commits.finish();
   return results;
 }
 
