@@ -3,7 +3,7 @@
 # ../shared/data, the prior against a model trained from scratch on the same blocks with the same
 # recipe, suggested against random blocks, over support draws (pointmaml site-eval); each scan
 # with the adaptation variants VARIANTS (default: plain, balanced, balanced+self-train; also support-stats,
-# no-label-shift).
+# no-label-shift, no-head).
 #   bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]
 set -euo pipefail
 BUILD=${1:?usage: bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]}
@@ -25,7 +25,8 @@ for variant in $VARIANTS; do
     balanced+self-train) flags="--balance on --self-train 1" ;;
     support-stats) flags="--balance off --self-train 0 --norm-stats support" ;;
     no-label-shift) flags="--balance off --self-train 0 --label-shift off" ;;
-    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train, support-stats, no-label-shift)" >&2; exit 2 ;;
+    no-head) flags="--balance off --self-train 0 --head-weight 0" ;;
+    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train, support-stats, no-label-shift, no-head)" >&2; exit 2 ;;
   esac
   dir="$OUT/$variant"
   mkdir -p "$dir"
@@ -36,6 +37,12 @@ for variant in $VARIANTS; do
   # shellcheck disable=SC2086
   "$CLI" -q site-eval --model "$PRIOR" --scan "$OUT/forest/Area_1_Park_1.npy" --support-scan "$OUT/forest/Area_2_linchang_2.npy" \
     --draws "$DRAWS" $flags --title "[$variant] forest TLS: support linchang_2, scored Park_1" --out "$dir"
+  # Each forest plot as a user labels it: the support blocks cut from the plot itself, their points not scored.
+  for plot in Area_1_Park_1 Area_2_linchang_2; do
+    # shellcheck disable=SC2086
+    "$CLI" -q site-eval --model "$PRIOR" --scan "$OUT/forest/$plot.npy" --square 0 --draws "$DRAWS" $flags \
+      --title "[$variant] forest TLS: support blocks from $plot itself, their points not scored" --out "$dir/forest_self"
+  done
   # Oakland outdoor LiDAR tiles (codes mapped to ground / vegetation / facade / vehicle / other).
   # shellcheck disable=SC2086
   "$CLI" -q site-eval --model "$PRIOR" --scan "$data/oakland3d/oakland_part2_1.xyz_label_conf" --format text --label-column 3 \
@@ -57,6 +64,7 @@ for variant in $VARIANTS; do
   # shellcheck disable=SC2086
   "$CLI" -q site-eval --model "$PRIOR" --scan "$data/mosd_learn/learn1.pcd" --support-scan "$data/mosd_learn/learn0.pcd" \
     --mosd-two-class --shots 2 --draws "$DRAWS" $flags --title "[$variant] mOSD learn1, support 2 blocks of learn0" --out "$dir"
-  cat "$dir"/*.site_eval.md "$dir"/oakland_self/*.site_eval.md "$dir"/oakland_tiles/*.site_eval.md >> "$OUT/real_scans.md"
+  cat "$dir"/*.site_eval.md "$dir"/forest_self/*.site_eval.md "$dir"/oakland_self/*.site_eval.md \
+    "$dir"/oakland_tiles/*.site_eval.md >> "$OUT/real_scans.md"
 done
 echo "tables: $OUT/real_scans.md"

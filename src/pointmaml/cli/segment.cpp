@@ -11,9 +11,11 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/data/metrics.h"
+#include "pointmaml/data/point_descriptors.h"
 #include "pointmaml/infer/label_shift.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/site_adapt.h"
+#include "pointmaml/infer/site_head.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/io/las.h"
@@ -33,7 +35,7 @@ struct Opts {
   bool compare = false;
   SegmentOptions seg;
   std::string features = "auto";
-  std::string norm_stats = "scan", label_shift;
+  std::string norm_stats = "scan", label_shift, head_weight = "auto";
   bool no_render = false;
 };
 
@@ -86,6 +88,50 @@ Checkpoint adapt_model(const Opts& o, const cli::SupportPlan& plan, const Room& 
       o.support.self_train.rounds, static_cast<long long>(st.pseudo_points), static_cast<long long>(st.pseudo_blocks),
       static_cast<long long>(plan.blocks.size()));
   return st.model;
+}
+
+// The descriptor head (infer/site_head.h) trained on the support's points, fused into `seg` with
+// the weight --head-weight comes to (auto: on when the support's points are the scan's own). The
+// head and the scan's descriptors live in `head` and `scan_descriptors`.
+void add_descriptor_head(const Opts& o, const Room& room, const cli::SupportPlan& plan, const Checkpoint& adapted,
+                         DescriptorClassifier& head, std::vector<float>& scan_descriptors, SegmentOptions& seg) {
+  const std::string& path = o.support.support.path;
+  const double requested = parse_head_weight(o.head_weight);
+  const bool h5 = path.size() > 3 && path.substr(path.size() - 3) == ".h5";
+  if (requested == 0 || h5) {
+    if (h5 && requested > 0) log::warn("segment --head-weight: the support is a block file (.h5): no descriptor head");
+    return;
+  }
+  const Room support = read_cloud(path);  // as load_support reads it: plan.blocks index its rows
+  const std::vector<int64_t> at = same_points(support, room);
+  const int64_t matched = std::count_if(at.begin(), at.end(), [](int64_t r) { return r >= 0; });
+  const bool from_scan = matched >= support.size() * 9 / 10;
+  const double w = head_weight_for(requested, from_scan);
+  if (w == 0) {
+    std::printf(
+        "descriptor head: off (--head-weight auto: the support is another scan, %lld of its %lld points are "
+        "this scan's; descriptors do not carry across scans)\n",
+        static_cast<long long>(matched), static_cast<long long>(support.size()));
+    return;
+  }
+  const DescriptorOptions d{seg.block_size, cli::global().threads};
+  scan_descriptors = point_descriptors(room, d);
+  std::vector<float> support_descriptors;
+  if (from_scan) {  // the scan's own descriptors at the support's points (no block edge cuts them)
+    support_descriptors.resize(static_cast<size_t>(support.size()) * kDescriptorDim, 0.0f);
+    for (int64_t i = 0; i < support.size(); ++i)
+      if (at[static_cast<size_t>(i)] >= 0)
+        std::copy_n(scan_descriptors.begin() + at[static_cast<size_t>(i)] * kDescriptorDim, kDescriptorDim,
+                    support_descriptors.begin() + i * kDescriptorDim);
+  } else {
+    support_descriptors = point_descriptors(support, d);
+  }
+  head = train_site_head(support, support_descriptors, plan.blocks, adapted.class_names, o.support.support.seed);
+  seg.adjust_point = fuse_with_head(head, scan_descriptors, static_cast<float>(w));
+  std::printf(
+      "descriptor head: a softmax regression on %d point descriptors at %g m, trained on the support blocks' "
+      "points, fused at weight %g%s\n",
+      kDescriptorDim, seg.block_size, w, requested < 0 ? " (--head-weight auto: the support is this scan's)" : "");
 }
 
 // The scan with each point's class in `space` (the label values written) and its class colour,
@@ -181,6 +227,9 @@ void run(Opts o) {
   const bool self_support = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
   const std::vector<uint8_t> unscored = self_support ? support_point_mask(room, support) : std::vector<uint8_t>();
   if (plan) ck = adapt_model(o, *plan, room, unscored, device);
+  DescriptorClassifier head;
+  std::vector<float> scan_descriptors;
+  if (plan) add_descriptor_head(o, room, *plan, ck, head, scan_descriptors, o.seg);
   const Params params = ck.params().to(device);
   Params running;
   if (normalisation_stats(ck, parse_norm_stats(o.norm_stats), running)) {
@@ -274,6 +323,11 @@ void setup(CLI::App& app) {
   app.add_option(
          "--norm-stats", o->norm_stats,
          "batch-norm statistics: scan (of blocks across the scan itself) or support (of the support it was adapted on)")
+      ->capture_default_str();
+  app.add_option("--head-weight", o->head_weight,
+                 "auto | 0..1: with --support, fuse the network's probabilities with a softmax regression on point "
+                 "descriptors trained on the support's points, at this weight (auto: 0.7 when the support's points "
+                 "are this scan's, e.g. from `pointmaml label`, else 0: they do not carry across scans)")
       ->capture_default_str();
   app.add_flag("--no-render", o->no_render, "skip the PNG");
   app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();

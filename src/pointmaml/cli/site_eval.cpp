@@ -11,6 +11,7 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/config.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/infer/site_head.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/model/device.h"
@@ -21,7 +22,7 @@ using namespace pointmaml;
 
 struct Opts {
   std::string model, scan, support, class_map, out, device = "auto", steps, title, format = "auto", balance, features;
-  std::string norm_stats = "scan", label_shift;
+  std::string norm_stats = "scan", label_shift, head_weight = "auto";
   double lr = 0, block_size = 0;
   CloudReadOptions read;
   SiteEvalOptions eval;
@@ -69,6 +70,7 @@ void run(Opts o) {
   if (!o.balance.empty()) o.eval.recipe.balance = o.balance == "on";
   o.eval.norm_stats = parse_norm_stats(o.norm_stats);
   if (!o.label_shift.empty()) o.eval.label_shift = o.label_shift == "on";
+  o.eval.head_weight = parse_head_weight(o.head_weight);
   o.eval.segment.progress = false;
   std::printf(
       "site-eval: %d shots, %d random draws + the suggested blocks, %d steps%s, %d self-training round(s) (%s)\n",
@@ -119,7 +121,8 @@ void run(Opts o) {
                                                             {"support_points_not_scored", res.unscored_points},
                                                             {"self_train_rounds", o.eval.self_train.rounds},
                                                             {"norm_stats", o.norm_stats},
-                                                            {"label_shift", o.eval.label_shift}});
+                                                            {"label_shift", o.eval.label_shift},
+                                                            {"head_weight", res.head_weight}});
   }
 }
 
@@ -166,6 +169,11 @@ void setup(CLI::App& app) {
                  "on | off: re-weigh the classes from the support's shares to the scan's (EM; as segment "
                  "--label-shift; default: on)")
       ->check(CLI::IsMember({"on", "off"}));
+  app.add_option("--head-weight", o->head_weight,
+                 "auto | 0..1: fusion weight of the descriptor head (a softmax regression on point descriptors trained "
+                 "on the support's points; as segment --head-weight); auto: 0.7 when the support is cut from the "
+                 "scored scan, else 0; 0: the network alone")
+      ->capture_default_str();
   app.add_option("--seed", o->eval.seed, "first draw's seed")->capture_default_str();
   app.add_option("--title", o->title, "table title");
   app.add_option("--out", o->out, "folder for NAME.site_eval.{md,json}");

@@ -445,11 +445,12 @@ class ColumnSweep {
       for (int64_t k = 0; k < c_; ++k) sum += pr[k];
       if (sum <= 0) continue;
       const size_t i = static_cast<size_t>(sw_.order[static_cast<size_t>(q)]);
-      if (o_.on_point) {
+      if (o_.adjust_point || o_.on_point) {
         for (int64_t k = 0; k < c_; ++k) pr[k] /= sum;
-        o_.on_point(static_cast<int64_t>(i), pr);
         sum = 1;
       }
+      if (o_.adjust_point) o_.adjust_point(static_cast<int64_t>(i), pr);
+      if (o_.on_point) o_.on_point(static_cast<int64_t>(i), pr);
       if (!label_point(pr, c_, sum, o_.class_weights, seg_.label[i], seg_.confidence[i])) continue;
       have_[i] = 1;
       ++seg_.predicted;

@@ -42,7 +42,11 @@ struct SegmentOptions {
   /// (infer/label_shift.h); empty: none.
   std::vector<float> class_weights;
   /// Called with each point the network labelled (row of the room) and its mean softmax
-  /// probabilities over the head's classes (before class_weights); empty by default.
+  /// probabilities over the head's classes (normalised), first of all: may change them in place,
+  /// keeping them normalised (the descriptor classifier's fusion, infer/site_head.h); empty by default.
+  std::function<void(int64_t row, float* probabilities)> adjust_point;
+  /// Called with each point the network labelled (row of the room) and its mean softmax
+  /// probabilities over the head's classes (after adjust_point, before class_weights); empty by default.
   std::function<void(int64_t row, const float* probabilities)> on_point;
   /// kGeometry: the scan's local geometry, kept by a caller that segments the same scan several
   /// times (filled by the first call after its memory check, reused by the next); null: computed

@@ -8,6 +8,7 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/data/block_features.h"
+#include "pointmaml/data/point_descriptors.h"
 #include "pointmaml/infer/label_shift.h"
 
 namespace pointmaml {
@@ -33,9 +34,12 @@ struct Score {
 };
 
 // `unscored` (empty: none): points segmented but not scored (the support's own blocks).
+// `adjust`: SegmentOptions::adjust_point (the descriptor head's fusion), or empty.
 Score score(const Checkpoint& adapted, const Room& target, const std::vector<uint8_t>& unscored,
-            const SegmentOptions& so, NormStats norm_stats, bool label_shift, int classes, const at::Device& device) {
+            const SegmentOptions& so, NormStats norm_stats, bool label_shift, int classes,
+            const std::function<void(int64_t, float*)>& adjust, const at::Device& device) {
   SegmentOptions o = so;
+  o.adjust_point = adjust;
   o.features = parse_feature_mode(json_value(adapted.features, "mode", std::string("pointnet")));
   o.progress = false;
   const Params params = adapted.params().to(device);
@@ -68,19 +72,29 @@ int classes_in(const BlockSet& blocks, int classes) {
   return static_cast<int>(std::count(seen.begin(), seen.end(), 1));
 }
 
-// Checkerboard of `square` m squares over the scan: black squares give the support, white ones are scored.
-void checkerboard(const Room& scan, double square, Room& support, Room& target) {
+// Checkerboard of `square` m squares over the scan: black squares give the support, white ones are
+// scored (`black` and `white` say which points each holds).
+void checkerboard(const Room& scan, double square, Room& support, Room& target, std::vector<uint8_t>& black,
+                  std::vector<uint8_t>& white) {
   const RoomFrame f = room_frame(scan);
-  std::vector<uint8_t> black(static_cast<size_t>(scan.size()));
+  black.assign(static_cast<size_t>(scan.size()), 0);
   for (int64_t i = 0; i < scan.size(); ++i) {
     const int64_t qx = static_cast<int64_t>(std::floor((scan.xyz[static_cast<size_t>(3 * i)] - f.lo[0]) / square));
     const int64_t qy = static_cast<int64_t>(std::floor((scan.xyz[static_cast<size_t>(3 * i + 1)] - f.lo[1]) / square));
     black[static_cast<size_t>(i)] = ((qx + qy) % 2) == 0;
   }
-  std::vector<uint8_t> white(black.size());
+  white.resize(black.size());
   for (size_t i = 0; i < black.size(); ++i) white[i] = !black[i];
   support = subset(scan, black);
   target = subset(scan, white);
+}
+
+// The rows of `d` ([N, kDescriptorDim]) whose `keep` is set, in order.
+std::vector<float> rows_of(const std::vector<float>& d, const std::vector<uint8_t>& keep) {
+  std::vector<float> out;
+  for (size_t i = 0; i < keep.size(); ++i)
+    if (keep[i]) out.insert(out.end(), d.begin() + i * kDescriptorDim, d.begin() + (i + 1) * kDescriptorDim);
+  return out;
 }
 
 // mIoU of always predicting the target's most frequent class: the floor a model must beat.
@@ -101,13 +115,14 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   PM_CHECK(o.draws >= 2, "site evaluation: expected at least 2 support draws, got ", o.draws);
   PM_CHECK(o.square >= 0, "site evaluation: expected a checkerboard square >= 0 m, got ", o.square);
   Room target = target_in, support;
+  std::vector<uint8_t> black, white;
   const bool self_support = support_in == nullptr && o.square == 0;
   if (support_in != nullptr) {
     support = *support_in;
   } else if (self_support) {
     support = target_in;
   } else {
-    checkerboard(target_in, o.square, support, target);
+    checkerboard(target_in, o.square, support, target, black, white);
   }
   int top = 0;
   for (int32_t l : target.label) top = std::max(top, l);
@@ -143,6 +158,20 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   seg.block_size = seg.stride = bo.block_size;
   seg.features = bo.features;
   seg.progress = false;
+  // The descriptor head's descriptors, of the support scan and of the scored one (the same scan
+  // when the support comes from it), at the blocks' side.
+  // On a checkerboard they are the whole scan's, so that the squares' edges cut no neighbourhood.
+  const double weight = head_weight_for(o.head_weight, support_in == nullptr);
+  res.head_weight = weight;
+  std::vector<float> support_descriptors, target_descriptors;
+  if (weight > 0 && support_in != nullptr) {
+    support_descriptors = point_descriptors(support, {bo.block_size, 0});
+    target_descriptors = point_descriptors(target, {bo.block_size, 0});
+  } else if (weight > 0) {
+    const std::vector<float> all = point_descriptors(target_in, {bo.block_size, 0});
+    support_descriptors = self_support ? all : rows_of(all, black);
+    target_descriptors = self_support ? all : rows_of(all, white);
+  }
   SiteEvalRow rows[4];
   const char* const kinds[4][2] = {
       {"prior", "suggest"}, {"prior", "random"}, {"scratch", "suggest"}, {"scratch", "random"}};
@@ -162,7 +191,13 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
         Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
         if (o.self_train.rounds > 0)
           adapted = self_train(start, adapted, blocks, target, {}, o.recipe, o.self_train, seg, seed, device).model;
-        const Score s = score(adapted, target, unscored, seg, o.norm_stats, o.label_shift, res.classes, device);
+        DescriptorClassifier head;
+        std::function<void(int64_t, float*)> adjust;
+        if (weight > 0) {
+          head = train_site_head(support, support_descriptors, blocks, adapted.class_names, seed);
+          adjust = fuse_with_head(head, target_descriptors, static_cast<float>(weight));
+        }
+        const Score s = score(adapted, target, unscored, seg, o.norm_stats, o.label_shift, res.classes, adjust, device);
         SiteEvalRow& row = rows[m * 2 + (pick == BlockPick::kRandom ? 1 : 0)];
         row.miou.push_back(s.miou);
         row.oacc.push_back(s.oacc);
@@ -197,8 +232,10 @@ std::vector<double> mean_class_iou(const SiteEvalRow& row) {
 
 std::string site_eval_table(const SiteEvalResult& r, const std::string& title) {
   std::string s =
-      fmt::format("### {}\n\n{} support points, {} scored points, {} classes{}\n\n", title, r.support_points,
+      fmt::format("### {}\n\n{} support points, {} scored points, {} classes{}{}\n\n", title, r.support_points,
                   r.scored_points, r.classes,
+                  r.head_weight > 0 ? fmt::format(", descriptor head fused at weight {:g}", r.head_weight)
+                                    : std::string(", the network alone (no descriptor head)"),
                   r.unscored_points > 0 ? fmt::format(" (the support is cut from the scored scan: its blocks' points, "
                                                       "{} over all draws, are segmented but not scored)",
                                                       r.unscored_points)

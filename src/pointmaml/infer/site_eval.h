@@ -13,19 +13,21 @@
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/self_train.h"
 #include "pointmaml/infer/site_adapt.h"
+#include "pointmaml/infer/site_head.h"
 
 namespace pointmaml {
 
 struct SiteEvalOptions {
   int shots = 5;
-  int draws = 5;                            // random support draws (suggested blocks are one deterministic draw)
-  double square = 2.0;                      // checkerboard square (m); 0: no checkerboard (below)
-  AdaptOptions recipe;                      // the adaptation (default: the checkpoint's recipe, set by the caller)
-  SelfTrainOptions self_train;              // transductive rounds on the scored scan (its labels unread)
-  NormStats norm_stats = NormStats::kScan;  // what a batch-norm model is normalised with when scored
-  bool label_shift = kLabelShiftByDefault;  // re-weigh the classes to the scan's shares (infer/label_shift.h)
-  SegmentOptions segment;                   // points <= 0: the prior's points per block
-  double block_size = 0;                    // m; 0: the prior's, grown for a sparse support (block_size_for_density)
+  int draws = 5;                              // random support draws (suggested blocks are one deterministic draw)
+  double square = 2.0;                        // checkerboard square (m); 0: no checkerboard (below)
+  AdaptOptions recipe;                        // the adaptation (default: the checkpoint's recipe, set by the caller)
+  SelfTrainOptions self_train;                // transductive rounds on the scored scan (its labels unread)
+  NormStats norm_stats = NormStats::kScan;    // what a batch-norm model is normalised with when scored
+  bool label_shift = kLabelShiftByDefault;    // re-weigh the classes to the scan's shares (infer/label_shift.h)
+  SegmentOptions segment;                     // points <= 0: the prior's points per block
+  double block_size = 0;                      // m; 0: the prior's, grown for a sparse support (block_size_for_density)
+  double head_weight = kHeadWeightByDefault;  // descriptor head's fusion weight (infer/site_head.h); 0: none, < 0: auto
   uint64_t seed = 0;
 };
 
@@ -47,6 +49,7 @@ struct SiteEvalResult {
   std::vector<std::string> class_names;  // [classes]
   std::vector<double> class_share;       // [classes]: each class's share of the scored points
   double constant_miou = 0;              // the scan's majority class for every point: the floor a model must clear
+  double head_weight = 0;                // the descriptor head's fusion weight used (infer/site_head.h)
 };
 
 /// `target` scored; support from `support` (a second scan) or, when it is null, from the black

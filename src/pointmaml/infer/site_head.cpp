@@ -1,0 +1,85 @@
+#include "pointmaml/infer/site_head.h"
+
+#include <algorithm>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/data/point_descriptors.h"
+#include "pointmaml/data/voxel_centroids.h"
+#include "pointmaml/infer/site_adapt.h"
+#include "pointmaml/io/class_map.h"
+
+namespace pointmaml {
+
+double head_weight_for(double requested, bool support_from_scan) {
+  if (requested >= 0) return requested;
+  return support_from_scan ? kSameScanHeadWeight : 0.0;
+}
+
+double parse_head_weight(const std::string& text) {
+  if (text == "auto") return kHeadWeightAuto;
+  double w = -1;
+  size_t used = 0;
+  try {
+    w = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  PM_CHECK(used == text.size() && used > 0 && w >= 0 && w <= 1,
+           "--head-weight: expected auto or a number in 0..1, got '", text, "'");
+  return w;
+}
+
+DescriptorClassifier train_site_head(const Room& room, const std::vector<float>& descriptors, const BlockSet& support,
+                                     const std::vector<std::string>& head_classes, uint64_t seed) {
+  PM_CHECK(room.has_label(), room.name, ": the descriptor head needs the support's labels");
+  PM_CHECK(descriptors.size() == static_cast<size_t>(room.size()) * kDescriptorDim, room.name,
+           ": expected the room's point descriptors, got ", descriptors.size(), " values");
+  const std::vector<std::string>& names = room.class_names.empty() ? s3dis_class_names() : room.class_names;
+  std::vector<int32_t> to_head(names.size(), -1);
+  for (size_t c = 0; c < names.size(); ++c) {
+    const auto it = std::find(head_classes.begin(), head_classes.end(), names[c]);
+    if (it != head_classes.end()) to_head[c] = static_cast<int32_t>(it - head_classes.begin());
+  }
+  const std::vector<uint8_t> in = support_point_mask(room, support);
+  std::vector<float> x;
+  std::vector<int32_t> y;
+  for (int64_t i = 0; i < room.size(); ++i) {
+    if (!in[static_cast<size_t>(i)]) continue;
+    const int32_t l = room.label[static_cast<size_t>(i)];
+    if (l < 0 || static_cast<size_t>(l) >= to_head.size() || to_head[static_cast<size_t>(l)] < 0) continue;
+    x.insert(x.end(), descriptors.begin() + i * kDescriptorDim, descriptors.begin() + (i + 1) * kDescriptorDim);
+    y.push_back(to_head[static_cast<size_t>(l)]);
+  }
+  DescriptorClassifierOptions o;
+  o.seed = seed;
+  return train_descriptor_classifier(x, y, kDescriptorDim, static_cast<int>(head_classes.size()), o);
+}
+
+std::vector<int64_t> same_points(const Room& support, const Room& scan) {
+  Centroids c;  // the scan's points as a k-d tree's
+  c.xyz.assign(scan.xyz.begin(), scan.xyz.end());
+  CentroidTree tree(3, c, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  tree.buildIndex();
+  std::vector<int64_t> row(static_cast<size_t>(support.size()), -1);
+  for (int64_t i = 0; i < support.size(); ++i) {
+    const double q[3] = {support.xyz[static_cast<size_t>(3 * i)], support.xyz[static_cast<size_t>(3 * i + 1)],
+                         support.xyz[static_cast<size_t>(3 * i + 2)]};
+    uint32_t nearest = 0;
+    double d2 = 0;
+    if (tree.knnSearch(q, 1, &nearest, &d2) == 1 && d2 <= 1e-6) row[static_cast<size_t>(i)] = nearest;
+  }
+  return row;
+}
+
+std::function<void(int64_t, float*)> fuse_with_head(const DescriptorClassifier& head,
+                                                    const std::vector<float>& descriptors, float w) {
+  PM_CHECK(w >= 0 && w <= 1, "descriptor head: expected a fusion weight in 0..1, got ", w);
+  PM_CHECK(head.classes <= 256, "descriptor head: at most 256 classes, got ", head.classes);
+  return [&head, &descriptors, w](int64_t row, float* p) {
+    float ph[256];
+    head.probabilities(descriptors.data() + row * kDescriptorDim, ph);
+    fuse_probabilities(p, ph, head.classes, w, &head.trained);
+  };
+}
+
+}  // namespace pointmaml

@@ -1,0 +1,47 @@
+#pragma once
+// The descriptor head of a site: a softmax regression on hand-made point descriptors
+// (data/point_descriptors.h, data/descriptor_classifier.h) trained on every labelled point inside
+// the support blocks, whose probabilities are fused with the adapted network's when the scan is
+// segmented. Measured on the real scans (README "Real scans").
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "pointmaml/data/block_set.h"
+#include "pointmaml/data/descriptor_classifier.h"
+#include "pointmaml/io/room.h"
+
+namespace pointmaml {
+
+/// `--head-weight auto`: the head's fusion weight (0: the network alone, 1: the head alone) when
+/// the support blocks come from the scan being segmented (the product's use: a person labels a few
+/// blocks of this scan), and 0 when they come from another scan, whose descriptors do not carry
+/// over (a forest plot to another, a tabletop scene to another). Measured on the real scans
+/// (README "Real scans").
+constexpr double kSameScanHeadWeight = 0.7;
+/// A negative weight: auto.
+constexpr double kHeadWeightAuto = -1.0;
+constexpr double kHeadWeightByDefault = kHeadWeightAuto;
+/// The weight `requested` (kHeadWeightAuto or 0..1) comes to for a support from the scan itself or not.
+double head_weight_for(double requested, bool support_from_scan);
+
+/// "auto" → kHeadWeightAuto, or a number in 0..1; Error otherwise.
+double parse_head_weight(const std::string& text);
+
+/// Trains the head on the points of `room` inside the `support` blocks cut from it (their labels,
+/// in the room's class names, mapped to `head_classes` by name; points of other classes unused).
+/// descriptors: point_descriptors(room) at the blocks' side.
+DescriptorClassifier train_site_head(const Room& room, const std::vector<float>& descriptors, const BlockSet& support,
+                                     const std::vector<std::string>& head_classes, uint64_t seed);
+
+/// For each point of `support`, the row of `scan` at the same place (within 1 mm), or -1: a support
+/// file written by the label page holds the scan's own points.
+std::vector<int64_t> same_points(const Room& support, const Room& scan);
+
+/// A SegmentOptions::adjust_point that fuses the head's probabilities of each point (descriptors:
+/// of the scan being segmented) into the network's with weight w. The head and the descriptors
+/// must outlive the segmentation.
+std::function<void(int64_t, float*)> fuse_with_head(const DescriptorClassifier& head,
+                                                    const std::vector<float>& descriptors, float w);
+
+}  // namespace pointmaml

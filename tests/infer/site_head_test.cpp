@@ -1,0 +1,74 @@
+// The descriptor head (infer/site_head.h): fused with a network that learned nothing, it labels
+// what its descriptors tell apart; `auto` fuses it only when the support comes from the scored
+// scan; the label page's support file is recognised as the scan's own points.
+#include "pointmaml/infer/site_head.h"
+
+#include <gtest/gtest.h>
+
+#include "infer/two_class_room.h"
+#include "pointmaml/core/check.h"
+#include "pointmaml/infer/site_eval.h"
+
+using namespace pointmaml;
+
+namespace {
+
+SiteEvalOptions options(double head_weight) {
+  SiteEvalOptions o;
+  o.shots = 2;
+  o.draws = 2;
+  o.square = 0;
+  o.recipe.steps = 0;  // the network keeps its random weights: whatever is right comes from the head
+  o.label_shift = false;
+  o.block_size = 1.0;
+  o.segment.progress = false;
+  o.head_weight = head_weight;
+  return o;
+}
+
+Room room(uint64_t seed) {
+  Room r = pointmaml::testing::two_class_room(seed, 2.0, 4000);  // 8 blocks of 1 m
+  r.class_names = {"ceiling", "floor"};
+  return r;
+}
+
+}  // namespace
+
+TEST(SiteHead, FusedWithAnUntrainedNetworkItLabelsWhatItsDescriptorsTellApart) {
+  const Checkpoint prior = pointmaml::testing::tiny_prior({"ceiling", "floor"});
+  const Room scan = room(5);
+  const SiteEvalResult with = evaluate_site(prior, scan, nullptr, options(kHeadWeightAuto), at::Device(at::kCPU));
+  const SiteEvalResult without = evaluate_site(prior, scan, nullptr, options(0), at::Device(at::kCPU));
+  EXPECT_EQ(with.head_weight, kSameScanHeadWeight);  // auto, the support from the scan itself
+  EXPECT_EQ(without.head_weight, 0);
+  for (size_t k = 0; k < with.rows.size(); ++k) {
+    // Floor and ceiling lie 2 m apart in height above the ground: the head alone separates them.
+    EXPECT_GT(with.rows[k].miou_ci.mean, 0.95) << with.rows[k].model << " " << with.rows[k].pick;
+    EXPECT_LT(without.rows[k].miou_ci.mean, with.rows[k].miou_ci.mean - 0.1) << without.rows[k].model;
+  }
+  // Support from another scan: auto leaves the network alone.
+  const Room other = room(6);
+  const SiteEvalResult cross = evaluate_site(prior, scan, &other, options(kHeadWeightAuto), at::Device(at::kCPU));
+  EXPECT_EQ(cross.head_weight, 0);
+  EXPECT_NE(site_eval_table(cross, "t").find("the network alone"), std::string::npos);
+}
+
+TEST(SiteHead, TheLabelPagesSupportIsTheScansOwnPoints) {
+  const Room scan = room(5);
+  Room painted;  // every third point, as the label page writes the painted ones
+  for (int64_t i = 0; i < scan.size(); i += 3) {
+    painted.xyz.insert(painted.xyz.end(), scan.xyz.begin() + 3 * i, scan.xyz.begin() + 3 * i + 3);
+    painted.label.push_back(scan.label[static_cast<size_t>(i)]);
+  }
+  const std::vector<int64_t> at = same_points(painted, scan);
+  for (size_t k = 0; k < at.size(); ++k) EXPECT_EQ(at[k], static_cast<int64_t>(3 * k));
+  Room moved = painted;
+  for (float& v : moved.xyz) v += 0.01f;  // 1 cm off: not the scan's points
+  for (int64_t r : same_points(moved, scan)) EXPECT_EQ(r, -1);
+  EXPECT_EQ(parse_head_weight("auto"), kHeadWeightAuto);
+  EXPECT_EQ(parse_head_weight("0.25"), 0.25);
+  EXPECT_THROW(parse_head_weight("1.5"), Error);
+  EXPECT_THROW(parse_head_weight("half"), Error);
+  EXPECT_EQ(head_weight_for(kHeadWeightAuto, false), 0.0);
+  EXPECT_EQ(head_weight_for(0.75, false), 0.75);
+}
