@@ -15,6 +15,7 @@
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/self_train.h"
 #include "pointmaml/infer/site_adapt.h"
+#include "pointmaml/infer/site_head.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/model/checkpoint.h"
@@ -116,6 +117,7 @@ struct PySegmentation {
   std::vector<std::string> classes, head_classes;
   py::object metrics = py::none();
   int64_t scored_points = 0, support_points_not_scored = 0;
+  double head_weight = 0;  // the descriptor head's fusion weight used (0: none)
 };
 
 py::dict adapt_options_dict(const AdaptOptions& o) {
@@ -312,6 +314,7 @@ void bind_model(py::module_& m) {
       .def_readonly("metrics", &PySegmentation::metrics)
       .def_readonly("scored_points", &PySegmentation::scored_points)
       .def_readonly("support_points_not_scored", &PySegmentation::support_points_not_scored)
+      .def_readonly("head_weight", &PySegmentation::head_weight)
       .def_property_readonly("predicted", [](const PySegmentation& r) { return r.s.predicted; })
       .def_property_readonly("filled", [](const PySegmentation& r) { return r.s.filled; })
       .def_property_readonly("chunks", [](const PySegmentation& r) { return r.s.chunks; })
@@ -355,8 +358,8 @@ void bind_model(py::module_& m) {
          const std::string& optimizer, bool head_only, const py::object& balance, bool scratch, int self_train_rounds,
          int pseudo_blocks, uint64_t seed, const py::object& block_size, const py::object& stride,
          const py::object& points, int batch, const std::string& precision, double max_memory_gb,
-         const std::string& features, const std::string& norm_stats, const py::object& label_shift, bool progress,
-         const std::string& device) {
+         const std::string& features, const std::string& norm_stats, const py::object& label_shift,
+         const py::object& head_weight, bool progress, const std::string& device) {
         const at::Device dev = parse_device(device);
         Cloud storage;
         const Room& room = room_of(cloud, storage);
@@ -384,6 +387,10 @@ void bind_model(py::module_& m) {
         const bool las =
             !py::isinstance<Cloud>(cloud) && cloud_format_of(py::str(cloud).cast<std::string>()) == CloudFormat::kLas;
         const bool shift = label_shift.is_none() ? kLabelShiftByDefault : label_shift.cast<bool>();
+        const double requested_head = head_weight.is_none() ? kHeadWeightAuto
+                                      : py::isinstance<py::str>(head_weight)
+                                          ? parse_head_weight(head_weight.cast<std::string>())
+                                          : parse_head_weight(std::to_string(head_weight.cast<double>()));
         PySegmentation r;
         Json metrics;
         {
@@ -401,6 +408,17 @@ void bind_model(py::module_& m) {
               ck = self_train(plan->model, adapted, plan->blocks, room, unscored, plan->adapt, st, o, seed, dev).model;
             }
           }
+          // The descriptor head of the support's points (as `segment --head-weight`, auto unless given).
+          SegmentHead head;
+          const std::string support_path =
+              plan && py::isinstance<py::str>(support) ? support.cast<std::string>() : std::string();
+          if (!support_path.empty() &&
+              !(support_path.size() > 3 && support_path.substr(support_path.size() - 3) == ".h5"))
+            head = segment_head(room, read_cloud(support_path), plan->blocks, ck.class_names, requested_head,
+                                o.block_size, 0, seed);
+          if (head.weight > 0)
+            o.adjust_point = fuse_with_head(head.head, head.scan_descriptors, static_cast<float>(head.weight));
+          r.head_weight = head.weight;
           r.s = run_segmenter(ck, room, o, norm_stats, dev, shift);
           // The label space of the outputs: the scan's own classes, else the support's, else S3DIS's 13.
           r.classes = !room.class_names.empty()                   ? room.class_names
@@ -439,10 +457,12 @@ void bind_model(py::module_& m) {
       py::arg("seed") = 0, py::arg("block_size") = py::none(), py::arg("stride") = py::none(),
       py::arg("points") = py::none(), py::arg("batch") = SegmentOptions{}.batch, py::arg("precision") = "auto",
       py::arg("max_memory_gb") = 0.0, py::arg("features") = "auto", py::arg("norm_stats") = "scan",
-      py::arg("label_shift") = py::none(), py::arg("progress") = false, py::arg("device") = "auto",
+      py::arg("label_shift") = py::none(), py::arg("head_weight") = py::none(), py::arg("progress") = false,
+      py::arg("device") = "auto",
       "`pointmaml segment`: optionally adapt on a support (as `adapt`), then label every point of the cloud (a Cloud "
       "or a path). Labels index `classes` (the scan's, else the support's, else S3DIS's 13), as NAME.labels.npy; "
-      "`metrics` when the cloud has labels (support points of the scan itself left out).");
+      "`metrics` when the cloud has labels (support points of the scan itself left out). head_weight: 'auto' (None), "
+      "or 0..1, as --head-weight.");
 }
 
 }  // namespace pointmaml::python

@@ -63,6 +63,14 @@ class Segment(unittest.TestCase):
         self.assertEqual(got.support_points_not_scored, summary["support_points_not_scored"])
         self.assertEqual(got.scored_points, summary["scored_points"])
         self.assertEqual(got.head_classes, summary["head_classes"])
+        # The support is the scan itself: the descriptor head is fused (auto), in both the same.
+        self.assertGreater(got.head_weight, 0)
+        self.assertEqual(got.head_weight, summary["head_weight"])
+        want_net, _ = self.cli_labels("seg_support_net", "--support", self.room, "--shots", "2", "--steps", "2",
+                                      "--head-weight", "0")
+        got_net = pointmaml.segment(self.room, self.model, support=self.room, shots=2, steps=2, head_weight=0)
+        np.testing.assert_array_equal(got_net.label, want_net)
+        self.assertEqual(got_net.head_weight, 0)
         # Without the label-shift correction (on by default in both), the same again.
         want_off, _ = self.cli_labels("seg_support_off", "--support", self.room, "--shots", "2", "--steps", "2",
                                       "--label-shift", "off")

@@ -11,7 +11,6 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/data/metrics.h"
-#include "pointmaml/data/point_descriptors.h"
 #include "pointmaml/infer/label_shift.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/site_adapt.h"
@@ -90,48 +89,20 @@ Checkpoint adapt_model(const Opts& o, const cli::SupportPlan& plan, const Room& 
   return st.model;
 }
 
-// The descriptor head (infer/site_head.h) trained on the support's points, fused into `seg` with
-// the weight --head-weight comes to (auto: on when the support's points are the scan's own). The
-// head and the scan's descriptors live in `head` and `scan_descriptors`.
-void add_descriptor_head(const Opts& o, const Room& room, const cli::SupportPlan& plan, const Checkpoint& adapted,
-                         DescriptorClassifier& head, std::vector<float>& scan_descriptors, SegmentOptions& seg) {
+// The descriptor head (infer/site_head.h) of the support's points, with the weight --head-weight
+// comes to (auto: on when the support's points are the scan's own).
+SegmentHead descriptor_head(const Opts& o, const Room& room, const cli::SupportPlan& plan, const Checkpoint& adapted) {
   const std::string& path = o.support.support.path;
   const double requested = parse_head_weight(o.head_weight);
-  const bool h5 = path.size() > 3 && path.substr(path.size() - 3) == ".h5";
-  if (requested == 0 || h5) {
-    if (h5 && requested > 0) log::warn("segment --head-weight: the support is a block file (.h5): no descriptor head");
-    return;
+  if (path.size() > 3 && path.substr(path.size() - 3) == ".h5") {
+    if (requested > 0) log::warn("segment --head-weight: the support is a block file (.h5): no descriptor head");
+    return {};
   }
-  const Room support = read_cloud(path);  // as load_support reads it: plan.blocks index its rows
-  const std::vector<int64_t> at = same_points(support, room);
-  const int64_t matched = std::count_if(at.begin(), at.end(), [](int64_t r) { return r >= 0; });
-  const bool from_scan = matched >= support.size() * 9 / 10;
-  const double w = head_weight_for(requested, from_scan);
-  if (w == 0) {
-    std::printf(
-        "descriptor head: off (--head-weight auto: the support is another scan, %lld of its %lld points are "
-        "this scan's; descriptors do not carry across scans)\n",
-        static_cast<long long>(matched), static_cast<long long>(support.size()));
-    return;
-  }
-  const DescriptorOptions d{seg.block_size, cli::global().threads};
-  scan_descriptors = point_descriptors(room, d);
-  std::vector<float> support_descriptors;
-  if (from_scan) {  // the scan's own descriptors at the support's points (no block edge cuts them)
-    support_descriptors.resize(static_cast<size_t>(support.size()) * kDescriptorDim, 0.0f);
-    for (int64_t i = 0; i < support.size(); ++i)
-      if (at[static_cast<size_t>(i)] >= 0)
-        std::copy_n(scan_descriptors.begin() + at[static_cast<size_t>(i)] * kDescriptorDim, kDescriptorDim,
-                    support_descriptors.begin() + i * kDescriptorDim);
-  } else {
-    support_descriptors = point_descriptors(support, d);
-  }
-  head = train_site_head(support, support_descriptors, plan.blocks, adapted.class_names, o.support.support.seed);
-  seg.adjust_point = fuse_with_head(head, scan_descriptors, static_cast<float>(w));
-  std::printf(
-      "descriptor head: a softmax regression on %d point descriptors at %g m, trained on the support blocks' "
-      "points, fused at weight %g%s\n",
-      kDescriptorDim, seg.block_size, w, requested < 0 ? " (--head-weight auto: the support is this scan's)" : "");
+  // As load_support reads it: plan.blocks index its rows.
+  SegmentHead h = segment_head(room, read_cloud(path), plan.blocks, adapted.class_names, requested, o.seg.block_size,
+                               cli::global().threads, o.support.support.seed);
+  if (!h.line.empty()) std::printf("%s\n", h.line.c_str());
+  return h;
 }
 
 // The scan with each point's class in `space` (the label values written) and its class colour,
@@ -227,9 +198,9 @@ void run(Opts o) {
   const bool self_support = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
   const std::vector<uint8_t> unscored = self_support ? support_point_mask(room, support) : std::vector<uint8_t>();
   if (plan) ck = adapt_model(o, *plan, room, unscored, device);
-  DescriptorClassifier head;
-  std::vector<float> scan_descriptors;
-  if (plan) add_descriptor_head(o, room, *plan, ck, head, scan_descriptors, o.seg);
+  const SegmentHead head = plan ? descriptor_head(o, room, *plan, ck) : SegmentHead();
+  if (head.weight > 0)
+    o.seg.adjust_point = fuse_with_head(head.head, head.scan_descriptors, static_cast<float>(head.weight));
   const Params params = ck.params().to(device);
   Params running;
   if (normalisation_stats(ck, parse_norm_stats(o.norm_stats), running)) {
@@ -269,6 +240,7 @@ void run(Opts o) {
   const bool las = cloud_format_of(o.input) == CloudFormat::kLas;
   if (las) write_las_labels(o.input, stem + ".labels.las", out.label);
   Json summary = summary_json(o.input, room, s, space, ck);
+  summary["head_weight"] = head.weight;
   if (!o.no_render) {
     RenderOptions r;
     r.color = ColorMode::kPred;

@@ -141,8 +141,8 @@ std::vector<float> point_descriptors(const Room& room, const DescriptorOptions& 
 }
 
 std::string descriptor_name(int d, double scale) {
-  static const char* const kPerScale[kDescriptorsPerScale] = {"linearity",   "planarity", "scattering",
-                                                              "verticality", "vertical line",    "z range"};
+  static const char* const kPerScale[kDescriptorsPerScale] = {"linearity",   "planarity",     "scattering",
+                                                              "verticality", "vertical line", "z range"};
   static const char* const kPerPoint[3] = {"height above ground", "height in column", "depth in column"};
   PM_CHECK(d >= 0 && d < kDescriptorDim, "point descriptors: no descriptor ", d);
   if (d >= kDescriptorScales * kDescriptorsPerScale) return kPerPoint[d - kDescriptorScales * kDescriptorsPerScale];

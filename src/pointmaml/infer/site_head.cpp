@@ -1,5 +1,7 @@
 #include "pointmaml/infer/site_head.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 
 #include "pointmaml/core/check.h"
@@ -69,6 +71,42 @@ std::vector<int64_t> same_points(const Room& support, const Room& scan) {
     if (tree.knnSearch(q, 1, &nearest, &d2) == 1 && d2 <= 1e-6) row[static_cast<size_t>(i)] = nearest;
   }
   return row;
+}
+
+SegmentHead segment_head(const Room& scan, const Room& support, const BlockSet& blocks,
+                         const std::vector<std::string>& head_classes, double requested, double block_size, int threads,
+                         uint64_t seed) {
+  SegmentHead out;
+  if (requested == 0) return out;
+  const std::vector<int64_t> at = same_points(support, scan);
+  const int64_t matched = std::count_if(at.begin(), at.end(), [](int64_t r) { return r >= 0; });
+  const bool from_scan = matched >= support.size() * 9 / 10;
+  out.weight = head_weight_for(requested, from_scan);
+  if (out.weight == 0) {
+    out.line = fmt::format(
+        "descriptor head: off (--head-weight auto: the support is another scan, {} of its {} points are this "
+        "scan's; descriptors do not carry across scans)",
+        matched, support.size());
+    return out;
+  }
+  const DescriptorOptions d{block_size, threads};
+  out.scan_descriptors = point_descriptors(scan, d);
+  std::vector<float> support_descriptors;
+  if (from_scan) {  // the scan's own descriptors at the support's points (no block edge cuts them)
+    support_descriptors.resize(static_cast<size_t>(support.size()) * kDescriptorDim, 0.0f);
+    for (int64_t i = 0; i < support.size(); ++i)
+      if (at[static_cast<size_t>(i)] >= 0)
+        std::copy_n(out.scan_descriptors.begin() + at[static_cast<size_t>(i)] * kDescriptorDim, kDescriptorDim,
+                    support_descriptors.begin() + i * kDescriptorDim);
+  } else {
+    support_descriptors = point_descriptors(support, d);
+  }
+  out.head = train_site_head(support, support_descriptors, blocks, head_classes, seed);
+  out.line = fmt::format(
+      "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on the support blocks' points, "
+      "fused at weight {:g}{}",
+      kDescriptorDim, block_size, out.weight, requested < 0 ? " (--head-weight auto: the support is this scan's)" : "");
+  return out;
 }
 
 std::function<void(int64_t, float*)> fuse_with_head(const DescriptorClassifier& head,

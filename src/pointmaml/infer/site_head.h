@@ -38,6 +38,20 @@ DescriptorClassifier train_site_head(const Room& room, const std::vector<float>&
 /// file written by the label page holds the scan's own points.
 std::vector<int64_t> same_points(const Room& support, const Room& scan);
 
+/// The head of `segment --support` (and pointmaml.segment): `support` is the labelled scan the
+/// support blocks were cut from (their point_index rows are its rows). With `requested` auto the
+/// head is fused when the support's points are the scan's own (same_points: at least 90%), and then
+/// trained on the scan's descriptors at those points. `line` says what was done, for the user.
+struct SegmentHead {
+  DescriptorClassifier head;
+  std::vector<float> scan_descriptors;  // [N, kDescriptorDim] of the scan
+  double weight = 0;                    // 0: no head
+  std::string line;
+};
+SegmentHead segment_head(const Room& scan, const Room& support, const BlockSet& blocks,
+                         const std::vector<std::string>& head_classes, double requested, double block_size, int threads,
+                         uint64_t seed);
+
 /// A SegmentOptions::adjust_point that fuses the head's probabilities of each point (descriptors:
 /// of the scan being segmented) into the network's with weight w. The head and the descriptors
 /// must outlive the segmentation.
