@@ -2,7 +2,7 @@
 # The real-scan check of the recommended prior (demo/prior.ckpt): on each labelled real scan of
 # ../shared/data, the prior against a model trained from scratch on the same blocks with the same
 # recipe, suggested against random blocks, over support draws (pointmaml site-eval); each scan
-# with the adaptation variants VARIANTS (default: plain, balanced, balanced+self-train; also support-stats,
+# with the adaptation variants VARIANTS (default: plain, balanced, balanced+self-train; also self-train, support-stats,
 # no-label-shift, no-head, untransduced: neither label shift nor descriptor head, the plain baseline).
 #   bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]
 set -euo pipefail
@@ -23,11 +23,12 @@ for variant in $VARIANTS; do
     plain) flags="--balance off --self-train 0" ;;
     balanced) flags="--balance on --self-train 0" ;;
     balanced+self-train) flags="--balance on --self-train 1" ;;
+    self-train) flags="--balance off --self-train 1" ;;
     support-stats) flags="--balance off --self-train 0 --norm-stats support" ;;
     no-label-shift) flags="--balance off --self-train 0 --label-shift off" ;;
     no-head) flags="--balance off --self-train 0 --head-weight 0" ;;
     untransduced) flags="--balance off --self-train 0 --head-weight 0 --label-shift off" ;;
-    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train, support-stats, no-label-shift, no-head, untransduced)" >&2; exit 2 ;;
+    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train, self-train, support-stats, no-label-shift, no-head, untransduced)" >&2; exit 2 ;;
   esac
   dir="$OUT/$variant"
   mkdir -p "$dir"

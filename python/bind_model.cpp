@@ -387,6 +387,9 @@ void bind_model(py::module_& m) {
         const bool las =
             !py::isinstance<Cloud>(cloud) && cloud_format_of(py::str(cloud).cast<std::string>()) == CloudFormat::kLas;
         const bool shift = label_shift.is_none() ? kLabelShiftByDefault : label_shift.cast<bool>();
+        // The support's path for the descriptor head, read with the GIL held (none for a BlockSet).
+        const std::string support_path =
+            plan && !py::isinstance<BlockSet>(support) ? py::str(support).cast<std::string>() : "";
         const double requested_head = head_weight.is_none() ? kHeadWeightAuto
                                       : py::isinstance<py::str>(head_weight)
                                           ? parse_head_weight(head_weight.cast<std::string>())
@@ -410,8 +413,6 @@ void bind_model(py::module_& m) {
           }
           // The descriptor head of the support's points (as `segment --head-weight`, auto unless given).
           SegmentHead head;
-          const std::string support_path =
-              plan && py::isinstance<py::str>(support) ? support.cast<std::string>() : std::string();
           if (!support_path.empty() &&
               !(support_path.size() > 3 && support_path.substr(support_path.size() - 3) == ".h5"))
             head = segment_head(room, read_cloud(support_path), plan->blocks, ck.class_names, requested_head,

@@ -59,9 +59,6 @@ void fill_from_neighbours(const std::vector<float>& xyz, const std::vector<uint8
   }
 }
 
-namespace {
-
-// MemAvailable of /proc/meminfo in bytes, or 0 when unknown.
 double available_memory_bytes() {
   std::ifstream in("/proc/meminfo");
   std::string key;
@@ -72,8 +69,6 @@ double available_memory_bytes() {
   }
   return 0;
 }
-
-}  // namespace
 
 double segment_memory_bytes(int64_t points, int64_t window_points, int64_t classes, const SegmentOptions& o) {
   const double overlap = std::ceil(o.block_size / o.stride) + 1;

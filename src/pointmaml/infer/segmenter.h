@@ -54,6 +54,9 @@ struct SegmentOptions {
   std::vector<float>* geometry_cache = nullptr;
 };
 
+/// MemAvailable of /proc/meminfo in bytes, or 0 when unknown.
+double available_memory_bytes();
+
 /// Bytes segment_room needs beyond the scan itself: per point the sweep order, the outputs and the
 /// fill's k-d tree; class sums and block memberships for the `window_points` of the open columns.
 double segment_memory_bytes(int64_t points, int64_t window_points, int64_t classes, const SegmentOptions& opts);

@@ -7,6 +7,7 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/data/point_descriptors.h"
 #include "pointmaml/data/voxel_centroids.h"
+#include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/site_adapt.h"
 #include "pointmaml/io/class_map.h"
 
@@ -87,6 +88,17 @@ SegmentHead segment_head(const Room& scan, const Room& support, const BlockSet& 
         "descriptor head: off (--head-weight auto: the support is another scan, {} of its {} points are this "
         "scan's; descriptors do not carry across scans)",
         matched, support.size());
+    return out;
+  }
+  // The descriptors of the scan (and of another support scan) before the segmentation's own memory.
+  const double need = kDescriptorBytesPerPoint * static_cast<double>(scan.size() + (from_scan ? 0 : support.size()));
+  const double have = available_memory_bytes();
+  if (have > 0 && need > have / 2) {
+    out.weight = 0;
+    out.line = fmt::format(
+        "descriptor head: off (its descriptors of {} points would need {:.2f} GB, more than half of the {:.2f} GB "
+        "available); --head-weight 0 to say so, or segment the scan in parts",
+        scan.size(), need / 1e9, have / 1e9);
     return out;
   }
   const DescriptorOptions d{block_size, threads};
