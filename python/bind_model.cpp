@@ -398,8 +398,10 @@ void bind_model(py::module_& m) {
         Json metrics;
         {
           py::gil_scoped_release free;
+          // The support as the scan's own points (a `pointmaml label` support) is not scored either.
+          const SupportScan sscan = support_scan(support_path, room);
           const std::vector<uint8_t> unscored =
-              self_support ? support_point_mask(room, plan->blocks) : std::vector<uint8_t>();
+              plan ? user_labelled(room, plan->blocks, sscan, self_support) : std::vector<uint8_t>();
           Checkpoint ck = prior;
           if (plan) {
             const Checkpoint adapted = adapt_to_site(plan->model, plan->blocks, plan->adapt, seed, dev);
@@ -413,10 +415,9 @@ void bind_model(py::module_& m) {
           }
           // The descriptor head of the support's points (as `segment --head-weight`, auto unless given).
           SegmentHead head;
-          if (!support_path.empty() &&
-              !(support_path.size() > 3 && support_path.substr(support_path.size() - 3) == ".h5"))
-            head = segment_head(room, read_cloud(support_path), plan->blocks, ck.class_names, requested_head,
-                                o.block_size, 0, seed);
+          if (sscan.room.size() > 0)
+            head = segment_head(room, sscan.room, sscan.at, plan->blocks, ck.class_names, requested_head, o.block_size,
+                                0, seed);
           if (head.weight > 0)
             o.adjust_point = fuse_with_head(head.head, head.scan_descriptors, static_cast<float>(head.weight));
           r.head_weight = head.weight;

@@ -1,6 +1,7 @@
 // The descriptor head (infer/site_head.h): fused with a network that learned nothing, it labels
 // what its descriptors tell apart; `auto` fuses it only when the support comes from the scored
-// scan; the label page's support file is recognised as the scan's own points.
+// scan; the label page's support file is recognised as the scan's own points, which are then
+// not scored.
 #include "pointmaml/infer/site_head.h"
 
 #include <gtest/gtest.h>
@@ -62,9 +63,18 @@ TEST(SiteHead, TheLabelPagesSupportIsTheScansOwnPoints) {
   }
   const std::vector<int64_t> at = same_points(painted, scan);
   for (size_t k = 0; k < at.size(); ++k) EXPECT_EQ(at[k], static_cast<int64_t>(3 * k));
+  // Its points are what the user labelled: left out of the scan's score.
+  const SupportScan s{painted, at};
+  EXPECT_TRUE(support_is_the_scans(at));
+  const std::vector<uint8_t> mask = user_labelled(scan, BlockSet(), s, false);
+  ASSERT_EQ(mask.size(), static_cast<size_t>(scan.size()));
+  for (size_t i = 0; i < mask.size(); ++i) EXPECT_EQ(mask[i], i % 3 == 0 ? 1 : 0) << i;
   Room moved = painted;
   for (float& v : moved.xyz) v += 0.01f;  // 1 cm off: not the scan's points
-  for (int64_t r : same_points(moved, scan)) EXPECT_EQ(r, -1);
+  const std::vector<int64_t> none = same_points(moved, scan);
+  for (int64_t r : none) EXPECT_EQ(r, -1);
+  EXPECT_FALSE(support_is_the_scans(none));
+  EXPECT_TRUE(user_labelled(scan, BlockSet(), SupportScan{moved, none}, false).empty());
   EXPECT_EQ(parse_head_weight("auto"), kHeadWeightAuto);
   EXPECT_EQ(parse_head_weight("0.25"), 0.25);
   EXPECT_THROW(parse_head_weight("1.5"), Error);

@@ -339,6 +339,26 @@ TEST_F(CloudIoTest, ClassNamesInPlyAndPcdHeadersTravelWithoutASidecar) {
   EXPECT_TRUE(read_cloud(path("spaced.ply")).class_names.empty());
 }
 
+TEST_F(CloudIoTest, ACloudWrittenWithoutClassNamesLeavesNoStaleSidecarBehind) {
+  // suggest-blocks wrote block ids as labels over a scan whose classes had named an earlier file
+  // of the same path: the old sidecar's names then made the new file unreadable.
+  Room r;
+  r.xyz = {0, 0, 0, 1, 0, 0};
+  r.label = {0, 1};
+  r.class_names = {"ground", "tree"};
+  r.class_names.push_back("with space");  // keeps the names out of the PLY header: the sidecar has them
+  write_cloud(path("blocks.ply"), r);
+  ASSERT_TRUE(fs::exists(cloud_sidecar_path(path("blocks.ply"))));
+  Room ids = r;
+  ids.class_names.clear();
+  ids.label = {-1, 863};
+  write_cloud(path("blocks.ply"), ids);
+  EXPECT_FALSE(fs::exists(cloud_sidecar_path(path("blocks.ply"))));
+  const Room back = read_cloud(path("blocks.ply"));
+  EXPECT_TRUE(back.class_names.empty());
+  EXPECT_EQ(back.label, ids.label);
+}
+
 TEST_F(CloudIoTest, CliConvertMapsRawLabelCodesThroughAClassMap) {
   // Oakland's layout: x y z code confidence, in a file whose extension says nothing.
   const std::string in = put("tile.xyz_label_conf", "0 0 0 1200 2\n1 0 0 1400 2\n0 1 0 1004 2\n1 1 1 1200 2\n");

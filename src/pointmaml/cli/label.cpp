@@ -105,6 +105,13 @@ void run(Opts o) {
   PM_CHECK(o.serve >= -1 && o.serve <= 65535, "label --serve: expected a port in 0..65535 (0: any free one), got ",
            o.serve);
   Room scan = read_cloud(o.scan);
+  if (o.task.blocks.block_size <= 0) {
+    // As segment --support cuts a support: 1 m, grown on a sparse scan (data/blocks.h), so that the
+    // blocks painted here are the ones segment adapts on, and a street scan's hold enough points.
+    std::string why;
+    o.task.blocks.block_size = block_size_for_density(scan, 1.0, &why);
+    if (!why.empty()) std::printf("label: %s\n", why.c_str());
+  }
   std::vector<std::string> classes = class_list(o, scan);
   const LabelTask t = make_label_task(std::move(scan), std::move(classes), o.task);
   const std::string labels = labels_path_of(o.out);
@@ -137,7 +144,11 @@ void setup(CLI::App& app) {
                  "the support file to write (.ply: the labelled points, class names in its sidecar)")
       ->required();
   app.add_option("--shots", o->task.shots, "k: blocks to label (those suggest-blocks proposes)")->capture_default_str();
-  app.add_option("--block-size", o->task.blocks.block_size, "block size (m): the model's")->capture_default_str();
+  o->task.blocks.points = 1024;   // the demo prior's points per block, as suggest-blocks
+  o->task.blocks.block_size = 0;  // 0: 1 m, grown for a sparse scan as segment --support does
+  app.add_option("--block-size", o->task.blocks.block_size,
+                 "block size (m): the model's (default 1 m, doubled up to 8x while the scan's median block holds "
+                 "fewer than 32 points, as segment --support cuts it)");
   app.add_option("--min-points", o->task.blocks.min_points, "blocks with fewer points are not proposed")
       ->capture_default_str();
   app.add_option("--classes", o->classes,

@@ -91,15 +91,14 @@ Checkpoint adapt_model(const Opts& o, const cli::SupportPlan& plan, const Room& 
 
 // The descriptor head (infer/site_head.h) of the support's points, with the weight --head-weight
 // comes to (auto: on when the support's points are the scan's own).
-SegmentHead descriptor_head(const Opts& o, const Room& room, const cli::SupportPlan& plan, const Checkpoint& adapted) {
-  const std::string& path = o.support.support.path;
+SegmentHead descriptor_head(const Opts& o, const Room& room, const cli::SupportPlan& plan, const SupportScan& s,
+                            const Checkpoint& adapted) {
   const double requested = parse_head_weight(o.head_weight);
-  if (path.size() > 3 && path.substr(path.size() - 3) == ".h5") {
+  if (s.room.size() == 0) {
     if (requested > 0) log::warn("segment --head-weight: the support is a block file (.h5): no descriptor head");
     return {};
   }
-  // As load_support reads it: plan.blocks index its rows.
-  SegmentHead h = segment_head(room, read_cloud(path), plan.blocks, adapted.class_names, requested, o.seg.block_size,
+  SegmentHead h = segment_head(room, s.room, s.at, plan.blocks, adapted.class_names, requested, o.seg.block_size,
                                cli::global().threads, o.support.support.seed);
   if (!h.line.empty()) std::printf("%s\n", h.line.c_str());
   return h;
@@ -193,12 +192,13 @@ void run(Opts o) {
   }
   const BlockSet support = plan ? plan->blocks : BlockSet();
   blocks_from_checkpoint(o, ck, support);
-  // Support cut from the scan itself: the user labelled those blocks, so they are not scored.
+  // Support cut from the scan itself: the user labelled those points, so they are not scored.
   std::error_code ec;
-  const bool self_support = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
-  const std::vector<uint8_t> unscored = self_support ? support_point_mask(room, support) : std::vector<uint8_t>();
+  const bool same_file = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
+  const SupportScan sscan = support_scan(support_path, room);
+  const std::vector<uint8_t> unscored = plan ? user_labelled(room, support, sscan, same_file) : std::vector<uint8_t>();
   if (plan) ck = adapt_model(o, *plan, room, unscored, device);
-  const SegmentHead head = plan ? descriptor_head(o, room, *plan, ck) : SegmentHead();
+  const SegmentHead head = plan ? descriptor_head(o, room, *plan, sscan, ck) : SegmentHead();
   if (head.weight > 0)
     o.seg.adjust_point = fuse_with_head(head.head, head.scan_descriptors, static_cast<float>(head.weight));
   const Params params = ck.params().to(device);

@@ -59,6 +59,7 @@ void run(const Opts& o) {
     const std::vector<Rgb8>& pal = s3dis_palette();
     room.rgb.resize(static_cast<size_t>(room.size()) * 3);
     room.label.assign(static_cast<size_t>(room.size()), -1);
+    room.class_names.clear();  // the labels written are block ids, not the scan's classes
     for (size_t i = 0; i < member.size(); ++i) {
       const bool in = member[i] >= 0;
       const Rgb8 c = in ? pal[static_cast<size_t>(member[i]) % pal.size()] : Rgb8{150, 150, 150};

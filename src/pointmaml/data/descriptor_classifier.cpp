@@ -64,17 +64,13 @@ DescriptorClassifier train_descriptor_classifier(const std::vector<float>& x_in,
   // Standardised rows with a 1 for the bias.
   std::vector<float> x(m * (D + 1));
   std::vector<int32_t> y(m);
-  std::vector<double> row_weight(m);
-  // Row weights ∝ count^-balance, summing to 1.
-  double total = 0;
-  for (double c : count)
-    if (c > 0) total += std::pow(c, 1 - o.balance);
   for (size_t i = 0; i < m; ++i) {
     for (size_t d = 0; d < D; ++d) x[i * (D + 1) + d] = (x_in[rows[i] * D + d] - h.mean[d]) * h.inv_std[d];
     x[i * (D + 1) + D] = 1.0f;
     y[i] = y_in[rows[i]];
-    row_weight[i] = std::pow(count[static_cast<size_t>(y[i])], -o.balance) / total;
   }
+  // Every point weighs the same (the mean loss), as in the network's adaptation (--balance off).
+  const double row_weight = 1.0 / static_cast<double>(m);
   for (size_t c = 0; c < C; ++c) h.trained[c] = count[c] > 0;
   // Full-batch Adam on the weighted cross-entropy (classes the points lack are left out).
   const size_t P = C * (D + 1);
@@ -97,7 +93,7 @@ DescriptorClassifier train_descriptor_classifier(const std::vector<float>& x_in,
         if (h.trained[c]) sum += z[c] = std::exp(z[c] - top);
       for (size_t c = 0; c < C; ++c) {
         if (!h.trained[c]) continue;
-        const double err = (z[c] / sum - (static_cast<size_t>(y[i]) == c ? 1.0 : 0.0)) * row_weight[i];
+        const double err = (z[c] / sum - (static_cast<size_t>(y[i]) == c ? 1.0 : 0.0)) * row_weight;
         for (size_t d = 0; d <= D; ++d) g[c * (D + 1) + d] += err * xi[d];
       }
     }

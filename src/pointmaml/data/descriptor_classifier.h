@@ -24,7 +24,6 @@ struct DescriptorClassifierOptions {
   double l2 = 1e-3;        // on the weights (not the biases), per class
   int max_points = 20000;  // training points kept (an even draw) when the support holds more
   uint64_t seed = 0;
-  double balance = 0;  // class weights ∝ 1 / count^balance (0: every point the same, 1: every class)
 };
 
 /// Trains on x ([M, dim]) with labels y ([M], 0..classes-1; negative: not used). Error when no

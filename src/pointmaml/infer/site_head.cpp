@@ -10,6 +10,7 @@
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/site_adapt.h"
 #include "pointmaml/io/class_map.h"
+#include "pointmaml/io/cloud_io.h"
 
 namespace pointmaml {
 
@@ -74,14 +75,36 @@ std::vector<int64_t> same_points(const Room& support, const Room& scan) {
   return row;
 }
 
-SegmentHead segment_head(const Room& scan, const Room& support, const BlockSet& blocks,
+bool support_is_the_scans(const std::vector<int64_t>& at) {
+  const auto matched = std::count_if(at.begin(), at.end(), [](int64_t r) { return r >= 0; });
+  return !at.empty() && matched >= static_cast<std::ptrdiff_t>(at.size()) * 9 / 10;
+}
+
+SupportScan support_scan(const std::string& path, const Room& scan) {
+  SupportScan s;
+  if (path.empty() || (path.size() > 3 && path.substr(path.size() - 3) == ".h5")) return s;
+  s.room = read_cloud(path);  // as load_support reads it: the support blocks index its rows
+  s.at = same_points(s.room, scan);
+  return s;
+}
+
+std::vector<uint8_t> user_labelled(const Room& scan, const BlockSet& support, const SupportScan& s, bool same_file) {
+  if (same_file) return support_point_mask(scan, support);
+  if (!support_is_the_scans(s.at)) return {};
+  std::vector<uint8_t> mask(static_cast<size_t>(scan.size()), 0);
+  for (int64_t r : s.at)
+    if (r >= 0) mask[static_cast<size_t>(r)] = 1;
+  return mask;
+}
+
+SegmentHead segment_head(const Room& scan, const Room& support, const std::vector<int64_t>& at, const BlockSet& blocks,
                          const std::vector<std::string>& head_classes, double requested, double block_size, int threads,
                          uint64_t seed) {
   SegmentHead out;
   if (requested == 0) return out;
-  const std::vector<int64_t> at = same_points(support, scan);
+  PM_CHECK(at.size() == static_cast<size_t>(support.size()), "descriptor head: expected the support's same_points");
   const int64_t matched = std::count_if(at.begin(), at.end(), [](int64_t r) { return r >= 0; });
-  const bool from_scan = matched >= support.size() * 9 / 10;
+  const bool from_scan = support_is_the_scans(at);
   out.weight = head_weight_for(requested, from_scan);
   if (out.weight == 0) {
     out.line = fmt::format(

@@ -38,17 +38,34 @@ DescriptorClassifier train_site_head(const Room& room, const std::vector<float>&
 /// file written by the label page holds the scan's own points.
 std::vector<int64_t> same_points(const Room& support, const Room& scan);
 
+/// Whether a support is the scan's own points: at least 90% of `at` (same_points) found.
+bool support_is_the_scans(const std::vector<int64_t>& at);
+
+/// The support of `segment --support PATH` as a labelled scan (for the descriptor head and the
+/// scoring), and where its points are in the scan; empty for a block file (.h5) or no path.
+struct SupportScan {
+  Room room;
+  std::vector<int64_t> at;  // same_points(room, scan)
+};
+SupportScan support_scan(const std::string& path, const Room& scan);
+
+/// The points of `scan` the user labelled, left out of its score: every point of the `support`
+/// blocks when the support is the scan's file itself (`same_file`), or the support's points when
+/// they are the scan's own (a support written by `pointmaml label`); else none (empty).
+std::vector<uint8_t> user_labelled(const Room& scan, const BlockSet& support, const SupportScan& s, bool same_file);
+
 /// The head of `segment --support` (and pointmaml.segment): `support` is the labelled scan the
-/// support blocks were cut from (their point_index rows are its rows). With `requested` auto the
-/// head is fused when the support's points are the scan's own (same_points: at least 90%), and then
-/// trained on the scan's descriptors at those points. `line` says what was done, for the user.
+/// support blocks were cut from (their point_index rows are its rows), `at` its same_points in the
+/// scan. With `requested` auto the head is fused when the support's points are the scan's own
+/// (support_is_the_scans), and then trained on the scan's descriptors at those points. `line` says
+/// what was done, for the user.
 struct SegmentHead {
   DescriptorClassifier head;
   std::vector<float> scan_descriptors;  // [N, kDescriptorDim] of the scan
   double weight = 0;                    // 0: no head
   std::string line;
 };
-SegmentHead segment_head(const Room& scan, const Room& support, const BlockSet& blocks,
+SegmentHead segment_head(const Room& scan, const Room& support, const std::vector<int64_t>& at, const BlockSet& blocks,
                          const std::vector<std::string>& head_classes, double requested, double block_size, int threads,
                          uint64_t seed);
 

@@ -275,6 +275,12 @@ Room read_cloud(const std::string& path, const CloudReadOptions& options) {
 
 std::string cloud_sidecar_path(const std::string& path) { return path + ".pointmaml.json"; }
 
+namespace {
+
+void write_cloud_data(const std::string& path, const Room& room, const CloudWriteOptions& options, CloudFormat format);
+
+}  // namespace
+
 void write_cloud(const std::string& path, const Room& room, const CloudWriteOptions& options) {
   const CloudFormat format = resolve(path, options.format);
   PM_CHECK(format != CloudFormat::kE57, path,
@@ -288,7 +294,19 @@ void write_cloud(const std::string& path, const Room& room, const CloudWriteOpti
     }
     if (!room.class_names.empty()) j["class_names"] = room.class_names;
     write_file_atomic(cloud_sidecar_path(path), j.dump(1) + "\n");
+    write_cloud_data(path, room, options, format);
+    return;
   }
+  write_cloud_data(path, room, options, format);
+  // Nothing for a sidecar to say: one left by an earlier file of this name would describe this
+  // one wrongly (its class names for labels that are not those classes), so it goes.
+  std::error_code ec;
+  fs::remove(cloud_sidecar_path(path), ec);
+}
+
+namespace {
+
+void write_cloud_data(const std::string& path, const Room& room, const CloudWriteOptions& options, CloudFormat format) {
   PM_CHECK(options.confidence == nullptr || format == CloudFormat::kPly, path,
            ": per-point confidence is written to .ply only, got format ", cloud_format_name(format));
   switch (format) {
@@ -333,6 +351,8 @@ void write_cloud(const std::string& path, const Room& room, const CloudWriteOpti
   }
   fail(cat(path, ": no writer for format ", cloud_format_name(format)));
 }
+
+}  // namespace
 
 std::string describe_cloud(const std::string& path, const CloudReadOptions& options) {
   std::string header;
