@@ -50,7 +50,8 @@ struct SupportArgs {
   py::object balance;  // None: the recipe's; True / False
   bool scratch = false;
   uint64_t seed = 0;
-  double block_size = 0;  // m, of blocks cut from a scan; 0: the checkpoint's, grown for a sparse scan
+  double block_size = 0;       // m, of blocks cut from a scan; 0: the checkpoint's, grown for a sparse scan
+  const Room* scan = nullptr;  // segment: the scan (a support of its own points is cut from it)
 };
 
 struct Plan {
@@ -86,6 +87,7 @@ Plan plan_support(const SupportArgs& a, const Checkpoint& prior, const at::Devic
     so.seed = a.seed;
     so.pick = parse_block_pick(a.pick);
     so.block_size = a.block_size;
+    so.scan = a.scan;
   }
   py::gil_scoped_release free;
   p.blocks = given ? std::move(*given) : load_support(so, prior);
@@ -370,6 +372,7 @@ void bind_model(py::module_& m) {
           SupportArgs a =
               support_args(support, shots, block_ids, pick, steps, lr, optimizer, head_only, balance, scratch, seed);
           if (!block_size.is_none()) a.block_size = block_size.cast<double>();
+          a.scan = &room;
           plan = plan_support(a, prior, dev);
         }
         SegmentOptions o = segment_options(prior, block_size, stride, points, batch, precision, max_memory_gb, features,

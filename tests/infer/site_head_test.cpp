@@ -8,7 +8,9 @@
 
 #include "infer/two_class_room.h"
 #include "pointmaml/core/check.h"
+#include "pointmaml/infer/site_adapt.h"
 #include "pointmaml/infer/site_eval.h"
+#include "pointmaml/io/cloud_io.h"
 
 using namespace pointmaml;
 
@@ -81,4 +83,47 @@ TEST(SiteHead, TheLabelPagesSupportIsTheScansOwnPoints) {
   EXPECT_THROW(parse_head_weight("half"), Error);
   EXPECT_EQ(head_weight_for(kHeadWeightAuto, false), 0.0);
   EXPECT_EQ(head_weight_for(0.75, false), 0.75);
+}
+
+TEST(SiteHead, APaintedSupportIsCutFromTheScansOwnGridWithItsUnpaintedPointsIgnored) {
+  const Room scan = room(5);  // 4 × 2 m: eight 1 m cells
+  // Painted as on the label page: every point of cell [0,1)×[0,1), half of those of [2,3)×[1,2).
+  Room painted;
+  painted.class_names = scan.class_names;
+  int64_t half = 0;
+  for (int64_t i = 0; i < scan.size(); ++i) {
+    const float x = scan.xyz[3 * i], y = scan.xyz[3 * i + 1];
+    const bool a = x < 1 && y < 1, b = x >= 2 && x < 3 && y >= 1 && (half++ % 2 == 0);
+    if (!a && !b) continue;
+    painted.xyz.insert(painted.xyz.end(), scan.xyz.begin() + 3 * i, scan.xyz.begin() + 3 * i + 3);
+    painted.rgb.insert(painted.rgb.end(), scan.rgb.begin() + 3 * i, scan.rgb.begin() + 3 * i + 3);
+    painted.label.push_back(scan.label[static_cast<size_t>(i)]);
+  }
+  const std::string file = ::testing::TempDir() + "pm_painted_support.ply";
+  write_cloud(file, painted);
+  const Checkpoint prior = pointmaml::testing::tiny_prior({"ceiling", "floor"});
+  SupportOptions o;
+  o.path = file;
+  o.shots = 5;
+  o.block_size = 1.0;
+  o.scan = &scan;
+  const BlockSet blocks = load_support(o, prior);
+  ASSERT_EQ(blocks.size(), 2);  // the two painted cells of the scan's grid, whatever --shots says
+  int64_t outside = 0;
+  for (int64_t k = 0; k < blocks.size() * blocks.points; ++k) {
+    const int64_t row = blocks.point_index[static_cast<size_t>(k)];  // a row of the scan
+    ASSERT_LT(row, scan.size());
+    const uint8_t l = blocks.label[static_cast<size_t>(k)];
+    if (l == 2) {
+      ++outside;  // unpainted: past the two classes
+    } else {
+      EXPECT_EQ(l, scan.label[static_cast<size_t>(row)]);
+    }
+  }
+  EXPECT_GT(outside, 0);
+  // Adaptation takes them: the unpainted points map to no class (kIgnoreLabel), not to class 0.
+  AdaptOptions a;
+  a.steps = 2;
+  const Checkpoint adapted = adapt_to_site(prior, blocks, a, 0, at::Device(at::kCPU));
+  EXPECT_EQ(adapted.class_names, (std::vector<std::string>{"ceiling", "floor"}));
 }

@@ -186,6 +186,7 @@ void run(Opts o) {
   std::optional<cli::SupportPlan> plan;
   if (!support_path.empty()) {
     if (o.seg.block_size > 0) o.support.support.block_size = o.seg.block_size;
+    o.support.support.scan = &room;  // a support of the scan's own points is cut from the scan
     plan = cli::plan_support(o.support, ck, device);
     std::printf("%s\n", plan->recipe_line.c_str());
     if (o.compare) print_comparison(ck, *plan, device, o.support.support.seed);

@@ -13,6 +13,7 @@
 #include "pointmaml/data/metrics.h"
 #include "pointmaml/data/protocols.h"
 #include "pointmaml/infer/label_shift.h"
+#include "pointmaml/infer/site_head.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/meta/meta_trainer.h"
 #include "pointmaml/model/folded_pointnet.h"
@@ -96,8 +97,9 @@ Checkpoint adapt_on_current_stream(const Checkpoint& model, const BlockSet& supp
     log::info("adapt: the model's head ({} outputs) is replaced by one for the {} classes of the support",
               model.arch.classes, out.class_names.size());
   }
-  // Support labels → head outputs (by name).
-  std::vector<int> map(256, 0);
+  // Support labels → head outputs (by name); a label past the classes (an unpainted point of a
+  // painted block, padding) is not trained on.
+  std::vector<int> map(256, static_cast<int>(kIgnoreLabel));
   for (int c : present) map[static_cast<size_t>(c)] = head_of(out.class_names, c);
   Batch b;
   b.x =
@@ -199,7 +201,11 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
       PM_CHECK(b >= 0 && b < blocks.size(), p, ": expected block ids in 0..", blocks.size() - 1, ", got ", b);
     return subset_blocks(blocks, o.block_ids);
   }
-  const Room room = read_cloud(p);
+  const Room file = read_cloud(p);
+  // A support of the scan's own points: cut from the scan itself (SupportOptions::scan).
+  const std::vector<int64_t> at = o.scan != nullptr ? same_points(file, *o.scan) : std::vector<int64_t>();
+  const bool painted = o.scan != nullptr && support_is_a_part(at, *o.scan);
+  const Room room = painted ? scan_with_support_labels(*o.scan, file, at) : file;
   BlockOptions bo;
   bo.points = json_value(model.features, "points", bo.points);
   bo.block_size = o.block_size;
@@ -209,7 +215,24 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
     if (!why.empty()) log::info("{}", why);
   }
   bo.features = parse_feature_mode(json_value(model.features, "mode", std::string("pointnet")));
-  return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick);
+  if (!painted) return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick);
+  // Every block of the scan's grid whose points are painted (labels below the classes' count), a
+  // tenth of them at least: a painted point on a block's edge also lies in its neighbour.
+  const BlockSet all = support_candidates(room, bo);
+  const int32_t outside =
+      static_cast<int32_t>(room.class_names.empty() ? s3dis_class_names().size() : room.class_names.size());
+  std::vector<int64_t> ids;
+  for (int64_t b = 0; b < all.size(); ++b) {
+    int64_t painted_points = 0;
+    for (int64_t q = 0; q < all.points; ++q)
+      painted_points +=
+          room.label[static_cast<size_t>(all.point_index[static_cast<size_t>(b * all.points + q)])] < outside;
+    if (painted_points * 10 >= all.points) ids.push_back(b);
+  }
+  PM_CHECK(!ids.empty(), p, ": its painted points fall in no block of at least ", bo.min_points, " points of the scan");
+  log::info("{}: the scan's own points, painted in {} of its {:g} m blocks: those blocks are the support", p,
+            ids.size(), bo.block_size);
+  return select_support_blocks(room, bo, static_cast<int>(ids.size()), ids, o.seed, o.pick);
 }
 
 Checkpoint scratch_model(const Checkpoint& model, uint64_t seed) {

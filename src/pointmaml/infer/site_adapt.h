@@ -67,6 +67,12 @@ struct SupportOptions {
   uint64_t seed = 0;
   BlockPick pick = BlockPick::kSuggest;  // how the shots are chosen from a labelled scan
   double block_size = 0;                 // m; 0: the checkpoint's, grown for a sparse scan
+  /// The scan to be segmented (segment --support): when the support is a part of the scan's own
+  /// points (what `pointmaml label` writes; infer/site_head.h support_is_a_part), the blocks are
+  /// cut from the scan, on its grid and at its density, as the label page showed them, each holding
+  /// the painted points (their labels) and the unpainted ones (labelled past the classes: not
+  /// trained on); every block a tenth painted is taken. Null: the support file's own blocks.
+  const Room* scan = nullptr;
 };
 BlockSet load_support(const SupportOptions& options, const Checkpoint& model);
 

@@ -80,6 +80,23 @@ bool support_is_the_scans(const std::vector<int64_t>& at) {
   return !at.empty() && matched >= static_cast<std::ptrdiff_t>(at.size()) * 9 / 10;
 }
 
+Room scan_with_support_labels(const Room& scan, const Room& support, const std::vector<int64_t>& at) {
+  PM_CHECK(support.has_label() && at.size() == static_cast<size_t>(support.size()), support.name,
+           ": expected a labelled support and its points' rows in the scan");
+  Room r = scan;
+  r.class_names = support.class_names;
+  const int32_t outside =
+      static_cast<int32_t>(r.class_names.empty() ? s3dis_class_names().size() : r.class_names.size());
+  r.label.assign(static_cast<size_t>(scan.size()), outside);
+  for (size_t i = 0; i < at.size(); ++i)
+    if (at[i] >= 0) r.label[static_cast<size_t>(at[i])] = support.label[i];
+  return r;
+}
+
+bool support_is_a_part(const std::vector<int64_t>& at, const Room& scan) {
+  return support_is_the_scans(at) && static_cast<double>(at.size()) < 0.9 * static_cast<double>(scan.size());
+}
+
 SupportScan support_scan(const std::string& path, const Room& scan) {
   SupportScan s;
   if (path.empty() || (path.size() > 3 && path.substr(path.size() - 3) == ".h5")) return s;
@@ -92,8 +109,15 @@ std::vector<uint8_t> user_labelled(const Room& scan, const BlockSet& support, co
   if (same_file) return support_point_mask(scan, support);
   if (!support_is_the_scans(s.at)) return {};
   std::vector<uint8_t> mask(static_cast<size_t>(scan.size()), 0);
-  for (int64_t r : s.at)
-    if (r >= 0) mask[static_cast<size_t>(r)] = 1;
+  if (support_is_a_part(s.at, scan)) {  // painted points
+    for (int64_t r : s.at)
+      if (r >= 0) mask[static_cast<size_t>(r)] = 1;
+    return mask;
+  }
+  // A labelled copy of the scan: its support blocks' points, at their rows in the scan.
+  const std::vector<uint8_t> in = support_point_mask(s.room, support);
+  for (size_t i = 0; i < in.size(); ++i)
+    if (in[i] && s.at[i] >= 0) mask[static_cast<size_t>(s.at[i])] = 1;
   return mask;
 }
 
@@ -126,17 +150,19 @@ SegmentHead segment_head(const Room& scan, const Room& support, const std::vecto
   }
   const DescriptorOptions d{block_size, threads};
   out.scan_descriptors = point_descriptors(scan, d);
-  std::vector<float> support_descriptors;
-  if (from_scan) {  // the scan's own descriptors at the support's points (no block edge cuts them)
-    support_descriptors.resize(static_cast<size_t>(support.size()) * kDescriptorDim, 0.0f);
+  if (support_is_a_part(at, scan)) {  // painted: the blocks were cut from the scan (load_support)
+    out.head =
+        train_site_head(scan_with_support_labels(scan, support, at), out.scan_descriptors, blocks, head_classes, seed);
+  } else if (from_scan) {  // the scan labelled: its own descriptors at the support's points
+    std::vector<float> support_descriptors(static_cast<size_t>(support.size()) * kDescriptorDim, 0.0f);
     for (int64_t i = 0; i < support.size(); ++i)
       if (at[static_cast<size_t>(i)] >= 0)
         std::copy_n(out.scan_descriptors.begin() + at[static_cast<size_t>(i)] * kDescriptorDim, kDescriptorDim,
                     support_descriptors.begin() + i * kDescriptorDim);
+    out.head = train_site_head(support, support_descriptors, blocks, head_classes, seed);
   } else {
-    support_descriptors = point_descriptors(support, d);
+    out.head = train_site_head(support, point_descriptors(support, d), blocks, head_classes, seed);
   }
-  out.head = train_site_head(support, support_descriptors, blocks, head_classes, seed);
   out.line = fmt::format(
       "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on the support blocks' points, "
       "fused at weight {:g}{}",

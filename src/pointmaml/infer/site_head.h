@@ -40,6 +40,14 @@ std::vector<int64_t> same_points(const Room& support, const Room& scan);
 
 /// Whether a support is the scan's own points: at least 90% of `at` (same_points) found.
 bool support_is_the_scans(const std::vector<int64_t>& at);
+/// Whether such a support is a part of the scan (painted blocks: under 90% of its points) rather
+/// than the scan itself, labelled.
+bool support_is_a_part(const std::vector<int64_t>& at, const Room& scan);
+
+/// The scan with the labels of a support of its own points (`at`: same_points(support, scan)):
+/// each support point's label at its row, every other point labelled past the support's classes
+/// (their count: ignored by the adaptation and the head); the support's class names.
+Room scan_with_support_labels(const Room& scan, const Room& support, const std::vector<int64_t>& at);
 
 /// The support of `segment --support PATH` as a labelled scan (for the descriptor head and the
 /// scoring), and where its points are in the scan; empty for a block file (.h5) or no path.
