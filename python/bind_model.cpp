@@ -58,6 +58,7 @@ struct Plan {
   BlockSet blocks;
   Checkpoint model;
   AdaptOptions adapt;
+  SupportScan read;  // with a scan: the support file read once (blocks, descriptor head, score)
 };
 
 // cli::plan_support with the same precedence: the checkpoint's recipe, then each given override.
@@ -90,6 +91,10 @@ Plan plan_support(const SupportArgs& a, const Checkpoint& prior, const at::Devic
     so.scan = a.scan;
   }
   py::gil_scoped_release free;
+  if (!given && a.scan != nullptr) {
+    p.read = support_scan(so.path, *a.scan);
+    so.read = &p.read;
+  }
   p.blocks = given ? std::move(*given) : load_support(so, prior);
   p.adapt = adaptation_recipe(prior).options;
   if (a.lr > 0) p.adapt.lr = a.lr;
@@ -390,9 +395,6 @@ void bind_model(py::module_& m) {
         const bool las =
             !py::isinstance<Cloud>(cloud) && cloud_format_of(py::str(cloud).cast<std::string>()) == CloudFormat::kLas;
         const bool shift = label_shift.is_none() ? kLabelShiftByDefault : label_shift.cast<bool>();
-        // The support's path for the descriptor head, read with the GIL held (none for a BlockSet).
-        const std::string support_path =
-            plan && !py::isinstance<BlockSet>(support) ? py::str(support).cast<std::string>() : "";
         const double requested_head = head_weight.is_none() ? kHeadWeightAuto
                                       : py::isinstance<py::str>(head_weight)
                                           ? parse_head_weight(head_weight.cast<std::string>())
@@ -402,7 +404,8 @@ void bind_model(py::module_& m) {
         {
           py::gil_scoped_release free;
           // The support as the scan's own points (a `pointmaml label` support) is not scored either.
-          const SupportScan sscan = support_scan(support_path, room);
+          static const SupportScan kNoSupportFile;
+          const SupportScan& sscan = plan ? plan->read : kNoSupportFile;  // read once by plan_support
           const std::vector<uint8_t> unscored =
               plan ? user_labelled(room, plan->blocks, sscan, self_support) : std::vector<uint8_t>();
           Checkpoint ck = prior;

@@ -183,10 +183,13 @@ void run(Opts o) {
   PM_CHECK(!o.compare || !support_path.empty(), "segment --compare: expected --support (the blocks to compare on)");
   PM_CHECK(!o.support.scratch || !support_path.empty(),
            "segment --scratch: expected --support (the blocks to train on)");
+  // The support file, read once: for its blocks, the descriptor head and the score.
+  const SupportScan sscan = support_scan(support_path, room);
   std::optional<cli::SupportPlan> plan;
   if (!support_path.empty()) {
     if (o.seg.block_size > 0) o.support.support.block_size = o.seg.block_size;
     o.support.support.scan = &room;  // a support of the scan's own points is cut from the scan
+    o.support.support.read = &sscan;
     plan = cli::plan_support(o.support, ck, device);
     std::printf("%s\n", plan->recipe_line.c_str());
     if (o.compare) print_comparison(ck, *plan, device, o.support.support.seed);
@@ -196,7 +199,6 @@ void run(Opts o) {
   // Support cut from the scan itself: the user labelled those points, so they are not scored.
   std::error_code ec;
   const bool same_file = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
-  const SupportScan sscan = support_scan(support_path, room);
   const std::vector<uint8_t> unscored = plan ? user_labelled(room, support, sscan, same_file) : std::vector<uint8_t>();
   if (plan) ck = adapt_model(o, *plan, room, unscored, device);
   const SegmentHead head = plan ? descriptor_head(o, room, *plan, sscan, ck) : SegmentHead();

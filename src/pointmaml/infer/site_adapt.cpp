@@ -201,9 +201,14 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
       PM_CHECK(b >= 0 && b < blocks.size(), p, ": expected block ids in 0..", blocks.size() - 1, ", got ", b);
     return subset_blocks(blocks, o.block_ids);
   }
-  const Room file = read_cloud(p);
+  Room own;
+  const Room& file = o.read != nullptr ? o.read->room : (own = read_cloud(p));
   // A support of the scan's own points: cut from the scan itself (SupportOptions::scan).
-  const std::vector<int64_t> at = o.scan != nullptr ? same_points(file, *o.scan) : std::vector<int64_t>();
+  std::vector<int64_t> at;
+  if (o.read != nullptr)
+    at = o.read->at;
+  else if (o.scan != nullptr)
+    at = same_points(file, *o.scan);
   const bool painted = o.scan != nullptr && support_is_a_part(at, *o.scan);
   const Room room = painted ? scan_with_support_labels(*o.scan, file, at) : file;
   BlockOptions bo;

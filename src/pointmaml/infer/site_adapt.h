@@ -14,6 +14,8 @@
 
 namespace pointmaml {
 
+struct SupportScan;  // infer/site_head.h
+
 /// k blocks (non-overlapping grid, at least min_points points) of a labelled room, suggested from
 /// geometry and colour (data/block_choice.h) or drawn at random; or the given block ids of that
 /// grid. Error when the room has no labels or too few blocks.
@@ -73,6 +75,9 @@ struct SupportOptions {
   /// the painted points (their labels) and the unpainted ones (labelled past the classes: not
   /// trained on); every block a tenth painted is taken. Null: the support file's own blocks.
   const Room* scan = nullptr;
+  /// The support file as the caller already read it, with its points' rows in `scan`
+  /// (segment reads it once for the blocks, the descriptor head and the score); null: read here.
+  const SupportScan* read = nullptr;
 };
 BlockSet load_support(const SupportOptions& options, const Checkpoint& model);
 

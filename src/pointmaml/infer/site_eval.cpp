@@ -186,15 +186,20 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
         unscored = support_point_mask(target, blocks);
         res.unscored_points += std::count(unscored.begin(), unscored.end(), uint8_t{1});
       }
+      // The head depends on the blocks and the head's classes only: prior and scratch share it.
+      DescriptorClassifier head;
+      std::vector<std::string> head_classes;
       for (int m = 0; m < 2; ++m) {
         const Checkpoint start = m == 0 ? prior : scratch_model(prior, seed);
         Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
         if (o.self_train.rounds > 0)
           adapted = self_train(start, adapted, blocks, target, {}, o.recipe, o.self_train, seg, seed, device).model;
-        DescriptorClassifier head;
         std::function<void(int64_t, float*)> adjust;
         if (weight > 0) {
-          head = train_site_head(support, support_descriptors, blocks, adapted.class_names, seed);
+          if (head_classes.empty() || head_classes != adapted.class_names) {
+            head = train_site_head(support, support_descriptors, blocks, adapted.class_names, seed);
+            head_classes = adapted.class_names;
+          }
           adjust = fuse_with_head(head, target_descriptors, static_cast<float>(weight));
         }
         const Score s = score(adapted, target, unscored, seg, o.norm_stats, o.label_shift, res.classes, adjust, device);
