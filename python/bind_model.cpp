@@ -421,13 +421,18 @@ void bind_model(py::module_& m) {
           }
           // The descriptor head of the support's points (as `segment --head-weight`, auto unless given).
           SegmentHead head;
-          if (sscan.room.size() > 0)
+          if (plan)
             head = segment_head(room, sscan.room, sscan.at, plan->blocks, ck.class_names, requested_head, o.block_size,
                                 0, seed);
-          if (head.weight > 0)
-            o.adjust_point = fuse_with_head(head.head, head.scan_descriptors, static_cast<float>(head.weight));
           r.head_weight = head.weight;
-          r.s = run_segmenter(ck, room, o, norm_stats, dev, shift);
+          r.s = segment_with_head(
+              head, static_cast<int>(ck.class_names.size()),
+              [&](const std::function<void(int64_t, float*)>& adjust) {
+                SegmentOptions so = o;
+                so.adjust_point = adjust;
+                return run_segmenter(ck, room, so, norm_stats, dev, shift);
+              },
+              seed);
           // The label space of the outputs: the scan's own classes, else the support's, else S3DIS's 13.
           r.classes = !room.class_names.empty()                   ? room.class_names
                       : plan && !plan->blocks.class_names.empty() ? plan->blocks.class_names

@@ -63,9 +63,13 @@ TEST(BlockChoice, TwoPicksCoverFloorAndTable) {
   const BlockSet c = support_candidates(room, opts());
   ASSERT_EQ(c.size(), 10);
   std::vector<double> coverage;
-  const std::vector<int64_t> two = suggest_blocks(c, room, 2, &coverage);
+  const std::vector<int64_t> two = suggest_blocks(c, room, 2, &coverage, 0.0);  // facility location alone
   ASSERT_EQ(two.size(), 2u);
   EXPECT_NE(is_table_block(c, two[0], room), is_table_block(c, two[1], room));  // one of each kind
+  // With point types (the default) the floor's own kinds of point (along the strip's edges, in
+  // its middle) come first, and a table by the third pick.
+  const std::vector<int64_t> three = suggest_blocks(c, room, 3);
+  EXPECT_TRUE(std::any_of(three.begin(), three.end(), [&](int64_t k) { return is_table_block(c, k, room); }));
   EXPECT_LT(coverage[0], coverage[1]);
   EXPECT_LE(coverage[1], 1.0 + 1e-12);
   // Random pairs hold one of each kind 16/45 of the time; k-center would pick the outliers first.
@@ -113,6 +117,77 @@ TEST(BlockChoice, ThreePicksTellAWallFromABushByItsSurface) {
     kinds.insert(b >= 2 && b <= 5 ? 1 : b >= 7 && b <= 10 ? 2 : 0);
   }
   EXPECT_EQ(kinds.size(), 3u) << "expected one ground, one wall and one bush block";
+}
+
+// A 12 m × 1 m strip of ground, colourless: blocks 0..2 dark, 3..5 light, blocks 6..10 with a
+// wall (the plane y = 0.5, 0..1 m high) on light ground, block 11 a bush (points scattered
+// through 1 × 0.5 × 1 m) on light ground: one rare kind of point among common ones.
+Room ground_wall_and_one_bush(uint64_t seed) {
+  Room r;
+  r.name = "ground_wall_and_one_bush";
+  Rng rng(seed);
+  for (int b = 0; b < 12; ++b) {
+    const uint8_t grey = b < 3 ? 40 : 200;
+    for (int i = 0; i < 400; ++i) {
+      r.xyz.insert(r.xyz.end(), {static_cast<float>(b + rng.uniform(0.02, 0.98)), static_cast<float>(rng.uniform(0, 1)),
+                                 static_cast<float>(rng.uniform(0, 0.01))});
+      r.rgb.insert(r.rgb.end(), {grey, grey, grey});
+    }
+    if (b < 6) continue;
+    for (int i = 0; i < 800; ++i) {
+      const double x = b + rng.uniform(0.02, 0.98), z = rng.uniform(0.05, 1.0);
+      const double y = b < 11 ? 0.5 : rng.uniform(0.25, 0.75);
+      r.xyz.insert(r.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});
+      r.rgb.insert(r.rgb.end(), {200, 200, 200});
+    }
+  }
+  return r;
+}
+
+TEST(BlockChoice, PointTypeCoverageTakesTheRareKindThatTypicalBlocksLeaveOut) {
+  const Room room = ground_wall_and_one_bush(3);
+  BlockOptions o = opts();
+  o.points = 256;
+  const BlockSet c = support_candidates(room, o);
+  ASSERT_EQ(c.size(), 12);
+  const auto block_of = [&](int64_t k) {
+    double x = 0;
+    for (int64_t q = 0; q < c.points; ++q)
+      x += room.xyz[static_cast<size_t>(3 * c.point_index[static_cast<size_t>(k * c.points + q)])];
+    return static_cast<int>(x / static_cast<double>(c.points));
+  };
+  const auto has_bush = [&](const std::vector<int64_t>& picks) {
+    return std::any_of(picks.begin(), picks.end(), [&](int64_t k) { return block_of(k) == 11; });
+  };
+  // Facility location alone takes blocks typical of many (dark ground, light ground, wall): the
+  // bush, one block of twelve, covers only itself.
+  EXPECT_FALSE(has_bush(suggest_blocks(c, room, 3, nullptr, 0.0)));
+  // Point types see the bush's scattered points as a kind of their own.
+  const std::vector<int64_t> typed = suggest_blocks(c, room, 3, nullptr, kTypeCoverageWeight);
+  EXPECT_TRUE(has_bush(typed));
+  EXPECT_TRUE(std::any_of(typed.begin(), typed.end(), [&](int64_t k) { return block_of(k) >= 6 && block_of(k) < 11; }))
+      << "and a wall block";
+  // The types: each block's shares sum to 1, and the bush's points are mostly of types the
+  // ground-only blocks do not hold.
+  const auto types = block_point_types(c, room, kPointTypes);
+  ASSERT_EQ(types.size(), 12u);
+  for (const auto& t : types) {
+    ASSERT_EQ(t.size(), static_cast<size_t>(kPointTypes));
+    double sum = 0;
+    for (double v : t) sum += v;
+    EXPECT_NEAR(sum, 1.0, 1e-9);
+  }
+  for (int64_t k = 0; k < c.size(); ++k) {
+    if (block_of(k) != 11) continue;
+    double foreign = 0;
+    for (int t = 0; t < kPointTypes; ++t) {
+      bool on_ground = false;
+      for (int64_t g = 0; g < c.size(); ++g)
+        on_ground |= block_of(g) < 6 && types[static_cast<size_t>(g)][static_cast<size_t>(t)] > 0.02;
+      if (!on_ground) foreign += types[static_cast<size_t>(k)][static_cast<size_t>(t)];
+    }
+    EXPECT_GT(foreign, 0.5);
+  }
 }
 
 // The command picks what `segment --support` picks with the demo's prior (1024 points per block,

@@ -48,7 +48,7 @@ TEST(SiteEval, SupportFromTheScoredScanLeavesItsBlocksUnscored) {
     for (BlockPick pick : {BlockPick::kSuggest, BlockPick::kRandom}) {
       if (pick == BlockPick::kSuggest && d > 0) continue;
       const std::vector<uint8_t> mask =
-          support_point_mask(room, select_support_blocks(room, bo, o.shots, {}, o.seed + d, pick));
+          support_point_mask(room, select_support_blocks(room, bo, o.shots, {}, o.seed + d, pick, kTypeCoverageWeight));
       expected += std::count(mask.begin(), mask.end(), uint8_t{1});
     }
   EXPECT_GT(expected, room.size());  // 2 of 4 blocks per pick, 3 picks

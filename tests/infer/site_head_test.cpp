@@ -1,6 +1,6 @@
 // The descriptor head (infer/site_head.h): fused with a network that learned nothing, it labels
-// what its descriptors tell apart; `auto` fuses it only when the support comes from the scored
-// scan; the label page's support file is recognised as the scan's own points, which are then
+// what its descriptors tell apart; with a support from another scan it learns the scored scan's
+// confident points; the label page's support file is recognised as the scan's own points, which are then
 // not scored.
 #include "pointmaml/infer/site_head.h"
 
@@ -8,6 +8,9 @@
 
 #include "infer/two_class_room.h"
 #include "pointmaml/core/check.h"
+#include "pointmaml/core/rng.h"
+#include "pointmaml/data/point_descriptors.h"
+#include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/site_adapt.h"
 #include "pointmaml/infer/site_eval.h"
 #include "pointmaml/io/cloud_io.h"
@@ -42,18 +45,66 @@ TEST(SiteHead, FusedWithAnUntrainedNetworkItLabelsWhatItsDescriptorsTellApart) {
   const Room scan = room(5);
   const SiteEvalResult with = evaluate_site(prior, scan, nullptr, options(kHeadWeightAuto), at::Device(at::kCPU));
   const SiteEvalResult without = evaluate_site(prior, scan, nullptr, options(0), at::Device(at::kCPU));
-  EXPECT_EQ(with.head_weight, kSameScanHeadWeight);  // auto, the support from the scan itself
+  EXPECT_EQ(with.head_weight, kHeadWeight);  // auto, the support from the scan itself
   EXPECT_EQ(without.head_weight, 0);
   for (size_t k = 0; k < with.rows.size(); ++k) {
     // Floor and ceiling lie 2 m apart in height above the ground: the head alone separates them.
     EXPECT_GT(with.rows[k].miou_ci.mean, 0.95) << with.rows[k].model << " " << with.rows[k].pick;
     EXPECT_LT(without.rows[k].miou_ci.mean, with.rows[k].miou_ci.mean - 0.1) << without.rows[k].model;
   }
-  // Support from another scan: auto leaves the network alone.
+  // Support from another scan: the head learns from the scored scan's confident points.
   const Room other = room(6);
   const SiteEvalResult cross = evaluate_site(prior, scan, &other, options(kHeadWeightAuto), at::Device(at::kCPU));
-  EXPECT_EQ(cross.head_weight, 0);
-  EXPECT_NE(site_eval_table(cross, "t").find("the network alone"), std::string::npos);
+  EXPECT_EQ(cross.head_weight, kHeadWeight);
+  EXPECT_TRUE(cross.head_on_scan);
+  EXPECT_NE(site_eval_table(cross, "t").find("the scored scan's confident points"), std::string::npos);
+  EXPECT_NE(site_eval_table(without, "t").find("the network alone"), std::string::npos);
+}
+
+TEST(SiteHead, OnAnotherScansSupportTheHeadLearnsTheScansConfidentPointsAndMendsTheRest) {
+  const Room scan = room(7);
+  // A first sweep that is right on 3 points in 4 with confidence 0.9, and wrong on the others with 0.6.
+  Segmentation first;
+  Rng rng(11);
+  for (int64_t i = 0; i < scan.size(); ++i) {
+    const bool wrong = rng.bernoulli(0.25);
+    first.label.push_back(wrong ? 1 - scan.label[static_cast<size_t>(i)] : scan.label[static_cast<size_t>(i)]);
+    first.confidence.push_back(wrong ? 0.6f : 0.9f);
+  }
+  SegmentHead head;
+  head.weight = kHeadWeight;
+  head.on_scan = true;
+  head.scan_descriptors = point_descriptors(scan, {1.0, 1});
+  int sweeps = 0;
+  const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust) {
+    ++sweeps;
+    if (!adjust) return first;
+    Segmentation s = first;
+    for (int64_t i = 0; i < scan.size(); ++i) {
+      const size_t u = static_cast<size_t>(i);
+      float p[2];
+      p[first.label[u]] = first.confidence[u];
+      p[1 - first.label[u]] = 1 - first.confidence[u];
+      adjust(i, p);
+      s.label[u] = p[1] > p[0] ? 1 : 0;
+    }
+    return s;
+  };
+  const auto accuracy = [&](const Segmentation& s) {
+    int64_t right = 0;
+    for (size_t i = 0; i < s.label.size(); ++i) right += s.label[i] == scan.label[i];
+    return static_cast<double>(right) / static_cast<double>(s.label.size());
+  };
+  const Segmentation fused = segment_with_head(head, 2, sweep, 0);
+  EXPECT_EQ(sweeps, 2);  // one to label the scan, one with the head
+  EXPECT_FALSE(head.on_scan);
+  EXPECT_LT(accuracy(first), 0.8);
+  EXPECT_GT(accuracy(fused), 0.97);  // floor and ceiling lie 2 m apart: the head corrects the 0.6s
+  // Weight 0: the network's sweep alone.
+  SegmentHead off;
+  sweeps = 0;
+  EXPECT_EQ(accuracy(segment_with_head(off, 2, sweep, 0)), accuracy(first));
+  EXPECT_EQ(sweeps, 1);
 }
 
 TEST(SiteHead, TheLabelPagesSupportIsTheScansOwnPoints) {
@@ -81,8 +132,8 @@ TEST(SiteHead, TheLabelPagesSupportIsTheScansOwnPoints) {
   EXPECT_EQ(parse_head_weight("0.25"), 0.25);
   EXPECT_THROW(parse_head_weight("1.5"), Error);
   EXPECT_THROW(parse_head_weight("half"), Error);
-  EXPECT_EQ(head_weight_for(kHeadWeightAuto, false), 0.0);
-  EXPECT_EQ(head_weight_for(0.75, false), 0.75);
+  EXPECT_EQ(head_weight_for(kHeadWeightAuto), kHeadWeight);
+  EXPECT_EQ(head_weight_for(0.75), 0.75);
 }
 
 TEST(SiteHead, APaintedSupportIsCutFromTheScansOwnGridWithItsUnpaintedPointsIgnored) {

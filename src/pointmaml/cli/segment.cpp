@@ -94,10 +94,6 @@ Checkpoint adapt_model(const Opts& o, const cli::SupportPlan& plan, const Room& 
 SegmentHead descriptor_head(const Opts& o, const Room& room, const cli::SupportPlan& plan, const SupportScan& s,
                             const Checkpoint& adapted) {
   const double requested = parse_head_weight(o.head_weight);
-  if (s.room.size() == 0) {
-    if (requested > 0) log::warn("segment --head-weight: the support is a block file (.h5): no descriptor head");
-    return {};
-  }
   SegmentHead h = segment_head(room, s.room, s.at, plan.blocks, adapted.class_names, requested, o.seg.block_size,
                                cli::global().threads, o.support.support.seed);
   if (!h.line.empty()) std::printf("%s\n", h.line.c_str());
@@ -201,9 +197,7 @@ void run(Opts o) {
   const bool same_file = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
   const std::vector<uint8_t> unscored = plan ? user_labelled(room, support, sscan, same_file) : std::vector<uint8_t>();
   if (plan) ck = adapt_model(o, *plan, room, unscored, device);
-  const SegmentHead head = plan ? descriptor_head(o, room, *plan, sscan, ck) : SegmentHead();
-  if (head.weight > 0)
-    o.seg.adjust_point = fuse_with_head(head.head, head.scan_descriptors, static_cast<float>(head.weight));
+  SegmentHead head = plan ? descriptor_head(o, room, *plan, sscan, ck) : SegmentHead();
   const Params params = ck.params().to(device);
   Params running;
   if (normalisation_stats(ck, parse_norm_stats(o.norm_stats), running)) {
@@ -216,8 +210,14 @@ void run(Opts o) {
   PM_CHECK(o.label_shift != "on" || !shares.empty(),
            "segment --label-shift on: expected --support or an adapted model (the class shares it starts from)");
   LabelShift ls;
-  const Segmentation s = shift ? segment_with_label_shift(room, params, ck.arch, &running, o.seg, shares, device, &ls)
-                               : segment_room(room, params, ck.arch, &running, o.seg, device);
+  const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust) {
+    SegmentOptions so = o.seg;
+    so.adjust_point = adjust;
+    return shift ? segment_with_label_shift(room, params, ck.arch, &running, so, shares, device, &ls)
+                 : segment_room(room, params, ck.arch, &running, so, device);
+  };
+  const Segmentation s =
+      segment_with_head(head, static_cast<int>(ck.class_names.size()), sweep, o.support.support.seed);
   if (shift) {
     std::string shares;
     for (size_t k = 0; k < ls.source.size(); ++k)
@@ -301,8 +301,9 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--head-weight", o->head_weight,
                  "auto | 0..1: with --support, fuse the network's probabilities with a softmax regression on point "
-                 "descriptors trained on the support's points, at this weight (auto: 0.7 when the support's points "
-                 "are this scan's, e.g. from `pointmaml label`, else 0: they do not carry across scans)")
+                 "descriptors at this weight (auto: 0.7; 0: the network alone), trained on the support's points when "
+                 "they are this scan's (the file itself, or one from `pointmaml label`), else on this scan's points "
+                 "that the adapted network labels confidently (a first sweep: descriptors do not carry across scans)")
       ->capture_default_str();
   app.add_flag("--no-render", o->no_render, "skip the PNG");
   app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();

@@ -122,7 +122,8 @@ void run(Opts o) {
                                                             {"self_train_rounds", o.eval.self_train.rounds},
                                                             {"norm_stats", o.norm_stats},
                                                             {"label_shift", o.eval.label_shift},
-                                                            {"head_weight", res.head_weight}});
+                                                            {"head_weight", res.head_weight},
+                                                            {"head_on_scan", res.head_on_scan}});
   }
 }
 
@@ -170,9 +171,9 @@ void setup(CLI::App& app) {
                  "--label-shift; default: on)")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--head-weight", o->head_weight,
-                 "auto | 0..1: fusion weight of the descriptor head (a softmax regression on point descriptors trained "
-                 "on the support's points; as segment --head-weight); auto: 0.7 when the support is cut from the "
-                 "scored scan, else 0; 0: the network alone")
+                 "auto | 0..1: fusion weight of the descriptor head (a softmax regression on point descriptors, "
+                 "trained on the support's points when the support is cut from the scored scan, else on the scored "
+                 "scan's confidently labelled points; as segment --head-weight); auto: 0.7; 0: the network alone")
       ->capture_default_str();
   app.add_option("--seed", o->eval.seed, "first draw's seed")->capture_default_str();
   app.add_option("--title", o->title, "table title");

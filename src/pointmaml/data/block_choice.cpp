@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/data/block_features.h"
 #include "pointmaml/data/local_geometry.h"
+#include "pointmaml/data/point_descriptors.h"
 
 namespace pointmaml {
 namespace {
@@ -17,7 +19,8 @@ constexpr int kHeightSlices = 8;
 constexpr double kLocalHeightEdges[] = {0.2, 0.5, 1.0, 2.0, 4.0};
 constexpr int kLocalHeightBins = 6;
 constexpr double kMinSpread = 0.02;
-constexpr int kDescriptorDim = kHeightSlices + 1 + 6 + 2 * kGeometryDim + kLocalHeightBins;
+constexpr double kTypeCovered = 0.25;  // of a block's sampled points
+constexpr int kBlockDescriptorDim = kHeightSlices + 1 + 6 + 2 * kGeometryDim + kLocalHeightBins;
 
 // linearity, planarity, |n_z| of each sampled point of `blocks`: [B·P, 3]. Geometry-feature blocks
 // carry them in channels 6..8; otherwise they are computed from the room.
@@ -36,7 +39,114 @@ std::vector<float> sampled_geometry(const BlockSet& blocks, const Room& room) {
   return out;
 }
 
+// k-means of `rows` points of `x` ([N, D], standardised) into `k` centres (k-means++ seeding, a
+// fixed seed: the same scan gives the same types); at most kMeansSample points are clustered.
+constexpr int64_t kMeansSample = 20000;
+constexpr int kMeansIterations = 20;
+
+std::vector<float> kmeans_centres(const std::vector<float>& x, int64_t n, int dim, int k) {
+  std::mt19937_64 rng(0x7e57ab1e);
+  const int64_t step = std::max<int64_t>(1, n / kMeansSample);
+  std::vector<int64_t> sample;
+  for (int64_t i = 0; i < n; i += step) sample.push_back(i);
+  const auto d2 = [&](int64_t i, const float* c) {
+    double s = 0;
+    for (int j = 0; j < dim; ++j)
+      s += (x[static_cast<size_t>(i * dim + j)] - c[j]) * (x[static_cast<size_t>(i * dim + j)] - c[j]);
+    return s;
+  };
+  std::vector<float> centres;
+  const int64_t first = sample[std::uniform_int_distribution<size_t>(0, sample.size() - 1)(rng)];
+  centres.insert(centres.end(), x.begin() + first * dim, x.begin() + (first + 1) * dim);
+  std::vector<double> near(sample.size(), std::numeric_limits<double>::max());
+  while (static_cast<int>(centres.size() / static_cast<size_t>(dim)) < k) {
+    const float* last = centres.data() + centres.size() - static_cast<size_t>(dim);
+    double total = 0;
+    for (size_t s = 0; s < sample.size(); ++s) total += near[s] = std::min(near[s], d2(sample[s], last));
+    if (total <= 0) break;  // fewer distinct points than types
+    double r = std::uniform_real_distribution<double>(0, total)(rng);
+    size_t pick = 0;
+    while (pick + 1 < sample.size() && (r -= near[pick]) > 0) ++pick;
+    centres.insert(centres.end(), x.begin() + sample[pick] * dim, x.begin() + (sample[pick] + 1) * dim);
+  }
+  const int types = static_cast<int>(centres.size() / static_cast<size_t>(dim));
+  std::vector<double> sum(centres.size());
+  std::vector<int64_t> count(static_cast<size_t>(types));
+  for (int it = 0; it < kMeansIterations; ++it) {
+    std::fill(sum.begin(), sum.end(), 0.0);
+    std::fill(count.begin(), count.end(), 0);
+    for (const int64_t i : sample) {
+      int best = 0;
+      double bd = std::numeric_limits<double>::max();
+      for (int c = 0; c < types; ++c) {
+        const double d = d2(i, centres.data() + c * dim);
+        if (d < bd) bd = d, best = c;
+      }
+      ++count[static_cast<size_t>(best)];
+      for (int j = 0; j < dim; ++j) sum[static_cast<size_t>(best * dim + j)] += x[static_cast<size_t>(i * dim + j)];
+    }
+    for (int c = 0; c < types; ++c)
+      if (count[static_cast<size_t>(c)] > 0)
+        for (int j = 0; j < dim; ++j)
+          centres[static_cast<size_t>(c * dim + j)] = static_cast<float>(
+              sum[static_cast<size_t>(c * dim + j)] / static_cast<double>(count[static_cast<size_t>(c)]));
+  }
+  return centres;
+}
+
 }  // namespace
+
+std::vector<std::vector<double>> block_point_types(const BlockSet& blocks, const Room& room, int types) {
+  const int64_t P = blocks.points, B = blocks.size();
+  PM_CHECK(blocks.point_index.size() == static_cast<size_t>(B * P),
+           "block_point_types: expected the blocks' point rows");
+  std::vector<int64_t> rows(blocks.point_index.begin(), blocks.point_index.end());
+  std::sort(rows.begin(), rows.end());
+  rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+  // The descriptors of the sampled points among themselves: bounded by B·P points on any scan.
+  Room sampled;
+  sampled.name = room.name;
+  sampled.xyz.resize(rows.size() * 3);
+  for (size_t i = 0; i < rows.size(); ++i)
+    std::copy_n(room.xyz.begin() + rows[i] * 3, 3, sampled.xyz.begin() + static_cast<std::ptrdiff_t>(3 * i));
+  std::vector<float> x = point_descriptors(sampled, {blocks.block_size, 0});
+  const int dim = kDescriptorDim;
+  const int64_t n = static_cast<int64_t>(rows.size());
+  for (int j = 0; j < dim; ++j) {
+    double m = 0, s = 0;
+    for (int64_t i = 0; i < n; ++i) m += x[static_cast<size_t>(i * dim + j)];
+    m /= static_cast<double>(std::max<int64_t>(1, n));
+    for (int64_t i = 0; i < n; ++i)
+      s += (x[static_cast<size_t>(i * dim + j)] - m) * (x[static_cast<size_t>(i * dim + j)] - m);
+    s = std::sqrt(s / static_cast<double>(std::max<int64_t>(1, n)));
+    for (int64_t i = 0; i < n; ++i)
+      x[static_cast<size_t>(i * dim + j)] =
+          s > 1e-9 ? static_cast<float>((x[static_cast<size_t>(i * dim + j)] - m) / s) : 0.0f;
+  }
+  std::vector<std::vector<double>> share(static_cast<size_t>(B), std::vector<double>(static_cast<size_t>(types), 0.0));
+  if (n == 0) return share;
+  const std::vector<float> centres = kmeans_centres(x, n, dim, types);
+  const int k = static_cast<int>(centres.size() / static_cast<size_t>(dim));
+  std::vector<int> type(static_cast<size_t>(n));
+  for (int64_t i = 0; i < n; ++i) {
+    double bd = std::numeric_limits<double>::max();
+    for (int c = 0; c < k; ++c) {
+      double d = 0;
+      for (int j = 0; j < dim; ++j) {
+        const double e = x[static_cast<size_t>(i * dim + j)] - centres[static_cast<size_t>(c * dim + j)];
+        d += e * e;
+      }
+      if (d < bd) bd = d, type[static_cast<size_t>(i)] = c;
+    }
+  }
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t q = 0; q < P; ++q) {
+      const int64_t r = blocks.point_index[static_cast<size_t>(b * P + q)];
+      const auto at = std::lower_bound(rows.begin(), rows.end(), r) - rows.begin();
+      share[static_cast<size_t>(b)][static_cast<size_t>(type[static_cast<size_t>(at)])] += 1.0 / static_cast<double>(P);
+    }
+  return share;
+}
 
 const char* block_pick_name(BlockPick pick) { return pick == BlockPick::kSuggest ? "suggest" : "random"; }
 
@@ -62,7 +172,7 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
   std::vector<double> zs(static_cast<size_t>(P));
   for (int64_t b = 0; b < blocks.size(); ++b) {
     std::vector<double>& v = d[static_cast<size_t>(b)];
-    v.assign(kDescriptorDim, 0.0);
+    v.assign(kBlockDescriptorDim, 0.0);
     double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, gsum[kGeometryDim] = {}, gsq[kGeometryDim] = {};
     for (int64_t q = 0; q < P; ++q) {
       const int64_t r = blocks.point_index[static_cast<size_t>(b * P + q)];
@@ -128,7 +238,10 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
   return d;
 }
 
-std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, int k, std::vector<double>* coverage) {
+std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, int k, std::vector<double>* coverage,
+                                    double type_weight) {
+  PM_CHECK(type_weight >= 0 && type_weight <= 1, "suggest_blocks: expected a type-coverage weight in 0..1, got ",
+           type_weight);
   const int64_t n = blocks.size();
   PM_CHECK(k >= 1 && k <= n, room.name, ": expected 1 <= --shots <= ", n,
            " (its blocks of at least the minimum points), got ", k);
@@ -152,6 +265,30 @@ std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, in
   const std::vector<double> w(static_cast<size_t>(n), 1.0);
   double total = 0;
   for (double x : w) total += x;
+  // Coverage of the scan's point types: type t (share p_t of the candidates' sampled points)
+  // weighs sqrt(p_t) and is covered once the support holds kTypeCovered of a block's worth of it.
+  const double lambda = type_weight;
+  const int types = kPointTypes;
+  std::vector<std::vector<double>> h;
+  std::vector<double> tw_t(static_cast<size_t>(types), 0.0), held(static_cast<size_t>(types), 0.0);
+  double tw_total = 0;
+  if (lambda > 0) {
+    h = block_point_types(blocks, room, types);
+    for (const auto& hb : h)
+      for (int t = 0; t < types; ++t)
+        tw_t[static_cast<size_t>(t)] += hb[static_cast<size_t>(t)] / static_cast<double>(n);
+    for (auto& x : tw_t) tw_total += x = std::sqrt(x);
+  }
+  const auto type_gain = [&](int64_t c) {
+    if (lambda <= 0 || tw_total <= 0) return 0.0;
+    double g = 0;
+    for (int t = 0; t < types; ++t) {
+      const double before = held[static_cast<size_t>(t)];
+      const double after = before + h[static_cast<size_t>(c)][static_cast<size_t>(t)];
+      g += tw_t[static_cast<size_t>(t)] * (std::min(1.0, after / kTypeCovered) - std::min(1.0, before / kTypeCovered));
+    }
+    return g / tw_total;
+  };
   std::vector<double> best(static_cast<size_t>(n), 0.0);  // max similarity to the chosen set
   std::vector<int64_t> chosen;
   std::vector<uint8_t> taken(static_cast<size_t>(n), 0);
@@ -165,9 +302,13 @@ std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, in
         const double s = std::exp(-dist2[static_cast<size_t>(c * n + b)] / sigma2);
         gain += w[static_cast<size_t>(b)] * std::max(0.0, s - best[static_cast<size_t>(b)]);
       }
+      gain = (1 - lambda) * gain / total + lambda * type_gain(c);
       if (gain > gain_best + 1e-12) gain_best = gain, arg = c;
     }
     taken[static_cast<size_t>(arg)] = 1;
+    if (lambda > 0)
+      for (int t = 0; t < types; ++t)
+        held[static_cast<size_t>(t)] += h[static_cast<size_t>(arg)][static_cast<size_t>(t)];
     chosen.push_back(arg);
     double covered = 0;
     for (int64_t b = 0; b < n; ++b) {

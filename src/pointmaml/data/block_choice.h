@@ -11,6 +11,15 @@
 // handful of picks): each next block is the one that most raises Σ_b max_{s∈S} sim(b, s) over
 // every block b of the scan (each counts once: coverage of the scan's area), and sim = exp(−d²/σ²) with σ the median
 // distance between blocks. That favours blocks typical of much of the scan and unlike the ones already taken.
+//
+// For a support whose points train the descriptor head (infer/site_head.h: a support of the scan's
+// own points), typical blocks are not enough: the head learns only the kinds of point it is shown
+// (an Oakland tile's 5 typical blocks held road, facade and cars but no tree). There the gain is
+// (1 − w)·(facility location's, / B) + w·(point-type coverage's): the candidates' sampled points
+// are clustered into kPointTypes types by k-means on their point descriptors
+// (data/point_descriptors.h), type t (share p_t) weighs sqrt(p_t), and it counts as covered once
+// the support holds a quarter of a block's points of it (min(1, Σ share / 0.25)). w =
+// kTypeCoverageWeight; measured in README "Real scans".
 #include <array>
 #include <cstdint>
 #include <string>
@@ -29,10 +38,20 @@ BlockPick parse_block_pick(const std::string& name);  // "suggest" | "random"
 /// The descriptor of each block of `blocks` (as make_blocks cut them): [B, D].
 std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const Room& room);
 
+/// Each block's share of its sampled points in each of `types` point types: k-means of the
+/// standardised point descriptors (data/point_descriptors.h, at the blocks' side) of the sampled
+/// points of all the blocks: [B][types].
+std::vector<std::vector<double>> block_point_types(const BlockSet& blocks, const Room& room, int types);
+
+/// The weight of point-type coverage in the choice of a support the descriptor head learns from.
+constexpr double kTypeCoverageWeight = 0.5;
+constexpr int kPointTypes = 16;
+
 /// Indices into `blocks` of the k suggested blocks, in the order picked; Error when k is not in
-/// 1..blocks.size(). `coverage` (optional) gets the covered share of the scan after each pick.
+/// 1..blocks.size(). `coverage` (optional) gets the covered share of the scan (facility location's)
+/// after each pick. `type_weight`: w above (0: typical blocks only).
 std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, int k,
-                                    std::vector<double>* coverage = nullptr);
+                                    std::vector<double>* coverage = nullptr, double type_weight = kTypeCoverageWeight);
 
 /// The grid cell (bx, by) of each of the `chosen` blocks (of `blocks`, disjoint blocks cut from this
 /// room): the cell whose closed span holds the block's sampled points.

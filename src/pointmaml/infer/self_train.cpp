@@ -15,27 +15,15 @@ namespace {
 // The scan's confident points, labelled with the prediction (as class ids of `names`).
 Room confident_points(const Room& scan, const Segmentation& s, const std::vector<int32_t>& to_class,
                       const std::vector<uint8_t>& skip, const SelfTrainOptions& o) {
-  // Per predicted class: the confidence of its top fraction.
-  std::vector<std::vector<float>> by_class(to_class.size());
-  for (size_t i = 0; i < s.label.size(); ++i) {
-    if (skip.empty() || !skip[i]) by_class[static_cast<size_t>(s.label[i])].push_back(s.confidence[i]);
-  }
-  std::vector<float> cut(to_class.size(), 2.0f);
-  for (size_t c = 0; c < by_class.size(); ++c) {
-    auto& v = by_class[c];
-    if (v.empty()) continue;
-    const size_t k =
-        std::min(v.size() - 1, static_cast<size_t>((1.0 - o.top_fraction) * static_cast<double>(v.size())));
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-    cut[c] = std::min(static_cast<float>(o.confidence), v[k]);
-  }
+  const std::vector<uint8_t> keep =
+      confident_mask(s, static_cast<int>(to_class.size()), skip, o.confidence, o.top_fraction);
   Room r;
   r.name = scan.name + ".pseudo";
   r.origin = scan.origin;
   r.class_names = scan.class_names;
   for (int64_t i = 0; i < scan.size(); ++i) {
     const size_t u = static_cast<size_t>(i);
-    if ((!skip.empty() && skip[u]) || s.confidence[u] < cut[static_cast<size_t>(s.label[u])]) continue;
+    if (!keep[u]) continue;
     r.xyz.insert(r.xyz.end(), scan.xyz.begin() + 3 * i, scan.xyz.begin() + 3 * i + 3);
     if (scan.has_rgb()) r.rgb.insert(r.rgb.end(), scan.rgb.begin() + 3 * i, scan.rgb.begin() + 3 * i + 3);
     r.label.push_back(to_class[static_cast<size_t>(s.label[u])]);
@@ -44,6 +32,27 @@ Room confident_points(const Room& scan, const Segmentation& s, const std::vector
 }
 
 }  // namespace
+
+std::vector<uint8_t> confident_mask(const Segmentation& s, int classes, const std::vector<uint8_t>& skip,
+                                    double confidence, double top_fraction) {
+  // Per predicted class: the confidence of its top fraction.
+  std::vector<std::vector<float>> by_class(static_cast<size_t>(classes));
+  for (size_t i = 0; i < s.label.size(); ++i) {
+    if (skip.empty() || !skip[i]) by_class[static_cast<size_t>(s.label[i])].push_back(s.confidence[i]);
+  }
+  std::vector<float> cut(static_cast<size_t>(classes), 2.0f);
+  for (size_t c = 0; c < by_class.size(); ++c) {
+    auto& v = by_class[c];
+    if (v.empty()) continue;
+    const size_t k = std::min(v.size() - 1, static_cast<size_t>((1.0 - top_fraction) * static_cast<double>(v.size())));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    cut[c] = std::min(static_cast<float>(confidence), v[k]);
+  }
+  std::vector<uint8_t> keep(s.label.size(), 0);
+  for (size_t i = 0; i < keep.size(); ++i)
+    keep[i] = (skip.empty() || !skip[i]) && s.confidence[i] >= cut[static_cast<size_t>(s.label[i])];
+  return keep;
+}
 
 SelfTrainResult self_train(const Checkpoint& start, const Checkpoint& adapted, const BlockSet& support,
                            const Room& scan, const std::vector<uint8_t>& skip, const AdaptOptions& recipe,

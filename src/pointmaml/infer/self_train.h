@@ -28,6 +28,12 @@ struct SelfTrainResult {
   int64_t pseudo_blocks = 0;  // blocks of them added to the support
 };
 
+/// The points of a segmentation kept as pseudo-labels (DODA's rule): its confidence reaches
+/// `confidence`, or it is in the top `top_fraction` of the points of its predicted class (of
+/// `classes`); never a point whose `skip` is set (empty: none).
+std::vector<uint8_t> confident_mask(const Segmentation& s, int classes, const std::vector<uint8_t>& skip,
+                                    double confidence, double top_fraction);
+
 /// `start`: the model the adaptation starts from (the prior, or scratch weights); `adapted`: it
 /// adapted on `support` with `recipe`. `skip` (empty or one flag per scan point): points never
 /// pseudo-labelled (the support's own points when it was cut from this scan).

@@ -22,7 +22,7 @@
 namespace pointmaml {
 
 BlockSet select_support_blocks(const Room& room, const BlockOptions& bo, int k_shot, const std::vector<int64_t>& ids,
-                               uint64_t seed, BlockPick pick) {
+                               uint64_t seed, BlockPick pick, double type_weight) {
   PM_CHECK(room.has_label(), room.name, ": expected a labelled scan for the support, got one without labels");
   const BlockSet all = support_candidates(room, bo);
   std::vector<int64_t> chosen = ids;
@@ -30,7 +30,7 @@ BlockSet select_support_blocks(const Room& room, const BlockOptions& bo, int k_s
     PM_CHECK(k_shot >= 1 && k_shot <= all.size(), room.name, ": expected 1 <= --shots <= ", all.size(),
              " (the blocks of at least ", bo.min_points, " points), got ", k_shot);
     if (pick == BlockPick::kSuggest) {
-      chosen = suggest_blocks(all, room, k_shot);  // from geometry and colour: the labels are not read
+      chosen = suggest_blocks(all, room, k_shot, nullptr, type_weight);  // the labels are not read
     } else {
       Rng rng = Rng::derive(seed, 0x5170);
       chosen = rng.choose(all.size(), k_shot);
@@ -220,7 +220,10 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
     if (!why.empty()) log::info("{}", why);
   }
   bo.features = parse_feature_mode(json_value(model.features, "mode", std::string("pointnet")));
-  if (!painted) return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick);
+  // The scan's own points (the file itself, or a labelled copy) train the descriptor head: blocks
+  // that cover its kinds of point (data/block_choice.h).
+  const double type_weight = o.scan != nullptr && support_is_the_scans(at) ? kTypeCoverageWeight : 0.0;
+  if (!painted) return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick, type_weight);
   // Every block of the scan's grid whose points are painted (labels below the classes' count), a
   // tenth of them at least: a painted point on a block's edge also lies in its neighbour.
   const BlockSet all = support_candidates(room, bo);

@@ -18,9 +18,12 @@ struct SupportScan;  // infer/site_head.h
 
 /// k blocks (non-overlapping grid, at least min_points points) of a labelled room, suggested from
 /// geometry and colour (data/block_choice.h) or drawn at random; or the given block ids of that
-/// grid. Error when the room has no labels or too few blocks.
+/// grid. Error when the room has no labels or too few blocks. `type_weight`: suggest_blocks' weight
+/// of point-type coverage (kTypeCoverageWeight for a support whose points train the descriptor
+/// head: the scan's own; 0: typical blocks).
 BlockSet select_support_blocks(const Room& room, const BlockOptions& blocks, int k_shot,
-                               const std::vector<int64_t>& ids, uint64_t seed, BlockPick pick);
+                               const std::vector<int64_t>& ids, uint64_t seed, BlockPick pick,
+                               double type_weight = 0.0);
 
 /// Adapts `model` on the support blocks. A model whose head covers the 13 S3DIS classes keeps
 /// its head (labels = class index); an episodic model (n-way + background head) gets a new head

@@ -34,12 +34,11 @@ struct Score {
 };
 
 // `unscored` (empty: none): points segmented but not scored (the support's own blocks).
-// `adjust`: SegmentOptions::adjust_point (the descriptor head's fusion), or empty.
+// `head`: the descriptor head fused (segment_with_head; weight 0: none).
 Score score(const Checkpoint& adapted, const Room& target, const std::vector<uint8_t>& unscored,
-            const SegmentOptions& so, NormStats norm_stats, bool label_shift, int classes,
-            const std::function<void(int64_t, float*)>& adjust, const at::Device& device) {
+            const SegmentOptions& so, NormStats norm_stats, bool label_shift, int classes, SegmentHead& head,
+            uint64_t seed, const at::Device& device) {
   SegmentOptions o = so;
-  o.adjust_point = adjust;
   o.features = parse_feature_mode(json_value(adapted.features, "mode", std::string("pointnet")));
   o.progress = false;
   const Params params = adapted.params().to(device);
@@ -48,9 +47,14 @@ Score score(const Checkpoint& adapted, const Room& target, const std::vector<uin
     running = running.to(device);
     o.use_running_stats = true;
   }
-  const Segmentation s = label_shift ? segment_with_label_shift(target, params, adapted.arch, &running, o,
-                                                                adapted_class_shares(adapted), device)
-                                     : segment_room(target, params, adapted.arch, &running, o, device);
+  const std::vector<double> shares = adapted_class_shares(adapted);
+  const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust) {
+    SegmentOptions with = o;
+    with.adjust_point = adjust;
+    return label_shift ? segment_with_label_shift(target, params, adapted.arch, &running, with, shares, device)
+                       : segment_room(target, params, adapted.arch, &running, with, device);
+  };
+  const Segmentation s = segment_with_head(head, static_cast<int>(adapted.class_names.size()), sweep, seed);
   const std::vector<int32_t> to_class =
       head_to_class_ids(adapted.class_names, target.class_names.empty() ? s3dis_class_names() : target.class_names);
   ConfusionMatrix cm(classes);
@@ -158,20 +162,25 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   seg.block_size = seg.stride = bo.block_size;
   seg.features = bo.features;
   seg.progress = false;
-  // The descriptor head's descriptors, of the support scan and of the scored one (the same scan
-  // when the support comes from it), at the blocks' side.
-  // On a checkerboard they are the whole scan's, so that the squares' edges cut no neighbourhood.
-  const double weight = head_weight_for(o.head_weight, support_in == nullptr);
+  // The descriptor head (infer/site_head.h): trained on the support's points when the support is
+  // cut from the scored scan, else on the scored scan's confident points (segment_with_head); its
+  // descriptors at the blocks' side. On a checkerboard they are the whole scan's, so that the
+  // squares' edges cut no neighbourhood.
+  const double weight = head_weight_for(o.head_weight);
   res.head_weight = weight;
-  std::vector<float> support_descriptors, target_descriptors;
+  res.head_on_scan = support_in != nullptr;
+  SegmentHead head;
+  head.weight = weight;
+  std::vector<float> support_descriptors;
   if (weight > 0 && support_in != nullptr) {
-    support_descriptors = point_descriptors(support, {bo.block_size, 0});
-    target_descriptors = point_descriptors(target, {bo.block_size, 0});
+    head.scan_descriptors = point_descriptors(target, {bo.block_size, 0});
   } else if (weight > 0) {
-    const std::vector<float> all = point_descriptors(target_in, {bo.block_size, 0});
+    std::vector<float> all = point_descriptors(target_in, {bo.block_size, 0});
     support_descriptors = self_support ? all : rows_of(all, black);
-    target_descriptors = self_support ? all : rows_of(all, white);
+    head.scan_descriptors = self_support ? std::move(all) : rows_of(all, white);
   }
+  // Blocks for a head trained on their points cover the scan's point types (data/block_choice.h).
+  const double type_weight = support_in == nullptr ? kTypeCoverageWeight : 0.0;
   SiteEvalRow rows[4];
   const char* const kinds[4][2] = {
       {"prior", "suggest"}, {"prior", "random"}, {"scratch", "suggest"}, {"scratch", "random"}};
@@ -180,29 +189,28 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
     const uint64_t seed = o.seed + static_cast<uint64_t>(d);
     for (BlockPick pick : {BlockPick::kSuggest, BlockPick::kRandom}) {
       if (pick == BlockPick::kSuggest && d > 0) continue;  // deterministic: one draw
-      const BlockSet blocks = select_support_blocks(support, bo, o.shots, {}, seed, pick);
+      const BlockSet blocks = select_support_blocks(support, bo, o.shots, {}, seed, pick, type_weight);
       std::vector<uint8_t> unscored;
       if (self_support) {
         unscored = support_point_mask(target, blocks);
         res.unscored_points += std::count(unscored.begin(), unscored.end(), uint8_t{1});
       }
-      // The head depends on the blocks and the head's classes only: prior and scratch share it.
-      DescriptorClassifier head;
+      // A head of the support's points depends on the blocks and the head's classes only: prior
+      // and scratch share it.
       std::vector<std::string> head_classes;
       for (int m = 0; m < 2; ++m) {
         const Checkpoint start = m == 0 ? prior : scratch_model(prior, seed);
         Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
         if (o.self_train.rounds > 0)
           adapted = self_train(start, adapted, blocks, target, {}, o.recipe, o.self_train, seg, seed, device).model;
-        std::function<void(int64_t, float*)> adjust;
-        if (weight > 0) {
-          if (head_classes.empty() || head_classes != adapted.class_names) {
-            head = train_site_head(support, support_descriptors, blocks, adapted.class_names, seed);
-            head_classes = adapted.class_names;
-          }
-          adjust = fuse_with_head(head, target_descriptors, static_cast<float>(weight));
+        if (weight > 0 && res.head_on_scan) {
+          head.on_scan = true;  // each model's own first sweep labels the scan
+        } else if (weight > 0 && (head_classes.empty() || head_classes != adapted.class_names)) {
+          head.head = train_site_head(support, support_descriptors, blocks, adapted.class_names, seed);
+          head_classes = adapted.class_names;
         }
-        const Score s = score(adapted, target, unscored, seg, o.norm_stats, o.label_shift, res.classes, adjust, device);
+        const Score s =
+            score(adapted, target, unscored, seg, o.norm_stats, o.label_shift, res.classes, head, seed, device);
         SiteEvalRow& row = rows[m * 2 + (pick == BlockPick::kRandom ? 1 : 0)];
         row.miou.push_back(s.miou);
         row.oacc.push_back(s.oacc);
@@ -236,15 +244,17 @@ std::vector<double> mean_class_iou(const SiteEvalRow& row) {
 }
 
 std::string site_eval_table(const SiteEvalResult& r, const std::string& title) {
-  std::string s =
-      fmt::format("### {}\n\n{} support points, {} scored points, {} classes{}{}\n\n", title, r.support_points,
-                  r.scored_points, r.classes,
-                  r.head_weight > 0 ? fmt::format(", descriptor head fused at weight {:g}", r.head_weight)
-                                    : std::string(", the network alone (no descriptor head)"),
-                  r.unscored_points > 0 ? fmt::format(" (the support is cut from the scored scan: its blocks' points, "
-                                                      "{} over all draws, are segmented but not scored)",
-                                                      r.unscored_points)
-                                        : std::string());
+  std::string s = fmt::format(
+      "### {}\n\n{} support points, {} scored points, {} classes{}{}\n\n", title, r.support_points, r.scored_points,
+      r.classes,
+      r.head_weight > 0
+          ? fmt::format(", descriptor head fused at weight {:g} (trained on {})", r.head_weight,
+                        r.head_on_scan ? "the scored scan's confident points" : "the support blocks' points")
+          : std::string(", the network alone (no descriptor head)"),
+      r.unscored_points > 0 ? fmt::format(" (the support is cut from the scored scan: its blocks' points, "
+                                          "{} over all draws, are segmented but not scored)",
+                                          r.unscored_points)
+                            : std::string());
   s += "| model | blocks | draws | mIoU % (mean ± 95% t CI) | per draw |\n|---|---|---|---|---|\n";
   for (const auto& row : r.rows) {
     std::string per;

@@ -50,6 +50,7 @@ struct SiteEvalResult {
   std::vector<double> class_share;       // [classes]: each class's share of the scored points
   double constant_miou = 0;              // the scan's majority class for every point: the floor a model must clear
   double head_weight = 0;                // the descriptor head's fusion weight used (infer/site_head.h)
+  bool head_on_scan = false;  // the head trained on the scored scan's confident points (support: another scan)
 };
 
 /// `target` scored; support from `support` (a second scan) or, when it is null, from the black

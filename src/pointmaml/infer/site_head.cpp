@@ -8,16 +8,14 @@
 #include "pointmaml/data/point_descriptors.h"
 #include "pointmaml/data/voxel_centroids.h"
 #include "pointmaml/infer/segmenter.h"
+#include "pointmaml/infer/self_train.h"
 #include "pointmaml/infer/site_adapt.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
 
 namespace pointmaml {
 
-double head_weight_for(double requested, bool support_from_scan) {
-  if (requested >= 0) return requested;
-  return support_from_scan ? kSameScanHeadWeight : 0.0;
-}
+double head_weight_for(double requested) { return requested >= 0 ? requested : kHeadWeight; }
 
 double parse_head_weight(const std::string& text) {
   if (text == "auto") return kHeadWeightAuto;
@@ -129,16 +127,9 @@ SegmentHead segment_head(const Room& scan, const Room& support, const std::vecto
   PM_CHECK(at.size() == static_cast<size_t>(support.size()), "descriptor head: expected the support's same_points");
   const int64_t matched = std::count_if(at.begin(), at.end(), [](int64_t r) { return r >= 0; });
   const bool from_scan = support_is_the_scans(at);
-  out.weight = head_weight_for(requested, from_scan);
-  if (out.weight == 0) {
-    out.line = fmt::format(
-        "descriptor head: off (--head-weight auto: the support is another scan, {} of its {} points are this "
-        "scan's; descriptors do not carry across scans)",
-        matched, support.size());
-    return out;
-  }
-  // The descriptors of the scan (and of another support scan) before the segmentation's own memory.
-  const double need = kDescriptorBytesPerPoint * static_cast<double>(scan.size() + (from_scan ? 0 : support.size()));
+  out.weight = head_weight_for(requested);
+  // The descriptors of the scan before the segmentation's own memory.
+  const double need = kDescriptorBytesPerPoint * static_cast<double>(scan.size());
   const double have = available_memory_bytes();
   if (have > 0 && need > have / 2) {
     out.weight = 0;
@@ -150,24 +141,55 @@ SegmentHead segment_head(const Room& scan, const Room& support, const std::vecto
   }
   const DescriptorOptions d{block_size, threads};
   out.scan_descriptors = point_descriptors(scan, d);
+  if (!from_scan) {  // another scan: trained on this scan's confident points (segment_with_head)
+    out.on_scan = true;
+    out.line = fmt::format(
+        "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on this scan's points that "
+        "the adapted network labels confidently (the support is another scan, {} of its {} points are this scan's: "
+        "descriptors do not carry across scans), fused at weight {:g}",
+        kDescriptorDim, block_size, matched, support.size(), out.weight);
+    return out;
+  }
   if (support_is_a_part(at, scan)) {  // painted: the blocks were cut from the scan (load_support)
     out.head =
         train_site_head(scan_with_support_labels(scan, support, at), out.scan_descriptors, blocks, head_classes, seed);
-  } else if (from_scan) {  // the scan labelled: its own descriptors at the support's points
+  } else {  // the scan labelled: its own descriptors at the support's points
     std::vector<float> support_descriptors(static_cast<size_t>(support.size()) * kDescriptorDim, 0.0f);
     for (int64_t i = 0; i < support.size(); ++i)
       if (at[static_cast<size_t>(i)] >= 0)
         std::copy_n(out.scan_descriptors.begin() + at[static_cast<size_t>(i)] * kDescriptorDim, kDescriptorDim,
                     support_descriptors.begin() + i * kDescriptorDim);
     out.head = train_site_head(support, support_descriptors, blocks, head_classes, seed);
-  } else {
-    out.head = train_site_head(support, point_descriptors(support, d), blocks, head_classes, seed);
   }
   out.line = fmt::format(
-      "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on the support blocks' points, "
-      "fused at weight {:g}{}",
-      kDescriptorDim, block_size, out.weight, requested < 0 ? " (--head-weight auto: the support is this scan's)" : "");
+      "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on the support blocks' points "
+      "(the scan's own), fused at weight {:g}",
+      kDescriptorDim, block_size, out.weight);
   return out;
+}
+
+DescriptorClassifier train_scan_head(const std::vector<float>& descriptors, const Segmentation& first, int classes,
+                                     uint64_t seed) {
+  PM_CHECK(descriptors.size() == first.label.size() * kDescriptorDim,
+           "descriptor head: expected the scan's descriptors and its first segmentation, got ", descriptors.size(),
+           " values for ", first.label.size(), " points");
+  const SelfTrainOptions rule;  // DODA's: confidence above 0.7, or the top 30% of the class
+  const std::vector<uint8_t> keep = confident_mask(first, classes, {}, rule.confidence, rule.top_fraction);
+  std::vector<int32_t> y(first.label.size(), -1);
+  for (size_t i = 0; i < y.size(); ++i)
+    if (keep[i]) y[i] = first.label[i];
+  DescriptorClassifierOptions o;
+  o.seed = seed;
+  return train_descriptor_classifier(descriptors, y, kDescriptorDim, classes, o);
+}
+
+Segmentation segment_with_head(SegmentHead& head, int classes, const HeadSweep& sweep, uint64_t seed) {
+  if (head.weight <= 0) return sweep({});
+  if (head.on_scan) {
+    head.head = train_scan_head(head.scan_descriptors, sweep({}), classes, seed);
+    head.on_scan = false;
+  }
+  return sweep(fuse_with_head(head.head, head.scan_descriptors, static_cast<float>(head.weight)));
 }
 
 std::function<void(int64_t, float*)> fuse_with_head(const DescriptorClassifier& head,

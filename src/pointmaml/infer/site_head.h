@@ -3,6 +3,7 @@
 // (data/point_descriptors.h, data/descriptor_classifier.h) trained on every labelled point inside
 // the support blocks, whose probabilities are fused with the adapted network's when the scan is
 // segmented. Measured on the real scans (README "Real scans").
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -13,17 +14,16 @@
 
 namespace pointmaml {
 
-/// `--head-weight auto`: the head's fusion weight (0: the network alone, 1: the head alone) when
-/// the support blocks come from the scan being segmented (the product's use: a person labels a few
-/// blocks of this scan), and 0 when they come from another scan, whose descriptors do not carry
-/// over (a forest plot to another, a tabletop scene to another). Measured on the real scans
-/// (README "Real scans").
-constexpr double kSameScanHeadWeight = 0.7;
+struct Segmentation;  // infer/segmenter.h
+
+/// `--head-weight auto`: the head's fusion weight (0: the network alone, 1: the head alone).
+/// Measured on the real scans (README "Real scans").
+constexpr double kHeadWeight = 0.7;
 /// A negative weight: auto.
 constexpr double kHeadWeightAuto = -1.0;
 constexpr double kHeadWeightByDefault = kHeadWeightAuto;
-/// The weight `requested` (kHeadWeightAuto or 0..1) comes to for a support from the scan itself or not.
-double head_weight_for(double requested, bool support_from_scan);
+/// The weight `requested` (kHeadWeightAuto or 0..1) comes to.
+double head_weight_for(double requested);
 
 /// "auto" → kHeadWeightAuto, or a number in 0..1; Error otherwise.
 double parse_head_weight(const std::string& text);
@@ -64,18 +64,36 @@ std::vector<uint8_t> user_labelled(const Room& scan, const BlockSet& support, co
 
 /// The head of `segment --support` (and pointmaml.segment): `support` is the labelled scan the
 /// support blocks were cut from (their point_index rows are its rows), `at` its same_points in the
-/// scan. With `requested` auto the head is fused when the support's points are the scan's own
-/// (support_is_the_scans), and then trained on the scan's descriptors at those points. `line` says
-/// what was done, for the user.
+/// scan. When the support's points are the scan's own (support_is_the_scans) the head is trained
+/// on the scan's descriptors at the support's labelled points; when the support is another scan,
+/// whose descriptors do not carry over (a forest plot to another, a tabletop scene to another),
+/// it is trained on the scan's own points that the adapted network labels confidently
+/// (`on_scan`: segment_with_head does that after a first sweep). `line` says what was done.
 struct SegmentHead {
   DescriptorClassifier head;
   std::vector<float> scan_descriptors;  // [N, kDescriptorDim] of the scan
   double weight = 0;                    // 0: no head
+  bool on_scan = false;                 // to be trained on the scan's confident points
   std::string line;
 };
 SegmentHead segment_head(const Room& scan, const Room& support, const std::vector<int64_t>& at, const BlockSet& blocks,
                          const std::vector<std::string>& head_classes, double requested, double block_size, int threads,
                          uint64_t seed);
+
+/// The head trained on a scan's own points: those of `first` (the adapted network's labels, head
+/// indices 0..classes-1) kept by self-training's rule (infer/self_train.h confident_mask: confidence
+/// above 0.7, or the top 30% of the points of their predicted class), labelled with the prediction,
+/// at their `descriptors` ([N, kDescriptorDim]).
+DescriptorClassifier train_scan_head(const std::vector<float>& descriptors, const Segmentation& first, int classes,
+                                     uint64_t seed);
+
+/// A sweep of the network over the scan with the given SegmentOptions::adjust_point (empty: none).
+using HeadSweep = std::function<Segmentation(const std::function<void(int64_t, float*)>& adjust)>;
+
+/// The scan segmented by `sweep` with the head fused: one sweep when its weight is 0 or it is
+/// trained (on the support's points); with `on_scan` a first sweep without it labels the scan, the
+/// head is trained on its confident points (train_scan_head), and a second sweep fuses it.
+Segmentation segment_with_head(SegmentHead& head, int classes, const HeadSweep& sweep, uint64_t seed);
 
 /// A SegmentOptions::adjust_point that fuses the head's probabilities of each point (descriptors:
 /// of the scan being segmented) into the network's with weight w. The head and the descriptors
