@@ -147,6 +147,37 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
       << out;
   const Checkpoint a = load_checkpoint(path("adapted.ckpt"));
   EXPECT_EQ(a.state["kind"], "adapted");
+  {
+    // A painted support (the label page's: the scan's own points of one 1 m cell) with --scan is
+    // cut from the scan, as segment --support cuts it.
+    const Room whole = read_cloud(room);
+    float lo[2] = {whole.xyz[0], whole.xyz[1]};
+    for (int64_t i = 0; i < whole.size(); ++i)
+      for (int c = 0; c < 2; ++c) lo[c] = std::min(lo[c], whole.xyz[static_cast<size_t>(3 * i + c)]);
+    Room painted;
+    painted.class_names = whole.class_names;
+    std::set<std::pair<int, int>> cells;  // the scan's 1 m cells with painted points
+    for (int64_t i = 0; i < whole.size(); ++i) {
+      const float x = whole.xyz[static_cast<size_t>(3 * i)] - lo[0],
+                  y = whole.xyz[static_cast<size_t>(3 * i + 1)] - lo[1];
+      if (x < 0.9f || (x > 1.1f && x < 1.9f && y < 0.9f)) {
+        cells.insert({static_cast<int>(x), static_cast<int>(y)});
+        painted.xyz.insert(painted.xyz.end(), whole.xyz.begin() + 3 * i, whole.xyz.begin() + 3 * i + 3);
+        painted.rgb.insert(painted.rgb.end(), whole.rgb.begin() + 3 * i, whole.rgb.begin() + 3 * i + 3);
+        painted.label.push_back(whole.label[static_cast<size_t>(i)]);
+      }
+    }
+    write_cloud(path("painted.ply"), painted);
+    ASSERT_EQ(
+        sh("adapt --model site/best.ckpt --support painted.ply --scan " + room + " --steps 1 --out painted.ckpt", &out),
+        0)
+        << out;
+    // Every painted cell of the scan's grid is a support block (on the painted file's own grid the
+    // cells would be cut across, and --shots 5 of them taken).
+    EXPECT_NE(out.find("adapt: " + std::to_string(cells.size()) + " support blocks"), std::string::npos)
+        << cells.size() << " painted cells; " << out;
+    EXPECT_GT(cells.size(), 5u);
+  }
   ASSERT_EQ(sh("segment --model site/best.ckpt --input " + room + " --support " + room +
                    " --shots 2 --steps 2 --points 128 --out seg",
                &out),

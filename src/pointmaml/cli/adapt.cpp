@@ -4,6 +4,8 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/infer/site_adapt.h"
+#include "pointmaml/infer/site_head.h"
+#include "pointmaml/io/cloud_io.h"
 #include "pointmaml/model/device.h"
 
 namespace {
@@ -11,14 +13,25 @@ namespace {
 using namespace pointmaml;
 
 struct Opts {
-  std::string model, out, device = "auto";
+  std::string model, out, device = "auto", scan;
   cli::SupportFlags support;
 };
 
 void run(const Opts& o) {
   set_torch_threads(cli::global().threads);
   const at::Device device = parse_device(o.device);
-  const cli::SupportPlan plan = cli::plan_support(o.support, load_checkpoint(o.model), device);
+  // With --scan, a support of the scan's own points (what `pointmaml label` writes) is cut from the
+  // scan, as `segment --support` cuts it.
+  cli::SupportFlags flags = o.support;
+  Room scan;
+  SupportScan read;
+  if (!o.scan.empty()) {
+    scan = read_cloud(o.scan);
+    read = support_scan(flags.support.path, scan);
+    flags.support.scan = &scan;
+    flags.support.read = &read;
+  }
+  const cli::SupportPlan plan = cli::plan_support(flags, load_checkpoint(o.model), device);
   std::printf("%s\n", plan.recipe_line.c_str());
   const Checkpoint out = adapt_to_site(plan.model, plan.blocks, plan.adapt, o.support.support.seed, device);
   save_checkpoint(o.out, out);
@@ -32,6 +45,9 @@ void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("--model", o->model, "checkpoint to adapt (meta-trained, supervised or site)")->required();
   o->support.add(app, cli::SupportCommand::kAdapt);
+  app.add_option("--scan", o->scan,
+                 "the scan the support belongs to: a support of its own points (painted with `pointmaml label`) is "
+                 "then cut from the scan, on its grid and at its density, as `segment --support` cuts it");
   app.add_option("--out", o->out, "adapted checkpoint")->required();
   app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();
   app.callback([o] { run(*o); });

@@ -49,11 +49,14 @@ std::string same_flags(const Opts& o) {
   return s;
 }
 
-void print_saved(const LabelTask& t, const PaintedLabels& p, const std::string& out, const std::string& labels) {
+void print_saved(const LabelTask& t, const PaintedLabels& p, const std::string& scan, const std::string& out,
+                 const std::string& labels) {
   std::printf(
-      "label: %zu labelled points of %zu blocks → %s (labels: %s); adapt with: pointmaml adapt "
-      "--model M --support %s --shots %zu\n",
-      p.rows.size(), t.chosen.size(), out.c_str(), labels.c_str(), out.c_str(), t.chosen.size());
+      "label: %zu labelled points of %zu blocks → %s (labels: %s); segment with: pointmaml segment --model M "
+      "--input %s --support %s --out seg/ (or adapt: pointmaml adapt --model M --support %s --scan %s --out "
+      "site.ckpt)\n",
+      p.rows.size(), t.chosen.size(), out.c_str(), labels.c_str(), scan.c_str(), out.c_str(), out.c_str(),
+      scan.c_str());
 }
 
 void serve(const Opts& o, const LabelTask& t, LabelPageOptions po) {
@@ -98,7 +101,7 @@ void serve(const Opts& o, const LabelTask& t, LabelPageOptions po) {
         return {404, "text/plain; charset=utf-8", "not found: " + r.method + " " + r.path};
       },
       [&] { return quit; });
-  print_saved(t, painted, o.out, labels);
+  print_saved(t, painted, o.scan, o.out, labels);
 }
 
 void run(Opts o) {
@@ -119,7 +122,7 @@ void run(Opts o) {
     PM_CHECK(o.serve < 0, "label: expected --apply or --serve, got both");
     const PaintedLabels p = read_labels_file(t, o.apply);
     save_support(t, p, o.out, labels);
-    print_saved(t, p, o.out, labels);
+    print_saved(t, p, o.scan, o.out, labels);
     return;
   }
   LabelPageOptions po = o.page_options;
