@@ -75,7 +75,8 @@ TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) 
   o.recipe.steps = 40;
   o.recipe.lr = 0.1;
   o.segment.batch = 8;
-  o.label_shift = false;  // the features alone
+  o.label_shift = false;  // the features alone: no label shift, no descriptor head
+  o.head_weight = 0;
   o.block_size = 1.0;     // as the prior's (every 6th point would otherwise make them 2 m)
   // Measured with the demo's prior and recipe (README "Real scans"): scratch on the suggested
   // blocks 45.3 (block-local) vs 17.9 (PointNet's), random draws 36.2 vs 23.7 on average.

@@ -168,7 +168,7 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   // squares' edges cut no neighbourhood.
   const double weight = head_weight_for(o.head_weight);
   res.head_weight = weight;
-  res.head_on_scan = support_in != nullptr;
+  res.head_on_scan = weight > 0 && support_in != nullptr;
   SegmentHead head;
   head.weight = weight;
   std::vector<float> support_descriptors;
