@@ -77,7 +77,7 @@ TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) 
   o.segment.batch = 8;
   o.label_shift = false;  // the features alone: no label shift, no descriptor head
   o.head_weight = 0;
-  o.block_size = 1.0;     // as the prior's (every 6th point would otherwise make them 2 m)
+  o.block_size = 1.0;  // as the prior's (every 6th point would otherwise make them 2 m)
   // Measured with the demo's prior and recipe (README "Real scans"): scratch on the suggested
   // blocks 45.3 (block-local) vs 17.9 (PointNet's), random draws 36.2 vs 23.7 on average.
   // This fast configuration, this machine: 0.382 vs 0.282 suggested, 0.246 vs 0.183 random.
