@@ -143,11 +143,15 @@ SegmentHead segment_head(const Room& scan, const Room& support, const std::vecto
   out.scan_descriptors = point_descriptors(scan, d);
   if (!from_scan) {  // another scan: trained on this scan's confident points (segment_with_head)
     out.on_scan = true;
+    const std::string why = support.size() == 0 ? std::string("the support is a block file")
+                                                : fmt::format(
+                                                      "the support is another scan, {} of its {} points are "
+                                                      "this scan's: descriptors do not carry across scans",
+                                                      matched, support.size());
     out.line = fmt::format(
         "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on this scan's points that "
-        "the adapted network labels confidently (the support is another scan, {} of its {} points are this scan's: "
-        "descriptors do not carry across scans), fused at weight {:g}",
-        kDescriptorDim, block_size, matched, support.size(), out.weight);
+        "the adapted network labels confidently ({}), fused at weight {:g}",
+        kDescriptorDim, block_size, why, out.weight);
     return out;
   }
   if (support_is_a_part(at, scan)) {  // painted: the blocks were cut from the scan (load_support)
