@@ -159,7 +159,7 @@ SegmentOptions segment_options(const Checkpoint& ck, const py::object& block_siz
 
 // `label_shift`: from the class shares an adapted checkpoint was adapted on to the scan's (when it has them).
 Segmentation run_segmenter(const Checkpoint& ck, const Room& room, SegmentOptions o, const std::string& norm_stats,
-                           const at::Device& device, bool label_shift = false) {
+                           const at::Device& device, bool label_shift = false, LabelShift* shift = nullptr) {
   const Params params = ck.params().to(device);
   Params running;
   if (normalisation_stats(ck, parse_norm_stats(norm_stats), running)) {
@@ -167,7 +167,7 @@ Segmentation run_segmenter(const Checkpoint& ck, const Room& room, SegmentOption
     o.use_running_stats = true;
   }
   const std::vector<double> shares = label_shift ? adapted_class_shares(ck) : std::vector<double>();
-  if (!shares.empty()) return segment_with_label_shift(room, params, ck.arch, &running, o, shares, device);
+  if (!shares.empty()) return segment_with_label_shift(room, params, ck.arch, &running, o, shares, device, shift);
   return segment_room(room, params, ck.arch, &running, o, device);
 }
 
@@ -425,12 +425,13 @@ void bind_model(py::module_& m) {
             head = segment_head(room, sscan.room, sscan.at, plan->blocks, ck.class_names, requested_head, o.block_size,
                                 0, seed);
           r.head_weight = head.weight;
+          LabelShift ls;
           r.s = segment_with_head(
               head, static_cast<int>(ck.class_names.size()),
-              [&](const std::function<void(int64_t, float*)>& adjust) {
+              [&](const std::function<void(int64_t, float*)>& adjust, bool again) {
                 SegmentOptions so = o;
-                so.adjust_point = adjust;
-                return run_segmenter(ck, room, so, norm_stats, dev, shift);
+                so.adjust_point = shift && again ? weighed_then(ls.weights, adjust) : adjust;  // as `segment`
+                return run_segmenter(ck, room, so, norm_stats, dev, shift && !again, &ls);
               },
               seed);
           // The label space of the outputs: the scan's own classes, else the support's, else S3DIS's 13.

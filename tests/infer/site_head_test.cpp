@@ -76,8 +76,10 @@ TEST(SiteHead, OnAnotherScansSupportTheHeadLearnsTheScansConfidentPointsAndMends
   head.on_scan = true;
   head.scan_descriptors = point_descriptors(scan, {1.0, 1});
   int sweeps = 0;
-  const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust) {
+  std::vector<bool> again;
+  const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust, bool second) {
     ++sweeps;
+    again.push_back(second);
     if (!adjust) return first;
     Segmentation s = first;
     for (int64_t i = 0; i < scan.size(); ++i) {
@@ -96,7 +98,8 @@ TEST(SiteHead, OnAnotherScansSupportTheHeadLearnsTheScansConfidentPointsAndMends
     return static_cast<double>(right) / static_cast<double>(s.label.size());
   };
   const Segmentation fused = segment_with_head(head, 2, sweep, 0);
-  EXPECT_EQ(sweeps, 2);  // one to label the scan, one with the head
+  EXPECT_EQ(sweeps, 2);                                // one to label the scan, one with the head
+  EXPECT_EQ(again, (std::vector<bool>{false, true}));  // the second applies the first's label shift
   EXPECT_FALSE(head.on_scan);
   EXPECT_LT(accuracy(first), 0.8);
   EXPECT_GT(accuracy(fused), 0.97);  // floor and ceiling lie 2 m apart: the head corrects the 0.6s

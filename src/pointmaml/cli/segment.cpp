@@ -210,11 +210,11 @@ void run(Opts o) {
   PM_CHECK(o.label_shift != "on" || !shares.empty(),
            "segment --label-shift on: expected --support or an adapted model (the class shares it starts from)");
   LabelShift ls;
-  const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust) {
+  const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust, bool again) {
     SegmentOptions so = o.seg;
-    so.adjust_point = adjust;
-    return shift ? segment_with_label_shift(room, params, ck.arch, &running, so, shares, device, &ls)
-                 : segment_room(room, params, ck.arch, &running, so, device);
+    so.adjust_point = shift && again ? weighed_then(ls.weights, adjust) : adjust;  // the first sweep's shift
+    return shift && !again ? segment_with_label_shift(room, params, ck.arch, &running, so, shares, device, &ls)
+                           : segment_room(room, params, ck.arch, &running, so, device);
   };
   const Segmentation s =
       segment_with_head(head, static_cast<int>(ck.class_names.size()), sweep, o.support.support.seed);

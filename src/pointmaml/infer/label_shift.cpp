@@ -71,6 +71,17 @@ LabelShift estimate_label_shift(const std::vector<float>& probabilities, const s
   return r;
 }
 
+std::function<void(int64_t, float*)> weighed_then(std::vector<float> weights,
+                                                  std::function<void(int64_t, float*)> then) {
+  return [w = std::move(weights), then = std::move(then)](int64_t row, float* p) {
+    float sum = 0;
+    for (size_t k = 0; k < w.size(); ++k) sum += p[k] *= w[k];
+    if (sum > 0)
+      for (size_t k = 0; k < w.size(); ++k) p[k] /= sum;
+    if (then) then(row, p);
+  };
+}
+
 Segmentation segment_with_label_shift(const Room& room, const Params& params, const PointNetOptions& arch,
                                       const Params* running, const SegmentOptions& options,
                                       const std::vector<double>& source, const at::Device& device, LabelShift* shift,

@@ -9,6 +9,7 @@
 // 0.1% of a forest support became 65% of the plot), keep weight 1; weights stay within
 // [1/kMaxWeight, kMaxWeight].
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,12 @@ struct LabelShift {
 /// EM on `probabilities` ([M, C] rows, each summing to 1) from the shares `source` (C entries).
 LabelShift estimate_label_shift(const std::vector<float>& probabilities, const std::vector<double>& source,
                                 int max_iterations = 200);
+
+/// A SegmentOptions::adjust_point that scales a point's probabilities by `weights` (a LabelShift's,
+/// one per class), renormalises them, then runs `then` (empty: nothing more): an earlier estimate
+/// of the shift applied before the descriptor head's fusion (infer/site_head.h HeadSweep).
+std::function<void(int64_t, float*)> weighed_then(std::vector<float> weights,
+                                                  std::function<void(int64_t, float*)> then);
 
 /// Most bytes of per-point probabilities segment_with_label_shift keeps to label in one sweep.
 constexpr double kKeptProbabilityBytes = 512.0 * (1 << 20);

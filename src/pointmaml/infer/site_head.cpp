@@ -188,12 +188,13 @@ DescriptorClassifier train_scan_head(const std::vector<float>& descriptors, cons
 }
 
 Segmentation segment_with_head(SegmentHead& head, int classes, const HeadSweep& sweep, uint64_t seed) {
-  if (head.weight <= 0) return sweep({});
+  if (head.weight <= 0) return sweep({}, false);
+  const bool again = head.on_scan;
   if (head.on_scan) {
-    head.head = train_scan_head(head.scan_descriptors, sweep({}), classes, seed);
+    head.head = train_scan_head(head.scan_descriptors, sweep({}, false), classes, seed);
     head.on_scan = false;
   }
-  return sweep(fuse_with_head(head.head, head.scan_descriptors, static_cast<float>(head.weight)));
+  return sweep(fuse_with_head(head.head, head.scan_descriptors, static_cast<float>(head.weight)), again);
 }
 
 std::function<void(int64_t, float*)> fuse_with_head(const DescriptorClassifier& head,
