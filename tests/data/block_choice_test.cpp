@@ -128,11 +128,16 @@ Room wall_and_bush(uint64_t seed) {
   return r;
 }
 
-TEST(BlockChoice, ThreePicksTellAWallFromABushByItsSurface) {
-  const Room room = wall_and_bush(4);
+// The strip's 1 m blocks, 256 points each.
+BlockSet strip_blocks(const Room& room) {
   BlockOptions o = opts();
   o.points = 256;
-  const BlockSet c = support_candidates(room, o);
+  return support_candidates(room, o);
+}
+
+TEST(BlockChoice, ThreePicksTellAWallFromABushByItsSurface) {
+  const Room room = wall_and_bush(4);
+  const BlockSet c = strip_blocks(room);
   ASSERT_EQ(c.size(), 12);
   std::set<int> kinds;  // 0 ground, 1 wall, 2 bush
   for (int64_t k : suggest_blocks(c, room, 3)) {
@@ -155,9 +160,7 @@ Room ground_wall_and_one_bush(uint64_t seed) {
 
 TEST(BlockChoice, PointTypesSetTheScatteredAndUprightPointsApartFromBareGround) {
   const Room room = ground_wall_and_one_bush(3);
-  BlockOptions o = opts();
-  o.points = 256;
-  const BlockSet c = support_candidates(room, o);
+  const BlockSet c = strip_blocks(room);
   ASSERT_EQ(c.size(), 12);
   const auto types = block_point_types(c, room, kPointTypes);
   EXPECT_EQ(types, block_point_types(c, room, kPointTypes));  // a fixed seed: the same scan, the same types
