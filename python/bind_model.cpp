@@ -5,6 +5,7 @@
 #include <ATen/ATen.h>
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -372,6 +373,10 @@ void bind_model(py::module_& m) {
         const Room& room = room_of(cloud, storage);
         PM_CHECK(room.size() > 0, "segment: expected points to segment, got none");
         PM_CHECK(!scratch || !support.is_none(), "segment --scratch: expected --support (the blocks to train on)");
+        const double requested_head = head_weight.is_none() ? kHeadWeightAuto
+                                      : py::isinstance<py::str>(head_weight)
+                                          ? parse_head_weight(head_weight.cast<std::string>())
+                                          : parse_head_weight(std::to_string(head_weight.cast<double>()));
         std::optional<Plan> plan;
         if (!support.is_none()) {
           SupportArgs a =
@@ -395,10 +400,6 @@ void bind_model(py::module_& m) {
         const bool las =
             !py::isinstance<Cloud>(cloud) && cloud_format_of(py::str(cloud).cast<std::string>()) == CloudFormat::kLas;
         const bool shift = label_shift.is_none() ? kLabelShiftByDefault : label_shift.cast<bool>();
-        const double requested_head = head_weight.is_none() ? kHeadWeightAuto
-                                      : py::isinstance<py::str>(head_weight)
-                                          ? parse_head_weight(head_weight.cast<std::string>())
-                                          : parse_head_weight(std::to_string(head_weight.cast<double>()));
         PySegmentation r;
         Json metrics;
         {
@@ -426,6 +427,9 @@ void bind_model(py::module_& m) {
                                 0, seed);
           r.head_weight = head.weight;
           LabelShift ls;
+          std::vector<float> geometry;  // once for both sweeps of a head of the scan's points
+          if (o.geometry_cache == nullptr) o.geometry_cache = &geometry;
+          const auto start = std::chrono::steady_clock::now();
           r.s = segment_with_head(
               head, static_cast<int>(ck.class_names.size()),
               [&](const std::function<void(int64_t, float*)>& adjust, bool again) {
@@ -434,6 +438,7 @@ void bind_model(py::module_& m) {
                 return run_segmenter(ck, room, so, norm_stats, dev, shift && !again, &ls);
               },
               seed);
+          r.s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           // The label space of the outputs: the scan's own classes, else the support's, else S3DIS's 13.
           r.classes = !room.class_names.empty()                   ? room.class_names
                       : plan && !plan->blocks.class_names.empty() ? plan->blocks.class_names

@@ -1,6 +1,7 @@
 // pointmaml segment: label every point of a whole scan (optionally adapting first on labelled blocks).
 #include <fmt/format.h>
 
+#include <chrono>
 #include <filesystem>
 #include <optional>
 
@@ -216,8 +217,11 @@ void run(Opts o) {
     return shift && !again ? segment_with_label_shift(room, params, ck.arch, &running, so, shares, device, &ls)
                            : segment_room(room, params, ck.arch, &running, so, device);
   };
-  const Segmentation s =
-      segment_with_head(head, static_cast<int>(ck.class_names.size()), sweep, o.support.support.seed);
+  std::vector<float> geometry;  // the scan's local geometry, once for both sweeps of a head of the scan's points
+  if (o.seg.geometry_cache == nullptr) o.seg.geometry_cache = &geometry;
+  const auto start = std::chrono::steady_clock::now();
+  Segmentation s = segment_with_head(head, static_cast<int>(ck.class_names.size()), sweep, o.support.support.seed);
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();  // every sweep
   if (shift) {
     std::string shares;
     for (size_t k = 0; k < ls.source.size(); ++k)

@@ -37,6 +37,8 @@ std::vector<uint8_t> confident_mask(const Segmentation& s, int classes, const st
                                     double confidence, double top_fraction) {
   // Per predicted class: the confidence of its top fraction.
   std::vector<std::vector<float>> by_class(static_cast<size_t>(classes));
+  for (const int32_t l : s.label)
+    PM_CHECK(l >= 0 && l < classes, "pseudo-labels: expected labels in 0..", classes - 1, ", got ", l);
   for (size_t i = 0; i < s.label.size(); ++i) {
     if (skip.empty() || !skip[i]) by_class[static_cast<size_t>(s.label[i])].push_back(s.confidence[i]);
   }

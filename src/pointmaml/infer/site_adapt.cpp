@@ -220,8 +220,8 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
     if (!why.empty()) log::info("{}", why);
   }
   bo.features = parse_feature_mode(json_value(model.features, "mode", std::string("pointnet")));
-  // The scan's own points (the file itself, or a labelled copy) train the descriptor head: blocks
-  // that cover its kinds of point (data/block_choice.h).
+  // A support of the scan's own points (the file itself, or a labelled copy): blocks that cover its
+  // kinds of point (data/block_choice.h), the same with or without the descriptor head.
   const double type_weight = o.scan != nullptr && support_is_the_scans(at) ? kTypeCoverageWeight : 0.0;
   if (!painted) return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick, type_weight);
   // Every block of the scan's grid whose points are painted (labels below the classes' count), a

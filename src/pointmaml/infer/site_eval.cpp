@@ -181,7 +181,7 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
     support_descriptors = self_support ? all : rows_of(all, black);
     head.scan_descriptors = self_support ? std::move(all) : rows_of(all, white);
   }
-  // Blocks for a head trained on their points cover the scan's point types (data/block_choice.h).
+  // A support cut from the scored scan covers its point types (data/block_choice.h).
   const double type_weight = support_in == nullptr ? kTypeCoverageWeight : 0.0;
   SiteEvalRow rows[4];
   const char* const kinds[4][2] = {

@@ -1,8 +1,9 @@
 #pragma once
 // The descriptor head of a site: a softmax regression on hand-made point descriptors
 // (data/point_descriptors.h, data/descriptor_classifier.h) trained on every labelled point inside
-// the support blocks, whose probabilities are fused with the adapted network's when the scan is
-// segmented. Measured on the real scans (README "Real scans").
+// the support blocks when they are the scan's own, else on the scan's points that the adapted
+// network labels confidently; its probabilities are fused with the adapted network's when the scan
+// is segmented. Measured on the real scans (README "Real scans").
 #include <cstdint>
 #include <functional>
 #include <string>
