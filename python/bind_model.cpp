@@ -159,8 +159,10 @@ SegmentOptions segment_options(const Checkpoint& ck, const py::object& block_siz
 }
 
 // `label_shift`: from the class shares an adapted checkpoint was adapted on to the scan's (when it has them).
+// `head` (optional): the descriptor head fused, as `segment` fuses it (infer/site_head.h).
 Segmentation run_segmenter(const Checkpoint& ck, const Room& room, SegmentOptions o, const std::string& norm_stats,
-                           const at::Device& device, bool label_shift = false, LabelShift* shift = nullptr) {
+                           const at::Device& device, bool label_shift = false, SegmentHead* head = nullptr,
+                           uint64_t seed = 0) {
   const Params params = ck.params().to(device);
   Params running;
   if (normalisation_stats(ck, parse_norm_stats(norm_stats), running)) {
@@ -168,8 +170,12 @@ Segmentation run_segmenter(const Checkpoint& ck, const Room& room, SegmentOption
     o.use_running_stats = true;
   }
   const std::vector<double> shares = label_shift ? adapted_class_shares(ck) : std::vector<double>();
-  if (!shares.empty()) return segment_with_label_shift(room, params, ck.arch, &running, o, shares, device, shift);
-  return segment_room(room, params, ck.arch, &running, o, device);
+  LabelShift ls;
+  const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust, bool again) {
+    return segment_sweep(room, params, ck.arch, &running, o, shares, adjust, again, ls, device);
+  };
+  if (head == nullptr) return sweep({}, false);
+  return segment_with_head(*head, static_cast<int>(ck.class_names.size()), sweep, seed);
 }
 
 const Room& room_of(const py::object& cloud, Cloud& storage) {
@@ -426,18 +432,10 @@ void bind_model(py::module_& m) {
             head = segment_head(room, sscan.room, sscan.at, plan->blocks, ck.class_names, requested_head, o.block_size,
                                 0, seed);
           r.head_weight = head.weight;
-          LabelShift ls;
           std::vector<float> geometry;  // once for both sweeps of a head of the scan's points
           if (o.geometry_cache == nullptr) o.geometry_cache = &geometry;
           const auto start = std::chrono::steady_clock::now();
-          r.s = segment_with_head(
-              head, static_cast<int>(ck.class_names.size()),
-              [&](const std::function<void(int64_t, float*)>& adjust, bool again) {
-                SegmentOptions so = o;
-                so.adjust_point = shift && again ? weighed_then(ls.weights, adjust) : adjust;  // as `segment`
-                return run_segmenter(ck, room, so, norm_stats, dev, shift && !again, &ls);
-              },
-              seed);
+          r.s = run_segmenter(ck, room, o, norm_stats, dev, shift, &head, seed);
           r.s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           // The label space of the outputs: the scan's own classes, else the support's, else S3DIS's 13.
           r.classes = !room.class_names.empty()                   ? room.class_names

@@ -212,10 +212,8 @@ void run(Opts o) {
            "segment --label-shift on: expected --support or an adapted model (the class shares it starts from)");
   LabelShift ls;
   const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust, bool again) {
-    SegmentOptions so = o.seg;
-    so.adjust_point = shift && again ? weighed_then(ls.weights, adjust) : adjust;  // the first sweep's shift
-    return shift && !again ? segment_with_label_shift(room, params, ck.arch, &running, so, shares, device, &ls)
-                           : segment_room(room, params, ck.arch, &running, so, device);
+    return segment_sweep(room, params, ck.arch, &running, o.seg, shift ? shares : std::vector<double>(), adjust, again,
+                         ls, device);
   };
   std::vector<float> geometry;  // the scan's local geometry, once for both sweeps of a head of the scan's points
   if (o.seg.geometry_cache == nullptr) o.seg.geometry_cache = &geometry;

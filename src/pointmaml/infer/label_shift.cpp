@@ -71,17 +71,6 @@ LabelShift estimate_label_shift(const std::vector<float>& probabilities, const s
   return r;
 }
 
-std::function<void(int64_t, float*)> weighed_then(std::vector<float> weights,
-                                                  std::function<void(int64_t, float*)> then) {
-  return [w = std::move(weights), then = std::move(then)](int64_t row, float* p) {
-    float sum = 0;
-    for (size_t k = 0; k < w.size(); ++k) sum += p[k] *= w[k];
-    if (sum > 0)
-      for (size_t k = 0; k < w.size(); ++k) p[k] /= sum;
-    if (then) then(row, p);
-  };
-}
-
 Segmentation segment_with_label_shift(const Room& room, const Params& params, const PointNetOptions& arch,
                                       const Params* running, const SegmentOptions& options,
                                       const std::vector<double>& source, const at::Device& device, LabelShift* shift,
@@ -132,6 +121,29 @@ Segmentation segment_with_label_shift(const Room& room, const Params& params, co
   second.class_weights = est.weights;
   second.progress = false;
   return segment_room(room, params, arch, running, second, device);
+}
+
+Segmentation segment_sweep(const Room& room, const Params& params, const PointNetOptions& arch, const Params* running,
+                           SegmentOptions options, const std::vector<double>& source,
+                           const std::function<void(int64_t, float*)>& adjust, bool again, LabelShift& shift,
+                           const at::Device& device) {
+  if (source.empty()) {
+    options.adjust_point = adjust;
+    return segment_room(room, params, arch, running, options, device);
+  }
+  if (!again) {
+    options.adjust_point = adjust;
+    return segment_with_label_shift(room, params, arch, running, options, source, device, &shift);
+  }
+  // The first sweep's weights on the network's probabilities (renormalised), then the head's fusion.
+  options.adjust_point = [&w = shift.weights, &adjust](int64_t row, float* p) {
+    float sum = 0;
+    for (size_t k = 0; k < w.size(); ++k) sum += p[k] *= w[k];
+    if (sum > 0)
+      for (size_t k = 0; k < w.size(); ++k) p[k] /= sum;
+    if (adjust) adjust(row, p);
+  };
+  return segment_room(room, params, arch, running, options, device);
 }
 
 }  // namespace pointmaml

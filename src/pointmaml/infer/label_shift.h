@@ -41,11 +41,16 @@ struct LabelShift {
 LabelShift estimate_label_shift(const std::vector<float>& probabilities, const std::vector<double>& source,
                                 int max_iterations = 200);
 
-/// A SegmentOptions::adjust_point that scales a point's probabilities by `weights` (a LabelShift's,
-/// one per class), renormalises them, then runs `then` (empty: nothing more): an earlier estimate
-/// of the shift applied before the descriptor head's fusion (infer/site_head.h HeadSweep).
-std::function<void(int64_t, float*)> weighed_then(std::vector<float> weights,
-                                                  std::function<void(int64_t, float*)> then);
+/// One sweep of a segmentation with the descriptor head's `adjust` (SegmentOptions::adjust_point;
+/// empty: none) and the label-shift correction from `source` (empty: no correction): a first sweep
+/// estimates the shift into `shift` (segment_with_label_shift); `again`, the second sweep of a head
+/// trained on the first sweep's labels (infer/site_head.h HeadSweep), applies that estimate to the
+/// network's probabilities before `adjust` and estimates nothing again: estimating on the fused
+/// probabilities would count the shift twice.
+Segmentation segment_sweep(const Room& room, const Params& params, const PointNetOptions& arch, const Params* running,
+                           SegmentOptions options, const std::vector<double>& source,
+                           const std::function<void(int64_t, float*)>& adjust, bool again, LabelShift& shift,
+                           const at::Device& device);
 
 /// Most bytes of per-point probabilities segment_with_label_shift keeps to label in one sweep.
 constexpr double kKeptProbabilityBytes = 512.0 * (1 << 20);

@@ -47,14 +47,10 @@ Score score(const Checkpoint& adapted, const Room& target, const std::vector<uin
     running = running.to(device);
     o.use_running_stats = true;
   }
-  const std::vector<double> shares = adapted_class_shares(adapted);
+  const std::vector<double> shares = label_shift ? adapted_class_shares(adapted) : std::vector<double>();
   LabelShift ls;
   const HeadSweep sweep = [&](const std::function<void(int64_t, float*)>& adjust, bool again) {
-    SegmentOptions with = o;
-    with.adjust_point = label_shift && again ? weighed_then(ls.weights, adjust) : adjust;  // the first sweep's shift
-    return label_shift && !again
-               ? segment_with_label_shift(target, params, adapted.arch, &running, with, shares, device, &ls)
-               : segment_room(target, params, adapted.arch, &running, with, device);
+    return segment_sweep(target, params, adapted.arch, &running, o, shares, adjust, again, ls, device);
   };
   const Segmentation s = segment_with_head(head, static_cast<int>(adapted.class_names.size()), sweep, seed);
   const std::vector<int32_t> to_class =

@@ -90,11 +90,10 @@ DescriptorClassifier train_scan_head(const std::vector<float>& descriptors, cons
 
 /// A sweep of the network over the scan with the given SegmentOptions::adjust_point (empty: none).
 /// `again`: the second sweep of a head trained on the scan's confident points, which the first
-/// sweep labelled with the label-shift correction: a caller that corrects for label shift applies
-/// the first sweep's weights to the network's probabilities before `adjust` (label_shift.h
-/// weighed_then) and estimates nothing again; estimating on the fused probabilities would count
-/// the shift twice (a ScanNet room from a synthetic office's support: 24% clutter after the first
-/// correction, 76% after a second).
+/// sweep labelled with the label-shift correction (infer/label_shift.h segment_sweep applies the
+/// first sweep's estimate and estimates nothing again; a second estimate on the fused
+/// probabilities counted the shift twice: a ScanNet room from a synthetic office's support, 24%
+/// clutter after the first correction, 76% after a second).
 using HeadSweep = std::function<Segmentation(const std::function<void(int64_t, float*)>& adjust, bool again)>;
 
 /// The scan segmented by `sweep` with the head fused: one sweep when its weight is 0 or it is
