@@ -51,10 +51,16 @@ foreach(m ${PM_BASE_MODULES})
   list(APPEND PM_BASE_SOURCES ${_s})
 endforeach()
 
+# The formats module (core/formats_module.h): HDF5 block files and E57's XML section, whose libraries
+# take 14 ms to load; the programs load it on first use, so that the other commands start without them.
+set(PM_MODULE_SOURCES ${CMAKE_SOURCE_DIR}/src/pointmaml/data/block_store_hdf5.cpp ${CMAKE_SOURCE_DIR}/src/pointmaml/io/e57_xml.cpp)
+list(REMOVE_ITEM PM_BASE_SOURCES ${PM_MODULE_SOURCES})
+
 add_library(pointmaml_base STATIC ${PM_BASE_SOURCES})
 target_include_directories(pointmaml_base PUBLIC ${CMAKE_SOURCE_DIR}/src ${LZF_INCLUDE_DIR} ${NANOFLANN_INCLUDE_DIR})
-target_include_directories(pointmaml_base SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(pointmaml_base PUBLIC fmt::fmt nlohmann_json::nlohmann_json PNG::PNG ZLIB::ZLIB ${HDF5_C_LIBRARIES} ${LZF_LIBRARY} LibXml2::LibXml2 Threads::Threads)
+target_link_libraries(pointmaml_base PUBLIC fmt::fmt nlohmann_json::nlohmann_json PNG::PNG ZLIB::ZLIB ${LZF_LIBRARY} Threads::Threads ${CMAKE_DL_LIBS})
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/pointmaml/core/formats_module.cpp PROPERTIES
+  COMPILE_DEFINITIONS POINTMAML_MODULE_BUILD_DIR="${CMAKE_BINARY_DIR}")
 target_link_libraries(pointmaml_base PRIVATE Eigen3::Eigen)
 target_compile_options(pointmaml_base PRIVATE ${PM_WARNINGS})
 target_compile_definitions(pointmaml_base PUBLIC POINTMAML_VERSION="${PROJECT_VERSION}")
@@ -70,6 +76,15 @@ if(NOT _pm_delim EQUAL -1)
 endif()
 configure_file(${CMAKE_SOURCE_DIR}/cmake/areas_json.cpp.in ${CMAKE_BINARY_DIR}/generated/areas_json.cpp @ONLY)
 target_sources(pointmaml_base PRIVATE ${CMAKE_BINARY_DIR}/generated/areas_json.cpp)
+
+# Built beside the programs (where they look for it first); its copy of pointmaml_base is hidden.
+add_library(pointmaml_formats MODULE ${PM_MODULE_SOURCES})
+set_target_properties(pointmaml_formats PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                                                   CXX_VISIBILITY_PRESET hidden)
+target_include_directories(pointmaml_formats SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(pointmaml_formats PRIVATE pointmaml_base ${HDF5_C_LIBRARIES} LibXml2::LibXml2)
+target_link_options(pointmaml_formats PRIVATE -Wl,--exclude-libs,ALL)
+target_compile_options(pointmaml_formats PRIVATE ${PM_WARNINGS})
 
 if(POINTMAML_TORCH)
   find_package(Torch REQUIRED)
@@ -202,6 +217,9 @@ if(POINTMAML_TESTS)
   endforeach()
   add_executable(base_tests ${PM_BASE_TESTS} ${CMAKE_SOURCE_DIR}/tests/test_main.cpp)
   target_link_libraries(base_tests PRIVATE pointmaml_base GTest::gtest GTest::gmock)
+  # The block store's tests write PointNet's files with HDF5 itself.
+  target_include_directories(base_tests SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(base_tests PRIVATE ${HDF5_C_LIBRARIES})
   target_include_directories(base_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(base_tests PRIVATE PM_SHARED_DIR="${POINTMAML_SHARED_DIR}"
     PM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PM_CLI="$<TARGET_FILE:pointmaml_main>")
@@ -244,3 +262,10 @@ include(cmake/web.cmake)
 
 # import pointmaml (python/): the pybind11 module over pointmaml and pointmaml_base, and its tests.
 include(cmake/python.cmake)
+
+# Whatever links pointmaml_base loads the formats module at run time: build it with them.
+foreach(_t pointmaml_main pointmaml_cli base_tests torch_tests micro_bench pointmaml_python)
+  if(TARGET ${_t})
+    add_dependencies(${_t} pointmaml_formats)
+  endif()
+endforeach()

@@ -333,18 +333,20 @@ void write_npy_cloud(const std::string& path, const Room& room, BackgroundCommit
     out.write(header.data(), static_cast<std::streamsize>(header.size()));
     // Interleaved in slices, so that a 10^7-point room needs no second copy in memory.
     const int64_t kSlice = 1 << 16;
-    std::vector<float> buf;
+    // Every value of a row is written below (rgb 0 where the cloud has none), so the slice is not
+    // cleared first.
+    std::vector<float> buf(static_cast<size_t>(std::min(n, kSlice) * cols));
     for (int64_t b = 0; b < n; b += kSlice) {
       const int64_t e = std::min(n, b + kSlice);
-      buf.assign(static_cast<size_t>((e - b) * cols), 0.0f);
+      buf.resize(static_cast<size_t>((e - b) * cols));
       for (int64_t i = b; i < e; ++i) {
         float* row = buf.data() + (i - b) * cols;
         const size_t k = static_cast<size_t>(i);
         row[0] = room.xyz[3 * k];
         row[1] = room.xyz[3 * k + 1];
         row[2] = room.xyz[3 * k + 2];
-        if (cols >= 6 && room.has_rgb())
-          for (int c = 0; c < 3; ++c) row[3 + c] = room.rgb[3 * k + static_cast<size_t>(c)];
+        if (cols >= 6)
+          for (int c = 0; c < 3; ++c) row[3 + c] = room.has_rgb() ? room.rgb[3 * k + static_cast<size_t>(c)] : 0.0f;
         if (cols == 7) row[6] = static_cast<float>(room.label[k]);
       }
       out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
