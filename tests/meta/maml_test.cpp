@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <torch/csrc/autograd/autograd.h>
 
+#include "gradients.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/meta/adapt.h"
 #include "pointmaml/model/gemm.h"
@@ -118,7 +119,7 @@ TEST(Maml, FirstOrderEqualsTheQueryGradientAtTheAdaptedWeights) {
       inner_loop(theta.clone_leaves(), Params(), o, m, ts[0].support, 2, InnerGraph::kDetach, InnerDropout::kOff)
           .clone_leaves();
   const auto direct =
-      torch::autograd::grad({segmentation_loss(forward(phi, o, ts[0].query.x), ts[0].query.y)}, phi.tensors());
+      pointmaml::testing::gradients(segmentation_loss(forward(phi, o, ts[0].query.x), ts[0].query.y), phi.tensors());
   for (size_t k = 0; k < direct.size(); ++k) EXPECT_LT((direct[k] - g.theta[k]).abs().max().item<double>(), 1e-10);
 }
 
@@ -130,8 +131,8 @@ TEST(Maml, ZeroInnerRateGivesThePlainQueryGradient) {
   const Params theta = leaves_double(init_pointnet(o, 5));
   const auto ts = tasks(1, at::kDouble);
   const MetaGradient g = meta_gradient(theta, Params(), o, m, ts);
-  const auto plain =
-      torch::autograd::grad({segmentation_loss(forward(theta, o, ts[0].query.x), ts[0].query.y)}, theta.tensors());
+  const auto plain = pointmaml::testing::gradients(segmentation_loss(forward(theta, o, ts[0].query.x), ts[0].query.y),
+                                                   theta.tensors());
   for (size_t k = 0; k < plain.size(); ++k) EXPECT_LT((plain[k] - g.theta[k]).abs().max().item<double>(), 1e-10);
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <torch/csrc/autograd/autograd.h>
 
+#include "gradients.h"
 #include "pointmaml/core/check.h"
 
 using namespace pointmaml;
@@ -74,7 +75,7 @@ TEST(PointNet, GradientMatchesFiniteDifferencesInDouble) {
     const at::Tensor x = at::rand({2, 6, 9}, at::kDouble);
     const at::Tensor y = at::randint(0, 3, {2, 6}, at::kLong);
     auto loss_of = [&](const Params& q) { return segmentation_loss(forward(q, o, x), y); };
-    const auto g = torch::autograd::grad({loss_of(p)}, p.tensors());
+    const auto g = pointmaml::testing::gradients(loss_of(p), p.tensors());
     const double eps = 1e-6;
     for (const std::string name : {"point.0.weight", "fc1.bias", "seg1.weight", "head.weight"}) {
       const size_t k = static_cast<size_t>(std::find(p.names().begin(), p.names().end(), name) - p.names().begin());
@@ -112,4 +113,40 @@ TEST(PointNet, RunningStatisticsAreUpdatedAndUsed) {
   const at::Tensor both = forward(p, o, x, e).logits;
   const at::Tensor one = forward(p, o, x.narrow(0, 0, 1), e).logits;
   EXPECT_LT((both.narrow(0, 0, 1) - one).abs().max().item<double>(), 1e-5);
+}
+
+// A linear layer's bias before batch norm over the batch's statistics cancels (model/pointnet.cpp
+// skips it there); the pass that updates running statistics adds it. Both normalise with this
+// batch's statistics, so with the biases set far from zero their logits and gradients still agree.
+TEST(PointNet, BiasesBeforeBatchStatisticsNormsChangeNothing) {
+  for (bool tnet : {false, true}) {
+    const auto o = tiny(3, tnet);
+    const Params init = init_pointnet(o, 4);
+    std::vector<at::Tensor> t;
+    for (size_t k = 0; k < init.tensors().size(); ++k) {
+      const bool bias = init.names()[k].size() > 5 && init.names()[k].substr(init.names()[k].size() - 5) == ".bias";
+      t.push_back(bias ? init.tensors()[k] + 3.0 * at::randn_like(init.tensors()[k]) : init.tensors()[k]);
+    }
+    const Params p = to_double(init.with_tensors(t));
+    const at::Tensor x = at::rand({4, 16, 9}, at::kDouble), y = at::randint(0, 3, {4, 16}, at::kLong);
+    ForwardOptions skipping;  // batch statistics, nothing read or written
+    const Params stats = init_running_stats(p, o);
+    std::vector<at::Tensor> st;
+    for (const auto& v : stats.tensors()) st.push_back(v.to(at::kDouble));
+    Params running = stats.with_tensors(st);
+    ForwardOptions adding;
+    adding.running = &running;
+    adding.update_running = true;
+    const ForwardResult a = forward(p, o, x, skipping), b = forward(p, o, x, adding);
+    EXPECT_LT((a.logits - b.logits).abs().max().item<double>(), 1e-9) << "tnet " << tnet;
+    const auto ga = torch::autograd::grad({segmentation_loss(a, y)}, {p["point.1.weight"]});
+    const auto gb = torch::autograd::grad({segmentation_loss(b, y)}, {p["point.1.weight"]});
+    EXPECT_LT((ga[0] - gb[0]).abs().max().item<double>(), 1e-9 * (1 + gb[0].abs().max().item<double>()));
+    // The bias of the head (no norm after it) still counts.
+    std::vector<at::Tensor> moved = p.tensors();
+    const size_t head =
+        static_cast<size_t>(std::find(p.names().begin(), p.names().end(), "head.bias") - p.names().begin());
+    moved[head] = moved[head] + 1.0;
+    EXPECT_GT((forward(p.with_tensors(moved), o, x, skipping).logits - a.logits).abs().max().item<double>(), 0.5);
+  }
 }

@@ -94,9 +94,20 @@ at::Tensor normalize_relu(const at::Tensor& h, const Params& p, const PointNetOp
   return batch_norm_relu(h, p[name + ".weight"], p[name + ".bias"], rm, rv, f.momentum, 1e-5);
 }
 
+// Whether batch norm over this batch's statistics follows: it subtracts each channel's mean, so a
+// bias added before it cancels exactly (its gradient is zero) and is not added. Kept where running
+// statistics are read or written, which hold the biased means.
+bool bias_cancels(const PointNetOptions& o, const ForwardOptions& f) {
+  return o.norm == Norm::kBatch && !f.use_running_stats && !f.update_running;
+}
+
 at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& lin,
                  const std::string& norm, const ForwardOptions& f, int64_t blocks, bool bf16 = false) {
-  return normalize_relu(linear(h, p, lin, bf16), p, o, norm, f, blocks);
+  // The linear layer's bias costs an addition over every row and a reduction in each backward.
+  const at::Tensor z = bias_cancels(o, f) ? (!bf16 && !fast_gemm_enabled() ? at::mm(h, p[lin + ".weight"].t())
+                                                                           : mm(h, p[lin + ".weight"], bf16))
+                                          : linear(h, p, lin, bf16);
+  return normalize_relu(z, p, o, norm, f, blocks);
 }
 
 // T-Net: rows [B·P, k] → transform [B, k, k] (identity at initialisation).
