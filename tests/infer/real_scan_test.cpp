@@ -83,7 +83,7 @@ TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) 
   // This fast configuration, this machine (2026-12-22): suggested 0.247 vs 0.203, random 0.241 vs
   // 0.178; one draw moves by ±0.03 with the rounding of the arithmetic (a bias left out before a
   // batch norm, exact in real numbers, moved the suggested draw 0.240 → 0.247 and PointNet's 0.177
-  // → 0.203), so the test reads the mean over the three draws.
+  // → 0.203), so the test reads the mean over the four draws (two seeds, suggested and random blocks).
   std::map<std::string, double> mean_of_draws;
   for (const std::string mode : {"normalized", "pointnet"}) {
     const SiteEvalResult r = evaluate_site(tiny_prior(mode), target, &support, o, at::Device(at::kCPU));
@@ -95,7 +95,7 @@ TEST(RealScan, BlockLocalFeaturesTransferBetweenForestPlotsWherePointNetsDoNot) 
       if (row.model != "scratch") continue;
       for (double v : row.miou) sum += v, ++n;
     }
-    ASSERT_EQ(n, 3);
+    ASSERT_EQ(n, 4);
     mean_of_draws[mode] = sum / n;
   }
   std::printf("scratch mIoU, mean of the suggested and random draws: block-local %.3f, PointNet's %.3f\n",

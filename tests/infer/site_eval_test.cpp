@@ -37,7 +37,7 @@ TEST(SiteEval, SupportFromTheScoredScanLeavesItsBlocksUnscored) {
   room.class_names = {"ceiling", "floor"};
   const SiteEvalOptions o = options();
   const SiteEvalResult r = evaluate_site(tiny_prior(), room, nullptr, o, at::Device(at::kCPU));
-  // The same picks again (the suggested blocks once, then one random pick per draw): their points.
+  // The same picks again (per draw, its seed's suggested blocks and a random pick): their points.
   BlockOptions bo;
   bo.points = 64;
   bo.block_size = 1.0;
@@ -46,12 +46,11 @@ TEST(SiteEval, SupportFromTheScoredScanLeavesItsBlocksUnscored) {
   int64_t expected = 0;
   for (int d = 0; d < o.draws; ++d)
     for (BlockPick pick : {BlockPick::kSuggest, BlockPick::kRandom}) {
-      if (pick == BlockPick::kSuggest && d > 0) continue;
       const std::vector<uint8_t> mask =
           support_point_mask(room, select_support_blocks(room, bo, o.shots, {}, o.seed + d, pick, kTypeCoverageWeight));
       expected += std::count(mask.begin(), mask.end(), uint8_t{1});
     }
-  EXPECT_GT(expected, room.size());  // 2 of 4 blocks per pick, 3 picks
+  EXPECT_GT(expected, room.size());  // 2 of 4 blocks per pick, 4 picks
   EXPECT_EQ(r.unscored_points, expected);
   EXPECT_EQ(r.scored_points, room.size());  // the whole scan is segmented
   EXPECT_NE(site_eval_table(r, "t").find("segmented but not scored"), std::string::npos);

@@ -73,7 +73,8 @@ void run(Opts o) {
   o.eval.head_weight = parse_head_weight(o.head_weight);
   o.eval.segment.progress = false;
   std::printf(
-      "site-eval: %d shots, %d random draws + the suggested blocks, %d steps%s, %d self-training round(s) (%s)\n",
+      "site-eval: %d shots, %d draws (seeds) of random blocks and of the suggested blocks, %d steps%s, %d "
+      "self-training round(s) (%s)\n",
       o.eval.shots, o.eval.draws, o.eval.recipe.steps, o.eval.recipe.balance ? ", class-balanced" : "",
       o.eval.self_train.rounds, r.source.c_str());
   const SiteEvalResult res = evaluate_site(prior, scan, o.support.empty() ? nullptr : &support, o.eval, device);
@@ -140,7 +141,8 @@ void setup(CLI::App& app) {
   app.add_option("--label-column", o->read.label_column, "text scans: 0-based label column")->capture_default_str();
   app.add_flag("--mosd-two-class", o->read.mosd_two_class, "pcd: mOSD labels to table / object");
   app.add_option("--shots", o->eval.shots, "support blocks per draw")->capture_default_str();
-  app.add_option("--draws", o->eval.draws, "random support draws")->capture_default_str();
+  app.add_option("--draws", o->eval.draws, "support draws (seeds): random blocks and the suggested blocks, each")
+      ->capture_default_str();
   app.add_option("--square", o->eval.square,
                  "checkerboard square (m); 0: the support from the whole scan, its blocks' points not scored (as "
                  "--support-scan SCAN)")

@@ -186,7 +186,6 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   for (int d = 0; d < o.draws; ++d) {
     const uint64_t seed = o.seed + static_cast<uint64_t>(d);
     for (BlockPick pick : {BlockPick::kSuggest, BlockPick::kRandom}) {
-      if (pick == BlockPick::kSuggest && d > 0) continue;  // deterministic: one draw
       const BlockSet blocks = select_support_blocks(support, bo, o.shots, {}, seed, pick, type_weight);
       std::vector<uint8_t> unscored;
       if (self_support) {

@@ -19,7 +19,7 @@ namespace pointmaml {
 
 struct SiteEvalOptions {
   int shots = 5;
-  int draws = 5;                              // random support draws (suggested blocks are one deterministic draw)
+  int draws = 5;                              // draws (seeds): random blocks each, and the suggested ones
   double square = 2.0;                        // checkerboard square (m); 0: no checkerboard (below)
   AdaptOptions recipe;                        // the adaptation (default: the checkpoint's recipe, set by the caller)
   SelfTrainOptions self_train;                // transductive rounds on the scored scan (its labels unread)
