@@ -3,7 +3,8 @@
 # ../shared/data, the prior against a model trained from scratch on the same blocks with the same
 # recipe, suggested against random blocks, over support draws (pointmaml site-eval); each scan
 # with the adaptation variants VARIANTS (default: plain, balanced, balanced+self-train; also self-train, support-stats,
-# no-label-shift, no-head, untransduced: neither label shift nor descriptor head, the plain baseline).
+# no-label-shift, no-head, single (one network, no ensemble), untransduced: one network, neither label shift nor descriptor
+# head, the plain baseline).
 #   bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]
 set -euo pipefail
 BUILD=${1:?usage: bench/real_scans.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [VARIANTS]}
@@ -27,8 +28,9 @@ for variant in $VARIANTS; do
     support-stats) flags="--balance off --self-train 0 --norm-stats support" ;;
     no-label-shift) flags="--balance off --self-train 0 --label-shift off" ;;
     no-head) flags="--balance off --self-train 0 --head-weight 0" ;;
-    untransduced) flags="--balance off --self-train 0 --head-weight 0 --label-shift off" ;;
-    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train, self-train, support-stats, no-label-shift, no-head, untransduced)" >&2; exit 2 ;;
+    untransduced) flags="--balance off --self-train 0 --head-weight 0 --label-shift off --ensemble 1" ;;
+    single) flags="--balance off --self-train 0 --ensemble 1" ;;
+    *) echo "real_scans.sh: unknown variant $variant (plain, balanced, balanced+self-train, self-train, support-stats, no-label-shift, no-head, single, untransduced)" >&2; exit 2 ;;
   esac
   dir="$OUT/$variant"
   mkdir -p "$dir"

@@ -373,11 +373,12 @@ void bind_model(py::module_& m) {
          int pseudo_blocks, uint64_t seed, const py::object& block_size, const py::object& stride,
          const py::object& points, int batch, const std::string& precision, double max_memory_gb,
          const std::string& features, const std::string& norm_stats, const py::object& label_shift,
-         const py::object& head_weight, bool progress, const std::string& device) {
+         const py::object& head_weight, int ensemble, bool progress, const std::string& device) {
         const at::Device dev = parse_device(device);
         Cloud storage;
         const Room& room = room_of(cloud, storage);
         PM_CHECK(room.size() > 0, "segment: expected points to segment, got none");
+        PM_CHECK(ensemble >= 1, "segment: expected an ensemble of at least 1 network, got ", ensemble);
         PM_CHECK(!scratch || !support.is_none(), "segment --scratch: expected --support (the blocks to train on)");
         const double requested_head = head_weight.is_none() ? kHeadWeightAuto
                                       : py::isinstance<py::str>(head_weight)
@@ -426,6 +427,12 @@ void bind_model(py::module_& m) {
               ck = self_train(plan->model, adapted, plan->blocks, room, unscored, plan->adapt, st, o, seed, dev).model;
             }
           }
+          // The ensemble's other networks (as `segment --ensemble`).
+          std::vector<Params> others;
+          if (plan)
+            for (const Checkpoint& c : adapt_others(plan->model, plan->blocks, plan->adapt, seed, ensemble, dev))
+              others.push_back(c.params().to(dev));
+          for (const Params& p : others) o.ensemble.push_back(&p);
           // The descriptor head of the support's points (as `segment --head-weight`, auto unless given).
           SegmentHead head;
           if (plan)
@@ -474,12 +481,13 @@ void bind_model(py::module_& m) {
       py::arg("seed") = 0, py::arg("block_size") = py::none(), py::arg("stride") = py::none(),
       py::arg("points") = py::none(), py::arg("batch") = SegmentOptions{}.batch, py::arg("precision") = "auto",
       py::arg("max_memory_gb") = 0.0, py::arg("features") = "auto", py::arg("norm_stats") = "scan",
-      py::arg("label_shift") = py::none(), py::arg("head_weight") = py::none(), py::arg("progress") = false,
-      py::arg("device") = "auto",
+      py::arg("label_shift") = py::none(), py::arg("head_weight") = py::none(),
+      py::arg("ensemble") = kEnsembleByDefault, py::arg("progress") = false, py::arg("device") = "auto",
       "`pointmaml segment`: optionally adapt on a support (as `adapt`), then label every point of the cloud (a Cloud "
       "or a path). Labels index `classes` (the scan's, else the support's, else S3DIS's 13), as NAME.labels.npy; "
       "`metrics` when the cloud has labels (support points of the scan itself left out). head_weight: 'auto' (None), "
-      "or 0..1, as --head-weight.");
+      "or 0..1, as --head-weight. ensemble: networks adapted on the support from different seeds, their "
+      "probabilities averaged, as --ensemble (1: one network).");
 }
 
 }  // namespace pointmaml::python

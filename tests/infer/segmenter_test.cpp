@@ -396,3 +396,47 @@ TEST(Segmenter, LabelShiftInOneSweepLabelsAsASecondSweepWould) {
   }
   EXPECT_GT(moved, 0) << "the estimated weights must move some labels";
 }
+
+// An ensemble (SegmentOptions::ensemble): every point's probabilities are the mean of its members'
+// (each batch-norm member normalised with its own statistics of the same batch of blocks), so the
+// labels are those of the averaged probabilities, not of one member.
+TEST(Segmenter, AnEnsembleAveragesItsMembersProbabilities) {
+  const Room room = test_room(1500, 21);
+  for (Norm norm : {Norm::kBatch, Norm::kGroup}) {
+    const PointNetOptions o = arch(norm);
+    const Params a = fixtures::random_pointnet(o, 31), b = fixtures::random_pointnet(o, 32);
+    SegmentOptions s = options(1.0, 1.0);
+    s.points = 256;
+    s.precision = "fp32";
+    auto probabilities = [&](const SegmentOptions& opts, const Params& first, Segmentation* seg) {
+      std::vector<std::vector<float>> seen(static_cast<size_t>(room.size()));
+      SegmentOptions with = opts;
+      with.on_point = [&](int64_t row, const float* pr) { seen[static_cast<size_t>(row)].assign(pr, pr + o.classes); };
+      *seg = segment_room(room, first, o, nullptr, with, at::kCPU);
+      return seen;
+    };
+    Segmentation sa, sb, se;
+    const auto pa = probabilities(s, a, &sa), pb = probabilities(s, b, &sb);
+    SegmentOptions both = s;
+    both.ensemble = {&b};
+    const auto pe = probabilities(both, a, &se);
+    int64_t differs_from_a = 0;
+    for (int64_t i = 0; i < room.size(); ++i) {
+      const size_t r = static_cast<size_t>(i);
+      ASSERT_EQ(pe[r].size(), static_cast<size_t>(o.classes)) << "point " << i << " not reported";
+      for (int k = 0; k < o.classes; ++k)
+        EXPECT_NEAR(pe[r][static_cast<size_t>(k)],
+                    0.5f * (pa[r][static_cast<size_t>(k)] + pb[r][static_cast<size_t>(k)]), 1e-5)
+            << "point " << i << " class " << k << " norm " << norm_name(norm);
+      EXPECT_EQ(se.label[r], std::max_element(pe[r].begin(), pe[r].end()) - pe[r].begin());
+      differs_from_a += se.label[r] != sa.label[r];
+    }
+    EXPECT_GT(differs_from_a, 0) << "two random networks should disagree somewhere";
+    // A member twice is that member.
+    SegmentOptions same = s;
+    same.ensemble = {&a};
+    Segmentation twice;
+    probabilities(same, a, &twice);
+    EXPECT_EQ(twice.label, sa.label);
+  }
+}

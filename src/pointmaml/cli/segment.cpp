@@ -36,6 +36,7 @@ struct Opts {
   SegmentOptions seg;
   std::string features = "auto";
   std::string norm_stats = "scan", label_shift, head_weight = "auto";
+  int ensemble = kEnsembleByDefault;
   bool no_render = false;
 };
 
@@ -198,6 +199,16 @@ void run(Opts o) {
   const bool same_file = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
   const std::vector<uint8_t> unscored = plan ? user_labelled(room, support, sscan, same_file) : std::vector<uint8_t>();
   if (plan) ck = adapt_model(o, *plan, room, unscored, device);
+  // The ensemble's other networks: the same start adapted on the same blocks from other seeds.
+  std::vector<Params> others;
+  if (plan && o.ensemble > 1) {
+    for (const Checkpoint& c :
+         adapt_others(plan->model, plan->blocks, plan->adapt, o.support.support.seed, o.ensemble, device))
+      others.push_back(c.params().to(device));
+    for (const Params& p : others) o.seg.ensemble.push_back(&p);
+    std::printf("ensemble: %d networks adapted on the support from different seeds, their probabilities averaged\n",
+                o.ensemble);
+  }
   SegmentHead head = plan ? descriptor_head(o, room, *plan, sscan, ck) : SegmentHead();
   const Params params = ck.params().to(device);
   Params running;
@@ -301,6 +312,11 @@ void setup(CLI::App& app) {
          "--norm-stats", o->norm_stats,
          "batch-norm statistics: scan (of blocks across the scan itself) or support (of the support it was adapted on)")
       ->capture_default_str();
+  app.add_option("--ensemble", o->ensemble,
+                 "with --support: networks adapted on the support from different seeds (dropout, points drawn from "
+                 "the blocks), their probabilities averaged; 1: one network (a third of the time)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 16));
   app.add_option("--head-weight", o->head_weight,
                  "auto | 0..1: with --support, fuse the network's probabilities with a softmax regression on point "
                  "descriptors at this weight (auto: 0.7; 0: the network alone), trained on the support's points when "

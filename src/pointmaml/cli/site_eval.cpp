@@ -172,6 +172,11 @@ void setup(CLI::App& app) {
                  "on | off: re-weigh the classes from the support's shares to the scan's (EM; as segment "
                  "--label-shift; default: on)")
       ->check(CLI::IsMember({"on", "off"}));
+  app.add_option("--ensemble", o->eval.ensemble,
+                 "networks adapted on each support from different seeds, their probabilities averaged (as segment "
+                 "--ensemble; 1: one network)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 16));
   app.add_option("--head-weight", o->head_weight,
                  "auto | 0..1: fusion weight of the descriptor head (a softmax regression on point descriptors, "
                  "trained on the support's points when the support is cut from the scored scan, else on the scored "

@@ -210,7 +210,9 @@ class Network {
  public:
   Network(const Room& room, const Grid& g, const Params& params, const PointNetOptions& arch, const Params* running,
           const SegmentOptions& o, const at::Device& device)
-      : params_(params), arch_(arch), device_(device) {
+      : arch_(arch), device_(device) {
+    members_.push_back(&params);
+    members_.insert(members_.end(), o.ensemble.begin(), o.ensemble.end());
     if (!can_fold(arch)) {
       precision_ = "fp32";
       return;
@@ -223,42 +225,51 @@ class Network {
     }
     precision_ = precision_name(prec);
     folded_ = true;
-    if (arch.norm == Norm::kNone) {
-      net_ = fold_pointnet(params, arch, nullptr, prec);
-    } else if (o.use_running_stats && running != nullptr && running->size() > 0) {
-      net_ = fold_pointnet(params, arch, running, prec);
-    } else {
-      const Params stats = scan_statistics(room, g, params, arch, o, device);
-      net_ = fold_pointnet(params, arch, &stats, prec);
+    for (const Params* member : members_) {
+      const Params& m = *member;
+      if (arch.norm == Norm::kNone) {
+        nets_.push_back(fold_pointnet(m, arch, nullptr, prec));
+      } else if (o.use_running_stats && running != nullptr && running->size() > 0 && member == &params) {
+        nets_.push_back(fold_pointnet(m, arch, running, prec));
+      } else {
+        const Params stats = scan_statistics(room, g, m, arch, o, device);
+        nets_.push_back(fold_pointnet(m, arch, &stats, prec));
+      }
     }
   }
 
   // rows: [R, 9] float on the CPU, blocks laid end to end → class probabilities [R, C] on the CPU.
   at::Tensor probabilities(const at::Tensor& rows, const std::vector<int64_t>& lengths) const {
     const at::Tensor in = rows.to(device_);
-    at::Tensor logits;
-    if (folded_) {
-      logits = folded_logits(net_, in, lengths);
-    } else {
-      std::vector<at::Tensor> parts;
-      int64_t at_row = 0;
-      for (const int64_t n : lengths) {
-        parts.push_back(
-            forward(params_, arch_, in.narrow(0, at_row, n).view({1, n, arch_.in_dim})).logits.view({n, -1}));
-        at_row += n;
+    at::Tensor sum;
+    for (size_t k = 0; k < members_.size(); ++k) {
+      at::Tensor logits;
+      if (folded_) {
+        logits = folded_logits(nets_[k], in, lengths);
+      } else {
+        std::vector<at::Tensor> parts;
+        int64_t at_row = 0;
+        for (const int64_t n : lengths) {
+          parts.push_back(
+              forward(*members_[k], arch_, in.narrow(0, at_row, n).view({1, n, arch_.in_dim})).logits.view({n, -1}));
+          at_row += n;
+        }
+        logits = at::cat(parts);
       }
-      logits = at::cat(parts);
+      const at::Tensor p = at::softmax(logits.to(at::kFloat), 1);
+      sum = sum.defined() ? sum + p : p;
     }
-    return at::softmax(logits, 1).to(at::kCPU).contiguous();
+    if (members_.size() > 1) sum = sum / static_cast<double>(members_.size());
+    return sum.to(at::kCPU).contiguous();
   }
   const std::string& precision() const { return precision_; }
 
  private:
-  const Params& params_;
+  std::vector<const Params*> members_;  // the network, then the ensemble's others
   const PointNetOptions& arch_;
   at::Device device_;
   bool folded_ = false;
-  FoldedPointNet net_;
+  std::vector<FoldedPointNet> nets_;  // one per member
   std::string precision_;
 };
 

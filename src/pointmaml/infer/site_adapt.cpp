@@ -144,6 +144,15 @@ Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const
   return adapt_on_current_stream(model, support, opts, seed, device);
 }
 
+uint64_t ensemble_seed(uint64_t seed, int k) { return seed + 1000003ULL * static_cast<uint64_t>(k); }
+
+std::vector<Checkpoint> adapt_others(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
+                                     uint64_t seed, int members, const at::Device& device) {
+  std::vector<Checkpoint> out;
+  for (int k = 1; k < members; ++k) out.push_back(adapt_to_site(model, support, opts, ensemble_seed(seed, k), device));
+  return out;
+}
+
 NormStats parse_norm_stats(const std::string& name) {
   if (name == "scan") return NormStats::kScan;
   if (name == "support") return NormStats::kSupport;

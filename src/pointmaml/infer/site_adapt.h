@@ -34,6 +34,21 @@ BlockSet select_support_blocks(const Room& room, const BlockOptions& blocks, int
 Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts, uint64_t seed,
                          const at::Device& device);
 
+/// `segment --support` adapts this many networks on the support, from different seeds (dropout
+/// masks, points drawn from the blocks), and averages their probabilities (SegmentOptions::ensemble)
+/// unless --ensemble says otherwise: one adaptation's seed moved a suggested draw by up to ±5 mIoU
+/// points; measured on the real scans (README "Real scans").
+constexpr int kEnsembleByDefault = 3;
+
+/// The seed of the ensemble's k-th network (k = 0: `seed` itself).
+uint64_t ensemble_seed(uint64_t seed, int k);
+
+/// The ensemble's other networks: `model` adapted on `support` with `opts` from ensemble_seed(seed,
+/// k), k = 1 .. members − 1 (none for members <= 1); adapt_to_site(model, support, opts, seed) is
+/// the first.
+std::vector<Checkpoint> adapt_others(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
+                                     uint64_t seed, int members, const at::Device& device);
+
 /// Which statistics a batch-norm model normalises with when it segments a scan: those of blocks
 /// drawn across the scan itself (transductive, the segmenter's way) or those of the support it was
 /// adapted on (stored in the adapted checkpoint as "support_stats"). Measured on the real scans

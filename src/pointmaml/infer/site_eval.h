@@ -28,6 +28,7 @@ struct SiteEvalOptions {
   SegmentOptions segment;                     // points <= 0: the prior's points per block
   double block_size = 0;                      // m; 0: the prior's, grown for a sparse support (block_size_for_density)
   double head_weight = kHeadWeightByDefault;  // descriptor head's fusion weight (infer/site_head.h); 0: none, < 0: auto
+  int ensemble = kEnsembleByDefault;          // networks adapted per model and draw, probabilities averaged
   uint64_t seed = 0;
 };
 
