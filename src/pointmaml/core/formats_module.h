@@ -5,6 +5,11 @@
 // (io/e57_xml.h: libxml2, 2.5 ms). The programs do not link those libraries; the module is loaded
 // the first time a block file or an E57 file is read or written, so every other command starts
 // without them (README "Benchmarks", start-up).
+#include <exception>
+#include <string>
+
+#include "pointmaml/core/check.h"
+
 namespace pointmaml {
 
 /// The address of the module's `symbol`, the module loaded on first use (thread-safe). Looked for in
@@ -15,5 +20,33 @@ void* formats_module_symbol(const char* symbol);
 
 /// Bumped when an interface of the module changes: a module from another build is refused.
 constexpr int kFormatsModuleAbi = 1;
+
+/// The module's table of functions that `entry` (an extern "C" function returning a pointer to
+/// it) gives, loaded once; Error when its `abi` is not kFormatsModuleAbi.
+template <typename Table>
+const Table& formats_module_table(const char* entry) {
+  static const Table* table = [entry] {
+    using Entry = const Table* (*)();
+    const Table* t = reinterpret_cast<Entry>(formats_module_symbol(entry))();
+    PM_CHECK(t->abi == kFormatsModuleAbi, "pointmaml: its formats module has interface ", t->abi, ", expected ",
+             kFormatsModuleAbi, " (a module from another build beside the program?)");
+    return t;
+  }();
+  return *table;
+}
+
+/// Inside the module: what `f` throws, as a message ("": nothing), so that no exception crosses
+/// the module's boundary.
+template <typename F>
+std::string message_of(F&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what()[0] != '\0' ? e.what() : "unknown error";
+  } catch (...) {
+    return "unknown error";
+  }
+  return {};
+}
 
 }  // namespace pointmaml

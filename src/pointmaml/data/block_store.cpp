@@ -9,16 +9,7 @@ namespace pointmaml {
 namespace {
 
 // The HDF5 code, in the formats module (loaded on first use).
-const BlockStoreHdf5& hdf5() {
-  static const BlockStoreHdf5* table = [] {
-    using Entry = const BlockStoreHdf5* (*)();
-    const auto* t = reinterpret_cast<Entry>(formats_module_symbol("pointmaml_block_store_hdf5"))();
-    PM_CHECK(t->abi == kFormatsModuleAbi, "pointmaml: its formats module has interface ", t->abi, ", expected ",
-             kFormatsModuleAbi, " (a module from another build beside the program?)");
-    return t;
-  }();
-  return *table;
-}
+const BlockStoreHdf5& hdf5() { return formats_module_table<BlockStoreHdf5>("pointmaml_block_store_hdf5"); }
 
 }  // namespace
 

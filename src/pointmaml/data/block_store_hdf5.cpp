@@ -501,19 +501,6 @@ void read_blocks(const std::string& path, BlockSet& out) {
   read_sampling(f, path, dims[0], dims[1], out);
 }
 
-// What f throws, as a message ("": nothing): no exception crosses the module's boundary.
-template <typename F>
-std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what()[0] != '\0' ? e.what() : "unknown error";
-  } catch (...) {
-    return "unknown error";
-  }
-  return {};
-}
-
 }  // namespace
 }  // namespace pointmaml
 

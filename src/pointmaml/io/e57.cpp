@@ -21,16 +21,7 @@ namespace {
 
 constexpr size_t kHeaderBytes = 48, kSectionHeader = 32, kPacketHeader = 6;
 // The XML section's parser, in the formats module (loaded on first use).
-const E57Xml& e57_xml() {
-  static const E57Xml* table = [] {
-    using Entry = const E57Xml* (*)();
-    const auto* t = reinterpret_cast<Entry>(formats_module_symbol("pointmaml_e57_xml"))();
-    PM_CHECK(t->abi == kFormatsModuleAbi, "pointmaml: its formats module has interface ", t->abi, ", expected ",
-             kFormatsModuleAbi, " (a module from another build beside the program?)");
-    return t;
-  }();
-  return *table;
-}
+const E57Xml& e57_xml() { return formats_module_table<E57Xml>("pointmaml_e57_xml"); }
 
 constexpr uint64_t kMaxZeroBitRecords = uint64_t{1} << 20;  // records a scan of 0-bit fields may claim
 

@@ -166,19 +166,6 @@ void parse_xml(const uint8_t* xml, uint64_t bytes, const std::string& path, E57I
   xmlFreeDoc(doc);
 }
 
-// What f throws, as a message ("": nothing): no exception crosses the module's boundary.
-template <typename F>
-std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what()[0] != '\0' ? e.what() : "unknown error";
-  } catch (...) {
-    return "unknown error";
-  }
-  return {};
-}
-
 }  // namespace
 }  // namespace pointmaml
 
