@@ -78,6 +78,13 @@ configure_file(${CMAKE_SOURCE_DIR}/cmake/areas_json.cpp.in ${CMAKE_BINARY_DIR}/g
 target_sources(pointmaml_base PRIVATE ${CMAKE_BINARY_DIR}/generated/areas_json.cpp)
 
 # Built beside the programs (where they look for it first); its copy of pointmaml_base is hidden.
+# Fuzz builds link it into the programs instead (libFuzzer's coverage hooks live in the program).
+option(POINTMAML_FORMATS_MODULE "HDF5 block files and E57's XML in a module loaded on first use" ON)
+if(POINTMAML_FUZZ)
+  set(POINTMAML_FORMATS_MODULE OFF)
+endif()
+if(POINTMAML_FORMATS_MODULE)
+set_target_properties(pointmaml_base PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into a shared module
 add_library(pointmaml_formats MODULE ${PM_MODULE_SOURCES})
 set_target_properties(pointmaml_formats PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
                                                    CXX_VISIBILITY_PRESET hidden)
@@ -85,6 +92,12 @@ target_include_directories(pointmaml_formats SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS}
 target_link_libraries(pointmaml_formats PRIVATE pointmaml_base ${HDF5_C_LIBRARIES} LibXml2::LibXml2)
 target_link_options(pointmaml_formats PRIVATE -Wl,--exclude-libs,ALL)
 target_compile_options(pointmaml_formats PRIVATE ${PM_WARNINGS})
+else()
+  target_sources(pointmaml_base PRIVATE ${PM_MODULE_SOURCES})
+  target_compile_definitions(pointmaml_base PUBLIC POINTMAML_FORMATS_BUILT_IN)
+  target_include_directories(pointmaml_base SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(pointmaml_base PUBLIC ${HDF5_C_LIBRARIES} LibXml2::LibXml2)
+endif()
 
 if(POINTMAML_TORCH)
   find_package(Torch REQUIRED)
@@ -265,7 +278,7 @@ include(cmake/python.cmake)
 
 # Whatever links pointmaml_base loads the formats module at run time: build it with them.
 foreach(_t pointmaml_main pointmaml_cli base_tests torch_tests micro_bench pointmaml_python)
-  if(TARGET ${_t})
+  if(TARGET ${_t} AND TARGET pointmaml_formats)
     add_dependencies(${_t} pointmaml_formats)
   endif()
 endforeach()

@@ -31,6 +31,14 @@ foreach(f ${PM_PY_FILES})
                      DEPENDS ${f} VERBATIM)
   list(APPEND PM_PY_COPIES ${PM_PY_OUT}/${_name})
 endforeach()
+# The formats module beside the Python module too (core/formats_module.h looks beside the shared
+# object that holds its loader), so that a copied build/python finds it.
+if(TARGET pointmaml_formats)
+  add_custom_command(OUTPUT ${PM_PY_OUT}/libpointmaml_formats.so
+                     COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:pointmaml_formats> ${PM_PY_OUT}/libpointmaml_formats.so
+                     DEPENDS pointmaml_formats VERBATIM)
+  list(APPEND PM_PY_COPIES ${PM_PY_OUT}/libpointmaml_formats.so)
+endif()
 add_custom_target(pointmaml_python_files ALL DEPENDS ${PM_PY_COPIES})
 add_dependencies(pointmaml_python pointmaml_python_files)
 

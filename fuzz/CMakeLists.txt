@@ -11,14 +11,12 @@ endif()
 # The library under test gets coverage instrumentation too, or libFuzzer would see only the
 # harness's own few branches.
 target_compile_options(pointmaml_base PRIVATE -fsanitize=fuzzer-no-link)
-target_compile_options(pointmaml_formats PRIVATE -fsanitize=fuzzer-no-link)
 
 file(GLOB PM_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_fuzz.cpp)
 foreach(src ${PM_FUZZ_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE pointmaml_base)
-  add_dependencies(${name} pointmaml_formats)  # loaded at run time (core/formats_module.h)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${PM_WARNINGS} -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)

@@ -378,7 +378,7 @@ void bind_model(py::module_& m) {
         Cloud storage;
         const Room& room = room_of(cloud, storage);
         PM_CHECK(room.size() > 0, "segment: expected points to segment, got none");
-        PM_CHECK(ensemble >= 1, "segment: expected an ensemble of at least 1 network, got ", ensemble);
+        PM_CHECK(ensemble >= 1 && ensemble <= 16, "segment: expected an ensemble of 1 to 16 networks, got ", ensemble);
         PM_CHECK(!scratch || !support.is_none(), "segment --scratch: expected --support (the blocks to train on)");
         const double requested_head = head_weight.is_none() ? kHeadWeightAuto
                                       : py::isinstance<py::str>(head_weight)
@@ -428,11 +428,11 @@ void bind_model(py::module_& m) {
             }
           }
           // The ensemble's other networks (as `segment --ensemble`).
-          std::vector<Params> others;
+          EnsembleMembers others;
           if (plan)
-            for (const Checkpoint& c : adapt_others(plan->model, plan->blocks, plan->adapt, seed, ensemble, dev))
-              others.push_back(c.params().to(dev));
-          for (const Params& p : others) o.ensemble.push_back(&p);
+            others = ensemble_members(plan->model, plan->blocks, plan->adapt, seed, ensemble,
+                                      parse_norm_stats(norm_stats), dev);
+          others.add_to(o);
           // The descriptor head of the support's points (as `segment --head-weight`, auto unless given).
           SegmentHead head;
           if (plan)

@@ -418,7 +418,7 @@ TEST(Segmenter, AnEnsembleAveragesItsMembersProbabilities) {
     Segmentation sa, sb, se;
     const auto pa = probabilities(s, a, &sa), pb = probabilities(s, b, &sb);
     SegmentOptions both = s;
-    both.ensemble = {&b};
+    both.ensemble = {{&b, nullptr}};
     const auto pe = probabilities(both, a, &se);
     int64_t differs_from_a = 0;
     for (int64_t i = 0; i < room.size(); ++i) {
@@ -434,7 +434,7 @@ TEST(Segmenter, AnEnsembleAveragesItsMembersProbabilities) {
     EXPECT_GT(differs_from_a, 0) << "two random networks should disagree somewhere";
     // A member twice is that member.
     SegmentOptions same = s;
-    same.ensemble = {&a};
+    same.ensemble = {{&a, nullptr}};
     Segmentation twice;
     probabilities(same, a, &twice);
     EXPECT_EQ(twice.label, sa.label);

@@ -200,14 +200,13 @@ void run(Opts o) {
   const std::vector<uint8_t> unscored = plan ? user_labelled(room, support, sscan, same_file) : std::vector<uint8_t>();
   if (plan) ck = adapt_model(o, *plan, room, unscored, device);
   // The ensemble's other networks: the same start adapted on the same blocks from other seeds.
-  std::vector<Params> others;
+  EnsembleMembers others;
   if (plan && o.ensemble > 1) {
-    for (const Checkpoint& c :
-         adapt_others(plan->model, plan->blocks, plan->adapt, o.support.support.seed, o.ensemble, device))
-      others.push_back(c.params().to(device));
-    for (const Params& p : others) o.seg.ensemble.push_back(&p);
-    std::printf("ensemble: %d networks adapted on the support from different seeds, their probabilities averaged\n",
-                o.ensemble);
+    others = ensemble_members(plan->model, plan->blocks, plan->adapt, o.support.support.seed, o.ensemble,
+                              parse_norm_stats(o.norm_stats), device);
+    others.add_to(o.seg);
+    std::printf("ensemble: %d networks adapted on the support from different seeds, their probabilities averaged%s\n",
+                o.ensemble, o.support.self_train.rounds > 0 ? " (the first one self-trained)" : "");
   }
   SegmentHead head = plan ? descriptor_head(o, room, *plan, sscan, ck) : SegmentHead();
   const Params params = ck.params().to(device);
@@ -257,6 +256,7 @@ void run(Opts o) {
   if (las) write_las_labels(o.input, stem + ".labels.las", out.label);
   Json summary = summary_json(o.input, room, s, space, ck);
   summary["head_weight"] = head.weight;
+  summary["ensemble"] = 1 + static_cast<int>(o.seg.ensemble.size());  // networks whose probabilities were averaged
   if (!o.no_render) {
     RenderOptions r;
     r.color = ColorMode::kPred;
@@ -314,7 +314,8 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--ensemble", o->ensemble,
                  "with --support: networks adapted on the support from different seeds (dropout, points drawn from "
-                 "the blocks), their probabilities averaged; 1: one network (a third of the time)")
+                 "the blocks), their probabilities averaged (with --self-train, the first one is self-trained); 1: one "
+                 "network, faster (the demo office: 2.6 s against 4.0 s)")
       ->capture_default_str()
       ->check(CLI::Range(1, 16));
   app.add_option("--head-weight", o->head_weight,

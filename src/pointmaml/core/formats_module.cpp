@@ -51,7 +51,7 @@ void* open_module() {
     tried += cat("\n  ", file.string(), ": ", why ? why : "dlopen failed");
   }
   fail(cat("pointmaml: could not load its formats module ", kModuleFile,
-           " (HDF5 block files and E57 files are read and written there); looked in:", tried,
+           " (HDF5 block files are read and written there, E57 files read); looked in:", tried,
            "\nexpected it beside the program (it is built with it), or set POINTMAML_MODULE_DIR to its folder"));
 }
 

@@ -22,14 +22,16 @@ void* formats_module_symbol(const char* symbol);
 constexpr int kFormatsModuleAbi = 1;
 
 /// The module's table of functions that `entry` (an extern "C" function returning a pointer to
-/// it) gives, loaded once; Error when its `abi` is not kFormatsModuleAbi.
+/// it) gives, loaded once; Error when its `abi` is not kFormatsModuleAbi or its `layout` (the sizes
+/// of the types its functions take, Table::kLayout in the module's build) is not this build's.
 template <typename Table>
 const Table& formats_module_table(const char* entry) {
   static const Table* table = [entry] {
     using Entry = const Table* (*)();
     const Table* t = reinterpret_cast<Entry>(formats_module_symbol(entry))();
-    PM_CHECK(t->abi == kFormatsModuleAbi, "pointmaml: its formats module has interface ", t->abi, ", expected ",
-             kFormatsModuleAbi, " (a module from another build beside the program?)");
+    PM_CHECK(t->abi == kFormatsModuleAbi && t->layout == Table::kLayout, "pointmaml: its formats module has interface ",
+             t->abi, " (layout ", t->layout, "), expected ", kFormatsModuleAbi, " (layout ", Table::kLayout,
+             "): a module from another build beside the program? Rebuild both");
     return t;
   }();
   return *table;
@@ -50,3 +52,12 @@ std::string message_of(F&& f) {
 }
 
 }  // namespace pointmaml
+
+/// The table of the module's extern "C" function `entry` (declared by the table's header): loaded
+/// with the module, or, where the build links the module's code into the program
+/// (POINTMAML_FORMATS_BUILT_IN: fuzz builds), called directly.
+#ifdef POINTMAML_FORMATS_BUILT_IN
+#define PM_FORMATS_TABLE(Table, entry) (*entry())
+#else
+#define PM_FORMATS_TABLE(Table, entry) (::pointmaml::formats_module_table<Table>(#entry))
+#endif

@@ -9,7 +9,7 @@ namespace pointmaml {
 namespace {
 
 // The HDF5 code, in the formats module (loaded on first use).
-const BlockStoreHdf5& hdf5() { return formats_module_table<BlockStoreHdf5>("pointmaml_block_store_hdf5"); }
+const BlockStoreHdf5& hdf5() { return PM_FORMATS_TABLE(BlockStoreHdf5, pointmaml_block_store_hdf5); }
 
 }  // namespace
 

@@ -507,7 +507,7 @@ void read_blocks(const std::string& path, BlockSet& out) {
 extern "C" __attribute__((visibility("default"))) const pointmaml::BlockStoreHdf5* pointmaml_block_store_hdf5() {
   using namespace pointmaml;
   static const BlockStoreHdf5 table{
-      kFormatsModuleAbi,
+      kFormatsModuleAbi, BlockStoreHdf5::kLayout,
       [](const std::string& tmp, const std::string& path, const BlockSet& blocks, const BlockStoreOptions& options) {
         return message_of([&] { write_blocks(tmp, path, blocks, options); });
       },

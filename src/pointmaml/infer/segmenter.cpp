@@ -211,7 +211,7 @@ class Network {
   Network(const Room& room, const Grid& g, const Params& params, const PointNetOptions& arch, const Params* running,
           const SegmentOptions& o, const at::Device& device)
       : arch_(arch), device_(device) {
-    members_.push_back(&params);
+    members_.push_back({&params, running});
     members_.insert(members_.end(), o.ensemble.begin(), o.ensemble.end());
     if (!can_fold(arch)) {
       precision_ = "fp32";
@@ -225,12 +225,12 @@ class Network {
     }
     precision_ = precision_name(prec);
     folded_ = true;
-    for (const Params* member : members_) {
-      const Params& m = *member;
+    for (const SegmentOptions::Member& member : members_) {
+      const Params& m = *member.params;
       if (arch.norm == Norm::kNone) {
         nets_.push_back(fold_pointnet(m, arch, nullptr, prec));
-      } else if (o.use_running_stats && running != nullptr && running->size() > 0 && member == &params) {
-        nets_.push_back(fold_pointnet(m, arch, running, prec));
+      } else if (o.use_running_stats && member.running != nullptr && member.running->size() > 0) {
+        nets_.push_back(fold_pointnet(m, arch, member.running, prec));
       } else {
         const Params stats = scan_statistics(room, g, m, arch, o, device);
         nets_.push_back(fold_pointnet(m, arch, &stats, prec));
@@ -250,8 +250,8 @@ class Network {
         std::vector<at::Tensor> parts;
         int64_t at_row = 0;
         for (const int64_t n : lengths) {
-          parts.push_back(
-              forward(*members_[k], arch_, in.narrow(0, at_row, n).view({1, n, arch_.in_dim})).logits.view({n, -1}));
+          parts.push_back(forward(*members_[k].params, arch_, in.narrow(0, at_row, n).view({1, n, arch_.in_dim}))
+                              .logits.view({n, -1}));
           at_row += n;
         }
         logits = at::cat(parts);
@@ -265,7 +265,7 @@ class Network {
   const std::string& precision() const { return precision_; }
 
  private:
-  std::vector<const Params*> members_;  // the network, then the ensemble's others
+  std::vector<SegmentOptions::Member> members_;  // the network, then the ensemble's others
   const PointNetOptions& arch_;
   at::Device device_;
   bool folded_ = false;

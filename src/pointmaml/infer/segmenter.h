@@ -52,10 +52,15 @@ struct SegmentOptions {
   /// times (filled by the first call after its memory check, reused by the next); null: computed
   /// by each call.
   std::vector<float>* geometry_cache = nullptr;
-  /// Further networks of the same architecture (adapted from other seeds, infer/site_adapt.h): each
-  /// runs on every chunk, normalised with its own statistics of the same batch of blocks, and the
+  /// Further networks of the same architecture (adapted from other seeds, infer/site_adapt.h
+  /// ensemble_members): each runs on every chunk, normalised as the first is (with use_running_stats
+  /// its own `running`, else its own statistics of the same batch of the scan's blocks), and the
   /// softmax outputs of all are averaged (an ensemble); empty: the one network.
-  std::vector<const Params*> ensemble;
+  struct Member {
+    const Params* params = nullptr;
+    const Params* running = nullptr;  // with use_running_stats
+  };
+  std::vector<Member> ensemble;
 };
 
 /// MemAvailable of /proc/meminfo in bytes, or 0 when unknown.

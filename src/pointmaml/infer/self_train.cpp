@@ -83,6 +83,7 @@ SelfTrainResult self_train(const Checkpoint& start, const Checkpoint& adapted, c
     SegmentOptions so = segment;
     so.features = support.features;
     so.progress = false;
+    so.ensemble.clear();  // the model being self-trained alone labels the scan
     const Segmentation s = segment_room(unlabelled, res.model.params().to(device), res.model.arch, nullptr, so, device);
     const Room pseudo = confident_points(unlabelled, s, head_to_class_ids(res.model.class_names, names), skip, o);
     res.pseudo_points = pseudo.size();

@@ -153,6 +153,22 @@ std::vector<Checkpoint> adapt_others(const Checkpoint& model, const BlockSet& su
   return out;
 }
 
+EnsembleMembers ensemble_members(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
+                                 uint64_t seed, int members, NormStats choice, const at::Device& device) {
+  EnsembleMembers out;
+  for (const Checkpoint& c : adapt_others(model, support, opts, seed, members, device)) {
+    out.params.push_back(c.params().to(device));
+    Params running;
+    if (normalisation_stats(c, choice, running)) running = running.to(device);
+    out.running.push_back(running);
+  }
+  return out;
+}
+
+void EnsembleMembers::add_to(SegmentOptions& o) const {
+  for (size_t k = 0; k < params.size(); ++k) o.ensemble.push_back({&params[k], &running[k]});
+}
+
 NormStats parse_norm_stats(const std::string& name) {
   if (name == "scan") return NormStats::kScan;
   if (name == "support") return NormStats::kSupport;

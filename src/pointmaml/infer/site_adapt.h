@@ -7,6 +7,7 @@
 #include "pointmaml/data/block_choice.h"
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/data/blocks.h"
+#include "pointmaml/infer/segmenter.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/room.h"
 #include "pointmaml/meta/adapt.h"
@@ -45,7 +46,7 @@ uint64_t ensemble_seed(uint64_t seed, int k);
 
 /// The ensemble's other networks: `model` adapted on `support` with `opts` from ensemble_seed(seed,
 /// k), k = 1 .. members − 1 (none for members <= 1); adapt_to_site(model, support, opts, seed) is
-/// the first.
+/// the first. With self-training only the first network is self-trained.
 std::vector<Checkpoint> adapt_others(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
                                      uint64_t seed, int members, const at::Device& device);
 
@@ -58,6 +59,16 @@ NormStats parse_norm_stats(const std::string& name);  // "scan" | "support"; Err
 /// The statistics `model` segments with under `choice`: true and `running` set, or false for the
 /// scan's own batch statistics. Error when the support's are asked of a model that has none.
 bool normalisation_stats(const Checkpoint& model, NormStats choice, Params& running);
+
+/// adapt_others' networks on `device` with the statistics `choice` gives each (normalisation_stats),
+/// for SegmentOptions::ensemble; they must outlive the segmentation.
+struct EnsembleMembers {
+  std::vector<Params> params, running;
+  /// Appends them to o.ensemble.
+  void add_to(SegmentOptions& o) const;
+};
+EnsembleMembers ensemble_members(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
+                                 uint64_t seed, int members, NormStats choice, const at::Device& device);
 
 /// The adaptation a checkpoint's own run validated, used by `adapt` and `segment --support` unless
 /// flags override it: a meta-trained model's validation recipe (eval steps and β, SGD), an adapted

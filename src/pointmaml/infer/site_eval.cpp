@@ -36,16 +36,14 @@ struct Score {
 // `unscored` (empty: none): points segmented but not scored (the support's own blocks).
 // `head`: the descriptor head fused (segment_with_head; weight 0: none). `others`: the ensemble's
 // other networks (SegmentOptions::ensemble).
-Score score(const Checkpoint& adapted, const std::vector<Checkpoint>& others, const Room& target,
+Score score(const Checkpoint& adapted, const EnsembleMembers& others, const Room& target,
             const std::vector<uint8_t>& unscored, const SegmentOptions& so, NormStats norm_stats, bool label_shift,
             int classes, SegmentHead& head, uint64_t seed, const at::Device& device) {
   SegmentOptions o = so;
   o.features = parse_feature_mode(json_value(adapted.features, "mode", std::string("pointnet")));
   o.progress = false;
   const Params params = adapted.params().to(device);
-  std::vector<Params> members;
-  for (const Checkpoint& c : others) members.push_back(c.params().to(device));
-  for (const Params& m : members) o.ensemble.push_back(&m);
+  others.add_to(o);
   Params running;
   if (normalisation_stats(adapted, norm_stats, running)) {
     running = running.to(device);
@@ -119,7 +117,8 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
                              const SiteEvalOptions& o, const at::Device& device) {
   PM_CHECK(target_in.has_label(), target_in.name, ": expected a labelled scan to score, got one without labels");
   PM_CHECK(o.draws >= 2, "site evaluation: expected at least 2 support draws, got ", o.draws);
-  PM_CHECK(o.ensemble >= 1, "site evaluation: expected an ensemble of at least 1 network, got ", o.ensemble);
+  PM_CHECK(o.ensemble >= 1 && o.ensemble <= 16, "site evaluation: expected an ensemble of 1 to 16 networks, got ",
+           o.ensemble);
   PM_CHECK(o.square >= 0, "site evaluation: expected a checkerboard square >= 0 m, got ", o.square);
   Room target = target_in, support;
   std::vector<uint8_t> black, white;
@@ -203,7 +202,8 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
       for (int m = 0; m < 2; ++m) {
         const Checkpoint start = m == 0 ? prior : scratch_model(prior, seed);
         Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
-        const std::vector<Checkpoint> others = adapt_others(start, blocks, o.recipe, seed, o.ensemble, device);
+        const EnsembleMembers others =
+            ensemble_members(start, blocks, o.recipe, seed, o.ensemble, o.norm_stats, device);
         if (o.self_train.rounds > 0)
           adapted = self_train(start, adapted, blocks, target, {}, o.recipe, o.self_train, seg, seed, device).model;
         if (weight > 0 && res.head_on_scan) {

@@ -21,7 +21,7 @@ namespace {
 
 constexpr size_t kHeaderBytes = 48, kSectionHeader = 32, kPacketHeader = 6;
 // The XML section's parser, in the formats module (loaded on first use).
-const E57Xml& e57_xml() { return formats_module_table<E57Xml>("pointmaml_e57_xml"); }
+const E57Xml& e57_xml() { return PM_FORMATS_TABLE(E57Xml, pointmaml_e57_xml); }
 
 constexpr uint64_t kMaxZeroBitRecords = uint64_t{1} << 20;  // records a scan of 0-bit fields may claim
 

@@ -171,7 +171,7 @@ void parse_xml(const uint8_t* xml, uint64_t bytes, const std::string& path, E57I
 
 extern "C" __attribute__((visibility("default"))) const pointmaml::E57Xml* pointmaml_e57_xml() {
   using namespace pointmaml;
-  static const E57Xml table{kFormatsModuleAbi,
+  static const E57Xml table{kFormatsModuleAbi, E57Xml::kLayout,
                             [](const uint8_t* xml, uint64_t bytes, const std::string& path, E57Info& info) {
                               return message_of([&] { parse_xml(xml, bytes, path, info); });
                             }};

@@ -10,7 +10,11 @@
 namespace pointmaml {
 
 struct E57Xml {
-  int abi;  // kFormatsModuleAbi of the module's build
+  /// The sizes of the types that cross (core/formats_module.h formats_module_table).
+  static constexpr uint64_t kLayout =
+      sizeof(E57Info) * 1000003ULL + sizeof(E57Scan) * 1009ULL + sizeof(E57Field) * 31ULL + sizeof(std::string);
+  int abi;          // kFormatsModuleAbi of the module's build
+  uint64_t layout;  // kLayout of the module's build
   /// Parses the `bytes` of XML at `xml` (of the file `path`) into info's guid, library_version,
   /// scans and images: Error text naming the element when it is malformed.
   std::string (*parse)(const uint8_t* xml, uint64_t bytes, const std::string& path, E57Info& info);

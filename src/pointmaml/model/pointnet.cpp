@@ -104,9 +104,7 @@ bool bias_cancels(const PointNetOptions& o, const ForwardOptions& f) {
 at::Tensor layer(const at::Tensor& h, const Params& p, const PointNetOptions& o, const std::string& lin,
                  const std::string& norm, const ForwardOptions& f, int64_t blocks, bool bf16 = false) {
   // The linear layer's bias costs an addition over every row and a reduction in each backward.
-  const at::Tensor z = bias_cancels(o, f) ? (!bf16 && !fast_gemm_enabled() ? at::mm(h, p[lin + ".weight"].t())
-                                                                           : mm(h, p[lin + ".weight"], bf16))
-                                          : linear(h, p, lin, bf16);
+  const at::Tensor z = bias_cancels(o, f) ? mm(h, p[lin + ".weight"], bf16) : linear(h, p, lin, bf16);
   return normalize_relu(z, p, o, norm, f, blocks);
 }
 
