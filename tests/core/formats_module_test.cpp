@@ -33,6 +33,9 @@ std::string libraries_loaded(const std::string& args, const TempDir& dir) {
 }
 
 TEST(FormatsModule, HDF5IsLoadedOnlyByTheCommandsThatReadBlockFiles) {
+#ifdef POINTMAML_FORMATS_BUILT_IN
+  GTEST_SKIP() << "the formats module is linked into the programs here (POINTMAML_FORMATS_MODULE=OFF)";
+#endif
   TempDir dir("formats_module");
   ASSERT_EQ(run(std::string(PM_CLI) + " -q synth --areas 1 --rooms-per-area 1 --out " + (dir / "raw"), dir / "s.txt"),
             0)
