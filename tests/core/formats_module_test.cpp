@@ -3,10 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <string>
 
+#include "pointmaml/core/atomic_file.h"
 #include "temp_dir.h"
 
 namespace {
@@ -18,18 +17,11 @@ int run(const std::string& command, const std::string& log) {
   return std::system((command + " > " + log + " 2>&1").c_str());
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // The dynamic loader's record of the libraries a command loaded (LD_DEBUG=libs).
 std::string libraries_loaded(const std::string& args, const TempDir& dir) {
   const std::string log = dir / "ld.txt";
-  EXPECT_EQ(run("LD_DEBUG=libs " + std::string(PM_CLI) + " " + args, log), 0) << read_text(log);
-  return read_text(log);
+  EXPECT_EQ(run("LD_DEBUG=libs " + std::string(PM_CLI) + " " + args, log), 0) << pointmaml::read_file(log);
+  return pointmaml::read_file(log);
 }
 
 TEST(FormatsModule, HDF5IsLoadedOnlyByTheCommandsThatReadBlockFiles) {
@@ -39,10 +31,10 @@ TEST(FormatsModule, HDF5IsLoadedOnlyByTheCommandsThatReadBlockFiles) {
   TempDir dir("formats_module");
   ASSERT_EQ(run(std::string(PM_CLI) + " -q synth --areas 1 --rooms-per-area 1 --out " + (dir / "raw"), dir / "s.txt"),
             0)
-      << read_text(dir / "s.txt");
+      << pointmaml::read_file(dir / "s.txt");
   ASSERT_EQ(
       run(std::string(PM_CLI) + " -q prepare --s3dis " + (dir / "raw") + " --out " + (dir / "rooms"), dir / "p.txt"), 0)
-      << read_text(dir / "p.txt");
+      << pointmaml::read_file(dir / "p.txt");
   const std::string plain = libraries_loaded("--version", dir);
   EXPECT_EQ(plain.find("libhdf5"), std::string::npos) << plain;
   EXPECT_EQ(plain.find("libxml2"), std::string::npos) << plain;
@@ -59,11 +51,11 @@ TEST(FormatsModule, HDF5IsLoadedOnlyByTheCommandsThatReadBlockFiles) {
                     " --out-dir " + (dir / "b2") + " --points 256",
                 log),
             0);
-  const std::string message = read_text(log);
+  const std::string message = pointmaml::read_file(log);
   EXPECT_NE(message.find("libpointmaml_formats.so"), std::string::npos) << message;
   EXPECT_NE(message.find(empty), std::string::npos) << message;
   EXPECT_EQ(message.find("Segmentation"), std::string::npos) << message;
-  EXPECT_EQ(run("POINTMAML_MODULE_DIR=" + empty + " " + PM_CLI + " --version", log), 0) << read_text(log);
+  EXPECT_EQ(run("POINTMAML_MODULE_DIR=" + empty + " " + PM_CLI + " --version", log), 0) << pointmaml::read_file(log);
 }
 
 }  // namespace

@@ -142,10 +142,10 @@ void chunk_features(const Room& room, const Grid& g, const SegmentOptions& o, in
   if (o.on_chunk) o.on_chunk(bx, by, ids, count, out);
 }
 
-// Statistics for a batch-norm model: one batch of `batch` blocks of P points drawn across the
-// scan (distinct blocks while there are enough; points with replacement in small blocks).
-Params scan_statistics(const Room& room, const Grid& g, const Params& params, const PointNetOptions& arch,
-                       const SegmentOptions& o, const at::Device& device) {
+// The blocks a batch-norm model takes its statistics from: one batch of `batch` blocks of P points
+// drawn across the scan (distinct blocks while there are enough; points with replacement in small
+// blocks), [batch, P, 9] on `device`.
+at::Tensor statistics_blocks(const Room& room, const Grid& g, const SegmentOptions& o, const at::Device& device) {
   std::vector<int64_t> count(static_cast<size_t>(g.gx * g.gy), 0);
   for (int64_t i = 0; i < room.size(); ++i) {
     int64_t ax, bx, ay, by;
@@ -201,7 +201,7 @@ Params scan_statistics(const Room& room, const Grid& g, const Params& params, co
     block_features(room, g.frame, o.features, g.size, g.stride, cell / g.gy, cell % g.gy, ids.data(), p, g.geometry,
                    x.data_ptr<float>() + k * p * kFeatureDim);
   }
-  return batch_statistics(params, arch, x.to(device));
+  return x.to(device);
 }
 
 // The network as segmentation runs it: folded (fixed statistics) when it can be, else forward()
@@ -225,6 +225,7 @@ class Network {
     }
     precision_ = precision_name(prec);
     folded_ = true;
+    at::Tensor blocks;  // the scan's blocks for batch statistics, drawn once for every member
     for (const SegmentOptions::Member& member : members_) {
       const Params& m = *member.params;
       if (arch.norm == Norm::kNone) {
@@ -232,7 +233,8 @@ class Network {
       } else if (o.use_running_stats && member.running != nullptr && member.running->size() > 0) {
         nets_.push_back(fold_pointnet(m, arch, member.running, prec));
       } else {
-        const Params stats = scan_statistics(room, g, m, arch, o, device);
+        if (!blocks.defined()) blocks = statistics_blocks(room, g, o, device);
+        const Params stats = batch_statistics(m, arch, blocks);
         nets_.push_back(fold_pointnet(m, arch, &stats, prec));
       }
     }
