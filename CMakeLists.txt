@@ -126,6 +126,13 @@ if(POINTMAML_TORCH)
     message(STATUS "pointmaml: no oneDNN headers (libdnnl-dev): fp32 GEMMs through at::mm")
   endif()
 
+  # The tasks of a meta-batch run side by side, each with its own share of LibTorch's OpenMP
+  # threads (meta/maml.cpp): that sets libgomp's per-thread count, so libgomp is linked directly.
+  find_package(OpenMP COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(pointmaml PUBLIC ${OpenMP_CXX_LIBRARIES})
+  endif()
+
   # Distributed meta-training on c10d: LibTorch ships the Gloo process group, libgloo-dev its headers.
   find_path(GLOO_INCLUDE_DIR gloo/config.h HINTS ${TORCH_INCLUDE_DIRS})
   find_file(PM_C10D_GLOO_HEADER torch/csrc/distributed/c10d/ProcessGroupGloo.hpp HINTS ${TORCH_INCLUDE_DIRS})

@@ -1,5 +1,6 @@
 #include "pointmaml/meta/maml.h"
 
+#include <ATen/Parallel.h>
 #include <gtest/gtest.h>
 #include <torch/csrc/autograd/autograd.h>
 
@@ -244,6 +245,42 @@ TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
 // 2.7e-6 / fast 6.6% on one seed at 2 threads, plain 9.5% / fast 9.5% on another, 0.5% / 0.5% on
 // a third). So the direction is asserted for several seeds; tests/model/gemm_test.cpp checks the
 // product itself to 1e-4, to second order.
+// Tasks with their own dropout seeds run side by side (meta/maml.h), one thread each: each
+// task's gradient is the one a single thread computes alone, whatever the state of LibTorch's
+// default generator, and the seeds do choose the dropout masks.
+TEST(Maml, TasksSideBySideGiveTheGradientOfEachTaskAlone) {
+  PointNetOptions o = tiny();
+  o.width = 0.25;
+  o.dropout = 0.3;
+  MamlOptions m;
+  m.inner_steps = 2;
+  m.inner_lr = 0.1;
+  at::manual_seed(11);
+  const Params theta = init_pointnet(o, 12).clone_leaves();
+  std::vector<TaskTensors> ts = structured_tasks(3);
+  for (size_t i = 0; i < ts.size(); ++i) ts[i].dropout_seed = 100 + i;
+  std::vector<TaskTensors> reseeded = ts;
+  reseeded[1].dropout_seed = 7;
+  const int threads = at::get_num_threads();
+  at::set_num_threads(1);
+  at::manual_seed(1);
+  const MetaGradient alone = meta_gradient(theta, Params(), o, m, ts);
+  at::set_num_threads(2);
+  at::manual_seed(2);
+  const MetaGradient together = meta_gradient(theta, Params(), o, m, ts);
+  const MetaGradient other = meta_gradient(theta, Params(), o, m, reseeded);
+  at::set_num_threads(threads);
+  double same = 0, moved = 0;
+  for (size_t k = 0; k < alone.theta.size(); ++k) {
+    same = std::max(same, (alone.theta[k] - together.theta[k]).abs().max().item<double>());
+    moved = std::max(moved, (other.theta[k] - together.theta[k]).abs().max().item<double>());
+  }
+  EXPECT_EQ(same, 0.0);
+  EXPECT_EQ(alone.query_loss, together.query_loss);
+  EXPECT_EQ(alone.support_loss, together.support_loss);
+  EXPECT_GT(moved, 1e-6) << "another seed for one task should draw other dropout masks";
+}
+
 TEST(Maml, FastGemmMetaGradientPointsWhereTheExactOneDoes) {
   PointNetOptions o = tiny();
   o.width = 0.25;

@@ -35,6 +35,7 @@ struct MetaOpts {
   std::string device = "cpu";
   std::string precision = "fp32";
   std::string gemm = "onednn";
+  std::string tasks_run = "side-by-side";
 };
 
 // --gemm torch: at::mm (OpenBLAS) for the fp32 products, to measure what oneDNN's sgemm brings.
@@ -59,6 +60,8 @@ void run_meta(const MetaOpts& o) {
   m.inner_steps = o.inner_steps;
   m.first_order = o.order == 1;
   m.second_order_steps = o.second_order_steps;
+  PM_CHECK(o.tasks_run == "side-by-side" || o.tasks_run == "in-turn",
+           "bench meta-step: expected --tasks-run side-by-side or in-turn, got ", o.tasks_run);
   PM_CHECK(o.precision == "fp32" || o.precision == "bf16", "bench meta-step: expected --precision fp32 or bf16, got ",
            o.precision);
   m.bf16 = o.precision == "bf16";
@@ -73,6 +76,8 @@ void run_meta(const MetaOpts& o) {
     tt.query = {at::rand({o.blocks, o.points, 9}).to(dev),
                 at::randint(0, o.classes, {o.blocks, o.points}, at::kLong).to(dev)};
     tt.num_labels = o.classes;
+    // As meta-training seeds each task's dropout (meta/meta_trainer.cpp); unseeded tasks run in turn.
+    if (o.tasks_run == "side-by-side") tt.dropout_seed = static_cast<uint64_t>(t) + 1;
     tasks.push_back(tt);
   }
   auto step = [&] {
@@ -98,10 +103,10 @@ void run_meta(const MetaOpts& o) {
   std::printf(
       "pointmaml ms_per_step=%.1f min=%.1f max=%.1f gflop_per_step=%.1f gflops=%.1f peak_rss_mb=%.0f threads=%d "
       "device=%s points=%d tasks=%d blocks=%d order=%d inner_steps=%d width=%g precision=%s gemm=%s kernels=%s "
-      "loss=%.4f\n",
+      "tasks_run=%s loss=%.4f\n",
       med, ms.front(), ms.back(), flops / 1e9, flops / 1e6 / med, peak_rss_mb(), at::get_num_threads(),
       o.device.c_str(), o.points, o.tasks, o.blocks, o.order, o.inner_steps, o.width, o.precision.c_str(),
-      gemm_name().c_str(), fused_kernels_enabled() ? "fused" : "torch", loss);
+      gemm_name().c_str(), fused_kernels_enabled() ? "fused" : "torch", o.tasks_run.c_str(), loss);
 }
 
 struct InferOpts {
@@ -188,6 +193,10 @@ void setup_meta(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--kernels", o->kernels,
                  "fused (batch norm + ReLU, block max and dropout as one pass each) or torch (LibTorch's own)")
+      ->capture_default_str();
+  app.add_option("--tasks-run", o->tasks_run,
+                 "side-by-side (each task on its own thread, as meta-training runs them) or in-turn (one after "
+                 "another, every thread on each)")
       ->capture_default_str();
   app.callback([o] { run_meta(*o); });
 }

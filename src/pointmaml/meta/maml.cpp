@@ -1,11 +1,21 @@
 #include "pointmaml/meta/maml.h"
 
+#include <ATen/CPUGeneratorImpl.h>
+#include <ATen/Parallel.h>
 #include <torch/csrc/autograd/autograd.h>
 
 #include <algorithm>
 #include <cmath>
 
+#if AT_PARALLEL_OPENMP && __has_include(<omp.h>)
+#include <omp.h>
+#define PM_SIDE_BY_SIDE 1
+#else
+#define PM_SIDE_BY_SIDE 0
+#endif
+
 #include "pointmaml/core/check.h"
+#include "pointmaml/core/thread_pool.h"
 
 namespace pointmaml {
 namespace {
@@ -79,7 +89,7 @@ Params init_inner_rates(const Params& theta, const MamlOptions& opts) {
 
 Params inner_loop(const Params& theta, const Params& rates, const PointNetOptions& arch, const MamlOptions& opts,
                   const Batch& support, int steps, InnerGraph graph, InnerDropout dropout,
-                  std::vector<Params>* per_step, double* first_loss) {
+                  std::vector<Params>* per_step, double* first_loss, const c10::optional<at::Generator>& generator) {
   const bool create_graph = graph == InnerGraph::kKeep;
   const std::vector<int64_t> idx = adapted_indices(theta, opts);
   std::vector<at::Tensor> fast = theta.tensors();
@@ -88,6 +98,7 @@ Params inner_loop(const Params& theta, const Params& rates, const PointNetOption
     ForwardOptions f;
     f.train = dropout == InnerDropout::kOn;
     f.bf16 = opts.bf16;
+    f.generator = generator;
     const at::Tensor loss = segmentation_loss(forward(phi, arch, support.x, f), support.y, support.class_weight);
     if (s == 0 && first_loss != nullptr) *first_loss = loss.item<double>();
     PM_CHECK(std::isfinite(loss.item<double>()), "inner loop: the support loss is not finite at step ", s,
@@ -113,61 +124,114 @@ Params inner_loop(const Params& theta, const Params& rates, const PointNetOption
   return theta.with_tensors(std::move(fast));
 }
 
-MetaGradient meta_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
-                           const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch) {
-  opts.validate();
-  PM_CHECK(!tasks.empty(), "meta_gradient: expected at least one task, got none");
+namespace {
+
+// One task's part of the meta-gradient: ∂/∂(θ, rates) of `scale` × its query loss, with its
+// losses and accuracy (not scaled).
+MetaGradient task_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
+                           const MamlOptions& opts, const TaskTensors& task, int epoch, double scale) {
   const bool first_order = opts.first_order || epoch < opts.first_order_epochs;
   std::vector<at::Tensor> wrt = theta.tensors();
   for (const auto& r : rates.tensors()) wrt.push_back(r);
-  std::vector<at::Tensor> sum(wrt.size());
-  MetaGradient out;
-  const double n = static_cast<double>(tasks.size());
   const std::vector<double> weights =
       opts.multi_step_loss ? step_weights(opts.inner_steps, epoch, opts.multi_step_epochs) : std::vector<double>{1.0};
-  for (const auto& task : tasks) {
-    std::vector<Params> steps;
-    double support_loss = 0;
-    const Params phi = inner_loop(theta, rates, arch, opts, task.support, opts.inner_steps,
-                                  first_order ? InnerGraph::kDetach : InnerGraph::kKeep, InnerDropout::kOn,
-                                  opts.multi_step_loss ? &steps : nullptr, &support_loss);
-    ForwardOptions f;
-    f.train = true;
-    f.bf16 = opts.bf16;
-    at::Tensor qloss;
-    at::Tensor final_logits;
-    if (opts.multi_step_loss) {
-      for (size_t j = 0; j < steps.size(); ++j) {
-        if (weights[j] == 0) continue;
-        const ForwardResult r = forward(steps[j], arch, task.query.x, f);
-        const at::Tensor l = segmentation_loss(r, task.query.y) * weights[j];
-        qloss = qloss.defined() ? qloss + l : l;
-        if (j + 1 == steps.size()) final_logits = r.logits;
-      }
-    } else {
-      const ForwardResult r = forward(phi, arch, task.query.x, f);
-      qloss = segmentation_loss(r, task.query.y);
-      final_logits = r.logits;
+  c10::optional<at::Generator> generator;
+  if (task.dropout_seed) generator = at::make_generator<at::CPUGeneratorImpl>(*task.dropout_seed);
+  std::vector<Params> steps;
+  MetaGradient out;
+  const Params phi = inner_loop(theta, rates, arch, opts, task.support, opts.inner_steps,
+                                first_order ? InnerGraph::kDetach : InnerGraph::kKeep, InnerDropout::kOn,
+                                opts.multi_step_loss ? &steps : nullptr, &out.support_loss, generator);
+  ForwardOptions f;
+  f.train = true;
+  f.bf16 = opts.bf16;
+  f.generator = generator;
+  at::Tensor qloss;
+  at::Tensor final_logits;
+  if (opts.multi_step_loss) {
+    for (size_t j = 0; j < steps.size(); ++j) {
+      if (weights[j] == 0) continue;
+      const ForwardResult r = forward(steps[j], arch, task.query.x, f);
+      const at::Tensor l = segmentation_loss(r, task.query.y) * weights[j];
+      qloss = qloss.defined() ? qloss + l : l;
+      if (j + 1 == steps.size()) final_logits = r.logits;
     }
-    const double ql = qloss.item<double>();
-    PM_CHECK(std::isfinite(ql), "meta-step: the query loss is not finite (", ql,
-             "); lower --meta-lr or --inner-lr, or enable --clip-grad");
-    const auto grads = torch::autograd::grad({qloss / n}, wrt, {}, false, false, /*allow_unused=*/true);
-    for (size_t k = 0; k < wrt.size(); ++k) {
-      if (!grads[k].defined()) continue;
-      sum[k] = sum[k].defined() ? sum[k] + grads[k] : grads[k];
-    }
-    out.query_loss += ql / n;
-    out.support_loss += support_loss / n;
-    out.query_acc += accuracy(final_logits, task.query.y) / n;
+  } else {
+    const ForwardResult r = forward(phi, arch, task.query.x, f);
+    qloss = segmentation_loss(r, task.query.y);
+    final_logits = r.logits;
   }
+  out.query_loss = qloss.item<double>();
+  PM_CHECK(std::isfinite(out.query_loss), "meta-step: the query loss is not finite (", out.query_loss,
+           "); lower --meta-lr or --inner-lr, or enable --clip-grad");
+  const auto grads = torch::autograd::grad({qloss * scale}, wrt, {}, false, false, /*allow_unused=*/true);
   for (size_t k = 0; k < wrt.size(); ++k) {
-    at::Tensor g = sum[k].defined() ? sum[k] : at::zeros_like(wrt[k]);
-    if (k < theta.tensors().size()) {
-      out.theta.push_back(g);
-    } else {
-      out.lslr.push_back(g);
+    at::Tensor g = grads[k].defined() ? grads[k] : at::zeros_like(wrt[k]);
+    (k < theta.tensors().size() ? out.theta : out.lslr).push_back(std::move(g));
+  }
+  out.query_acc = accuracy(final_logits, task.query.y);
+  return out;
+}
+
+// Tasks run side by side when each has its own dropout stream (so that the masks do not depend on
+// which thread draws first), they are on the CPU and there are threads for several: one thread
+// per task, LibTorch's intra-op threads shared out among them. A task's GEMMs are then whole on
+// one core, with no barrier between a product's halves (libgomp's waiting was 10% of a 2-task
+// 2,048-point step on 2 cores) and no core idle during the small element-wise kernels. The
+// result is each task's gradient as one thread of that count computes it, so it does not depend
+// on the order tasks finish.
+bool side_by_side(const std::vector<TaskTensors>& tasks) {
+  if (!PM_SIDE_BY_SIDE) return false;
+  if (tasks.size() < 2 || at::get_num_threads() < 2 || at::in_parallel_region()) return false;
+  for (const auto& t : tasks)
+    if (!t.dropout_seed || !t.support.x.device().is_cpu() || !t.query.x.device().is_cpu()) return false;
+  return true;
+}
+
+}  // namespace
+
+std::vector<MetaGradient> task_gradients(const Params& theta, const Params& rates, const PointNetOptions& arch,
+                                         const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch,
+                                         double scale) {
+  opts.validate();
+  std::vector<MetaGradient> out(tasks.size());
+  if (!side_by_side(tasks)) {
+    for (size_t i = 0; i < tasks.size(); ++i) out[i] = task_gradient(theta, rates, arch, opts, tasks[i], epoch, scale);
+    return out;
+  }
+  const int threads = at::get_num_threads(), workers = std::min<int>(threads, static_cast<int>(tasks.size()));
+  parallel_for(static_cast<int64_t>(tasks.size()), workers, [&](int64_t i) {
+#if PM_SIDE_BY_SIDE
+    at::get_num_threads();  // LibTorch's per-thread set-up first: it would undo the next line
+    omp_set_num_threads(std::max(1, threads / workers));
+#endif
+    out[static_cast<size_t>(i)] = task_gradient(theta, rates, arch, opts, tasks[static_cast<size_t>(i)], epoch, scale);
+  });
+  return out;
+}
+
+MetaGradient meta_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
+                           const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch) {
+  PM_CHECK(!tasks.empty(), "meta_gradient: expected at least one task, got none");
+  const double n = static_cast<double>(tasks.size());
+  const std::vector<MetaGradient> parts = task_gradients(theta, rates, arch, opts, tasks, epoch, 1.0 / n);
+  MetaGradient out;
+  for (const MetaGradient& g : parts) {  // in task order: the same sum however the tasks ran
+    for (size_t k = 0; k < g.theta.size(); ++k) {
+      if (out.theta.size() <= k)
+        out.theta.push_back(g.theta[k]);
+      else
+        out.theta[k] = out.theta[k] + g.theta[k];
     }
+    for (size_t k = 0; k < g.lslr.size(); ++k) {
+      if (out.lslr.size() <= k)
+        out.lslr.push_back(g.lslr[k]);
+      else
+        out.lslr[k] = out.lslr[k] + g.lslr[k];
+    }
+    out.query_loss += g.query_loss / n;
+    out.support_loss += g.support_loss / n;
+    out.query_acc += g.query_acc / n;
   }
   return out;
 }

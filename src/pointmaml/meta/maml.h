@@ -48,8 +48,16 @@ Params init_inner_rates(const Params& theta, const MamlOptions& opts);
 
 /// The meta-gradient of one meta-batch. theta must require grad; `rates` may be empty.
 /// epoch selects the MAML++ schedules (first-order epochs, multi-step weights).
+/// Tasks with a dropout_seed run side by side on the CPU's threads (one thread each), the others
+/// one after another; the sum is taken in task order either way.
 MetaGradient meta_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
                            const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch = 0);
+
+/// Each task's part of meta_gradient: ∂/∂θ (and ∂/∂β) of `scale` × its query loss, its losses and
+/// accuracy; as meta_gradient, side by side where the tasks allow it.
+std::vector<MetaGradient> task_gradients(const Params& theta, const Params& rates, const PointNetOptions& arch,
+                                         const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch,
+                                         double scale = 1.0);
 
 /// Whether the inner steps stay differentiable (second-order MAML) or are detached (first order, test time).
 enum class InnerGraph { kDetach, kKeep };
@@ -59,6 +67,7 @@ enum class InnerDropout { kOff, kOn };
 /// φ' after s inner steps on one support set, as in meta-training.
 Params inner_loop(const Params& theta, const Params& rates, const PointNetOptions& arch, const MamlOptions& opts,
                   const Batch& support, int steps, InnerGraph graph, InnerDropout dropout,
-                  std::vector<Params>* per_step = nullptr, double* first_loss = nullptr);
+                  std::vector<Params>* per_step = nullptr, double* first_loss = nullptr,
+                  const c10::optional<at::Generator>& generator = c10::nullopt);
 
 }  // namespace pointmaml

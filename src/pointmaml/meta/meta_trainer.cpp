@@ -243,8 +243,8 @@ StepGradient meta_batch_gradient(const MetaTrainInput& in, const MetaState& st, 
                                  const MetaTrainOptions& opts, const at::Device& device, Collective& group) {
   const int T = opts.meta_batch, W = group.world_size(), share = (T + W - 1) / W;
   const int epoch = static_cast<int>(st.step / opts.steps_per_epoch);
-  at::Tensor rows, stat_rows = at::zeros({share, 3}, at::kDouble);
-  for (int j = 0, i = group.rank(); i < T; ++j, i += W) {
+  std::vector<TaskTensors> mine;
+  for (int i = group.rank(); i < T; i += W) {
     const uint64_t id = static_cast<uint64_t>(st.step) * static_cast<uint64_t>(T) + static_cast<uint64_t>(i);
     Rng task_rng = Rng::derive(opts.seed ^ 0x7472ULL, id);
     Task task = in.sample_train(task_rng);
@@ -252,19 +252,24 @@ StepGradient meta_batch_gradient(const MetaTrainInput& in, const MetaState& st, 
       augment_batch(task.support, in.feature_mode, opts.augment, task_rng);
       augment_batch(task.query, in.feature_mode, opts.augment, task_rng);
     }
-    const std::vector<TaskTensors> one{to_tensors(task, device)};
-    // Dropout draws from LibTorch's generator: seeded per task, so resume and any split are exact.
-    at::manual_seed(Rng::derive(opts.seed ^ 0x64726fULL, id).next_u64());
-    const MetaGradient g = meta_gradient(st.theta, st.rates, arch, opts.maml, one, epoch);
+    mine.push_back(to_tensors(task, device));
+    // Dropout draws from the task's own generator: seeded per task, so resume and any split are
+    // exact, and this worker's tasks may run side by side (meta/maml.h).
+    mine.back().dropout_seed = Rng::derive(opts.seed ^ 0x64726fULL, id).next_u64();
+  }
+  const std::vector<MetaGradient> grads = task_gradients(st.theta, st.rates, arch, opts.maml, mine, epoch);
+  at::Tensor rows, stat_rows = at::zeros({share, 3}, at::kDouble);
+  for (size_t j = 0; j < grads.size(); ++j) {
+    const MetaGradient& g = grads[j];
     std::vector<at::Tensor> parts;
     for (const auto& t : g.theta) parts.push_back(t.reshape({-1}));
     for (const auto& t : g.lslr) parts.push_back(t.reshape({-1}));
     const at::Tensor flat = at::cat(parts) / static_cast<double>(T);
     if (!rows.defined()) rows = at::zeros({share, flat.numel()}, flat.options());
-    rows[j].copy_(flat);
-    stat_rows[j][0] = g.query_loss / T;
-    stat_rows[j][1] = g.support_loss / T;
-    stat_rows[j][2] = g.query_acc / T;
+    rows[static_cast<int64_t>(j)].copy_(flat);
+    stat_rows[static_cast<int64_t>(j)][0] = g.query_loss / T;
+    stat_rows[static_cast<int64_t>(j)][1] = g.support_loss / T;
+    stat_rows[static_cast<int64_t>(j)][2] = g.query_acc / T;
   }
   const std::vector<at::Tensor> all_rows = group.all_gather(rows), all_stats = group.all_gather(stat_rows);
   at::Tensor flat_sum, stat_sum;

@@ -2,6 +2,8 @@
 // A task's blocks as tensors on the compute device.
 #include <ATen/ATen.h>
 
+#include <cstdint>
+#include <optional>
 #include <utility>
 
 #include "pointmaml/data/task.h"
@@ -21,6 +23,9 @@ struct Batch {
 struct TaskTensors {
   Batch support, query;
   int num_labels = 0;
+  /// The seed of this task's dropout draws (meta/maml.h meta_gradient); none: LibTorch's default
+  /// generator, and the tasks of a meta-batch then run one after another.
+  std::optional<uint64_t> dropout_seed;
 };
 
 Batch to_batch(const BlockBatch& b, const at::Device& device);

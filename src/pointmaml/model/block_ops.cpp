@@ -156,11 +156,15 @@ std::pair<at::Tensor, at::Tensor> rows_and_block_max(const at::Tensor& h, int64_
 
 at::Tensor block_max(const at::Tensor& h, int64_t blocks) { return rows_and_block_max(h, blocks).second; }
 
-at::Tensor dropout(const at::Tensor& x, double p) {
+at::Tensor dropout(const at::Tensor& x, double p, const c10::optional<at::Generator>& generator) {
   PM_CHECK(p >= 0 && p < 1, "dropout: expected 0 ≤ p < 1, got ", p);
   if (p == 0) return x;
-  if (!fused_kernels_enabled() || !fits(x)) return at::dropout(x, p, /*train=*/true);
-  const uint64_t seed = static_cast<uint64_t>(at::randint(0, int64_t{1} << 62, {1}, at::kLong).item<int64_t>());
+  if (!fused_kernels_enabled() || !fits(x)) {
+    if (!generator) return at::dropout(x, p, /*train=*/true);
+    return x * at::empty_like(x).bernoulli_(1.0 - p, generator).div_(1.0 - p);
+  }
+  const uint64_t seed =
+      static_cast<uint64_t>(at::randint(0, int64_t{1} << 62, {1}, generator, at::kLong).item<int64_t>());
   at::Tensor mask = at::empty(x.sizes(), x.options());
   float* pm = mask.data_ptr<float>();
   const float drop_below = static_cast<float>(p), scale = static_cast<float>(1.0 / (1.0 - p));

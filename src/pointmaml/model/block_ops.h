@@ -24,6 +24,8 @@ at::Tensor block_max(const at::Tensor& h, int64_t blocks);
 std::pair<at::Tensor, at::Tensor> rows_and_block_max(const at::Tensor& h, int64_t blocks);
 
 /// Training-mode dropout: each element zeroed with probability p, the rest scaled by 1/(1 − p).
-at::Tensor dropout(const at::Tensor& x, double p);
+/// The draws come from `generator` where given (a task's own stream, so that tasks run on several
+/// threads draw the same masks in any order), else from LibTorch's default generator.
+at::Tensor dropout(const at::Tensor& x, double p, const c10::optional<at::Generator>& generator = c10::nullopt);
 
 }  // namespace pointmaml

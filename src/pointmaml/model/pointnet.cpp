@@ -247,7 +247,7 @@ ForwardResult forward(const Params& p, const PointNetOptions& o, const at::Tenso
   s = normalize_relu(s, p, o, "seg1_bn", f, nb);
   s = layer(s, p, o, "seg2", "seg2_bn", f, nb, f.bf16);
   out.features = s.view({nb, np, -1});
-  if (f.train && o.dropout > 0) s = dropout(s, o.dropout);
+  if (f.train && o.dropout > 0) s = dropout(s, o.dropout, f.generator);
   out.logits = linear(s, p, "head", f.bf16).view({nb, np, -1});  // [B, P, C]
   return out;
 }

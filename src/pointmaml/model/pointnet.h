@@ -44,10 +44,11 @@ Params init_running_stats(const Params& params, const PointNetOptions& opts);
 std::vector<std::string> head_param_names();
 
 struct ForwardOptions {
-  bool train = false;              // dropout on
-  bool use_running_stats = false;  // normalise with `running` instead of the batch (kBatch only)
-  Params* running = nullptr;       // running statistics to use or update
-  bool update_running = false;     // update `running` from this batch (supervised training)
+  bool train = false;                      // dropout on
+  c10::optional<at::Generator> generator;  // dropout's draws (none: LibTorch's default generator)
+  bool use_running_stats = false;          // normalise with `running` instead of the batch (kBatch only)
+  Params* running = nullptr;               // running statistics to use or update
+  bool update_running = false;             // update `running` from this batch (supervised training)
   double momentum = 0.1;
   /// Mixed precision: the per-point GEMMs of the segmentation head (seg1, seg2, head: 80% of the
   /// FLOPs) in bfloat16, fp32 accumulation; weights, norms, the feature layers and the loss stay
