@@ -76,25 +76,31 @@ void fill_batch(const BlockSet& blocks, const std::vector<int64_t>& ids, const s
   batch.x.resize(ids.size() * p * kFeatureDim);
   batch.y.resize(ids.size() * p);
   std::vector<int> rows(static_cast<size_t>(blocks.points));
+  for (int q = 0; q < blocks.points; ++q) rows[static_cast<size_t>(q)] = q;
   for (size_t i = 0; i < ids.size(); ++i) {
     const int64_t b = ids[i];
     PM_CHECK(b >= 0 && b < n, "task: expected block ids in [0, ", n, "), got ", b);
+    float* x = batch.x.data() + i * p * kFeatureDim;
     if (resample) {
       const size_t way = i / per_class;
       rows = sampled_rows(blocks, b, way < classes.size() ? classes[way] : -1, sampling, *rng);
+      copy_features(blocks, b, rows, true, x);
     } else {
-      for (int q = 0; q < blocks.points; ++q) rows[static_cast<size_t>(q)] = q;
+      std::copy_n(blocks.block_data(b), p * kFeatureDim, x);  // the whole block, in one copy
     }
-    copy_features(blocks, b, rows, resample, batch.x.data() + i * p * kFeatureDim);
     const uint8_t* l = blocks.block_label(b);
     int64_t* y = batch.y.data() + i * p;
+    bool refused = false;
     for (size_t q = 0; q < p; ++q) {
       const int64_t t = lut[l[rows[q]]];
-      PM_CHECK(t != kRefused, "site task: block ", b, " point ", rows[q],
-               ": expected a label among the task's classes ", list(classes), ", got ", int(l[rows[q]]),
-               "; list every class of the site");
+      refused |= t == kRefused;
       y[q] = t;
     }
+    if (!refused) continue;
+    for (size_t q = 0; q < p; ++q)
+      PM_CHECK(lut[l[rows[q]]] != kRefused, "site task: block ", b, " point ", rows[q],
+               ": expected a label among the task's classes ", list(classes), ", got ", int(l[rows[q]]),
+               "; list every class of the site");
   }
 }
 
