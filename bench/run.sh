@@ -23,11 +23,12 @@ for points in 4096 2048; do
     r=$($py "$ref/maml_reference.py" $args | show)
     rms=$(echo "$r" | val ms_per_step)
     variants="fp32 bf16"
-    [ "$order" = 2 ] && variants="fp32 bf16 fp32-torch-gemm fp32-torch-kernels"
+    [ "$order" = 2 ] && variants="fp32 bf16 fp32-torch-gemm fp32-torch-kernels fp32-in-turn"
     for v in $variants; do
       case $v in
         fp32-torch-gemm) flags="--precision fp32 --gemm torch" ;;
         fp32-torch-kernels) flags="--precision fp32 --kernels torch" ;;
+        fp32-in-turn) flags="--precision fp32 --tasks-run in-turn" ;;
         *) flags="--precision $v" ;;
       esac
       p=$("$pm" bench meta-step $args $flags | show)
