@@ -7,6 +7,7 @@
 #include "gradients.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/meta/adapt.h"
+#include "pointmaml/model/batch_norm_relu.h"
 #include "pointmaml/model/gemm.h"
 
 using namespace pointmaml;
@@ -239,16 +240,12 @@ TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
   RecordProperty("differences", sizes);
 }
 
-// The oneDNN GEMM path (model/gemm.h) against the same meta-gradient in double, beside plain
-// at::mm. The meta-gradient is only piecewise smooth (ReLU, max-pool): a rounding difference can
-// flip a kink, and then either fp32 path lands 5-10% away in a few components (measured: plain
-// 2.7e-6 / fast 6.6% on one seed at 2 threads, plain 9.5% / fast 9.5% on another, 0.5% / 0.5% on
-// a third). So the direction is asserted for several seeds; tests/model/gemm_test.cpp checks the
-// product itself to 1e-4, to second order.
 // Tasks with their own dropout seeds run side by side (meta/maml.h), one thread each: each
 // task's gradient is the one a single thread computes alone, whatever the state of LibTorch's
-// default generator, and the seeds do choose the dropout masks.
+// default generator, and the seeds do choose the dropout masks; with the fused kernels' dropout
+// and with LibTorch's.
 TEST(Maml, TasksSideBySideGiveTheGradientOfEachTaskAlone) {
+  if (!tasks_side_by_side_built()) GTEST_SKIP() << "built without libgomp: the tasks run in turn";
   PointNetOptions o = tiny();
   o.width = 0.25;
   o.dropout = 0.3;
@@ -262,25 +259,35 @@ TEST(Maml, TasksSideBySideGiveTheGradientOfEachTaskAlone) {
   std::vector<TaskTensors> reseeded = ts;
   reseeded[1].dropout_seed = 7;
   const int threads = at::get_num_threads();
-  at::set_num_threads(1);
-  at::manual_seed(1);
-  const MetaGradient alone = meta_gradient(theta, Params(), o, m, ts);
-  at::set_num_threads(2);
-  at::manual_seed(2);
-  const MetaGradient together = meta_gradient(theta, Params(), o, m, ts);
-  const MetaGradient other = meta_gradient(theta, Params(), o, m, reseeded);
-  at::set_num_threads(threads);
-  double same = 0, moved = 0;
-  for (size_t k = 0; k < alone.theta.size(); ++k) {
-    same = std::max(same, (alone.theta[k] - together.theta[k]).abs().max().item<double>());
-    moved = std::max(moved, (other.theta[k] - together.theta[k]).abs().max().item<double>());
+  for (bool fused : {true, false}) {
+    set_fused_kernels(fused);
+    at::set_num_threads(1);
+    at::manual_seed(1);
+    const MetaGradient alone = meta_gradient(theta, Params(), o, m, ts);
+    at::set_num_threads(2);
+    at::manual_seed(2);
+    const MetaGradient together = meta_gradient(theta, Params(), o, m, ts);
+    const MetaGradient other = meta_gradient(theta, Params(), o, m, reseeded);
+    double same = 0, moved = 0;
+    for (size_t k = 0; k < alone.theta.size(); ++k) {
+      same = std::max(same, (alone.theta[k] - together.theta[k]).abs().max().item<double>());
+      moved = std::max(moved, (other.theta[k] - together.theta[k]).abs().max().item<double>());
+    }
+    EXPECT_EQ(same, 0.0) << "fused " << fused;
+    EXPECT_EQ(alone.query_loss, together.query_loss) << "fused " << fused;
+    EXPECT_EQ(alone.support_loss, together.support_loss) << "fused " << fused;
+    EXPECT_GT(moved, 1e-6) << "fused " << fused << ": another seed for one task should draw other dropout masks";
   }
-  EXPECT_EQ(same, 0.0);
-  EXPECT_EQ(alone.query_loss, together.query_loss);
-  EXPECT_EQ(alone.support_loss, together.support_loss);
-  EXPECT_GT(moved, 1e-6) << "another seed for one task should draw other dropout masks";
+  set_fused_kernels(true);
+  at::set_num_threads(threads);
 }
 
+// The oneDNN GEMM path (model/gemm.h) against the same meta-gradient in double, beside plain
+// at::mm. The meta-gradient is only piecewise smooth (ReLU, max-pool): a rounding difference can
+// flip a kink, and then either fp32 path lands 5-10% away in a few components (measured: plain
+// 2.7e-6 / fast 6.6% on one seed at 2 threads, plain 9.5% / fast 9.5% on another, 0.5% / 0.5% on
+// a third). So the direction is asserted for several seeds; tests/model/gemm_test.cpp checks the
+// product itself to 1e-4, to second order.
 TEST(Maml, FastGemmMetaGradientPointsWhereTheExactOneDoes) {
   PointNetOptions o = tiny();
   o.width = 0.25;

@@ -2,12 +2,14 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
+#include <ATen/ThreadLocalState.h>
 #include <torch/csrc/autograd/autograd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 
-#if AT_PARALLEL_OPENMP && __has_include(<omp.h>)
+#if AT_PARALLEL_OPENMP && defined(POINTMAML_OPENMP)
 #include <omp.h>
 #define PM_SIDE_BY_SIDE 1
 #else
@@ -135,8 +137,14 @@ MetaGradient task_gradient(const Params& theta, const Params& rates, const Point
   for (const auto& r : rates.tensors()) wrt.push_back(r);
   const std::vector<double> weights =
       opts.multi_step_loss ? step_weights(opts.inner_steps, epoch, opts.multi_step_epochs) : std::vector<double>{1.0};
+  // The task's dropout stream: a generator of its own on the CPU; on another device LibTorch's
+  // generators (CPU and CUDA) reseeded, as the tasks there run in turn.
   c10::optional<at::Generator> generator;
-  if (task.dropout_seed) generator = at::make_generator<at::CPUGeneratorImpl>(*task.dropout_seed);
+  if (task.dropout_seed && task.support.x.device().is_cpu()) {
+    generator = at::make_generator<at::CPUGeneratorImpl>(*task.dropout_seed);
+  } else if (task.dropout_seed) {
+    at::manual_seed(*task.dropout_seed);
+  }
   std::vector<Params> steps;
   MetaGradient out;
   const Params phi = inner_loop(theta, rates, arch, opts, task.support, opts.inner_steps,
@@ -177,18 +185,20 @@ MetaGradient task_gradient(const Params& theta, const Params& rates, const Point
 // which thread draws first), they are on the CPU and there are threads for several: one thread
 // per task, LibTorch's intra-op threads shared out among them. A task's GEMMs are then whole on
 // one core, with no barrier between a product's halves (libgomp's waiting was 10% of a 2-task
-// 2,048-point step on 2 cores) and no core idle during the small element-wise kernels. The
-// result is each task's gradient as one thread of that count computes it, so it does not depend
-// on the order tasks finish.
+// 2,048-point step on 2 cores) and no core idle during the small element-wise kernels. Task i's
+// thread count depends only on i, the thread count and the number of tasks, so the result does
+// not depend on the order tasks finish.
 bool side_by_side(const std::vector<TaskTensors>& tasks) {
-  if (!PM_SIDE_BY_SIDE) return false;
-  if (tasks.size() < 2 || at::get_num_threads() < 2 || at::in_parallel_region()) return false;
+  if (!tasks_side_by_side_built() || tasks.size() < 2 || at::get_num_threads() < 2 || at::in_parallel_region())
+    return false;
   for (const auto& t : tasks)
     if (!t.dropout_seed || !t.support.x.device().is_cpu() || !t.query.x.device().is_cpu()) return false;
   return true;
 }
 
 }  // namespace
+
+bool tasks_side_by_side_built() { return PM_SIDE_BY_SIDE != 0; }
 
 std::vector<MetaGradient> task_gradients(const Params& theta, const Params& rates, const PointNetOptions& arch,
                                          const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch,
@@ -199,14 +209,28 @@ std::vector<MetaGradient> task_gradients(const Params& theta, const Params& rate
     for (size_t i = 0; i < tasks.size(); ++i) out[i] = task_gradient(theta, rates, arch, opts, tasks[i], epoch, scale);
     return out;
   }
-  const int threads = at::get_num_threads(), workers = std::min<int>(threads, static_cast<int>(tasks.size()));
-  parallel_for(static_cast<int64_t>(tasks.size()), workers, [&](int64_t i) {
+  const int threads = at::get_num_threads(), n = static_cast<int>(tasks.size()), workers = std::min(threads, n);
+  // When every task has a thread (workers == n), the threads left over go to the first tasks.
+  auto threads_of = [&](int i) { return threads / workers + (i % workers < threads % workers ? 1 : 0); };
+  // The caller's grad mode and other thread-local settings, in each worker; each task's error,
+  // rethrown for the first task that failed (not the first in time).
+  const at::ThreadLocalState caller;
+  std::vector<std::exception_ptr> failed(tasks.size());
+  parallel_for(n, workers, [&](int64_t i) {
+    const at::ThreadLocalStateGuard guard(caller);
+    try {
 #if PM_SIDE_BY_SIDE
-    at::get_num_threads();  // LibTorch's per-thread set-up first: it would undo the next line
-    omp_set_num_threads(std::max(1, threads / workers));
+      at::get_num_threads();  // LibTorch's per-thread set-up first: it would undo the next line
+      omp_set_num_threads(threads_of(static_cast<int>(i)));
 #endif
-    out[static_cast<size_t>(i)] = task_gradient(theta, rates, arch, opts, tasks[static_cast<size_t>(i)], epoch, scale);
+      out[static_cast<size_t>(i)] =
+          task_gradient(theta, rates, arch, opts, tasks[static_cast<size_t>(i)], epoch, scale);
+    } catch (...) {
+      failed[static_cast<size_t>(i)] = std::current_exception();
+    }
   });
+  for (const auto& e : failed)
+    if (e) std::rethrow_exception(e);
   return out;
 }
 

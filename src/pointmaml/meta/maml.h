@@ -48,10 +48,15 @@ Params init_inner_rates(const Params& theta, const MamlOptions& opts);
 
 /// The meta-gradient of one meta-batch. theta must require grad; `rates` may be empty.
 /// epoch selects the MAML++ schedules (first-order epochs, multi-step weights).
-/// Tasks with a dropout_seed run side by side on the CPU's threads (one thread each), the others
-/// one after another; the sum is taken in task order either way.
+/// When every task has a dropout_seed and is on the CPU, and LibTorch has 2 or more threads, the
+/// tasks run side by side (one thread each, the threads shared out among them; up to min(threads,
+/// tasks) tasks' graphs in memory at once); otherwise one after another. The sum is taken in task
+/// order either way.
 MetaGradient meta_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
                            const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch = 0);
+
+/// Whether this build can run tasks side by side (LibTorch with OpenMP, libgomp linked).
+bool tasks_side_by_side_built();
 
 /// Each task's part of meta_gradient: ∂/∂θ (and ∂/∂β) of `scale` × its query loss, its losses and
 /// accuracy; as meta_gradient, side by side where the tasks allow it.

@@ -7,9 +7,9 @@
 //   backward of that is a gather, so second-order MAML differentiates through it. Ties share the
 //   gradient under amax and go to the first row here: the same for repeated points (padding), whose
 //   rows are equal all the way down.
-// - dropout: the mask from a counter-based hash (of a seed drawn from LibTorch's generator and
-//   the element's index: reproducible under at::manual_seed, the same on any number
-//   of threads) instead of at::dropout's Bernoulli draws (≈ 20 ns an element here).
+// - dropout: the mask from a counter-based hash (of a seed drawn from the given generator, else
+//   LibTorch's default one, and the element's index: reproducible from the generator's seed, the
+//   same on any number of threads) instead of at::dropout's Bernoulli draws (≈ 20 ns an element here).
 #include <ATen/ATen.h>
 
 #include <utility>
