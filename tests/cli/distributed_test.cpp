@@ -11,6 +11,7 @@
 
 #include "cli/cli_fixture.h"
 #include "pointmaml/meta/collective.h"
+#include "pointmaml/meta/maml.h"
 #include "pointmaml/meta/run_log.h"
 #include "pointmaml/model/checkpoint.h"
 
@@ -62,6 +63,19 @@ TEST_F(Distributed, TwoWorkersGiveTheThetaOfOneWorker) {
     if (log1[i].contains("query_loss")) EXPECT_NEAR(log1[i]["query_loss"], log2[i]["query_loss"], 1e-5);
     if (log1[i].contains("val_miou")) EXPECT_NEAR(log1[i]["val_miou"], log2[i]["val_miou"], 1e-6);
   }
+}
+
+// One worker with 2 threads runs its 4 tasks side by side, one thread each (meta/maml.h): the θ
+// of the same run on one thread, in turn, bit for bit.
+TEST(MetaTrainSideBySide, TwoThreadsGiveTheThetaOfOneThread) {
+  if (!tasks_side_by_side_built()) GTEST_SKIP() << "built without libgomp: the tasks run in turn";
+  std::string out;
+  ASSERT_EQ(sh("--threads 1 " + train_args("side_one"), &out), 0) << out;
+  ASSERT_EQ(sh("--threads 2 " + train_args("side_two"), &out), 0) << out;
+  const Checkpoint one = load_checkpoint(path("side_one/last.ckpt"));
+  const Checkpoint two = load_checkpoint(path("side_two/last.ckpt"));
+  EXPECT_GT(max_abs_diff(one.params(), init_pointnet(one.arch, 0)), 1e-3) << "the run must actually move θ";
+  EXPECT_EQ(max_abs_diff(one.params(), two.params()), 0.0);
 }
 
 TEST_F(Distributed, KilledGroupResumesToTheSameTheta) {
