@@ -52,6 +52,7 @@ const std::map<std::string, PresetFlag>& preset_flags() {
       {"--anil", {"", "meta_train.maml.anil", true}},
       {"--clip-grad", {"3", "meta_train.maml.clip_grad", 3.0}},
       {"--bf16", {"", "meta_train.maml.bf16", true}},
+      {"--no-side-by-side", {"", "meta_train.maml.side_by_side", false}},
       {"--val-episodes", {"1", "meta_train.val_episodes", 1}},
       {"--checkpoint-every", {"7", "meta_train.checkpoint_every", 7}},
       {"--train-epochs", {"2", "train.epochs", 2}},

@@ -65,6 +65,7 @@ void run_meta(const MetaOpts& o) {
   PM_CHECK(o.precision == "fp32" || o.precision == "bf16", "bench meta-step: expected --precision fp32 or bf16, got ",
            o.precision);
   m.bf16 = o.precision == "bf16";
+  m.side_by_side = o.tasks_run == "side-by-side";
   Params theta = init_pointnet(arch, 0).to(dev).clone_leaves();
   Adam adam(theta, AdamOptions{1e-3});
   at::manual_seed(0);
@@ -76,8 +77,7 @@ void run_meta(const MetaOpts& o) {
     tt.query = {at::rand({o.blocks, o.points, 9}).to(dev),
                 at::randint(0, o.classes, {o.blocks, o.points}, at::kLong).to(dev)};
     tt.num_labels = o.classes;
-    // As meta-training seeds each task's dropout (meta/meta_trainer.cpp); unseeded tasks run in turn.
-    if (o.tasks_run == "side-by-side") tt.dropout_seed = static_cast<uint64_t>(t) + 1;
+    tt.dropout_seed = static_cast<uint64_t>(t) + 1;  // as meta-training seeds each task's dropout
     tasks.push_back(tt);
   }
   auto step = [&] {

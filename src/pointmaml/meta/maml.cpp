@@ -61,6 +61,9 @@ const Fields<MamlOptions>& MamlOptions::fields() {
           .flag("lslr")
           .add("anil", &M::anil, "adapt only the head in the inner loop (ANIL)")
           .add("clip_grad", &M::clip_grad, "max meta-gradient norm (0: off)", Range::at_least(0))
+          .add("side_by_side", &M::side_by_side,
+               "run the meta-batch's tasks side by side on the CPU's threads, one thread each (faster; up to "
+               "min(threads, tasks) tasks' graphs in memory at once)")
           .add("bf16", &M::bf16,
                "mixed precision: the segmentation head's GEMMs in bfloat16 (1.2-1.3x per meta-step on AVX-512 BF16 "
                "CPUs)");
@@ -205,7 +208,7 @@ std::vector<MetaGradient> task_gradients(const Params& theta, const Params& rate
                                          double scale) {
   opts.validate();
   std::vector<MetaGradient> out(tasks.size());
-  if (!side_by_side(tasks)) {
+  if (!opts.side_by_side || !side_by_side(tasks)) {
     for (size_t i = 0; i < tasks.size(); ++i) out[i] = task_gradient(theta, rates, arch, opts, tasks[i], epoch, scale);
     return out;
   }

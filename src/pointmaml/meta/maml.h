@@ -26,6 +26,7 @@ struct MamlOptions {
   bool anil = false;             // ANIL: adapt only the head in the inner loop
   double clip_grad = 0.0;        // max global norm of the meta-gradient (0: off)
   bool bf16 = false;             // mixed precision: the head's GEMMs in bfloat16 (ForwardOptions::bf16)
+  bool side_by_side = true;      // the meta-batch's tasks side by side on the CPU's threads (meta_gradient)
 
   static const Fields<MamlOptions>& fields();  // each field once: JSON, flags, ranges
   void validate() const { fields().validate(*this); }
@@ -48,10 +49,10 @@ Params init_inner_rates(const Params& theta, const MamlOptions& opts);
 
 /// The meta-gradient of one meta-batch. theta must require grad; `rates` may be empty.
 /// epoch selects the MAML++ schedules (first-order epochs, multi-step weights).
-/// When every task has a dropout_seed and is on the CPU, and LibTorch has 2 or more threads, the
-/// tasks run side by side (one thread each, the threads shared out among them; up to min(threads,
-/// tasks) tasks' graphs in memory at once); otherwise one after another. The sum is taken in task
-/// order either way.
+/// With opts.side_by_side on, every task seeded (dropout_seed) and on the CPU, and 2 or more of
+/// LibTorch's threads, the tasks run side by side (one thread each, the threads shared out among
+/// them; up to min(threads, tasks) tasks' graphs in memory at once); otherwise one after another.
+/// The sum is taken in task order either way.
 MetaGradient meta_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
                            const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch = 0);
 
