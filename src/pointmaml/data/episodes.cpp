@@ -54,11 +54,11 @@ std::vector<int> sampled_rows(const BlockSet& blocks, int64_t b, int cls, const 
 }
 
 // Features of the sampled rows, re-derived where they depend on the block's points (data/block_features.h).
-void copy_features(const BlockSet& blocks, int64_t b, const std::vector<int>& rows, bool rederive, float* out) {
+void copy_sampled_features(const BlockSet& blocks, int64_t b, const std::vector<int>& rows, float* out) {
   const float* x = blocks.block_data(b);
   for (size_t q = 0; q < rows.size(); ++q)
     std::copy_n(x + static_cast<int64_t>(rows[q]) * kFeatureDim, kFeatureDim, out + q * kFeatureDim);
-  if (rederive) rederive_block_local(out, static_cast<int64_t>(rows.size()), blocks.features);
+  rederive_block_local(out, static_cast<int64_t>(rows.size()), blocks.features);
 }
 
 // Copies blocks `ids` into `batch` with labels mapped through `lut` (kRefused: an Error). With
@@ -84,7 +84,7 @@ void fill_batch(const BlockSet& blocks, const std::vector<int64_t>& ids, const s
     if (resample) {
       const size_t way = i / per_class;
       rows = sampled_rows(blocks, b, way < classes.size() ? classes[way] : -1, sampling, *rng);
-      copy_features(blocks, b, rows, true, x);
+      copy_sampled_features(blocks, b, rows, x);
     } else {
       std::copy_n(blocks.block_data(b), p * kFeatureDim, x);  // the whole block, in one copy
     }
