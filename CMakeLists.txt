@@ -126,13 +126,14 @@ if(POINTMAML_TORCH)
     message(STATUS "pointmaml: no oneDNN headers (libdnnl-dev): fp32 GEMMs through at::mm")
   endif()
 
-  # The tasks of a meta-batch run side by side, each with its own share of LibTorch's OpenMP
-  # threads (meta/maml.cpp): that sets libgomp's per-thread count, so libgomp is linked directly.
+  # The tasks of a meta-batch (and a test's episodes) run side by side, each with its own share of
+  # LibTorch's OpenMP threads (meta/side_by_side.cpp): that sets libgomp's per-thread count, so
+  # libgomp is linked directly.
   # GCC's libgomp, the runtime of Debian's (and PyTorch's) LibTorch; another OpenMP runtime beside
   # it would be a second copy, so the tasks then run in turn.
   find_package(OpenMP COMPONENTS CXX)
   if(OpenMP_CXX_FOUND AND OpenMP_gomp_LIBRARY)
-    set_source_files_properties(${CMAKE_SOURCE_DIR}/src/pointmaml/meta/maml.cpp PROPERTIES COMPILE_DEFINITIONS
+    set_source_files_properties(${CMAKE_SOURCE_DIR}/src/pointmaml/meta/side_by_side.cpp PROPERTIES COMPILE_DEFINITIONS
                                 POINTMAML_OPENMP)
     target_link_libraries(pointmaml PUBLIC ${OpenMP_gomp_LIBRARY})
   endif()

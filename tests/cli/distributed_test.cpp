@@ -13,6 +13,7 @@
 #include "pointmaml/meta/collective.h"
 #include "pointmaml/meta/maml.h"
 #include "pointmaml/meta/run_log.h"
+#include "pointmaml/meta/side_by_side.h"
 #include "pointmaml/model/checkpoint.h"
 
 namespace fs = std::filesystem;

@@ -7,6 +7,7 @@
 #include "gradients.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/meta/adapt.h"
+#include "pointmaml/meta/side_by_side.h"
 #include "pointmaml/model/batch_norm_relu.h"
 #include "pointmaml/model/gemm.h"
 

@@ -68,10 +68,17 @@ Preset with_shape(Preset p, int n_way, int k_shot) {
   return p;
 }
 
+// How the preset's test episodes are scored: seeded, side by side where its meta-training's tasks are.
+EvaluateOptions evaluation(const Preset& p, const std::string& label) {
+  EvaluateOptions e{label, true, p.seed};
+  e.side_by_side = p.meta.maml.side_by_side;
+  return e;
+}
+
 // MAML scores of a checkpoint on fixed tasks of one area.
 Json score_maml(const Checkpoint& ck, const Preset& preset, const std::vector<Task>& tasks, const std::string& label) {
   const EpisodeScores s = evaluate_episodes("maml", method_predictor("maml", preset, &ck, nullptr), tasks,
-                                            kS3disNumClasses, parse_device(preset.device), {label, true, preset.seed});
+                                            kS3disNumClasses, parse_device(preset.device), evaluation(preset, label));
   return s.to_json(s3dis_class_names());
 }
 
@@ -229,7 +236,7 @@ Json score_method(const std::string& name, MethodModels& models, const Preset& p
   const std::string method = name == "fomaml" ? "maml" : name;
   Preset p = preset;
   const EpisodeScores s = evaluate_episodes(name, method_predictor(method, p, meta, pre), tasks, kS3disNumClasses,
-                                            parse_device(preset.device), {name, true, preset.seed});
+                                            parse_device(preset.device), evaluation(preset, name));
   Json j = s.to_json(s3dis_class_names());
   j["training_seconds"] = train_s;
   miou_fg = s.miou_fg;
@@ -418,10 +425,10 @@ Json cross_class(const Preset& preset, const ExperimentOptions& o) {
             cell_episodes(blocks, index, proto, p, fmt::format("{}/episodes_fold{}_{}.json", runs(o), fold, shape), o);
         const auto dev = parse_device(p.device);
         const Json jm = evaluate_episodes("maml", method_predictor("maml", p, &m.ckpt, nullptr), tasks,
-                                          kS3disNumClasses, dev, {col + " maml", true, p.seed})
+                                          kS3disNumClasses, dev, evaluation(p, col + " maml"))
                             .to_json(s3dis_class_names());
         const Json jp = evaluate_episodes("protonet", method_predictor("protonet", p, nullptr, &pre.ckpt), tasks,
-                                          kS3disNumClasses, dev, {col + " protonet", true, p.seed})
+                                          kS3disNumClasses, dev, evaluation(p, col + " protonet"))
                             .to_json(s3dis_class_names());
         out[col] = {{"maml", jm}, {"protonet", jp}, {"episodes", tasks.size()}};
         rows[0].push_back(pct_ci(jm["miou_episode"]));

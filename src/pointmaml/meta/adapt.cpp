@@ -5,6 +5,7 @@
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/meta/maml.h"
+#include "pointmaml/meta/side_by_side.h"
 #include "pointmaml/model/optimizer.h"
 
 namespace pointmaml {
@@ -52,13 +53,15 @@ Params adapt(const Params& theta, const PointNetOptions& arch, const Batch& supp
   Batch s_batch = support;
   if (opts.balance && !s_batch.class_weight.defined())
     s_batch.class_weight = balanced_class_weights(support.y, arch.classes);
+  const c10::optional<at::Generator> generator = task_dropout_generator(opts.dropout_seed, support.x.device());
   if (opts.optimizer == AdaptOptimizer::kSgd) {
     MamlOptions m;
     m.inner_lr = opts.lr;
     m.anil = opts.head_only;
     const Params none;
     const Params phi = inner_loop(leaves, opts.rates != nullptr ? *opts.rates : none, arch, m, s_batch, opts.steps,
-                                  InnerGraph::kDetach, opts.dropout ? InnerDropout::kOn : InnerDropout::kOff);
+                                  InnerGraph::kDetach, opts.dropout ? InnerDropout::kOn : InnerDropout::kOff, nullptr,
+                                  nullptr, generator);
     return phi.detached();
   }
   MamlOptions sel;
@@ -68,6 +71,7 @@ Params adapt(const Params& theta, const PointNetOptions& arch, const Batch& supp
   for (int s = 0; s < opts.steps; ++s) {
     ForwardOptions f;
     f.train = opts.dropout;
+    f.generator = generator;
     const at::Tensor loss = segmentation_loss(forward(leaves, arch, support.x, f), s_batch.y, s_batch.class_weight);
     std::vector<at::Tensor> inputs;
     for (int64_t i : idx) inputs.push_back(leaves.tensors()[static_cast<size_t>(i)]);

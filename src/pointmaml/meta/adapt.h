@@ -1,6 +1,8 @@
 #pragma once
 // adapt(θ, support) → φ': the one adaptation routine that evaluation, the baselines and
 // whole-scan segmentation all call.
+#include <cstdint>
+#include <optional>
 #include <string>
 
 #include "pointmaml/core/fields.h"
@@ -21,8 +23,11 @@ struct AdaptOptions {
   bool dropout = true;            // dropout during the adaptation steps (as in meta-training)
   bool balance = false;           // class-balanced loss: each label present in the support weighs the same
   const Params* rates = nullptr;  // learned per-layer rates (MAML++ LSLR), used with kSgd
+  /// The seed of the dropout draws (meta/side_by_side.h task_dropout_generator); none: LibTorch's
+  /// generator as it stands.
+  std::optional<uint64_t> dropout_seed = std::nullopt;
 
-  static const Fields<AdaptOptions>& fields();  // each field but `rates` once: JSON, flags, ranges
+  static const Fields<AdaptOptions>& fields();  // each field but `rates` and the seed: JSON, flags, ranges
 };
 
 /// Inverse-frequency weights [classes] of the labels (0 for labels absent), on labels' device.

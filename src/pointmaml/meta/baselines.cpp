@@ -7,11 +7,17 @@
 namespace pointmaml {
 namespace {
 at::Tensor nn_normalize_rows(const at::Tensor& x) { return x / x.norm(2, {1}, true).clamp_min(1e-8); }
+
+// The adaptation draws its dropout from the task's own stream when the task has one.
+AdaptOptions with_seed(AdaptOptions a, const TaskTensors& t) {
+  a.dropout_seed = t.dropout_seed;
+  return a;
+}
 }  // namespace
 
 Predictor maml_predictor(Params theta, PointNetOptions arch, AdaptOptions adapt_opts) {
   return [theta = std::move(theta), arch, adapt_opts](const TaskTensors& t) {
-    const Params phi = adapt(theta, arch, t.support, adapt_opts);
+    const Params phi = adapt(theta, arch, t.support, with_seed(adapt_opts, t));
     return predict_logits(phi, arch, t.query.x).argmax(-1);
   };
 }
@@ -21,7 +27,7 @@ Predictor scratch_predictor(PointNetOptions arch, AdaptOptions adapt_opts, uint6
     PointNetOptions a = arch;
     a.classes = t.num_labels;
     const Params init = init_pointnet(a, seed).to(t.support.x.device());
-    const Params phi = adapt(init, a, t.support, adapt_opts);
+    const Params phi = adapt(init, a, t.support, with_seed(adapt_opts, t));
     return predict_logits(phi, a, t.query.x).argmax(-1);
   };
 }
@@ -30,7 +36,7 @@ Predictor finetune_predictor(Params pretrained, PointNetOptions arch, AdaptOptio
   return [pretrained = std::move(pretrained), arch, adapt_opts, seed](const TaskTensors& t) {
     PointNetOptions a = arch;
     const Params start = replace_head(pretrained, a, t.num_labels, seed);
-    const Params phi = adapt(start, a, t.support, adapt_opts);
+    const Params phi = adapt(start, a, t.support, with_seed(adapt_opts, t));
     return predict_logits(phi, a, t.query.x).argmax(-1);
   };
 }

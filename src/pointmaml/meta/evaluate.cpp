@@ -5,10 +5,13 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
+#include <vector>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/progress.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/meta/side_by_side.h"
 
 namespace pointmaml {
 
@@ -25,8 +28,21 @@ ConfusionMatrix task_confusion(const at::Tensor& pred, const at::Tensor& gt, int
   return cm;
 }
 
+namespace {
+
+// The task's foreground labels: all but the background label 0 where the task has one.
+std::vector<int> foreground_labels(const Task& task) {
+  std::vector<int> fg;
+  for (int l = task.background ? 1 : 0; l < task.num_labels(); ++l) fg.push_back(l);
+  return fg;
+}
+
+}  // namespace
+
 EpisodeScores evaluate_episodes(const std::string& method, const Predictor& predictor, const std::vector<Task>& tasks,
                                 int num_classes, const at::Device& device, const EvaluateOptions& opts) {
+  PM_CHECK(opts.episode_seeds.empty() || opts.episode_seeds.size() == tasks.size(), "evaluate_episodes: expected ",
+           tasks.size(), " episode seeds, got ", opts.episode_seeds.size());
   EpisodeScores s;
   s.method = method;
   s.by_class = ConfusionMatrix(num_classes + 1);
@@ -34,14 +50,38 @@ EpisodeScores evaluate_episodes(const std::string& method, const Predictor& pred
   if (opts.progress)
     bar = std::make_unique<ProgressBar>(static_cast<int64_t>(tasks.size()), opts.label.empty() ? method : opts.label,
                                         "task");
+  // Each episode's task-label confusion; summed below in episode order, however the episodes ran.
+  std::vector<ConfusionMatrix> matrices(tasks.size());
+  std::mutex progress;
+  int64_t done = 0;
+  double running = 0;  // sum of the finished episodes' foreground mIoU, for the bar
+  auto one = [&](int64_t i) {
+    const Task& task = tasks[static_cast<size_t>(i)];
+    TaskTensors t = to_tensors(task, device);
+    if (!opts.episode_seeds.empty())
+      t.dropout_seed = opts.episode_seeds[static_cast<size_t>(i)];
+    else if (opts.seed)
+      t.dropout_seed = Rng::derive(*opts.seed ^ 0x65766cULL, static_cast<uint64_t>(i)).next_u64();
+    const at::Tensor pred = predictor(t).to(at::kCPU);
+    ConfusionMatrix& cm = matrices[static_cast<size_t>(i)];
+    cm = task_confusion(pred, t.query.y, task.num_labels());
+    const std::lock_guard<std::mutex> lock(progress);
+    running += cm.miou(foreground_labels(task));
+    ++done;
+    if (bar) bar->advance(1, fmt::format("mIoU {:.1f}", 100 * running / static_cast<double>(done)));
+  };
+  const auto start = std::chrono::steady_clock::now();
+  // Side by side only where every episode has its own dropout stream, on the CPU (another device
+  // reseeds LibTorch's generators per episode, so its episodes run in turn).
+  const bool seeded = opts.seed || !opts.episode_seeds.empty();
+  if (opts.side_by_side && seeded && device.is_cpu())
+    run_tasks(static_cast<int64_t>(tasks.size()), one);
+  else
+    for (size_t i = 0; i < tasks.size(); ++i) one(static_cast<int64_t>(i));
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (size_t i = 0; i < tasks.size(); ++i) {
     const Task& task = tasks[i];
-    const TaskTensors t = to_tensors(task, device);
-    if (opts.seed) at::manual_seed(Rng::derive(*opts.seed ^ 0x65766cULL, i).next_u64());
-    const auto start = std::chrono::steady_clock::now();
-    const at::Tensor pred = predictor(t).to(at::kCPU);
-    s.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const ConfusionMatrix cm = task_confusion(pred, t.query.y, task.num_labels());
+    const ConfusionMatrix& cm = matrices[i];
     // Map task labels back to original classes (background → index num_classes).
     const int offset = task.background ? 1 : 0;
     auto original = [&](int l) { return l < offset ? num_classes : task.classes[static_cast<size_t>(l - offset)]; };
@@ -50,13 +90,10 @@ EpisodeScores evaluate_episodes(const std::string& method, const Predictor& pred
         if (cm.at(g, p) > 0) s.by_class.add(original(p), original(g), cm.at(g, p));
       }
     }
-    std::vector<int> fg;
-    for (int l = offset; l < task.num_labels(); ++l) fg.push_back(l);
-    s.miou_fg.push_back(cm.miou(fg));
+    s.miou_fg.push_back(cm.miou(foreground_labels(task)));
     s.miou_all.push_back(cm.miou());
     s.oacc.push_back(cm.oacc());
     ++s.episodes;
-    if (bar) bar->advance(1, fmt::format("mIoU {:.1f}", 100 * mean_interval(s.miou_fg).mean));
   }
   return s;
 }

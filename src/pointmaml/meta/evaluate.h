@@ -18,7 +18,7 @@ struct EpisodeScores {
   std::vector<double> miou_fg;   // per episode: mIoU over the task's foreground labels 1..n
   std::vector<double> miou_all;  // per episode: mIoU including background
   std::vector<double> oacc;      // per episode
-  double seconds = 0;            // adaptation + prediction, all episodes
+  double seconds = 0;            // wall time of all episodes (adaptation, prediction, scoring)
   int64_t episodes = 0;
 
   /// miou, miou_bg, oacc as mean ± 95% CI over episodes; class IoU from the accumulated matrix.
@@ -32,6 +32,11 @@ struct EvaluateOptions {
   /// so that a table is the same on every run and every method sees the same draws; none: the
   /// caller's generator as it stands.
   std::optional<uint64_t> seed;
+  /// Episode i's dropout seed, in place of one derived from `seed` (empty: derived).
+  std::vector<uint64_t> episode_seeds = {};
+  /// With a seed, on the CPU: the episodes side by side, one thread each (meta/side_by_side.h; the
+  /// scores are those of the episodes in turn where each runs on the same number of threads).
+  bool side_by_side = true;
 };
 
 /// tasks: fixed episodes; num_classes: size of the original label space (e.g. 13).

@@ -1,23 +1,12 @@
 #include "pointmaml/meta/maml.h"
 
-#include <ATen/CPUGeneratorImpl.h>
-#include <ATen/Parallel.h>
-#include <ATen/ThreadLocalState.h>
 #include <torch/csrc/autograd/autograd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
-
-#if AT_PARALLEL_OPENMP && defined(POINTMAML_OPENMP)
-#include <omp.h>
-#define PM_SIDE_BY_SIDE 1
-#else
-#define PM_SIDE_BY_SIDE 0
-#endif
 
 #include "pointmaml/core/check.h"
-#include "pointmaml/core/thread_pool.h"
+#include "pointmaml/meta/side_by_side.h"
 
 namespace pointmaml {
 namespace {
@@ -140,14 +129,7 @@ MetaGradient task_gradient(const Params& theta, const Params& rates, const Point
   for (const auto& r : rates.tensors()) wrt.push_back(r);
   const std::vector<double> weights =
       opts.multi_step_loss ? step_weights(opts.inner_steps, epoch, opts.multi_step_epochs) : std::vector<double>{1.0};
-  // The task's dropout stream: a generator of its own on the CPU; on another device LibTorch's
-  // generators (CPU and CUDA) reseeded, as the tasks there run in turn.
-  c10::optional<at::Generator> generator;
-  if (task.dropout_seed && task.support.x.device().is_cpu()) {
-    generator = at::make_generator<at::CPUGeneratorImpl>(*task.dropout_seed);
-  } else if (task.dropout_seed) {
-    at::manual_seed(*task.dropout_seed);
-  }
+  const c10::optional<at::Generator> generator = task_dropout_generator(task.dropout_seed, task.support.x.device());
   std::vector<Params> steps;
   MetaGradient out;
   const Params phi = inner_loop(theta, rates, arch, opts, task.support, opts.inner_steps,
@@ -184,16 +166,9 @@ MetaGradient task_gradient(const Params& theta, const Params& rates, const Point
   return out;
 }
 
-// Tasks run side by side when each has its own dropout stream (so that the masks do not depend on
-// which thread draws first), they are on the CPU and there are threads for several: one thread
-// per task, LibTorch's intra-op threads shared out among them. A task's GEMMs are then whole on
-// one core, with no barrier between a product's halves (libgomp's waiting was 10% of a 2-task
-// 2,048-point step on 2 cores) and no core idle during the small element-wise kernels. Task i's
-// thread count depends only on i, the thread count and the number of tasks, so the result does
-// not depend on the order tasks finish.
-bool side_by_side(const std::vector<TaskTensors>& tasks) {
-  if (!tasks_side_by_side_built() || tasks.size() < 2 || at::get_num_threads() < 2 || at::in_parallel_region())
-    return false;
+// Tasks run side by side (meta/side_by_side.h) when each has its own dropout stream, so that the
+// masks do not depend on which thread draws first, and all are on the CPU.
+bool seeded_on_cpu(const std::vector<TaskTensors>& tasks) {
   for (const auto& t : tasks)
     if (!t.dropout_seed || !t.support.x.device().is_cpu() || !t.query.x.device().is_cpu()) return false;
   return true;
@@ -201,39 +176,19 @@ bool side_by_side(const std::vector<TaskTensors>& tasks) {
 
 }  // namespace
 
-bool tasks_side_by_side_built() { return PM_SIDE_BY_SIDE != 0; }
-
 std::vector<MetaGradient> task_gradients(const Params& theta, const Params& rates, const PointNetOptions& arch,
                                          const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch,
                                          double scale) {
   opts.validate();
   std::vector<MetaGradient> out(tasks.size());
-  if (!opts.side_by_side || !side_by_side(tasks)) {
-    for (size_t i = 0; i < tasks.size(); ++i) out[i] = task_gradient(theta, rates, arch, opts, tasks[i], epoch, scale);
-    return out;
+  auto one = [&](int64_t i) {
+    out[static_cast<size_t>(i)] = task_gradient(theta, rates, arch, opts, tasks[static_cast<size_t>(i)], epoch, scale);
+  };
+  if (opts.side_by_side && seeded_on_cpu(tasks)) {
+    run_tasks(static_cast<int64_t>(tasks.size()), one);
+  } else {
+    for (size_t i = 0; i < tasks.size(); ++i) one(static_cast<int64_t>(i));
   }
-  const int threads = at::get_num_threads(), n = static_cast<int>(tasks.size()), workers = std::min(threads, n);
-  // When every task has a thread (workers == n), the threads left over go to the first tasks.
-  auto threads_of = [&](int i) { return threads / workers + (i % workers < threads % workers ? 1 : 0); };
-  // The caller's grad mode and other thread-local settings, in each worker; each task's error,
-  // rethrown for the first task that failed (not the first in time).
-  const at::ThreadLocalState caller;
-  std::vector<std::exception_ptr> failed(tasks.size());
-  parallel_for(n, workers, [&](int64_t i) {
-    const at::ThreadLocalStateGuard guard(caller);
-    try {
-#if PM_SIDE_BY_SIDE
-      at::get_num_threads();  // LibTorch's per-thread set-up first: it would undo the next line
-      omp_set_num_threads(threads_of(static_cast<int>(i)));
-#endif
-      out[static_cast<size_t>(i)] =
-          task_gradient(theta, rates, arch, opts, tasks[static_cast<size_t>(i)], epoch, scale);
-    } catch (...) {
-      failed[static_cast<size_t>(i)] = std::current_exception();
-    }
-  });
-  for (const auto& e : failed)
-    if (e) std::rethrow_exception(e);
   return out;
 }
 

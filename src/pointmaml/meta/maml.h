@@ -56,9 +56,6 @@ Params init_inner_rates(const Params& theta, const MamlOptions& opts);
 MetaGradient meta_gradient(const Params& theta, const Params& rates, const PointNetOptions& arch,
                            const MamlOptions& opts, const std::vector<TaskTensors>& tasks, int epoch = 0);
 
-/// Whether this build can run tasks side by side (LibTorch with OpenMP, libgomp linked).
-bool tasks_side_by_side_built();
-
 /// Each task's part of meta_gradient: ∂/∂θ (and ∂/∂β) of `scale` × its query loss, its losses and
 /// accuracy; as meta_gradient, side by side where the tasks allow it.
 std::vector<MetaGradient> task_gradients(const Params& theta, const Params& rates, const PointNetOptions& arch,

@@ -133,16 +133,24 @@ std::array<double, 3> validate_split(const Params& theta, const PointNetOptions&
   at::Tensor scores = at::zeros({3, n}, at::kDouble);
   AdaptOptions none = opts.eval;
   none.steps = 0;
+  std::vector<Task> mine;
+  EvaluateOptions eo{"", false, std::nullopt};
+  eo.side_by_side = opts.maml.side_by_side;
   for (int64_t i = group.rank(); i < n; i += group.world_size()) {
-    const std::vector<Task> one{tasks[static_cast<size_t>(i)]};
-    at::manual_seed(Rng::derive(opts.seed ^ 0x76616cULL, static_cast<uint64_t>(i)).next_u64());
-    const EpisodeScores s = evaluate_episodes("maml", maml_predictor(theta, arch, opts.eval), one, num_classes, device,
-                                              {"", false, std::nullopt});
-    const EpisodeScores u = evaluate_episodes("unadapted", maml_predictor(theta, arch, none), one, num_classes, device,
-                                              {"", false, std::nullopt});
-    scores[0][i] = s.miou_fg.at(0);
-    scores[1][i] = u.miou_fg.at(0);
-    scores[2][i] = s.oacc.at(0);
+    mine.push_back(tasks[static_cast<size_t>(i)]);
+    eo.episode_seeds.push_back(Rng::derive(opts.seed ^ 0x76616cULL, static_cast<uint64_t>(i)).next_u64());
+  }
+  if (!mine.empty()) {
+    const EpisodeScores s =
+        evaluate_episodes("maml", maml_predictor(theta, arch, opts.eval), mine, num_classes, device, eo);
+    const EpisodeScores u =
+        evaluate_episodes("unadapted", maml_predictor(theta, arch, none), mine, num_classes, device, eo);
+    for (size_t k = 0; k < mine.size(); ++k) {
+      const int64_t i = group.rank() + static_cast<int64_t>(k) * group.world_size();
+      scores[0][i] = s.miou_fg[k];
+      scores[1][i] = u.miou_fg[k];
+      scores[2][i] = s.oacc[k];
+    }
   }
   std::vector<at::Tensor> buf{scores};
   group.all_reduce_sum(buf);

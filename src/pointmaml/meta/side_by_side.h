@@ -1,0 +1,35 @@
+#pragma once
+// Independent tasks (a meta-batch's, a test's episodes) side by side on the CPU: one thread per
+// task, LibTorch's intra-op threads shared out among them, each task drawing its dropout from a
+// generator of its own.
+#include <ATen/core/Generator.h>
+#include <c10/core/Device.h>
+#include <c10/util/Optional.h>
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+
+namespace pointmaml {
+
+/// Whether this build can run tasks side by side (LibTorch with OpenMP, libgomp linked).
+bool tasks_side_by_side_built();
+
+/// Whether `tasks` tasks run side by side here: the build can, there are 2 or more tasks and 2 or
+/// more of LibTorch's threads, and the caller is not already inside a parallel region.
+bool tasks_side_by_side_possible(int64_t tasks);
+
+/// fn(i) for every i in [0, tasks): side by side where tasks_side_by_side_possible(tasks) (min(threads,
+/// tasks) worker threads; task i gets threads / workers of LibTorch's threads, the leftovers going
+/// to the first tasks, so its count depends only on i, the thread count and the task count, never
+/// on which task finishes first; the caller's thread-local state, grad mode included, in each
+/// worker), otherwise in turn on the caller's thread. The error of the lowest-numbered task that
+/// failed is rethrown.
+void run_tasks(int64_t tasks, const std::function<void(int64_t)>& fn);
+
+/// A task's dropout stream from its seed: a generator of its own on the CPU; on another device
+/// LibTorch's generators (CPU and CUDA) are reseeded instead and none is returned (tasks there
+/// run in turn); none for no seed (the caller's generator as it stands).
+c10::optional<at::Generator> task_dropout_generator(const std::optional<uint64_t>& seed, const c10::Device& device);
+
+}  // namespace pointmaml
