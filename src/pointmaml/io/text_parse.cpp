@@ -432,8 +432,11 @@ struct Window {
     const uint64_t tok = number & span_bits;
     if (tok == 0) return 0;
     uint64_t starts = tok & ~(tok << 1), ends = tok & ~(tok >> 1);
-    if ((minus & tok & ~starts) || __builtin_popcountll(starts) != columns) return -1;
+    if (minus & tok & ~starts) return -1;
+    // Exactly `columns` fields: a start for each (a popcount would be a libgcc call on x86-64
+    // without -mpopcnt, 1.5% of `prepare`), none left after.
     for (int i = 0; i < columns; ++i) {
+      if (starts == 0) return -1;
       const int s = __builtin_ctzll(starts);
       const int e = __builtin_ctzll(ends);  // the field's last byte
       starts &= starts - 1;
@@ -463,6 +466,7 @@ struct Window {
         out[i] = with_sign(static_cast<float>(static_cast<double>(static_cast<int64_t>(m)) * kNegPow10[frac]), neg);
       }
     }
+    if (starts != 0) return -1;
     // Ranges, four columns at a time (lo/hi are padded; lanes past the row are not looked at).
     for (int c = 0; c < columns; c += 4) {
       const __m128 v = _mm_loadu_ps(out + c);
