@@ -417,21 +417,20 @@ void bind_model(py::module_& m) {
           const std::vector<uint8_t> unscored =
               plan ? user_labelled(room, plan->blocks, sscan, self_support) : std::vector<uint8_t>();
           Checkpoint ck = prior;
+          // The ensemble (as `segment --ensemble`), side by side; the first network self-trained.
+          EnsembleMembers others;
           if (plan) {
-            const Checkpoint adapted = adapt_to_site(plan->model, plan->blocks, plan->adapt, seed, dev);
-            ck = adapted;
+            const std::vector<Checkpoint> nets =
+                adapt_ensemble(plan->model, plan->blocks, plan->adapt, seed, std::max(1, ensemble), dev);
+            ck = nets[0];
             if (self_train_rounds > 0) {
               SelfTrainOptions st;
               st.rounds = self_train_rounds;
               st.max_blocks = pseudo_blocks;
-              ck = self_train(plan->model, adapted, plan->blocks, room, unscored, plan->adapt, st, o, seed, dev).model;
+              ck = self_train(plan->model, nets[0], plan->blocks, room, unscored, plan->adapt, st, o, seed, dev).model;
             }
+            others = ensemble_members({nets.begin() + 1, nets.end()}, parse_norm_stats(norm_stats), dev);
           }
-          // The ensemble's other networks (as `segment --ensemble`).
-          EnsembleMembers others;
-          if (plan)
-            others = ensemble_members(plan->model, plan->blocks, plan->adapt, seed, ensemble,
-                                      parse_norm_stats(norm_stats), dev);
           others.add_to(o);
           // The descriptor head of the support's points (as `segment --head-weight`, auto unless given).
           SegmentHead head;

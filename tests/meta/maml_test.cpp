@@ -241,10 +241,10 @@ TEST(Maml, TruncatedSecondOrderInterpolatesBetweenOrders) {
   RecordProperty("differences", sizes);
 }
 
-// Tasks with their own dropout seeds run side by side (meta/maml.h), one thread each: each
-// task's gradient is the one a single thread computes alone, whatever the state of LibTorch's
-// default generator, and the seeds do choose the dropout masks; with the fused kernels' dropout
-// and with LibTorch's.
+// Tasks with their own dropout seeds run side by side (meta/side_by_side.h), one thread each (4
+// tasks on 2 threads: two full rounds): each task's gradient is the one a single thread computes
+// alone, whatever the state of LibTorch's default generator, and the seeds do choose the dropout
+// masks; with the fused kernels' dropout and with LibTorch's.
 TEST(Maml, TasksSideBySideGiveTheGradientOfEachTaskAlone) {
   if (!tasks_side_by_side_built()) GTEST_SKIP() << "built without libgomp: the tasks run in turn";
   PointNetOptions o = tiny();
@@ -255,7 +255,7 @@ TEST(Maml, TasksSideBySideGiveTheGradientOfEachTaskAlone) {
   m.inner_lr = 0.1;
   at::manual_seed(11);
   const Params theta = init_pointnet(o, 12).clone_leaves();
-  std::vector<TaskTensors> ts = structured_tasks(3);
+  std::vector<TaskTensors> ts = structured_tasks(4);
   for (size_t i = 0; i < ts.size(); ++i) ts[i].dropout_seed = 100 + i;
   std::vector<TaskTensors> reseeded = ts;
   reseeded[1].dropout_seed = 7;

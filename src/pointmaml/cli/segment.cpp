@@ -76,10 +76,10 @@ void blocks_from_checkpoint(Opts& o, const Checkpoint& ck, const BlockSet& suppo
   o.seg.seed = o.support.support.seed;
 }
 
-// The prior adapted on the support, then (with --self-train) on confident points of the scan.
-Checkpoint adapt_model(const Opts& o, const cli::SupportPlan& plan, const Room& room,
-                       const std::vector<uint8_t>& unscored, const at::Device& device) {
-  const Checkpoint adapted = adapt_to_site(plan.model, plan.blocks, plan.adapt, o.support.support.seed, device);
+// The first network of the ensemble (the prior adapted on the support), then (with --self-train)
+// on confident points of the scan.
+Checkpoint self_trained(const Opts& o, const cli::SupportPlan& plan, const Room& room,
+                        const std::vector<uint8_t>& unscored, const Checkpoint& adapted, const at::Device& device) {
   if (o.support.self_train.rounds == 0) return adapted;
   const SelfTrainResult st = self_train(plan.model, adapted, plan.blocks, room, unscored, plan.adapt,
                                         o.support.self_train, o.seg, o.support.support.seed, device);
@@ -198,12 +198,15 @@ void run(Opts o) {
   std::error_code ec;
   const bool same_file = !support_path.empty() && fs::equivalent(support_path, o.input, ec);
   const std::vector<uint8_t> unscored = plan ? user_labelled(room, support, sscan, same_file) : std::vector<uint8_t>();
-  if (plan) ck = adapt_model(o, *plan, room, unscored, device);
-  // The ensemble's other networks: the same start adapted on the same blocks from other seeds.
+  // The ensemble: the same start adapted on the same blocks from different seeds, side by side.
   EnsembleMembers others;
+  if (plan) {
+    const std::vector<Checkpoint> nets =
+        adapt_ensemble(plan->model, plan->blocks, plan->adapt, o.support.support.seed, std::max(1, o.ensemble), device);
+    ck = self_trained(o, *plan, room, unscored, nets[0], device);
+    others = ensemble_members({nets.begin() + 1, nets.end()}, parse_norm_stats(o.norm_stats), device);
+  }
   if (plan && o.ensemble > 1) {
-    others = ensemble_members(plan->model, plan->blocks, plan->adapt, o.support.support.seed, o.ensemble,
-                              parse_norm_stats(o.norm_stats), device);
     others.add_to(o.seg);
     std::printf("ensemble: %d networks adapted on the support from different seeds, their probabilities averaged%s\n",
                 o.ensemble, o.support.self_train.rounds > 0 ? " (the first one self-trained)" : "");

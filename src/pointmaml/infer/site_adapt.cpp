@@ -16,6 +16,7 @@
 #include "pointmaml/infer/site_head.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/meta/meta_trainer.h"
+#include "pointmaml/meta/side_by_side.h"
 #include "pointmaml/model/folded_pointnet.h"
 #include "pointmaml/model/pointnet.h"
 
@@ -54,7 +55,8 @@ std::vector<int32_t> head_to_class_ids(const std::vector<std::string>& names, co
 
 namespace {
 
-// adapt_to_site on LibTorch's generator as it stands (its dropout continues the caller's stream).
+// adapt_to_site with the dropout stream of opts (AdaptOptions::dropout_seed; none: LibTorch's
+// generator as it stands, continuing the caller's stream).
 Checkpoint adapt_on_current_stream(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
                                    uint64_t seed, const at::Device& device) {
   PM_CHECK(support.size() > 0, "adapt: expected at least one support block, got none");
@@ -138,25 +140,34 @@ Checkpoint adapt_on_current_stream(const Checkpoint& model, const BlockSet& supp
 
 Checkpoint adapt_to_site(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts, uint64_t seed,
                          const at::Device& device) {
-  // Dropout of the adaptation steps draws from LibTorch's generator, which starts from a random
-  // seed in every process: seeded here, the same support and seed give the same model.
-  at::manual_seed(seed);
-  return adapt_on_current_stream(model, support, opts, seed, device);
+  // Dropout of the adaptation steps draws from a stream of this seed (LibTorch's generator would
+  // start from a random seed in every process): the same support and seed give the same model.
+  AdaptOptions a = opts;
+  a.dropout_seed = seed;
+  return adapt_on_current_stream(model, support, a, seed, device);
 }
 
 uint64_t ensemble_seed(uint64_t seed, int k) { return seed + 1000003ULL * static_cast<uint64_t>(k); }
 
-std::vector<Checkpoint> adapt_others(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
-                                     uint64_t seed, int members, const at::Device& device) {
-  std::vector<Checkpoint> out;
-  for (int k = 1; k < members; ++k) out.push_back(adapt_to_site(model, support, opts, ensemble_seed(seed, k), device));
+std::vector<Checkpoint> adapt_ensemble(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
+                                       uint64_t seed, int members, const at::Device& device) {
+  PM_CHECK(members >= 1, "ensemble: expected at least 1 network, got ", members);
+  std::vector<Checkpoint> out(static_cast<size_t>(members));
+  auto one = [&](int64_t k) {
+    out[static_cast<size_t>(k)] = adapt_to_site(model, support, opts, ensemble_seed(seed, static_cast<int>(k)), device);
+  };
+  // Each network draws from its own stream, so on the CPU they run side by side; on another device
+  // each reseeds LibTorch's generators, so they run in turn.
+  if (device.is_cpu())
+    run_tasks(members, one);
+  else
+    for (int k = 0; k < members; ++k) one(k);
   return out;
 }
 
-EnsembleMembers ensemble_members(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
-                                 uint64_t seed, int members, NormStats choice, const at::Device& device) {
+EnsembleMembers ensemble_members(const std::vector<Checkpoint>& others, NormStats choice, const at::Device& device) {
   EnsembleMembers out;
-  for (const Checkpoint& c : adapt_others(model, support, opts, seed, members, device)) {
+  for (const Checkpoint& c : others) {
     out.params.push_back(c.params().to(device));
     Params running;
     if (normalisation_stats(c, choice, running)) running = running.to(device);

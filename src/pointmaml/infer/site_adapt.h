@@ -44,11 +44,13 @@ constexpr int kEnsembleByDefault = 3;
 /// The seed of the ensemble's k-th network (k = 0: `seed` itself).
 uint64_t ensemble_seed(uint64_t seed, int k);
 
-/// The ensemble's other networks: `model` adapted on `support` with `opts` from ensemble_seed(seed,
-/// k), k = 1 .. members − 1 (none for members <= 1); adapt_to_site(model, support, opts, seed) is
-/// the first. With self-training only the first network is self-trained.
-std::vector<Checkpoint> adapt_others(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
-                                     uint64_t seed, int members, const at::Device& device);
+/// The ensemble: `model` adapted on `support` with `opts` from ensemble_seed(seed, k), k = 0 ..
+/// members − 1 (the first is adapt_to_site(model, support, opts, seed)), side by side on the CPU
+/// (meta/side_by_side.h: each network on its share of the threads, its own dropout stream; the
+/// networks of the same seeds in turn where each runs on the same number of threads). With
+/// self-training only the first network is self-trained.
+std::vector<Checkpoint> adapt_ensemble(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
+                                       uint64_t seed, int members, const at::Device& device);
 
 /// Which statistics a batch-norm model normalises with when it segments a scan: those of blocks
 /// drawn across the scan itself (transductive, the segmenter's way) or those of the support it was
@@ -60,15 +62,15 @@ NormStats parse_norm_stats(const std::string& name);  // "scan" | "support"; Err
 /// scan's own batch statistics. Error when the support's are asked of a model that has none.
 bool normalisation_stats(const Checkpoint& model, NormStats choice, Params& running);
 
-/// adapt_others' networks on `device` with the statistics `choice` gives each (normalisation_stats),
-/// for SegmentOptions::ensemble; they must outlive the segmentation.
+/// The ensemble's other networks (adapt_ensemble's after the first) on `device` with the statistics
+/// `choice` gives each (normalisation_stats), for SegmentOptions::ensemble; they must outlive the
+/// segmentation.
 struct EnsembleMembers {
   std::vector<Params> params, running;
   /// Appends them to o.ensemble.
   void add_to(SegmentOptions& o) const;
 };
-EnsembleMembers ensemble_members(const Checkpoint& model, const BlockSet& support, const AdaptOptions& opts,
-                                 uint64_t seed, int members, NormStats choice, const at::Device& device);
+EnsembleMembers ensemble_members(const std::vector<Checkpoint>& others, NormStats choice, const at::Device& device);
 
 /// The adaptation a checkpoint's own run validated, used by `adapt` and `segment --support` unless
 /// flags override it: a meta-trained model's validation recipe (eval steps and β, SGD), an adapted

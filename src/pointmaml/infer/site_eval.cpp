@@ -201,9 +201,9 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
       std::vector<std::string> head_classes;
       for (int m = 0; m < 2; ++m) {
         const Checkpoint start = m == 0 ? prior : scratch_model(prior, seed);
-        Checkpoint adapted = adapt_to_site(start, blocks, o.recipe, seed, device);
-        const EnsembleMembers others =
-            ensemble_members(start, blocks, o.recipe, seed, o.ensemble, o.norm_stats, device);
+        const std::vector<Checkpoint> nets = adapt_ensemble(start, blocks, o.recipe, seed, o.ensemble, device);
+        Checkpoint adapted = nets[0];
+        const EnsembleMembers others = ensemble_members({nets.begin() + 1, nets.end()}, o.norm_stats, device);
         if (o.self_train.rounds > 0)
           adapted = self_train(start, adapted, blocks, target, {}, o.recipe, o.self_train, seg, seed, device).model;
         if (weight > 0 && res.head_on_scan) {

@@ -19,12 +19,14 @@ bool tasks_side_by_side_built();
 /// more of LibTorch's threads, and the caller is not already inside a parallel region.
 bool tasks_side_by_side_possible(int64_t tasks);
 
-/// fn(i) for every i in [0, tasks): side by side where tasks_side_by_side_possible(tasks) (min(threads,
-/// tasks) worker threads; task i gets threads / workers of LibTorch's threads, the leftovers going
-/// to the first tasks, so its count depends only on i, the thread count and the task count, never
-/// on which task finishes first; the caller's thread-local state, grad mode included, in each
-/// worker), otherwise in turn on the caller's thread. The error of the lowest-numbered task that
-/// failed is rethrown.
+/// fn(i) for every i in [0, tasks): side by side where tasks_side_by_side_possible(tasks), otherwise
+/// in turn on the caller's thread. Side by side: rounds of min(threads, tasks) tasks on worker
+/// threads, the threads shared out among a round's tasks (the leftovers to its first tasks), then
+/// the tasks left over in a last round that shares all the threads (one such task runs on the
+/// caller's thread with all of them); so task i's thread count depends only on i, the thread count
+/// and the task count, never on which task finishes first. The caller's thread-local state, grad
+/// mode included, goes into each worker; the error of the lowest-numbered task that failed is
+/// rethrown.
 void run_tasks(int64_t tasks, const std::function<void(int64_t)>& fn);
 
 /// A task's dropout stream from its seed: a generator of its own on the CPU; on another device
