@@ -53,8 +53,7 @@ EpisodeScores evaluate_episodes(const std::string& method, const Predictor& pred
   // Each episode's task-label confusion; summed below in episode order, however the episodes ran.
   std::vector<ConfusionMatrix> matrices(tasks.size());
   std::mutex progress;
-  int64_t done = 0;
-  double running = 0;  // sum of the finished episodes' foreground mIoU, for the bar
+  std::vector<double> finished;  // the finished episodes' foreground mIoU, for the bar
   auto one = [&](int64_t i) {
     const Task& task = tasks[static_cast<size_t>(i)];
     TaskTensors t = to_tensors(task, device);
@@ -66,9 +65,8 @@ EpisodeScores evaluate_episodes(const std::string& method, const Predictor& pred
     ConfusionMatrix& cm = matrices[static_cast<size_t>(i)];
     cm = task_confusion(pred, t.query.y, task.num_labels());
     const std::lock_guard<std::mutex> lock(progress);
-    running += cm.miou(foreground_labels(task));
-    ++done;
-    if (bar) bar->advance(1, fmt::format("mIoU {:.1f}", 100 * running / static_cast<double>(done)));
+    finished.push_back(cm.miou(foreground_labels(task)));
+    if (bar) bar->advance(1, fmt::format("mIoU {:.1f}", 100 * mean_interval(finished).mean));
   };
   const auto start = std::chrono::steady_clock::now();
   // Side by side only where every episode has its own dropout stream, on the CPU (another device
