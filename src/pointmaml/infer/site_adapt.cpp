@@ -158,10 +158,7 @@ std::vector<Checkpoint> adapt_ensemble(const Checkpoint& model, const BlockSet& 
   };
   // Each network draws from its own stream, so on the CPU they run side by side; on another device
   // each reseeds LibTorch's generators, so they run in turn.
-  if (device.is_cpu())
-    run_tasks(members, one);
-  else
-    for (int k = 0; k < members; ++k) one(k);
+  run_tasks(members, one, device.is_cpu());
   return out;
 }
 

@@ -72,10 +72,7 @@ EpisodeScores evaluate_episodes(const std::string& method, const Predictor& pred
   // Side by side only where every episode has its own dropout stream, on the CPU (another device
   // reseeds LibTorch's generators per episode, so its episodes run in turn).
   const bool seeded = opts.seed || !opts.episode_seeds.empty();
-  if (opts.side_by_side && seeded && device.is_cpu())
-    run_tasks(static_cast<int64_t>(tasks.size()), one);
-  else
-    for (size_t i = 0; i < tasks.size(); ++i) one(static_cast<int64_t>(i));
+  run_tasks(static_cast<int64_t>(tasks.size()), one, opts.side_by_side && seeded && device.is_cpu());
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (size_t i = 0; i < tasks.size(); ++i) {
     const Task& task = tasks[i];

@@ -184,11 +184,7 @@ std::vector<MetaGradient> task_gradients(const Params& theta, const Params& rate
   auto one = [&](int64_t i) {
     out[static_cast<size_t>(i)] = task_gradient(theta, rates, arch, opts, tasks[static_cast<size_t>(i)], epoch, scale);
   };
-  if (opts.side_by_side && seeded_on_cpu(tasks)) {
-    run_tasks(static_cast<int64_t>(tasks.size()), one);
-  } else {
-    for (size_t i = 0; i < tasks.size(); ++i) one(static_cast<int64_t>(i));
-  }
+  run_tasks(static_cast<int64_t>(tasks.size()), one, opts.side_by_side && seeded_on_cpu(tasks));
   return out;
 }
 

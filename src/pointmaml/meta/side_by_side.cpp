@@ -69,8 +69,8 @@ void run_round(int64_t from, int64_t to, int threads, const std::function<void(i
 // element-wise kernels. Tasks go in rounds of min(threads, tasks), one thread each, and the tasks
 // left over in a last round share all the threads (3 tasks on 2 threads: 2 side by side, then the
 // third on both threads, not alone on one while the other core idles).
-void run_tasks(int64_t tasks, const std::function<void(int64_t)>& fn) {
-  if (!tasks_side_by_side_possible(tasks)) {
+void run_tasks(int64_t tasks, const std::function<void(int64_t)>& fn, bool side_by_side) {
+  if (!side_by_side || !tasks_side_by_side_possible(tasks)) {
     for (int64_t i = 0; i < tasks; ++i) fn(i);
     return;
   }

@@ -19,7 +19,8 @@ bool tasks_side_by_side_built();
 /// more of LibTorch's threads, and the caller is not already inside a parallel region.
 bool tasks_side_by_side_possible(int64_t tasks);
 
-/// fn(i) for every i in [0, tasks): side by side where tasks_side_by_side_possible(tasks), otherwise
+/// fn(i) for every i in [0, tasks): side by side where the caller allows it (`side_by_side`: the
+/// tasks draw from their own streams, on the CPU) and tasks_side_by_side_possible(tasks), otherwise
 /// in turn on the caller's thread. Side by side: rounds of min(threads, tasks) tasks on worker
 /// threads, the threads shared out among a round's tasks (the leftovers to its first tasks), then
 /// the tasks left over in a last round that shares all the threads (one such task runs on the
@@ -27,7 +28,7 @@ bool tasks_side_by_side_possible(int64_t tasks);
 /// and the task count, never on which task finishes first. The caller's thread-local state, grad
 /// mode included, goes into each worker; the error of the lowest-numbered task that failed is
 /// rethrown.
-void run_tasks(int64_t tasks, const std::function<void(int64_t)>& fn);
+void run_tasks(int64_t tasks, const std::function<void(int64_t)>& fn, bool side_by_side = true);
 
 /// A task's dropout stream from its seed: a generator of its own on the CPU; on another device
 /// LibTorch's generators (CPU and CUDA) are reseeded instead and none is returned (tasks there
