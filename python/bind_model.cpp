@@ -90,10 +90,11 @@ Plan plan_support(const SupportArgs& a, const Checkpoint& prior, const at::Devic
     so.pick = parse_block_pick(a.pick);
     so.block_size = a.block_size;
     so.scan = a.scan;
+    so.up = UpAxis::kZ;  // the scan's arrays are taken as they are, and so is the support file
   }
   py::gil_scoped_release free;
   if (!given && a.scan != nullptr) {
-    p.read = support_scan(so.path, *a.scan);
+    p.read = support_scan(so.path, *a.scan, Levelling(), UpAxis::kZ);  // Python passes the scan as it is
     so.read = &p.read;
   }
   p.blocks = given ? std::move(*given) : load_support(so, prior);

@@ -27,7 +27,8 @@ void run(const Opts& o) {
   SupportScan read;
   if (!o.scan.empty()) {
     scan = read_cloud(o.scan);
-    read = support_scan(flags.support.path, scan);
+    const Levelling levelling = level_scan(scan, flags.up_axis(), o.scan);
+    read = support_scan(flags.support.path, scan, levelling, flags.up_axis());
     flags.support.scan = &scan;
     flags.support.read = &read;
   }

@@ -1,4 +1,5 @@
-// pointmaml info FILE: what a point-cloud file holds (format, header, count, bounds, labels).
+// pointmaml info FILE: what a point-cloud file holds (format, header, count, bounds, labels), and
+// which way is up in it (data/levelling.h).
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
@@ -7,16 +8,18 @@
 
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/io/cloud_io.h"
 
 namespace {
 
 struct Opts {
-  std::string file;
+  std::string file, format = "auto";
   pointmaml::CloudReadOptions read;
 };
 
-void run(const Opts& o) {
+void run(Opts o) {
+  o.read.format = pointmaml::parse_cloud_format(o.format);
   const std::filesystem::path p(o.file);
   std::string ext = p.extension().string();
   for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -36,11 +39,17 @@ void run(const Opts& o) {
     return;
   }
   std::printf("%s", pointmaml::describe_cloud(o.file, o.read).c_str());
+  // Which way is up, as segment, site-eval, suggest-blocks and label will see it (--up auto).
+  const pointmaml::Room room = pointmaml::read_cloud(o.file, o.read);
+  if (room.size() > 0)
+    std::printf("  up (--up auto): %s\n", pointmaml::find_levelling(room, pointmaml::UpAxis::kAuto).why.c_str());
 }
 
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("FILE", o->file, "point cloud (.npy .ply .pcd .txt .xyz .csv .pts .bin)")->required();
+  app.add_option("--format", o->format, "input format when the extension does not say (auto npy ply pcd text bin las e57)")
+      ->capture_default_str();
   app.add_option("--label-column", o->read.label_column, "text: 0-based column holding the label")
       ->capture_default_str();
   app.add_option("--labels", o->read.labels_path, "per-point labels from another file (.bin int64, .label, .txt)");

@@ -8,6 +8,7 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/local_server.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/data/support_labels.h"
 #include "pointmaml/io/class_list.h"
 #include "pointmaml/io/class_map.h"
@@ -21,7 +22,7 @@ namespace {
 using namespace pointmaml;
 
 struct Opts {
-  std::string scan, out, page, classes, classes_from, apply;
+  std::string scan, out, page, classes, classes_from, apply, up = "auto";
   int serve = -1;  // -1: write the page
   LabelTaskOptions task;
   LabelPageOptions page_options;
@@ -46,17 +47,18 @@ std::string same_flags(const Opts& o) {
     s += cat(" --min-points ", o.task.blocks.min_points);
   if (!o.classes.empty()) s += " --classes " + o.classes;
   if (!o.classes_from.empty()) s += " --classes-from " + o.classes_from;
+  if (o.up != "auto") s += " --up " + o.up;
   return s;
 }
 
-void print_saved(const LabelTask& t, const PaintedLabels& p, const std::string& scan, const std::string& out,
-                 const std::string& labels) {
+void print_saved(const LabelTask& t, const PaintedLabels& p, const Opts& o, const std::string& labels) {
+  const std::string up = o.up == "auto" ? "" : " --up " + o.up;
   std::printf(
       "label: %zu labelled points of %zu blocks → %s (labels: %s); segment with: pointmaml segment --model M "
-      "--input %s --support %s --out seg/ (or adapt: pointmaml adapt --model M --support %s --scan %s --out "
+      "--input %s --support %s%s --out seg/ (or adapt: pointmaml adapt --model M --support %s --scan %s%s --out "
       "site.ckpt)\n",
-      p.rows.size(), t.chosen.size(), out.c_str(), labels.c_str(), scan.c_str(), out.c_str(), out.c_str(),
-      scan.c_str());
+      p.rows.size(), t.chosen.size(), o.out.c_str(), labels.c_str(), o.scan.c_str(), o.out.c_str(), up.c_str(),
+      o.out.c_str(), o.scan.c_str(), up.c_str());
 }
 
 void serve(const Opts& o, const LabelTask& t, LabelPageOptions po) {
@@ -101,13 +103,18 @@ void serve(const Opts& o, const LabelTask& t, LabelPageOptions po) {
         return {404, "text/plain; charset=utf-8", "not found: " + r.method + " " + r.path};
       },
       [&] { return quit; });
-  print_saved(t, painted, o.scan, o.out, labels);
+  print_saved(t, painted, o, labels);
 }
 
 void run(Opts o) {
   PM_CHECK(o.serve >= -1 && o.serve <= 65535, "label --serve: expected a port in 0..65535 (0: any free one), got ",
            o.serve);
   Room scan = read_cloud(o.scan);
+  // Levelled as segment --support levels it, so that the blocks shown are the blocks it cuts.
+  const Levelling levelling = find_levelling(scan, parse_up_axis(o.up));
+  std::vector<float> file_xyz = levelling.rotated ? scan.xyz : std::vector<float>();
+  apply_levelling(scan, levelling);
+  if (levelling.rotated) std::printf("label: %s\n", levelling.why.c_str());
   if (o.task.blocks.block_size <= 0) {
     // As segment --support cuts a support: 1 m, grown on a sparse scan (data/blocks.h), so that the
     // blocks painted here are the ones segment adapts on, and a street scan's hold enough points.
@@ -116,13 +123,14 @@ void run(Opts o) {
     if (!why.empty()) std::printf("label: %s\n", why.c_str());
   }
   std::vector<std::string> classes = class_list(o, scan);
-  const LabelTask t = make_label_task(std::move(scan), std::move(classes), o.task);
+  LabelTask t = make_label_task(std::move(scan), std::move(classes), o.task);
+  t.file_xyz = std::move(file_xyz);
   const std::string labels = labels_path_of(o.out);
   if (!o.apply.empty()) {
     PM_CHECK(o.serve < 0, "label: expected --apply or --serve, got both");
     const PaintedLabels p = read_labels_file(t, o.apply);
     save_support(t, p, o.out, labels);
-    print_saved(t, p, o.scan, o.out, labels);
+    print_saved(t, p, o, labels);
     return;
   }
   LabelPageOptions po = o.page_options;
@@ -161,6 +169,9 @@ void setup(CLI::App& app) {
                  "(.json) or a cloud with one");
   app.add_option("--serve", o->serve,
                  "serve the page on http://127.0.0.1:PORT/ (0: any free port) and save every change to --out");
+  app.add_option("--up", o->up, kUpAxisHelp)
+      ->capture_default_str()
+      ->check(CLI::IsMember(up_axis_names()));
   app.add_option("--page", o->page, "the page to write when not serving (default: --out's stem + .label.html)");
   app.add_option("--apply", o->apply, "write --out from a labels file the page saved (its save labels button)");
   app.add_option("--max-points", o->page_options.max_context_points, "points outside the blocks shown at most")

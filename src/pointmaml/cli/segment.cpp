@@ -11,6 +11,7 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/data/metrics.h"
 #include "pointmaml/infer/label_shift.h"
 #include "pointmaml/infer/segmenter.h"
@@ -170,8 +171,14 @@ void run(Opts o) {
   set_torch_threads(cli::global().threads);
   const at::Device device = parse_device(o.device);
   Checkpoint ck = load_checkpoint(o.model);
-  const Room room = read_cloud(o.input);
+  Room room = read_cloud(o.input);
   PM_CHECK(room.size() > 0, o.input, ": expected points to segment, got none");
+  // The model sees the scan levelled; the outputs keep the file's coordinates.
+  const UpAxis up = o.support.up_axis();
+  const Levelling levelling = find_levelling(room, up);
+  const std::vector<float> file_xyz = levelling.rotated ? room.xyz : std::vector<float>();
+  apply_levelling(room, levelling);
+  if (levelling.rotated) std::printf("level: %s\n", levelling.why.c_str());
   if (!room.has_rgb()) {
     log::warn(
         "{}: the scan has no colour; the model was trained with rgb, which is set to 0 (black): expect lower accuracy",
@@ -182,7 +189,7 @@ void run(Opts o) {
   PM_CHECK(!o.support.scratch || !support_path.empty(),
            "segment --scratch: expected --support (the blocks to train on)");
   // The support file, read once: for its blocks, the descriptor head and the score.
-  const SupportScan sscan = support_scan(support_path, room);
+  const SupportScan sscan = support_scan(support_path, room, levelling, up);
   std::optional<cli::SupportPlan> plan;
   if (!support_path.empty()) {
     if (o.seg.block_size > 0) o.support.support.block_size = o.seg.block_size;
@@ -246,7 +253,8 @@ void run(Opts o) {
                                          : !support.class_names.empty() ? support.class_names
                                                                         : s3dis_class_names();
   const std::vector<int32_t> to_class = head_to_class_ids(ck.class_names, space);
-  const Room out = labelled_scan(room, s, ck, space, to_class);
+  Room out = labelled_scan(room, s, ck, space, to_class);
+  if (levelling.rotated) out.xyz = file_xyz;
   ensure_directory(o.out);
   const std::string stem = o.out + "/" + fs::path(o.input).stem().string();
   CloudWriteOptions w;
@@ -259,6 +267,10 @@ void run(Opts o) {
   if (las) write_las_labels(o.input, stem + ".labels.las", out.label);
   Json summary = summary_json(o.input, room, s, space, ck);
   summary["head_weight"] = head.weight;
+  summary["levelling"] = {{"rotated", levelling.rotated},
+                          {"up", {levelling.up[0], levelling.up[1], levelling.up[2]}},
+                          {"tilt_degrees", levelling.tilt_degrees},
+                          {"why", levelling.why}};
   summary["ensemble"] = 1 + static_cast<int>(o.seg.ensemble.size());  // networks whose probabilities were averaged
   if (!o.no_render) {
     RenderOptions r;

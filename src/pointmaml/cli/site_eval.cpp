@@ -11,6 +11,7 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/config.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/infer/site_head.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
@@ -22,7 +23,7 @@ using namespace pointmaml;
 
 struct Opts {
   std::string model, scan, support, class_map, out, device = "auto", steps, title, format = "auto", balance, features;
-  std::string norm_stats = "scan", label_shift, head_weight = "auto";
+  std::string norm_stats = "scan", label_shift, head_weight = "auto", up = "auto";
   double lr = 0, block_size = 0;
   CloudReadOptions read;
   SiteEvalOptions eval;
@@ -52,6 +53,7 @@ void run(Opts o) {
   o.read.format = parse_cloud_format(o.format);
   Room scan = read_cloud(o.scan, o.read);
   remap(scan, o.class_map);
+  const Levelling levelling = level_scan(scan, parse_up_axis(o.up), o.scan);
   Room support;
   std::error_code ec;
   if (!o.support.empty() && std::filesystem::equivalent(o.support, o.scan, ec)) {
@@ -62,6 +64,7 @@ void run(Opts o) {
   if (!o.support.empty()) {
     support = read_cloud(o.support, o.read);
     remap(support, o.class_map);
+    level_scan(support, parse_up_axis(o.up), o.support);
   }
   const AdaptRecipe r = adaptation_recipe(prior);
   o.eval.recipe = r.options;
@@ -119,6 +122,8 @@ void run(Opts o) {
                                                             {"balance", o.eval.recipe.balance},
                                                             {"constant_miou", res.constant_miou},
                                                             {"square", o.eval.square},
+                                                            {"levelled", levelling.rotated},
+                                                            {"levelling", levelling.why},
                                                             {"support_points_not_scored", res.unscored_points},
                                                             {"self_train_rounds", o.eval.self_train.rounds},
                                                             {"norm_stats", o.norm_stats},
@@ -135,6 +140,9 @@ void setup(CLI::App& app) {
   app.add_option("--support-scan", o->support,
                  "take the support from this scan (default: the scan's black 2 m squares)");
   app.add_option("--class-map", o->class_map, "map the file's label values to classes (e.g. Oakland's codes)");
+  app.add_option("--up", o->up, kUpAxisHelp)
+      ->capture_default_str()
+      ->check(CLI::IsMember(up_axis_names()));
   app.add_option("--format", o->format,
                  "input format when the extension does not say (auto npy ply pcd text bin las e57)")
       ->capture_default_str();

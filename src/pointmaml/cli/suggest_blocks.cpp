@@ -7,6 +7,7 @@
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/data/block_choice.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/viz/palette.h"
 
@@ -15,13 +16,18 @@ namespace {
 using namespace pointmaml;
 
 struct Opts {
-  std::string scan, ply;
+  std::string scan, ply, up = "auto";
   int shots = 5;
   BlockOptions blocks;
 };
 
 void run(const Opts& o) {
   Room room = read_cloud(o.scan);
+  // Levelled as segment --support levels it (the blocks are its blocks); the PLY keeps the file's frame.
+  const Levelling levelling = find_levelling(room, parse_up_axis(o.up));
+  const std::vector<float> file_xyz = levelling.rotated ? room.xyz : std::vector<float>();
+  apply_levelling(room, levelling);
+  if (levelling.rotated) std::printf("suggest-blocks: %s\n", levelling.why.c_str());
   BlockOptions bo = o.blocks;
   if (bo.block_size <= 0) {
     // As segment --support cuts a support: 1 m, grown on a sparse scan (data/blocks.h).
@@ -46,14 +52,16 @@ void run(const Opts& o) {
       "suggest-blocks: %d of the %lld blocks of %s (%.1f m, at least %d points), chosen from geometry and colour "
       "alone (labels are not read)\n",
       o.shots, static_cast<long long>(candidates.size()), o.scan.c_str(), bo.block_size, bo.min_points);
-  std::printf("%4s %6s %10s  %-40s %9s\n", "pick", "block", "points", "x, y span (scan coordinates, m)", "coverage");
+  std::printf("%4s %6s %10s  %-40s %9s\n", "pick", "block", "points",
+              levelling.rotated ? "x, y span (levelled coordinates, m)" : "x, y span (scan coordinates, m)",
+              "coverage");
   for (size_t k = 0; k < chosen.size(); ++k)
     std::printf("%4zu %6lld %10lld  %-40s %8.1f%%\n", k + 1, static_cast<long long>(chosen[k]),
                 static_cast<long long>(count[k]),
                 fmt::format("[{:.2f}, {:.2f}] x [{:.2f}, {:.2f}]", box[k][0], box[k][2], box[k][1], box[k][3]).c_str(),
                 100 * coverage[k]);
-  std::printf("label these blocks, then: pointmaml segment --model M --input %s --support LABELLED --shots %d\n",
-              o.scan.c_str(), o.shots);
+  std::printf("label these blocks, then: pointmaml segment --model M --input %s --support LABELLED --shots %d%s\n",
+              o.scan.c_str(), o.shots, o.up == "auto" ? "" : (" --up " + o.up).c_str());
   if (!o.ply.empty()) {
     // The suggested blocks in class colours (pick 1 = first colour), the rest of the scan grey.
     const std::vector<Rgb8>& pal = s3dis_palette();
@@ -68,6 +76,7 @@ void run(const Opts& o) {
       room.rgb[3 * i + 2] = c.b;
       room.label[i] = in ? static_cast<int32_t>(chosen[static_cast<size_t>(member[i])]) : -1;
     }
+    if (levelling.rotated) room.xyz = file_xyz;
     write_cloud(o.ply, room);
     std::printf("wrote %s: the suggested blocks coloured, label = block id (-1 elsewhere)\n", o.ply.c_str());
   }
@@ -86,6 +95,9 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--min-points", o->blocks.min_points, "blocks with fewer points are not proposed")
       ->capture_default_str();
+  app.add_option("--up", o->up, kUpAxisHelp)
+      ->capture_default_str()
+      ->check(CLI::IsMember(up_axis_names()));
   app.add_option("--ply", o->ply, "write the scan as a PLY with the suggested blocks coloured");
   app.callback([o] { run(*o); });
 }

@@ -44,12 +44,14 @@ void SupportFlags::add(CLI::App& app, SupportCommand command) {
                "start from random weights of the same architecture (the baseline the prior must beat), same recipe");
   app.add_option("--seed", support.seed, "seed for the support choice, a new head and --scratch's weights")
       ->capture_default_str();
+  app.add_option("--up", up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
 }
 
 SupportPlan plan_support(const SupportFlags& f, const Checkpoint& prior, const at::Device& device) {
   SupportPlan p;
   SupportOptions so = f.support;
   so.pick = parse_block_pick(f.pick);
+  so.up = f.up_axis();
   p.blocks = load_support(so, prior);
   const AdaptRecipe recipe = adaptation_recipe(prior);
   p.adapt = recipe.options;

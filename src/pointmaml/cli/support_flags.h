@@ -22,6 +22,9 @@ struct SupportFlags {
   std::string pick = "suggest";  // suggest | random: how --shots blocks are taken from a labelled scan
   std::string balance;           // "": the recipe's; on | off: class-balanced loss
   SelfTrainOptions self_train;   // --self-train rounds on the unlabelled scan (segment only)
+  std::string up = "auto";       // --up: which way is up in the scan and the support (data/levelling.h)
+
+  UpAxis up_axis() const { return parse_up_axis(up); }
 
   /// Declares the flags: for `adapt` --support is required; `segment` has the scan to
   /// pseudo-label, so it also gets --self-train.

@@ -161,9 +161,10 @@ Room support_room(const LabelTask& t, const PaintedLabels& p) {
   s.origin = t.scan.origin;
   s.class_names = t.classes;
   const bool rgb = t.scan.has_rgb();
+  const std::vector<float>& xyz = t.file_xyz.empty() ? t.scan.xyz : t.file_xyz;
   for (size_t r = 0; r < label.size(); ++r) {
     if (label[r] < 0) continue;
-    s.xyz.insert(s.xyz.end(), &t.scan.xyz[3 * r], &t.scan.xyz[3 * r] + 3);
+    s.xyz.insert(s.xyz.end(), &xyz[3 * r], &xyz[3 * r] + 3);
     if (rgb) s.rgb.insert(s.rgb.end(), &t.scan.rgb[3 * r], &t.scan.rgb[3 * r] + 3);
     s.label.push_back(label[r]);
   }

@@ -41,6 +41,9 @@ struct LabelTask {
   std::vector<int32_t> member;                // [P] position in `chosen` of the block holding the point, or -1
   int64_t candidates = 0;                     // disjoint blocks of the scan with enough points
   std::string fingerprint;                    // of the scan's points and the task: labels of another scan are refused
+  /// The file's coordinates when `scan` was levelled (data/levelling.h) before the task was made:
+  /// the support is written with them, as the file has its points; empty: scan.xyz.
+  std::vector<float> file_xyz;
 };
 
 /// Suggests the blocks (suggest_blocks on support_candidates, labels never read). Error when the

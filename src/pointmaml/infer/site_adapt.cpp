@@ -235,7 +235,11 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
     return subset_blocks(blocks, o.block_ids);
   }
   Room own;
-  const Room& file = o.read != nullptr ? o.read->room : (own = read_cloud(p));
+  if (o.read == nullptr) {
+    own = read_cloud(p);
+    level_scan(own, o.up, p);
+  }
+  const Room& file = o.read != nullptr ? o.read->room : own;
   // A support of the scan's own points: cut from the scan itself (SupportOptions::scan).
   std::vector<int64_t> at;
   if (o.read != nullptr)

@@ -7,6 +7,7 @@
 #include "pointmaml/data/block_choice.h"
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/data/blocks.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/room.h"
@@ -99,6 +100,7 @@ struct SupportOptions {
   int shots = 5;
   uint64_t seed = 0;
   BlockPick pick = BlockPick::kSuggest;  // how the shots are chosen from a labelled scan
+  UpAxis up = UpAxis::kAuto;             // a support file read here is levelled so (data/levelling.h)
   double block_size = 0;                 // m; 0: the checkpoint's, grown for a sparse scan
   /// The scan to be segmented (segment --support): when the support is a part of the scan's own
   /// points (what `pointmaml label` writes; infer/site_head.h support_is_a_part), the blocks are

@@ -95,11 +95,18 @@ bool support_is_a_part(const std::vector<int64_t>& at, const Room& scan) {
   return support_is_the_scans(at) && static_cast<double>(at.size()) < 0.9 * static_cast<double>(scan.size());
 }
 
-SupportScan support_scan(const std::string& path, const Room& scan) {
+SupportScan support_scan(const std::string& path, const Room& scan, const Levelling& scan_levelling, UpAxis up) {
   SupportScan s;
   if (path.empty() || (path.size() > 3 && path.substr(path.size() - 3) == ".h5")) return s;
-  s.room = read_cloud(path);  // as load_support reads it: the support blocks index its rows
+  const Room file = read_cloud(path);  // as load_support reads it: the support blocks index its rows
+  s.room = file;
+  apply_levelling(s.room, scan_levelling);
   s.at = same_points(s.room, scan);
+  if (!support_is_the_scans(s.at)) {
+    s.room = file;  // another scan: levelled by its own plane
+    level_scan(s.room, up, path);
+    s.at = same_points(s.room, scan);
+  }
   return s;
 }
 

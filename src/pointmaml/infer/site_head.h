@@ -11,6 +11,7 @@
 
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/data/descriptor_classifier.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/io/room.h"
 
 namespace pointmaml {
@@ -51,12 +52,15 @@ bool support_is_a_part(const std::vector<int64_t>& at, const Room& scan);
 Room scan_with_support_labels(const Room& scan, const Room& support, const std::vector<int64_t>& at);
 
 /// The support of `segment --support PATH` as a labelled scan (for the descriptor head and the
-/// scoring), and where its points are in the scan; empty for a block file (.h5) or no path.
+/// scoring), and where its points are in the scan; empty for a block file (.h5) or no path. The
+/// scan was levelled by `scan_levelling` (data/levelling.h): a support of the scan's own points is
+/// turned the same way (its points land on the scan's, to the bit), another scan is levelled by
+/// its own dominant plane (`up`).
 struct SupportScan {
   Room room;
   std::vector<int64_t> at;  // same_points(room, scan)
 };
-SupportScan support_scan(const std::string& path, const Room& scan);
+SupportScan support_scan(const std::string& path, const Room& scan, const Levelling& scan_levelling, UpAxis up);
 
 /// The points of `scan` the user labelled, left out of its score: every point of the `support`
 /// blocks when the support is the scan's file itself (`same_file`), or the support's points when

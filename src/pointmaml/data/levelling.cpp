@@ -1,0 +1,181 @@
+#include "pointmaml/data/levelling.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/core/rng.h"
+
+namespace pointmaml {
+namespace {
+
+constexpr int kSample = 20000, kTries = 300;
+constexpr double kPi = 3.14159265358979323846;
+
+struct Axis {
+  UpAxis up;
+  const char* name;
+  Eigen::Vector3d dir;
+};
+const Axis kAxes[] = {{UpAxis::kAuto, "auto", {0, 0, 1}}, {UpAxis::kX, "x", {1, 0, 0}},   {UpAxis::kMinusX, "-x", {-1, 0, 0}},
+                      {UpAxis::kY, "y", {0, 1, 0}},       {UpAxis::kMinusY, "-y", {0, -1, 0}}, {UpAxis::kZ, "z", {0, 0, 1}},
+                      {UpAxis::kMinusZ, "-z", {0, 0, -1}}};
+
+// The rotation taking the unit vector u to +z, turning about u × z (Rodrigues); u = −z: half a
+// turn about x.
+Eigen::Matrix3d to_z(const Eigen::Vector3d& u) {
+  const Eigen::Vector3d z(0, 0, 1);
+  const double c = u.dot(z);
+  if (c < -1 + 1e-12) return Eigen::Vector3d(1, -1, -1).asDiagonal();
+  const Eigen::Vector3d v = u.cross(z);
+  Eigen::Matrix3d k;
+  k << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return Eigen::Matrix3d::Identity() + k + k * k / (1 + c);
+}
+
+struct Plane {
+  Eigen::Vector3d normal{0, 0, 1}, at{0, 0, 0};
+  int64_t inliers = 0;
+};
+
+// The plane through most of `s` (within kPlaneDistance), refitted by least squares on its inliers.
+Plane dominant_plane(const std::vector<Eigen::Vector3d>& s, Rng& rng) {
+  Plane best;
+  const int64_t n = static_cast<int64_t>(s.size());
+  for (int t = 0; t < kTries; ++t) {
+    const Eigen::Vector3d& a = s[static_cast<size_t>(rng.uniform_int(n))];
+    const Eigen::Vector3d& b = s[static_cast<size_t>(rng.uniform_int(n))];
+    const Eigen::Vector3d& c = s[static_cast<size_t>(rng.uniform_int(n))];
+    Eigen::Vector3d nrm = (b - a).cross(c - a);
+    if (nrm.norm() < 1e-12) continue;
+    nrm.normalize();
+    int64_t in = 0;
+    for (const auto& p : s) in += std::abs((p - a).dot(nrm)) < kPlaneDistance;
+    if (in > best.inliers) best = {nrm, a, in};
+  }
+  if (best.inliers < 3) return best;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  int64_t m = 0;
+  for (const auto& p : s)
+    if (std::abs((p - best.at).dot(best.normal)) < kPlaneDistance) mean += p, ++m;
+  mean /= static_cast<double>(m);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : s)
+    if (std::abs((p - best.at).dot(best.normal)) < kPlaneDistance) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(cov);
+  best.normal = eig.eigenvectors().col(0).normalized();
+  best.at = mean;
+  return best;
+}
+
+Levelling with_rotation(const Eigen::Vector3d& up, Levelling l) {
+  const Eigen::Matrix3d r = to_z(up);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) l.rotation[static_cast<size_t>(3 * i + j)] = static_cast<float>(r(i, j));
+  l.up = {up.x(), up.y(), up.z()};
+  l.tilt_degrees = std::acos(std::clamp(up.z(), -1.0, 1.0)) * 180 / kPi;
+  l.rotated = true;
+  return l;
+}
+
+}  // namespace
+
+UpAxis parse_up_axis(const std::string& name) {
+  for (const auto& a : kAxes)
+    if (name == a.name) return a.up;
+  fail(cat("--up: expected auto, x, -x, y, -y, z or -z, got '", name, "'"));
+}
+
+std::string up_axis_name(UpAxis up) {
+  for (const auto& a : kAxes)
+    if (a.up == up) return a.name;
+  return "auto";
+}
+
+std::vector<std::string> up_axis_names() {
+  std::vector<std::string> names;
+  for (const auto& a : kAxes) names.emplace_back(a.name);
+  return names;
+}
+
+Levelling find_levelling(const Room& room, UpAxis up) {
+  Levelling l;
+  if (up == UpAxis::kZ) return l;
+  if (up != UpAxis::kAuto) {
+    for (const auto& a : kAxes)
+      if (a.up == up) l = with_rotation(a.dir, l);
+    l.why = fmt::format("the file's {} is up (--up): turned to z", up_axis_name(up));
+    return l;
+  }
+  const int64_t n = room.size();
+  if (n < 3) return l;
+  // A fixed stream: the same scan is levelled the same way by every command (label, segment).
+  Rng rng(0x1e7e11e5ULL);
+  std::vector<int64_t> rows(static_cast<size_t>(n));
+  if (n > kSample)
+    rows = rng.choose(n, kSample);
+  else
+    for (int64_t i = 0; i < n; ++i) rows[static_cast<size_t>(i)] = i;
+  std::vector<Eigen::Vector3d> s;
+  s.reserve(rows.size());
+  for (int64_t r : rows) {
+    const float* p = &room.xyz[static_cast<size_t>(3 * r)];
+    s.emplace_back(p[0], p[1], p[2]);
+  }
+  const Plane plane = dominant_plane(s, rng);
+  l.plane_share = static_cast<double>(plane.inliers) / static_cast<double>(s.size());
+  // Up is the side of the plane the sensor saw it from, when the coordinates' origin is a sensor (a
+  // camera's frame: every point in front of it, the origin outside the points' box but near it, off
+  // the plane);
+  // else the side holding more of the points off the plane: what stands on the table.
+  Eigen::Vector3d lo = s[0], hi = s[0];
+  for (const auto& p : s) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const bool outside = (lo.array() > 1e-3).any() || (hi.array() < -1e-3).any();
+  const bool near = (0.5 * (lo + hi)).norm() < 2 * (hi - lo).norm();  // not a georeferenced file's far origin
+  const double sensor = -plane.at.dot(plane.normal);  // the origin's height over the plane
+  int64_t above = 0, below = 0;
+  for (const auto& p : s) {
+    const double h = (p - plane.at).dot(plane.normal);
+    above += h > kPlaneDistance;
+    below += h < -kPlaneDistance;
+  }
+  const bool flip = outside && near && std::abs(sensor) > 0.1 ? sensor < 0 : above < below;
+  const Eigen::Vector3d normal = flip ? Eigen::Vector3d(-plane.normal) : plane.normal;
+  const double tilt = std::acos(std::min(1.0, std::abs(normal.z()))) * 180 / kPi;
+  const std::string seen =
+      fmt::format("its dominant plane ({:.0f}% of the points, normal ({:.2f}, {:.2f}, {:.2f})) is {:.1f}° from level",
+                  100 * l.plane_share, normal.x(), normal.y(), normal.z(), tilt);
+  if (l.plane_share < kMinPlaneShare || tilt < kMinTiltDegrees || tilt > kMaxTiltDegrees) {
+    l.tilt_degrees = std::acos(std::clamp(normal.z(), -1.0, 1.0)) * 180 / kPi;
+    l.why = seen + ": kept as it is";
+    return l;
+  }
+  l = with_rotation(normal, l);
+  l.why = seen + ": turned level (--up z keeps the file's frame)";
+  return l;
+}
+
+void apply_levelling(Room& room, const Levelling& l) {
+  if (!l.rotated) return;
+  const auto& r = l.rotation;
+  for (size_t i = 0; i + 2 < room.xyz.size(); i += 3) {
+    const float x = room.xyz[i], y = room.xyz[i + 1], z = room.xyz[i + 2];
+    room.xyz[i] = r[0] * x + r[1] * y + r[2] * z;
+    room.xyz[i + 1] = r[3] * x + r[4] * y + r[5] * z;
+    room.xyz[i + 2] = r[6] * x + r[7] * y + r[8] * z;
+  }
+}
+
+Levelling level_scan(Room& room, UpAxis up, const std::string& what) {
+  const Levelling l = find_levelling(room, up);
+  apply_levelling(room, l);
+  if (l.rotated) log::info("{}: {}", what, l.why);
+  return l;
+}
+
+}  // namespace pointmaml
