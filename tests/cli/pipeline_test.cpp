@@ -225,6 +225,33 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_FALSE(fs_summary["metrics"]["iou"].contains("ceiling")) << fs_summary.dump();
   EXPECT_EQ(read_cloud(path("seg_forest/forest.labels.ply")).class_names, forest.class_names);
   EXPECT_NE(out.find("tree"), std::string::npos) << out;
+  // A scan in a camera's frame (the room turned 50° about x): the model sees it levelled, the support
+  // cut from it is levelled the same way (its blocks' points are left out of the score), and every
+  // output keeps the file's coordinates; --up z keeps the file's frame.
+  Room tilted = read_cloud(room);
+  const double c = std::cos(50 * M_PI / 180), sn = std::sin(50 * M_PI / 180);
+  for (size_t i = 0; i < tilted.xyz.size(); i += 3) {
+    const double y = tilted.xyz[i + 1], z = tilted.xyz[i + 2];
+    tilted.xyz[i + 1] = static_cast<float>(c * y - sn * z);
+    tilted.xyz[i + 2] = static_cast<float>(sn * y + c * z);
+  }
+  write_cloud(path("tilted.ply"), tilted);
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input tilted.ply --support tilted.ply --shots 2 --steps 1 --points "
+               "128 --no-render --out seg_tilted",
+               &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("turned level"), std::string::npos) << out;
+  const Json ts = load_json(path("seg_tilted/tilted.summary.json"));
+  EXPECT_TRUE(ts["levelling"]["rotated"].get<bool>()) << ts.dump();
+  EXPECT_NEAR(ts["levelling"]["tilt_degrees"].get<double>(), 50, 2) << ts.dump();
+  EXPECT_GT(ts["support_points_not_scored"].get<int64_t>(), 0) << ts.dump();
+  EXPECT_EQ(read_cloud(path("seg_tilted/tilted.labels.ply")).xyz, tilted.xyz);
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input tilted.ply --up z --points 128 --no-render --out seg_tilted_z",
+               &out),
+            0)
+      << out;
+  EXPECT_FALSE(load_json(path("seg_tilted_z/tilted.summary.json"))["levelling"]["rotated"].get<bool>());
   // One support path for adapt and segment: --steps auto (leave-one-block-out), --scratch, --compare.
   ASSERT_EQ(sh("adapt --model site/best.ckpt --support " + room + " --shots 3 --steps auto --out auto.ckpt", &out), 0)
       << out;

@@ -77,7 +77,7 @@ TEST(Levelling, ATiltedTabletopIsTurnedLevelWithItsObjectsOnTop) {
 }
 
 // A camera's view: the table seen from above with more of the floor below it than objects on it;
-// the camera (the origin) says which side is up.
+// the camera (the origin of an organised cloud's frame) says which side is up.
 TEST(Levelling, InACamerasFrameUpIsTheSideTheCameraSawTheTableFrom) {
   Room r = tabletop();
   Rng rng(11);
@@ -92,6 +92,7 @@ TEST(Levelling, InACamerasFrameUpIsTheSideTheCameraSawTheTableFrom) {
     r.xyz[i + 2] -= 0.9f;
   }
   tilt(r, 130);  // looking down at it
+  r.sensor_frame = true;  // as the PCD reader marks an organised cloud
   const Levelling l = find_levelling(r, UpAxis::kAuto);
   ASSERT_TRUE(l.rotated) << l.why;
   apply_levelling(r, l);
@@ -99,6 +100,27 @@ TEST(Levelling, InACamerasFrameUpIsTheSideTheCameraSawTheTableFrom) {
   EXPECT_LT(z_of(r, 0).first, 0.01);
   EXPECT_GT(z_of(r, 1).second, table_z + 0.05) << "the boxes stand on the table";
   EXPECT_LT(z_of(r, 2).second, table_z - 0.5) << "the floor is below it";
+}
+
+// A room whose ceiling holds the most points (furniture low, a sparser floor), tilted, its origin
+// inside it (no sensor): levelled the right way up, the floor below the ceiling.
+TEST(Levelling, ARoomWhoseCeilingHoldsTheMostPointsIsNotTurnedUpsideDown) {
+  Room r;
+  Rng rng(5);
+  auto add = [&](double x, double y, double z, int label) {
+    r.xyz.insert(r.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});
+    r.label.push_back(label);
+  };
+  for (int i = 0; i < 8000; ++i) add(rng.uniform(-2, 2), rng.uniform(-2, 2), 1.5, 0);              // ceiling
+  for (int i = 0; i < 3000; ++i) add(rng.uniform(-2, 2), rng.uniform(-2, 2), -1.5, 1);             // floor
+  for (int i = 0; i < 3000; ++i) add(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-1.5, -0.7), 2);  // furniture
+  for (int i = 0; i < 2000; ++i) add(rng.uniform(-2, 2), 2, rng.uniform(-1.5, 1.5), 3);             // a wall
+  tilt(r, 40);
+  const Levelling l = find_levelling(r, UpAxis::kAuto);
+  ASSERT_TRUE(l.rotated) << l.why;
+  apply_levelling(r, l);
+  EXPECT_LT(z_of(r, 0).first, 0.01);
+  EXPECT_GT(z_of(r, 0).second, z_of(r, 1).second + 2.5) << "the ceiling is above the floor";
 }
 
 TEST(Levelling, LevelSlopedAndWallScenesAreKeptAsTheyAre) {

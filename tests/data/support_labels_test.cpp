@@ -142,6 +142,20 @@ TEST(SupportLabels, SupportFileHoldsExactlyThePaintedPoints) {
               HasSubstr("expected a labels file of `pointmaml label`"));
 }
 
+TEST(SupportLabels, ALevelledScansSupportIsWrittenInTheFilesCoordinates) {
+  // `label` shows the scan levelled (data/levelling.h) and keeps the file's coordinates for the
+  // support, so that segment --support finds its points in the file.
+  LabelTask t = task();
+  const Room levelled = support_room(t, paint_all(t));
+  t.file_xyz = t.scan.xyz;
+  for (float& v : t.file_xyz) v += 100.0f;
+  const Room s = support_room(t, paint_all(t));
+  ASSERT_EQ(s.xyz.size(), levelled.xyz.size());
+  ASSERT_FALSE(s.xyz.empty());
+  for (size_t i = 0; i < s.xyz.size(); ++i) ASSERT_EQ(s.xyz[i], levelled.xyz[i] + 100.0f) << i;
+  EXPECT_EQ(s.label, levelled.label);
+}
+
 TEST(SupportLabels, SupportIsCutIntoItsBlocksAgainAsAdaptCutsIt) {
   // `adapt --support` cuts the file's own grid from its own minimum corner: the painted blocks come
   // back whole but for thin slivers where the first painted point is not on the scan's grid line.

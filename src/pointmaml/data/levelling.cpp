@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
@@ -14,6 +15,9 @@ namespace pointmaml {
 namespace {
 
 constexpr int kSample = 20000, kTries = 300;
+// A second plane parallel to the dominant one, this far from it (m) and holding this share of the
+// points, makes the scan a room: its floor and ceiling.
+constexpr double kRoomHeight = 1.5, kSecondPlaneShare = 0.05;
 constexpr double kPi = 3.14159265358979323846;
 
 struct Axis {
@@ -129,22 +133,43 @@ Levelling find_levelling(const Room& room, UpAxis up) {
   }
   const Plane plane = dominant_plane(s, rng);
   l.plane_share = static_cast<double>(plane.inliers) / static_cast<double>(s.size());
-  // Up is the side of the plane the sensor saw it from, when the coordinates' origin is a sensor (a
-  // camera's frame: every point in front of it, the origin outside the points' box but near it, off
-  // the plane);
-  // else the side holding more of the points off the plane: what stands on the table.
-  Eigen::Vector3d lo = s[0], hi = s[0];
-  for (const auto& p : s) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-  const bool outside = (lo.array() > 1e-3).any() || (hi.array() < -1e-3).any();
-  const bool near = (0.5 * (lo + hi)).norm() < 2 * (hi - lo).norm();  // not a georeferenced file's far origin
+  // Up is the side of the plane the sensor saw it from, in the sensor's frame (Room::sensor_frame).
+  // Else, where a second plane parallel to it lies more than kRoomHeight away (a room's floor and
+  // ceiling), up is from the one nearer the rest of the points (furniture stands low) to the other;
+  // else the side holding more of the points off the plane: what stands on it.
   const double sensor = -plane.at.dot(plane.normal);  // the origin's height over the plane
-  int64_t above = 0, below = 0;
-  for (const auto& p : s) {
-    const double h = (p - plane.at).dot(plane.normal);
-    above += h > kPlaneDistance;
-    below += h < -kPlaneDistance;
+  std::vector<double> h;
+  h.reserve(s.size());
+  for (const auto& p : s) h.push_back((p - plane.at).dot(plane.normal));
+  bool flip = false;
+  if (room.sensor_frame && std::abs(sensor) > 0.1) {
+    flip = sensor < 0;
+  } else {
+    // The most populated slab (2 kPlaneDistance thick) more than kRoomHeight off the plane.
+    std::map<int64_t, int64_t> slabs;
+    for (double v : h)
+      if (std::abs(v) > kRoomHeight) ++slabs[static_cast<int64_t>(std::floor(v / (2 * kPlaneDistance)))];
+    std::pair<int64_t, int64_t> other{0, 0};
+    for (const auto& [slab, count] : slabs)
+      if (count > other.second) other = {slab, count};
+    if (static_cast<double>(other.second) >= kSecondPlaneShare * static_cast<double>(h.size())) {
+      const double far = (static_cast<double>(other.first) + 0.5) * 2 * kPlaneDistance;
+      std::vector<double> rest;  // neither plane's points
+      for (double v : h)
+        if (std::abs(v) > kPlaneDistance && std::abs(v - far) > 2 * kPlaneDistance) rest.push_back(v);
+      if (!rest.empty()) {
+        auto mid = rest.begin() + static_cast<std::ptrdiff_t>(rest.size() / 2);
+        std::nth_element(rest.begin(), mid, rest.end());
+        // The floor is the plane nearer the rest's median; up points from it to the other.
+        const bool floor_is_this = std::abs(*mid) < std::abs(*mid - far);
+        flip = floor_is_this ? far < 0 : far > 0;
+      }
+    } else {
+      int64_t above = 0, below = 0;
+      for (double v : h) above += v > kPlaneDistance, below += v < -kPlaneDistance;
+      flip = above < below;
+    }
   }
-  const bool flip = outside && near && std::abs(sensor) > 0.1 ? sensor < 0 : above < below;
   const Eigen::Vector3d normal = flip ? Eigen::Vector3d(-plane.normal) : plane.normal;
   const double tilt = std::acos(std::min(1.0, std::abs(normal.z()))) * 180 / kPi;
   const std::string seen =

@@ -44,9 +44,11 @@ constexpr double kPlaneDistance = 0.02;
 
 /// How to level `room` (not changed): deterministic for a given room and up. kAuto: RANSAC on at
 /// most 20,000 of its points (300 tries, a least-squares refit of the inliers); its normal points
-/// to the side the sensor saw it from where the coordinates' origin is the sensor (a camera's frame:
-/// the origin outside the points' box but near it, and off the plane), else to the side holding more off-plane
-/// points (what stands on a table or a floor). A named axis: the rotation taking it to +z (kZ: none).
+/// to the side the sensor saw it from in the sensor's frame (Room::sensor_frame: an organised
+/// depth-camera cloud); in a room (a second parallel
+/// plane over 1.5 m away) from the floor (the plane nearer the other points) to the ceiling; else
+/// to the side holding more of the points off the plane (what stands on a table or the ground). A
+/// named axis: the rotation taking it to +z (kZ: none).
 Levelling find_levelling(const Room& room, UpAxis up);
 
 /// Turns room.xyz by l.rotation about the origin of its coordinates (nothing when !l.rotated). The

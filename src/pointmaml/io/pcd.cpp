@@ -515,6 +515,7 @@ Room read_pcd(const std::string& path, const PcdReadOptions& options, PcdReadRep
   Room room;
   room.class_names = h.class_names;
   if (options.mosd_two_class) room.class_names = {"table", "object"};
+  room.sensor_frame = h.height > 1;  // an organised cloud: a depth camera's image, in its frame
   // Binary data is checked against the file size before decoding; an ascii point takes at
   // least two bytes per value; LZF expands at most kLzfMaxRatio times.
   const int64_t body = static_cast<int64_t>(data.size() - h.body_offset);

@@ -19,6 +19,9 @@ struct Room {
   // The names of the label values (label i is class_names[i]) when the source says them (a
   // prepared room's manifest, the cloud's sidecar); empty: unknown (S3DIS's 13 are assumed).
   std::vector<std::string> class_names;
+  // The coordinates are the sensor's own frame, the sensor at their origin (an organised
+  // depth-camera cloud: a PCD with HEIGHT > 1); data/levelling.h reads which side it looked from.
+  bool sensor_frame = false;
 
   int64_t size() const { return static_cast<int64_t>(xyz.size() / 3); }
   bool has_rgb() const { return !rgb.empty(); }
