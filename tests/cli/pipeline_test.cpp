@@ -247,9 +247,9 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_NEAR(ts["levelling"]["tilt_degrees"].get<double>(), 50, 2) << ts.dump();
   EXPECT_GT(ts["support_points_not_scored"].get<int64_t>(), 0) << ts.dump();
   EXPECT_EQ(read_cloud(path("seg_tilted/tilted.labels.ply")).xyz, tilted.xyz);
-  ASSERT_EQ(sh("segment --model site/best.ckpt --input tilted.ply --up z --points 128 --no-render --out seg_tilted_z",
-               &out),
-            0)
+  ASSERT_EQ(
+      sh("segment --model site/best.ckpt --input tilted.ply --up z --points 128 --no-render --out seg_tilted_z", &out),
+      0)
       << out;
   EXPECT_FALSE(load_json(path("seg_tilted_z/tilted.summary.json"))["levelling"]["rotated"].get<bool>());
   // One support path for adapt and segment: --steps auto (leave-one-block-out), --scratch, --compare.

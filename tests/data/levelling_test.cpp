@@ -32,9 +32,15 @@ Room tabletop() {
     for (int i = 0; i < 1333; ++i) {
       const double u = rng.uniform(-0.05, 0.05), v = rng.uniform(-0.05, 0.05), h = rng.uniform(0, b[2]);
       switch (i % 3) {
-        case 0: add(b[0] + u, b[1] + v, b[2], 1); break;     // top
-        case 1: add(b[0] - 0.05, b[1] + v, h, 1); break;     // a side
-        default: add(b[0] + u, b[1] - 0.05, h, 1); break;    // another side
+        case 0:
+          add(b[0] + u, b[1] + v, b[2], 1);
+          break;  // top
+        case 1:
+          add(b[0] - 0.05, b[1] + v, h, 1);
+          break;  // a side
+        default:
+          add(b[0] + u, b[1] - 0.05, h, 1);
+          break;  // another side
       }
     }
   return r;
@@ -91,7 +97,7 @@ TEST(Levelling, InACamerasFrameUpIsTheSideTheCameraSawTheTableFrom) {
     r.xyz[i + 1] -= 0.4f;
     r.xyz[i + 2] -= 0.9f;
   }
-  tilt(r, 130);  // looking down at it
+  tilt(r, 130);           // looking down at it
   r.sensor_frame = true;  // as the PCD reader marks an organised cloud
   const Levelling l = find_levelling(r, UpAxis::kAuto);
   ASSERT_TRUE(l.rotated) << l.why;
@@ -111,10 +117,10 @@ TEST(Levelling, ARoomWhoseCeilingHoldsTheMostPointsIsNotTurnedUpsideDown) {
     r.xyz.insert(r.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});
     r.label.push_back(label);
   };
-  for (int i = 0; i < 8000; ++i) add(rng.uniform(-2, 2), rng.uniform(-2, 2), 1.5, 0);              // ceiling
-  for (int i = 0; i < 3000; ++i) add(rng.uniform(-2, 2), rng.uniform(-2, 2), -1.5, 1);             // floor
+  for (int i = 0; i < 8000; ++i) add(rng.uniform(-2, 2), rng.uniform(-2, 2), 1.5, 0);                      // ceiling
+  for (int i = 0; i < 3000; ++i) add(rng.uniform(-2, 2), rng.uniform(-2, 2), -1.5, 1);                     // floor
   for (int i = 0; i < 3000; ++i) add(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-1.5, -0.7), 2);  // furniture
-  for (int i = 0; i < 2000; ++i) add(rng.uniform(-2, 2), 2, rng.uniform(-1.5, 1.5), 3);             // a wall
+  for (int i = 0; i < 2000; ++i) add(rng.uniform(-2, 2), 2, rng.uniform(-1.5, 1.5), 3);                    // a wall
   tilt(r, 40);
   const Levelling l = find_levelling(r, UpAxis::kAuto);
   ASSERT_TRUE(l.rotated) << l.why;
@@ -138,9 +144,9 @@ TEST(Levelling, LevelSlopedAndWallScenesAreKeptAsTheyAre) {
   Room scattered;
   Rng rng(3);
   for (int i = 0; i < 9400; ++i)
-    scattered.xyz.insert(scattered.xyz.end(), {static_cast<float>(rng.uniform(0, 1)),
-                                               static_cast<float>(rng.uniform(0, 1)),
-                                               static_cast<float>(rng.uniform(0, 1))});
+    scattered.xyz.insert(scattered.xyz.end(),
+                         {static_cast<float>(rng.uniform(0, 1)), static_cast<float>(rng.uniform(0, 1)),
+                          static_cast<float>(rng.uniform(0, 1))});
   for (int i = 0; i < 600; ++i) {
     const double x = rng.uniform(0, 1), y = rng.uniform(0, 1);
     scattered.xyz.insert(scattered.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(y)});

@@ -169,9 +169,7 @@ void setup(CLI::App& app) {
                  "(.json) or a cloud with one");
   app.add_option("--serve", o->serve,
                  "serve the page on http://127.0.0.1:PORT/ (0: any free port) and save every change to --out");
-  app.add_option("--up", o->up, kUpAxisHelp)
-      ->capture_default_str()
-      ->check(CLI::IsMember(up_axis_names()));
+  app.add_option("--up", o->up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
   app.add_option("--page", o->page, "the page to write when not serving (default: --out's stem + .label.html)");
   app.add_option("--apply", o->apply, "write --out from a labels file the page saved (its save labels button)");
   app.add_option("--max-points", o->page_options.max_context_points, "points outside the blocks shown at most")

@@ -140,9 +140,7 @@ void setup(CLI::App& app) {
   app.add_option("--support-scan", o->support,
                  "take the support from this scan (default: the scan's black 2 m squares)");
   app.add_option("--class-map", o->class_map, "map the file's label values to classes (e.g. Oakland's codes)");
-  app.add_option("--up", o->up, kUpAxisHelp)
-      ->capture_default_str()
-      ->check(CLI::IsMember(up_axis_names()));
+  app.add_option("--up", o->up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
   app.add_option("--format", o->format,
                  "input format when the extension does not say (auto npy ply pcd text bin las e57)")
       ->capture_default_str();

@@ -95,9 +95,7 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--min-points", o->blocks.min_points, "blocks with fewer points are not proposed")
       ->capture_default_str();
-  app.add_option("--up", o->up, kUpAxisHelp)
-      ->capture_default_str()
-      ->check(CLI::IsMember(up_axis_names()));
+  app.add_option("--up", o->up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
   app.add_option("--ply", o->ply, "write the scan as a PLY with the suggested blocks coloured");
   app.callback([o] { run(*o); });
 }

@@ -25,8 +25,9 @@ struct Axis {
   const char* name;
   Eigen::Vector3d dir;
 };
-const Axis kAxes[] = {{UpAxis::kAuto, "auto", {0, 0, 1}}, {UpAxis::kX, "x", {1, 0, 0}},   {UpAxis::kMinusX, "-x", {-1, 0, 0}},
-                      {UpAxis::kY, "y", {0, 1, 0}},       {UpAxis::kMinusY, "-y", {0, -1, 0}}, {UpAxis::kZ, "z", {0, 0, 1}},
+const Axis kAxes[] = {{UpAxis::kAuto, "auto", {0, 0, 1}},  {UpAxis::kX, "x", {1, 0, 0}},
+                      {UpAxis::kMinusX, "-x", {-1, 0, 0}}, {UpAxis::kY, "y", {0, 1, 0}},
+                      {UpAxis::kMinusY, "-y", {0, -1, 0}}, {UpAxis::kZ, "z", {0, 0, 1}},
                       {UpAxis::kMinusZ, "-z", {0, 0, -1}}};
 
 // The rotation taking the unit vector u to +z, turning about u × z (Rodrigues); u = −z: half a
