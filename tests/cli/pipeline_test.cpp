@@ -241,9 +241,9 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
                &out),
             0)
       << out;
-  EXPECT_NE(out.find("turned level"), std::string::npos) << out;
   const Json ts = load_json(path("seg_tilted/tilted.summary.json"));
   EXPECT_TRUE(ts["levelling"]["rotated"].get<bool>()) << ts.dump();
+  EXPECT_NE(ts["levelling"]["why"].get<std::string>().find("turned level"), std::string::npos) << ts.dump();
   EXPECT_NEAR(ts["levelling"]["tilt_degrees"].get<double>(), 50, 2) << ts.dump();
   EXPECT_GT(ts["support_points_not_scored"].get<int64_t>(), 0) << ts.dump();
   EXPECT_EQ(read_cloud(path("seg_tilted/tilted.labels.ply")).xyz, tilted.xyz);

@@ -178,7 +178,7 @@ void run(Opts o) {
   const Levelling levelling = find_levelling(room, up);
   const std::vector<float> file_xyz = levelling.rotated ? room.xyz : std::vector<float>();
   apply_levelling(room, levelling);
-  if (levelling.rotated) std::printf("level: %s\n", levelling.why.c_str());
+  if (levelling.rotated) log::info("level: {}: {}", o.input, levelling.why);
   if (!room.has_rgb()) {
     log::warn(
         "{}: the scan has no colour; the model was trained with rgb, which is set to 0 (black): expect lower accuracy",

@@ -6,6 +6,7 @@
 
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
 #include "pointmaml/data/block_choice.h"
 #include "pointmaml/data/levelling.h"
 #include "pointmaml/io/cloud_io.h"
@@ -27,7 +28,7 @@ void run(const Opts& o) {
   const Levelling levelling = find_levelling(room, parse_up_axis(o.up));
   const std::vector<float> file_xyz = levelling.rotated ? room.xyz : std::vector<float>();
   apply_levelling(room, levelling);
-  if (levelling.rotated) std::printf("suggest-blocks: %s\n", levelling.why.c_str());
+  if (levelling.rotated) log::info("level: {}: {}", o.scan, levelling.why);
   BlockOptions bo = o.blocks;
   if (bo.block_size <= 0) {
     // As segment --support cuts a support: 1 m, grown on a sparse scan (data/blocks.h).

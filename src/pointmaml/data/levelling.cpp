@@ -200,7 +200,7 @@ void apply_levelling(Room& room, const Levelling& l) {
 Levelling level_scan(Room& room, UpAxis up, const std::string& what) {
   const Levelling l = find_levelling(room, up);
   apply_levelling(room, l);
-  if (l.rotated) log::info("{}: {}", what, l.why);
+  if (l.rotated) log::info("level: {}: {}", what, l.why);
   return l;
 }
 
