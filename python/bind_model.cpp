@@ -11,6 +11,8 @@
 #include <optional>
 
 #include "bindings.h"
+#include "pointmaml/core/log.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/data/metrics.h"
 #include "pointmaml/infer/label_shift.h"
 #include "pointmaml/infer/segmenter.h"
@@ -53,6 +55,8 @@ struct SupportArgs {
   uint64_t seed = 0;
   double block_size = 0;       // m, of blocks cut from a scan; 0: the checkpoint's, grown for a sparse scan
   const Room* scan = nullptr;  // segment: the scan (a support of its own points is cut from it)
+  UpAxis up = UpAxis::kAuto;   // a support file is levelled so (data/levelling.h) unless it is the scan's
+  Levelling scan_levelling;    // how `scan` was levelled: a support of its own points is turned the same way
 };
 
 struct Plan {
@@ -90,11 +94,11 @@ Plan plan_support(const SupportArgs& a, const Checkpoint& prior, const at::Devic
     so.pick = parse_block_pick(a.pick);
     so.block_size = a.block_size;
     so.scan = a.scan;
-    so.up = UpAxis::kZ;  // the scan's arrays are taken as they are, and so is the support file
+    so.up = a.up;
   }
   py::gil_scoped_release free;
   if (!given && a.scan != nullptr) {
-    p.read = support_scan(so.path, *a.scan, Levelling(), UpAxis::kZ);  // Python passes the scan as it is
+    p.read = support_scan(so.path, *a.scan, a.scan_levelling, a.up);
     so.read = &p.read;
   }
   p.blocks = given ? std::move(*given) : load_support(so, prior);
@@ -117,7 +121,19 @@ Plan plan_support(const SupportArgs& a, const Checkpoint& prior, const at::Devic
 SupportArgs support_args(const py::object& support, int shots, const std::vector<int64_t>& block_ids,
                          const std::string& pick, const py::object& steps, double lr, const std::string& optimizer,
                          bool head_only, const py::object& balance, bool scratch, uint64_t seed) {
-  return SupportArgs{support, shots, block_ids, pick, steps, lr, optimizer, head_only, balance, scratch, seed};
+  SupportArgs a;
+  a.support = support;
+  a.shots = shots;
+  a.block_ids = block_ids;
+  a.pick = pick;
+  a.steps = steps;
+  a.lr = lr;
+  a.optimizer = optimizer;
+  a.head_only = head_only;
+  a.balance = balance;
+  a.scratch = scratch;
+  a.seed = seed;
+  return a;
 }
 
 struct PySegmentation {
@@ -258,10 +274,11 @@ void bind_model(py::module_& m) {
       "adapt",
       [](const Checkpoint& model, const py::object& support, int shots, const std::vector<int64_t>& block_ids,
          const std::string& pick, const py::object& steps, double lr, const std::string& optimizer, bool head_only,
-         const py::object& balance, bool scratch, uint64_t seed, const std::string& device) {
+         const py::object& balance, bool scratch, uint64_t seed, const std::string& up, const std::string& device) {
         const at::Device dev = parse_device(device);
-        const SupportArgs a =
+        SupportArgs a =
             support_args(support, shots, block_ids, pick, steps, lr, optimizer, head_only, balance, scratch, seed);
+        a.up = parse_up_axis(up);
         const Plan p = plan_support(a, model, dev);
         py::gil_scoped_release free;
         return std::make_shared<Checkpoint>(adapt_to_site(p.model, p.blocks, p.adapt, seed, dev));
@@ -269,9 +286,10 @@ void bind_model(py::module_& m) {
       py::arg("model"), py::arg("support"), py::kw_only(), py::arg("shots") = 5,
       py::arg("block_ids") = std::vector<int64_t>(), py::arg("pick") = "suggest", py::arg("steps") = py::none(),
       py::arg("lr") = 0.0, py::arg("optimizer") = "", py::arg("head_only") = false, py::arg("balance") = py::none(),
-      py::arg("scratch") = false, py::arg("seed") = 0, py::arg("device") = "auto",
+      py::arg("scratch") = false, py::arg("seed") = 0, py::arg("up") = "auto", py::arg("device") = "auto",
       "`pointmaml adapt`: the checkpoint's validated recipe unless steps ('auto' or a count), lr, optimizer or balance "
-      "say otherwise; support is a labelled scan's path, an .h5 of blocks, or a BlockSet.");
+      "say otherwise; support is a labelled scan's path, an .h5 of blocks, or a BlockSet; up: as --up (the support "
+      "scan levelled: auto, or the file's up axis z, -z, y, -y, x, -x).");
   m.def(
       "adapt_to_site",
       [](const Checkpoint& model, const BlockSet& support, const py::object& options, uint64_t seed,
@@ -374,10 +392,19 @@ void bind_model(py::module_& m) {
          int pseudo_blocks, uint64_t seed, const py::object& block_size, const py::object& stride,
          const py::object& points, int batch, const std::string& precision, double max_memory_gb,
          const std::string& features, const std::string& norm_stats, const py::object& label_shift,
-         const py::object& head_weight, int ensemble, bool progress, const std::string& device) {
+         const py::object& head_weight, int ensemble, const std::string& up, bool progress, const std::string& device) {
         const at::Device dev = parse_device(device);
         Cloud storage;
-        const Room& room = room_of(cloud, storage);
+        const Room& given = room_of(cloud, storage);
+        // The model sees the cloud levelled (as `segment --up`); labels are per point, in the cloud's order.
+        const Levelling levelling = find_levelling(given, parse_up_axis(up));
+        Room turned;
+        if (levelling.rotated) {
+          turned = given;
+          apply_levelling(turned, levelling);
+          log::info("level: {}: {}", given.name, levelling.why);
+        }
+        const Room& room = levelling.rotated ? turned : given;
         PM_CHECK(room.size() > 0, "segment: expected points to segment, got none");
         PM_CHECK(ensemble >= 1 && ensemble <= 16, "segment: expected an ensemble of 1 to 16 networks, got ", ensemble);
         PM_CHECK(!scratch || !support.is_none(), "segment --scratch: expected --support (the blocks to train on)");
@@ -391,6 +418,8 @@ void bind_model(py::module_& m) {
               support_args(support, shots, block_ids, pick, steps, lr, optimizer, head_only, balance, scratch, seed);
           if (!block_size.is_none()) a.block_size = block_size.cast<double>();
           a.scan = &room;
+          a.up = parse_up_axis(up);
+          a.scan_levelling = levelling;
           plan = plan_support(a, prior, dev);
         }
         SegmentOptions o = segment_options(prior, block_size, stride, points, batch, precision, max_memory_gb, features,
@@ -482,12 +511,14 @@ void bind_model(py::module_& m) {
       py::arg("points") = py::none(), py::arg("batch") = SegmentOptions{}.batch, py::arg("precision") = "auto",
       py::arg("max_memory_gb") = 0.0, py::arg("features") = "auto", py::arg("norm_stats") = "scan",
       py::arg("label_shift") = py::none(), py::arg("head_weight") = py::none(),
-      py::arg("ensemble") = kEnsembleByDefault, py::arg("progress") = false, py::arg("device") = "auto",
+      py::arg("ensemble") = kEnsembleByDefault, py::arg("up") = "auto", py::arg("progress") = false,
+      py::arg("device") = "auto",
       "`pointmaml segment`: optionally adapt on a support (as `adapt`), then label every point of the cloud (a Cloud "
       "or a path). Labels index `classes` (the scan's, else the support's, else S3DIS's 13), as NAME.labels.npy; "
       "`metrics` when the cloud has labels (support points of the scan itself left out). head_weight: 'auto' (None), "
       "or 0..1, as --head-weight. ensemble: networks adapted on the support from different seeds, their "
-      "probabilities averaged, as --ensemble (1: one network).");
+      "probabilities averaged, as --ensemble (1: one network). up: as --up (auto levels a tilted scan, a depth "
+      "camera's frame; z keeps the cloud's frame).");
 }
 
 }  // namespace pointmaml::python

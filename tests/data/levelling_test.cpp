@@ -140,14 +140,14 @@ TEST(Levelling, LevelSlopedAndWallScenesAreKeptAsTheyAre) {
   Room wall = tabletop();
   tilt(wall, 90);  // the dominant plane is a wall: nothing says the scan is not z-up
   EXPECT_FALSE(find_levelling(wall, UpAxis::kAuto).rotated);
-  // Too small a plane is no evidence either: 6% of the points on a tilted plane.
+  // Too small a plane is no evidence either: 2% of the points on a tilted plane.
   Room scattered;
   Rng rng(3);
-  for (int i = 0; i < 9400; ++i)
+  for (int i = 0; i < 9800; ++i)
     scattered.xyz.insert(scattered.xyz.end(),
                          {static_cast<float>(rng.uniform(0, 1)), static_cast<float>(rng.uniform(0, 1)),
                           static_cast<float>(rng.uniform(0, 1))});
-  for (int i = 0; i < 600; ++i) {
+  for (int i = 0; i < 200; ++i) {
     const double x = rng.uniform(0, 1), y = rng.uniform(0, 1);
     scattered.xyz.insert(scattered.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(y)});
   }

@@ -77,6 +77,29 @@ class Segment(unittest.TestCase):
         got_off = pointmaml.segment(self.room, self.model, support=self.room, shots=2, steps=2, label_shift=False)
         np.testing.assert_array_equal(got_off.label, want_off)
 
+    def test_a_tilted_scan_is_levelled_as_the_cli_levels_it(self):
+        # The room in a camera's frame (turned 50 degrees about x): `segment` and pointmaml.segment
+        # level it (up="auto"), the support of its own points with it, and label it the same.
+        room = pointmaml.read_cloud(self.room)
+        a = np.radians(50)
+        xyz = room.xyz.astype(np.float64)
+        y, z = xyz[:, 1].copy(), xyz[:, 2].copy()
+        xyz[:, 1], xyz[:, 2] = np.cos(a) * y - np.sin(a) * z, np.sin(a) * y + np.cos(a) * z
+        tilted = fixture.path("tilted_room.ply")
+        pointmaml.write_cloud(tilted, pointmaml.Cloud(xyz.astype(np.float32), rgb=room.rgb, label=room.label,
+                                                      class_names=room.class_names))
+        fixture.cli("segment", "--model", self.ckpt, "--input", tilted, "--support", tilted, "--shots", "2", "--steps",
+                    "2", "--out", "seg_tilted", "--no-render")
+        with open(fixture.path("seg_tilted/tilted_room.summary.json")) as f:
+            summary = json.load(f)
+        self.assertTrue(summary["levelling"]["rotated"], summary["levelling"])
+        got = pointmaml.segment(tilted, self.model, support=tilted, shots=2, steps=2)
+        np.testing.assert_array_equal(got.label, np.load(fixture.path("seg_tilted/tilted_room.labels.npy")))
+        self.assertEqual(got.support_points_not_scored, summary["support_points_not_scored"])
+        # In the file's frame (up="z") the blocks are cut on a slant: other labels.
+        kept = pointmaml.segment(tilted, self.model, support=tilted, shots=2, steps=2, up="z")
+        self.assertFalse(np.array_equal(kept.label, got.label))
+
     def test_adapt_equals_the_cli(self):
         out = fixture.path("adapted_cli.ckpt")
         fixture.cli("adapt", "--model", self.ckpt, "--support", self.room, "--shots", "2", "--steps", "2", "--out", out)

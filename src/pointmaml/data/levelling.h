@@ -5,7 +5,7 @@
 // The blocks are 1 m squares in x and y, the geometry features read |n_z| and the descriptors the
 // height within a block: on a Kinect tabletop in its camera frame (the table 48–53° from level)
 // none of them means what it meant in training. `auto` finds the scan's dominant plane (RANSAC)
-// and turns it level when it is clearly tilted (20–70° from level and at least 15% of the points):
+// and turns it level when it is clearly tilted (20–70° from level and at least 10% of the points):
 // a level floor, ground or table (a street's few degrees of slope) and a wall are left as they are.
 #include <array>
 #include <cstdint>
@@ -39,7 +39,7 @@ struct Levelling {
 
 /// kAuto thresholds: the dominant plane is turned level when it is tilted within these degrees
 /// from level and holds at least this share of the points (within kPlaneDistance metres).
-constexpr double kMinTiltDegrees = 20.0, kMaxTiltDegrees = 70.0, kMinPlaneShare = 0.15;
+constexpr double kMinTiltDegrees = 20.0, kMaxTiltDegrees = 70.0, kMinPlaneShare = 0.10;
 constexpr double kPlaneDistance = 0.02;
 
 /// How to level `room` (not changed): deterministic for a given room and up. kAuto: RANSAC on at
