@@ -14,8 +14,9 @@ DRAWS=${4:-5}
 VARIANTS=${5:-"plain balanced balanced+self-train"}
 CLI="$BUILD/pointmaml"
 here=$(cd "$(dirname "$0")" && pwd)
-data=$(cd "$here/../../shared/data" 2>/dev/null && pwd || true)
-[ -n "$data" ] || { echo "real_scans.sh: needs ../shared/data" >&2; exit 2; }
+# shellcheck source=bench/lib.sh
+. "$here/lib.sh"
+data=$(shared_data real_scans.sh) || exit 2
 mkdir -p "$OUT"
 "$CLI" -q prepare --s3dis "$data/forest_tls" --out "$OUT/forest" --class-map "$here/../configs/classes/forest.classes" > /dev/null
 : > "$OUT/real_scans.md"

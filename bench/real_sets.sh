@@ -16,8 +16,9 @@ DRAWS=${4:-5}
 SETS=${5:-"forest oakland-own oakland-cross mosd"}
 CLI="$BUILD/pointmaml"
 here=$(cd "$(dirname "$0")" && pwd)
-data=$(cd "$here/../../shared/data" 2>/dev/null && pwd || true)
-[ -n "$data" ] || { echo "real_sets.sh: needs ../shared/data" >&2; exit 2; }
+# shellcheck source=bench/lib.sh
+. "$here/lib.sh"
+data=$(shared_data real_sets.sh) || exit 2
 mkdir -p "$OUT"
 oak() { echo "$data/oakland3d/oakland_part2_$1.xyz_label_conf"; }
 oakflags=(--format text --label-column 3 --class-map "$here/../configs/classes/oakland.classes")

@@ -398,7 +398,7 @@ void bind_model(py::module_& m) {
         const Room& given = room_of(cloud, storage);
         // The model sees the cloud levelled (as `segment --up`); labels are per point, in the cloud's order.
         const Levelling levelling = find_levelling(given, parse_up_axis(up));
-        Room turned;
+        Room turned;  // a levelled copy: the Cloud stays as the user made it
         if (levelling.rotated) {
           turned = given;
           apply_levelling(turned, levelling);

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <torch/csrc/autograd/autograd.h>
 
+#include <algorithm>
+
 #include "gradients.h"
 #include "pointmaml/core/check.h"
 
@@ -63,7 +65,10 @@ TEST(PointNet, InvariantToTheOrderOfPoints) {
     const at::Tensor perm = at::randperm(11);
     const at::Tensor a = forward(p, o, x).logits.index_select(1, perm);
     const at::Tensor b = forward(p, o, x.index_select(1, perm)).logits;
-    EXPECT_LT((a - b).abs().max().item<double>(), 1e-4);
+    // Relative to the logits' scale: float sums in another order (batch norm over the points, the
+    // threads' split under load) differ in the last bits; a permutation bug differs by O(1).
+    const double scale = std::max(1.0, a.abs().max().item<double>());
+    EXPECT_LT((a - b).abs().max().item<double>(), 1e-4 * scale) << "logits up to " << scale;
   }
 }
 

@@ -7,7 +7,6 @@
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
-#include "pointmaml/core/log.h"
 #include "pointmaml/core/local_server.h"
 #include "pointmaml/data/levelling.h"
 #include "pointmaml/data/support_labels.h"
@@ -112,10 +111,8 @@ void run(Opts o) {
            o.serve);
   Room scan = read_cloud(o.scan);
   // Levelled as segment --support levels it, so that the blocks shown are the blocks it cuts.
-  const Levelling levelling = find_levelling(scan, parse_up_axis(o.up));
-  std::vector<float> file_xyz = levelling.rotated ? scan.xyz : std::vector<float>();
-  apply_levelling(scan, levelling);
-  if (levelling.rotated) log::info("level: {}: {}", o.scan, levelling.why);
+  std::vector<float> file_xyz;
+  level_scan(scan, parse_up_axis(o.up), o.scan, &file_xyz);
   if (o.task.blocks.block_size <= 0) {
     // As segment --support cuts a support: 1 m, grown on a sparse scan (data/blocks.h), so that the
     // blocks painted here are the ones segment adapts on, and a street scan's hold enough points.

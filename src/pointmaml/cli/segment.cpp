@@ -175,10 +175,8 @@ void run(Opts o) {
   PM_CHECK(room.size() > 0, o.input, ": expected points to segment, got none");
   // The model sees the scan levelled; the outputs keep the file's coordinates.
   const UpAxis up = o.support.up_axis();
-  const Levelling levelling = find_levelling(room, up);
-  const std::vector<float> file_xyz = levelling.rotated ? room.xyz : std::vector<float>();
-  apply_levelling(room, levelling);
-  if (levelling.rotated) log::info("level: {}: {}", o.input, levelling.why);
+  std::vector<float> file_xyz;
+  const Levelling levelling = level_scan(room, up, o.input, &file_xyz);
   if (!room.has_rgb()) {
     log::warn(
         "{}: the scan has no colour; the model was trained with rgb, which is set to 0 (black): expect lower accuracy",

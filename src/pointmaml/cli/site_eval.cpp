@@ -64,7 +64,16 @@ void run(Opts o) {
   if (!o.support.empty()) {
     support = read_cloud(o.support, o.read);
     remap(support, o.class_map);
-    level_scan(support, parse_up_axis(o.up), o.support);
+    // A copy of the scored scan (another format, labels of its own) is turned as the scan was.
+    Room turned;
+    if (levelling.rotated) {
+      turned = support;
+      apply_levelling(turned, levelling);
+    }
+    if (levelling.rotated && support_is_the_scans(same_points(turned, scan)))
+      support = std::move(turned);
+    else
+      level_scan(support, parse_up_axis(o.up), o.support);
   }
   const AdaptRecipe r = adaptation_recipe(prior);
   o.eval.recipe = r.options;

@@ -6,7 +6,6 @@
 
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
-#include "pointmaml/core/log.h"
 #include "pointmaml/data/block_choice.h"
 #include "pointmaml/data/levelling.h"
 #include "pointmaml/io/cloud_io.h"
@@ -25,10 +24,8 @@ struct Opts {
 void run(const Opts& o) {
   Room room = read_cloud(o.scan);
   // Levelled as segment --support levels it (the blocks are its blocks); the PLY keeps the file's frame.
-  const Levelling levelling = find_levelling(room, parse_up_axis(o.up));
-  const std::vector<float> file_xyz = levelling.rotated ? room.xyz : std::vector<float>();
-  apply_levelling(room, levelling);
-  if (levelling.rotated) log::info("level: {}: {}", o.scan, levelling.why);
+  std::vector<float> file_xyz;
+  const Levelling levelling = level_scan(room, parse_up_axis(o.up), o.scan, &file_xyz);
   BlockOptions bo = o.blocks;
   if (bo.block_size <= 0) {
     // As segment --support cuts a support: 1 m, grown on a sparse scan (data/blocks.h).

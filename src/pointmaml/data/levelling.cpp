@@ -188,17 +188,19 @@ Levelling find_levelling(const Room& room, UpAxis up) {
 
 void apply_levelling(Room& room, const Levelling& l) {
   if (!l.rotated) return;
-  const auto& r = l.rotation;
-  for (size_t i = 0; i + 2 < room.xyz.size(); i += 3) {
-    const float x = room.xyz[i], y = room.xyz[i + 1], z = room.xyz[i + 2];
-    room.xyz[i] = r[0] * x + r[1] * y + r[2] * z;
-    room.xyz[i + 1] = r[3] * x + r[4] * y + r[5] * z;
-    room.xyz[i + 2] = r[6] * x + r[7] * y + r[8] * z;
+  std::array<double, 9> r;
+  std::copy(l.rotation.begin(), l.rotation.end(), r.begin());
+  for (size_t i = 0; i + 2 < room.xyz.size(); i += 3) {  // in double: far coordinates keep their millimetres
+    const double x = room.xyz[i], y = room.xyz[i + 1], z = room.xyz[i + 2];
+    room.xyz[i] = static_cast<float>(r[0] * x + r[1] * y + r[2] * z);
+    room.xyz[i + 1] = static_cast<float>(r[3] * x + r[4] * y + r[5] * z);
+    room.xyz[i + 2] = static_cast<float>(r[6] * x + r[7] * y + r[8] * z);
   }
 }
 
-Levelling level_scan(Room& room, UpAxis up, const std::string& what) {
+Levelling level_scan(Room& room, UpAxis up, const std::string& what, std::vector<float>* file_xyz) {
   const Levelling l = find_levelling(room, up);
+  if (file_xyz != nullptr) *file_xyz = l.rotated ? room.xyz : std::vector<float>();
   apply_levelling(room, l);
   if (l.rotated) log::info("level: {}: {}", what, l.why);
   return l;

@@ -32,9 +32,9 @@ struct Levelling {
   bool rotated = false;
   std::array<float, 9> rotation{1, 0, 0, 0, 1, 0, 0, 0, 1};  // row-major R: levelled = R · xyz
   std::array<double, 3> up{0, 0, 1};                         // the scan's up, in the file's frame
-  double tilt_degrees = 0;                                   // between that up and the file's z
-  double plane_share = 0;                                    // auto: the dominant plane's share of the points
-  std::string why;                                           // what was measured and done, for the user
+  double tilt_degrees = 0;  // between that up and the file's z; kept as it is (auto): the dominant plane's normal's
+  double plane_share = 0;   // auto: the dominant plane's share of the points
+  std::string why;          // what was measured and done, for the user
 };
 
 /// kAuto thresholds: the dominant plane is turned level when it is tilted within these degrees
@@ -55,7 +55,9 @@ Levelling find_levelling(const Room& room, UpAxis up);
 /// same rotation gives the same floats for the same point in any room.
 void apply_levelling(Room& room, const Levelling& l);
 
-/// find_levelling then apply_levelling; logs l.why when the scan was turned.
-Levelling level_scan(Room& room, UpAxis up, const std::string& what);
+/// find_levelling then apply_levelling; logs "level: WHAT: why" when the scan was turned, and then
+/// gives `file_xyz` (when not null) the coordinates as the file had them (what outputs are written
+/// with); else leaves it empty.
+Levelling level_scan(Room& room, UpAxis up, const std::string& what, std::vector<float>* file_xyz = nullptr);
 
 }  // namespace pointmaml

@@ -234,18 +234,17 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
       PM_CHECK(b >= 0 && b < blocks.size(), p, ": expected block ids in 0..", blocks.size() - 1, ", got ", b);
     return subset_blocks(blocks, o.block_ids);
   }
-  Room own;
-  if (o.read == nullptr) {
-    own = read_cloud(p);
-    level_scan(own, o.up, p);
+  // The support file, levelled as the scan when its points are the scan's (support_scan).
+  SupportScan own;
+  if (o.read == nullptr && o.scan != nullptr) {
+    own = support_scan(p, *o.scan, o.scan_levelling, o.up);
+  } else if (o.read == nullptr) {
+    own.room = read_cloud(p);
+    level_scan(own.room, o.up, p);
   }
-  const Room& file = o.read != nullptr ? o.read->room : own;
+  const Room& file = o.read != nullptr ? o.read->room : own.room;
   // A support of the scan's own points: cut from the scan itself (SupportOptions::scan).
-  std::vector<int64_t> at;
-  if (o.read != nullptr)
-    at = o.read->at;
-  else if (o.scan != nullptr)
-    at = same_points(file, *o.scan);
+  const std::vector<int64_t>& at = o.read != nullptr ? o.read->at : own.at;
   const bool painted = o.scan != nullptr && support_is_a_part(at, *o.scan);
   const Room room = painted ? scan_with_support_labels(*o.scan, file, at) : file;
   BlockOptions bo;

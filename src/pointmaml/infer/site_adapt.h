@@ -101,6 +101,7 @@ struct SupportOptions {
   uint64_t seed = 0;
   BlockPick pick = BlockPick::kSuggest;  // how the shots are chosen from a labelled scan
   UpAxis up = UpAxis::kAuto;             // a support file read here is levelled so (data/levelling.h)
+  Levelling scan_levelling;              // how `scan` was levelled: a support of its points is turned the same way
   double block_size = 0;                 // m; 0: the checkpoint's, grown for a sparse scan
   /// The scan to be segmented (segment --support): when the support is a part of the scan's own
   /// points (what `pointmaml label` writes; infer/site_head.h support_is_a_part), the blocks are
