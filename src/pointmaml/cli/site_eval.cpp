@@ -64,14 +64,10 @@ void run(Opts o) {
   if (!o.support.empty()) {
     support = read_cloud(o.support, o.read);
     remap(support, o.class_map);
-    // A copy of the scored scan (another format, labels of its own) is turned as the scan was.
-    Room turned;
-    if (levelling.rotated) {
-      turned = support;
-      apply_levelling(turned, levelling);
-    }
-    if (levelling.rotated && support_is_the_scans(same_points(turned, scan)))
-      support = std::move(turned);
+    // A copy of the scored scan (another format, labels of its own) is turned as the scan was
+    // (matched against the scan only when the scan was turned: that costs a k-d tree of the scan).
+    if (levelling.rotated)
+      level_as_scan(support, scan, levelling, parse_up_axis(o.up), o.support);
     else
       level_scan(support, parse_up_axis(o.up), o.support);
   }

@@ -98,16 +98,25 @@ bool support_is_a_part(const std::vector<int64_t>& at, const Room& scan) {
 SupportScan support_scan(const std::string& path, const Room& scan, const Levelling& scan_levelling, UpAxis up) {
   SupportScan s;
   if (path.empty() || (path.size() > 3 && path.substr(path.size() - 3) == ".h5")) return s;
-  const Room file = read_cloud(path);  // as load_support reads it: the support blocks index its rows
-  s.room = file;
-  apply_levelling(s.room, scan_levelling);
-  s.at = same_points(s.room, scan);
-  if (!support_is_the_scans(s.at)) {
-    s.room = file;  // another scan: levelled by its own plane
-    level_scan(s.room, up, path);
-    s.at = same_points(s.room, scan);
-  }
+  s.room = read_cloud(path);  // as load_support reads it: the support blocks index its rows
+  s.at = level_as_scan(s.room, scan, scan_levelling, up, path);
   return s;
+}
+
+std::vector<int64_t> level_as_scan(Room& support, const Room& scan, const Levelling& scan_levelling, UpAxis up,
+                                   const std::string& what) {
+  Room turned;
+  if (scan_levelling.rotated) {
+    turned = support;
+    apply_levelling(turned, scan_levelling);
+  }
+  std::vector<int64_t> at = same_points(scan_levelling.rotated ? turned : support, scan);
+  if (support_is_the_scans(at)) {
+    if (scan_levelling.rotated) support = std::move(turned);
+    return at;
+  }
+  level_scan(support, up, what);  // another scan: levelled by its own plane
+  return same_points(support, scan);
 }
 
 std::vector<uint8_t> user_labelled(const Room& scan, const BlockSet& support, const SupportScan& s, bool same_file) {

@@ -61,6 +61,11 @@ struct SupportScan {
   std::vector<int64_t> at;  // same_points(room, scan)
 };
 SupportScan support_scan(const std::string& path, const Room& scan, const Levelling& scan_levelling, UpAxis up);
+/// support_scan's levelling of a support already read: turned by `scan_levelling` when its points
+/// are then the scan's, else levelled by its own plane (`up`; `what` names it in the log line).
+/// Returns same_points(support, scan) of the result.
+std::vector<int64_t> level_as_scan(Room& support, const Room& scan, const Levelling& scan_levelling, UpAxis up,
+                                   const std::string& what);
 
 /// The points of `scan` the user labelled, left out of its score: every point of the `support`
 /// blocks when the support is the scan's file itself (`same_file`), or the support's points when
