@@ -260,6 +260,29 @@ TEST(BlockChoice, TheCommandSuggestsTheBlocksSegmentPicksOnASparseScan) {
   EXPECT_EQ(got, want) << out;
 }
 
+TEST(BlockChoice, ASliverBesideFullBlocksIsNoCandidate) {
+  // The strip (about 600 points per 1 m block) with a sliver of 20 points past its end: above
+  // min_points (10), under 5% of the median block's points: no user could label it usefully.
+  Room room = strip(4);
+  BlockOptions o = opts();
+  o.min_points = 10;
+  const BlockSet full = support_candidates(room, o);
+  for (int i = 0; i < 20; ++i) {
+    room.xyz.insert(room.xyz.end(), {10.2f + 0.001f * static_cast<float>(i), 0.5f, 0.01f});
+    room.rgb.insert(room.rgb.end(), {120, 120, 120});
+    room.label.push_back(0);
+  }
+  BlockOptions plain = o;
+  plain.stride = plain.block_size;
+  EXPECT_EQ(make_blocks(room, plain).size(), full.size() + 1);  // the sliver alone holds 20 ≥ 10 points
+  EXPECT_GT(candidate_min_points(room, o), 20);
+  const BlockSet c = support_candidates(room, o);
+  EXPECT_EQ(c.size(), full.size());
+  for (int64_t k = 0; k < c.size(); ++k) EXPECT_LT(block_x(c, k, room), 10);
+  // The share never raises the threshold above what most blocks hold.
+  EXPECT_LT(candidate_min_points(room, o), 100);
+}
+
 TEST(BlockChoice, NeverReadsLabels) {
   Room a = strip(2), b = a;
   for (auto& l : b.label) l = (l * 7 + 3) % 13;

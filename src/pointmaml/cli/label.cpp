@@ -158,7 +158,8 @@ void setup(CLI::App& app) {
   app.add_option("--block-size", o->task.blocks.block_size,
                  "block size (m): the model's (default 1 m, doubled up to 8x while the scan's median block holds "
                  "fewer than 32 points, as segment --support cuts it)");
-  app.add_option("--min-points", o->task.blocks.min_points, "blocks with fewer points are not proposed")
+  app.add_option("--min-points", o->task.blocks.min_points,
+                 "blocks with fewer points, or under 5% of the median block's, are not proposed")
       ->capture_default_str();
   app.add_option("--classes", o->classes,
                  "the classes to paint, comma-separated (default: the scan's own, else S3DIS's 13)");

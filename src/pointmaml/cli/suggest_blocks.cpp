@@ -49,7 +49,8 @@ void run(const Opts& o) {
   std::printf(
       "suggest-blocks: %d of the %lld blocks of %s (%.1f m, at least %d points), chosen from geometry and colour "
       "alone (labels are not read)\n",
-      o.shots, static_cast<long long>(candidates.size()), o.scan.c_str(), bo.block_size, bo.min_points);
+      o.shots, static_cast<long long>(candidates.size()), o.scan.c_str(), bo.block_size,
+      static_cast<int>(candidate_min_points(room, bo)));
   std::printf("%4s %6s %10s  %-40s %9s\n", "pick", "block", "points",
               levelling.rotated ? "x, y span (levelled coordinates, m)" : "x, y span (scan coordinates, m)",
               "coverage");
@@ -91,7 +92,8 @@ void setup(CLI::App& app) {
                  "fewer than 32 points, as segment --support cuts it)");
   app.add_option("--points", o->blocks.points, "points sampled per block to describe it: the model's")
       ->capture_default_str();
-  app.add_option("--min-points", o->blocks.min_points, "blocks with fewer points are not proposed")
+  app.add_option("--min-points", o->blocks.min_points,
+                 "blocks with fewer points, or under 5% of the median block's, are not proposed")
       ->capture_default_str();
   app.add_option("--up", o->up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
   app.add_option("--ply", o->ply, "write the scan as a PLY with the suggested blocks coloured");

@@ -156,9 +156,20 @@ BlockPick parse_block_pick(const std::string& name) {
   fail(cat("--pick: expected suggest or random, got \"", name, "\""));
 }
 
+int64_t candidate_min_points(const Room& room, const BlockOptions& options) {
+  const int64_t floor_points = std::max(options.min_points, 1);
+  std::vector<int64_t> counts = cell_point_counts(room, options.block_size);
+  counts.erase(std::remove_if(counts.begin(), counts.end(), [&](int64_t n) { return n < floor_points; }), counts.end());
+  if (counts.empty()) return floor_points;
+  const auto mid = counts.begin() + static_cast<std::ptrdiff_t>(counts.size() / 2);
+  std::nth_element(counts.begin(), mid, counts.end());
+  return std::max(floor_points, static_cast<int64_t>(std::ceil(kMinCandidateShare * static_cast<double>(*mid))));
+}
+
 BlockSet support_candidates(const Room& room, const BlockOptions& options) {
   BlockOptions o = options;
   o.stride = o.block_size;  // disjoint blocks: the support never overlaps itself
+  o.min_points = static_cast<int>(candidate_min_points(room, o));
   return make_blocks(room, o);
 }
 

@@ -63,7 +63,17 @@ std::vector<std::array<int64_t, 2>> block_cells(const Room& room, const BlockSet
 /// points sampled from it.
 std::vector<int32_t> points_in_blocks(const Room& room, const BlockSet& blocks, const std::vector<int64_t>& chosen);
 
-/// The disjoint blocks a support is chosen from: make_blocks with stride = block size.
+/// A candidate block holds at least this share of the median candidate's points: a levelled
+/// tabletop is one full 1 m block beside slivers of a hundred points (mOSD learn2: 206,317 and
+/// 106), which a user cannot label usefully and a random draw would otherwise take.
+constexpr double kMinCandidateShare = 0.05;
+
+/// The fewest points a candidate block holds: max(min_points, kMinCandidateShare × the median
+/// point count of the grid cells that hold min_points).
+int64_t candidate_min_points(const Room& room, const BlockOptions& options);
+
+/// The disjoint blocks a support is chosen from: make_blocks with stride = block size, of blocks
+/// holding candidate_min_points.
 BlockSet support_candidates(const Room& room, const BlockOptions& options);
 
 }  // namespace pointmaml

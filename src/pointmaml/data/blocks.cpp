@@ -226,10 +226,10 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   return out;
 }
 
-namespace {
-
-// Median point count over the occupied side × side cells of the room's x–y grid.
-int64_t median_cell_points(const Room& room, const RoomFrame& frame, double side) {
+std::vector<int64_t> cell_point_counts(const Room& room, double side) {
+  PM_CHECK(std::isfinite(side) && side > 0, "blocks: expected a block size > 0 m, got ", side);
+  if (room.size() == 0) return {};
+  const RoomFrame frame = room_frame(room);
   const int64_t ny = static_cast<int64_t>(std::floor(frame.extent[1] / side)) + 1;
   std::vector<int64_t> cells(static_cast<size_t>(room.size()));
   for (int64_t i = 0; i < room.size(); ++i) {
@@ -246,6 +246,14 @@ int64_t median_cell_points(const Room& room, const RoomFrame& frame, double side
     counts.push_back(static_cast<int64_t>(j - i));
     i = j;
   }
+  return counts;
+}
+
+namespace {
+
+// Median point count over the occupied side × side cells of the room's x–y grid.
+int64_t median_cell_points(const Room& room, double side) {
+  std::vector<int64_t> counts = cell_point_counts(room, side);
   if (counts.empty()) return 0;
   std::nth_element(counts.begin(), counts.begin() + static_cast<std::ptrdiff_t>(counts.size() / 2), counts.end());
   return counts[counts.size() / 2];
@@ -257,13 +265,12 @@ double block_size_for_density(const Room& room, double base, std::string* why) {
   PM_CHECK(std::isfinite(base) && base > 0, "blocks: expected a block size > 0 m, got ", base);
   if (why) why->clear();
   if (room.size() == 0) return base;
-  const RoomFrame frame = room_frame(room);
-  const int64_t at_base = median_cell_points(room, frame, base);
+  const int64_t at_base = median_cell_points(room, base);
   double side = base;
   int64_t median = at_base;
   while (median < kMinMedianBlockPoints && side < 8 * base) {
     side *= 2;
-    median = median_cell_points(room, frame, side);
+    median = median_cell_points(room, side);
   }
   if (why && side != base)
     *why = cat(room.name, ": ", side, " m blocks instead of the model's ", base, " m: its ", base,

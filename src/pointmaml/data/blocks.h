@@ -5,6 +5,7 @@
 // A room without labels gives label kUnlabeled.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "pointmaml/data/block_features.h"
 #include "pointmaml/data/block_set.h"
@@ -38,6 +39,10 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options);
 
 /// Stable 64-bit hash of a room name (FNV-1a): the room's random stream index.
 uint64_t room_stream(const std::string& room_name);
+
+/// The point count of each occupied side × side cell of the room's x–y grid (cells from the room's
+/// minimum corner, half-open; in cell order). Empty for an empty room.
+std::vector<int64_t> cell_point_counts(const Room& room, double side);
 
 /// A block with fewer points than this has no shape for PointNet to read.
 constexpr int64_t kMinMedianBlockPoints = 32;

@@ -68,8 +68,8 @@ LabelTask make_label_task(Room scan, std::vector<std::string> classes, const Lab
   const BlockSet candidates = support_candidates(t.scan, o.blocks);
   t.candidates = candidates.size();
   PM_CHECK(o.shots >= 1 && o.shots <= t.candidates, "label: ", t.scan.name, ": expected 1 <= --shots <= ", t.candidates,
-           " (the blocks of ", o.blocks.block_size, " m with at least ", o.blocks.min_points, " points), got ",
-           o.shots);
+           " (the blocks of ", o.blocks.block_size, " m with at least ", candidate_min_points(t.scan, o.blocks),
+           " points), got ", o.shots);
   t.chosen = suggest_blocks(candidates, t.scan, o.shots);
   t.cells = block_cells(t.scan, candidates, t.chosen);
   t.member = points_in_blocks(t.scan, candidates, t.chosen);

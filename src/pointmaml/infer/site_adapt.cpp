@@ -29,7 +29,7 @@ BlockSet select_support_blocks(const Room& room, const BlockOptions& bo, int k_s
   std::vector<int64_t> chosen = ids;
   if (chosen.empty()) {
     PM_CHECK(k_shot >= 1 && k_shot <= all.size(), room.name, ": expected 1 <= --shots <= ", all.size(),
-             " (the blocks of at least ", bo.min_points, " points), got ", k_shot);
+             " (the blocks of at least ", candidate_min_points(room, bo), " points), got ", k_shot);
     if (pick == BlockPick::kSuggest) {
       chosen = suggest_blocks(all, room, k_shot, nullptr, type_weight);  // the labels are not read
     } else {
@@ -273,7 +273,8 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
           room.label[static_cast<size_t>(all.point_index[static_cast<size_t>(b * all.points + q)])] < outside;
     if (painted_points * 10 >= all.points) ids.push_back(b);
   }
-  PM_CHECK(!ids.empty(), p, ": its painted points fall in no block of at least ", bo.min_points, " points of the scan");
+  PM_CHECK(!ids.empty(), p, ": its painted points fall in no block of at least ", candidate_min_points(room, bo),
+           " points of the scan");
   log::info("{}: the scan's own points, painted in {} of its {:g} m blocks: those blocks are the support", p,
             ids.size(), bo.block_size);
   return select_support_blocks(room, bo, static_cast<int>(ids.size()), ids, o.seed, o.pick);
