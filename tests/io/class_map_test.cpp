@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "pointmaml/core/check.h"
+#include "pointmaml/core/log.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -79,7 +80,16 @@ TEST_F(ClassMapFile, CustomClassListForAnotherDataset) {
   EXPECT_EQ(m.index_of("building"), 2);
   EXPECT_EQ(m.index_of("grass"), 0);
   EXPECT_EQ(m.index_of("shrub"), 1);
+  // The file's own `unknown ground` line asked for it: no warning (Oakland's map names its
+  // fallback for a dozen unlisted codes, each read of a tile would warn of each).
+  log::reset_warning_count();
   EXPECT_EQ(m.index_of("car"), 0);
+  EXPECT_EQ(m.index_of("rock"), 0);
+  EXPECT_EQ(log::warning_count(), 0);
+  const ClassMap s3dis;  // its fallback (clutter) is implicit: a warning, once per name
+  EXPECT_EQ(s3dis.index_of("stairs-landing"), 12);
+  EXPECT_EQ(s3dis.index_of("stairs-landing"), 12);
+  EXPECT_EQ(log::warning_count(), 1);
 
   const ClassMap strict = ClassMap::load(write("classes ground tree\n"));
   EXPECT_EQ(strict.unknown_index(), -1);

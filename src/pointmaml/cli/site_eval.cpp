@@ -111,7 +111,8 @@ void run(Opts o) {
                       {"miou_ci95", row.miou_ci.half_width},
                       {"class_iou", per_draw},
                       {"class_iou_mean", mean},
-                      {"support_classes", row.support_classes}});
+                      {"support_classes", row.support_classes},
+                      {"label_shift_moved", row.shift_moved}});
     }
     save_json(o.out + "/" + scan.name + ".site_eval.json", {{"scan", o.scan},
                                                             {"support", o.support},

@@ -31,6 +31,7 @@ Room subset(const Room& room, const std::vector<uint8_t>& keep) {
 struct Score {
   double miou = 0, oacc = 0;
   std::vector<double> iou;  // per class
+  double shift_moved = 0;   // ½ Σ|π_t − π_s| of the label-shift estimate (0: no correction)
 };
 
 // `unscored` (empty: none): points segmented but not scored (the support's own blocks).
@@ -65,6 +66,8 @@ Score score(const Checkpoint& adapted, const EnsembleMembers& others, const Room
   }
   Score out{cm.miou(), cm.oacc(), {}};
   for (int c = 0; c < classes; ++c) out.iou.push_back(cm.iou(c));
+  for (size_t c = 0; c < ls.target.size() && c < ls.source.size(); ++c)
+    out.shift_moved += 0.5 * std::abs(ls.target[c] - ls.source[c]);
   return out;
 }
 
@@ -219,6 +222,7 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
         row.oacc.push_back(s.oacc);
         row.class_iou.push_back(s.iou);
         row.support_classes.push_back(classes_in(blocks, res.classes));
+        row.shift_moved.push_back(s.shift_moved);
         log::info("site evaluation: draw {} {} {}: mIoU {:.1f}%", d, m == 0 ? "prior" : "scratch",
                   block_pick_name(pick), 100 * s.miou);
       }

@@ -38,6 +38,7 @@ struct SiteEvalRow {
   Interval miou_ci;                            // mean ± t interval over draws
   std::vector<std::vector<double>> class_iou;  // per draw, per class (NaN: neither in the scan nor predicted)
   std::vector<int> support_classes;            // per draw: the classes present in the support blocks
+  std::vector<double> shift_moved;             // per draw: ½ Σ|π_t − π_s| of the label-shift estimate (0: off)
 };
 
 struct SiteEvalResult {

@@ -120,6 +120,7 @@ ClassMap ClassMap::load(const std::string& path) {
       map.unknown_ = -1;
     } else {
       map.unknown_ = resolve(unknown_target);
+      map.unknown_declared_ = true;
       PM_CHECK(map.unknown_ >= 0, where(), "expected `unknown` to name a class, an index or `error`, got '",
                unknown_target, "'");
     }
@@ -142,7 +143,10 @@ int ClassMap::index_of(const std::string& name, bool* was_unknown) const {
     std::lock_guard<std::mutex> lock(warned_->mutex);
     first = warned_->names.insert(lower(name)).second;
   }
-  if (first)
+  if (first && unknown_declared_)
+    log::debug("class '{}' is not named in {}; mapped to {} (its `unknown` line)", name, source_,
+               names_[static_cast<size_t>(unknown_)]);
+  else if (first)
     log::warn("class '{}' is not one of the {} classes of {}; mapped to {}", name, names_.size(), source_,
               names_[static_cast<size_t>(unknown_)]);
   return unknown_;

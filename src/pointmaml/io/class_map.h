@@ -34,7 +34,8 @@ class ClassMap {
   static ClassMap load_or_default(const std::string& path);
 
   /// Index of a class or alias name. Unknown names go to the `unknown` class (a warning once per
-  /// name for the whole program run), or Error when the map has none. Thread-safe.
+  /// name for the whole program run, unless the file's own `unknown <class>` line asked for it), or
+  /// Error when the map has none. Thread-safe.
   int index_of(const std::string& name) const;
   /// Like index_of, but tells whether the name was unknown (mapped through the fallback).
   int index_of(const std::string& name, bool* was_unknown) const;
@@ -50,6 +51,7 @@ class ClassMap {
   std::vector<std::string> names_;
   std::map<std::string, int> index_;  // lower-case name or alias → index
   int unknown_ = -1;
+  bool unknown_declared_ = false;  // the file's own `unknown <class>` line: its names are mapped without a warning
   std::string source_ = "the S3DIS class map";
   std::shared_ptr<Warned> warned_;
 };
