@@ -154,6 +154,11 @@ TEST(SupportLabels, ALevelledScansSupportIsWrittenInTheFilesCoordinates) {
   ASSERT_FALSE(s.xyz.empty());
   for (size_t i = 0; i < s.xyz.size(); ++i) ASSERT_EQ(s.xyz[i], levelled.xyz[i] + 100.0f) << i;
   EXPECT_EQ(s.label, levelled.label);
+  // In a depth camera's frame (an organised PCD) the support says so, as the scan did: levelled
+  // alone (adapt without --scan), its up comes from the camera's side, as the scan's did.
+  EXPECT_FALSE(s.sensor_frame);
+  t.scan.sensor_frame = true;
+  EXPECT_TRUE(support_room(t, paint_all(t)).sensor_frame);
 }
 
 TEST(SupportLabels, SupportIsCutIntoItsBlocksAgainAsAdaptCutsIt) {

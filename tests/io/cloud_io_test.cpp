@@ -381,3 +381,23 @@ TEST_F(CloudIoTest, CliConvertMapsRawLabelCodesThroughAClassMap) {
   EXPECT_THAT(bad, HasSubstr("has no labels to map"));
   EXPECT_FALSE(fs::exists(path("none.ply")));
 }
+
+TEST_F(CloudIoTest, ADepthCamerasFrameTravelsInTheSidecar) {
+  // A support painted on an organised PCD (a depth camera's frame) is written as a PLY in that
+  // frame: levelling reads the sign of up from the camera's side, so the flag must come back.
+  Room r;
+  r.xyz = {0, 0, 1, 1, 0, 1, 0, 1, 1};
+  r.label = {0, 1, 0};
+  r.sensor_frame = true;
+  for (const std::string name : {"camera.ply", "camera.txt", "camera.npy"}) {
+    write_cloud(path(name), r);
+    EXPECT_TRUE(read_cloud(path(name)).sensor_frame) << name;
+  }
+  r.sensor_frame = false;
+  write_cloud(path("camera.ply"), r);  // nothing else for a sidecar to say: it goes
+  EXPECT_FALSE(fs::exists(cloud_sidecar_path(path("camera.ply"))));
+  EXPECT_FALSE(read_cloud(path("camera.ply")).sensor_frame);
+  put("camera.ply.pointmaml.json", "{\"sensor_frame\": \"yes\"}");
+  EXPECT_THAT(error_of([&] { read_cloud(path("camera.ply")); }),
+              HasSubstr("expected {\"sensor_frame\": true or false}"));
+}

@@ -253,6 +253,7 @@ void run(Opts o) {
   const std::vector<int32_t> to_class = head_to_class_ids(ck.class_names, space);
   Room out = labelled_scan(room, s, ck, space, to_class);
   if (levelling.rotated) out.xyz = file_xyz;
+  out.sensor_frame = room.sensor_frame;
   ensure_directory(o.out);
   const std::string stem = o.out + "/" + fs::path(o.input).stem().string();
   CloudWriteOptions w;

@@ -160,6 +160,7 @@ Room support_room(const LabelTask& t, const PaintedLabels& p) {
   s.name = t.scan.name + "_support";
   s.origin = t.scan.origin;
   s.class_names = t.classes;
+  s.sensor_frame = t.scan.sensor_frame;  // written in the file's frame: levelled again as the scan was
   const bool rgb = t.scan.has_rgb();
   const std::vector<float>& xyz = t.file_xyz.empty() ? t.scan.xyz : t.file_xyz;
   for (size_t r = 0; r < label.size(); ++r) {

@@ -164,6 +164,11 @@ Room read_cloud_impl(const std::string& path, const CloudReadOptions& options, s
                sidecar, ": expected {\"class_names\": [\"name\", ...]}, got ", j["class_names"].dump());
       room.class_names = j["class_names"].get<std::vector<std::string>>();
     }
+    if (j.contains("sensor_frame")) {
+      PM_CHECK(j["sensor_frame"].is_boolean(), sidecar, ": expected {\"sensor_frame\": true or false}, got ",
+               j["sensor_frame"].dump());
+      room.sensor_frame = room.sensor_frame || j["sensor_frame"].get<bool>();
+    }
   }
   // A prepared room: the class list of its dataset's manifest.
   if (room.class_names.empty() && format == CloudFormat::kNpy)
@@ -286,13 +291,14 @@ void write_cloud(const std::string& path, const Room& room, const CloudWriteOpti
   PM_CHECK(format != CloudFormat::kE57, path,
            ": pointmaml reads E57 but does not write it; write .las (survey tools open it) or .ply");
   const bool shifted = room.origin[0] != 0 || room.origin[1] != 0 || room.origin[2] != 0;
-  if ((shifted && format != CloudFormat::kLas) || !room.class_names.empty()) {
+  if ((shifted && format != CloudFormat::kLas) || !room.class_names.empty() || room.sensor_frame) {
     Json j = Json::object();
     if (shifted && format != CloudFormat::kLas) {
       j["origin"] = {room.origin[0], room.origin[1], room.origin[2]};
       j["origin_meaning"] = "scan coordinates = xyz + origin (metres)";
     }
     if (!room.class_names.empty()) j["class_names"] = room.class_names;
+    if (room.sensor_frame) j["sensor_frame"] = true;  // a depth camera's frame: levelling reads its side
     write_file_atomic(cloud_sidecar_path(path), j.dump(1) + "\n");
     write_cloud_data(path, room, options, format);
     return;

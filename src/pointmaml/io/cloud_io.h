@@ -48,8 +48,9 @@ struct CloudWriteOptions {
 /// Writes by extension: .npy ([P,7] float32), .ply, .pcd, .txt/.xyz/.pts (spaces), .csv (commas),
 /// .bin (x y z r g b float32), .las (LAS 1.2 format 3, or 1 without colour; labels as classification).
 /// Atomic; Error when the folder is a file or cannot be written, and for .e57 (read only). A room
-/// with a non-zero origin (LAS keeps it in its own offset) or class names gets the sidecar
-/// "<path>.pointmaml.json": {"origin": [x, y, z], "class_names": [...]}.
+/// with a non-zero origin (LAS keeps it in its own offset), class names or Room::sensor_frame gets
+/// the sidecar "<path>.pointmaml.json": {"origin": [x, y, z], "class_names": [...], "sensor_frame":
+/// true}; read_cloud reads all three back.
 void write_cloud(const std::string& path, const Room& room, const CloudWriteOptions& options = {});
 
 /// Multi-line human summary for `pointmaml info`: format, header fields, point count, bounds,
