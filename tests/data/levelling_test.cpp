@@ -82,6 +82,17 @@ TEST(Levelling, ATiltedTabletopIsTurnedLevelWithItsObjectsOnTop) {
   }
 }
 
+TEST(Levelling, NonFinitePointsAreLeftOutOfThePlane) {
+  // render keeps a file's NaN rows (aligned with --pred): the plane is found among the others.
+  Room r = tabletop();
+  tilt(r, 45);
+  for (int i = 0; i < 500; ++i) r.xyz.insert(r.xyz.end(), 3, std::nanf(""));
+  r.label.resize(static_cast<size_t>(r.size()), 2);
+  const Levelling l = find_levelling(r, UpAxis::kAuto);
+  ASSERT_TRUE(l.rotated) << l.why;
+  EXPECT_NEAR(l.tilt_degrees, 45.0, 1.0);
+}
+
 // A camera's view: the table seen from above with more of the floor below it than objects on it;
 // the camera (the origin of an organised cloud's frame) says which side is up.
 TEST(Levelling, InACamerasFrameUpIsTheSideTheCameraSawTheTableFrom) {

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <set>
 
@@ -13,6 +15,7 @@
 #include "error_of.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
+#include "pointmaml/core/rng.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/viz/html.h"
 #include "pointmaml/viz/web_bundle.h"
@@ -163,6 +166,39 @@ TEST(Viewer, ReadsWhatSegmentWritesWithItsConfidence) {
   write_cloud(dir / "nolabel.ply", unlabelled);
   EXPECT_THAT(error_of([&] { load_viewer_cloud(dir / "scan.ply", dir / "nolabel.ply"); }),
               HasSubstr("nolabel.ply: expected predicted labels"));
+}
+
+TEST(Viewer, ATiltedScanIsShownLevelAsSegmentSeesIt) {
+  // A depth camera's table, 50 degrees from level (mOSD's Kinect clouds), with a box on it: the
+  // page shows it level (--up auto), the file's frame with --up z; the rows stay the file's.
+  Room r;
+  r.name = "tilted";
+  Rng rng(3);
+  const double c = std::cos(50 * 3.14159265358979 / 180), s = std::sin(50 * 3.14159265358979 / 180);
+  for (int i = 0; i < 6000; ++i) {
+    const bool box = i % 4 == 0;
+    const double x = box ? rng.uniform(0.4, 0.6) : rng.uniform(0, 1.2),
+                 y = box ? rng.uniform(0.3, 0.5) : rng.uniform(0, 0.8);
+    const double z = box ? 0.15 : 0.0;
+    r.xyz.insert(r.xyz.end(),
+                 {static_cast<float>(x), static_cast<float>(c * y - s * z), static_cast<float>(s * y + c * z)});
+    r.label.push_back(box ? 1 : 0);
+  }
+  TempDir dir("viewer_level");
+  write_cloud(dir / "tilted.ply", r);
+  const auto table_spread = [](const ViewerCloud& v) {
+    double lo = 1e9, hi = -1e9;
+    for (size_t j = 0; j < v.index.size(); ++j)
+      if (v.truth[j] == 0) lo = std::min<double>(lo, v.xyz[3 * j + 2]), hi = std::max<double>(hi, v.xyz[3 * j + 2]);
+    return hi - lo;
+  };
+  const ViewerCloud level = load_viewer_cloud(dir / "tilted.ply", "", {});
+  EXPECT_LT(table_spread(level), 0.02);
+  ViewerOptions as_is;
+  as_is.up = UpAxis::kZ;
+  const ViewerCloud file = load_viewer_cloud(dir / "tilted.ply", "", as_is);
+  EXPECT_GT(table_spread(file), 0.5);
+  EXPECT_EQ(level.index, file.index);
 }
 
 TEST(Viewer, PagesInlineTheBundleOnceAndNoScriptEnd) {

@@ -13,6 +13,7 @@
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
 #include "pointmaml/io/npy.h"
@@ -22,7 +23,7 @@ namespace {
 using namespace pointmaml;
 
 struct Opts {
-  std::string in, out, pred_path, class_map, labels_path;
+  std::string in, out, pred_path, class_map, labels_path, up = "auto";
   std::string color = to_string(RenderOptions{}.color);
   std::string view = to_string(RenderOptions{}.view);
   std::string size = std::to_string(RenderOptions{}.width) + "x" + std::to_string(RenderOptions{}.height);
@@ -149,7 +150,8 @@ void run(Opts& o) {
   read.labels_path = o.labels_path;
   // The renderer skips non-finite points itself; keeping the rows keeps them aligned with --pred.
   read.drop_non_finite = false;
-  const Room room = read_cloud(o.in, read);
+  Room room = read_cloud(o.in, read);
+  level_scan(room, parse_up_axis(o.up), o.in);  // as segment sees it; the rows (and --pred) stay
   std::vector<int32_t> pred;
   if (needs_pred) {
     pred = read_labels(o.pred_path);
@@ -167,6 +169,7 @@ void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("IN", o->in, "input cloud (.npy .ply .pcd .txt .xyz .csv .pts .bin)")->required();
   app.add_option("--out,-o", o->out, "output picture (.png)")->required();
+  app.add_option("--up", o->up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
   app.add_option("--color", o->color, "colours: rgb, label (ground truth), pred (--pred), error (pred vs label)")
       ->capture_default_str();
   app.add_option("--pred", o->pred_path, "per-point predicted labels: .npy [P] (int or float) or text, one per line");

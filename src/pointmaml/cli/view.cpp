@@ -6,6 +6,7 @@
 
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/atomic_file.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/viz/viewer.h"
 
 namespace fs = std::filesystem;
@@ -15,11 +16,12 @@ namespace {
 using namespace pointmaml;
 
 struct Opts {
-  std::string cloud, pred, out, title;
+  std::string cloud, pred, out, title, up = "auto";
   ViewerOptions viewer;
 };
 
-void run(const Opts& o) {
+void run(Opts o) {
+  o.viewer.up = parse_up_axis(o.up);
   const ViewerCloud v = load_viewer_cloud(o.cloud, o.pred, o.viewer);
   const std::string out = o.out.empty() ? fs::path(o.cloud).stem().string() + ".view.html" : o.out;
   const std::string page = viewer_page(v, o.title.empty() ? v.name : o.title);
@@ -41,6 +43,7 @@ void setup(CLI::App& app) {
   app.add_option("--max-points", o->viewer.max_points, "points shown at most (a uniform subsample beyond)")
       ->capture_default_str();
   app.add_option("--seed", o->viewer.seed, "seed of the subsample")->capture_default_str();
+  app.add_option("--up", o->up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
   app.callback([o] { run(*o); });
 }
 

@@ -130,8 +130,9 @@ Levelling find_levelling(const Room& room, UpAxis up) {
   s.reserve(rows.size());
   for (int64_t r : rows) {
     const float* p = &room.xyz[static_cast<size_t>(3 * r)];
-    s.emplace_back(p[0], p[1], p[2]);
+    if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])) s.emplace_back(p[0], p[1], p[2]);
   }
+  if (s.size() < 3) return l;
   const Plane plane = dominant_plane(s, rng);
   l.plane_share = static_cast<double>(plane.inliers) / static_cast<double>(s.size());
   // Up is the side of the plane the sensor saw it from, in the sensor's frame (Room::sensor_frame).

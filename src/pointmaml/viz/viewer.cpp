@@ -159,7 +159,8 @@ ViewerCloud make_viewer_cloud(const Room& cloud, const std::vector<int32_t>* pre
 
 ViewerCloud load_viewer_cloud(const std::string& cloud_path, const std::string& pred_path,
                               const ViewerOptions& options) {
-  const Room cloud = read_cloud(cloud_path);
+  Room cloud = read_cloud(cloud_path);
+  level_scan(cloud, options.up, cloud_path);  // the rows stay: the prediction's labels still match
   if (pred_path.empty()) return make_viewer_cloud(cloud, nullptr, nullptr, {}, options);
   std::vector<int32_t> pred;
   std::vector<float> confidence;
@@ -230,7 +231,8 @@ ViewerCloud load_segmented_scan(const std::string& labels_ply, const ViewerOptio
   }
   // The scan itself when it is still there: its own colour and its truth beside the prediction.
   if (!input.empty() && fs::exists(input, ec)) {
-    const Room scan = read_cloud(input);
+    Room scan = read_cloud(input);
+    level_scan(scan, options.up, input);
     CloudReadOptions ro;
     std::vector<float> confidence;
     ro.confidence = &confidence;
@@ -244,6 +246,7 @@ ViewerCloud load_segmented_scan(const std::string& labels_ply, const ViewerOptio
   std::vector<float> confidence;
   ro.confidence = &confidence;
   Room pred = read_cloud(labels_ply, ro);
+  level_scan(pred, options.up, labels_ply);
   PM_CHECK(pred.has_label(), labels_ply, ": expected predicted labels (a label field), got a cloud without labels");
   const std::vector<int32_t> labels = pred.label;
   pred.label.clear();

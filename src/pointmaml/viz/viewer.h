@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "pointmaml/core/config.h"
+#include "pointmaml/data/levelling.h"
 #include "pointmaml/io/room.h"
 #include "pointmaml/viz/palette.h"
 
@@ -27,6 +28,7 @@ constexpr uint16_t kViewerNoLabel = 65535;
 struct ViewerOptions {
   int64_t max_points = 1000000;  // points shown at most (WebGL draws a few million, pages grow 27 bytes a point)
   uint64_t seed = 0;             // of the subset drawn beyond max_points
+  UpAxis up = UpAxis::kAuto;     // a cloud read from a file is levelled first (data/levelling.h), as segment sees it
 };
 
 /// What the page shows. index: [M] row of each shown point in the cloud; xyz: [M, 3] float32 minus
