@@ -145,6 +145,7 @@ TEST_F(CloudIoTest, FormatByExtension) {
   EXPECT_EQ(cloud_format_of("x.e57"), CloudFormat::kE57);
   const std::string msg = error_of([] { read_cloud("scan.obj"); });
   EXPECT_THAT(msg, HasSubstr("scan.obj: expected a point-cloud file ending in one of .npy .ply .pcd .txt"));
+  EXPECT_THAT(msg, HasSubstr("convert ")) << "says how to read a text file of another name";
   EXPECT_THAT(msg, HasSubstr(".las .laz .e57, got \".obj\""));
   EXPECT_THAT(error_of([] { parse_cloud_format("obj"); }),
               HasSubstr("expected one of auto npy ply pcd text bin las e57"));

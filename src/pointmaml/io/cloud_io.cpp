@@ -139,7 +139,16 @@ std::vector<std::string> manifest_class_names(const std::string& manifest) {
 }
 
 Room read_cloud_impl(const std::string& path, const CloudReadOptions& options, std::string* header) {
-  const CloudFormat format = resolve(path, options.format);
+  CloudFormat format = options.format;
+  if (format == CloudFormat::kAuto) {
+    try {
+      format = cloud_format_of(path);
+    } catch (const Error& e) {
+      // Oakland's .xyz_label_conf and the like: text under a name of its own.
+      fail(cat(e.what(), "; a text file under another name: `--format text` where the command has it, or `pointmaml ",
+               "convert ", path, " scan.ply --format text` (with `--label-column N` for its labels) first"));
+    }
+  }
   if (options.confidence) options.confidence->clear();
   Room room = read_raw(path, options, format, header);
   room.name = fs::path(path).stem().string();
