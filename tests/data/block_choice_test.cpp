@@ -235,9 +235,12 @@ TEST(BlockChoice, TheCommandSuggestsTheBlocksSegmentPicksOnASparseScan) {
   for (int i = 0; i < 28 * 48; ++i) put(rng.uniform(0, 12), rng.uniform(0, 4), rng.uniform(0, 0.01));
   for (int i = 0; i < 150; ++i) put(rng.uniform(2, 6), 1.5, rng.uniform(0.05, 1));
   for (int i = 0; i < 150; ++i) put(rng.uniform(7, 11), rng.uniform(1, 2), rng.uniform(0.05, 1));
+  // The file's own label codes (Oakland's 1400 for a facade): never read, never checked as classes.
+  room.label.assign(static_cast<size_t>(room.size()), 1400);
   const pointmaml::testing::TempDir dir("suggest_cli");
   write_cloud(dir / "sparse.ply", room);
-  const Room read = read_cloud(dir / "sparse.ply");
+  Room read = read_cloud(dir / "sparse.ply");
+  read.label.clear();
   BlockOptions bo;
   bo.points = 1024;
   bo.block_size = block_size_for_density(read, 1.0);

@@ -23,6 +23,7 @@ struct Opts {
 
 void run(const Opts& o) {
   Room room = read_cloud(o.scan);
+  room.label.clear();  // never read: a scan's own codes (Oakland's 1400, …) are no classes to check
   // Levelled as segment --support levels it (the blocks are its blocks); the PLY keeps the file's frame.
   std::vector<float> file_xyz;
   const Levelling levelling = level_scan(room, parse_up_axis(o.up), o.scan, &file_xyz);
