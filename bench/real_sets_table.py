@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The set-level table of bench/real_sets.sh: OUT/{default,baseline}/SET/PAIR/*.site_eval.json →
-OUT/real_sets.md and OUT/real_sets.json (standard library only).
+OUT/real_sets.md and OUT/real_sets.json (standard library only); --baseline BASE reads the baseline
+from BASE/baseline/SET/… (a run of the default path alone with other flags).
 
 For each pair: the default path's row (prior, suggested blocks) and the baseline's (scratch, random
 blocks), paired by draw (seed); per set, the mean over the pairs ± 95% t interval over the pairs."""
@@ -31,7 +32,7 @@ def interval(xs):
     return T95.get(len(xs) - 1, 1.96) * statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else float("nan")
 
 
-def main(out, sets):
+def main(out, sets, base):
     table, lines = {}, [
         "| set | pairs | default path | baseline (scratch, random, plain) | default - baseline | >= 50 | >= +8 |",
         "|---|---|---|---|---|---|---|",
@@ -39,7 +40,7 @@ def main(out, sets):
     for s in sets:
         pairs = []
         for a in sorted(glob.glob(os.path.join(out, "default", s, "*", "*.site_eval.json"))):
-            b = a.replace(os.path.join(out, "default"), os.path.join(out, "baseline"), 1)
+            b = os.path.join(base, "baseline", os.path.relpath(a, os.path.join(out, "default")))
             if not os.path.exists(b):
                 continue
             x, y = row(a, "prior", "suggest"), row(b, "scratch", "random")
@@ -69,6 +70,10 @@ def main(out, sets):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) < 3:
-        raise SystemExit("usage: real_sets_table.py OUT_DIR SET...")
-    main(sys.argv[1], sys.argv[2:])
+    args = sys.argv[1:]
+    base = None
+    if args[:1] == ["--baseline"] and len(args) > 1:
+        base, args = args[1], args[2:]
+    if len(args) < 2:
+        raise SystemExit("usage: real_sets_table.py [--baseline BASE_OUT_DIR] OUT_DIR SET...")
+    main(args[0], args[1:], base or args[0])
