@@ -8,6 +8,7 @@
 
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
+#include "pointmaml/io/room.h"
 
 namespace fs = std::filesystem;
 using namespace pointmaml;
@@ -129,4 +130,21 @@ TEST_F(ClassMapFile, MissingFileIsAnError) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos);
   }
   EXPECT_EQ(ClassMap::load_or_default("").num_classes(), 13);
+}
+
+TEST(ClassMap, LabelNamesOfACloudAreItsOwnOrS3disOrNumbered) {
+  Room r;
+  r.xyz.assign(9, 0.0f);
+  r.label = {1, 20, 30};  // mOSD's table and two object ids: no S3DIS classes
+  const std::vector<std::string> ids = label_names_of(r);
+  ASSERT_EQ(ids.size(), 31u);
+  EXPECT_EQ(ids[1], "class 1");
+  EXPECT_EQ(ids[30], "class 30");
+  r.label = {0, 2, 12};
+  EXPECT_EQ(label_names_of(r), s3dis_class_names());
+  r.class_names = {"ground", "tree", "clutter"};
+  EXPECT_EQ(label_names_of(r), r.class_names);
+  r.class_names.clear();
+  r.label = {1400, 1200, 1004};  // Oakland's codes: a class map's job; the numbered names stop
+  EXPECT_EQ(label_names_of(r).size(), static_cast<size_t>(kMaxGenericClasses));
 }

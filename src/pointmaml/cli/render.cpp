@@ -158,8 +158,9 @@ void run(Opts& o) {
     PM_CHECK(static_cast<int64_t>(pred.size()) == room.size(), o.pred_path, ": expected one label per point of ", o.in,
              " (", room.size(), "), got ", pred.size());
   }
-  const ClassMap classes = ClassMap::load_or_default(o.class_map);
-  const Image img = render_cloud(room, needs_pred ? &pred : nullptr, classes.names(), r);
+  const std::vector<std::string> names =
+      !o.class_map.empty() ? ClassMap::load(o.class_map).names() : label_names_of(room);
+  const Image img = render_cloud(room, needs_pred ? &pred : nullptr, names, r);
   save_png(o.out, img);
   log::info("wrote {}: {}x{}, {} points, {} view, {} colours", o.out, img.width, img.height, room.size(), o.view,
             o.color);
@@ -175,7 +176,9 @@ void setup(CLI::App& app) {
   app.add_option("--pred", o->pred_path, "per-point predicted labels: .npy [P] (int or float) or text, one per line");
   app.add_option("--labels", o->labels_path,
                  "per-point ground-truth labels from another file (.bin int64, .label, .txt)");
-  app.add_option("--class-map", o->class_map, "class-map file naming the classes (default: S3DIS's 13)");
+  app.add_option("--class-map", o->class_map,
+                 "class-map file naming the classes (default: the file's own names, else S3DIS's 13 for labels below "
+                 "13, else class 0, class 1, …)");
   app.add_option("--view", o->view, "camera: top, oblique, front, side")->capture_default_str();
   app.add_flag("--ortho", o->ortho, "orthographic projection instead of perspective")->capture_default_str();
   app.add_option("--size", o->size, "picture size WIDTHxHEIGHT in pixels")->capture_default_str();

@@ -152,6 +152,15 @@ int ClassMap::index_of(const std::string& name, bool* was_unknown) const {
   return unknown_;
 }
 
+std::vector<std::string> label_names_of(const Room& room) {
+  if (!room.class_names.empty()) return room.class_names;
+  const int32_t top = room.has_label() ? *std::max_element(room.label.begin(), room.label.end()) : 0;
+  if (top < static_cast<int32_t>(s3dis_class_names().size())) return s3dis_class_names();
+  std::vector<std::string> names;
+  for (int32_t c = 0; c <= std::min(top, kMaxGenericClasses - 1); ++c) names.push_back(cat("class ", c));
+  return names;
+}
+
 void apply_class_map(Room& room, const ClassMap& map) {
   for (int32_t& l : room.label) l = map.index_of(std::to_string(l));
   room.class_names = map.names();

@@ -57,6 +57,13 @@ class ClassMap {
 };
 
 struct Room;
+/// The names of a room's label values: its own (sidecar, manifest, file header), else S3DIS's 13
+/// when every label is below 13, else "class 0" … "class L" up to its largest label (mOSD's object
+/// ids 1, 20 and 30 are no S3DIS classes: a picture must not call them "floor" and "unknown"), at
+/// most kMaxGenericClasses of them (labels beyond are codes: a class map names them).
+constexpr int32_t kMaxGenericClasses = 256;
+std::vector<std::string> label_names_of(const Room& room);
+
 /// A cloud's label values, as written in its file (Oakland's codes 1004, 1200, …), mapped by
 /// name through `map` to its dense classes; the room then carries the map's class names.
 void apply_class_map(Room& room, const ClassMap& map);

@@ -110,9 +110,7 @@ ViewerCloud make_viewer_cloud(const Room& cloud, const std::vector<int32_t>* pre
   v.name = cloud.name;
   v.total_points = n;
   v.origin = cloud.origin;
-  v.class_names = !class_names.empty()         ? class_names
-                  : !cloud.class_names.empty() ? cloud.class_names
-                                               : s3dis_class_names();
+  v.class_names = !class_names.empty() ? class_names : label_names_of(cloud);
   PM_CHECK(v.class_names.size() < kViewerNoLabel, "viewer: expected fewer than ", kViewerNoLabel, " classes, got ",
            v.class_names.size());
   v.colors = palette_for(v.class_names);
