@@ -38,9 +38,9 @@ void run(Opts o) {
     std::printf("%s: a JSON file (dataset manifest or config), not a point cloud\n", o.file.c_str());
     return;
   }
-  std::printf("%s", pointmaml::describe_cloud(o.file, o.read).c_str());
+  pointmaml::Room room;
+  std::printf("%s", pointmaml::describe_cloud(o.file, o.read, &room).c_str());
   // Which way is up, as segment, site-eval, suggest-blocks and label will see it (--up auto).
-  const pointmaml::Room room = pointmaml::read_cloud(o.file, o.read);
   if (room.size() > 0)
     std::printf("  up (--up auto): %s\n", pointmaml::find_levelling(room, pointmaml::UpAxis::kAuto).why.c_str());
 }

@@ -369,9 +369,11 @@ void write_cloud_data(const std::string& path, const Room& room, const CloudWrit
 
 }  // namespace
 
-std::string describe_cloud(const std::string& path, const CloudReadOptions& options) {
+std::string describe_cloud(const std::string& path, const CloudReadOptions& options, Room* read) {
   std::string header;
-  const Room room = read_cloud_impl(path, options, &header);
+  Room own;
+  Room& room = read != nullptr ? *read : own;
+  room = read_cloud_impl(path, options, &header);
   const int64_t n = room.size();
   std::string s = fmt::format("file:    {}\nformat:  {}\n", path, cloud_format_name(resolve(path, options.format)));
   std::string indented;

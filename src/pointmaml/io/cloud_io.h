@@ -55,7 +55,8 @@ void write_cloud(const std::string& path, const Room& room, const CloudWriteOpti
 
 /// Multi-line human summary for `pointmaml info`: format, header fields, point count, bounds,
 /// colour and labels, label histogram.
-std::string describe_cloud(const std::string& path, const CloudReadOptions& options = {});
+/// `read` (optional) gets the cloud as read_cloud reads it, so that a caller reads the file once.
+std::string describe_cloud(const std::string& path, const CloudReadOptions& options = {}, Room* read = nullptr);
 
 /// Sidecar of a written cloud (origin, class names): "<path>.pointmaml.json".
 std::string cloud_sidecar_path(const std::string& path);
