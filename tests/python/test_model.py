@@ -71,11 +71,11 @@ class Segment(unittest.TestCase):
         got_net = pointmaml.segment(self.room, self.model, support=self.room, shots=2, steps=2, head_weight=0)
         np.testing.assert_array_equal(got_net.label, want_net)
         self.assertEqual(got_net.head_weight, 0)
-        # Without the label-shift correction (on by default in both), the same again.
-        want_off, _ = self.cli_labels("seg_support_off", "--support", self.room, "--shots", "2", "--steps", "2",
-                                      "--label-shift", "off")
-        got_off = pointmaml.segment(self.room, self.model, support=self.room, shots=2, steps=2, label_shift=False)
-        np.testing.assert_array_equal(got_off.label, want_off)
+        # With the label-shift correction (off by default in both), the same again.
+        want_on, _ = self.cli_labels("seg_support_on", "--support", self.room, "--shots", "2", "--steps", "2",
+                                     "--label-shift", "on")
+        got_on = pointmaml.segment(self.room, self.model, support=self.room, shots=2, steps=2, label_shift=True)
+        np.testing.assert_array_equal(got_on.label, want_on)
 
     def test_a_tilted_scan_is_levelled_as_the_cli_levels_it(self):
         # The room in a camera's frame (turned 50 degrees about x): `segment` and pointmaml.segment

@@ -318,7 +318,7 @@ void setup(CLI::App& app) {
   app.add_option("--label-shift", o->label_shift,
                  "on | off: with --support or an adapted model, re-weigh the classes from the support's shares to the "
                  "scan's, estimated "
-                 "on the scan by EM (Saerens et al. 2002); default: on")
+                 "on the scan by EM (Saerens et al. 2002); default: off (measured: README, Real scans)")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--features", o->features, "auto (from the checkpoint), pointnet, normalized, xyzrgb or geometry")
       ->capture_default_str();

@@ -182,7 +182,7 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--label-shift", o->label_shift,
                  "on | off: re-weigh the classes from the support's shares to the scan's (EM; as segment "
-                 "--label-shift; default: on)")
+                 "--label-shift; default: off)")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--ensemble", o->eval.ensemble,
                  "networks adapted on each support from different seeds, their probabilities averaged (as segment "

@@ -81,8 +81,9 @@ EnsembleMembers ensemble_members(const std::vector<Checkpoint>& others, NormStat
 constexpr bool kBalanceByDefault = false;
 /// Whether segmenting after adaptation to a site re-weighs the classes from the support's shares
 /// to the scan's (EM, infer/label_shift.h) unless --label-shift says otherwise: measured on the
-/// real scans (README "Real scans").
-constexpr bool kLabelShiftByDefault = true;
+/// real scans (README "Real scans"): it gained on the forest plots (+2.6–3.1) and lost on
+/// Oakland's tiles and both Kinect sets (2026-12-25), so it is off unless asked for.
+constexpr bool kLabelShiftByDefault = false;
 
 struct AdaptRecipe {
   AdaptOptions options;
