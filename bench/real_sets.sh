@@ -8,6 +8,9 @@
 #   bench/real_sets.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [SETS]
 # SETS (default all): forest oakland-own oakland-cross mosd. Writes OUT_DIR/{default,baseline}/SET/…
 # (site-eval's tables and JSON) and OUT_DIR/real_sets.{md,json}.
+# A piece's share: REAL_SETS_FLAGS adds site-eval flags to the default path (e.g. "--label-shift
+# off"), REAL_SETS_PATHS runs only some paths (e.g. "default": the baseline of another OUT_DIR
+# stands, since the flags do not touch it: REAL_SETS_BASELINE=THAT_OUT_DIR for the table).
 set -euo pipefail
 BUILD=${1:?usage: bench/real_sets.sh BUILD_DIR PRIOR OUT_DIR [DRAWS] [SETS]}
 PRIOR=${2:?prior checkpoint}
@@ -29,13 +32,22 @@ for set in $SETS; do
     ;;
   esac
 done
+for path in ${REAL_SETS_PATHS:-default baseline}; do
+  case "$path" in default | baseline) ;; *)
+    echo "real_sets.sh: unknown path $path in REAL_SETS_PATHS (default, baseline)" >&2
+    exit 2
+    ;;
+  esac
+done
 case " $SETS " in *" forest "*)
   "$CLI" -q prepare --s3dis "$data/forest_tls" --out "$OUT/forest_rooms" \
     --class-map "$here/../configs/classes/forest.classes" > /dev/null
   ;;
 esac
-for path in default baseline; do
+read -r -a extra <<< "${REAL_SETS_FLAGS:-}"
+for path in ${REAL_SETS_PATHS:-default baseline}; do
   flags=(--balance off --self-train 0)
+  [ "$path" = default ] && flags+=("${extra[@]}")
   # The baseline keeps the file's frame (--up z): levelled, mOSD's random blocks scored lower (60.3
   # against 79.8 mIoU, 2026-12-24), so the file's frame is the stronger baseline.
   [ "$path" = baseline ] && flags+=(--head-weight 0 --label-shift off --ensemble 1 --up z)
@@ -80,4 +92,4 @@ for path in default baseline; do
     esac
   done
 done
-python3 "$here/real_sets_table.py" "$OUT" $SETS
+python3 "$here/real_sets_table.py" --baseline "${REAL_SETS_BASELINE:-$OUT}" "$OUT" $SETS
