@@ -144,5 +144,20 @@ TEST(DescriptorClassifier, LearnsSeparableClassesAndLeavesAnUnseenClassToTheNetw
   EXPECT_THROW(train_descriptor_classifier(x, y, 3, 3), Error);
 }
 
+TEST(DescriptorClassifier, SeparabilityTellsShiftedRowsApartAndAlikeOnesNot) {
+  const auto draw = [](uint64_t seed, double shift) {
+    Rng rng(seed);
+    std::vector<float> x;
+    for (int i = 0; i < 2000; ++i)
+      for (int d = 0; d < 4; ++d) x.push_back(static_cast<float>(rng.normal() + (d == 2 ? shift : 0.0)));
+    return x;
+  };
+  const std::vector<float> a = draw(1, 0), b = draw(2, 0), c = draw(3, 4.0);
+  EXPECT_LT(descriptor_separability(a, b, 4), 0.6);   // one distribution: a coin toss
+  EXPECT_GT(descriptor_separability(a, c, 4), 0.97);  // 4 standard deviations apart in one dimension
+  EXPECT_EQ(descriptor_separability(a, std::vector<float>(4, 0.0f), 4), 0.5);  // one row: nothing to tell
+  EXPECT_THROW(descriptor_separability(a, std::vector<float>(3, 0.0f), 4), Error);
+}
+
 }  // namespace
 }  // namespace pointmaml

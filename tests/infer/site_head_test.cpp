@@ -1,7 +1,7 @@
 // The descriptor head (infer/site_head.h): fused with a network that learned nothing, it labels
-// what its descriptors tell apart; with a support from another scan it learns the scored scan's
-// confident points; the label page's support file is recognised as the scan's own points, which are then
-// not scored.
+// what its descriptors tell apart; with a support from another scan it learns that scan's points
+// where the two scans' descriptors are alike, else the scored scan's confident points; the label page's support file is
+// recognised as the scan's own points, which are then not scored.
 #include "pointmaml/infer/site_head.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +9,7 @@
 #include "infer/two_class_room.h"
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
+#include "pointmaml/data/blocks.h"
 #include "pointmaml/data/point_descriptors.h"
 #include "pointmaml/infer/segmenter.h"
 #include "pointmaml/infer/site_adapt.h"
@@ -52,13 +53,42 @@ TEST(SiteHead, FusedWithAnUntrainedNetworkItLabelsWhatItsDescriptorsTellApart) {
     EXPECT_GT(with.rows[k].miou_ci.mean, 0.95) << with.rows[k].model << " " << with.rows[k].pick;
     EXPECT_LT(without.rows[k].miou_ci.mean, with.rows[k].miou_ci.mean - 0.1) << without.rows[k].model;
   }
-  // Support from another scan: the head learns from the scored scan's confident points.
-  const Room other = room(6);
-  const SiteEvalResult cross = evaluate_site(prior, scan, &other, options(kHeadWeightAuto), at::Device(at::kCPU));
-  EXPECT_EQ(cross.head_weight, kHeadWeight);
-  EXPECT_TRUE(cross.head_on_scan);
-  EXPECT_NE(site_eval_table(cross, "t").find("the scored scan's confident points"), std::string::npos);
   EXPECT_NE(site_eval_table(without, "t").find("the network alone"), std::string::npos);
+  EXPECT_LT(with.separability, 0);  // the scan's own support: nothing to measure
+}
+
+TEST(SiteHead, AnotherScansSupportTrainsTheHeadWhereTheirDescriptorsCarry) {
+  const Checkpoint prior = pointmaml::testing::tiny_prior({"ceiling", "floor"});
+  const Room scan = room(5);
+  // Another room of the same kind (another draw of its slabs): the support's own points train the
+  // head, which alone labels the scan (the network learned nothing).
+  const Room alike = room(6);
+  const SiteEvalResult cross = evaluate_site(prior, scan, &alike, options(kHeadWeightAuto), at::Device(at::kCPU));
+  EXPECT_EQ(cross.head_weight, kHeadWeight);
+  EXPECT_FALSE(cross.head_on_scan);
+  EXPECT_GE(cross.separability, 0);
+  EXPECT_LT(cross.separability, 0.65);
+  for (const auto& row : cross.rows) EXPECT_GT(row.miou_ci.mean, 0.95) << row.model << " " << row.pick;
+  EXPECT_NE(site_eval_table(cross, "t").find("the support blocks' points"), std::string::npos);
+  // A room of flat floor and ceiling beside the scan's slabs: every point's surface differs, the
+  // descriptors are told apart and the head learns the scored scan's confident points instead.
+  Room flat = room(6);
+  for (int64_t i = 0; i < flat.size(); ++i)
+    flat.xyz[static_cast<size_t>(3 * i + 2)] = flat.label[static_cast<size_t>(i)] == 0 ? 3.0f : 0.0f;
+  const SiteEvalResult apart = evaluate_site(prior, scan, &flat, options(kHeadWeightAuto), at::Device(at::kCPU));
+  EXPECT_TRUE(apart.head_on_scan);
+  EXPECT_GE(apart.separability, kDescriptorsCarry);
+  EXPECT_NE(site_eval_table(apart, "t").find("the scored scan's confident points"), std::string::npos);
+  // segment's head makes the same choice and says it.
+  const BlockSet blocks = make_blocks(alike, BlockOptions{});
+  const SegmentHead h =
+      segment_head(scan, alike, same_points(alike, scan), blocks, {"ceiling", "floor"}, kHeadWeightAuto, 1.0, 1, 0);
+  EXPECT_FALSE(h.on_scan);
+  EXPECT_NE(h.line.find("trained on the support blocks' points (another scan"), std::string::npos) << h.line;
+  const SegmentHead g = segment_head(scan, flat, same_points(flat, scan), make_blocks(flat, BlockOptions{}),
+                                     {"ceiling", "floor"}, kHeadWeightAuto, 1.0, 1, 0);
+  EXPECT_TRUE(g.on_scan);
+  EXPECT_NE(g.line.find("they do not carry"), std::string::npos) << g.line;
 }
 
 TEST(SiteHead, OnAnotherScansSupportTheHeadLearnsTheScansConfidentPointsAndMendsTheRest) {

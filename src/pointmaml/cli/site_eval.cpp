@@ -135,7 +135,8 @@ void run(Opts o) {
                                                             {"norm_stats", o.norm_stats},
                                                             {"label_shift", o.eval.label_shift},
                                                             {"head_weight", res.head_weight},
-                                                            {"head_on_scan", res.head_on_scan}});
+                                                            {"head_on_scan", res.head_on_scan},
+                                                            {"descriptor_separability", res.separability}});
   }
 }
 

@@ -109,6 +109,48 @@ DescriptorClassifier train_descriptor_classifier(const std::vector<float>& x_in,
   return h;
 }
 
+double descriptor_separability(const std::vector<float>& a, const std::vector<float>& b, int dim, int max_points,
+                               uint64_t seed) {
+  PM_CHECK(dim > 0 && a.size() % static_cast<size_t>(dim) == 0 && b.size() % static_cast<size_t>(dim) == 0,
+           "descriptor separability: expected [N, ", dim, "] descriptors, got ", a.size(), " and ", b.size(),
+           " values");
+  PM_CHECK(max_points >= 2, "descriptor separability: expected max_points >= 2, got ", max_points);
+  const size_t D = static_cast<size_t>(dim);
+  const size_t rows[2] = {a.size() / D, b.size() / D};
+  if (rows[0] < 2 || rows[1] < 2) return 0.5;
+  std::vector<float> x_train, x_test;
+  std::vector<int32_t> y_train, y_test;
+  Rng rng(seed);
+  for (int side = 0; side < 2; ++side) {
+    const std::vector<float>& x = side == 0 ? a : b;
+    const size_t n = rows[side];
+    // A random draw in random order, alternately to training and testing (an even draw would
+    // split by the rows' order: a scanner's interleaved lines, a generator's alternating classes).
+    const std::vector<int64_t> drawn =
+        rng.choose(static_cast<int64_t>(n), static_cast<int64_t>(std::min(n, static_cast<size_t>(max_points))));
+    for (size_t k = 0; k < drawn.size(); ++k) {
+      const size_t r = static_cast<size_t>(drawn[k]);
+      auto& to = k % 2 == 0 ? x_train : x_test;
+      to.insert(to.end(), x.begin() + static_cast<std::ptrdiff_t>(r * D),
+                x.begin() + static_cast<std::ptrdiff_t>((r + 1) * D));
+      (k % 2 == 0 ? y_train : y_test).push_back(side);
+    }
+  }
+  DescriptorClassifierOptions o;
+  o.max_points = 2 * max_points;
+  o.seed = seed;
+  const DescriptorClassifier h = train_descriptor_classifier(x_train, y_train, dim, 2, o);
+  double right[2] = {0, 0}, count[2] = {0, 0};
+  for (size_t i = 0; i < y_test.size(); ++i) {
+    float p[2];
+    h.probabilities(x_test.data() + i * D, p);
+    const int said = p[1] > p[0] ? 1 : 0;
+    right[y_test[i]] += said == y_test[i];
+    count[y_test[i]] += 1;
+  }
+  return 0.5 * (right[0] / count[0] + right[1] / count[1]);
+}
+
 void fuse_probabilities(float* p_net, const float* p_head, int classes, float w, const std::vector<uint8_t>* trained) {
   float untrained = 0;
   if (trained != nullptr)

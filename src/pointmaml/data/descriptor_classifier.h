@@ -31,6 +31,13 @@ struct DescriptorClassifierOptions {
 DescriptorClassifier train_descriptor_classifier(const std::vector<float>& x, const std::vector<int32_t>& y, int dim,
                                                  int classes, const DescriptorClassifierOptions& options = {});
 
+/// How well a logistic regression tells the rows of `a` ([Na, dim]) from those of `b` ([Nb, dim]):
+/// its balanced accuracy (0.5: alike; 1: apart) on held-out rows. A random draw (`seed`) of at most
+/// `max_points` rows of each, half to training and half to testing; trained as above (a proxy of
+/// the A-distance between the two, Ben-David et al. 2007). 0.5 when either has fewer than 2 rows.
+double descriptor_separability(const std::vector<float>& a, const std::vector<float>& b, int dim,
+                               int max_points = 20000, uint64_t seed = 0);
+
 /// p_net ← p_net^(1−w) · p_head^w, renormalised (classes values; w in 0..1). Where `trained` is
 /// given, the head has no opinion on the classes it lacks: for those p_head is p_net, and the
 /// trained classes share the rest of the mass.

@@ -168,17 +168,20 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   seg.features = bo.features;
   seg.progress = false;
   // The descriptor head (infer/site_head.h): trained on the support's points when the support is
-  // cut from the scored scan, else on the scored scan's confident points (segment_with_head); its
-  // descriptors at the blocks' side. On a checkerboard they are the whole scan's, so that the
-  // squares' edges cut no neighbourhood.
+  // cut from the scored scan, or is another scan whose descriptors carry to it (descriptors_carry),
+  // else on the scored scan's confident points (segment_with_head); its descriptors at the blocks'
+  // side. On a checkerboard they are the whole scan's, so that the squares' edges cut no
+  // neighbourhood.
   const double weight = head_weight_for(o.head_weight);
   res.head_weight = weight;
-  res.head_on_scan = weight > 0 && support_in != nullptr;
   SegmentHead head;
   head.weight = weight;
   std::vector<float> support_descriptors;
-  if (weight > 0 && support_in != nullptr) {
+  if (weight > 0 && support_in != nullptr) {  // another scan: its own descriptors where they carry
     head.scan_descriptors = point_descriptors(target, {bo.block_size, 0});
+    std::vector<float> other = point_descriptors(support, {bo.block_size, 0});
+    res.head_on_scan = !descriptors_carry(other, head.scan_descriptors, &res.separability);
+    if (!res.head_on_scan) support_descriptors = std::move(other);
   } else if (weight > 0) {
     std::vector<float> all = point_descriptors(target_in, {bo.block_size, 0});
     support_descriptors = self_support ? all : rows_of(all, black);
@@ -255,8 +258,12 @@ std::string site_eval_table(const SiteEvalResult& r, const std::string& title) {
       "### {}\n\n{} support points, {} scored points, {} classes{}{}\n\n", title, r.support_points, r.scored_points,
       r.classes,
       r.head_weight > 0
-          ? fmt::format(", descriptor head fused at weight {:g} (trained on {})", r.head_weight,
-                        r.head_on_scan ? "the scored scan's confident points" : "the support blocks' points")
+          ? fmt::format(", descriptor head fused at weight {:g} (trained on {}{})", r.head_weight,
+                        r.head_on_scan ? "the scored scan's confident points" : "the support blocks' points",
+                        r.separability >= 0 ? fmt::format("; the two scans' descriptors told apart at {:.0f}% "
+                                                          "balanced accuracy, they carry under {:.0f}%",
+                                                          100 * r.separability, 100 * kDescriptorsCarry)
+                                            : std::string())
           : std::string(", the network alone (no descriptor head)"),
       r.unscored_points > 0 ? fmt::format(" (the support is cut from the scored scan: its blocks' points, "
                                           "{} over all draws, are segmented but not scored)",

@@ -53,6 +53,7 @@ struct SiteEvalResult {
   double constant_miou = 0;              // the scan's majority class for every point: the floor a model must clear
   double head_weight = 0;                // the descriptor head's fusion weight used (infer/site_head.h)
   bool head_on_scan = false;  // the head trained on the scored scan's confident points (support: another scan)
+  double separability = -1;   // another scan's support: descriptors_carry's measure (infer/site_head.h), else -1
 };
 
 /// `target` scored; support from `support` (a second scan) or, when it is null, from the black

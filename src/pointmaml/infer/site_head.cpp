@@ -144,26 +144,41 @@ SegmentHead segment_head(const Room& scan, const Room& support, const std::vecto
   const int64_t matched = std::count_if(at.begin(), at.end(), [](int64_t r) { return r >= 0; });
   const bool from_scan = support_is_the_scans(at);
   out.weight = head_weight_for(requested);
-  // The descriptors of the scan before the segmentation's own memory.
-  const double need = kDescriptorBytesPerPoint * static_cast<double>(scan.size());
+  // The descriptors of the scan (and of another scan's support) before the segmentation's own memory.
+  const int64_t described = scan.size() + (from_scan ? 0 : support.size());
+  const double need = kDescriptorBytesPerPoint * static_cast<double>(described);
   const double have = available_memory_bytes();
   if (have > 0 && need > have / 2) {
     out.weight = 0;
     out.line = fmt::format(
         "descriptor head: off (its descriptors of {} points would need {:.2f} GB, more than half of the {:.2f} GB "
         "available); --head-weight 0 to say so, or segment the scan in parts",
-        scan.size(), need / 1e9, have / 1e9);
+        described, need / 1e9, have / 1e9);
     return out;
   }
   const DescriptorOptions d{block_size, threads};
   out.scan_descriptors = point_descriptors(scan, d);
-  if (!from_scan) {  // another scan: trained on this scan's confident points (segment_with_head)
+  if (!from_scan && support.size() > 0) {  // another scan: its descriptors, where they carry
+    const std::vector<float> support_descriptors = point_descriptors(support, d);
+    if (descriptors_carry(support_descriptors, out.scan_descriptors, &out.separability)) {
+      out.head = train_site_head(support, support_descriptors, blocks, head_classes, seed);
+      out.line = fmt::format(
+          "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on the support blocks' "
+          "points (another scan, whose descriptors are like this scan's: a logistic regression tells the two apart "
+          "at {:.0f}% balanced accuracy, under {:.0f}%), fused at weight {:g}",
+          kDescriptorDim, block_size, 100 * out.separability, 100 * kDescriptorsCarry, out.weight);
+      return out;
+    }
+  }
+  if (!from_scan) {  // trained on this scan's confident points (segment_with_head)
     out.on_scan = true;
-    const std::string why = support.size() == 0 ? std::string("the support is a block file")
-                                                : fmt::format(
-                                                      "the support is another scan, {} of its {} points are "
-                                                      "this scan's: descriptors do not carry across scans",
-                                                      matched, support.size());
+    const std::string why =
+        support.size() == 0
+            ? std::string("the support is a block file")
+            : fmt::format(
+                  "the support is another scan, {} of its {} points are this scan's, and a logistic "
+                  "regression tells their descriptors apart at {:.0f}% balanced accuracy: they do not carry",
+                  matched, support.size(), 100 * out.separability);
     out.line = fmt::format(
         "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on this scan's points that "
         "the adapted network labels confidently ({}), fused at weight {:g}",
@@ -186,6 +201,13 @@ SegmentHead segment_head(const Room& scan, const Room& support, const std::vecto
       "(the scan's own), fused at weight {:g}",
       kDescriptorDim, block_size, out.weight);
   return out;
+}
+
+bool descriptors_carry(const std::vector<float>& support_descriptors, const std::vector<float>& scan_descriptors,
+                       double* separability) {
+  const double s = descriptor_separability(support_descriptors, scan_descriptors, kDescriptorDim);
+  if (separability) *separability = s;
+  return s < kDescriptorsCarry;
 }
 
 DescriptorClassifier train_scan_head(const std::vector<float>& descriptors, const Segmentation& first, int classes,

@@ -72,18 +72,34 @@ std::vector<int64_t> level_as_scan(Room& support, const Room& scan, const Levell
 /// they are the scan's own (a support written by `pointmaml label`); else none (empty).
 std::vector<uint8_t> user_labelled(const Room& scan, const BlockSet& support, const SupportScan& s, bool same_file);
 
+/// Another scan's point descriptors carry to this scan when a logistic regression on them tells the
+/// two scans' points apart at a balanced accuracy under this (data/descriptor_classifier.h
+/// descriptor_separability; measured 2026-12-25: Oakland's tiles of one street 0.61–0.68, the two
+/// forest plots 0.90, mOSD's tabletop scenes 0.999–1.000; a head trained on the support's points
+/// gained on the first two sets and lost on the third, README "Real scans").
+constexpr double kDescriptorsCarry = 0.95;
+
+/// Whether a head trained on another scan's support points is used on this scan: the two scans'
+/// descriptors ([N, kDescriptorDim] each) are alike (separability under kDescriptorsCarry).
+/// `separability` (optional) gets the measured balanced accuracy.
+bool descriptors_carry(const std::vector<float>& support_descriptors, const std::vector<float>& scan_descriptors,
+                       double* separability = nullptr);
+
 /// The head of `segment --support` (and pointmaml.segment): `support` is the labelled scan the
 /// support blocks were cut from (their point_index rows are its rows), `at` its same_points in the
 /// scan. When the support's points are the scan's own (support_is_the_scans) the head is trained
-/// on the scan's descriptors at the support's labelled points; when the support is another scan,
-/// whose descriptors do not carry over (a forest plot to another, a tabletop scene to another),
-/// it is trained on the scan's own points that the adapted network labels confidently
-/// (`on_scan`: segment_with_head does that after a first sweep). `line` says what was done.
+/// on the scan's descriptors at the support's labelled points. When the support is another scan,
+/// it is trained on that scan's descriptors at the support's labelled points where the two scans'
+/// descriptors are alike (descriptors_carry: tiles of one street, two forest plots), else (a
+/// tabletop scene to another: they are told apart at 100%) on the scan's own points that the
+/// adapted network labels confidently (`on_scan`: segment_with_head does that after a first
+/// sweep). `line` says what was done.
 struct SegmentHead {
   DescriptorClassifier head;
   std::vector<float> scan_descriptors;  // [N, kDescriptorDim] of the scan
   double weight = 0;                    // 0: no head
   bool on_scan = false;                 // to be trained on the scan's confident points
+  double separability = -1;             // another scan's support: descriptors_carry's measure (else -1)
   std::string line;
 };
 SegmentHead segment_head(const Room& scan, const Room& support, const std::vector<int64_t>& at, const BlockSet& blocks,
