@@ -13,9 +13,16 @@
 #include <string>
 
 #include "io/io_fixture.h"
+#include "pointmaml/data/block_choice.h"
+#include "pointmaml/data/levelling.h"
+#include "pointmaml/data/metrics.h"
+#include "pointmaml/data/point_descriptors.h"
 #include "pointmaml/infer/label_shift.h"
+#include "pointmaml/infer/site_adapt.h"
 #include "pointmaml/infer/site_eval.h"
+#include "pointmaml/infer/site_head.h"
 #include "pointmaml/io/class_map.h"
+#include "pointmaml/io/cloud_io.h"
 #include "pointmaml/io/s3dis_reader.h"
 
 using namespace pointmaml;
@@ -142,4 +149,55 @@ TEST(RealScan, LabelShiftEstimatesTheScoredPlotsShareOfGround) {
   // This configuration, this machine: 0.492 → 0.354 (linchang_2: 0.060).
   EXPECT_LT(std::abs(ls.target[g] - truth), std::abs(ls.source[g] - truth) - 0.08)
       << "the estimate must move towards the scored plot's share";
+}
+
+// The real effect of the descriptor head's source: Oakland's tiles of one street have alike point
+// descriptors, so a head trained on one tile's 5 suggested blocks labels the next tile well on its
+// own (no network: 34.2% mIoU on tile 1 from tile 2, the constant 13.9%; site-eval's default path
+// across tiles: 33.5 → 39.2, README "Real scans"); two of mOSD's tabletop scenes are told apart,
+// so their head keeps to the scan's own points.
+TEST(RealScan, OaklandTilesShareTheirDescriptorsWhereTabletopScenesDoNot) {
+  PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
+  PM_SKIP_WITHOUT_SHARED(mosd, "mosd_learn");
+  const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");
+  std::vector<Room> tiles;
+  for (int t : {2, 1}) {
+    CloudReadOptions r;
+    r.format = CloudFormat::kText;
+    r.label_column = 3;
+    tiles.push_back(read_cloud(oak + "/oakland_part2_" + std::to_string(t) + ".xyz_label_conf", r));
+    apply_class_map(tiles.back(), classes);
+    tiles.back().class_names = classes.names();
+  }
+  const Room &support = tiles[0], &scan = tiles[1];
+  BlockOptions bo;
+  bo.points = 1024;
+  bo.block_size = block_size_for_density(support, 1.0);  // 2 m: the tiles are sparse
+  bo.min_points = std::min(bo.min_points, std::max(10, bo.points / 8));
+  const DescriptorOptions d{bo.block_size, 2};
+  const std::vector<float> ds = point_descriptors(support, d), dt = point_descriptors(scan, d);
+  double separability = 0;
+  EXPECT_TRUE(descriptors_carry(ds, dt, &separability));
+  const BlockSet blocks = select_support_blocks(support, bo, 5, {}, 0, BlockPick::kSuggest);
+  const DescriptorClassifier head = train_site_head(support, ds, blocks, classes.names(), 0);
+  ConfusionMatrix cm(classes.num_classes()), constant(classes.num_classes());
+  std::vector<float> p(static_cast<size_t>(classes.num_classes()));
+  for (int64_t i = 0; i < scan.size(); ++i) {
+    head.probabilities(dt.data() + i * kDescriptorDim, p.data());
+    cm.add(std::max_element(p.begin(), p.end()) - p.begin(), scan.label[static_cast<size_t>(i)]);
+    constant.add(0, scan.label[static_cast<size_t>(i)]);  // ground, the tile's majority
+  }
+  CloudReadOptions m;
+  m.mosd_two_class = true;
+  Room a = read_cloud(mosd + "/learn0.pcd", m), b = read_cloud(mosd + "/learn1.pcd", m);
+  level_scan(a, UpAxis::kAuto, "learn0");
+  level_scan(b, UpAxis::kAuto, "learn1");
+  const DescriptorOptions dm{1.0, 2};
+  double apart = 0;
+  EXPECT_FALSE(descriptors_carry(point_descriptors(a, dm), point_descriptors(b, dm), &apart));
+  std::printf(
+      "Oakland tile 2 / tile 1 told apart at %.3f, tile 1 by tile 2's head alone %.1f%% mIoU (constant %.1f%%); "
+      "mOSD learn0 / learn1 at %.3f\n",
+      separability, 100 * cm.miou(), 100 * constant.miou(), apart);
+  EXPECT_GT(cm.miou(), constant.miou() + 0.15);
 }
