@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -295,6 +296,51 @@ TEST(BlockChoice, NeverReadsLabels) {
   Room unlabelled = a;
   unlabelled.label.clear();
   EXPECT_EQ(suggest_blocks(support_candidates(unlabelled, opts()), unlabelled, 3), suggest_blocks(ca, a, 3));
+}
+
+TEST(BlockChoice, TheSameScanUnderAnotherNameGetsTheSameCandidatesAndPicks) {
+  // The strip's blocks hold about 600 points, more than the 128 sampled: which are drawn used to
+  // follow the room's name, and with them the picks (an Oakland tile as .ply and as
+  // .xyz_label_conf: other blocks, 51 against 34 mIoU on the next tile).
+  const Room a = strip(6);
+  Room b = a;
+  b.name = "the same strip, renamed";
+  const BlockSet ca = support_candidates(a, opts()), cb = support_candidates(b, opts());
+  EXPECT_EQ(ca.point_index, cb.point_index);
+  EXPECT_EQ(suggest_blocks(ca, a, 3), suggest_blocks(cb, b, 3));
+  // make_blocks itself keeps a stream per room (a dataset's rooms draw independently).
+  BlockOptions o = opts();
+  o.stride = o.block_size;
+  EXPECT_NE(make_blocks(a, o).point_index, make_blocks(b, o).point_index);
+}
+
+TEST(BlockChoice, TheCommandReadsATextScanWithItsOwnColumns) {
+  // Oakland's layout: x y z label confidence, under an extension that says nothing.
+  const Room room = strip(7);
+  const pointmaml::testing::TempDir dir("suggest_text");
+  {
+    std::ofstream f(dir / "tile.xyz_label_conf");
+    for (int64_t i = 0; i < room.size(); ++i)
+      f << room.xyz[3 * i] << ' ' << room.xyz[3 * i + 1] << ' ' << room.xyz[3 * i + 2] << " 1400 0.5\n";
+  }
+  const auto run = [&](const std::string& flags) {
+    std::string out;
+    FILE* p = popen(
+        (std::string(PM_CLI) + " suggest-blocks " + (dir / "tile.xyz_label_conf") + " --shots 2 " + flags + " 2>&1")
+            .c_str(),
+        "r");
+    std::array<char, 4096> buf{};
+    for (size_t n; (n = fread(buf.data(), 1, buf.size(), p)) > 0;) out.append(buf.data(), n);
+    return std::make_pair(pclose(p), out);
+  };
+  const auto [rc, out] = run("--format text --label-column 3");
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("2 of the 10 blocks"), std::string::npos) << out;
+  // The next command it prints reads the file the same way.
+  EXPECT_NE(out.find("--format text --label-column 3"), std::string::npos) << out;
+  const auto [bad, why] = run("");
+  EXPECT_NE(bad, 0);
+  EXPECT_NE(why.find("--format text"), std::string::npos) << why;
 }
 
 // Every point of a chosen block, sampled or not, by brute force over the closed spans.

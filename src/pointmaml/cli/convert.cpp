@@ -67,9 +67,7 @@ void setup(CLI::App& app) {
   app.add_option("--label-column", o->read.label_column,
                  "text input: 0-based column holding the label (-1: 7th of 7 columns, 4th of 4)")
       ->capture_default_str();
-  app.add_option("--format", o->format,
-                 "input format when the extension does not say (auto npy ply pcd text bin las e57)")
-      ->capture_default_str();
+  app.add_option("--format", o->format, pointmaml::kCloudFormatHelp)->capture_default_str();
   app.add_option("--class-map", o->class_map,
                  "map the label values to classes by name (e.g. configs/classes/oakland.classes for Oakland's codes); "
                  "the class names travel in the output's header and sidecar");

@@ -48,9 +48,7 @@ void run(Opts o) {
 void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("FILE", o->file, "point cloud (.npy .ply .pcd .txt .xyz .csv .pts .bin)")->required();
-  app.add_option("--format", o->format,
-                 "input format when the extension does not say (auto npy ply pcd text bin las e57)")
-      ->capture_default_str();
+  app.add_option("--format", o->format, pointmaml::kCloudFormatHelp)->capture_default_str();
   app.add_option("--label-column", o->read.label_column, "text: 0-based column holding the label")
       ->capture_default_str();
   app.add_option("--labels", o->read.labels_path, "per-point labels from another file (.bin int64, .label, .txt)");

@@ -31,7 +31,8 @@ namespace {
 using namespace pointmaml;
 
 struct Opts {
-  std::string model, input, out, device = "auto";
+  std::string model, input, out, device = "auto", format = "auto", class_map;
+  CloudReadOptions read;
   cli::SupportFlags support;
   bool compare = false;
   SegmentOptions seg;
@@ -171,7 +172,9 @@ void run(Opts o) {
   set_torch_threads(cli::global().threads);
   const at::Device device = parse_device(o.device);
   Checkpoint ck = load_checkpoint(o.model);
-  Room room = read_cloud(o.input);
+  o.read.format = parse_cloud_format(o.format);
+  Room room = read_cloud(o.input, o.read);
+  if (!o.class_map.empty()) apply_class_map(room, ClassMap::load(o.class_map));
   PM_CHECK(room.size() > 0, o.input, ": expected points to segment, got none");
   // The model sees the scan levelled; the outputs keep the file's coordinates.
   const UpAxis up = o.support.up_axis();
@@ -262,7 +265,8 @@ void run(Opts o) {
   cli::write_labels(stem + ".labels.npy", out.label);
   cli::write_labels(stem + ".labels.txt", out.label);
   // A survey tool opens the result: the input LAS, every byte kept but each point's classification.
-  const bool las = cloud_format_of(o.input) == CloudFormat::kLas;
+  const bool las =
+      (o.read.format == CloudFormat::kAuto ? cloud_format_of(o.input) : o.read.format) == CloudFormat::kLas;
   if (las) write_las_labels(o.input, stem + ".labels.las", out.label);
   Json summary = summary_json(o.input, room, s, space, ck);
   summary["head_weight"] = head.weight;
@@ -295,6 +299,12 @@ void setup(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   app.add_option("--model", o->model, "checkpoint (supervised, meta-trained+adapted, or site)")->required();
   app.add_option("--input", o->input, "scan: S3DIS room npy, PLY, PCD, text, .bin, LAS, E57")->required();
+  app.add_option("--format", o->format, kCloudFormatHelp)->capture_default_str();
+  app.add_option("--label-column", o->read.label_column, "text scans: 0-based label column (its labels are scored)")
+      ->capture_default_str();
+  app.add_option(
+      "--class-map", o->class_map,
+      "map the scan's label values to classes by name before scoring (e.g. configs/classes/oakland.classes)");
   app.add_option("--out", o->out, "output folder")->required();
   o->support.add(app, cli::SupportCommand::kSegment);
   app.add_flag("--compare", o->compare,

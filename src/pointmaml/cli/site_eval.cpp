@@ -148,9 +148,7 @@ void setup(CLI::App& app) {
                  "take the support from this scan (default: the scan's black 2 m squares)");
   app.add_option("--class-map", o->class_map, "map the file's label values to classes (e.g. Oakland's codes)");
   app.add_option("--up", o->up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
-  app.add_option("--format", o->format,
-                 "input format when the extension does not say (auto npy ply pcd text bin las e57)")
-      ->capture_default_str();
+  app.add_option("--format", o->format, kCloudFormatHelp)->capture_default_str();
   app.add_option("--label-column", o->read.label_column, "text scans: 0-based label column")->capture_default_str();
   app.add_flag("--mosd-two-class", o->read.mosd_two_class, "pcd: mOSD labels to table / object");
   app.add_option("--shots", o->eval.shots, "support blocks per draw")->capture_default_str();

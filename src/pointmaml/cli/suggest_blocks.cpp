@@ -16,13 +16,16 @@ namespace {
 using namespace pointmaml;
 
 struct Opts {
-  std::string scan, ply, up = "auto";
-  int shots = 5;
+  std::string scan, ply, up = "auto", format = "auto";
+  int shots = 5, label_column = -1;
   BlockOptions blocks;
 };
 
 void run(const Opts& o) {
-  Room room = read_cloud(o.scan);
+  CloudReadOptions read;
+  read.format = parse_cloud_format(o.format);
+  read.label_column = o.label_column;  // a text file's label column, read past (never used)
+  Room room = read_cloud(o.scan, read);
   room.label.clear();  // never read: a scan's own codes (Oakland's 1400, …) are no classes to check
   // Levelled as segment --support levels it (the blocks are its blocks); the PLY keeps the file's frame.
   std::vector<float> file_xyz;
@@ -60,8 +63,10 @@ void run(const Opts& o) {
                 static_cast<long long>(count[k]),
                 fmt::format("[{:.2f}, {:.2f}] x [{:.2f}, {:.2f}]", box[k][0], box[k][2], box[k][1], box[k][3]).c_str(),
                 100 * coverage[k]);
-  std::printf("label these blocks, then: pointmaml segment --model M --input %s --support LABELLED --shots %d%s\n",
-              o.scan.c_str(), o.shots, o.up == "auto" ? "" : (" --up " + o.up).c_str());
+  std::printf("label these blocks, then: pointmaml segment --model M --input %s --support LABELLED --shots %d%s%s%s\n",
+              o.scan.c_str(), o.shots, o.up == "auto" ? "" : (" --up " + o.up).c_str(),
+              o.format == "auto" ? "" : (" --format " + o.format).c_str(),
+              o.label_column < 0 ? "" : fmt::format(" --label-column {}", o.label_column).c_str());
   if (!o.ply.empty()) {
     // The suggested blocks in class colours (pick 1 = first colour), the rest of the scan grey.
     const std::vector<Rgb8>& pal = s3dis_palette();
@@ -95,6 +100,10 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--min-points", o->blocks.min_points,
                  "blocks with fewer points, or under 5% of the median block's, are not proposed")
+      ->capture_default_str();
+  app.add_option("--format", o->format, kCloudFormatHelp)->capture_default_str();
+  app.add_option("--label-column", o->label_column,
+                 "text scans: 0-based label column, skipped (the labels are never read)")
       ->capture_default_str();
   app.add_option("--up", o->up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
   app.add_option("--ply", o->ply, "write the scan as a PLY with the suggested blocks coloured");

@@ -139,12 +139,18 @@ std::vector<std::vector<double>> block_point_types(const BlockSet& blocks, const
       if (d < bd) bd = d, type[static_cast<size_t>(i)] = c;
     }
   }
-  for (int64_t b = 0; b < B; ++b)
-    for (int64_t q = 0; q < P; ++q) {
-      const int64_t r = blocks.point_index[static_cast<size_t>(b * P + q)];
+  // Each of a block's points once (not as often as the sampling repeated it: block_descriptors).
+  std::vector<int64_t> own;
+  for (int64_t b = 0; b < B; ++b) {
+    own.assign(blocks.point_index.begin() + b * P, blocks.point_index.begin() + (b + 1) * P);
+    std::sort(own.begin(), own.end());
+    own.erase(std::unique(own.begin(), own.end()), own.end());
+    for (const int64_t r : own) {
       const auto at = std::lower_bound(rows.begin(), rows.end(), r) - rows.begin();
-      share[static_cast<size_t>(b)][static_cast<size_t>(type[static_cast<size_t>(at)])] += 1.0 / static_cast<double>(P);
+      share[static_cast<size_t>(b)][static_cast<size_t>(type[static_cast<size_t>(at)])] +=
+          1.0 / static_cast<double>(own.size());
     }
+  }
   return share;
 }
 
@@ -168,7 +174,8 @@ int64_t candidate_min_points(const Room& room, const BlockOptions& options) {
 
 BlockSet support_candidates(const Room& room, const BlockOptions& options) {
   BlockOptions o = options;
-  o.stride = o.block_size;  // disjoint blocks: the support never overlaps itself
+  o.stride = o.block_size;   // disjoint blocks: the support never overlaps itself
+  o.stream_by_name = false;  // the same scan under another file name: the same candidates
   o.min_points = static_cast<int>(candidate_min_points(room, o));
   return make_blocks(room, o);
 }
@@ -180,17 +187,36 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
   PM_CHECK(blocks.point_index.size() == blocks.label.size(), "block_descriptors: expected the blocks' point rows");
   const std::vector<float> geometry = sampled_geometry(blocks, room);
   std::vector<std::vector<double>> d(static_cast<size_t>(blocks.size()));
-  std::vector<double> zs(static_cast<size_t>(P));
+  std::vector<double> zs;
+  std::vector<int64_t> firsts;
   for (int64_t b = 0; b < blocks.size(); ++b) {
     std::vector<double>& v = d[static_cast<size_t>(b)];
     v.assign(kBlockDescriptorDim, 0.0);
+    // Each of the block's points once: a block with fewer than P points holds all of them plus
+    // random repeats (data/blocks.h), and counting the repeats made the descriptor follow the
+    // sampling stream, which follows the file's name (an Oakland tile as .ply and as .xyz: other
+    // blocks suggested, 51 against 34 mIoU on the next tile).
+    firsts.clear();
+    const bool repeats = !blocks.with_replacement.empty() && blocks.with_replacement[static_cast<size_t>(b)] != 0;
+    if (repeats) {
+      std::vector<std::pair<int64_t, int64_t>> order;  // (row, q)
+      for (int64_t q = 0; q < P; ++q) order.push_back({blocks.point_index[static_cast<size_t>(b * P + q)], q});
+      std::sort(order.begin(), order.end());
+      for (size_t i = 0; i < order.size(); ++i)
+        if (i == 0 || order[i].first != order[i - 1].first) firsts.push_back(order[i].second);
+    } else {
+      for (int64_t q = 0; q < P; ++q) firsts.push_back(q);
+    }
+    const int64_t n = static_cast<int64_t>(firsts.size());
+    const double share = 1.0 / static_cast<double>(n);
+    zs.resize(static_cast<size_t>(n));
     double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, gsum[kGeometryDim] = {}, gsq[kGeometryDim] = {};
-    for (int64_t q = 0; q < P; ++q) {
+    for (int64_t i = 0; i < n; ++i) {
+      const int64_t q = firsts[static_cast<size_t>(i)];
       const int64_t r = blocks.point_index[static_cast<size_t>(b * P + q)];
-      zs[static_cast<size_t>(q)] = room.xyz[static_cast<size_t>(3 * r + 2)];
-      const double z = (zs[static_cast<size_t>(q)] - frame.lo[2]) / height;
-      v[static_cast<size_t>(std::clamp(static_cast<int>(z * kHeightSlices), 0, kHeightSlices - 1))] +=
-          1.0 / static_cast<double>(P);
+      zs[static_cast<size_t>(i)] = room.xyz[static_cast<size_t>(3 * r + 2)];
+      const double z = (zs[static_cast<size_t>(i)] - frame.lo[2]) / height;
+      v[static_cast<size_t>(std::clamp(static_cast<int>(z * kHeightSlices), 0, kHeightSlices - 1))] += share;
       for (int c = 0; c < 3; ++c) {
         const double x = room.has_rgb() ? room.rgb[static_cast<size_t>(3 * r + c)] / 255.0 : 0.0;
         sum[c] += x;
@@ -203,33 +229,24 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
       }
     }
     for (int c = 0; c < kGeometryDim; ++c) {
-      const double m = gsum[c] / static_cast<double>(P);
+      const double m = gsum[c] * share;
       v[static_cast<size_t>(kHeightSlices + 7 + c)] = m;
-      v[static_cast<size_t>(kHeightSlices + 7 + kGeometryDim + c)] =
-          std::sqrt(std::max(0.0, gsq[c] / static_cast<double>(P) - m * m));
+      v[static_cast<size_t>(kHeightSlices + 7 + kGeometryDim + c)] = std::sqrt(std::max(0.0, gsq[c] * share - m * m));
     }
-    std::nth_element(zs.begin(), zs.begin() + P / 20, zs.end());
-    const double ground = zs[static_cast<size_t>(P / 20)];
-    for (int64_t q = 0; q < P; ++q) {
-      const double above =
-          room.xyz[static_cast<size_t>(3 * blocks.point_index[static_cast<size_t>(b * P + q)] + 2)] - ground;
+    std::vector<double> sorted_z = zs;
+    std::nth_element(sorted_z.begin(), sorted_z.begin() + n / 20, sorted_z.end());
+    const double ground = sorted_z[static_cast<size_t>(n / 20)];
+    for (int64_t i = 0; i < n; ++i) {
+      const double above = zs[static_cast<size_t>(i)] - ground;
       int bin = 0;
       while (bin < kLocalHeightBins - 1 && above >= kLocalHeightEdges[bin]) ++bin;
-      v[static_cast<size_t>(kHeightSlices + 7 + 2 * kGeometryDim + bin)] += 1.0 / static_cast<double>(P);
+      v[static_cast<size_t>(kHeightSlices + 7 + 2 * kGeometryDim + bin)] += share;
     }
-    // Density: blocks with fewer points than P were filled with repeats (with_replacement).
-    const bool repeats = !blocks.with_replacement.empty() && blocks.with_replacement[static_cast<size_t>(b)] != 0;
-    int64_t distinct = P;
-    if (repeats) {
-      std::vector<int64_t> rows(blocks.point_index.begin() + b * P, blocks.point_index.begin() + (b + 1) * P);
-      std::sort(rows.begin(), rows.end());
-      distinct = std::unique(rows.begin(), rows.end()) - rows.begin();
-    }
-    v[kHeightSlices] = std::log1p(static_cast<double>(distinct));
+    v[kHeightSlices] = std::log1p(static_cast<double>(n));  // density: the block's distinct points
     for (int c = 0; c < 3; ++c) {
-      const double m = sum[c] / static_cast<double>(P);
+      const double m = sum[c] * share;
       v[static_cast<size_t>(kHeightSlices + 1 + c)] = m;
-      v[static_cast<size_t>(kHeightSlices + 4 + c)] = std::sqrt(std::max(0.0, sq[c] / static_cast<double>(P) - m * m));
+      v[static_cast<size_t>(kHeightSlices + 4 + c)] = std::sqrt(std::max(0.0, sq[c] * share - m * m));
     }
   }
   // Standardise each dimension over the blocks (constant dimensions drop out). The surface and

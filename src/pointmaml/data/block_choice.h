@@ -76,7 +76,9 @@ constexpr double kMinCandidateShare = 0.05;
 int64_t candidate_min_points(const Room& room, const BlockOptions& options);
 
 /// The disjoint blocks a support is chosen from: make_blocks with stride = block size, of blocks
-/// holding candidate_min_points.
+/// holding candidate_min_points, their points drawn from a stream that does not follow the room's
+/// name (an Oakland tile as .ply and as .xyz_label_conf was given other blocks: 51 against 34 mIoU
+/// on the next tile).
 BlockSet support_candidates(const Room& room, const BlockOptions& options);
 
 }  // namespace pointmaml

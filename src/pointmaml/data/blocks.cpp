@@ -200,7 +200,7 @@ BlockSet make_blocks(const Room& room, const BlockOptions& options) {
   const int64_t num_blocks = static_cast<int64_t>(kept.size());
   const int64_t P = options.points;
   BlockSet out = empty_blocks(room, options, num_blocks);
-  Rng rng = Rng::derive(options.seed, room_stream(room.name));
+  Rng rng = Rng::derive(options.seed, options.stream_by_name ? room_stream(room.name) : 0);
   for (int64_t k = 0; k < num_blocks; ++k) {
     const int64_t b = kept[static_cast<size_t>(k)];
     int64_t* rows = out.point_index.data() + k * P;

@@ -22,6 +22,9 @@ struct BlockOptions {
   double voxel = 0.0;                  // m > 0: keep one random point per voxel of the block first (COSeg: 0.02)
   Padding padding = Padding::kRepeat;  // how blocks with fewer than P points are filled
   uint64_t seed = 0;                   // sampling stream per room: Rng::derive(seed, room_stream(room.name))
+  /// false: one stream whatever the room's name (a user's scan: its blocks must not change with
+  /// its file name; support_candidates).
+  bool stream_by_name = true;
   /// kGeometry: the room's local geometry, kept by a caller that cuts the same room several times
   /// (filled by the first call, reused by the next); null: computed by each call.
   std::vector<float>* geometry_cache = nullptr;

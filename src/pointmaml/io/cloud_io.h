@@ -13,6 +13,9 @@ enum class CloudFormat { kAuto, kNpy, kPly, kPcd, kText, kBin, kLas, kE57 };
 std::string cloud_format_name(CloudFormat format);
 /// Inverse of cloud_format_name; Error listing the valid names.
 CloudFormat parse_cloud_format(const std::string& name);
+/// The help line of the commands' --format.
+constexpr const char* kCloudFormatHelp =
+    "input format when the extension does not say (auto npy ply pcd text bin las e57)";
 /// By extension (case-insensitive): .npy .ply .pcd .txt .xyz .csv .pts .bin .las .laz .e57; Error
 /// listing them (.laz is LAS whose reader refuses compressed files with the command that decompresses).
 CloudFormat cloud_format_of(const std::string& path);
