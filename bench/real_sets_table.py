@@ -55,7 +55,7 @@ def main(out, sets, base):
         table[s] = {"pairs": pairs, "default": statistics.mean(d), "default_ci95": interval(d),
                     "baseline": statistics.mean(b), "gain": statistics.mean(g), "gain_ci95": interval(g)}
         t = table[s]
-        each = " / ".join(f"{v:.1f}" for v in d)
+        each = ", ".join(f"{p['pair']} {p['default']:.1f}" for p in pairs)  # named: the folders' order
         lines.append(f"| {NAMES.get(s, s)} | {len(pairs)} | {t['default']:.1f} ± {t['default_ci95']:.1f} ({each}) | "
                      f"{t['baseline']:.1f} | {t['gain']:+.1f} ± {t['gain_ci95']:.1f} | "
                      f"{'yes' if t['default'] >= 50 else 'no'} | {'yes' if t['gain'] >= 8 else 'no'} |")
