@@ -74,7 +74,7 @@ std::vector<uint8_t> user_labelled(const Room& scan, const BlockSet& support, co
 
 /// Another scan's point descriptors carry to this scan when a logistic regression on them tells the
 /// two scans' points apart at a balanced accuracy under this (data/descriptor_classifier.h
-/// descriptor_separability; measured 2026-12-25: Oakland's tiles of one street 0.61–0.68, the two
+/// descriptor_separability; measured 2026-12-25: Oakland's tiles of one street 0.61–0.66, the two
 /// forest plots 0.90, mOSD's tabletop scenes 0.999–1.000; a head trained on the support's points
 /// gained on the first two sets and lost on the third, README "Real scans").
 constexpr double kDescriptorsCarry = 0.95;
