@@ -225,6 +225,28 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_FALSE(fs_summary["metrics"]["iou"].contains("ceiling")) << fs_summary.dump();
   EXPECT_EQ(read_cloud(path("seg_forest/forest.labels.ply")).class_names, forest.class_names);
   EXPECT_NE(out.find("tree"), std::string::npos) << out;
+  // The same scan as a text file of its own columns (x y z code confidence, Oakland's layout) with
+  // codes mapped by a class map: segment reads it with --format / --label-column / --class-map.
+  {
+    std::ofstream codes(path("forest.xyz_codes")), map(path("forest_codes.classes"));
+    for (int64_t i = 0; i < forest.size(); ++i)
+      codes << forest.xyz[3 * i] << ' ' << forest.xyz[3 * i + 1] << ' ' << forest.xyz[3 * i + 2] << ' '
+            << 1000 + forest.label[static_cast<size_t>(i)] << " 0.9\n";
+    map << "classes ground tree clutter\n1000 ground\n1001 tree\n1002 clutter\n";
+  }
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input forest.xyz_codes --format text --label-column 3 --class-map "
+               "forest_codes.classes --support forest.ply --shots 2 --steps 1 --points 128 --no-render --out seg_codes",
+               &out),
+            0)
+      << out;
+  const Json codes_summary = load_json(path("seg_codes/forest.summary.json"));
+  EXPECT_EQ(codes_summary["classes"], Json({"ground", "tree", "clutter"})) << codes_summary.dump();
+  // Scored against the mapped codes (no colour in this file, so not the PLY's figures to the digit).
+  EXPECT_TRUE(codes_summary["metrics"]["iou"].contains("tree")) << codes_summary.dump();
+  EXPECT_FALSE(codes_summary["metrics"]["iou"].contains("class 1001")) << codes_summary.dump();
+  EXPECT_NEAR(codes_summary["metrics"]["miou"].get<double>(), fs_summary["metrics"]["miou"].get<double>(), 0.1);
+  EXPECT_NE(sh("segment --model site/best.ckpt --input forest.xyz_codes --points 128 --out seg_codes2", &out), 0);
+  EXPECT_NE(out.find("--format text"), std::string::npos) << out;
   // A scan in a camera's frame (the room turned 50° about x): the model sees it levelled, the support
   // cut from it is levelled the same way (its blocks' points are left out of the score), and every
   // output keeps the file's coordinates; --up z keeps the file's frame.
