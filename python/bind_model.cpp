@@ -64,6 +64,7 @@ struct Plan {
   Checkpoint model;
   AdaptOptions adapt;
   SupportScan read;  // with a scan: the support file read once (blocks, descriptor head, score)
+  SiteDescriptors described;  // another scan's support: for its blocks' choice and the head
 };
 
 // cli::plan_support with the same precedence: the checkpoint's recipe, then each given override.
@@ -100,6 +101,7 @@ Plan plan_support(const SupportArgs& a, const Checkpoint& prior, const at::Devic
   if (!given && a.scan != nullptr) {
     p.read = support_scan(so.path, *a.scan, a.scan_levelling, a.up);
     so.read = &p.read;
+    so.descriptors = &p.described;
   }
   p.blocks = given ? std::move(*given) : load_support(so, prior);
   p.adapt = adaptation_recipe(prior).options;
@@ -466,7 +468,7 @@ void bind_model(py::module_& m) {
           SegmentHead head;
           if (plan)
             head = segment_head(room, sscan.room, sscan.at, plan->blocks, ck.class_names, requested_head, o.block_size,
-                                0, seed);
+                                0, seed, &plan->described);
           r.head_weight = head.weight;
           std::vector<float> geometry;  // once for both sweeps of a head of the scan's points
           if (o.geometry_cache == nullptr) o.geometry_cache = &geometry;

@@ -211,3 +211,72 @@ TEST(SiteHead, APaintedSupportIsCutFromTheScansOwnGridWithItsUnpaintedPointsIgno
   const Checkpoint adapted = adapt_to_site(prior, blocks, a, 0, at::Device(at::kCPU));
   EXPECT_EQ(adapted.class_names, (std::vector<std::string>{"ceiling", "floor"}));
 }
+
+namespace {
+
+// A 10 m × 1 m strip of grey floor (class 1) with a red table 0.8 m high (class 0) over the blocks
+// at x 3..4 and 7..8; `bush`: every point scattered through a 1 m high volume instead.
+Room strip(uint64_t seed, bool bush = false) {
+  Room r;
+  r.name = bush ? "bush" : "strip";
+  r.class_names = {"table", "floor"};
+  Rng rng(seed);
+  for (int i = 0; i < 6000; ++i) {
+    const double x = rng.uniform(0, 10), y = rng.uniform(0, 1);
+    const bool on_table = ((x > 3.05 && x < 3.95) || (x > 7.05 && x < 7.95)) && rng.bernoulli(0.6);
+    const double z = bush ? rng.uniform(0, 1) : on_table ? 0.8 : rng.uniform(0, 0.02);
+    r.xyz.insert(r.xyz.end(), {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});
+    const uint8_t g = static_cast<uint8_t>(110 + rng.uniform_int(20));
+    r.rgb.insert(r.rgb.end(), {on_table ? uint8_t{200} : g, on_table ? uint8_t{30} : g, on_table ? uint8_t{30} : g});
+    r.label.push_back(on_table ? 0 : 1);
+  }
+  return r;
+}
+
+// The support blocks load_support picks from `support` (as segment --support reads it) for `scan`
+// (null: no scan, typical blocks), its descriptors kept in `d`.
+BlockSet picked(const Room* scan, const Room& support, SiteDescriptors* d = nullptr) {
+  SupportScan s;
+  s.room = support;
+  if (scan != nullptr) s.at = same_points(support, *scan);
+  SupportOptions o;
+  o.path = "support.ply";
+  o.shots = 2;
+  o.scan = scan;
+  o.read = &s;
+  o.descriptors = d;
+  return load_support(o, pointmaml::testing::tiny_prior({"table", "floor"}));
+}
+
+}  // namespace
+
+// Another scan whose descriptors are like the scan's (another draw of the same strip) is chosen as
+// a support of the scan's own: its 2 blocks cover its kinds of point (data/block_choice.h), where
+// typical blocks alone take floor and table; one told apart (a volume of scattered points) keeps to
+// its typical blocks. The descriptors computed for the choice are the head's.
+TEST(SiteHead, AnotherScanLikeTheScanIsChosenAsTheScansOwn) {
+  const Room scan = strip(1), alike = strip(2), apart = strip(3, true);
+  const BlockSet typical = picked(nullptr, alike);
+  const BlockSet own = picked(&alike, alike);  // the support is the scan's own points
+  ASSERT_NE(typical.point_index, own.point_index) << "the test needs a strip whose typed and typical picks differ";
+  SiteDescriptors d;
+  const BlockSet chosen = picked(&scan, alike, &d);
+  EXPECT_EQ(chosen.point_index, own.point_index);
+  EXPECT_GE(d.separability, 0);
+  EXPECT_LT(d.separability, kTypesCarry);
+  EXPECT_EQ(d.block_size, chosen.block_size);
+  EXPECT_EQ(d.scan.size(), static_cast<size_t>(scan.size()) * kDescriptorDim);
+  EXPECT_EQ(d.support.size(), static_cast<size_t>(alike.size()) * kDescriptorDim);
+  SiteDescriptors e;
+  EXPECT_EQ(picked(&scan, apart, &e).point_index, picked(nullptr, apart).point_index);
+  EXPECT_GE(e.separability, kTypesCarry);
+  EXPECT_EQ(support_type_weight(true, -1), kTypeCoverageWeight);
+  EXPECT_EQ(support_type_weight(false, -1), 0.0);
+  // The head takes the kept descriptors as they are: told that they do not carry, it says so.
+  d.separability = kDescriptorsCarry;
+  const SegmentHead h = segment_head(scan, alike, same_points(alike, scan), chosen, {"table", "floor"},
+                                     kHeadWeightAuto, chosen.block_size, 1, 0, &d);
+  EXPECT_TRUE(h.on_scan);
+  EXPECT_EQ(h.separability, kDescriptorsCarry);
+  EXPECT_EQ(h.scan_descriptors.size(), static_cast<size_t>(scan.size()) * kDescriptorDim);
+}

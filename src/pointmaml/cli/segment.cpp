@@ -96,10 +96,10 @@ Checkpoint self_trained(const Opts& o, const cli::SupportPlan& plan, const Room&
 // The descriptor head (infer/site_head.h) of the support's points, with the weight --head-weight
 // comes to (auto: on when the support's points are the scan's own).
 SegmentHead descriptor_head(const Opts& o, const Room& room, const cli::SupportPlan& plan, const SupportScan& s,
-                            const Checkpoint& adapted) {
+                            const Checkpoint& adapted, SiteDescriptors& described) {
   const double requested = parse_head_weight(o.head_weight);
   SegmentHead h = segment_head(room, s.room, s.at, plan.blocks, adapted.class_names, requested, o.seg.block_size,
-                               cli::global().threads, o.support.support.seed);
+                               cli::global().threads, o.support.support.seed, &described);
   if (!h.line.empty()) std::printf("%s\n", h.line.c_str());
   return h;
 }
@@ -192,10 +192,12 @@ void run(Opts o) {
   // The support file, read once: for its blocks, the descriptor head and the score.
   const SupportScan sscan = support_scan(support_path, room, levelling, up);
   std::optional<cli::SupportPlan> plan;
+  SiteDescriptors described;  // another scan's support: for its blocks' choice and the head
   if (!support_path.empty()) {
     if (o.seg.block_size > 0) o.support.support.block_size = o.seg.block_size;
     o.support.support.scan = &room;  // a support of the scan's own points is cut from the scan
     o.support.support.read = &sscan;
+    o.support.support.descriptors = &described;
     plan = cli::plan_support(o.support, ck, device);
     std::printf("%s\n", plan->recipe_line.c_str());
     if (o.compare) print_comparison(ck, *plan, device, o.support.support.seed);
@@ -219,7 +221,7 @@ void run(Opts o) {
     std::printf("ensemble: %d networks adapted on the support from different seeds, their probabilities averaged%s\n",
                 o.ensemble, o.support.self_train.rounds > 0 ? " (the first one self-trained)" : "");
   }
-  SegmentHead head = plan ? descriptor_head(o, room, *plan, sscan, ck) : SegmentHead();
+  SegmentHead head = plan ? descriptor_head(o, room, *plan, sscan, ck, described) : SegmentHead();
   const Params params = ck.params().to(device);
   Params running;
   if (normalisation_stats(ck, parse_norm_stats(o.norm_stats), running)) {

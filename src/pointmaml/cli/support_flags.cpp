@@ -19,8 +19,8 @@ void SupportFlags::add(CLI::App& app, SupportCommand command) {
   app.add_option("--shots", support.shots, "k: labelled blocks taken from a labelled scan")->capture_default_str();
   app.add_option("--pick", pick,
                  "how the k blocks are taken from a labelled scan: suggest (coverage of geometry and colour, labels "
-                 "unread; as `suggest-blocks` when the support is the scan's own points, else typical blocks only) "
-                 "or random")
+                 "unread; as `suggest-blocks` when the support is the scan's own points or another scan whose "
+                 "point descriptors are nearly the scan's, else typical blocks only) or random")
       ->capture_default_str();
   app.add_option("--steps", steps,
                  "adaptation steps: a count, `auto` (leave-one-block-out on the support, k >= 2), or empty for the "

@@ -19,10 +19,10 @@
 // are clustered into kPointTypes types by k-means on their point descriptors
 // (data/point_descriptors.h), type t (share p_t) weighs sqrt(p_t), and it counts as covered once
 // the support holds a quarter of a block's points of it (min(1, Σ share / 0.25)). w =
-// kTypeCoverageWeight; measured in README "Real scans". A support from another scan keeps to
-// typical blocks even where its points train the head (infer/site_head.h descriptors_carry):
-// covering its types, or the scored scan's, gained 2–4 mIoU on Oakland's tile pairs and lost
-// 18–36 on a forest plot from the other (2026-12-25).
+// kTypeCoverageWeight; measured in README "Real scans". A support from another scan covers its
+// types only where its descriptors are nearly the scan's (infer/site_head.h kTypesCarry: tiles of
+// one street), else keeps to typical blocks: covering a forest plot's types took its clutter, which
+// the other plot lacks (79.5 → 50.0 mIoU, 2026-12-25).
 #include <array>
 #include <cstdint>
 #include <string>

@@ -256,9 +256,29 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
     if (!why.empty()) log::info("{}", why);
   }
   bo.features = parse_feature_mode(json_value(model.features, "mode", std::string("pointnet")));
-  // A support of the scan's own points (the file itself, or a labelled copy): blocks that cover its
-  // kinds of point (data/block_choice.h), the same with or without the descriptor head.
-  const double type_weight = o.scan != nullptr && support_is_the_scans(at) ? kTypeCoverageWeight : 0.0;
+  // A support of the scan's own points (the file itself, or a labelled copy), or another scan whose
+  // descriptors are like the scan's: blocks that cover its kinds of point (data/block_choice.h),
+  // the same with or without the descriptor head.
+  const bool scans_own = o.scan != nullptr && support_is_the_scans(at);
+  double separability = -1;
+  if (o.scan != nullptr && !scans_own && o.pick == BlockPick::kSuggest && o.block_ids.empty()) {
+    SiteDescriptors local;
+    SiteDescriptors& d = o.descriptors != nullptr ? *o.descriptors : local;
+    std::string why;
+    if (describe_site(*o.scan, room, bo.block_size, 0, d, &why)) {
+      separability = d.separability;
+    } else {
+      log::info("{}: typical blocks only ({})", p, why);
+    }
+  }
+  const double type_weight = support_type_weight(scans_own, separability);
+  if (separability >= 0)
+    log::info("{}: another scan, whose descriptors a logistic regression tells from the scan's at {:.0f}% balanced "
+              "accuracy: {}",
+              p, 100 * separability,
+              type_weight > 0 ? fmt::format("under {:.0f}%, its blocks cover its kinds of point as the scan's own would",
+                                            100 * kTypesCarry)
+                              : std::string("its typical blocks"));
   if (!painted) return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick, type_weight);
   // Every block of the scan's grid whose points are painted (labels below the classes' count), a
   // tenth of them at least: a painted point on a block's edge also lies in its neighbour.

@@ -16,7 +16,8 @@
 
 namespace pointmaml {
 
-struct SupportScan;  // infer/site_head.h
+struct SupportScan;      // infer/site_head.h
+struct SiteDescriptors;  // infer/site_head.h
 
 /// k blocks (non-overlapping grid, at least min_points points) of a labelled room, suggested from
 /// geometry and colour (data/block_choice.h) or drawn at random; or the given block ids of that
@@ -113,6 +114,9 @@ struct SupportOptions {
   /// The support file as the caller already read it, with its points' rows in `scan`
   /// (segment reads it once for the blocks, the descriptor head and the score); null: read here.
   const SupportScan* read = nullptr;
+  /// Another scan's support whose blocks are suggested: the two scans' descriptors, computed here
+  /// for support_type_weight (infer/site_head.h), kept for the descriptor head; null: not kept.
+  SiteDescriptors* descriptors = nullptr;
 };
 BlockSet load_support(const SupportOptions& options, const Checkpoint& model);
 

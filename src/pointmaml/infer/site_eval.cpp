@@ -177,18 +177,22 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   SegmentHead head;
   head.weight = weight;
   std::vector<float> support_descriptors;
-  if (weight > 0 && support_in != nullptr) {  // another scan: its own descriptors where they carry
-    head.scan_descriptors = point_descriptors(target, {bo.block_size, 0});
-    std::vector<float> other = point_descriptors(support, {bo.block_size, 0});
-    res.head_on_scan = !descriptors_carry(other, head.scan_descriptors, &res.separability);
-    if (!res.head_on_scan) support_descriptors = std::move(other);
+  if (support_in != nullptr) {  // another scan: its own descriptors where they carry
+    SiteDescriptors d;
+    std::string why;
+    PM_CHECK(describe_site(target, support, bo.block_size, 0, d, &why), "site evaluation: ", why);
+    res.separability = d.separability;
+    res.head_on_scan = weight > 0 && d.separability >= kDescriptorsCarry;
+    if (weight > 0) head.scan_descriptors = std::move(d.scan);
+    if (weight > 0 && !res.head_on_scan) support_descriptors = std::move(d.support);
   } else if (weight > 0) {
     std::vector<float> all = point_descriptors(target_in, {bo.block_size, 0});
     support_descriptors = self_support ? all : rows_of(all, black);
     head.scan_descriptors = self_support ? std::move(all) : rows_of(all, white);
   }
-  // A support cut from the scored scan covers its point types (data/block_choice.h).
-  const double type_weight = support_in == nullptr ? kTypeCoverageWeight : 0.0;
+  // A support cut from the scored scan, or another scan whose descriptors are like its own, covers
+  // its point types (data/block_choice.h, infer/site_head.h support_type_weight).
+  const double type_weight = support_type_weight(support_in == nullptr, res.separability);
   SiteEvalRow rows[4];
   const char* const kinds[4][2] = {
       {"prior", "suggest"}, {"prior", "random"}, {"scratch", "suggest"}, {"scratch", "random"}};

@@ -135,9 +135,37 @@ std::vector<uint8_t> user_labelled(const Room& scan, const BlockSet& support, co
   return mask;
 }
 
+double support_type_weight(bool own, double separability) {
+  return own || (separability >= 0 && separability < kTypesCarry) ? kTypeCoverageWeight : 0.0;
+}
+
+bool describe_site(const Room& scan, const Room& support, double block_size, int threads, SiteDescriptors& d,
+                   std::string* why) {
+  if (d.block_size == block_size && !d.scan.empty() && (support.size() == 0 || !d.support.empty())) return true;
+  const int64_t described = scan.size() + support.size();
+  const double need = kDescriptorBytesPerPoint * static_cast<double>(described);
+  const double have = available_memory_bytes();
+  if (have > 0 && need > have / 2) {
+    if (why)
+      *why = fmt::format("its descriptors of {} points would need {:.2f} GB, more than half of the {:.2f} GB available",
+                         described, need / 1e9, have / 1e9);
+    return false;
+  }
+  const DescriptorOptions o{block_size, threads};
+  d.block_size = block_size;
+  d.scan = point_descriptors(scan, o);
+  d.support.clear();
+  d.separability = -1;
+  if (support.size() > 0) {
+    d.support = point_descriptors(support, o);
+    descriptors_carry(d.support, d.scan, &d.separability);
+  }
+  return true;
+}
+
 SegmentHead segment_head(const Room& scan, const Room& support, const std::vector<int64_t>& at, const BlockSet& blocks,
                          const std::vector<std::string>& head_classes, double requested, double block_size, int threads,
-                         uint64_t seed) {
+                         uint64_t seed, SiteDescriptors* described) {
   SegmentHead out;
   if (requested == 0) return out;
   PM_CHECK(at.size() == static_cast<size_t>(support.size()), "descriptor head: expected the support's same_points");
@@ -145,30 +173,25 @@ SegmentHead segment_head(const Room& scan, const Room& support, const std::vecto
   const bool from_scan = support_is_the_scans(at);
   out.weight = head_weight_for(requested);
   // The descriptors of the scan (and of another scan's support) before the segmentation's own memory.
-  const int64_t described = scan.size() + (from_scan ? 0 : support.size());
-  const double need = kDescriptorBytesPerPoint * static_cast<double>(described);
-  const double have = available_memory_bytes();
-  if (have > 0 && need > have / 2) {
+  SiteDescriptors local;
+  SiteDescriptors& d = described != nullptr ? *described : local;
+  std::string why;
+  static const Room kNone;
+  if (!describe_site(scan, from_scan ? kNone : support, block_size, threads, d, &why)) {
     out.weight = 0;
-    out.line = fmt::format(
-        "descriptor head: off (its descriptors of {} points would need {:.2f} GB, more than half of the {:.2f} GB "
-        "available); --head-weight 0 to say so, or segment the scan in parts",
-        described, need / 1e9, have / 1e9);
+    out.line = fmt::format("descriptor head: off ({}); --head-weight 0 to say so, or segment the scan in parts", why);
     return out;
   }
-  const DescriptorOptions d{block_size, threads};
-  out.scan_descriptors = point_descriptors(scan, d);
-  if (!from_scan && support.size() > 0) {  // another scan: its descriptors, where they carry
-    const std::vector<float> support_descriptors = point_descriptors(support, d);
-    if (descriptors_carry(support_descriptors, out.scan_descriptors, &out.separability)) {
-      out.head = train_site_head(support, support_descriptors, blocks, head_classes, seed);
-      out.line = fmt::format(
-          "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on the support blocks' "
-          "points (another scan, whose descriptors are like this scan's: a logistic regression tells the two apart "
-          "at {:.0f}% balanced accuracy, under {:.0f}%), fused at weight {:g}",
-          kDescriptorDim, block_size, 100 * out.separability, 100 * kDescriptorsCarry, out.weight);
-      return out;
-    }
+  out.scan_descriptors = std::move(d.scan);
+  out.separability = from_scan ? -1 : d.separability;
+  if (!from_scan && support.size() > 0 && d.separability < kDescriptorsCarry) {  // another scan whose descriptors carry
+    out.head = train_site_head(support, d.support, blocks, head_classes, seed);
+    out.line = fmt::format(
+        "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on the support blocks' "
+        "points (another scan, whose descriptors are like this scan's: a logistic regression tells the two apart "
+        "at {:.0f}% balanced accuracy, under {:.0f}%), fused at weight {:g}",
+        kDescriptorDim, block_size, 100 * d.separability, 100 * kDescriptorsCarry, out.weight);
+    return out;
   }
   if (!from_scan) {  // trained on this scan's confident points (segment_with_head)
     out.on_scan = true;

@@ -85,6 +85,34 @@ constexpr double kDescriptorsCarry = 0.95;
 bool descriptors_carry(const std::vector<float>& support_descriptors, const std::vector<float>& scan_descriptors,
                        double* separability = nullptr);
 
+/// Another scan's support whose descriptors are told from the scan's at a balanced accuracy under
+/// this is a stand-in for the scan's own points when its blocks are suggested: they cover its point
+/// types as a support of the scan's own does (data/block_choice.h type_weight). Measured
+/// 2026-12-25 (README "Real scans"): Oakland's tile pairs (0.61–0.67) gained on every pair, 38.1 →
+/// 43.9 mIoU; the forest plots (0.90) lost (a plot's clutter blocks, a class the other plot lacks:
+/// 79.5 → 50.0).
+constexpr double kTypesCarry = 0.8;
+
+/// The weight of point-type coverage in the choice of a support's blocks: kTypeCoverageWeight for a
+/// support of the scan's own points (`own`) or another scan whose `separability` (≥ 0: measured)
+/// is under kTypesCarry, else 0 (typical blocks only).
+double support_type_weight(bool own, double separability);
+
+/// The point descriptors of a scan and of another scan's support at one block side, and how well
+/// a logistic regression tells the two apart: computed once for the choice of the support's blocks
+/// and for the head.
+struct SiteDescriptors {
+  double block_size = 0;             // the side they are at (0: none yet)
+  std::vector<float> scan, support;  // [N, kDescriptorDim]; support: another scan's (else empty)
+  double separability = -1;          // descriptor_separability of the two, else -1
+};
+
+/// Fills `d` with the descriptors of `scan` and of `support` (none for an empty one) at
+/// `block_size` and their separability, unless it already holds them at that side. False (d
+/// untouched, `why` says so) when they would need more than half of the available memory.
+bool describe_site(const Room& scan, const Room& support, double block_size, int threads, SiteDescriptors& d,
+                   std::string* why = nullptr);
+
 /// The head of `segment --support` (and pointmaml.segment): `support` is the labelled scan the
 /// support blocks were cut from (their point_index rows are its rows), `at` its same_points in the
 /// scan. When the support's points are the scan's own (support_is_the_scans) the head is trained
@@ -102,9 +130,11 @@ struct SegmentHead {
   double separability = -1;             // another scan's support: descriptors_carry's measure (else -1)
   std::string line;
 };
+/// `described` (optional): the descriptors load_support computed for the choice of the blocks
+/// (SupportOptions::descriptors), reused and then moved from.
 SegmentHead segment_head(const Room& scan, const Room& support, const std::vector<int64_t>& at, const BlockSet& blocks,
                          const std::vector<std::string>& head_classes, double requested, double block_size, int threads,
-                         uint64_t seed);
+                         uint64_t seed, SiteDescriptors* described = nullptr);
 
 /// The head trained on a scan's own points: those of `first` (the adapted network's labels, head
 /// indices 0..classes-1) kept by self-training's rule (infer/self_train.h confident_mask: confidence
