@@ -201,3 +201,59 @@ TEST(RealScan, OaklandTilesShareTheirDescriptorsWhereTabletopScenesDoNot) {
       separability, 100 * cm.miou(), 100 * constant.miou(), apart);
   EXPECT_GT(cm.miou(), constant.miou() + 0.15);
 }
+
+// The real effect of covering another tile's point types (infer/site_head.h kTypesCarry): Oakland's
+// tile 3 and tile 4 are told apart at about 61%, so tile 3's suggested blocks for tile 4 cover its
+// kinds of point as tile 4's own would. Its 5 typical blocks held ground, facade and cars but no
+// tree (tile 4 is 29% vegetation); the type-covering ones hold vegetation, and a head trained on
+// them alone labels tile 4 better (site-eval's default path: 26.1 → 36.5 mIoU, README "Real scans").
+TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
+  PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
+  const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");
+  const auto tile = [&](int t) {
+    CloudReadOptions r;
+    r.format = CloudFormat::kText;
+    r.label_column = 3;
+    Room room = read_cloud(oak + "/oakland_part2_" + std::to_string(t) + ".xyz_label_conf", r);
+    apply_class_map(room, classes);
+    room.class_names = classes.names();
+    return room;
+  };
+  const Room scan = tile(4);
+  SupportScan s;
+  s.room = tile(3);
+  s.at = same_points(s.room, scan);
+  Checkpoint prior;  // the demo prior's blocks: 1024 points, 1 m (grown to 2 m on these tiles)
+  prior.features = {{"points", 1024}, {"block_size", 1.0}};
+  const auto picked = [&](const Room* for_scan, SiteDescriptors* d) {
+    SupportOptions o;
+    o.path = "tile3";
+    o.scan = for_scan;
+    o.read = &s;
+    o.descriptors = d;
+    return load_support(o, prior);
+  };
+  SiteDescriptors d;
+  const BlockSet typed = picked(&scan, &d), typical = picked(nullptr, nullptr);
+  ASSERT_GE(d.separability, 0);
+  EXPECT_LT(d.separability, kTypesCarry);
+  const auto holds = [](const BlockSet& b, int c) { return std::count(b.label.begin(), b.label.end(), c) > 0; };
+  const int vegetation = 1;
+  EXPECT_FALSE(holds(typical, vegetation));
+  EXPECT_TRUE(holds(typed, vegetation));
+  const auto head_miou = [&](const BlockSet& blocks) {
+    const DescriptorClassifier head = train_site_head(s.room, d.support, blocks, classes.names(), 0);
+    ConfusionMatrix cm(classes.num_classes());
+    std::vector<float> p(static_cast<size_t>(classes.num_classes()));
+    for (int64_t i = 0; i < scan.size(); ++i) {
+      head.probabilities(d.scan.data() + i * kDescriptorDim, p.data());
+      cm.add(std::max_element(p.begin(), p.end()) - p.begin(), scan.label[static_cast<size_t>(i)]);
+    }
+    return cm.miou();
+  };
+  const double with_types = head_miou(typed), without = head_miou(typical);
+  std::printf("tile 4 from tile 3 (told apart at %.3f): the head alone %.1f%% mIoU on typical blocks, %.1f%% on "
+              "type-covering ones\n",
+              d.separability, 100 * without, 100 * with_types);
+  EXPECT_GT(with_types, without + 0.05);
+}
