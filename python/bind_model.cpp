@@ -63,7 +63,7 @@ struct Plan {
   BlockSet blocks;
   Checkpoint model;
   AdaptOptions adapt;
-  SupportScan read;  // with a scan: the support file read once (blocks, descriptor head, score)
+  SupportScan read;           // with a scan: the support file read once (blocks, descriptor head, score)
   SiteDescriptors described;  // another scan's support: for its blocks' choice and the head
 };
 

@@ -252,8 +252,9 @@ TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
     return cm.miou();
   };
   const double with_types = head_miou(typed), without = head_miou(typical);
-  std::printf("tile 4 from tile 3 (told apart at %.3f): the head alone %.1f%% mIoU on typical blocks, %.1f%% on "
-              "type-covering ones\n",
-              d.separability, 100 * without, 100 * with_types);
+  std::printf(
+      "tile 4 from tile 3 (told apart at %.3f): the head alone %.1f%% mIoU on typical blocks, %.1f%% on "
+      "type-covering ones\n",
+      d.separability, 100 * without, 100 * with_types);
   EXPECT_GT(with_types, without + 0.05);
 }

@@ -274,8 +274,8 @@ TEST(SiteHead, AnotherScanLikeTheScanIsChosenAsTheScansOwn) {
   EXPECT_EQ(support_type_weight(false, -1), 0.0);
   // The head takes the kept descriptors as they are: told that they do not carry, it says so.
   d.separability = kDescriptorsCarry;
-  const SegmentHead h = segment_head(scan, alike, same_points(alike, scan), chosen, {"table", "floor"},
-                                     kHeadWeightAuto, chosen.block_size, 1, 0, &d);
+  const SegmentHead h = segment_head(scan, alike, same_points(alike, scan), chosen, {"table", "floor"}, kHeadWeightAuto,
+                                     chosen.block_size, 1, 0, &d);
   EXPECT_TRUE(h.on_scan);
   EXPECT_EQ(h.separability, kDescriptorsCarry);
   EXPECT_EQ(h.scan_descriptors.size(), static_cast<size_t>(scan.size()) * kDescriptorDim);

@@ -273,12 +273,13 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
   }
   const double type_weight = support_type_weight(scans_own, separability);
   if (separability >= 0)
-    log::info("{}: another scan, whose descriptors a logistic regression tells from the scan's at {:.0f}% balanced "
-              "accuracy: {}",
-              p, 100 * separability,
-              type_weight > 0 ? fmt::format("under {:.0f}%, its blocks cover its kinds of point as the scan's own would",
-                                            100 * kTypesCarry)
-                              : std::string("its typical blocks"));
+    log::info(
+        "{}: another scan, whose descriptors a logistic regression tells from the scan's at {:.0f}% balanced "
+        "accuracy: {}",
+        p, 100 * separability,
+        type_weight > 0 ? fmt::format("under {:.0f}%, its blocks cover its kinds of point as the scan's own would",
+                                      100 * kTypesCarry)
+                        : std::string("its typical blocks"));
   if (!painted) return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick, type_weight);
   // Every block of the scan's grid whose points are painted (labels below the classes' count), a
   // tenth of them at least: a painted point on a block's edge also lies in its neighbour.
