@@ -328,28 +328,39 @@ void write_npy_cloud(const std::string& path, const Room& room, BackgroundCommit
   const int cols = room.has_label() ? 7 : room.has_rgb() ? 6 : 3;
   if (room.has_label() && !room.has_rgb())
     log::warn("{}: the cloud has labels but no colour; written as [P,7] with rgb 0", path);
-  const std::string header = make_header("<f4", {n, cols});
+  const bool rgb = room.has_rgb();
+  // Every value of a row is written (rgb 0 where the cloud has none).
+  write_npy_rows(
+      path, n, cols,
+      [&](int64_t first, int64_t count, float* out) {
+        for (int64_t i = first; i < first + count; ++i) {
+          float* row = out + (i - first) * cols;
+          const size_t k = static_cast<size_t>(i);
+          row[0] = room.xyz[3 * k];
+          row[1] = room.xyz[3 * k + 1];
+          row[2] = room.xyz[3 * k + 2];
+          if (cols >= 6)
+            for (int c = 0; c < 3; ++c) row[3 + c] = rgb ? room.rgb[3 * k + static_cast<size_t>(c)] : 0.0f;
+          if (cols == 7) row[6] = static_cast<float>(room.label[k]);
+        }
+      },
+      commits);
+}
+
+void write_npy_rows(const std::string& path, int64_t rows, int cols,
+                    const std::function<void(int64_t, int64_t, float*)>& fill, BackgroundCommits* commits) {
+  PM_CHECK(rows >= 0 && cols > 0, path, ": expected a [rows, cols] array, got [", rows, ", ", cols, "]");
+  const std::string header = make_header("<f4", {rows, cols});
   const auto write = [&](std::ostream& out) {
     out.write(header.data(), static_cast<std::streamsize>(header.size()));
-    // Interleaved in slices, so that a 10^7-point room needs no second copy in memory.
+    // In slices, so that a 10^7-point room needs no second copy in memory; fill writes every
+    // value of a slice, so it is not cleared first.
     const int64_t kSlice = 1 << 16;
-    // Every value of a row is written below (rgb 0 where the cloud has none), so the slice is not
-    // cleared first.
-    std::vector<float> buf(static_cast<size_t>(std::min(n, kSlice) * cols));
-    for (int64_t b = 0; b < n; b += kSlice) {
-      const int64_t e = std::min(n, b + kSlice);
-      buf.resize(static_cast<size_t>((e - b) * cols));
-      for (int64_t i = b; i < e; ++i) {
-        float* row = buf.data() + (i - b) * cols;
-        const size_t k = static_cast<size_t>(i);
-        row[0] = room.xyz[3 * k];
-        row[1] = room.xyz[3 * k + 1];
-        row[2] = room.xyz[3 * k + 2];
-        if (cols >= 6)
-          for (int c = 0; c < 3; ++c) row[3 + c] = room.has_rgb() ? room.rgb[3 * k + static_cast<size_t>(c)] : 0.0f;
-        if (cols == 7) row[6] = static_cast<float>(room.label[k]);
-      }
-      out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
+    std::vector<float> buf(static_cast<size_t>(std::min(rows, kSlice) * cols));
+    for (int64_t b = 0; b < rows; b += kSlice) {
+      const int64_t count = std::min(rows - b, kSlice);
+      fill(b, count, buf.data());
+      out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(count * cols * sizeof(float)));
     }
   };
   if (commits != nullptr)

@@ -2,6 +2,7 @@
 // NumPy .npy files (format versions 1.0, 2.0, 3.0; C order; little-endian numeric dtypes), and
 // point clouds stored in them: PointNet's [P,7] `x y z r g b label` rooms, [P,6] or [P,3].
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -47,5 +48,11 @@ Room read_npy_cloud(const std::string& path, NpyCloudReport* report = nullptr);
 /// (a labelled room without colour is written [P,7] with rgb 0, and a warning). Atomic; with
 /// `commits`, flushed to disk and moved into place by its committer thread.
 void write_npy_cloud(const std::string& path, const Room& room, BackgroundCommits* commits = nullptr);
+
+/// Writes a float32 [rows, cols] .npy as write_npy_cloud does (atomic; `commits` as there), its
+/// rows made slice by slice: fill(first, count, out) writes rows first..first+count-1 into out
+/// ([count, cols], every value), so that no copy of the whole array is held.
+void write_npy_rows(const std::string& path, int64_t rows, int cols,
+                    const std::function<void(int64_t, int64_t, float*)>& fill, BackgroundCommits* commits = nullptr);
 
 }  // namespace pointmaml

@@ -95,17 +95,38 @@ RoomResult prepare_room(const S3disRoomEntry& e, const std::string& out_dir, con
     }
   }
   S3disReadReport report;
-  Room room = read_s3dis_room(e, classes, &report);
+  // The annotation files' numbers go straight into the .npy rows (no Room in between: its
+  // vectors cost a clearing, page faults and a pass of their own, 5-10% of `prepare`).
+  const S3disRoomTables room = read_s3dis_tables(e, classes, &report);
   // PointNet's collect_indoor3d_data: the room's minimum corner becomes the origin.
   float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
                  std::numeric_limits<float>::max()};
-  const int64_t n = room.size();
-  for (int64_t i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], room.xyz[static_cast<size_t>(3 * i + c)]);
-  for (int64_t i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c) room.xyz[static_cast<size_t>(3 * i + c)] -= lo[c];
-  write_npy_cloud(file, room, &commits);
-  res.entry = entry_for(e, n, histogram(room.label, classes.num_classes(), file));
+  std::vector<int64_t> hist(static_cast<size_t>(classes.num_classes()), 0);
+  std::vector<int64_t> first_row;  // per table: its first row in the room
+  for (size_t k = 0; k < room.tables.size(); ++k) {
+    const NumericTable& t = room.tables[k];
+    first_row.push_back(k == 0 ? 0 : first_row.back() + room.tables[k - 1].rows);
+    for (int64_t i = 0; i < t.rows; ++i)
+      for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], t.values[static_cast<size_t>(6 * i + c)]);
+    hist[static_cast<size_t>(room.labels[k])] += t.rows;
+  }
+  const int64_t n = room.total;
+  write_npy_rows(
+      file, n, 7,
+      [&](int64_t first, int64_t count, float* out) {
+        // The table holding row `first`, then row by row across the tables' ends.
+        size_t k =
+            static_cast<size_t>(std::upper_bound(first_row.begin(), first_row.end(), first) - first_row.begin()) - 1;
+        for (int64_t i = first; i < first + count; ++i, out += 7) {
+          while (i - first_row[k] >= room.tables[k].rows) ++k;
+          const float* v = room.tables[k].values.data() + 6 * (i - first_row[k]);
+          for (int c = 0; c < 3; ++c) out[c] = v[c] - lo[c];
+          for (int c = 0; c < 3; ++c) out[3 + c] = s3dis_channel(v[3 + c]);
+          out[6] = static_cast<float>(room.labels[k]);
+        }
+      },
+      &commits);
+  res.entry = entry_for(e, n, hist);
   res.entry["offset"] = {lo[0], lo[1], lo[2]};
   res.entry["warnings"] = report.warnings;
   res.entry["warning_counts"] = report.counts;

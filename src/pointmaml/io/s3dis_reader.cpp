@@ -212,18 +212,12 @@ std::vector<AnnotationFile> choose_annotation_files(const fs::path& ann, std::ve
 }
 
 // Each annotation file's points (x y z r g b) and its class index.
-struct AnnotationTables {
-  std::vector<NumericTable> tables;
-  std::vector<int> labels;
-  int64_t total = 0;  // rows over all tables
-};
-
-AnnotationTables read_annotation_files(const std::vector<AnnotationFile>& chosen, const ClassMap& classes,
-                                       S3disReadReport& r) {
+S3disRoomTables read_annotation_files(const std::vector<AnnotationFile>& chosen, const ClassMap& classes,
+                                      S3disReadReport& r) {
   TextParseOptions opt;
   opt.columns = 6;
   opt.ranges = {{3, 0, 255}, {4, 0, 255}, {5, 0, 255}};
-  AnnotationTables out;
+  S3disRoomTables out;
   std::set<std::string> unknown_seen;
   for (const auto& f : chosen) {
     bool unknown = false;
@@ -250,7 +244,7 @@ AnnotationTables read_annotation_files(const std::vector<AnnotationFile>& chosen
 }
 
 // The tables' rows as one room, each labelled with its file's class; the tables are released.
-Room room_of(const std::string& name, AnnotationTables& a) {
+Room room_of(const std::string& name, S3disRoomTables& a) {
   Room room;
   room.name = name;
   room.xyz.resize(static_cast<size_t>(a.total) * 3);
@@ -264,7 +258,7 @@ Room room_of(const std::string& name, AnnotationTables& a) {
       room.xyz[3 * at] = row[0];
       room.xyz[3 * at + 1] = row[1];
       room.xyz[3 * at + 2] = row[2];
-      for (int c = 0; c < 3; ++c) room.rgb[3 * at + static_cast<size_t>(c)] = static_cast<uint8_t>(row[3 + c] + 0.5f);
+      for (int c = 0; c < 3; ++c) room.rgb[3 * at + static_cast<size_t>(c)] = s3dis_channel(row[3 + c]);
       room.label[at] = a.labels[k];
     }
     t = NumericTable();  // release as we go: rooms reach 10^7 points
@@ -274,7 +268,7 @@ Room room_of(const std::string& name, AnnotationTables& a) {
 
 }  // namespace
 
-Room read_s3dis_room(const S3disRoomEntry& entry, const ClassMap& classes, S3disReadReport* report) {
+S3disRoomTables read_s3dis_tables(const S3disRoomEntry& entry, const ClassMap& classes, S3disReadReport* report) {
   S3disReadReport r;
   const fs::path ann = fs::path(entry.dir) / "Annotations";
   std::error_code ec;
@@ -282,12 +276,16 @@ Room read_s3dis_room(const S3disRoomEntry& entry, const ClassMap& classes, S3dis
            ": expected the room's Annotations folder of <class>_<i>.txt files, got ",
            fs::exists(ann, ec) ? "a file" : "nothing");
   const std::vector<AnnotationFile> chosen = choose_annotation_files(ann, list_annotation_files(ann, r), r);
-  AnnotationTables tables = read_annotation_files(chosen, classes, r);
-  Room room = room_of(entry.name(), tables);
+  S3disRoomTables tables = read_annotation_files(chosen, classes, r);
   r.points = tables.total;
   r.files = static_cast<int64_t>(chosen.size());
   if (report) report->add(r);
-  return room;
+  return tables;
+}
+
+Room read_s3dis_room(const S3disRoomEntry& entry, const ClassMap& classes, S3disReadReport* report) {
+  S3disRoomTables tables = read_s3dis_tables(entry, classes, report);
+  return room_of(entry.name(), tables);
 }
 
 }  // namespace pointmaml

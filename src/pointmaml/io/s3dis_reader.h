@@ -9,6 +9,7 @@
 
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/room.h"
+#include "pointmaml/io/text_parse.h"
 
 namespace pointmaml {
 
@@ -44,5 +45,19 @@ struct S3disReadReport {
 // returns xyz: [P,3] float32 metres, rgb: [P,3] uint8, label: [P] class index
 Room read_s3dis_room(const S3disRoomEntry& entry, const ClassMap& classes = ClassMap(),
                      S3disReadReport* report = nullptr);
+
+/// The room as read_s3dis_room reads it, before it is assembled: each annotation file's
+/// [rows, 6] numbers (x y z r g b, rgb checked in 0..255) and its class index, in the room's
+/// point order; `prepare` writes its .npy straight from them.
+struct S3disRoomTables {
+  std::vector<NumericTable> tables;
+  std::vector<int> labels;  // per table
+  int64_t total = 0;        // rows over all tables
+};
+S3disRoomTables read_s3dis_tables(const S3disRoomEntry& entry, const ClassMap& classes = ClassMap(),
+                                  S3disReadReport* report = nullptr);
+
+/// A room's colour value as read (0..255, checked) as the uint8 the room stores: rounded.
+inline uint8_t s3dis_channel(float v) { return static_cast<uint8_t>(v + 0.5f); }
 
 }  // namespace pointmaml
