@@ -247,6 +247,23 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
   EXPECT_NEAR(codes_summary["metrics"]["miou"].get<double>(), fs_summary["metrics"]["miou"].get<double>(), 0.1);
   EXPECT_NE(sh("segment --model site/best.ckpt --input forest.xyz_codes --points 128 --out seg_codes2", &out), 0);
   EXPECT_NE(out.find("--format text"), std::string::npos) << out;
+  // The text file as its own support: read as the scan is (its extension says nothing), its codes
+  // through the same class map, so the head learns ground / tree / clutter and the support blocks'
+  // points (the scan's own) are not scored.
+  ASSERT_EQ(sh("segment --model site/best.ckpt --input forest.xyz_codes --format text --label-column 3 --class-map "
+               "forest_codes.classes --support forest.xyz_codes --shots 2 --steps 1 --points 128 --no-render "
+               "--out seg_codes_self",
+               &out),
+            0)
+      << out;
+  const Json self_summary = load_json(path("seg_codes_self/forest.summary.json"));
+  EXPECT_EQ(self_summary["head_classes"], Json({"ground", "tree", "clutter"})) << self_summary.dump();
+  EXPECT_GT(self_summary["support_points_not_scored"].get<int64_t>(), 0) << self_summary.dump();
+  EXPECT_NE(sh("segment --model site/best.ckpt --input forest.xyz_codes --format text --label-column 3 --support "
+               "forest.xyz_codes --support-format ply --points 128 --no-render --out seg_codes_bad",
+               &out),
+            0);
+  EXPECT_NE(out.find("forest.xyz_codes"), std::string::npos) << out;
   // A scan in a camera's frame (the room turned 50° about x): the model sees it levelled, the support
   // cut from it is levelled the same way (its blocks' points are left out of the score), and every
   // output keeps the file's coordinates; --up z keeps the file's frame.

@@ -25,10 +25,11 @@ void run(const Opts& o) {
   cli::SupportFlags flags = o.support;
   Room scan;
   SupportScan read;
+  flags.support.reading = cli::support_reading(flags, {}, "");
   if (!o.scan.empty()) {
     scan = read_cloud(o.scan);
     const Levelling levelling = level_scan(scan, flags.up_axis(), o.scan);
-    read = support_scan(flags.support.path, scan, levelling, flags.up_axis());
+    read = support_scan(flags.support.path, scan, levelling, flags.up_axis(), flags.support.reading);
     flags.support.scan = &scan;
     flags.support.read = &read;
   }

@@ -190,7 +190,8 @@ void run(Opts o) {
   PM_CHECK(!o.support.scratch || !support_path.empty(),
            "segment --scratch: expected --support (the blocks to train on)");
   // The support file, read once: for its blocks, the descriptor head and the score.
-  const SupportScan sscan = support_scan(support_path, room, levelling, up);
+  o.support.support.reading = cli::support_reading(o.support, o.read, o.class_map);
+  const SupportScan sscan = support_scan(support_path, room, levelling, up, o.support.support.reading);
   std::optional<cli::SupportPlan> plan;
   SiteDescriptors described;  // another scan's support: for its blocks' choice and the head
   if (!support_path.empty()) {

@@ -5,6 +5,7 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/infer/site_adapt.h"  // (a tensor command: the torch-free CLI leaves this file out)
+#include "pointmaml/io/cloud_io.h"
 
 namespace pointmaml::cli {
 
@@ -45,6 +46,33 @@ void SupportFlags::add(CLI::App& app, SupportCommand command) {
   app.add_option("--seed", support.seed, "seed for the support choice, a new head and --scratch's weights")
       ->capture_default_str();
   app.add_option("--up", up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
+  app.add_option("--support-format", support_format,
+                 "the --support file's format when its extension does not say (auto: the scan's --format; npy ply "
+                 "pcd text bin las e57)")
+      ->capture_default_str();
+  app.add_option("--support-label-column", support_label_column,
+                 "a text --support file's 0-based label column (default: the scan's --label-column); its label "
+                 "values go through the scan's --class-map")
+      ->capture_default_str();
+}
+
+SupportRead support_reading(const SupportFlags& f, const CloudReadOptions& scan, const std::string& class_map) {
+  SupportRead how;
+  const std::string& path = f.support.path;
+  if (path.empty() || (path.size() > 3 && path.substr(path.size() - 3) == ".h5")) return how;
+  how.cloud.format = parse_cloud_format(f.support_format);
+  if (how.cloud.format == CloudFormat::kAuto) {
+    try {
+      how.cloud.format = cloud_format_of(path);
+    } catch (const Error&) {
+      how.cloud.format = scan.format;  // auto too: read_cloud names the extensions it knows
+    }
+  }
+  if (how.cloud.format == CloudFormat::kText) {
+    how.cloud.label_column = f.support_label_column >= 0 ? f.support_label_column : scan.label_column;
+    how.class_map = class_map;
+  }
+  return how;
 }
 
 SupportPlan plan_support(const SupportFlags& f, const Checkpoint& prior, const at::Device& device) {

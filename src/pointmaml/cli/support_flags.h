@@ -18,11 +18,13 @@ struct SupportFlags {
   double lr = 0;           // 0: the recipe's
   std::string optimizer;   // "": the recipe's; sgd | adam
   bool head_only = false;
-  bool scratch = false;          // random weights of the same architecture instead of the prior
-  std::string pick = "suggest";  // suggest | random: how --shots blocks are taken from a labelled scan
-  std::string balance;           // "": the recipe's; on | off: class-balanced loss
-  SelfTrainOptions self_train;   // --self-train rounds on the unlabelled scan (segment only)
-  std::string up = "auto";       // --up: which way is up in the scan and the support (data/levelling.h)
+  bool scratch = false;                 // random weights of the same architecture instead of the prior
+  std::string pick = "suggest";         // suggest | random: how --shots blocks are taken from a labelled scan
+  std::string balance;                  // "": the recipe's; on | off: class-balanced loss
+  SelfTrainOptions self_train;          // --self-train rounds on the unlabelled scan (segment only)
+  std::string up = "auto";              // --up: which way is up in the scan and the support (data/levelling.h)
+  std::string support_format = "auto";  // --support-format (auto: its extension, else the scan's --format)
+  int support_label_column = -1;        // --support-label-column (-1: the scan's --label-column)
 
   UpAxis up_axis() const { return parse_up_axis(up); }
 
@@ -41,5 +43,10 @@ struct SupportPlan {
   std::string steps_why;
 };
 SupportPlan plan_support(const SupportFlags& flags, const Checkpoint& prior, const at::Device& device);
+
+/// How the --support file is read: as --support-format says, else as its extension says, else as
+/// the scan (`scan`: its --format); a text support takes --support-label-column, else the scan's
+/// label column, and the scan's class map (`class_map`: its codes are the scan's).
+SupportRead support_reading(const SupportFlags& flags, const CloudReadOptions& scan, const std::string& class_map);
 
 }  // namespace pointmaml::cli

@@ -237,9 +237,9 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
   // The support file, levelled as the scan when its points are the scan's (support_scan).
   SupportScan own;
   if (o.read == nullptr && o.scan != nullptr) {
-    own = support_scan(p, *o.scan, o.scan_levelling, o.up);
+    own = support_scan(p, *o.scan, o.scan_levelling, o.up, o.reading);
   } else if (o.read == nullptr) {
-    own.room = read_cloud(p);
+    own.room = read_support_file(p, o.reading);
     level_scan(own.room, o.up, p);
   }
   const Room& file = o.read != nullptr ? o.read->room : own.room;

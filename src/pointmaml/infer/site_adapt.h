@@ -9,15 +9,13 @@
 #include "pointmaml/data/blocks.h"
 #include "pointmaml/data/levelling.h"
 #include "pointmaml/infer/segmenter.h"
+#include "pointmaml/infer/site_head.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/room.h"
 #include "pointmaml/meta/adapt.h"
 #include "pointmaml/model/checkpoint.h"
 
 namespace pointmaml {
-
-struct SupportScan;      // infer/site_head.h
-struct SiteDescriptors;  // infer/site_head.h
 
 /// k blocks (non-overlapping grid, at least min_points points) of a labelled room, suggested from
 /// geometry and colour (data/block_choice.h) or drawn at random; or the given block ids of that
@@ -117,6 +115,9 @@ struct SupportOptions {
   /// Another scan's support whose blocks are suggested: the two scans' descriptors, computed here
   /// for support_type_weight (infer/site_head.h), kept for the descriptor head; null: not kept.
   SiteDescriptors* descriptors = nullptr;
+  /// How a support file (not .h5) is read: its format and a text file's label column, and the
+  /// class map its label values go through (a text file's codes; empty: none).
+  SupportRead reading;
 };
 BlockSet load_support(const SupportOptions& options, const Checkpoint& model);
 

@@ -95,10 +95,17 @@ bool support_is_a_part(const std::vector<int64_t>& at, const Room& scan) {
   return support_is_the_scans(at) && static_cast<double>(at.size()) < 0.9 * static_cast<double>(scan.size());
 }
 
-SupportScan support_scan(const std::string& path, const Room& scan, const Levelling& scan_levelling, UpAxis up) {
+Room read_support_file(const std::string& path, const SupportRead& how) {
+  Room room = read_cloud(path, how.cloud);
+  if (!how.class_map.empty()) apply_class_map(room, ClassMap::load(how.class_map));
+  return room;
+}
+
+SupportScan support_scan(const std::string& path, const Room& scan, const Levelling& scan_levelling, UpAxis up,
+                         const SupportRead& how) {
   SupportScan s;
   if (path.empty() || (path.size() > 3 && path.substr(path.size() - 3) == ".h5")) return s;
-  s.room = read_cloud(path);  // as load_support reads it: the support blocks index its rows
+  s.room = read_support_file(path, how);  // as load_support reads it: the support blocks index its rows
   s.at = level_as_scan(s.room, scan, scan_levelling, up, path);
   return s;
 }

@@ -12,6 +12,7 @@
 #include "pointmaml/data/block_set.h"
 #include "pointmaml/data/descriptor_classifier.h"
 #include "pointmaml/data/levelling.h"
+#include "pointmaml/io/cloud_io.h"
 #include "pointmaml/io/room.h"
 
 namespace pointmaml {
@@ -51,6 +52,16 @@ bool support_is_a_part(const std::vector<int64_t>& at, const Room& scan);
 /// (their count: ignored by the adaptation and the head); the support's class names.
 Room scan_with_support_labels(const Room& scan, const Room& support, const std::vector<int64_t>& at);
 
+/// How a support file is read (segment/adapt --support-format, --support-label-column, and a
+/// text support's --class-map).
+struct SupportRead {
+  CloudReadOptions cloud;
+  std::string class_map;  // applied after reading when not empty
+};
+
+/// Reads a support file as `how` says (levelling is the caller's).
+Room read_support_file(const std::string& path, const SupportRead& how);
+
 /// The support of `segment --support PATH` as a labelled scan (for the descriptor head and the
 /// scoring), and where its points are in the scan; empty for a block file (.h5) or no path. The
 /// scan was levelled by `scan_levelling` (data/levelling.h): a support of the scan's own points is
@@ -60,7 +71,8 @@ struct SupportScan {
   Room room;
   std::vector<int64_t> at;  // same_points(room, scan)
 };
-SupportScan support_scan(const std::string& path, const Room& scan, const Levelling& scan_levelling, UpAxis up);
+SupportScan support_scan(const std::string& path, const Room& scan, const Levelling& scan_levelling, UpAxis up,
+                         const SupportRead& how = {});
 /// support_scan's levelling of a support already read: turned by `scan_levelling` when its points
 /// are then the scan's, else levelled by its own plane (`up`; `what` names it in the log line).
 /// Returns same_points(support, scan) of the result.
