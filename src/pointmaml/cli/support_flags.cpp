@@ -46,13 +46,16 @@ void SupportFlags::add(CLI::App& app, SupportCommand command) {
   app.add_option("--seed", support.seed, "seed for the support choice, a new head and --scratch's weights")
       ->capture_default_str();
   app.add_option("--up", up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
+  const bool segment = command == SupportCommand::kSegment;
   app.add_option("--support-format", support_format,
-                 "the --support file's format when its extension does not say (auto: the scan's --format; npy ply "
-                 "pcd text bin las e57)")
+                 segment ? "the --support file's format when its extension does not say (auto: the scan's --format; "
+                           "npy ply pcd text bin las e57)"
+                         : "the --support file's format when its extension does not say (npy ply pcd text bin las e57)")
       ->capture_default_str();
   app.add_option("--support-label-column", support_label_column,
-                 "a text --support file's 0-based label column (default: the scan's --label-column); its label "
-                 "values go through the scan's --class-map")
+                 segment ? "a text --support file's 0-based label column (default: the scan's --label-column); its "
+                           "label values go through the scan's --class-map"
+                         : "a text --support file's 0-based label column (default: by its column count)")
       ->capture_default_str();
 }
 
