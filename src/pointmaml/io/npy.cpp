@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <memory>
 
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/check.h"
@@ -356,11 +357,11 @@ void write_npy_rows(const std::string& path, int64_t rows, int cols,
     // In slices, so that a 10^7-point room needs no second copy in memory; fill writes every
     // value of a slice, so it is not cleared first.
     const int64_t kSlice = 1 << 16;
-    std::vector<float> buf(static_cast<size_t>(std::min(rows, kSlice) * cols));
+    const std::unique_ptr<float[]> buf(new float[static_cast<size_t>(std::min(rows, kSlice) * cols)]);
     for (int64_t b = 0; b < rows; b += kSlice) {
       const int64_t count = std::min(rows - b, kSlice);
-      fill(b, count, buf.data());
-      out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(count * cols * sizeof(float)));
+      fill(b, count, buf.get());
+      out.write(reinterpret_cast<const char*>(buf.get()), static_cast<std::streamsize>(count * cols * sizeof(float)));
     }
   };
   if (commits != nullptr)
