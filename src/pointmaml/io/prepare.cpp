@@ -95,8 +95,8 @@ RoomResult prepare_room(const S3disRoomEntry& e, const std::string& out_dir, con
     }
   }
   S3disReadReport report;
-  // The annotation files' numbers go straight into the .npy rows (no Room in between: its
-  // vectors cost a clearing, page faults and a pass of their own, 5-10% of `prepare`).
+  // The annotation files' numbers go straight into the .npy rows: no Room in between, so one copy
+  // of the room less in memory (the speed measured level, README "Benchmarks").
   const S3disRoomTables room = read_s3dis_tables(e, classes, &report);
   // PointNet's collect_indoor3d_data: the room's minimum corner becomes the origin.
   float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
