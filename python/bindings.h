@@ -70,5 +70,6 @@ void bind_io(py::module_& m);
 void bind_data(py::module_& m);
 void bind_episodes(py::module_& m);
 void bind_model(py::module_& m);
+void bind_viz(py::module_& m);
 
 }  // namespace pointmaml::python

@@ -13,4 +13,5 @@ PYBIND11_MODULE(_pointmaml, m) {
   pointmaml::python::bind_data(m);
   pointmaml::python::bind_episodes(m);
   pointmaml::python::bind_model(m);
+  pointmaml::python::bind_viz(m);
 }
