@@ -101,7 +101,7 @@ bool descriptors_carry(const std::vector<float>& support_descriptors, const std:
 /// this is a stand-in for the scan's own points when its blocks are suggested: they cover its point
 /// types as a support of the scan's own does (data/block_choice.h type_weight). Measured
 /// 2026-12-25 (README "Real scans"): Oakland's tile pairs (0.61–0.67) gained on every pair, 38.1 →
-/// 43.9 mIoU; the forest plots (0.90) lost (a plot's clutter blocks, a class the other plot lacks:
+/// 44.0 mIoU (5 draws); the forest plots (0.90) lost (a plot's clutter blocks, a class the other plot lacks:
 /// 79.5 → 50.0).
 constexpr double kTypesCarry = 0.8;
 
