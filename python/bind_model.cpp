@@ -57,6 +57,7 @@ struct SupportArgs {
   const Room* scan = nullptr;  // segment: the scan (a support of its own points is cut from it)
   UpAxis up = UpAxis::kAuto;   // a support file is levelled so (data/levelling.h) unless it is the scan's
   Levelling scan_levelling;    // how `scan` was levelled: a support of its own points is turned the same way
+  SupportRead reading;         // how a support file is read (support_format, support_label_column, support_class_map)
 };
 
 struct Plan {
@@ -96,10 +97,11 @@ Plan plan_support(const SupportArgs& a, const Checkpoint& prior, const at::Devic
     so.block_size = a.block_size;
     so.scan = a.scan;
     so.up = a.up;
+    so.reading = a.reading;
   }
   py::gil_scoped_release free;
   if (!given && a.scan != nullptr) {
-    p.read = support_scan(so.path, *a.scan, a.scan_levelling, a.up);
+    p.read = support_scan(so.path, *a.scan, a.scan_levelling, a.up, so.reading);
     so.read = &p.read;
     so.descriptors = &p.described;
   }
@@ -394,7 +396,8 @@ void bind_model(py::module_& m) {
          int pseudo_blocks, uint64_t seed, const py::object& block_size, const py::object& stride,
          const py::object& points, int batch, const std::string& precision, double max_memory_gb,
          const std::string& features, const std::string& norm_stats, const py::object& label_shift,
-         const py::object& head_weight, int ensemble, const std::string& up, bool progress, const std::string& device) {
+         const py::object& head_weight, int ensemble, const std::string& up, bool progress, const std::string& device,
+         const std::string& support_format, int support_label_column, const std::string& support_class_map) {
         const at::Device dev = parse_device(device);
         Cloud storage;
         const Room& given = room_of(cloud, storage);
@@ -422,6 +425,9 @@ void bind_model(py::module_& m) {
           a.scan = &room;
           a.up = parse_up_axis(up);
           a.scan_levelling = levelling;
+          a.reading.cloud.format = parse_cloud_format(support_format);
+          a.reading.cloud.label_column = support_label_column;
+          a.reading.class_map = support_class_map;
           plan = plan_support(a, prior, dev);
         }
         SegmentOptions o = segment_options(prior, block_size, stride, points, batch, precision, max_memory_gb, features,
@@ -514,13 +520,16 @@ void bind_model(py::module_& m) {
       py::arg("max_memory_gb") = 0.0, py::arg("features") = "auto", py::arg("norm_stats") = "scan",
       py::arg("label_shift") = py::none(), py::arg("head_weight") = py::none(),
       py::arg("ensemble") = kEnsembleByDefault, py::arg("up") = "auto", py::arg("progress") = false,
-      py::arg("device") = "auto",
+      py::arg("device") = "auto", py::arg("support_format") = "auto", py::arg("support_label_column") = -1,
+      py::arg("support_class_map") = "",
       "`pointmaml segment`: optionally adapt on a support (as `adapt`), then label every point of the cloud (a Cloud "
       "or a path). Labels index `classes` (the scan's, else the support's, else S3DIS's 13), as NAME.labels.npy; "
       "`metrics` when the cloud has labels (support points of the scan itself left out). head_weight: 'auto' (None), "
       "or 0..1, as --head-weight. ensemble: networks adapted on the support from different seeds, their "
       "probabilities averaged, as --ensemble (1: one network). up: as --up (auto levels a tilted scan, a depth "
-      "camera's frame; z keeps the cloud's frame).");
+      "camera's frame; z keeps the cloud's frame). support_format, support_label_column, support_class_map: how a "
+      "support file is read (as read_cloud's format / label_column; a class map file its label values go through, "
+      "e.g. a text file's codes).");
 }
 
 }  // namespace pointmaml::python

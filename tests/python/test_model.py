@@ -77,6 +77,25 @@ class Segment(unittest.TestCase):
         got_on = pointmaml.segment(self.room, self.model, support=self.room, shots=2, steps=2, label_shift=True)
         np.testing.assert_array_equal(got_on.label, want_on)
 
+    def test_a_text_support_of_codes_reads_through_its_class_map(self):
+        # The scan's own points as a text file of codes (x y z r g b code, Oakland-like): read with
+        # support_format / support_label_column / support_class_map it is the same support as the scan.
+        cloud = pointmaml.read_cloud(self.room)
+        want = pointmaml.segment(self.room, self.model, support=self.room, shots=2, steps=2)
+        names = want.classes  # S3DIS's 13: the room's labels index them
+        text, classes = fixture.path("codes.support"), fixture.path("codes.classes")
+        with open(text, "w") as f:
+            for (x, y, z), (r, g, b), l in zip(cloud.xyz, cloud.rgb, cloud.label):
+                f.write(f"{x:.9g} {y:.9g} {z:.9g} {r} {g} {b} {1000 + l}\n")  # float32 to the bit
+        with open(classes, "w") as f:
+            f.write("classes " + " ".join(names) + "\n" + "".join(f"{1000 + i} {n}\n" for i, n in enumerate(names)))
+        got = pointmaml.segment(self.room, self.model, support=text, shots=2, steps=2, support_format="text",
+                                support_label_column=6, support_class_map=classes)
+        self.assertEqual(got.head_classes, want.head_classes)
+        np.testing.assert_array_equal(got.label, want.label)
+        with self.assertRaisesRegex(pointmaml.Error, "codes.support"):
+            pointmaml.segment(self.room, self.model, support=text, shots=2, steps=2)  # its extension says nothing
+
     def test_a_tilted_scan_is_levelled_as_the_cli_levels_it(self):
         # The room in a camera's frame (turned 50 degrees about x): `segment` and pointmaml.segment
         # level it (up="auto"), the support of its own points with it, and label it the same.
