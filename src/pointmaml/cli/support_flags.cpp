@@ -60,9 +60,8 @@ void SupportFlags::add(CLI::App& app, SupportCommand command) {
 }
 
 SupportRead support_reading(const SupportFlags& f, const CloudReadOptions& scan, const std::string& class_map) {
-  SupportRead how;
+  SupportRead how;  // unused for a block file (.h5) or no support
   const std::string& path = f.support.path;
-  if (path.empty() || (path.size() > 3 && path.substr(path.size() - 3) == ".h5")) return how;
   how.cloud.format = parse_cloud_format(f.support_format);
   if (how.cloud.format == CloudFormat::kAuto) {
     try {

@@ -165,7 +165,7 @@ bool describe_site(const Room& scan, const Room& support, double block_size, int
   d.separability = -1;
   if (support.size() > 0) {
     d.support = point_descriptors(support, o);
-    descriptors_carry(d.support, d.scan, &d.separability);
+    d.separability = descriptor_separability(d.support, d.scan, kDescriptorDim);
   }
   return true;
 }
