@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -92,6 +93,78 @@ TEST(TextParse, MatchesStrtofOnRandomFormatsAnyThreadCount) {
     int64_t mismatches = 0;
     for (size_t i = 0; i < ref.size(); ++i) mismatches += t.values[i] != ref[i];
     EXPECT_EQ(mismatches, 0) << "threads " << threads;
+  }
+}
+
+// S3DIS-shaped lines (the AVX2 path's form) among the forms and defects it must leave to the
+// portable path: both paths must give the same rows, bit for bit, and the same report.
+TEST(TextParse, Avx2PathAgreesWithThePortablePathBitForBit) {
+  if (!detail::text_parse_avx2_enabled()) GTEST_SKIP() << "this CPU has no AVX2: only the portable path runs";
+  Rng rng(5);
+  std::string text;
+  const std::vector<std::string> odd = {"-",   ".",      "-.",  "1.2.3",    "--1",      "1-2",
+                                        "+5",  "-.5",    "5.",  "1234567",  "12345678", "1e3",
+                                        "256", "-0.000", "0x1", "-123.456", "0.0000001"};
+  char buf[64];
+  for (int l = 0; l < 40000; ++l) {
+    const int kind = static_cast<int>(rng.uniform_int(40));
+    std::string line;
+    for (int c = 0; c < 6; ++c) {
+      if (c < 3)
+        std::snprintf(buf, sizeof buf, "%.*f", static_cast<int>(rng.uniform_int(4)), rng.uniform(-120, 120));
+      else
+        std::snprintf(buf, sizeof buf, "%d", static_cast<int>(rng.uniform_int(256)));
+      std::string field = buf;
+      if (kind == 0 && c == static_cast<int>(rng.uniform_int(6))) field = odd[rng.uniform_int(odd.size())];
+      line += (c ? (kind == 1 ? "  " : " ") : "") + field;
+    }
+    if (kind == 2) line += "\r";
+    if (kind == 3) line = line.substr(0, line.rfind(' '));  // 5 numbers
+    if (kind == 4) line += " 7";                            // 7 numbers
+    if (kind == 5) line = "";
+    text += line + "\n";
+  }
+  TextParseOptions o = quiet();
+  o.ranges = {{3, 0, 255}, {4, 0, 255}, {5, 0, 255}};
+  TextParseReport fast, portable;
+  const NumericTable a = parse(text, o, &fast);
+  const bool was = detail::allow_text_parse_avx2(false);
+  const NumericTable b = parse(text, o, &portable);
+  detail::allow_text_parse_avx2(was);
+  ASSERT_EQ(a.rows, b.rows);
+  EXPECT_GT(portable.skipped, 100);
+  for (size_t i = 0; i < static_cast<size_t>(a.rows * 6); ++i)
+    if (std::memcmp(&a.values[i], &b.values[i], sizeof(float)) != 0) {
+      ADD_FAILURE() << "row " << i / 6 << " column " << i % 6 << ": " << a.values[i] << " vs " << b.values[i];
+      break;
+    }
+  EXPECT_EQ(fast.lines, portable.lines);
+  EXPECT_EQ(fast.skipped, portable.skipped);
+  EXPECT_EQ(fast.warnings, portable.warnings);
+  // Clean lines only: the values strtof gives, to the bit (-0.0 included).
+  std::string s3dis;
+  std::vector<float> want;
+  for (int l = 0; l < 20000; ++l) {
+    for (int c = 0; c < 6; ++c) {
+      if (c < 3)
+        std::snprintf(buf, sizeof buf, "%.3f", rng.uniform(-99.9, 99.9));
+      else
+        std::snprintf(buf, sizeof buf, "%d", static_cast<int>(rng.uniform_int(256)));
+      want.push_back(std::strtof(buf, nullptr));
+      s3dis += (c ? " " : "") + std::string(buf);
+    }
+    s3dis += "\n";
+  }
+  const NumericTable t = parse(s3dis, o);
+  ASSERT_EQ(t.rows, 20000);
+  EXPECT_EQ(0, std::memcmp(t.values.data(), want.data(), want.size() * sizeof(float)));
+  // Negative zeros keep their sign on both paths, as strtof reads them.
+  for (const bool avx2 : {true, false}) {
+    const bool before = detail::allow_text_parse_avx2(avx2);
+    const NumericTable z = parse("-0 -0.000 -.0 1 2 3\n" + std::string(80, ' ') + "\n", o);  // 80: windowed
+    detail::allow_text_parse_avx2(before);
+    ASSERT_EQ(z.rows, 1);
+    for (int c = 0; c < 3; ++c) EXPECT_TRUE(std::signbit(z.at(0, c))) << "column " << c << " avx2 " << avx2;
   }
 }
 

@@ -9,8 +9,12 @@
 #include <emmintrin.h>
 #include <xmmintrin.h>
 #endif
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -35,6 +39,22 @@ void* allocate_large(size_t bytes) {
 }
 
 void free_large(void* p, size_t bytes) { ::munmap(p, bytes); }
+
+namespace {
+std::atomic<int> avx2_allowed{1};
+}
+
+bool text_parse_avx2_enabled() {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  static const bool cpu = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
+                          __builtin_cpu_supports("bmi2") && __builtin_cpu_supports("popcnt");
+  return cpu && avx2_allowed.load(std::memory_order_relaxed) != 0;
+#else
+  return false;
+#endif
+}
+
+bool allow_text_parse_avx2(bool allow) { return avx2_allowed.exchange(allow ? 1 : 0) != 0; }
 
 }  // namespace detail
 
@@ -458,8 +478,7 @@ struct Window {
         const uint64_t low = (uint64_t{1} << (8 * int_len)) - 1;
         const auto m = static_cast<int32_t>(
             swar_value((frac ? (x & low) | ((x >> 8) & ~low) : x) - 0x3030303030303030ULL, int_len + frac));
-        const int32_t sm = (m ^ -static_cast<int32_t>(neg)) + static_cast<int32_t>(neg);
-        out[i] = static_cast<float>(sm) / kPow10Float[frac];
+        out[i] = with_sign(static_cast<float>(m) / kPow10Float[frac], neg);  // "-0" is -0.0, as strtof reads it
       } else {
         uint64_t m = int_len ? swar_value(load_u64(at + ds) - 0x3030303030303030ULL, int_len) : 0;
         if (frac) m = m * kPow10Int[frac] + swar_value(load_u64(at + int_end + 1) - 0x3030303030303030ULL, frac);
@@ -512,6 +531,158 @@ inline int window_lines(const char* p, const char* end, int columns, const LineP
 }
 #endif
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define PM_TEXT_PARSE_AVX2 1
+#define PM_AVX2 __attribute__((target("avx2,bmi,bmi2,popcnt")))
+
+// Eight fields at a time with AVX2: each field's first 8 bytes in a 64-bit lane, converted in the
+// lanes (no per-field scalar chain); lines whose every field is at most 7 bytes of [-]digits[.digits]
+// (S3DIS's "-15.609 39.505 2.104 71 64 54"). Anything else goes to the paths above.
+
+// The low halves of the 64-bit lanes of v[0] then v[1], in order, as eight 32-bit lanes.
+PM_AVX2 inline __m256i low_halves(const __m256i (&v)[2]) {
+  const __m256i even = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+  return _mm256_permute2x128_si256(_mm256_permutevar8x32_epi32(v[0], even), _mm256_permutevar8x32_epi32(v[1], even),
+                                   0x20);
+}
+
+// The values of the fields whose 8-byte lanes are in a and b; false when a lane is no such field.
+PM_AVX2 inline bool convert_lanes(__m256i a, __m256i b, float* out) {
+  const __m256i ones = _mm256_set1_epi64x(-1);
+  const __m256i zero = _mm256_setzero_si256();
+  __m256i lanes[2] = {a, b};
+  __m256i value[2], frac[2], neg[2], bad = zero;
+  for (int h = 0; h < 2; ++h) {
+    __m256i x = lanes[h];
+    // A leading '-' becomes a leading '0' (the sign is put back at the end).
+    neg[h] = _mm256_cmpeq_epi64(_mm256_and_si256(x, _mm256_set1_epi64x(0xFF)), _mm256_set1_epi64x('-'));
+    x = _mm256_xor_si256(x, _mm256_and_si256(neg[h], _mm256_set1_epi64x('-' ^ '0')));
+    const __m256i t = _mm256_sub_epi8(x, _mm256_set1_epi8('0'));
+    const __m256i digit = _mm256_cmpeq_epi8(_mm256_min_epu8(t, _mm256_set1_epi8(9)), t);
+    const __m256i dot = _mm256_cmpeq_epi8(x, _mm256_set1_epi8('.'));
+    // The field: the bytes before its first byte that is neither a digit nor a dot.
+    const __m256i other = _mm256_andnot_si256(_mm256_or_si256(digit, dot), ones);
+    bad = _mm256_or_si256(bad, _mm256_cmpeq_epi64(other, zero));  // no end within 8 bytes
+    const __m256i field =
+        _mm256_sub_epi64(_mm256_and_si256(other, _mm256_sub_epi64(zero, other)), _mm256_set1_epi64x(1));
+    // At most one dot; the digits after it move down one byte over it.
+    const __m256i dots = _mm256_and_si256(dot, field);
+    const __m256i first_dot = _mm256_and_si256(dots, _mm256_sub_epi64(zero, dots));
+    const __m256i rest = _mm256_andnot_si256(_mm256_sub_epi64(_mm256_slli_epi64(first_dot, 8), first_dot), dots);
+    bad = _mm256_or_si256(bad, _mm256_xor_si256(_mm256_cmpeq_epi64(rest, zero), ones));
+    const __m256i before = _mm256_sub_epi64(first_dot, _mm256_set1_epi64x(1));  // all ones without a dot
+    const __m256i digits_at =
+        _mm256_or_si256(_mm256_and_si256(field, before), _mm256_andnot_si256(before, _mm256_srli_epi64(field, 8)));
+    const __m256i d = _mm256_and_si256(
+        _mm256_or_si256(_mm256_and_si256(t, before), _mm256_andnot_si256(before, _mm256_srli_epi64(t, 8))), digits_at);
+    const __m256i one_byte = _mm256_set1_epi8(1);
+    const __m256i count = _mm256_sad_epu8(_mm256_and_si256(digits_at, one_byte), zero);
+    bad = _mm256_or_si256(bad, _mm256_cmpeq_epi64(_mm256_add_epi64(count, neg[h]), zero));  // a digit besides the sign
+    frac[h] = _mm256_sad_epu8(_mm256_andnot_si256(before, _mm256_and_si256(digits_at, one_byte)), zero);
+    // Right-aligned (leading zero bytes), then fast_float's eight-digit reduction in the lanes.
+    const __m256i r = _mm256_sllv_epi64(d, _mm256_sub_epi64(_mm256_set1_epi64x(64), _mm256_slli_epi64(count, 3)));
+    const __m256i pairs = _mm256_maddubs_epi16(r, _mm256_set1_epi16(0x010A));
+    const __m256i quads = _mm256_madd_epi16(pairs, _mm256_set1_epi32(0x00010064));
+    value[h] = _mm256_add_epi64(_mm256_mul_epu32(quads, _mm256_set1_epi64x(10000)), _mm256_srli_epi64(quads, 32));
+  }
+  const __m256i m = low_halves(value), f = low_halves(frac), s = low_halves(neg);
+  // At most 7 digits: m and 10^frac are exact floats, one division rounds correctly.
+  const __m256 pow10 = _mm256_setr_ps(1e0f, 1e1f, 1e2f, 1e3f, 1e4f, 1e5f, 1e6f, 1e7f);
+  __m256 v = _mm256_div_ps(_mm256_cvtepi32_ps(m), _mm256_permutevar8x32_ps(pow10, f));
+  v = _mm256_or_ps(v, _mm256_castsi256_ps(_mm256_and_si256(s, _mm256_set1_epi32(INT32_MIN))));
+  _mm256_storeu_ps(out, v);
+  return _mm256_testz_si256(bad, bad);
+}
+
+PM_AVX2 inline uint64_t bits64(__m256i lo, __m256i hi) {
+  return static_cast<uint64_t>(static_cast<uint32_t>(_mm256_movemask_epi8(lo))) |
+         static_cast<uint64_t>(static_cast<uint32_t>(_mm256_movemask_epi8(hi))) << 32;
+}
+
+PM_AVX2 inline __m256i digit_or_dot(__m256i v) {
+  const __m256i t = _mm256_sub_epi8(v, _mm256_set1_epi8('0'));
+  return _mm256_or_si256(_mm256_cmpeq_epi8(_mm256_min_epu8(t, _mm256_set1_epi8(9)), t),
+                         _mm256_cmpeq_epi8(v, _mm256_set1_epi8('.')));
+}
+
+// Fields and line ends found by the AVX2 scan, converted in groups of eight.
+struct FieldBatch {
+  static constexpr int kFields = 24;    // scan windows until this many fields wait
+  const char* field[kFields + 64 + 8];  // a window adds at most 32 fields; + 8: the last group's padding
+  const char* line_end[kFields + 64];   // after each line's '\n'
+  int fields = 0, lines = 0;
+};
+
+// The lines inside the 64-byte window at p (none of the next chunk's), appended to the batch when
+// each is `columns` fields of only digits, '.', a leading '-', spaces; returns the bytes they span,
+// 0 when the window is left to the paths above.
+PM_AVX2 inline int scan_window_avx2(const char* p, const char* end, int columns, FieldBatch& batch) {
+  const __m256i v0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+  const __m256i v1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32));
+  uint64_t nls = bits64(_mm256_cmpeq_epi8(v0, _mm256_set1_epi8('\n')), _mm256_cmpeq_epi8(v1, _mm256_set1_epi8('\n')));
+  if (end - p < 64) nls &= (uint64_t{1} << (end - p)) - 1;  // the next chunk's lines are not ours
+  if (nls == 0) return 0;
+  const int last = 63 - __builtin_clzll(nls);
+  const uint64_t span = last == 63 ? ~uint64_t{0} : (uint64_t{2} << last) - 1;
+  const uint64_t minus =
+      bits64(_mm256_cmpeq_epi8(v0, _mm256_set1_epi8('-')), _mm256_cmpeq_epi8(v1, _mm256_set1_epi8('-')));
+  const uint64_t number = minus | bits64(digit_or_dot(v0), digit_or_dot(v1));
+  const uint64_t space =
+      bits64(_mm256_cmpeq_epi8(v0, _mm256_set1_epi8(' ')), _mm256_cmpeq_epi8(v1, _mm256_set1_epi8(' ')));
+  if (span & ~(number | space | nls)) return 0;  // tabs, '\r', '+', letters, control characters
+  const uint64_t tok = number & span;
+  uint64_t starts = tok & ~(tok << 1);
+  if (minus & tok & ~starts) return 0;
+  // Exactly `columns` fields on every line.
+  int lines = 0;
+  for (uint64_t rest = nls, from = 0; rest; rest &= rest - 1, ++lines) {
+    const uint64_t to = rest & (0 - rest);  // the line's '\n'
+    if (_mm_popcnt_u64(starts & (to - 1) & ~from) != columns) return 0;
+    from = (to - 1) | to;
+    batch.line_end[batch.lines + lines] = p + __builtin_ctzll(to) + 1;
+  }
+  const char** f = batch.field + batch.fields;
+  for (; starts; starts &= starts - 1) *f++ = p + __builtin_ctzll(starts);
+  batch.fields += lines * columns;
+  batch.lines += lines;
+  return last + 1;
+}
+
+// The lines from p on while the AVX2 path takes them (a batch of windows, its fields converted
+// eight at a time; rows outside the ranges and fields of another form end it); returns the bytes
+// of the lines kept, 0 when the line at p is left to the paths above. out: room for the rows + 8.
+PM_AVX2 inline int lines_avx2(const char* p, const char* end, const char* hard_end, int columns, const LineParser& slow,
+                              float* out, ChunkProgress& n, bool ranges) {
+  FieldBatch batch;
+  for (const char* q = p; batch.fields < FieldBatch::kFields && q < end && hard_end - q >= 80;) {
+    const int a = scan_window_avx2(q, end, columns, batch);
+    if (a == 0) break;
+    q += a;
+  }
+  if (batch.lines == 0) return 0;
+  for (int i = batch.fields; i < ((batch.fields + 7) & ~7); ++i) batch.field[i] = batch.field[batch.fields - 1];
+  int good = batch.fields;
+  for (int g = 0; g < batch.fields; g += 8) {
+    auto lane = [&](int i) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(batch.field[g + i])); };
+    const __m256i a = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(0), lane(1)), _mm_unpacklo_epi64(lane(2), lane(3)));
+    const __m256i b = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(4), lane(5)), _mm_unpacklo_epi64(lane(6), lane(7)));
+    if (!convert_lanes(a, b, out + g)) {
+      good = g;
+      break;
+    }
+  }
+  int lines = good / columns;
+  if (ranges)
+    for (int r = 0; r < lines; ++r)
+      if (!slow.in_ranges(out + r * columns)) lines = r;
+  if (lines == 0) return 0;
+  n.rows += lines;
+  n.lines += lines;
+  n.line_no += lines;
+  return static_cast<int>(batch.line_end[lines - 1] - p);
+}
+#endif
+
 // The numbers of the line at p, one field at a time, into out (the first `columns`); returns how
 // many, p left at the line's '\n', or -1 when one needs the careful parser.
 inline int fast_fields(const char*& p, const char* hard_end, float* out, int columns) {
@@ -554,7 +725,7 @@ void parse_chunk(Chunk& c, int columns, const TextParseOptions& o, const LinePar
   const size_t bytes = static_cast<size_t>(c.end - c.begin);
   // Each valid row takes at least 2 bytes per number (digit and separator or '\n').
   const size_t cap_rows = bytes / (2 * static_cast<size_t>(columns)) + 2;
-  c.values.resize(cap_rows * static_cast<size_t>(columns) + 4);  // + 4: vector loads of the last row
+  c.values.resize(cap_rows * static_cast<size_t>(columns) + 8);  // + 8: vector stores past the last row
   float* base = c.values.data();
   const bool extra = o.allow_extra_columns;
   const bool ranges = !o.ranges.empty();
@@ -564,7 +735,17 @@ void parse_chunk(Chunk& c, int columns, const TextParseOptions& o, const LinePar
   const char* const hard_end = c.hard_end;
   ChunkProgress n;
   std::string message;
+#ifdef PM_TEXT_PARSE_AVX2
+  const bool avx2 = detail::text_parse_avx2_enabled();
+#endif
   while (p < end) {
+#ifdef PM_TEXT_PARSE_AVX2
+    if (avx2 && hard_end - p >= 80) {
+      const int a = lines_avx2(p, end, hard_end, columns, slow, base + n.rows * columns, n, ranges);
+      p += a;
+      if (a > 0) continue;
+    }
+#endif
 #ifdef PM_TEXT_PARSE_SIMD
     // Windows of 64 bytes (80 readable: field loads may pass the window by 8 bytes); a line the
     // window cannot take goes to the field path below.

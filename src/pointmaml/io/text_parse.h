@@ -20,6 +20,11 @@ namespace detail {
 void* allocate_large(size_t bytes);
 void free_large(void* p, size_t bytes);
 constexpr size_t kLargeBytes = size_t{4} << 20;
+
+// Whether lines are parsed eight fields at a time with AVX2 (the CPU has it and it is allowed);
+// allow_text_parse_avx2 returns the previous setting (tests and benchmarks compare the paths).
+bool text_parse_avx2_enabled();
+bool allow_text_parse_avx2(bool allow);
 }  // namespace detail
 
 /// Allocator whose resize() leaves values uninitialised: parse buffers are sized at an upper
