@@ -123,6 +123,7 @@ TEST(TextParse, Avx2PathAgreesWithThePortablePathBitForBit) {
     if (kind == 4) line += " 7";                            // 7 numbers
     if (kind == 5) line = "";
     text += line + "\n";
+    if (l == 20000) text += std::string(5000, '\n') + std::string(5000, ' ') + "\n";  // segments of blank lines
   }
   TextParseOptions o = quiet();
   o.ranges = {{3, 0, 255}, {4, 0, 255}, {5, 0, 255}};

@@ -605,73 +605,90 @@ PM_AVX2 inline __m256i digit_or_dot(__m256i v) {
                          _mm256_cmpeq_epi8(v, _mm256_set1_epi8('.')));
 }
 
-// Fields and line ends found by the AVX2 scan, converted in groups of eight.
-struct FieldBatch {
-  static constexpr int kFields = 24;    // scan windows until this many fields wait
-  const char* field[kFields + 64 + 8];  // a window adds at most 32 fields; + 8: the last group's padding
-  const char* line_end[kFields + 64];   // after each line's '\n'
+// The AVX2 path takes the text a segment at a time: first every field start and '\n' of the
+// segment is indexed from 64-byte byte-class masks (no per-field branches), then each line is
+// checked to hold `columns` fields, then the fields are converted eight at a time.
+constexpr int kSegmentBytes = 4096;
+
+struct SegmentIndex {
+  uint32_t field[kSegmentBytes / 2 + 16];  // + 16: the unconditional writes past the count
+  uint32_t line_end[kSegmentBytes + 8];    // offset of each '\n' (a blank line is one byte)
   int fields = 0, lines = 0;
 };
 
-// The lines inside the 64-byte window at p (none of the next chunk's), appended to the batch when
-// each is `columns` fields of only digits, '.', a leading '-', spaces; returns the bytes they span,
-// 0 when the window is left to the paths above.
-PM_AVX2 inline int scan_window_avx2(const char* p, const char* end, int columns, FieldBatch& batch) {
-  const __m256i v0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
-  const __m256i v1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32));
-  uint64_t nls = bits64(_mm256_cmpeq_epi8(v0, _mm256_set1_epi8('\n')), _mm256_cmpeq_epi8(v1, _mm256_set1_epi8('\n')));
-  if (end - p < 64) nls &= (uint64_t{1} << (end - p)) - 1;  // the next chunk's lines are not ours
-  if (nls == 0) return 0;
-  const int last = 63 - __builtin_clzll(nls);
-  const uint64_t span = last == 63 ? ~uint64_t{0} : (uint64_t{2} << last) - 1;
-  const uint64_t minus =
-      bits64(_mm256_cmpeq_epi8(v0, _mm256_set1_epi8('-')), _mm256_cmpeq_epi8(v1, _mm256_set1_epi8('-')));
-  const uint64_t number = minus | bits64(digit_or_dot(v0), digit_or_dot(v1));
-  const uint64_t space =
-      bits64(_mm256_cmpeq_epi8(v0, _mm256_set1_epi8(' ')), _mm256_cmpeq_epi8(v1, _mm256_set1_epi8(' ')));
-  if (span & ~(number | space | nls)) return 0;  // tabs, '\r', '+', letters, control characters
-  const uint64_t tok = number & span;
-  uint64_t starts = tok & ~(tok << 1);
-  if (minus & tok & ~starts) return 0;
-  // Exactly `columns` fields on every line.
-  int lines = 0;
-  for (uint64_t rest = nls, from = 0; rest; rest &= rest - 1, ++lines) {
-    const uint64_t to = rest & (0 - rest);  // the line's '\n'
-    if (_mm_popcnt_u64(starts & (to - 1) & ~from) != columns) return 0;
-    from = (to - 1) | to;
-    batch.line_end[batch.lines + lines] = p + __builtin_ctzll(to) + 1;
-  }
-  const char** f = batch.field + batch.fields;
-  for (; starts; starts &= starts - 1) *f++ = p + __builtin_ctzll(starts);
-  batch.fields += lines * columns;
-  batch.lines += lines;
-  return last + 1;
+// Appends the offsets of the set bits of `bits` (block at `base`) to out[count...]: 8 (then 16)
+// written whatever the count, so that the loop has no data-dependent exit for the usual counts.
+PM_AVX2 inline void flatten_bits(uint32_t* out, int& count, uint32_t base, uint64_t bits, int unrolled) {
+  const int n = static_cast<int>(_mm_popcnt_u64(bits));
+  uint32_t* o = out + count;
+  for (int i = 0; i < unrolled; ++i, bits = _blsr_u64(bits)) o[i] = base + static_cast<uint32_t>(_tzcnt_u64(bits));
+  for (int i = unrolled; i < n; ++i, bits = _blsr_u64(bits)) o[i] = base + static_cast<uint32_t>(_tzcnt_u64(bits));
+  count += n;
 }
 
-// The lines from p on while the AVX2 path takes them (a batch of windows, its fields converted
-// eight at a time; rows outside the ranges and fields of another form end it); returns the bytes
-// of the lines kept, 0 when the line at p is left to the paths above. out: room for the rows + 8.
+// Indexes the whole 64-byte blocks from p on, up to `bytes` (the rest of each block masked off),
+// stopping before a byte the AVX2 path does not take ('\r', tabs, '+', letters, a '-' inside a
+// number).
+PM_AVX2 inline void index_segment(const char* p, int bytes, SegmentIndex& ix) {
+  uint64_t carry = 0;  // 1 when the previous block ends inside a number
+  for (int b = 0; b < bytes; b += 64) {
+    const __m256i v0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + b));
+    const __m256i v1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + b + 32));
+    const uint64_t valid = bytes - b >= 64 ? ~uint64_t{0} : (uint64_t{1} << (bytes - b)) - 1;
+    const uint64_t nl =
+        bits64(_mm256_cmpeq_epi8(v0, _mm256_set1_epi8('\n')), _mm256_cmpeq_epi8(v1, _mm256_set1_epi8('\n')));
+    const uint64_t minus =
+        bits64(_mm256_cmpeq_epi8(v0, _mm256_set1_epi8('-')), _mm256_cmpeq_epi8(v1, _mm256_set1_epi8('-')));
+    const uint64_t number = minus | bits64(digit_or_dot(v0), digit_or_dot(v1));
+    const uint64_t space =
+        bits64(_mm256_cmpeq_epi8(v0, _mm256_set1_epi8(' ')), _mm256_cmpeq_epi8(v1, _mm256_set1_epi8(' ')));
+    const uint64_t tok = number & valid;
+    const uint64_t starts = tok & ~((tok << 1) | carry);
+    const uint64_t stop = (~(number | space | nl) | (minus & tok & ~starts)) & valid;
+    if (stop) {
+      const uint64_t before = (stop & (0 - stop)) - 1;  // the bytes before the first such byte
+      flatten_bits(ix.field, ix.fields, static_cast<uint32_t>(b), starts & before, 0);
+      flatten_bits(ix.line_end, ix.lines, static_cast<uint32_t>(b), nl & before, 0);
+      return;
+    }
+    flatten_bits(ix.field, ix.fields, static_cast<uint32_t>(b), starts, 16);
+    flatten_bits(ix.line_end, ix.lines, static_cast<uint32_t>(b), nl & valid, 4);
+    carry = tok >> 63;
+  }
+}
+
+// The lines from p on while the AVX2 path takes them (a line of another form, a row outside the
+// ranges or the segment's end stops it); returns the bytes of the lines kept, 0 when the line at p
+// is left to the paths above. out: room for the rows + 8 values.
 PM_AVX2 inline int lines_avx2(const char* p, const char* end, const char* hard_end, int columns, const LineParser& slow,
                               float* out, ChunkProgress& n, bool ranges) {
-  FieldBatch batch;
-  for (const char* q = p; batch.fields < FieldBatch::kFields && q < end && hard_end - q >= 80;) {
-    const int a = scan_window_avx2(q, end, columns, batch);
-    if (a == 0) break;
-    q += a;
+  // Whole blocks must be readable, and each field's 8-byte lane after them.
+  const std::ptrdiff_t readable = (hard_end - p - 8) & ~std::ptrdiff_t{63};
+  const int bytes = static_cast<int>(std::min<std::ptrdiff_t>({end - p, kSegmentBytes, readable}));
+  if (bytes <= 0) return 0;
+  SegmentIndex ix;
+  index_segment(p, bytes, ix);
+  // Line i holds fields i·columns .. i·columns + columns - 1, and no other.
+  int lines = 0;
+  const uint32_t* f = ix.field;
+  for (uint32_t prev = 0; lines < ix.lines && (lines + 1) * columns <= ix.fields; ++lines, f += columns) {
+    const uint32_t nl = ix.line_end[lines];
+    const bool after_previous = lines == 0 || f[0] > prev;
+    const bool next_after = (lines + 1) * columns == ix.fields || f[columns] > nl;
+    if (!(after_previous && f[columns - 1] < nl && next_after)) break;
+    prev = nl;
   }
-  if (batch.lines == 0) return 0;
-  for (int i = batch.fields; i < ((batch.fields + 7) & ~7); ++i) batch.field[i] = batch.field[batch.fields - 1];
-  int good = batch.fields;
-  for (int g = 0; g < batch.fields; g += 8) {
-    auto lane = [&](int i) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(batch.field[g + i])); };
+  const int fields = lines * columns;
+  for (int i = fields; i < ((fields + 7) & ~7); ++i) ix.field[i] = ix.field[fields - 1];
+  for (int g = 0; g < fields; g += 8) {
+    auto lane = [&](int i) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + ix.field[g + i])); };
     const __m256i a = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(0), lane(1)), _mm_unpacklo_epi64(lane(2), lane(3)));
     const __m256i b = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(4), lane(5)), _mm_unpacklo_epi64(lane(6), lane(7)));
     if (!convert_lanes(a, b, out + g)) {
-      good = g;
+      lines = std::min(lines, g / columns);
       break;
     }
   }
-  int lines = good / columns;
   if (ranges)
     for (int r = 0; r < lines; ++r)
       if (!slow.in_ranges(out + r * columns)) lines = r;
@@ -679,7 +696,7 @@ PM_AVX2 inline int lines_avx2(const char* p, const char* end, const char* hard_e
   n.rows += lines;
   n.lines += lines;
   n.line_no += lines;
-  return static_cast<int>(batch.line_end[lines - 1] - p);
+  return static_cast<int>(ix.line_end[lines - 1]) + 1;
 }
 #endif
 
