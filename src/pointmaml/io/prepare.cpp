@@ -114,15 +114,24 @@ RoomResult prepare_room(const S3disRoomEntry& e, const std::string& out_dir, con
   write_npy_rows(
       file, n, 7,
       [&](int64_t first, int64_t count, float* out) {
-        // The table holding row `first`, then row by row across the tables' ends.
+        // From the table holding row `first` on, a table's run of rows at a time.
         size_t k =
             static_cast<size_t>(std::upper_bound(first_row.begin(), first_row.end(), first) - first_row.begin()) - 1;
-        for (int64_t i = first; i < first + count; ++i, out += 7) {
-          while (i - first_row[k] >= room.tables[k].rows) ++k;
-          const float* v = room.tables[k].values.data() + 6 * (i - first_row[k]);
-          for (int c = 0; c < 3; ++c) out[c] = v[c] - lo[c];
-          for (int c = 0; c < 3; ++c) out[3 + c] = s3dis_channel(v[3 + c]);
-          out[6] = static_cast<float>(room.labels[k]);
+        for (int64_t i = first; i < first + count; ++k) {
+          const int64_t from = i - first_row[k];
+          const int64_t run = std::min(room.tables[k].rows - from, first + count - i);
+          const float* v = room.tables[k].values.data() + 6 * from;
+          const auto label = static_cast<float>(room.labels[k]);
+          for (int64_t j = 0; j < run; ++j, v += 6, out += 7) {
+            out[0] = v[0] - lo[0];
+            out[1] = v[1] - lo[1];
+            out[2] = v[2] - lo[2];
+            out[3] = s3dis_channel(v[3]);
+            out[4] = s3dis_channel(v[4]);
+            out[5] = s3dis_channel(v[5]);
+            out[6] = label;
+          }
+          i += run;
         }
       },
       &commits);
