@@ -96,10 +96,19 @@ TEST(TextParse, MatchesStrtofOnRandomFormatsAnyThreadCount) {
   }
 }
 
-// S3DIS-shaped lines (the AVX2 path's form) among the forms and defects it must leave to the
-// portable path: both paths must give the same rows, bit for bit, and the same report.
-TEST(TextParse, Avx2PathAgreesWithThePortablePathBitForBit) {
-  if (!detail::text_parse_avx2_enabled()) GTEST_SKIP() << "this CPU has no AVX2: only the portable path runs";
+// The parse at a vector level (0: SSE2, 1: AVX2, 2: AVX-512), the limit restored after.
+NumericTable parse_at(int level, const std::string& text, const TextParseOptions& o, TextParseReport* r = nullptr) {
+  const int before = detail::limit_text_parse_simd(level);
+  NumericTable t = parse(text, o, r);
+  detail::limit_text_parse_simd(before);
+  return t;
+}
+
+// S3DIS-shaped lines (the AVX2 and AVX-512 paths' form) among the forms and defects they must leave
+// to the portable path: every path must give the same rows, bit for bit, and the same report.
+TEST(TextParse, VectorPathsAgreeWithThePortablePathBitForBit) {
+  const int levels = detail::text_parse_simd();
+  if (levels == 0) GTEST_SKIP() << "this CPU has no AVX2: only the portable path runs";
   Rng rng(5);
   std::string text;
   const std::vector<std::string> odd = {"-",   ".",      "-.",  "1.2.3",    "--1",      "1-2",
@@ -127,22 +136,24 @@ TEST(TextParse, Avx2PathAgreesWithThePortablePathBitForBit) {
   }
   TextParseOptions o = quiet();
   o.ranges = {{3, 0, 255}, {4, 0, 255}, {5, 0, 255}};
-  TextParseReport fast, portable;
-  const NumericTable a = parse(text, o, &fast);
-  const bool was = detail::allow_text_parse_avx2(false);
-  const NumericTable b = parse(text, o, &portable);
-  detail::allow_text_parse_avx2(was);
-  ASSERT_EQ(a.rows, b.rows);
+  TextParseReport portable;
+  const NumericTable b = parse_at(0, text, o, &portable);
   EXPECT_GT(portable.skipped, 100);
-  for (size_t i = 0; i < static_cast<size_t>(a.rows * 6); ++i)
-    if (std::memcmp(&a.values[i], &b.values[i], sizeof(float)) != 0) {
-      ADD_FAILURE() << "row " << i / 6 << " column " << i % 6 << ": " << a.values[i] << " vs " << b.values[i];
-      break;
-    }
-  EXPECT_EQ(fast.lines, portable.lines);
-  EXPECT_EQ(fast.skipped, portable.skipped);
-  EXPECT_EQ(fast.warnings, portable.warnings);
-  // Clean lines only: the values strtof gives, to the bit (-0.0 included).
+  for (int level = 1; level <= levels; ++level) {
+    TextParseReport fast;
+    const NumericTable a = parse_at(level, text, o, &fast);
+    ASSERT_EQ(a.rows, b.rows) << "level " << level;
+    for (size_t i = 0; i < static_cast<size_t>(a.rows * 6); ++i)
+      if (std::memcmp(&a.values[i], &b.values[i], sizeof(float)) != 0) {
+        ADD_FAILURE() << "level " << level << ", row " << i / 6 << " column " << i % 6 << ": " << a.values[i] << " vs "
+                      << b.values[i];
+        break;
+      }
+    EXPECT_EQ(fast.lines, portable.lines);
+    EXPECT_EQ(fast.skipped, portable.skipped);
+    EXPECT_EQ(fast.warnings, portable.warnings);
+  }
+  // Clean lines only: the values strtof gives, to the bit.
   std::string s3dis;
   std::vector<float> want;
   for (int l = 0; l < 20000; ++l) {
@@ -156,16 +167,14 @@ TEST(TextParse, Avx2PathAgreesWithThePortablePathBitForBit) {
     }
     s3dis += "\n";
   }
-  const NumericTable t = parse(s3dis, o);
-  ASSERT_EQ(t.rows, 20000);
-  EXPECT_EQ(0, std::memcmp(t.values.data(), want.data(), want.size() * sizeof(float)));
-  // Negative zeros keep their sign on both paths, as strtof reads them.
-  for (const bool avx2 : {true, false}) {
-    const bool before = detail::allow_text_parse_avx2(avx2);
-    const NumericTable z = parse("-0 -0.000 -.0 1 2 3\n" + std::string(80, ' ') + "\n", o);  // 80: windowed
-    detail::allow_text_parse_avx2(before);
+  for (int level = 0; level <= levels; ++level) {
+    const NumericTable t = parse_at(level, s3dis, o);
+    ASSERT_EQ(t.rows, 20000);
+    EXPECT_EQ(0, std::memcmp(t.values.data(), want.data(), want.size() * sizeof(float))) << "level " << level;
+    // Negative zeros keep their sign, as strtof reads them.
+    const NumericTable z = parse_at(level, "-0 -0.000 -.0 1 2 3\n" + std::string(80, ' ') + "\n", o);  // 80: windowed
     ASSERT_EQ(z.rows, 1);
-    for (int c = 0; c < 3; ++c) EXPECT_TRUE(std::signbit(z.at(0, c))) << "column " << c << " avx2 " << avx2;
+    for (int c = 0; c < 3; ++c) EXPECT_TRUE(std::signbit(z.at(0, c))) << "column " << c << " level " << level;
   }
 }
 

@@ -41,20 +41,27 @@ void* allocate_large(size_t bytes) {
 void free_large(void* p, size_t bytes) { ::munmap(p, bytes); }
 
 namespace {
-std::atomic<int> avx2_allowed{1};
+std::atomic<int> simd_limit{2};
 }
 
-bool text_parse_avx2_enabled() {
+int text_parse_simd() {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-  static const bool cpu = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
-                          __builtin_cpu_supports("bmi2") && __builtin_cpu_supports("popcnt");
-  return cpu && avx2_allowed.load(std::memory_order_relaxed) != 0;
+  static const int cpu = [] {
+    if (!(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2") &&
+          __builtin_cpu_supports("popcnt")))
+      return 0;
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                   __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq")
+               ? 2
+               : 1;
+  }();
+  return std::min(cpu, simd_limit.load(std::memory_order_relaxed));
 #else
-  return false;
+  return 0;
 #endif
 }
 
-bool allow_text_parse_avx2(bool allow) { return avx2_allowed.exchange(allow ? 1 : 0) != 0; }
+int limit_text_parse_simd(int level) { return simd_limit.exchange(level); }
 
 }  // namespace detail
 
@@ -534,6 +541,7 @@ inline int window_lines(const char* p, const char* end, int columns, const LineP
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define PM_TEXT_PARSE_AVX2 1
 #define PM_AVX2 __attribute__((target("avx2,bmi,bmi2,popcnt")))
+#define PM_AVX512 __attribute__((target("avx2,bmi,bmi2,popcnt,avx512f,avx512bw,avx512vl,avx512dq")))
 
 // Eight fields at a time with AVX2: each field's first 8 bytes in a 64-bit lane, converted in the
 // lanes (no per-field scalar chain); lines whose every field is at most 7 bytes of [-]digits[.digits]
@@ -605,6 +613,74 @@ PM_AVX2 inline __m256i digit_or_dot(__m256i v) {
                          _mm256_cmpeq_epi8(v, _mm256_set1_epi8('.')));
 }
 
+// The fields at p + field[0..fields) (padded to a multiple of 8) into out, eight at a time;
+// returns how many converted before a group holding a field of another form.
+PM_AVX2 int convert_fields_avx2(const char* p, const uint32_t* field, int fields, float* out) {
+  for (int g = 0; g < fields; g += 8) {
+    auto lane = [&](int i) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + field[g + i])); };
+    const __m256i a = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(0), lane(1)), _mm_unpacklo_epi64(lane(2), lane(3)));
+    const __m256i b = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(4), lane(5)), _mm_unpacklo_epi64(lane(6), lane(7)));
+    if (!convert_lanes(a, b, out + g)) return g;
+  }
+  return fields;
+}
+
+// As convert_lanes, the eight lanes in one AVX-512 register (half the instructions). GCC 12 warns
+// inside its own AVX-512 headers (their _mm512_undefined_epi32() placeholders): not our values.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+PM_AVX512 inline bool convert_lanes_avx512(__m512i x, float* out) {
+  const __m512i zero = _mm512_setzero_si512();
+  const __m512i one = _mm512_set1_epi64(1);
+  const __mmask8 neg = _mm512_cmpeq_epi64_mask(_mm512_and_si512(x, _mm512_set1_epi64(0xFF)), _mm512_set1_epi64('-'));
+  x = _mm512_mask_xor_epi64(x, neg, x, _mm512_set1_epi64('-' ^ '0'));
+  const __m512i t = _mm512_sub_epi8(x, _mm512_set1_epi8('0'));
+  const __mmask64 digit = _mm512_cmple_epu8_mask(t, _mm512_set1_epi8(9));
+  const __mmask64 dot_k = _mm512_cmpeq_epi8_mask(x, _mm512_set1_epi8('.'));
+  const __m512i other = _mm512_movm_epi8(~(digit | dot_k));
+  __mmask8 bad = _mm512_cmpeq_epi64_mask(other, zero);
+  const __m512i field = _mm512_sub_epi64(_mm512_and_si512(other, _mm512_sub_epi64(zero, other)), one);
+  const __m512i dots = _mm512_and_si512(_mm512_movm_epi8(dot_k), field);
+  const __m512i first_dot = _mm512_and_si512(dots, _mm512_sub_epi64(zero, dots));
+  const __m512i rest = _mm512_andnot_si512(_mm512_sub_epi64(_mm512_slli_epi64(first_dot, 8), first_dot), dots);
+  bad |= _mm512_cmpneq_epi64_mask(rest, zero);
+  const __m512i before = _mm512_sub_epi64(first_dot, one);
+  // before ? a : b, bit by bit (ternary logic 0xCA: the first operand picks the second or the third).
+  const __m512i digits_at = _mm512_ternarylogic_epi64(before, field, _mm512_srli_epi64(field, 8), 0xCA);
+  const __m512i d = _mm512_and_si512(_mm512_ternarylogic_epi64(before, t, _mm512_srli_epi64(t, 8), 0xCA), digits_at);
+  const __m512i one_byte = _mm512_set1_epi8(1);
+  const __m512i count = _mm512_sad_epu8(_mm512_and_si512(digits_at, one_byte), zero);
+  bad |= _mm512_cmpeq_epi64_mask(_mm512_mask_sub_epi64(count, neg, count, one), zero);  // a digit besides the sign
+  const __m512i frac = _mm512_sad_epu8(_mm512_andnot_si512(before, _mm512_and_si512(digits_at, one_byte)), zero);
+  const __m512i r = _mm512_sllv_epi64(d, _mm512_sub_epi64(_mm512_set1_epi64(64), _mm512_slli_epi64(count, 3)));
+  const __m512i pairs = _mm512_maddubs_epi16(r, _mm512_set1_epi16(0x010A));
+  const __m512i quads = _mm512_madd_epi16(pairs, _mm512_set1_epi32(0x00010064));
+  const __m512i value =
+      _mm512_add_epi64(_mm512_mul_epu32(quads, _mm512_set1_epi64(10000)), _mm512_srli_epi64(quads, 32));
+  const __m256 pow10 = _mm256_setr_ps(1e0f, 1e1f, 1e2f, 1e3f, 1e4f, 1e5f, 1e6f, 1e7f);
+  const __m256 v = _mm256_div_ps(_mm256_cvtepi32_ps(_mm512_cvtepi64_epi32(value)),
+                                 _mm256_permutevar8x32_ps(pow10, _mm512_cvtepi64_epi32(frac)));
+  const __m256i bits = _mm256_castps_si256(v);
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out),
+                      _mm256_mask_or_epi32(bits, neg, bits, _mm256_set1_epi32(INT32_MIN)));
+  return bad == 0;
+}
+
+PM_AVX512 int convert_fields_avx512(const char* p, const uint32_t* field, int fields, float* out) {
+  for (int g = 0; g < fields; g += 8) {
+    auto lane = [&](int i) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + field[g + i])); };
+    const __m256i a = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(0), lane(1)), _mm_unpacklo_epi64(lane(2), lane(3)));
+    const __m256i b = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(4), lane(5)), _mm_unpacklo_epi64(lane(6), lane(7)));
+    if (!convert_lanes_avx512(_mm512_inserti64x4(_mm512_castsi256_si512(a), b, 1), out + g)) return g;
+  }
+  return fields;
+}
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+
 // The AVX2 path takes the text a segment at a time: first every field start and '\n' of the
 // segment is indexed from 64-byte byte-class masks (no per-field branches), then each line is
 // checked to hold `columns` fields, then the fields are converted eight at a time.
@@ -657,11 +733,11 @@ PM_AVX2 inline void index_segment(const char* p, int bytes, SegmentIndex& ix) {
   }
 }
 
-// The lines from p on while the AVX2 path takes them (a line of another form, a row outside the
-// ranges or the segment's end stops it); returns the bytes of the lines kept, 0 when the line at p
-// is left to the paths above. out: room for the rows + 8 values.
+// The lines from p on while the vector path takes them (a line of another form, a row outside the
+// ranges or the segment's end stops it), converted with AVX-512 when `avx512`; returns the bytes of
+// the lines kept, 0 when the line at p is left to the paths above. out: room for the rows + 8 values.
 PM_AVX2 inline int lines_avx2(const char* p, const char* end, const char* hard_end, int columns, const LineParser& slow,
-                              float* out, ChunkProgress& n, bool ranges) {
+                              float* out, ChunkProgress& n, bool ranges, bool avx512) {
   // Whole blocks must be readable, and each field's 8-byte lane after them.
   const std::ptrdiff_t readable = (hard_end - p - 8) & ~std::ptrdiff_t{63};
   const int bytes = static_cast<int>(std::min<std::ptrdiff_t>({end - p, kSegmentBytes, readable}));
@@ -680,15 +756,9 @@ PM_AVX2 inline int lines_avx2(const char* p, const char* end, const char* hard_e
   }
   const int fields = lines * columns;
   for (int i = fields; i < ((fields + 7) & ~7); ++i) ix.field[i] = ix.field[fields - 1];
-  for (int g = 0; g < fields; g += 8) {
-    auto lane = [&](int i) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + ix.field[g + i])); };
-    const __m256i a = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(0), lane(1)), _mm_unpacklo_epi64(lane(2), lane(3)));
-    const __m256i b = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(4), lane(5)), _mm_unpacklo_epi64(lane(6), lane(7)));
-    if (!convert_lanes(a, b, out + g)) {
-      lines = std::min(lines, g / columns);
-      break;
-    }
-  }
+  const int good =
+      avx512 ? convert_fields_avx512(p, ix.field, fields, out) : convert_fields_avx2(p, ix.field, fields, out);
+  lines = std::min(lines, good / columns);
   if (ranges)
     for (int r = 0; r < lines; ++r)
       if (!slow.in_ranges(out + r * columns)) lines = r;
@@ -753,12 +823,12 @@ void parse_chunk(Chunk& c, int columns, const TextParseOptions& o, const LinePar
   ChunkProgress n;
   std::string message;
 #ifdef PM_TEXT_PARSE_AVX2
-  const bool avx2 = detail::text_parse_avx2_enabled();
+  const int simd = detail::text_parse_simd();
 #endif
   while (p < end) {
 #ifdef PM_TEXT_PARSE_AVX2
-    if (avx2 && hard_end - p >= 80) {
-      const int a = lines_avx2(p, end, hard_end, columns, slow, base + n.rows * columns, n, ranges);
+    if (simd > 0 && hard_end - p >= 80) {
+      const int a = lines_avx2(p, end, hard_end, columns, slow, base + n.rows * columns, n, ranges, simd > 1);
       p += a;
       if (a > 0) continue;
     }

@@ -21,10 +21,11 @@ void* allocate_large(size_t bytes);
 void free_large(void* p, size_t bytes);
 constexpr size_t kLargeBytes = size_t{4} << 20;
 
-// Whether lines are parsed eight fields at a time with AVX2 (the CPU has it and it is allowed);
-// allow_text_parse_avx2 returns the previous setting (tests and benchmarks compare the paths).
-bool text_parse_avx2_enabled();
-bool allow_text_parse_avx2(bool allow);
+// The widest vector path the text parser takes: 0 SSE2 (any x86-64), 1 AVX2, 2 AVX-512 (what the
+// CPU has, within the limit); limit_text_parse_simd returns the previous limit (tests and
+// benchmarks compare the paths).
+int text_parse_simd();
+int limit_text_parse_simd(int level);
 }  // namespace detail
 
 /// Allocator whose resize() leaves values uninitialised: parse buffers are sized at an upper
