@@ -3,6 +3,10 @@
 #include <signal.h>
 #include <unistd.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <cerrno>
 #include <filesystem>
@@ -80,6 +84,32 @@ Json kept_entry(const S3disRoomEntry& e, const std::string& file, const Json* ol
   return j;
 }
 
+// `rows` parsed annotation rows (x y z r g b) as .npy rows: xyz - lo, each colour as s3dis_channel
+// gives it (the parser kept only 0..255), then the label.
+void room_rows(const float* v, int64_t rows, const float lo[3], float label, float* out) {
+#if defined(__SSE2__)
+  const __m128 shift = _mm_setr_ps(lo[0], lo[1], lo[2], 0.0f);
+  const __m128 half = _mm_set1_ps(0.5f);
+  const __m128 tail = _mm_set1_ps(label);
+  for (int64_t j = 0; j < rows; ++j, v += 6, out += 7) {
+    const __m128 xyzr = _mm_loadu_ps(v), zrgb = _mm_loadu_ps(v + 2);
+    const __m128 moved = _mm_sub_ps(xyzr, shift);
+    const __m128 channels = _mm_cvtepi32_ps(_mm_cvttps_epi32(_mm_add_ps(zrgb, half)));  // z's lane unused
+    // [x y z] moved, then r g b rounded, then the label (the two stores overlap on r).
+    const __m128 zr = _mm_shuffle_ps(moved, channels, _MM_SHUFFLE(1, 1, 2, 2));
+    _mm_storeu_ps(out, _mm_shuffle_ps(moved, zr, _MM_SHUFFLE(2, 0, 1, 0)));
+    const __m128 bl = _mm_shuffle_ps(channels, tail, _MM_SHUFFLE(0, 0, 3, 3));
+    _mm_storeu_ps(out + 3, _mm_shuffle_ps(channels, bl, _MM_SHUFFLE(2, 0, 2, 1)));
+  }
+#else
+  for (int64_t j = 0; j < rows; ++j, v += 6, out += 7) {
+    for (int c = 0; c < 3; ++c) out[c] = v[c] - lo[c];
+    for (int c = 0; c < 3; ++c) out[3 + c] = s3dis_channel(v[3 + c]);
+    out[6] = label;
+  }
+#endif
+}
+
 RoomResult prepare_room(const S3disRoomEntry& e, const std::string& out_dir, const ClassMap& classes,
                         const PrepareOptions& o, const Json* old, BackgroundCommits& commits) {
   RoomResult res;
@@ -122,15 +152,8 @@ RoomResult prepare_room(const S3disRoomEntry& e, const std::string& out_dir, con
           const int64_t run = std::min(room.tables[k].rows - from, first + count - i);
           const float* v = room.tables[k].values.data() + 6 * from;
           const auto label = static_cast<float>(room.labels[k]);
-          for (int64_t j = 0; j < run; ++j, v += 6, out += 7) {
-            out[0] = v[0] - lo[0];
-            out[1] = v[1] - lo[1];
-            out[2] = v[2] - lo[2];
-            out[3] = s3dis_channel(v[3]);
-            out[4] = s3dis_channel(v[4]);
-            out[5] = s3dis_channel(v[5]);
-            out[6] = label;
-          }
+          room_rows(v, run, lo, label, out);
+          out += 7 * run;
           i += run;
         }
       },
