@@ -354,9 +354,10 @@ void write_npy_rows(const std::string& path, int64_t rows, int cols,
   const std::string header = make_header("<f4", {rows, cols});
   const auto write = [&](std::ostream& out) {
     out.write(header.data(), static_cast<std::streamsize>(header.size()));
-    // In slices, so that a 10^7-point room needs no second copy in memory; fill writes every
-    // value of a slice, so it is not cleared first.
-    const int64_t kSlice = 1 << 16;
+    // In slices, so that a 10^7-point room needs no second copy in memory, each small enough to
+    // stay in the L2 cache between fill and the write's copy (8192 rows of 7: 229 KB; 64k rows made
+    // `prepare` 10% slower); fill writes every value of a slice, so it is not cleared first.
+    const int64_t kSlice = 1 << 13;
     const std::unique_ptr<float[]> buf(new float[static_cast<size_t>(std::min(rows, kSlice) * cols)]);
     for (int64_t b = 0; b < rows; b += kSlice) {
       const int64_t count = std::min(rows - b, kSlice);
