@@ -1,6 +1,4 @@
 // pointmaml: few-shot semantic segmentation of 3D point clouds (PointNet + MAML).
-#include <malloc.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -12,17 +10,13 @@
 #endif
 #include "pointmaml/cli/version.h"
 #include "pointmaml/core/check.h"
+#include "pointmaml/core/heap.h"
 #include "pointmaml/core/log.h"
 #include "pointmaml/core/progress.h"
 
 int main(int argc, char** argv) {
   using namespace pointmaml;
-#ifdef __GLIBC__
-  // Rooms and blocks are buffers of tens of MB allocated and freed per file: glibc would map and
-  // unmap each one and fault every page in again (half of `prepare`'s time); keep them in the heap.
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-#endif
+  keep_freed_buffers();
   // The build asks each program for its commands (the torch-free one lists the tensor ones).
   if (argc == 2 && std::string(argv[1]) == "--commands") {
     for (const auto& c : cli::registry()) std::printf("%s\t%s\n", c.name.c_str(), c.help.c_str());

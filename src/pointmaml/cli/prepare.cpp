@@ -6,6 +6,7 @@
 
 #include "pointmaml/cli/command.h"
 #include "pointmaml/core/check.h"
+#include "pointmaml/core/heap.h"
 
 namespace {
 
@@ -18,6 +19,7 @@ void run(const Opts& o) {
   using namespace pointmaml;
   PrepareOptions p = o.prepare;
   if (p.threads == 0) p.threads = cli::global().threads;
+  warm_heap(size_t{16} << 20);  // a room's tables and buffers, in huge pages (core/heap.h)
   const PrepareReport r = prepare_s3dis(o.s3dis, o.out, p);
   std::printf("prepared %lld of %lld rooms into %s (%lld written now, %lld already there): %lld points\n",
               static_cast<long long>(r.written + r.kept), static_cast<long long>(r.rooms), o.out.c_str(),
