@@ -60,6 +60,15 @@ struct SupportArgs {
   SupportRead reading;         // how a support file is read (support_format, support_label_column, support_class_map)
 };
 
+// How a support file is read: the support_format / support_label_column / support_class_map keywords.
+SupportRead support_reading(const std::string& format, int label_column, const std::string& class_map) {
+  SupportRead r;
+  r.cloud.format = parse_cloud_format(format);
+  r.cloud.label_column = label_column;
+  r.class_map = class_map;
+  return r;
+}
+
 struct Plan {
   BlockSet blocks;
   Checkpoint model;
@@ -259,30 +268,36 @@ void bind_model(py::module_& m) {
   m.def(
       "load_support",
       [](const std::string& path, const Checkpoint& model, int shots, const std::vector<int64_t>& block_ids,
-         uint64_t seed, const std::string& pick) {
+         uint64_t seed, const std::string& pick, const std::string& support_format, int support_label_column,
+         const std::string& support_class_map) {
         SupportOptions o;
         o.path = path;
         o.shots = shots;
         o.block_ids = block_ids;
         o.seed = seed;
         o.pick = parse_block_pick(pick);
+        o.reading = support_reading(support_format, support_label_column, support_class_map);
         py::gil_scoped_release free;
         return std::make_shared<BlockSet>(load_support(o, model));
       },
       py::arg("path"), py::arg("model"), py::kw_only(), py::arg("shots") = SupportOptions{}.shots,
       py::arg("block_ids") = std::vector<int64_t>(), py::arg("seed") = 0, py::arg("pick") = "suggest",
+      py::arg("support_format") = "auto", py::arg("support_label_column") = -1, py::arg("support_class_map") = "",
       "The labelled support of `adapt`: blocks of an .h5 (all, or block_ids), or `shots` blocks of a labelled scan "
-      "cut as the model's.");
+      "cut as the model's; support_format, support_label_column, support_class_map: how the scan is read (as "
+      "--support-format, --support-label-column and a class map of its codes).");
 
   m.def(
       "adapt",
       [](const Checkpoint& model, const py::object& support, int shots, const std::vector<int64_t>& block_ids,
          const std::string& pick, const py::object& steps, double lr, const std::string& optimizer, bool head_only,
-         const py::object& balance, bool scratch, uint64_t seed, const std::string& up, const std::string& device) {
+         const py::object& balance, bool scratch, uint64_t seed, const std::string& up, const std::string& device,
+         const std::string& support_format, int support_label_column, const std::string& support_class_map) {
         const at::Device dev = parse_device(device);
         SupportArgs a =
             support_args(support, shots, block_ids, pick, steps, lr, optimizer, head_only, balance, scratch, seed);
         a.up = parse_up_axis(up);
+        a.reading = support_reading(support_format, support_label_column, support_class_map);
         const Plan p = plan_support(a, model, dev);
         py::gil_scoped_release free;
         return std::make_shared<Checkpoint>(adapt_to_site(p.model, p.blocks, p.adapt, seed, dev));
@@ -291,9 +306,11 @@ void bind_model(py::module_& m) {
       py::arg("block_ids") = std::vector<int64_t>(), py::arg("pick") = "suggest", py::arg("steps") = py::none(),
       py::arg("lr") = 0.0, py::arg("optimizer") = "", py::arg("head_only") = false, py::arg("balance") = py::none(),
       py::arg("scratch") = false, py::arg("seed") = 0, py::arg("up") = "auto", py::arg("device") = "auto",
+      py::arg("support_format") = "auto", py::arg("support_label_column") = -1, py::arg("support_class_map") = "",
       "`pointmaml adapt`: the checkpoint's validated recipe unless steps ('auto' or a count), lr, optimizer or balance "
       "say otherwise; support is a labelled scan's path, an .h5 of blocks, or a BlockSet; up: as --up (the support "
-      "scan levelled: auto, or the file's up axis z, -z, y, -y, x, -x).");
+      "scan levelled: auto, or the file's up axis z, -z, y, -y, x, -x); support_format, support_label_column, "
+      "support_class_map: how a support scan is read (as load_support's).");
   m.def(
       "adapt_to_site",
       [](const Checkpoint& model, const BlockSet& support, const py::object& options, uint64_t seed,
@@ -425,9 +442,7 @@ void bind_model(py::module_& m) {
           a.scan = &room;
           a.up = parse_up_axis(up);
           a.scan_levelling = levelling;
-          a.reading.cloud.format = parse_cloud_format(support_format);
-          a.reading.cloud.label_column = support_label_column;
-          a.reading.class_map = support_class_map;
+          a.reading = support_reading(support_format, support_label_column, support_class_map);
           plan = plan_support(a, prior, dev);
         }
         SegmentOptions o = segment_options(prior, block_size, stride, points, batch, precision, max_memory_gb, features,

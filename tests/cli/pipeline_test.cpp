@@ -264,6 +264,23 @@ TEST(Pipeline, MetaTrainAdaptSegmentScoreExport) {
                &out),
             0);
   EXPECT_NE(out.find("forest.xyz_codes"), std::string::npos) << out;
+  // site-eval reads its --support-scan as segment reads --support: the text file of codes beside the
+  // PLY scan, through --support-format / --support-label-column / --support-class-map.
+  ASSERT_EQ(sh("site-eval --model site/best.ckpt --scan forest.ply --support-scan forest.xyz_codes --support-format "
+               "text --support-label-column 3 --support-class-map forest_codes.classes --shots 2 --draws 2 --steps 1 "
+               "--points 128 --out se_codes",
+               &out),
+            0)
+      << out;
+  const Json se = load_json(path("se_codes/forest.site_eval.json"));
+  EXPECT_EQ(se["class_names"], Json({"ground", "tree", "clutter"})) << se.dump();
+  ASSERT_FALSE(se["rows"].empty()) << se.dump();
+  EXPECT_GE(se["rows"][0]["support_classes"][0].get<int>(), 1) << se.dump();  // the codes read as classes
+  EXPECT_NE(sh("site-eval --model site/best.ckpt --scan forest.ply --support-scan forest.xyz_codes --shots 2 --draws "
+               "2 --steps 1 --points 128",
+               &out),
+            0);
+  EXPECT_NE(out.find("forest.xyz_codes"), std::string::npos) << out;
   // A scan in a camera's frame (the room turned 50° about x): the model sees it levelled, the support
   // cut from it is levelled the same way (its blocks' points are left out of the score), and every
   // output keeps the file's coordinates; --up z keeps the file's frame.

@@ -95,6 +95,15 @@ class Segment(unittest.TestCase):
         np.testing.assert_array_equal(got.label, want.label)
         with self.assertRaisesRegex(pointmaml.Error, "codes.support"):
             pointmaml.segment(self.room, self.model, support=text, shots=2, steps=2)  # its extension says nothing
+        # adapt and load_support read it the same way: the room's own blocks, the same adapted weights.
+        how = dict(support_format="text", support_label_column=6, support_class_map=classes)
+        blocks = pointmaml.load_support(text, self.model, shots=2, **how)
+        np.testing.assert_array_equal(blocks.data, pointmaml.load_support(self.room, self.model, shots=2).data)
+        adapted = pointmaml.adapt(self.model, text, shots=2, steps=2, **how)
+        for name, w in pointmaml.adapt(self.model, self.room, shots=2, steps=2).params.items():
+            np.testing.assert_array_equal(adapted.params[name], w, err_msg=name)
+        with self.assertRaisesRegex(pointmaml.Error, "codes.support"):
+            pointmaml.load_support(text, self.model, shots=2)
 
     def test_a_tilted_scan_is_levelled_as_the_cli_levels_it(self):
         # The room in a camera's frame (turned 50 degrees about x): `segment` and pointmaml.segment

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "pointmaml/cli/command.h"
+#include "pointmaml/cli/support_flags.h"
 #include "pointmaml/core/atomic_file.h"
 #include "pointmaml/core/config.h"
 #include "pointmaml/core/log.h"
@@ -24,6 +25,8 @@ using namespace pointmaml;
 struct Opts {
   std::string model, scan, support, class_map, out, device = "auto", steps, title, format = "auto", balance, features;
   std::string norm_stats = "scan", label_shift, head_weight = "auto", up = "auto";
+  std::string support_format = "auto", support_class_map;  // the support scan's (default: the scan's)
+  int support_label_column = -1;
   double lr = 0, block_size = 0;
   CloudReadOptions read;
   SiteEvalOptions eval;
@@ -62,8 +65,13 @@ void run(Opts o) {
     o.eval.square = 0;
   }
   if (!o.support.empty()) {
-    support = read_cloud(o.support, o.read);
-    remap(support, o.class_map);
+    // Read as its extension says, else as the scan; a text support takes the scan's label column.
+    const SupportRead how = cli::support_reading(o.support, o.support_format, o.support_label_column, o.read, "");
+    CloudReadOptions read = o.read;
+    read.format = how.cloud.format;
+    if (how.cloud.format == CloudFormat::kText) read.label_column = how.cloud.label_column;
+    support = read_cloud(o.support, read);
+    remap(support, o.support_class_map.empty() ? o.class_map : o.support_class_map);
     // A copy of the scored scan (another format, labels of its own) is turned as the scan was
     // (matched against the scan only when the scan was turned: that costs a k-d tree of the scan).
     if (levelling.rotated)
@@ -150,6 +158,14 @@ void setup(CLI::App& app) {
   app.add_option("--up", o->up, kUpAxisHelp)->capture_default_str()->check(CLI::IsMember(up_axis_names()));
   app.add_option("--format", o->format, kCloudFormatHelp)->capture_default_str();
   app.add_option("--label-column", o->read.label_column, "text scans: 0-based label column")->capture_default_str();
+  app.add_option("--support-format", o->support_format,
+                 "the --support-scan file's format when its extension does not say (auto: the scan's --format)")
+      ->capture_default_str();
+  app.add_option("--support-label-column", o->support_label_column,
+                 "a text --support-scan file's 0-based label column (default: the scan's --label-column)")
+      ->capture_default_str();
+  app.add_option("--support-class-map", o->support_class_map,
+                 "map the --support-scan file's label values to classes (default: --class-map)");
   app.add_flag("--mosd-two-class", o->read.mosd_two_class, "pcd: mOSD labels to table / object");
   app.add_option("--shots", o->eval.shots, "support blocks per draw")->capture_default_str();
   app.add_option("--draws", o->eval.draws, "support draws (seeds): random blocks and the suggested blocks, each")

@@ -59,10 +59,10 @@ void SupportFlags::add(CLI::App& app, SupportCommand command) {
       ->capture_default_str();
 }
 
-SupportRead support_reading(const SupportFlags& f, const CloudReadOptions& scan, const std::string& class_map) {
+SupportRead support_reading(const std::string& path, const std::string& format, int label_column,
+                            const CloudReadOptions& scan, const std::string& class_map) {
   SupportRead how;  // unused for a block file (.h5) or no support
-  const std::string& path = f.support.path;
-  how.cloud.format = parse_cloud_format(f.support_format);
+  how.cloud.format = parse_cloud_format(format);
   if (how.cloud.format == CloudFormat::kAuto) {
     try {
       how.cloud.format = cloud_format_of(path);
@@ -71,10 +71,14 @@ SupportRead support_reading(const SupportFlags& f, const CloudReadOptions& scan,
     }
   }
   if (how.cloud.format == CloudFormat::kText) {
-    how.cloud.label_column = f.support_label_column >= 0 ? f.support_label_column : scan.label_column;
+    how.cloud.label_column = label_column >= 0 ? label_column : scan.label_column;
     how.class_map = class_map;
   }
   return how;
+}
+
+SupportRead support_reading(const SupportFlags& f, const CloudReadOptions& scan, const std::string& class_map) {
+  return support_reading(f.support.path, f.support_format, f.support_label_column, scan, class_map);
 }
 
 SupportPlan plan_support(const SupportFlags& f, const Checkpoint& prior, const at::Device& device) {

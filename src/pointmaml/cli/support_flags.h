@@ -48,5 +48,8 @@ SupportPlan plan_support(const SupportFlags& flags, const Checkpoint& prior, con
 /// the scan (`scan`: its --format); a text support takes --support-label-column, else the scan's
 /// label column, and the scan's class map (`class_map`: its codes are the scan's).
 SupportRead support_reading(const SupportFlags& flags, const CloudReadOptions& scan, const std::string& class_map);
+/// The same for the support file at `path` read as `format` (auto: as above), `label_column` (-1: the scan's).
+SupportRead support_reading(const std::string& path, const std::string& format, int label_column,
+                            const CloudReadOptions& scan, const std::string& class_map);
 
 }  // namespace pointmaml::cli
