@@ -33,3 +33,7 @@ echo "ratio parse/numpy=$(ratio "$parse" "$numpy") parse/pandas=$(ratio "$parse"
      "file/numpy=$(ratio "$file" "$numpy") file/pandas=$(ratio "$file" "$pandas")" \
      "parse_cpu_mb_per_s=$cpu (parse: text in memory; file: read + parse; wall clock, one core each;" \
      "cpu: our parse per CPU-second, for a busy machine)"
+# The narrower vector paths of the same parser, as CPUs without AVX-512 (or AVX2) take them.
+for simd in avx2 sse2; do
+  "$CLI" --quiet bench parse "$FILE" --repeat 3 --simd "$simd" 2> /dev/null | grep 'reader=text_parse ' || true
+done

@@ -24,7 +24,10 @@ struct Opts {
   int repeat = 3;      // timed runs; the best is reported
   int threads = 0;     // > 1: also time the parallel parse (0: the global --threads when > 1)
   uint64_t seed = 0;
+  std::string simd = "auto";  // the parser's vector path: auto (the widest the CPU has), sse2, avx2, avx512
 };
+
+constexpr const char* kSimdNames[] = {"sse2", "avx2", "avx512"};
 
 // S3DIS-format lines `%.3f %.3f %.3f %d %d %d`, as shared/bench/parse_reference.py --make writes.
 void make_file(const std::string& path, double mb, uint64_t seed) {
@@ -90,15 +93,22 @@ void run(const Opts& o) {
     make_file(o.file, o.make_mb, o.seed);
   }
   PM_CHECK(o.repeat >= 1, "bench parse: expected --repeat >= 1, got ", o.repeat);
+  if (o.simd != "auto") {
+    const auto* it = std::find(std::begin(kSimdNames), std::end(kSimdNames), o.simd);
+    const int level = static_cast<int>(it - std::begin(kSimdNames));
+    detail::limit_text_parse_simd(level);
+    PM_CHECK(detail::text_parse_simd() == level, "bench parse: --simd ", o.simd, ": this CPU has ",
+             kSimdNames[detail::text_parse_simd()], " at most");
+  }
   const std::string text = read_file(o.file);
   const double mb = static_cast<double>(text.size()) / 1e6;
   const int threads = o.threads > 0 ? o.threads : (cli::global().threads > 1 ? cli::global().threads : 1);
   const Timing one = time_parser(o.file, text, 1, o.repeat);
   std::printf(
       "pointmaml reader=text_parse mb_per_s=%.1f points_per_s=%.0f points=%lld seconds=%.3f "
-      "file_mb_per_s=%.1f file_seconds=%.3f cpu_mb_per_s=%.1f threads=1\n",
+      "file_mb_per_s=%.1f file_seconds=%.3f cpu_mb_per_s=%.1f threads=1 simd=%s\n",
       mb / one.parse_s, static_cast<double>(one.points) / one.parse_s, static_cast<long long>(one.points), one.parse_s,
-      mb / one.file_s, one.file_s, mb / one.cpu_s);
+      mb / one.file_s, one.file_s, mb / one.cpu_s, kSimdNames[detail::text_parse_simd()]);
   if (threads > 1) {
     const Timing par = time_parser(o.file, text, threads, o.repeat);
     std::printf(
@@ -118,6 +128,9 @@ void setup(CLI::App& app) {
   app.add_option("--threads", o->threads, "also time a parallel parse on this many threads (0: global --threads)")
       ->capture_default_str();
   app.add_option("--seed", o->seed, "seed of the generated file")->capture_default_str();
+  app.add_option("--simd", o->simd, "the parser's vector path: auto (the widest this CPU has), sse2, avx2, avx512")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "sse2", "avx2", "avx512"}));
   app.callback([o] { run(*o); });
 }
 

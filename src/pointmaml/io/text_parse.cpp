@@ -613,15 +613,17 @@ PM_AVX2 inline __m256i digit_or_dot(__m256i v) {
                          _mm256_cmpeq_epi8(v, _mm256_set1_epi8('.')));
 }
 
+// The first 8 bytes of the fields at p + field[0..4), one 64-bit lane each.
+PM_AVX2 inline __m256i four_lanes(const char* p, const uint32_t* field) {
+  auto lane = [&](int i) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + field[i])); };
+  return _mm256_setr_m128i(_mm_unpacklo_epi64(lane(0), lane(1)), _mm_unpacklo_epi64(lane(2), lane(3)));
+}
+
 // The fields at p + field[0..fields) (padded to a multiple of 8) into out, eight at a time;
 // returns how many converted before a group holding a field of another form.
 PM_AVX2 int convert_fields_avx2(const char* p, const uint32_t* field, int fields, float* out) {
-  for (int g = 0; g < fields; g += 8) {
-    auto lane = [&](int i) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + field[g + i])); };
-    const __m256i a = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(0), lane(1)), _mm_unpacklo_epi64(lane(2), lane(3)));
-    const __m256i b = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(4), lane(5)), _mm_unpacklo_epi64(lane(6), lane(7)));
-    if (!convert_lanes(a, b, out + g)) return g;
-  }
+  for (int g = 0; g < fields; g += 8)
+    if (!convert_lanes(four_lanes(p, field + g), four_lanes(p, field + g + 4), out + g)) return g;
   return fields;
 }
 
@@ -670,10 +672,10 @@ PM_AVX512 inline bool convert_lanes_avx512(__m512i x, float* out) {
 
 PM_AVX512 int convert_fields_avx512(const char* p, const uint32_t* field, int fields, float* out) {
   for (int g = 0; g < fields; g += 8) {
-    auto lane = [&](int i) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + field[g + i])); };
-    const __m256i a = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(0), lane(1)), _mm_unpacklo_epi64(lane(2), lane(3)));
-    const __m256i b = _mm256_setr_m128i(_mm_unpacklo_epi64(lane(4), lane(5)), _mm_unpacklo_epi64(lane(6), lane(7)));
-    if (!convert_lanes_avx512(_mm512_inserti64x4(_mm512_castsi256_si512(a), b, 1), out + g)) return g;
+    // Eight scalar loads: AVX-512's gather was 1.9x slower here (a Zen VM).
+    const __m512i x =
+        _mm512_inserti64x4(_mm512_castsi256_si512(four_lanes(p, field + g)), four_lanes(p, field + g + 4), 1);
+    if (!convert_lanes_avx512(x, out + g)) return g;
   }
   return fields;
 }
