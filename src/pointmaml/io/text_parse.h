@@ -1,7 +1,11 @@
 #pragma once
 // Fast parsing of whitespace-separated numeric text (S3DIS `x y z r g b` lines) from a whole-file
-// buffer. Numbers are parsed by hand (integer mantissa and a power-of-ten table); exotic forms
-// (exponents, more than 15 digits) fall back to std::from_chars. Defective lines are repaired
+// buffer. Lines of short decimals (`-15.609 39.505 2.104 71 64 54`) go through a vector path chosen
+// at run time: 4 KB segments indexed from byte-class masks, then eight fields converted at once
+// with AVX-512 or AVX2 (2.0 / 1.6 GB/s on one core here); other lines, and CPUs without AVX2, take
+// an SSE2 path of 64-byte windows (0.83 GB/s), then a field-by-field one. Numbers are parsed by hand
+// (integer mantissa and a power-of-ten table); exotic forms (exponents, more than 15 digits) fall
+// back to std::from_chars. Every path gives the float strtof gives. Defective lines are repaired
 // when unambiguous (a control character inside a number) or skipped, each with a warning naming
 // path:line; a file with no valid line, or too many bad ones, is an Error.
 #include <cstddef>
