@@ -90,11 +90,11 @@ TEST(Gemm, LargeShapesMatchMatmulAtEveryThreadCount) {
   EXPECT_EQ(at::get_num_threads(), before);
 }
 
-TEST(Gemm, FirstAndSecondOrderGradientsMatchMatmul) {
+TEST(Gemm, FirstSecondAndThirdOrderGradientsMatchMatmul) {
   if (!has_fast_path()) GTEST_SKIP() << kNoFastPath;
   at::manual_seed(1);
   const at::Tensor w = at::randn({33, 21});
-  std::vector<at::Tensor> first[2], second[2];
+  std::vector<at::Tensor> first[2], second[2], third[2];
   for (int fast = 0; fast < 2; ++fast) {
     const at::Tensor a = at::randn({33, 17}, at::TensorOptions().requires_grad(false));
     at::manual_seed(1);
@@ -103,17 +103,25 @@ TEST(Gemm, FirstAndSecondOrderGradientsMatchMatmul) {
     const at::Tensor f = objective(a0, b0, w, fast == 1);
     const auto g = torch::autograd::grad({f}, {a0, b0}, {}, true, true);
     first[fast] = {g[0], g[1]};
-    // Second order: ∂/∂(a, b) of |∇f|².
+    // Second order: ∂/∂(a, b) of |∇f|² (the backward's products in one node, their sum in one
+    // GEMM); third: of |that|² (the node differentiated again, as no caller does today).
     const at::Tensor n2 = g[0].pow(2).sum() + g[1].pow(2).sum();
-    const auto h = torch::autograd::grad({n2}, {a0, b0});
-    second[fast] = {h[0], h[1]};
+    const auto plain = torch::autograd::grad({n2}, {a0, b0}, {}, true, false);  // as MAML's last backward
+    const auto h = torch::autograd::grad({n2}, {a0, b0}, {}, true, true);
+    second[fast] = {plain[0], plain[1], h[0], h[1]};
+    const at::Tensor n3 = h[0].pow(2).sum() + h[1].pow(2).sum();
+    const auto t3 = torch::autograd::grad({n3}, {a0, b0});
+    third[fast] = {t3[0], t3[1]};
     (void)a;
   }
   for (int k = 0; k < 2; ++k) {
     EXPECT_LT(rel(first[1][static_cast<size_t>(k)], first[0][static_cast<size_t>(k)]), 1e-4)
         << "first order, input " << k;
-    EXPECT_LT(rel(second[1][static_cast<size_t>(k)], second[0][static_cast<size_t>(k)]), 1e-4)
-        << "second order, input " << k;
+    for (int graph = 0; graph < 2; ++graph)
+      EXPECT_LT(rel(second[1][static_cast<size_t>(2 * graph + k)], second[0][static_cast<size_t>(2 * graph + k)]), 1e-4)
+          << "second order, input " << k << (graph ? ", a graph recorded" : "");
+    EXPECT_LT(rel(third[1][static_cast<size_t>(k)], third[0][static_cast<size_t>(k)]), 1e-4)
+        << "third order, input " << k;
   }
   EXPECT_GT(second[0][0].abs().max().item<double>(), 1e-3);  // the second-order term is not trivially zero
 }
