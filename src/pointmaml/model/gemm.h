@@ -2,8 +2,9 @@
 // A differentiable matrix product through oneDNN's sgemm for fp32 CPU tensors. LibTorch's at::mm
 // goes to OpenBLAS, which these machines pin to its AVX2 (Haswell) kernels; oneDNN picks AVX-512
 // at run time: 1.7-2.5x the GEMM rate on the shapes of PointNet (bench: `make bench`). The
-// backward is made of the same product, so second-order MAML differentiates through it. Anything
-// else (CUDA, double, a build without oneDNN, or the switch off) is at::mm.
+// backward is one node of the same products, so second-order MAML differentiates through it (the
+// two products that then reach the output's gradient summed in one GEMM). Anything else (CUDA,
+// double, a build without oneDNN, or the switch off) is at::mm.
 #include <ATen/ATen.h>
 
 namespace pointmaml {
