@@ -683,9 +683,9 @@ PM_AVX512 int convert_fields_avx512(const char* p, const uint32_t* field, int fi
 #pragma GCC diagnostic pop
 #endif
 
-// The AVX2 path takes the text a segment at a time: first every field start and '\n' of the
+// The vector path takes the text a segment at a time: first every field start and '\n' of the
 // segment is indexed from 64-byte byte-class masks (no per-field branches), then each line is
-// checked to hold `columns` fields, then the fields are converted eight at a time.
+// checked to hold `columns` fields, then the fields are converted eight at a time (AVX2 or AVX-512).
 constexpr int kSegmentBytes = 4096;
 
 struct SegmentIndex {
@@ -694,8 +694,9 @@ struct SegmentIndex {
   int fields = 0, lines = 0;
 };
 
-// Appends the offsets of the set bits of `bits` (block at `base`) to out[count...]: 8 (then 16)
-// written whatever the count, so that the loop has no data-dependent exit for the usual counts.
+// Appends the offsets of the set bits of `bits` (block at `base`) to out[count...]: the first
+// `unrolled` are written whatever the count (past it: garbage the next block overwrites), so that
+// the loop has no data-dependent exit for the usual counts (S3DIS: ~12 fields, 2 lines a block).
 PM_AVX2 inline void flatten_bits(uint32_t* out, int& count, uint32_t base, uint64_t bits, int unrolled) {
   const int n = static_cast<int>(_mm_popcnt_u64(bits));
   uint32_t* o = out + count;
