@@ -827,13 +827,17 @@ void parse_chunk(Chunk& c, int columns, const TextParseOptions& o, const LinePar
   std::string message;
 #ifdef PM_TEXT_PARSE_AVX2
   const int simd = detail::text_parse_simd();
+  // Where the vector path is tried again after it left a line to the paths below: a segment on,
+  // so that text it never takes (CRLF, tabs) does not pay a failed try per window (12% of it).
+  const char* vector_from = p;
 #endif
   while (p < end) {
 #ifdef PM_TEXT_PARSE_AVX2
-    if (simd > 0 && hard_end - p >= 80) {
+    if (simd > 0 && p >= vector_from && hard_end - p >= 80) {
       const int a = lines_avx2(p, end, hard_end, columns, slow, base + n.rows * columns, n, ranges, simd > 1);
       p += a;
       if (a > 0) continue;
+      vector_from = p + kSegmentBytes;
     }
 #endif
 #ifdef PM_TEXT_PARSE_SIMD
