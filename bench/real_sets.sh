@@ -46,8 +46,11 @@ case " $SETS " in *" forest "*)
 esac
 read -r -a extra <<< "${REAL_SETS_FLAGS:-}"
 for path in ${REAL_SETS_PATHS:-default baseline}; do
-  flags=(--balance off --self-train 0)
+  flags=()
+  # REAL_SETS_FLAGS may set --balance or --self-train itself (CLI11 takes each once).
   [ "$path" = default ] && flags+=("${extra[@]}")
+  case " ${flags[*]} " in *" --balance "*) ;; *) flags+=(--balance off) ;; esac
+  case " ${flags[*]} " in *" --self-train "*) ;; *) flags+=(--self-train 0) ;; esac
   # The baseline keeps the file's frame (--up z): levelled, mOSD's random blocks scored lower (60.3
   # against 79.8 mIoU, 2026-12-24), so the file's frame is the stronger baseline.
   [ "$path" = baseline ] && flags+=(--head-weight 0 --label-shift off --ensemble 1 --up z)

@@ -13,6 +13,7 @@
 #include "pointmaml/core/check.h"
 #include "pointmaml/core/rng.h"
 #include "pointmaml/data/blocks.h"
+#include "pointmaml/data/point_descriptors.h"
 #include "pointmaml/io/class_map.h"
 #include "pointmaml/io/cloud_io.h"
 #include "temp_dir.h"
@@ -185,6 +186,51 @@ TEST(BlockChoice, PointTypesSetTheScatteredAndUprightPointsApartFromBareGround) 
     }
     EXPECT_GT(foreign, 0.5) << "block " << x;
   }
+}
+
+// Another scan's support covers the kinds of point of the scan it labels (scan_point_types): a
+// support strip of ground with one wall block and one bush block gives 2 blocks that hold the wall
+// for a scan half walls, the bush for a scan half bushes; its own types weigh both alike.
+TEST(BlockChoice, AnotherScansSupportCoversTheKindsOfPointOfTheScanItLabels) {
+  std::vector<Kind> kinds(12, Kind::kGround);
+  kinds[4] = Kind::kWall;
+  kinds[8] = Kind::kBush;
+  Room support = strip_of(5, kinds, {});
+  support.xyz.insert(support.xyz.end(), {0.5f, 0.5f, 2.5f});  // the scans' height
+  const BlockSet c = strip_blocks(support);
+  ASSERT_EQ(c.size(), 12);
+  const DescriptorOptions d{1.0, 1};
+  const std::vector<float> described = point_descriptors(support, d);
+  const auto scan_of = [&](Kind kind) {
+    std::vector<Kind> k(12, Kind::kGround);
+    for (int b = 0; b < 12; b += 2) k[static_cast<size_t>(b)] = kind;
+    Room scan = strip_of(6, k, {});
+    scan.xyz.insert(scan.xyz.end(), {0.5f, 0.5f, 2.5f});
+    return point_descriptors(scan, d);
+  };
+  for (const Kind kind : {Kind::kWall, Kind::kBush}) {
+    const ScanTypes types = scan_point_types(c, described, scan_of(kind), kPointTypes);
+    ASSERT_EQ(types.scan_share.size(), static_cast<size_t>(kPointTypes));
+    ASSERT_EQ(types.block_share.size(), 12u);
+    double sum = 0;
+    for (double v : types.scan_share) sum += v;
+    EXPECT_NEAR(sum, 1.0, 1e-9);
+    for (const auto& t : types.block_share) {
+      double b = 0;
+      for (double v : t) b += v;
+      EXPECT_NEAR(b, 1.0, 1e-9);
+    }
+    std::set<int> picked;
+    for (int64_t k : suggest_blocks(c, support, 2, nullptr, kTypeCoverageWeight, &types))
+      picked.insert(block_x(c, k, support));
+    const int want = kind == Kind::kWall ? 4 : 8, other = kind == Kind::kWall ? 8 : 4;
+    EXPECT_TRUE(picked.count(want)) << "the scan's kind of block, " << want << ", not among the 2 picks";
+    EXPECT_FALSE(picked.count(other)) << "block " << other << ", a kind the scan lacks, picked";
+  }
+  EXPECT_THROW(scan_point_types(c, described, {}, kPointTypes), Error);
+  EXPECT_THROW(scan_point_types(c, std::vector<float>(described.begin(), described.begin() + kDescriptorDim),
+                                scan_of(Kind::kWall), kPointTypes),
+               Error);  // candidate rows beyond the described support points
 }
 
 // The real effect: on the five Oakland street tiles of ../shared/data (ground, vegetation, facade,

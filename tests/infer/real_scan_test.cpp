@@ -203,10 +203,10 @@ TEST(RealScan, OaklandTilesShareTheirDescriptorsWhereTabletopScenesDoNot) {
 }
 
 // The real effect of covering another tile's point types (infer/site_head.h kTypesCarry): Oakland's
-// tile 3 and tile 4 are told apart at about 61%, so tile 3's suggested blocks for tile 4 cover its
-// kinds of point as tile 4's own would. Its 5 typical blocks held ground, facade and cars but no
-// tree (tile 4 is 29% vegetation); the type-covering ones hold vegetation, and a head trained on
-// them alone labels tile 4 better (site-eval's default path: 26.1 → 36.5 mIoU, README "Real scans").
+// tile 3 and tile 4 are told apart at about 61%, so tile 3's suggested blocks for tile 4 cover tile
+// 4's kinds of point (data/block_choice.h scan_point_types). Its 5 typical blocks held ground,
+// facade and cars but no tree (tile 4 is 29% vegetation); the type-covering ones hold vegetation,
+// and a head trained on them alone labels tile 4 better (README "Real scans").
 TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
   PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
   const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");
@@ -257,4 +257,56 @@ TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
       "type-covering ones\n",
       d.separability, 100 * without, 100 * with_types);
   EXPECT_GT(with_types, without + 0.05);
+}
+
+// The real effect of the Extra-Trees head on another scan's support (infer/site_head.h head_model):
+// on the suggested blocks of Oakland's tile 5 for tile 1 and of tile 1 for tile 2, trees on the
+// support's point descriptors label the other tile better than the softmax regression does
+// (site-eval's default path over the six tile pairs: 45.2 → 47.0 mIoU, README "Real scans").
+TEST(RealScan, ExtraTreesLabelAnotherTileBetterThanASoftmaxRegression) {
+  PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
+  const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");
+  const auto tile = [&](int t) {
+    CloudReadOptions r;
+    r.format = CloudFormat::kText;
+    r.label_column = 3;
+    Room room = read_cloud(oak + "/oakland_part2_" + std::to_string(t) + ".xyz_label_conf", r);
+    apply_class_map(room, classes);
+    room.class_names = classes.names();
+    return room;
+  };
+  Checkpoint prior;  // the demo prior's blocks: 1024 points, 1 m (grown to 2 m on these tiles)
+  prior.features = {{"points", 1024}, {"block_size", 1.0}};
+  double trees_total = 0, linear_total = 0;
+  for (const auto& [from, to] : std::vector<std::pair<int, int>>{{5, 1}, {1, 2}}) {
+    const Room scan = tile(to);
+    SupportScan s;
+    s.room = tile(from);
+    s.at = same_points(s.room, scan);
+    SupportOptions o;
+    o.path = "tile" + std::to_string(from);
+    o.scan = &scan;
+    o.read = &s;
+    SiteDescriptors d;
+    o.descriptors = &d;
+    const BlockSet blocks = load_support(o, prior);
+    ASSERT_LT(d.separability, kDescriptorsCarry);
+    const auto head_miou = [&](bool trees) {
+      const DescriptorClassifier head = train_site_head(s.room, d.support, blocks, classes.names(), 0, trees);
+      EXPECT_EQ(head.trees.empty(), !trees);
+      ConfusionMatrix cm(classes.num_classes());
+      std::vector<float> p(static_cast<size_t>(classes.num_classes()));
+      for (int64_t i = 0; i < scan.size(); ++i) {
+        head.probabilities(d.scan.data() + i * kDescriptorDim, p.data());
+        cm.add(std::max_element(p.begin(), p.end()) - p.begin(), scan.label[static_cast<size_t>(i)]);
+      }
+      return cm.miou();
+    };
+    const double with_trees = head_miou(true), linear = head_miou(false);
+    std::printf("tile %d from tile %d: the head alone, softmax regression %.1f%%, Extra-Trees %.1f%% mIoU\n", to, from,
+                100 * linear, 100 * with_trees);
+    trees_total += with_trees;
+    linear_total += linear;
+  }
+  EXPECT_GT(trees_total, linear_total + 0.06);
 }

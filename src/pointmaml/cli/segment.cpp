@@ -345,13 +345,14 @@ void setup(CLI::App& app) {
                  "network, faster (the demo office: 2.6 s against 4.0 s)")
       ->capture_default_str()
       ->check(CLI::Range(1, 16));
-  app.add_option(
-         "--head-weight", o->head_weight,
-         "auto | 0..1: with --support, fuse the network's probabilities with a softmax regression on point "
-         "descriptors at this weight (auto: 0.7; 0: the network alone), trained on the support's points when "
-         "they are this scan's (the file itself, or one from `pointmaml label`) or come from another scan whose "
-         "descriptors are like this one's (told apart under 95%), else on this scan's points that the "
-         "adapted network labels confidently (a first sweep)")
+  app.add_option("--head-weight", o->head_weight,
+                 "auto | 0..1: with --support, fuse the network's probabilities with a classifier on point "
+                 "descriptors at this weight (auto: 0.7, 0.85 for the Extra-Trees; 0: the network alone): a softmax "
+                 "regression on the support's "
+                 "points when they are this scan's (the file itself, or one from `pointmaml label`), Extra-Trees on "
+                 "them when they come from another scan whose descriptors are like this one's (told apart under 95%), "
+                 "else a softmax regression on this scan's points that the adapted network labels confidently (a first "
+                 "sweep)")
       ->capture_default_str();
   app.add_flag("--no-render", o->no_render, "skip the PNG");
   app.add_option("--device", o->device, "auto, cpu, cuda[:i]")->capture_default_str();

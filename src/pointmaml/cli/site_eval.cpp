@@ -206,9 +206,10 @@ void setup(CLI::App& app) {
       ->check(CLI::Range(1, 16));
   app.add_option("--head-weight", o->head_weight,
                  "auto | 0..1: fusion weight of the descriptor head (a softmax regression on point descriptors, "
-                 "trained on the support's points when the support is cut from the scored scan or is another scan "
-                 "whose descriptors are like it, else on the scored scan's confidently labelled points; as segment "
-                 "--head-weight); auto: 0.7; 0: the network alone")
+                 "trained on the support's points when the support is cut from the scored scan, else on the scored "
+                 "scan's confidently labelled points; Extra-Trees on the support's points when it is another scan "
+                 "whose descriptors are like it; as segment --head-weight); auto: 0.7 (0.85 for the Extra-Trees); 0: "
+                 "the network alone")
       ->capture_default_str();
   app.add_option("--seed", o->eval.seed, "first draw's seed")->capture_default_str();
   app.add_option("--title", o->title, "table title");

@@ -94,7 +94,100 @@ std::vector<float> kmeans_centres(const std::vector<float>& x, int64_t n, int di
   return centres;
 }
 
+// The mean and spread of each of the `dim` columns of `x` ([n, dim]).
+struct ColumnScale {
+  std::vector<double> mean, spread;
+};
+ColumnScale column_scale(const std::vector<float>& x, int dim) {
+  const int64_t n = static_cast<int64_t>(x.size()) / dim;
+  ColumnScale c{std::vector<double>(static_cast<size_t>(dim), 0.0), std::vector<double>(static_cast<size_t>(dim), 0.0)};
+  for (int64_t i = 0; i < n; ++i)
+    for (int j = 0; j < dim; ++j) c.mean[static_cast<size_t>(j)] += x[static_cast<size_t>(i * dim + j)];
+  for (double& m : c.mean) m /= static_cast<double>(std::max<int64_t>(1, n));
+  for (int64_t i = 0; i < n; ++i)
+    for (int j = 0; j < dim; ++j) {
+      const double e = x[static_cast<size_t>(i * dim + j)] - c.mean[static_cast<size_t>(j)];
+      c.spread[static_cast<size_t>(j)] += e * e;
+    }
+  for (double& s : c.spread) s = std::sqrt(s / static_cast<double>(std::max<int64_t>(1, n)));
+  return c;
+}
+
+// Standardises the columns of `x` ([n, dim]) by `c` (constant columns become 0).
+void standardise(std::vector<float>& x, int dim, const ColumnScale& c) {
+  for (size_t i = 0; i < x.size(); ++i) {
+    const size_t j = i % static_cast<size_t>(dim);
+    x[i] = c.spread[j] > 1e-9 ? static_cast<float>((x[i] - c.mean[j]) / c.spread[j]) : 0.0f;
+  }
+}
+
+// The index of the centre (of `centres`, [k, dim]) nearest to row i of x.
+int nearest_centre(const std::vector<float>& x, int64_t i, const std::vector<float>& centres, int dim) {
+  const int k = static_cast<int>(centres.size() / static_cast<size_t>(dim));
+  int best = 0;
+  double bd = std::numeric_limits<double>::max();
+  for (int c = 0; c < k; ++c) {
+    double d = 0;
+    for (int j = 0; j < dim; ++j) {
+      const double e = x[static_cast<size_t>(i * dim + j)] - centres[static_cast<size_t>(c * dim + j)];
+      d += e * e;
+    }
+    if (d < bd) bd = d, best = c;
+  }
+  return best;
+}
+
+// Each block's distinct sampled rows, sorted.
+std::vector<int64_t> block_rows(const BlockSet& blocks, int64_t b) {
+  const int64_t P = blocks.points;
+  std::vector<int64_t> own(blocks.point_index.begin() + b * P, blocks.point_index.begin() + (b + 1) * P);
+  std::sort(own.begin(), own.end());
+  own.erase(std::unique(own.begin(), own.end()), own.end());
+  return own;
+}
+
 }  // namespace
+
+ScanTypes scan_point_types(const BlockSet& candidates, const std::vector<float>& support_descriptors,
+                           const std::vector<float>& scan_descriptors, int types) {
+  const int dim = kDescriptorDim;
+  const int64_t P = candidates.points, B = candidates.size();
+  PM_CHECK(candidates.point_index.size() == static_cast<size_t>(B * P),
+           "scan_point_types: expected the blocks' point rows");
+  PM_CHECK(types >= 1 && !scan_descriptors.empty() && scan_descriptors.size() % dim == 0 &&
+               support_descriptors.size() % dim == 0,
+           "scan_point_types: expected descriptors of ", dim, " values a point and at least one type");
+  const int64_t n_support = static_cast<int64_t>(support_descriptors.size()) / dim;
+  const ColumnScale scale = column_scale(scan_descriptors, dim);
+  std::vector<float> scan = scan_descriptors;
+  standardise(scan, dim, scale);
+  const int64_t n_scan = static_cast<int64_t>(scan.size()) / dim;
+  const std::vector<float> centres = kmeans_centres(scan, n_scan, dim, types);
+  ScanTypes out;
+  out.scan_share.assign(static_cast<size_t>(types), 0.0);
+  // The scan's shares from at most kMeansSample of its points, spread evenly over its rows.
+  const int64_t step = std::max<int64_t>(1, n_scan / kMeansSample);
+  int64_t counted = 0;
+  for (int64_t i = 0; i < n_scan; i += step, ++counted)
+    out.scan_share[static_cast<size_t>(nearest_centre(scan, i, centres, dim))] += 1;
+  for (double& x : out.scan_share) x /= static_cast<double>(std::max<int64_t>(1, counted));
+  out.block_share.assign(static_cast<size_t>(B), std::vector<double>(static_cast<size_t>(types), 0.0));
+  for (int64_t b = 0; b < B; ++b) {
+    const std::vector<int64_t> own = block_rows(candidates, b);
+    std::vector<float> x(own.size() * static_cast<size_t>(dim));
+    for (size_t i = 0; i < own.size(); ++i) {
+      PM_CHECK(own[i] >= 0 && own[i] < n_support, "scan_point_types: block row ", own[i], " is not a row of the ",
+               n_support, " described support points");
+      std::copy_n(support_descriptors.begin() + own[i] * dim, dim, x.begin() + static_cast<std::ptrdiff_t>(i * dim));
+    }
+    standardise(x, dim, scale);
+    for (size_t i = 0; i < own.size(); ++i)
+      out.block_share[static_cast<size_t>(b)]
+                     [static_cast<size_t>(nearest_centre(x, static_cast<int64_t>(i), centres, dim))] +=
+          1.0 / static_cast<double>(own.size());
+  }
+  return out;
+}
 
 std::vector<std::vector<double>> block_point_types(const BlockSet& blocks, const Room& room, int types) {
   const int64_t P = blocks.points, B = blocks.size();
@@ -112,39 +205,15 @@ std::vector<std::vector<double>> block_point_types(const BlockSet& blocks, const
   std::vector<float> x = point_descriptors(sampled, {blocks.block_size, 0});
   const int dim = kDescriptorDim;
   const int64_t n = static_cast<int64_t>(rows.size());
-  for (int j = 0; j < dim; ++j) {
-    double m = 0, s = 0;
-    for (int64_t i = 0; i < n; ++i) m += x[static_cast<size_t>(i * dim + j)];
-    m /= static_cast<double>(std::max<int64_t>(1, n));
-    for (int64_t i = 0; i < n; ++i)
-      s += (x[static_cast<size_t>(i * dim + j)] - m) * (x[static_cast<size_t>(i * dim + j)] - m);
-    s = std::sqrt(s / static_cast<double>(std::max<int64_t>(1, n)));
-    for (int64_t i = 0; i < n; ++i)
-      x[static_cast<size_t>(i * dim + j)] =
-          s > 1e-9 ? static_cast<float>((x[static_cast<size_t>(i * dim + j)] - m) / s) : 0.0f;
-  }
+  standardise(x, dim, column_scale(x, dim));
   std::vector<std::vector<double>> share(static_cast<size_t>(B), std::vector<double>(static_cast<size_t>(types), 0.0));
   if (n == 0) return share;
   const std::vector<float> centres = kmeans_centres(x, n, dim, types);
-  const int k = static_cast<int>(centres.size() / static_cast<size_t>(dim));
   std::vector<int> type(static_cast<size_t>(n));
-  for (int64_t i = 0; i < n; ++i) {
-    double bd = std::numeric_limits<double>::max();
-    for (int c = 0; c < k; ++c) {
-      double d = 0;
-      for (int j = 0; j < dim; ++j) {
-        const double e = x[static_cast<size_t>(i * dim + j)] - centres[static_cast<size_t>(c * dim + j)];
-        d += e * e;
-      }
-      if (d < bd) bd = d, type[static_cast<size_t>(i)] = c;
-    }
-  }
+  for (int64_t i = 0; i < n; ++i) type[static_cast<size_t>(i)] = nearest_centre(x, i, centres, dim);
   // Each of a block's points once (not as often as the sampling repeated it: block_descriptors).
-  std::vector<int64_t> own;
   for (int64_t b = 0; b < B; ++b) {
-    own.assign(blocks.point_index.begin() + b * P, blocks.point_index.begin() + (b + 1) * P);
-    std::sort(own.begin(), own.end());
-    own.erase(std::unique(own.begin(), own.end()), own.end());
+    const std::vector<int64_t> own = block_rows(blocks, b);
     for (const int64_t r : own) {
       const auto at = std::lower_bound(rows.begin(), rows.end(), r) - rows.begin();
       share[static_cast<size_t>(b)][static_cast<size_t>(type[static_cast<size_t>(at)])] +=
@@ -267,7 +336,7 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
 }
 
 std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, int k, std::vector<double>* coverage,
-                                    double type_weight) {
+                                    double type_weight, const ScanTypes* scan_types) {
   PM_CHECK(type_weight >= 0 && type_weight <= 1, "suggest_blocks: expected a type-coverage weight in 0..1, got ",
            type_weight);
   const int64_t n = blocks.size();
@@ -293,14 +362,22 @@ std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, in
   const std::vector<double> w(static_cast<size_t>(n), 1.0);
   double total = 0;
   for (double x : w) total += x;
-  // Coverage of the scan's point types: type t (share p_t of the candidates' sampled points)
-  // weighs sqrt(p_t) and is covered once the support holds kTypeCovered of a block's worth of it.
+  // Coverage of the scan's point types: type t (share p_t of the candidates' sampled points, or
+  // of another scan's points) weighs sqrt(p_t) and is covered once the support holds kTypeCovered
+  // of a block's worth of it.
   const double lambda = type_weight;
-  const int types = kPointTypes;
+  const int types = scan_types != nullptr ? static_cast<int>(scan_types->scan_share.size()) : kPointTypes;
   std::vector<std::vector<double>> h;
   std::vector<double> tw_t(static_cast<size_t>(types), 0.0), held(static_cast<size_t>(types), 0.0);
   double tw_total = 0;
-  if (lambda > 0) {
+  if (lambda > 0 && scan_types != nullptr) {
+    PM_CHECK(scan_types->block_share.size() == static_cast<size_t>(n),
+             "suggest_blocks: expected the point types of each of the ", n, " candidates, got ",
+             scan_types->block_share.size());
+    h = scan_types->block_share;
+    tw_t = scan_types->scan_share;
+    for (auto& x : tw_t) tw_total += x = std::sqrt(x);
+  } else if (lambda > 0) {
     h = block_point_types(blocks, room, types);
     for (const auto& hb : h)
       for (int t = 0; t < types; ++t)

@@ -46,15 +46,34 @@ std::vector<std::vector<double>> block_descriptors(const BlockSet& blocks, const
 /// points of all the blocks: [B][types].
 std::vector<std::vector<double>> block_point_types(const BlockSet& blocks, const Room& room, int types);
 
+/// The kinds of point of the scan to be segmented, for the choice of another scan's support
+/// (whose descriptors are like the scan's: infer/site_head.h kTypesCarry): the types are the
+/// k-means centres of the scan's own point descriptors (standardised by the scan's), each
+/// candidate's points (rows of the support scan) are typed by the nearest centre, and type t
+/// weighs by its share of the scan's points, not of the support scan's: tile 5 of Oakland's street
+/// holds 2% facade, the tile it labels 14%, and the support's own shares left facade out of its
+/// 5 blocks (its IoU 0 on that tile).
+struct ScanTypes {
+  std::vector<std::vector<double>> block_share;  // [B][types]: each candidate's share of its points in each type
+  std::vector<double> scan_share;                // [types]: the scan's share of its points in each type
+};
+
+/// `support_descriptors`: [N_support, kDescriptorDim] of the room the candidates were cut from;
+/// `scan_descriptors`: [N_scan, kDescriptorDim] of the scan, at the same block side.
+ScanTypes scan_point_types(const BlockSet& candidates, const std::vector<float>& support_descriptors,
+                           const std::vector<float>& scan_descriptors, int types);
+
 /// The weight of point-type coverage in the choice of a support the descriptor head learns from.
 constexpr double kTypeCoverageWeight = 0.5;
 constexpr int kPointTypes = 16;
 
 /// Indices into `blocks` of the k suggested blocks, in the order picked; Error when k is not in
 /// 1..blocks.size(). `coverage` (optional) gets the covered share of the scan (facility location's)
-/// after each pick. `type_weight`: w above (0: typical blocks only).
+/// after each pick. `type_weight`: w above (0: typical blocks only). `scan_types` (optional): the
+/// types to cover are another scan's (scan_point_types), else the candidates' own.
 std::vector<int64_t> suggest_blocks(const BlockSet& blocks, const Room& room, int k,
-                                    std::vector<double>* coverage = nullptr, double type_weight = kTypeCoverageWeight);
+                                    std::vector<double>* coverage = nullptr, double type_weight = kTypeCoverageWeight,
+                                    const ScanTypes* scan_types = nullptr);
 
 /// The grid cell (bx, by) of each of the `chosen` blocks (of `blocks`, disjoint blocks cut from this
 /// room): the cell whose closed span holds the block's sampled points.

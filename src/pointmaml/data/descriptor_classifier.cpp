@@ -10,6 +10,10 @@
 namespace pointmaml {
 
 void DescriptorClassifier::probabilities(const float* descriptor, float* p) const {
+  if (!trees.empty()) {
+    trees.probabilities(descriptor, p);  // a class the training points lacked has no share in any leaf
+    return;
+  }
   float top = -std::numeric_limits<float>::infinity();
   for (int c = 0; c < classes; ++c) {
     if (!trained[static_cast<size_t>(c)]) continue;
@@ -61,6 +65,20 @@ DescriptorClassifier train_descriptor_classifier(const std::vector<float>& x_in,
     for (size_t r : rows) var += std::pow(x_in[r * D + d] - h.mean[d], 2) / static_cast<double>(m);
     h.inv_std[d] = static_cast<float>(1.0 / std::max(std::sqrt(var), 1e-3));
   }
+  for (size_t c = 0; c < C; ++c) h.trained[c] = count[c] > 0;
+  if (o.model == DescriptorModel::kExtraTrees) {  // trees need no standardising: mean / inv_std stay for the record
+    std::vector<float> xs(m * D);
+    std::vector<int32_t> ys(m);
+    for (size_t i = 0; i < m; ++i) {
+      std::copy_n(x_in.begin() + static_cast<std::ptrdiff_t>(rows[i] * D), D,
+                  xs.begin() + static_cast<std::ptrdiff_t>(i * D));
+      ys[i] = y_in[rows[i]];
+    }
+    ExtraTreesOptions t = o.trees;
+    t.seed = o.seed;
+    h.trees = train_extra_trees(xs, ys, dim, classes, t);
+    return h;
+  }
   // Standardised rows with a 1 for the bias.
   std::vector<float> x(m * (D + 1));
   std::vector<int32_t> y(m);
@@ -71,7 +89,6 @@ DescriptorClassifier train_descriptor_classifier(const std::vector<float>& x_in,
   }
   // Every point weighs the same (the mean loss), as in the network's adaptation (--balance off).
   const double row_weight = 1.0 / static_cast<double>(m);
-  for (size_t c = 0; c < C; ++c) h.trained[c] = count[c] > 0;
   // Full-batch Adam on the weighted cross-entropy (classes the points lack are left out).
   const size_t P = C * (D + 1);
   std::vector<double> w(P, 0.0), g(P), m1(P, 0.0), m2(P, 0.0), z(C);

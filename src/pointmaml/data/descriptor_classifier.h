@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "pointmaml/data/extra_trees.h"
+
 namespace pointmaml {
 
 struct DescriptorClassifier {
@@ -13,13 +15,19 @@ struct DescriptorClassifier {
   std::vector<float> mean, inv_std;  // [dim] standardisation of the training descriptors
   std::vector<float> weight;         // [classes, dim + 1] (bias last)
   std::vector<uint8_t> trained;      // [classes] 1 when the training points held the class
+  ExtraTrees trees;                  // when grown (DescriptorModel::kExtraTrees): the model, in place of the weights
 
   /// p[classes], summing to 1 over the trained classes; 0 for a class the training points lacked.
   void probabilities(const float* descriptor, float* p) const;
 };
 
+/// The logistic regression, or Extra-Trees (data/extra_trees.h) on the same descriptors.
+enum class DescriptorModel { kLogistic, kExtraTrees };
+
 struct DescriptorClassifierOptions {
-  int iterations = 300;  // full-batch Adam steps
+  DescriptorModel model = DescriptorModel::kLogistic;
+  ExtraTreesOptions trees;  // kExtraTrees (its seed: `seed`)
+  int iterations = 300;     // full-batch Adam steps
   double lr = 0.05;
   double l2 = 1e-3;        // on the weights (not the biases), per class
   int max_points = 20000;  // training points kept (an even draw) when the support holds more

@@ -23,7 +23,7 @@
 namespace pointmaml {
 
 BlockSet select_support_blocks(const Room& room, const BlockOptions& bo, int k_shot, const std::vector<int64_t>& ids,
-                               uint64_t seed, BlockPick pick, double type_weight) {
+                               uint64_t seed, BlockPick pick, double type_weight, const SiteDescriptors* scan) {
   PM_CHECK(room.has_label(), room.name, ": expected a labelled scan for the support, got one without labels");
   const BlockSet all = support_candidates(room, bo);
   std::vector<int64_t> chosen = ids;
@@ -31,7 +31,10 @@ BlockSet select_support_blocks(const Room& room, const BlockOptions& bo, int k_s
     PM_CHECK(k_shot >= 1 && k_shot <= all.size(), room.name, ": expected 1 <= --shots <= ", all.size(),
              " (the blocks of at least ", candidate_min_points(room, bo), " points), got ", k_shot);
     if (pick == BlockPick::kSuggest) {
-      chosen = suggest_blocks(all, room, k_shot, nullptr, type_weight);  // the labels are not read
+      ScanTypes types;
+      const bool other = type_weight > 0 && scan != nullptr && !scan->scan.empty() && !scan->support.empty();
+      if (other) types = scan_point_types(all, scan->support, scan->scan, kPointTypes);
+      chosen = suggest_blocks(all, room, k_shot, nullptr, type_weight, other ? &types : nullptr);  // labels unread
     } else {
       Rng rng = Rng::derive(seed, 0x5170);
       chosen = rng.choose(all.size(), k_shot);
@@ -261,9 +264,9 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
   // the same with or without the descriptor head.
   const bool scans_own = o.scan != nullptr && support_is_the_scans(at);
   double separability = -1;
+  SiteDescriptors local;
+  SiteDescriptors& d = o.descriptors != nullptr ? *o.descriptors : local;
   if (o.scan != nullptr && !scans_own && o.pick == BlockPick::kSuggest && o.block_ids.empty()) {
-    SiteDescriptors local;
-    SiteDescriptors& d = o.descriptors != nullptr ? *o.descriptors : local;
     std::string why;
     if (describe_site(*o.scan, room, bo.block_size, 0, d, &why)) {
       separability = d.separability;
@@ -277,10 +280,13 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
         "{}: another scan, whose descriptors a logistic regression tells from the scan's at {:.0f}% balanced "
         "accuracy: {}",
         p, 100 * separability,
-        type_weight > 0 ? fmt::format("under {:.0f}%, its blocks cover its kinds of point as the scan's own would",
-                                      100 * kTypesCarry)
-                        : std::string("its typical blocks"));
-  if (!painted) return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick, type_weight);
+        type_weight > 0
+            ? fmt::format("under {:.0f}%, its blocks cover the scan's kinds of point as the scan's own would",
+                          100 * kTypesCarry)
+            : std::string("its typical blocks"));
+  if (!painted)
+    return select_support_blocks(room, bo, o.shots, o.block_ids, o.seed, o.pick, type_weight,
+                                 separability >= 0 ? &d : nullptr);
   // Every block of the scan's grid whose points are painted (labels below the classes' count), a
   // tenth of them at least: a painted point on a block's edge also lies in its neighbour.
   const BlockSet all = support_candidates(room, bo);

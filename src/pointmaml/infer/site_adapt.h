@@ -21,10 +21,12 @@ namespace pointmaml {
 /// geometry and colour (data/block_choice.h) or drawn at random; or the given block ids of that
 /// grid. Error when the room has no labels or too few blocks. `type_weight`: suggest_blocks' weight
 /// of point-type coverage (kTypeCoverageWeight for a support whose points train the descriptor
-/// head: the scan's own; 0: typical blocks).
+/// head: the scan's own; 0: typical blocks). `scan` (optional): the descriptors of another scan
+/// and of this room (describe_site), whose kinds of point the suggested blocks then cover
+/// (data/block_choice.h scan_point_types) instead of the room's own.
 BlockSet select_support_blocks(const Room& room, const BlockOptions& blocks, int k_shot,
-                               const std::vector<int64_t>& ids, uint64_t seed, BlockPick pick,
-                               double type_weight = 0.0);
+                               const std::vector<int64_t>& ids, uint64_t seed, BlockPick pick, double type_weight = 0.0,
+                               const SiteDescriptors* scan = nullptr);
 
 /// Adapts `model` on the support blocks. A model whose head covers the 13 S3DIS classes keeps
 /// its head (labels = class index); an episodic model (n-way + background head) gets a new head

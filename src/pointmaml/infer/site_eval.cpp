@@ -172,24 +172,26 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   // else on the scored scan's confident points (segment_with_head); its descriptors at the blocks'
   // side. On a checkerboard they are the whole scan's, so that the squares' edges cut no
   // neighbourhood.
-  const double weight = head_weight_for(o.head_weight);
-  res.head_weight = weight;
+  double weight = head_weight_for(o.head_weight);
   SegmentHead head;
-  head.weight = weight;
   std::vector<float> support_descriptors;
+  SiteDescriptors described;    // another scan: the two scans' descriptors, for its blocks and the head
   if (support_in != nullptr) {  // another scan: its own descriptors where they carry
-    SiteDescriptors d;
     std::string why;
-    PM_CHECK(describe_site(target, support, bo.block_size, 0, d, &why), "site evaluation: ", why);
-    res.separability = d.separability;
-    res.head_on_scan = weight > 0 && d.separability >= kDescriptorsCarry;
-    if (weight > 0) head.scan_descriptors = std::move(d.scan);
-    if (weight > 0 && !res.head_on_scan) support_descriptors = std::move(d.support);
+    PM_CHECK(describe_site(target, support, bo.block_size, 0, described, &why), "site evaluation: ", why);
+    res.separability = described.separability;
+    const bool carry = described.separability < kDescriptorsCarry;
+    weight = head_weight_for(o.head_weight, carry);
+    res.head_on_scan = weight > 0 && !carry;
+    if (weight > 0) head.scan_descriptors = described.scan;
+    if (weight > 0 && !res.head_on_scan) support_descriptors = described.support;
   } else if (weight > 0) {
     std::vector<float> all = point_descriptors(target_in, {bo.block_size, 0});
     support_descriptors = self_support ? all : rows_of(all, black);
     head.scan_descriptors = self_support ? std::move(all) : rows_of(all, white);
   }
+  res.head_weight = weight;
+  head.weight = weight;
   // A support cut from the scored scan, or another scan whose descriptors are like its own, covers
   // its point types (data/block_choice.h, infer/site_head.h support_type_weight).
   const double type_weight = support_type_weight(support_in == nullptr, res.separability);
@@ -200,7 +202,8 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   for (int d = 0; d < o.draws; ++d) {
     const uint64_t seed = o.seed + static_cast<uint64_t>(d);
     for (BlockPick pick : {BlockPick::kSuggest, BlockPick::kRandom}) {
-      const BlockSet blocks = select_support_blocks(support, bo, o.shots, {}, seed, pick, type_weight);
+      const BlockSet blocks = select_support_blocks(support, bo, o.shots, {}, seed, pick, type_weight,
+                                                    support_in != nullptr ? &described : nullptr);
       std::vector<uint8_t> unscored;
       if (self_support) {
         unscored = support_point_mask(target, blocks);
@@ -219,7 +222,8 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
         if (weight > 0 && res.head_on_scan) {
           head.on_scan = true;  // each model's own first sweep labels the scan
         } else if (weight > 0 && (head_classes.empty() || head_classes != adapted.class_names)) {
-          head.head = train_site_head(support, support_descriptors, blocks, adapted.class_names, seed);
+          head.head =
+              train_site_head(support, support_descriptors, blocks, adapted.class_names, seed, support_in != nullptr);
           head_classes = adapted.class_names;
         }
         const Score s =

@@ -15,7 +15,9 @@
 
 namespace pointmaml {
 
-double head_weight_for(double requested) { return requested >= 0 ? requested : kHeadWeight; }
+double head_weight_for(double requested, bool another_scan) {
+  return requested >= 0 ? requested : another_scan ? kHeadWeightAnotherScan : kHeadWeight;
+}
 
 double parse_head_weight(const std::string& text) {
   if (text == "auto") return kHeadWeightAuto;
@@ -31,8 +33,19 @@ double parse_head_weight(const std::string& text) {
   return w;
 }
 
+DescriptorModel head_model(bool another_scan) {
+  return another_scan ? DescriptorModel::kExtraTrees : DescriptorModel::kLogistic;
+}
+
+DescriptorClassifierOptions head_classifier_options(uint64_t seed, bool another_scan) {
+  DescriptorClassifierOptions o;
+  o.model = head_model(another_scan);
+  o.seed = seed;
+  return o;
+}
+
 DescriptorClassifier train_site_head(const Room& room, const std::vector<float>& descriptors, const BlockSet& support,
-                                     const std::vector<std::string>& head_classes, uint64_t seed) {
+                                     const std::vector<std::string>& head_classes, uint64_t seed, bool another_scan) {
   PM_CHECK(room.has_label(), room.name, ": the descriptor head needs the support's labels");
   PM_CHECK(descriptors.size() == static_cast<size_t>(room.size()) * kDescriptorDim, room.name,
            ": expected the room's point descriptors, got ", descriptors.size(), " values");
@@ -52,9 +65,8 @@ DescriptorClassifier train_site_head(const Room& room, const std::vector<float>&
     x.insert(x.end(), descriptors.begin() + i * kDescriptorDim, descriptors.begin() + (i + 1) * kDescriptorDim);
     y.push_back(to_head[static_cast<size_t>(l)]);
   }
-  DescriptorClassifierOptions o;
-  o.seed = seed;
-  return train_descriptor_classifier(x, y, kDescriptorDim, static_cast<int>(head_classes.size()), o);
+  return train_descriptor_classifier(x, y, kDescriptorDim, static_cast<int>(head_classes.size()),
+                                     head_classifier_options(seed, another_scan));
 }
 
 std::vector<int64_t> same_points(const Room& support, const Room& scan) {
@@ -192,9 +204,10 @@ SegmentHead segment_head(const Room& scan, const Room& support, const std::vecto
   out.scan_descriptors = std::move(d.scan);
   out.separability = from_scan ? -1 : d.separability;
   if (!from_scan && support.size() > 0 && d.separability < kDescriptorsCarry) {  // another scan whose descriptors carry
-    out.head = train_site_head(support, d.support, blocks, head_classes, seed);
+    out.weight = head_weight_for(requested, true);
+    out.head = train_site_head(support, d.support, blocks, head_classes, seed, true);
     out.line = fmt::format(
-        "descriptor head: a softmax regression on {} point descriptors at {:g} m, trained on the support blocks' "
+        "descriptor head: Extra-Trees on {} point descriptors at {:g} m, trained on the support blocks' "
         "points (another scan, whose descriptors are like this scan's: a logistic regression tells the two apart "
         "at {:.0f}% balanced accuracy, under {:.0f}%), fused at weight {:g}",
         kDescriptorDim, block_size, 100 * d.separability, 100 * kDescriptorsCarry, out.weight);
@@ -250,9 +263,7 @@ DescriptorClassifier train_scan_head(const std::vector<float>& descriptors, cons
   std::vector<int32_t> y(first.label.size(), -1);
   for (size_t i = 0; i < y.size(); ++i)
     if (keep[i]) y[i] = first.label[i];
-  DescriptorClassifierOptions o;
-  o.seed = seed;
-  return train_descriptor_classifier(descriptors, y, kDescriptorDim, classes, o);
+  return train_descriptor_classifier(descriptors, y, kDescriptorDim, classes, head_classifier_options(seed, false));
 }
 
 Segmentation segment_with_head(SegmentHead& head, int classes, const HeadSweep& sweep, uint64_t seed) {

@@ -1,9 +1,10 @@
 #pragma once
-// The descriptor head of a site: a softmax regression on hand-made point descriptors
+// The descriptor head of a site: a classifier on hand-made point descriptors
 // (data/point_descriptors.h, data/descriptor_classifier.h) trained on every labelled point inside
-// the support blocks when they are the scan's own, else on the scan's points that the adapted
-// network labels confidently; its probabilities are fused with the adapted network's when the scan
-// is segmented. Measured on the real scans (README "Real scans").
+// the support blocks when they are the scan's own or another scan's whose descriptors carry, else
+// on the scan's points that the adapted network labels confidently; a softmax regression, or
+// Extra-Trees on another scan's support (head_model). Its probabilities are fused with the
+// adapted network's when the scan is segmented. Measured on the real scans (README "Real scans").
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -22,20 +23,37 @@ struct Segmentation;  // infer/segmenter.h
 /// `--head-weight auto`: the head's fusion weight (0: the network alone, 1: the head alone).
 /// Measured on the real scans (README "Real scans").
 constexpr double kHeadWeight = 0.7;
+/// ... and that of the Extra-Trees head of another scan's support (head_model): measured
+/// 2026-12-25 on Oakland's tile pairs (0.7: 44.4, 0.85: 47.0, 1: 48.4 mIoU) and the forest plots
+/// (0.7: 85.1 / 61.3, 0.85: 81.0 / 61.4, 1: 64.5 / 60.8).
+constexpr double kHeadWeightAnotherScan = 0.85;
 /// A negative weight: auto.
 constexpr double kHeadWeightAuto = -1.0;
 constexpr double kHeadWeightByDefault = kHeadWeightAuto;
-/// The weight `requested` (kHeadWeightAuto or 0..1) comes to.
-double head_weight_for(double requested);
+/// The weight `requested` (kHeadWeightAuto or 0..1) comes to; `another_scan`: the head of another
+/// scan's support (head_model).
+double head_weight_for(double requested, bool another_scan = false);
 
 /// "auto" → kHeadWeightAuto, or a number in 0..1; Error otherwise.
 double parse_head_weight(const std::string& text);
 
+/// The descriptor head's model: Extra-Trees (data/extra_trees.h) where it learns another scan's
+/// support (`another_scan`: one whose descriptors carry, kDescriptorsCarry), the logistic
+/// regression where it learns the scan's own support or the scan's confidently labelled points.
+/// Measured 2026-12-25 (README "Real scans"): on another scan's support the trees gained on the
+/// forest plots (58.0 → 61.3, 79.5 → 85.1 mIoU), on the scan's own support and on mOSD's confident
+/// points they lost (Oakland's own tiles 54.1 → 51.1, mOSD 96.1 → 91.8).
+DescriptorModel head_model(bool another_scan);
+/// The options the head is trained with (train_site_head, train_scan_head).
+DescriptorClassifierOptions head_classifier_options(uint64_t seed, bool another_scan);
+
 /// Trains the head on the points of `room` inside the `support` blocks cut from it (their labels,
 /// in the room's class names, mapped to `head_classes` by name; points of other classes unused).
-/// descriptors: point_descriptors(room) at the blocks' side.
+/// descriptors: point_descriptors(room) at the blocks' side. `another_scan`: the room is another
+/// scan than the one segmented (head_model).
 DescriptorClassifier train_site_head(const Room& room, const std::vector<float>& descriptors, const BlockSet& support,
-                                     const std::vector<std::string>& head_classes, uint64_t seed);
+                                     const std::vector<std::string>& head_classes, uint64_t seed,
+                                     bool another_scan = false);
 
 /// For each point of `support`, the row of `scan` at the same place (within 1 mm), or -1: a support
 /// file written by the label page holds the scan's own points.
