@@ -202,6 +202,32 @@ TEST(RealScan, OaklandTilesShareTheirDescriptorsWhereTabletopScenesDoNot) {
   EXPECT_GT(cm.miou(), constant.miou() + 0.15);
 }
 
+namespace {
+
+// Oakland's tile t (../shared/data/oakland3d, in `dir`), its codes mapped to `classes`.
+Room oakland_tile(const std::string& dir, int t, const ClassMap& classes) {
+  CloudReadOptions r;
+  r.format = CloudFormat::kText;
+  r.label_column = 3;
+  Room room = read_cloud(dir + "/oakland_part2_" + std::to_string(t) + ".xyz_label_conf", r);
+  apply_class_map(room, classes);
+  room.class_names = classes.names();
+  return room;
+}
+
+// The mIoU of `head` alone on `scan`, whose point descriptors are `descriptors`.
+double head_alone_miou(const DescriptorClassifier& head, const std::vector<float>& descriptors, const Room& scan) {
+  ConfusionMatrix cm(head.classes);
+  std::vector<float> p(static_cast<size_t>(head.classes));
+  for (int64_t i = 0; i < scan.size(); ++i) {
+    head.probabilities(descriptors.data() + i * kDescriptorDim, p.data());
+    cm.add(std::max_element(p.begin(), p.end()) - p.begin(), scan.label[static_cast<size_t>(i)]);
+  }
+  return cm.miou();
+}
+
+}  // namespace
+
 // The real effect of covering another tile's point types (infer/site_head.h kTypesCarry): Oakland's
 // tile 3 and tile 4 are told apart at about 61%, so tile 3's suggested blocks for tile 4 cover tile
 // 4's kinds of point (data/block_choice.h scan_point_types). Its 5 typical blocks held ground,
@@ -210,15 +236,7 @@ TEST(RealScan, OaklandTilesShareTheirDescriptorsWhereTabletopScenesDoNot) {
 TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
   PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
   const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");
-  const auto tile = [&](int t) {
-    CloudReadOptions r;
-    r.format = CloudFormat::kText;
-    r.label_column = 3;
-    Room room = read_cloud(oak + "/oakland_part2_" + std::to_string(t) + ".xyz_label_conf", r);
-    apply_class_map(room, classes);
-    room.class_names = classes.names();
-    return room;
-  };
+  const auto tile = [&](int t) { return oakland_tile(oak, t, classes); };
   const Room scan = tile(4);
   SupportScan s;
   s.room = tile(3);
@@ -242,14 +260,7 @@ TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
   EXPECT_FALSE(holds(typical, vegetation));
   EXPECT_TRUE(holds(typed, vegetation));
   const auto head_miou = [&](const BlockSet& blocks) {
-    const DescriptorClassifier head = train_site_head(s.room, d.support, blocks, classes.names(), 0);
-    ConfusionMatrix cm(classes.num_classes());
-    std::vector<float> p(static_cast<size_t>(classes.num_classes()));
-    for (int64_t i = 0; i < scan.size(); ++i) {
-      head.probabilities(d.scan.data() + i * kDescriptorDim, p.data());
-      cm.add(std::max_element(p.begin(), p.end()) - p.begin(), scan.label[static_cast<size_t>(i)]);
-    }
-    return cm.miou();
+    return head_alone_miou(train_site_head(s.room, d.support, blocks, classes.names(), 0), d.scan, scan);
   };
   const double with_types = head_miou(typed), without = head_miou(typical);
   std::printf(
@@ -266,15 +277,7 @@ TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
 TEST(RealScan, ExtraTreesLabelAnotherTileBetterThanASoftmaxRegression) {
   PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
   const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");
-  const auto tile = [&](int t) {
-    CloudReadOptions r;
-    r.format = CloudFormat::kText;
-    r.label_column = 3;
-    Room room = read_cloud(oak + "/oakland_part2_" + std::to_string(t) + ".xyz_label_conf", r);
-    apply_class_map(room, classes);
-    room.class_names = classes.names();
-    return room;
-  };
+  const auto tile = [&](int t) { return oakland_tile(oak, t, classes); };
   Checkpoint prior;  // the demo prior's blocks: 1024 points, 1 m (grown to 2 m on these tiles)
   prior.features = {{"points", 1024}, {"block_size", 1.0}};
   double trees_total = 0, linear_total = 0;
@@ -294,13 +297,7 @@ TEST(RealScan, ExtraTreesLabelAnotherTileBetterThanASoftmaxRegression) {
     const auto head_miou = [&](bool trees) {
       const DescriptorClassifier head = train_site_head(s.room, d.support, blocks, classes.names(), 0, trees);
       EXPECT_EQ(head.trees.empty(), !trees);
-      ConfusionMatrix cm(classes.num_classes());
-      std::vector<float> p(static_cast<size_t>(classes.num_classes()));
-      for (int64_t i = 0; i < scan.size(); ++i) {
-        head.probabilities(d.scan.data() + i * kDescriptorDim, p.data());
-        cm.add(std::max_element(p.begin(), p.end()) - p.begin(), scan.label[static_cast<size_t>(i)]);
-      }
-      return cm.miou();
+      return head_alone_miou(head, d.scan, scan);
     };
     const double with_trees = head_miou(true), linear = head_miou(false);
     std::printf("tile %d from tile %d: the head alone, softmax regression %.1f%%, Extra-Trees %.1f%% mIoU\n", to, from,
