@@ -159,18 +159,20 @@ ScanTypes scan_point_types(const BlockSet& candidates, const std::vector<float>&
            "scan_point_types: expected descriptors of ", dim, " values a point and at least one type");
   const int64_t n_support = static_cast<int64_t>(support_descriptors.size()) / dim;
   const ColumnScale scale = column_scale(scan_descriptors, dim);
-  std::vector<float> scan = scan_descriptors;
+  // The types and the scan's shares from the rows kmeans_centres would sample (at most about
+  // kMeansSample, spread evenly): a whole scan's descriptors are not copied.
+  const int64_t n_all = static_cast<int64_t>(scan_descriptors.size()) / dim;
+  const int64_t step = std::max<int64_t>(1, n_all / kMeansSample);
+  std::vector<float> scan(static_cast<size_t>((n_all + step - 1) / step * dim));
+  for (int64_t i = 0, k = 0; i < n_all; i += step, ++k)
+    std::copy_n(scan_descriptors.begin() + i * dim, dim, scan.begin() + k * dim);
   standardise(scan, dim, scale);
   const int64_t n_scan = static_cast<int64_t>(scan.size()) / dim;
   const std::vector<float> centres = kmeans_centres(scan, n_scan, dim, types);
   ScanTypes out;
   out.scan_share.assign(static_cast<size_t>(types), 0.0);
-  // The scan's shares from at most kMeansSample of its points, spread evenly over its rows.
-  const int64_t step = std::max<int64_t>(1, n_scan / kMeansSample);
-  int64_t counted = 0;
-  for (int64_t i = 0; i < n_scan; i += step, ++counted)
-    out.scan_share[static_cast<size_t>(nearest_centre(scan, i, centres, dim))] += 1;
-  for (double& x : out.scan_share) x /= static_cast<double>(std::max<int64_t>(1, counted));
+  for (int64_t i = 0; i < n_scan; ++i) out.scan_share[static_cast<size_t>(nearest_centre(scan, i, centres, dim))] += 1;
+  for (double& x : out.scan_share) x /= static_cast<double>(std::max<int64_t>(1, n_scan));
   out.block_share.assign(static_cast<size_t>(B), std::vector<double>(static_cast<size_t>(types), 0.0));
   for (int64_t b = 0; b < B; ++b) {
     const std::vector<int64_t> own = block_rows(candidates, b);
