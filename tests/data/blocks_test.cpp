@@ -308,3 +308,20 @@ TEST(Blocks, SparseScansGetLargerBlocksDenseOnesTheModels) {
   EXPECT_EQ(block_size_for_density(Room{}, 1.0), 1.0);
   EXPECT_THROW(block_size_for_density(few, 0.0), Error);
 }
+
+TEST(Blocks, ASparseScanGetsTheBlocksItNeedsFromADenseSupport) {
+  // A dense support (50 per m²: 1 m blocks) labelling a sparse scan (7.5 per m²: 4 m): the scan's
+  // side, and the log line says whose density set it; the other way round the same side.
+  const double extent[3] = {40, 40, 5}, origin[3] = {100, 200, 0};
+  const Room sparse = fixtures::random_room("sparse", 12000, extent, origin, 3, 1);
+  const Room dense = fixtures::random_room("dense", 80000, extent, origin, 3, 2);
+  std::string why;
+  EXPECT_EQ(block_size_for_scans(dense, sparse, 1.0, &why), 4.0);
+  EXPECT_THAT(why, ::testing::HasSubstr("sparse: 4 m blocks"));
+  EXPECT_THAT(why, ::testing::HasSubstr("the scan the support labels"));
+  EXPECT_EQ(block_size_for_scans(sparse, dense, 1.0, &why), 4.0);
+  EXPECT_THAT(why, ::testing::HasSubstr("sparse: 4 m blocks"));
+  EXPECT_EQ(block_size_for_scans(dense, dense, 1.0, &why), 1.0);
+  EXPECT_TRUE(why.empty());
+  EXPECT_THROW(block_size_for_scans(dense, sparse, 0.0), Error);
+}

@@ -172,7 +172,7 @@ TEST(RealScan, OaklandTilesShareTheirDescriptorsWhereTabletopScenesDoNot) {
   const Room &support = tiles[0], &scan = tiles[1];
   BlockOptions bo;
   bo.points = 1024;
-  bo.block_size = block_size_for_density(support, 1.0);  // 2 m: the tiles are sparse
+  bo.block_size = block_size_for_scans(support, scan, 1.0);  // 2 m: tile 1 is sparse
   bo.min_points = std::min(bo.min_points, std::max(10, bo.points / 8));
   const DescriptorOptions d{bo.block_size, 2};
   const std::vector<float> ds = point_descriptors(support, d), dt = point_descriptors(scan, d);
@@ -231,8 +231,9 @@ double head_alone_miou(const DescriptorClassifier& head, const std::vector<float
 // The real effect of covering another tile's point types (infer/site_head.h kTypesCarry): Oakland's
 // tile 3 and tile 4 are told apart at about 61%, so tile 3's suggested blocks for tile 4 cover tile
 // 4's kinds of point (data/block_choice.h scan_point_types). Its 5 typical blocks held ground,
-// facade and cars but no tree (tile 4 is 29% vegetation); the type-covering ones hold vegetation,
-// and a head trained on them alone labels tile 4 better (README "Real scans").
+// facade and cars but no tree (tile 4 is 29% vegetation); the type-covering ones hold vegetation
+// and cars (8.6% of tile 4), and a head trained on them alone labels tile 4 better (README "Real
+// scans").
 TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
   PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
   const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");
@@ -256,9 +257,11 @@ TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
   ASSERT_GE(d.separability, 0);
   EXPECT_LT(d.separability, kTypesCarry);
   const auto holds = [](const BlockSet& b, int c) { return std::count(b.label.begin(), b.label.end(), c) > 0; };
-  const int vegetation = 1;
+  const int vegetation = 1, vehicle = 3;
   EXPECT_FALSE(holds(typical, vegetation));
   EXPECT_TRUE(holds(typed, vegetation));
+  // Types of tile 4's points alone put its cars' type on tile 3's facades: no car was taken.
+  EXPECT_TRUE(holds(typed, vehicle));
   const auto head_miou = [&](const BlockSet& blocks) {
     return head_alone_miou(train_site_head(s.room, d.support, blocks, classes.names(), 0), d.scan, scan);
   };
@@ -271,9 +274,10 @@ TEST(RealScan, AnotherTilesSuggestedBlocksCoverItsKindsOfPoint) {
 }
 
 // The real effect of the Extra-Trees head on another scan's support (infer/site_head.h head_model):
-// on the suggested blocks of Oakland's tile 5 for tile 1 and of tile 1 for tile 2, trees on the
-// support's point descriptors label the other tile better than the softmax regression does
-// (site-eval's default path over the six tile pairs: 45.2 → 47.0 mIoU, README "Real scans").
+// on the suggested blocks of each of Oakland's six tile pairs, trees on the support's point
+// descriptors label the other tile better than the softmax regression does, summed over the pairs
+// (the head alone, 2026-12-25: 54.2 against 53.0 mIoU, four pairs of six; site-eval's default path,
+// fused at 0.85: 54.6 against 53.3, README "Real scans").
 TEST(RealScan, ExtraTreesLabelAnotherTileBetterThanASoftmaxRegression) {
   PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
   const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");
@@ -281,7 +285,7 @@ TEST(RealScan, ExtraTreesLabelAnotherTileBetterThanASoftmaxRegression) {
   Checkpoint prior;  // the demo prior's blocks: 1024 points, 1 m (grown to 2 m on these tiles)
   prior.features = {{"points", 1024}, {"block_size", 1.0}};
   double trees_total = 0, linear_total = 0;
-  for (const auto& [from, to] : std::vector<std::pair<int, int>>{{5, 1}, {1, 2}}) {
+  for (const auto& [from, to] : std::vector<std::pair<int, int>>{{2, 1}, {1, 2}, {2, 3}, {3, 4}, {4, 5}, {5, 1}}) {
     const Room scan = tile(to);
     SupportScan s;
     s.room = tile(from);
@@ -305,5 +309,38 @@ TEST(RealScan, ExtraTreesLabelAnotherTileBetterThanASoftmaxRegression) {
     trees_total += with_trees;
     linear_total += linear;
   }
-  EXPECT_GT(trees_total, linear_total + 0.06);
+  EXPECT_GT(trees_total, linear_total + 0.05);
+}
+
+// The real effect of cutting another scan's support at the side the scan needs (data/blocks.h
+// block_size_for_scans): Oakland's tile 2 alone holds 41 points a median 1 m cell (1 m blocks), the
+// tile 1 it labels 19; at 1 m the head of its suggested blocks read tile 1 in 1 m neighbourhoods
+// (site-eval, the head alone: 51.8 mIoU; at tile 1's 2 m 59.3, 2026-12-25).
+TEST(RealScan, ADenseTilesSupportIsCutAtTheSideOfTheSparseTileItLabels) {
+  PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
+  const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");
+  const Room scan = oakland_tile(oak, 1, classes);
+  SupportScan s;
+  s.room = oakland_tile(oak, 2, classes);
+  s.at = same_points(s.room, scan);
+  EXPECT_EQ(block_size_for_density(s.room, 1.0), 1.0);
+  Checkpoint prior;  // the demo prior's blocks: 1024 points, 1 m
+  prior.features = {{"points", 1024}, {"block_size", 1.0}};
+  const auto head_miou = [&](double side) {  // 0: the side load_support chooses
+    SupportOptions o;
+    o.path = "tile2";
+    o.scan = &scan;
+    o.read = &s;
+    o.block_size = side;
+    SiteDescriptors d;
+    o.descriptors = &d;
+    const BlockSet blocks = load_support(o, prior);
+    EXPECT_EQ(d.block_size, blocks.block_size);
+    if (side == 0) EXPECT_EQ(blocks.block_size, 2.0);
+    return head_alone_miou(train_site_head(s.room, d.support, blocks, classes.names(), 0, true), d.scan, scan);
+  };
+  const double chosen = head_miou(0), support_side = head_miou(1.0);
+  std::printf("tile 1 from tile 2: the Extra-Trees head alone %.1f%% mIoU at 1 m (tile 2's side), %.1f%% at 2 m\n",
+              100 * support_side, 100 * chosen);
+  EXPECT_GT(chosen, support_side + 0.04);
 }

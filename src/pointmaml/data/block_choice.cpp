@@ -159,16 +159,26 @@ ScanTypes scan_point_types(const BlockSet& candidates, const std::vector<float>&
            "scan_point_types: expected descriptors of ", dim, " values a point and at least one type");
   const int64_t n_support = static_cast<int64_t>(support_descriptors.size()) / dim;
   const ColumnScale scale = column_scale(scan_descriptors, dim);
-  // The types and the scan's shares from the rows kmeans_centres would sample (at most about
-  // kMeansSample, spread evenly): a whole scan's descriptors are not copied.
+  // The scan's shares from the rows kmeans_centres would sample (at most about kMeansSample,
+  // spread evenly: a whole scan's descriptors are not copied); the types from those rows and as
+  // many of the support scan's, both standardised by the scan's: a kind of point that the two scans
+  // describe a little apart is one type, not a type of the scan that lies on another class of the
+  // support (Oakland's tile 4's cars lay on tile 3's facades: its blocks held no car).
   const int64_t n_all = static_cast<int64_t>(scan_descriptors.size()) / dim;
-  const int64_t step = std::max<int64_t>(1, n_all / kMeansSample);
-  std::vector<float> scan(static_cast<size_t>((n_all + step - 1) / step * dim));
-  for (int64_t i = 0, k = 0; i < n_all; i += step, ++k)
-    std::copy_n(scan_descriptors.begin() + i * dim, dim, scan.begin() + k * dim);
-  standardise(scan, dim, scale);
+  const auto every = [&](const std::vector<float>& d, int64_t n, int64_t count) {
+    const int64_t step = std::max<int64_t>(1, n / std::max<int64_t>(1, count));
+    std::vector<float> rows(static_cast<size_t>((n + step - 1) / step * dim));
+    for (int64_t i = 0, k = 0; i < n; i += step, ++k) std::copy_n(d.begin() + i * dim, dim, rows.begin() + k * dim);
+    standardise(rows, dim, scale);
+    return rows;
+  };
+  const std::vector<float> scan = every(scan_descriptors, n_all, kMeansSample);
   const int64_t n_scan = static_cast<int64_t>(scan.size()) / dim;
-  const std::vector<float> centres = kmeans_centres(scan, n_scan, dim, types);
+  const std::vector<float> support = every(support_descriptors, n_support, n_scan);
+  std::vector<float> both(scan.size() + support.size());
+  for (size_t i = 0; i < scan.size(); ++i) both[i] = scan[i];
+  for (size_t i = 0; i < support.size(); ++i) both[scan.size() + i] = support[i];
+  const std::vector<float> centres = kmeans_centres(both, static_cast<int64_t>(both.size()) / dim, dim, types);
   ScanTypes out;
   out.scan_share.assign(static_cast<size_t>(types), 0.0);
   for (int64_t i = 0; i < n_scan; ++i) out.scan_share[static_cast<size_t>(nearest_centre(scan, i, centres, dim))] += 1;

@@ -48,11 +48,13 @@ std::vector<std::vector<double>> block_point_types(const BlockSet& blocks, const
 
 /// The kinds of point of the scan to be segmented, for the choice of another scan's support
 /// (whose descriptors are like the scan's: infer/site_head.h kTypesCarry): the types are the
-/// k-means centres of the scan's own point descriptors (standardised by the scan's), each
-/// candidate's points (rows of the support scan) are typed by the nearest centre, and type t
-/// weighs by its share of the scan's points, not of the support scan's: tile 5 of Oakland's street
-/// holds 2% facade, the tile it labels 14%, and the support's own shares left facade out of its
-/// 5 blocks (its IoU 0 on that tile).
+/// k-means centres of the point descriptors of the scan and of as many of the support scan's points
+/// (both standardised by the scan's), each candidate's points (rows of the support scan) are typed
+/// by the nearest centre, and type t weighs by its share of the scan's points, not of the support
+/// scan's: tile 5 of Oakland's street holds 2% facade, the tile it labels 14%, and the support's
+/// own shares left facade out of its 5 blocks (its IoU 0 on that tile). Centres of the scan's points
+/// alone put a type of tile 4's cars on tile 3's facades (its 5 blocks held no car, 32.7 mIoU;
+/// with both scans' points 44.7, Oakland's six tile pairs 49.6 → 54.6, 2026-12-25).
 struct ScanTypes {
   std::vector<std::vector<double>> block_share;  // [B][types]: each candidate's share of its points in each type
   std::vector<double> scan_share;                // [types]: the scan's share of its points in each type

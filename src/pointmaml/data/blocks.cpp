@@ -279,4 +279,14 @@ double block_size_for_density(const Room& room, double base, std::string* why) {
   return side;
 }
 
+double block_size_for_scans(const Room& support, const Room& scan, double base, std::string* why) {
+  std::string for_scan;
+  const double a = block_size_for_density(support, base, why);
+  if (&support == &scan) return a;
+  const double b = block_size_for_density(scan, base, &for_scan);
+  if (b <= a) return a;
+  if (why) *why = for_scan + " (the scan the support labels)";
+  return b;
+}
+
 }  // namespace pointmaml

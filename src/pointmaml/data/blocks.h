@@ -56,4 +56,11 @@ constexpr int64_t kMinMedianBlockPoints = 32;
 /// room's thousands. `why` (when not null) says what was measured when the side grew, else is cleared.
 double block_size_for_density(const Room& room, double base, std::string* why = nullptr);
 
+/// The block side for a support cut from `support` and the scan it labels: the larger of
+/// block_size_for_density of the two, for the adapted network and the descriptor head read the scan
+/// in blocks of the support's side. A support's density alone cut Oakland's tile 2 (41 points a
+/// median 1 m cell) into 1 m blocks for tile 1 (19): its head alone scored 51.8 mIoU there, at the
+/// 2 m that tile 1 needs 59.3 (2026-12-25). The same room twice: block_size_for_density's.
+double block_size_for_scans(const Room& support, const Room& scan, double base, std::string* why = nullptr);
+
 }  // namespace pointmaml

@@ -95,7 +95,7 @@ AdaptRecipe adaptation_recipe(const Checkpoint& model);
 /// The labelled support of `adapt` and `segment --support`: blocks of an .h5 file (all, or
 /// `block_ids`), or `shots` disjoint blocks of a labelled scan cut as the model's blocks (points
 /// per block from the checkpoint's features; block size `block_size`, or with 0 the checkpoint's,
-/// grown for a sparse scan by block_size_for_density, which is logged).
+/// grown for a sparse support, or a sparse `scan` it labels, by block_size_for_scans, which is logged).
 struct SupportOptions {
   std::string path;
   std::vector<int64_t> block_ids;

@@ -152,7 +152,7 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   bo.block_size = o.block_size;
   if (bo.block_size <= 0) {
     std::string why;
-    bo.block_size = block_size_for_density(support, json_value(prior.features, "block_size", 1.0), &why);
+    bo.block_size = block_size_for_scans(support, target, json_value(prior.features, "block_size", 1.0), &why);
     if (!why.empty()) log::info("site evaluation: {}", why);
   }
   bo.features = parse_feature_mode(json_value(prior.features, "mode", std::string("pointnet")));

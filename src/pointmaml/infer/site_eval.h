@@ -26,7 +26,7 @@ struct SiteEvalOptions {
   NormStats norm_stats = NormStats::kScan;    // what a batch-norm model is normalised with when scored
   bool label_shift = kLabelShiftByDefault;    // re-weigh the classes to the scan's shares (infer/label_shift.h)
   SegmentOptions segment;                     // points <= 0: the prior's points per block
-  double block_size = 0;                      // m; 0: the prior's, grown for a sparse support (block_size_for_density)
+  double block_size = 0;                      // m; 0: the prior's, grown for sparse scans (block_size_for_scans)
   double head_weight = kHeadWeightByDefault;  // descriptor head's fusion weight (infer/site_head.h); 0: none, < 0: auto
   int ensemble = kEnsembleByDefault;          // networks adapted per model and draw, probabilities averaged
   uint64_t seed = 0;

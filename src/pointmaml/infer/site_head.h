@@ -42,7 +42,9 @@ double parse_head_weight(const std::string& text);
 /// regression where it learns the scan's own support or the scan's confidently labelled points.
 /// Measured 2026-12-25 (README "Real scans"): on another scan's support the trees gained on the
 /// forest plots (58.0 → 61.3, 79.5 → 85.1 mIoU), on the scan's own support and on mOSD's confident
-/// points they lost (Oakland's own tiles 54.1 → 51.1, mOSD 96.1 → 91.8).
+/// points they lost (Oakland's own tiles 54.1 → 51.1, mOSD 96.1 → 91.8). With the blocks of
+/// both scans' point types at the sparse tile's side (data/block_choice.h, data/blocks.h), Oakland's
+/// six tile pairs: trees at 0.85 54.6, the softmax regression at 0.85 53.3, at 0.7 52.7.
 DescriptorModel head_model(bool another_scan);
 /// The options the head is trained with (train_site_head, train_scan_head).
 DescriptorClassifierOptions head_classifier_options(uint64_t seed, bool another_scan);
