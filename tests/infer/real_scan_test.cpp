@@ -315,7 +315,7 @@ TEST(RealScan, ExtraTreesLabelAnotherTileBetterThanASoftmaxRegression) {
 // The real effect of cutting another scan's support at the side the scan needs (data/blocks.h
 // block_size_for_scans): Oakland's tile 2 alone holds 41 points a median 1 m cell (1 m blocks), the
 // tile 1 it labels 19; at 1 m the head of its suggested blocks read tile 1 in 1 m neighbourhoods
-// (site-eval, the head alone: 51.8 mIoU; at tile 1's 2 m 59.3, 2026-12-25).
+// (the Extra-Trees head alone, 2026-12-25: 47.1% mIoU at 1 m, 64.4% at tile 1's 2 m).
 TEST(RealScan, ADenseTilesSupportIsCutAtTheSideOfTheSparseTileItLabels) {
   PM_SKIP_WITHOUT_SHARED(oak, "oakland3d");
   const ClassMap classes = ClassMap::load(std::string(PM_SOURCE_DIR) + "/configs/classes/oakland.classes");

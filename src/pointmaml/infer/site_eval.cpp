@@ -174,7 +174,8 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
   // neighbourhood.
   double weight = head_weight_for(o.head_weight);
   SegmentHead head;
-  std::vector<float> support_descriptors;
+  std::vector<float> black_descriptors;                                // a checkerboard's support squares'
+  const std::vector<float>* support_descriptors = &black_descriptors;  // what the head learns from
   SiteDescriptors described;    // another scan: the two scans' descriptors, for its blocks and the head
   if (support_in != nullptr) {  // another scan: its own descriptors where they carry
     std::string why;
@@ -183,12 +184,17 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
     const bool carry = described.separability < kDescriptorsCarry;
     weight = head_weight_for(o.head_weight, carry);
     res.head_on_scan = weight > 0 && !carry;
-    if (weight > 0) head.scan_descriptors = described.scan;
-    if (weight > 0 && !res.head_on_scan) support_descriptors = described.support;
+    if (weight > 0) head.scan_descriptors = described.scan;  // each draw's choice of blocks reads described's
+    support_descriptors = &described.support;
   } else if (weight > 0) {
     std::vector<float> all = point_descriptors(target_in, {bo.block_size, 0});
-    support_descriptors = self_support ? all : rows_of(all, black);
-    head.scan_descriptors = self_support ? std::move(all) : rows_of(all, white);
+    if (self_support) {  // the support is the scan: one copy
+      head.scan_descriptors = std::move(all);
+      support_descriptors = &head.scan_descriptors;
+    } else {
+      black_descriptors = rows_of(all, black);
+      head.scan_descriptors = rows_of(all, white);
+    }
   }
   res.head_weight = weight;
   head.weight = weight;
@@ -223,7 +229,7 @@ SiteEvalResult evaluate_site(const Checkpoint& prior, const Room& target_in, con
           head.on_scan = true;  // each model's own first sweep labels the scan
         } else if (weight > 0 && (head_classes.empty() || head_classes != adapted.class_names)) {
           head.head =
-              train_site_head(support, support_descriptors, blocks, adapted.class_names, seed, support_in != nullptr);
+              train_site_head(support, *support_descriptors, blocks, adapted.class_names, seed, support_in != nullptr);
           head_classes = adapted.class_names;
         }
         const Score s =
