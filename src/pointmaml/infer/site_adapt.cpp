@@ -255,9 +255,8 @@ BlockSet load_support(const SupportOptions& o, const Checkpoint& model) {
   bo.block_size = o.block_size;
   if (bo.block_size <= 0) {
     std::string why;
-    const double base = json_value(model.features, "block_size", 1.0);
-    bo.block_size =
-        o.scan != nullptr ? block_size_for_scans(room, *o.scan, base, &why) : block_size_for_density(room, base, &why);
+    bo.block_size = block_size_for_scans(room, o.scan != nullptr ? *o.scan : room,
+                                         json_value(model.features, "block_size", 1.0), &why);
     if (!why.empty()) log::info("{}", why);
   }
   bo.features = parse_feature_mode(json_value(model.features, "mode", std::string("pointnet")));
